@@ -1,0 +1,499 @@
+//! Plant configuration: plain serde structs with documented units.
+//!
+//! The same field names are used in Rust, in Python and in the TOML files
+//! (`python/cohydra/data/magnum.toml` is the canonical benchmark of SPEC §2).
+//! Angles in configuration files are in degrees and their names end in
+//! `_deg`; they are converted to radians when the model is built.
+//! Unknown keys are rejected, and [`PlantConfig::validate`] checks every
+//! physical constraint, naming the offending field.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+fn default_gravity() -> f64 {
+    9.81
+}
+
+/// Complete description of a plant: robots, hydraulics, friction, object, ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Name of the configuration (informational).
+    #[serde(default)]
+    pub name: String,
+    /// Gravitational acceleration along −y (m/s²).
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+    /// Supply, valves and chamber-model settings shared by all cylinders.
+    pub hydraulics: HydraulicsConfig,
+    /// Friction model of every cylinder.
+    pub friction: FrictionConfig,
+    /// The carried rigid object.
+    pub object: ObjectConfig,
+    /// Optional compliant ground under the object centre.
+    #[serde(default)]
+    pub ground: GroundConfig,
+    /// Initial condition rule.
+    pub initial: InitialConfig,
+    /// The robots, in order (robot 1 first).
+    pub robots: Vec<RobotConfig>,
+}
+
+/// Hydraulic supply and valve settings (Table 3.2, SPEC §3.5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydraulicsConfig {
+    /// Supply pressure P_s (Pa, gauge).
+    pub supply_pressure: f64,
+    /// Return (tank) pressure P_e (Pa, gauge).
+    #[serde(default)]
+    pub return_pressure: f64,
+    /// Valve input saturation |u| ≤ u_max (V).
+    #[serde(default = "default_u_max")]
+    pub u_max: f64,
+    /// Width of the laminar region of the regularized orifice law (Pa).
+    /// q = K x_sp Δp / (Δp² + dp_lam²)^(1/4). Default 0.1 % of P_s.
+    #[serde(default)]
+    pub dp_lam: Option<f64>,
+    /// Cavitation floor p_cav (Pa, gauge): no chamber pressure falls below it.
+    #[serde(default = "default_p_cav")]
+    pub p_cav: f64,
+    /// Width of the band above p_cav in which the effective bulk modulus of
+    /// an emptying chamber falls smoothly to zero (Pa).
+    #[serde(default = "default_cav_band")]
+    pub cav_band: f64,
+    /// Whether a relief valve vents each chamber above `p_relief`.
+    #[serde(default = "default_true")]
+    pub relief: bool,
+    /// Relief pressure (Pa). Default 1.2 P_s.
+    #[serde(default)]
+    pub p_relief: Option<f64>,
+    /// Relief flow gain (m³/(s·Pa)): q_relief = relief_gain · max(0, p − p_relief).
+    #[serde(default = "default_relief_gain")]
+    pub relief_gain: f64,
+}
+
+fn default_u_max() -> f64 {
+    10.0
+}
+fn default_p_cav() -> f64 {
+    -1.0e5
+}
+fn default_cav_band() -> f64 {
+    2.0e5
+}
+fn default_true() -> bool {
+    true
+}
+fn default_relief_gain() -> f64 {
+    1.0e-10
+}
+
+/// Friction model selector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrictionModel {
+    /// LuGre (2.31)–(2.33).
+    Lugre,
+    /// Viscous only, F_fr = k_damp ẋ (the friction-free chapters, (3.6)).
+    Viscous,
+    /// No friction at all (energy-conservation checks).
+    None,
+}
+
+/// Cylinder friction parameters (LuGre (2.31)–(2.33), or viscous).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionConfig {
+    /// Which model is active.
+    pub model: FrictionModel,
+    /// Viscous coefficient of the `viscous` model (N s/m).
+    #[serde(default = "default_k_damp")]
+    pub k_damp: f64,
+    /// LuGre bristle stiffness σ0 (N/m).
+    #[serde(default = "default_sigma0")]
+    pub sigma0: f64,
+    /// LuGre bristle damping σ1 (N s/m).
+    #[serde(default = "default_sigma1")]
+    pub sigma1: f64,
+    /// LuGre viscous coefficient σ2 (N s/m).
+    #[serde(default = "default_k_damp")]
+    pub sigma2: f64,
+    /// Stiction force F_st (N).
+    #[serde(default = "default_f_st")]
+    pub f_st: f64,
+    /// Coulomb (slip) force F_sl (N).
+    #[serde(default = "default_f_sl")]
+    pub f_sl: f64,
+    /// Stribeck velocity ẋ_s (m/s).
+    #[serde(default = "default_v_s")]
+    pub v_s: f64,
+}
+
+fn default_k_damp() -> f64 {
+    200.0
+}
+fn default_sigma0() -> f64 {
+    2.0e5
+}
+fn default_sigma1() -> f64 {
+    400.0
+}
+fn default_f_st() -> f64 {
+    1100.0
+}
+fn default_f_sl() -> f64 {
+    900.0
+}
+fn default_v_s() -> f64 {
+    0.002
+}
+
+/// The carried rigid object (payload).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectConfig {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Moment of inertia about the centre of mass (kg m²).
+    pub inertia: f64,
+    /// Width of the drawn box (m), for figures only.
+    #[serde(default)]
+    pub width: f64,
+    /// Height of the drawn box (m), for figures only.
+    #[serde(default)]
+    pub height: f64,
+}
+
+/// Unilateral compliant support under the object centre (SPEC §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundConfig {
+    /// Whether the ground is present.
+    #[serde(default)]
+    pub enabled: bool,
+    /// Ground level y_g (m).
+    #[serde(default = "default_y_g")]
+    pub y_g: f64,
+    /// Stiffness k_g (N/m).
+    #[serde(default = "default_k_g")]
+    pub k_g: f64,
+    /// Damping c_g (N s/m).
+    #[serde(default = "default_c_g")]
+    pub c_g: f64,
+}
+
+fn default_y_g() -> f64 {
+    -0.55
+}
+fn default_k_g() -> f64 {
+    1.0e6
+}
+fn default_c_g() -> f64 {
+    1.0e4
+}
+
+impl Default for GroundConfig {
+    fn default() -> Self {
+        GroundConfig { enabled: false, y_g: default_y_g(), k_g: default_k_g(), c_g: default_c_g() }
+    }
+}
+
+/// Static initial-state rule (SPEC §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialConfig {
+    /// Object pose (x_o (m), y_o (m), ψ_o (deg)).
+    pub pose: [f64; 3],
+    /// With the ground on: start settled on it, y_o = y_g − m g / k_g.
+    #[serde(default = "default_true")]
+    pub settle_on_ground: bool,
+    /// Desired internal force held at rest, F_int^d (N, N, N m).
+    #[serde(default)]
+    pub f_int: [f64; 3],
+}
+
+/// One planar 3R hydraulic robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// Name (informational).
+    #[serde(default)]
+    pub name: String,
+    /// Base position (m).
+    pub base: [f64; 2],
+    /// Base angle θ_b (deg).
+    #[serde(default)]
+    pub base_angle_deg: f64,
+    /// Mirror image of a standard arm: joint ranges, elbow branch and actuator
+    /// formulas use −q_j where a standard arm uses q_j (SPEC §2).
+    #[serde(default)]
+    pub mirror: bool,
+    /// Elbow branch: +1 takes s·q2 > 0 (s = −1 if mirrored), −1 the other.
+    #[serde(default = "default_elbow")]
+    pub elbow: f64,
+    /// Link lengths l_j (m).
+    pub link_lengths: [f64; 3],
+    /// Link masses m_j (kg).
+    pub link_masses: [f64; 3],
+    /// Link inertias about their centres of mass I_j (kg m²).
+    pub link_inertias: [f64; 3],
+    /// Distance of each link's centre of mass from its joint a_j (m).
+    pub link_com: [f64; 3],
+    /// Ranges of s·q_j (deg), [[lo, hi]; 3].
+    pub joint_range_deg: [[f64; 2]; 3],
+    /// Grasp point r_e in the object frame (m).
+    pub grasp_point: [f64; 2],
+    /// Absolute end-effector (link 3) angle when ψ_o = 0 (deg).
+    pub grasp_angle_deg: f64,
+    /// Load share α^i of (2.14); Σα = 1, α > 0.
+    pub alpha: f64,
+    /// Internal-force coefficient b^i of (2.15); Σb = 0.
+    pub b: f64,
+    /// The three joint actuators, joint 1 first.
+    pub actuators: [ActuatorConfig; 3],
+}
+
+fn default_elbow() -> f64 {
+    1.0
+}
+
+/// A hydraulic cylinder with its triangle mount and servovalve (Table 3.2, SPEC §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorConfig {
+    /// Triangle side a (m).
+    pub mount_a: f64,
+    /// Triangle side b (m).
+    pub mount_b: f64,
+    /// Mount angle γ at the lower end of the joint range (deg).
+    pub gamma_lo_deg: f64,
+    /// Stroke (m); x ∈ [0, stroke].
+    pub stroke: f64,
+    /// Blind-side area A_I (m²).
+    pub area_in: f64,
+    /// Rod-side area A_O (m²).
+    pub area_out: f64,
+    /// Blind-side volume at x = 0, V̄_I (m³).
+    pub dead_volume_in: f64,
+    /// Rod-side volume at x = 0, V̄_O (m³).
+    pub dead_volume_out: f64,
+    /// Valve flow gain K = C_d w √(2/ρ) (m^(5/2)/(s·√kg) … i.e. √(m⁵/kg)).
+    pub valve_gain: f64,
+    /// Spool gain K_sp (m/V).
+    pub spool_gain: f64,
+    /// Effective bulk modulus β (Pa).
+    pub bulk_modulus: f64,
+}
+
+impl PlantConfig {
+    /// Parse a TOML document; unknown keys and wrong shapes name their field.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| Error::config("<toml>", e.to_string()))?;
+        let cfg: PlantConfig = serde_path_to_error::deserialize(de)
+            .map_err(|e| Error::config(e.path().to_string(), e.inner().message().to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Parse a JSON document (what the Python layer sends); validated.
+    pub fn from_json_str(text: &str) -> Result<Self> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let cfg: PlantConfig = serde_path_to_error::deserialize(&mut de)
+            .map_err(|e| Error::config(e.path().to_string(), e.inner().to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Serialize to JSON (defaults filled in).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("configuration serializes")
+    }
+
+    /// Number of cylinders (3 per robot).
+    pub fn n_cylinders(&self) -> usize {
+        3 * self.robots.len()
+    }
+
+    /// Laminar region width, with its default of 0.1 % of P_s.
+    pub fn dp_lam(&self) -> f64 {
+        self.hydraulics.dp_lam.unwrap_or(1e-3 * self.hydraulics.supply_pressure)
+    }
+
+    /// Relief pressure, with its default of 1.2 P_s.
+    pub fn p_relief(&self) -> f64 {
+        self.hydraulics.p_relief.unwrap_or(1.2 * self.hydraulics.supply_pressure)
+    }
+
+    /// Check every physical constraint; the error names the first bad field.
+    pub fn validate(&self) -> Result<()> {
+        let mut v = Validator::default();
+        v.finite("gravity", self.gravity);
+        v.nonneg("gravity", self.gravity);
+        let h = &self.hydraulics;
+        v.positive("hydraulics.supply_pressure", h.supply_pressure);
+        v.finite("hydraulics.return_pressure", h.return_pressure);
+        if h.return_pressure >= h.supply_pressure {
+            v.fail("hydraulics.return_pressure", "must be below supply_pressure");
+        }
+        v.positive("hydraulics.u_max", h.u_max);
+        if let Some(d) = h.dp_lam {
+            v.positive("hydraulics.dp_lam", d);
+        }
+        v.finite("hydraulics.p_cav", h.p_cav);
+        if h.p_cav >= h.return_pressure {
+            v.fail("hydraulics.p_cav", "cavitation floor must lie below return_pressure");
+        }
+        v.positive("hydraulics.cav_band", h.cav_band);
+        if let Some(p) = h.p_relief {
+            v.finite("hydraulics.p_relief", p);
+            if p <= h.supply_pressure {
+                v.fail("hydraulics.p_relief", "must exceed supply_pressure");
+            }
+        }
+        v.nonneg("hydraulics.relief_gain", h.relief_gain);
+
+        let f = &self.friction;
+        v.nonneg("friction.k_damp", f.k_damp);
+        if f.model == FrictionModel::Lugre {
+            v.positive("friction.sigma0", f.sigma0);
+            v.nonneg("friction.sigma1", f.sigma1);
+            v.nonneg("friction.sigma2", f.sigma2);
+            v.positive("friction.f_sl", f.f_sl);
+            v.positive("friction.f_st", f.f_st);
+            v.positive("friction.v_s", f.v_s);
+        }
+
+        v.positive("object.mass", self.object.mass);
+        v.positive("object.inertia", self.object.inertia);
+        v.nonneg("object.width", self.object.width);
+        v.nonneg("object.height", self.object.height);
+
+        let g = &self.ground;
+        v.finite("ground.y_g", g.y_g);
+        v.positive("ground.k_g", g.k_g);
+        v.nonneg("ground.c_g", g.c_g);
+
+        for (k, p) in self.initial.pose.iter().enumerate() {
+            v.finite(&format!("initial.pose[{k}]"), *p);
+        }
+        for (k, p) in self.initial.f_int.iter().enumerate() {
+            v.finite(&format!("initial.f_int[{k}]"), *p);
+        }
+
+        if self.robots.is_empty() {
+            v.fail("robots", "at least one robot is needed");
+        }
+        if self.robots.len() > crate::MAX_ROBOTS {
+            v.fail("robots", &format!("at most {} robots are supported", crate::MAX_ROBOTS));
+        }
+        let mut alpha_sum = 0.0;
+        let mut b_sum = 0.0;
+        for (i, r) in self.robots.iter().enumerate() {
+            let p = format!("robots[{i}]");
+            v.finite(&format!("{p}.base[0]"), r.base[0]);
+            v.finite(&format!("{p}.base[1]"), r.base[1]);
+            v.finite(&format!("{p}.base_angle_deg"), r.base_angle_deg);
+            if r.elbow != 1.0 && r.elbow != -1.0 {
+                v.fail(&format!("{p}.elbow"), "must be +1 or -1");
+            }
+            for j in 0..3 {
+                v.positive(&format!("{p}.link_lengths[{j}]"), r.link_lengths[j]);
+                v.positive(&format!("{p}.link_masses[{j}]"), r.link_masses[j]);
+                v.positive(&format!("{p}.link_inertias[{j}]"), r.link_inertias[j]);
+                v.nonneg(&format!("{p}.link_com[{j}]"), r.link_com[j]);
+                let [lo, hi] = r.joint_range_deg[j];
+                v.finite(&format!("{p}.joint_range_deg[{j}][0]"), lo);
+                v.finite(&format!("{p}.joint_range_deg[{j}][1]"), hi);
+                if !(hi > lo) || hi - lo > 360.0 {
+                    v.fail(&format!("{p}.joint_range_deg[{j}]"), "needs lo < hi and a width of at most 360°");
+                }
+                let a = &r.actuators[j];
+                let q = format!("{p}.actuators[{j}]");
+                v.positive(&format!("{q}.mount_a"), a.mount_a);
+                v.positive(&format!("{q}.mount_b"), a.mount_b);
+                v.finite(&format!("{q}.gamma_lo_deg"), a.gamma_lo_deg);
+                let ghi = a.gamma_lo_deg + (hi - lo);
+                if !(a.gamma_lo_deg > 0.0 && ghi < 180.0) {
+                    v.fail(
+                        &format!("{q}.gamma_lo_deg"),
+                        "the mount angle must stay inside (0°, 180°) over the joint range",
+                    );
+                }
+                v.positive(&format!("{q}.stroke"), a.stroke);
+                v.positive(&format!("{q}.area_in"), a.area_in);
+                v.positive(&format!("{q}.area_out"), a.area_out);
+                v.positive(&format!("{q}.dead_volume_in"), a.dead_volume_in);
+                v.positive(&format!("{q}.dead_volume_out"), a.dead_volume_out);
+                if a.dead_volume_out - a.area_out * a.stroke <= 0.0 {
+                    v.fail(&format!("{q}.dead_volume_out"), "rod-side volume must stay positive over the stroke");
+                }
+                v.positive(&format!("{q}.valve_gain"), a.valve_gain);
+                v.positive(&format!("{q}.spool_gain"), a.spool_gain);
+                v.positive(&format!("{q}.bulk_modulus"), a.bulk_modulus);
+            }
+            v.finite(&format!("{p}.grasp_point[0]"), r.grasp_point[0]);
+            v.finite(&format!("{p}.grasp_point[1]"), r.grasp_point[1]);
+            v.finite(&format!("{p}.grasp_angle_deg"), r.grasp_angle_deg);
+            v.positive(&format!("{p}.alpha"), r.alpha);
+            v.finite(&format!("{p}.b"), r.b);
+            alpha_sum += r.alpha;
+            b_sum += r.b;
+        }
+        if v.first.is_none() && !self.robots.is_empty() {
+            if (alpha_sum - 1.0).abs() > 1e-9 {
+                v.fail("robots[*].alpha", &format!("load shares must sum to 1 (they sum to {alpha_sum})"));
+            }
+            if b_sum.abs() > 1e-9 {
+                v.fail("robots[*].b", &format!("internal-force coefficients must sum to 0 (they sum to {b_sum})"));
+            }
+            if self.robots.iter().all(|r| r.b == 0.0) && self.robots.len() > 1 {
+                v.fail("robots[*].b", "at least one coefficient must be non-zero");
+            }
+        }
+        match v.first {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+#[derive(Default)]
+struct Validator {
+    first: Option<Error>,
+}
+
+impl Validator {
+    fn fail(&mut self, field: &str, message: &str) {
+        if self.first.is_none() {
+            self.first = Some(Error::config(field, message));
+        }
+    }
+    fn finite(&mut self, field: &str, x: f64) {
+        if !x.is_finite() {
+            self.fail(field, &format!("must be finite, got {x}"));
+        }
+    }
+    fn positive(&mut self, field: &str, x: f64) {
+        self.finite(field, x);
+        if !(x > 0.0) {
+            self.fail(field, &format!("must be positive, got {x}"));
+        }
+    }
+    fn nonneg(&mut self, field: &str, x: f64) {
+        self.finite(field, x);
+        if !(x >= 0.0) {
+            self.fail(field, &format!("must be non-negative, got {x}"));
+        }
+    }
+}
+
+/// The canonical benchmark of SPEC §2 (two mirrored Magnum-like arms).
+pub const MAGNUM_TOML: &str = include_str!("../../../python/cohydra/data/magnum.toml");
+
+/// Parse the canonical benchmark configuration.
+pub fn magnum() -> PlantConfig {
+    PlantConfig::from_toml_str(MAGNUM_TOML).expect("the shipped benchmark configuration is valid")
+}

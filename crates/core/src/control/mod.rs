@@ -1,0 +1,7 @@
+//! Controllers: the common interface and one file per controller family.
+
+pub mod proportional;
+pub mod traits;
+
+pub use proportional::Proportional;
+pub use traits::{Controller, Measurement};

@@ -1,0 +1,51 @@
+//! Uncoordinated proportional position control, one loop per cylinder (Ch. 8):
+//! u_j = K_P (x_d,j − x_j), with x_d the piston positions of a target object
+//! pose (inverse kinematics of each robot).
+//!
+//! On the closed chain this baseline is poor by nature (SPEC §4): at the
+//! rig's 2000 V/m the linearized loop is unstable, and at stable gains the
+//! cylinders fight each other and build large internal forces.
+
+use nalgebra::Vector3;
+
+use crate::control::traits::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::Plant;
+use crate::MAX_CYL;
+
+/// Proportional piston-position controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Proportional {
+    /// Gain K_P (V/m).
+    pub gain: f64,
+    /// Target object pose (m, m, rad).
+    pub target: Vector3<f64>,
+    /// Target piston positions (m).
+    pub x_d: [f64; MAX_CYL],
+    n_cyl: usize,
+}
+
+impl Proportional {
+    /// Build for `plant` (its kinematics only) with gain (V/m) and target pose.
+    pub fn new(plant: &Plant, gain: f64, target: Vector3<f64>) -> Result<Self> {
+        if !(gain.is_finite() && gain > 0.0) {
+            return Err(Error::config("controller.gain", format!("must be positive and finite, got {gain}")));
+        }
+        let xs = plant.piston_positions(&target).map_err(|e| Error::config("controller.target", e.to_string()))?;
+        let mut x_d = [0.0; MAX_CYL];
+        x_d[..xs.len()].copy_from_slice(&xs);
+        Ok(Proportional { gain, target, x_d, n_cyl: xs.len() })
+    }
+}
+
+impl Controller for Proportional {
+    fn control(&self, m: &Measurement, _xc: &[f64], u: &mut [f64]) {
+        for k in 0..self.n_cyl {
+            u[k] = self.gain * (self.x_d[k] - m.x_piston[k]);
+        }
+    }
+
+    fn reference(&self, _t: f64) -> Vector3<f64> {
+        self.target
+    }
+}

@@ -1,0 +1,91 @@
+//! The controller interface.
+//!
+//! A controller maps a [`Measurement`] to valve inputs. Anything of it that
+//! evolves in time lives in an explicit state vector `xc` owned by the
+//! simulation loop (never in hidden fields): the controller gives its
+//! initial value and its rate, and the loop integrates it.
+
+use nalgebra::Vector3;
+
+use crate::error::Result;
+use crate::model::Plant;
+use crate::{MAX_CYL, MAX_ROBOTS};
+
+/// What a controller may measure (SPEC §4): positions, velocities, chamber and
+/// supply pressures, and contact forces where force sensing is on. Never the
+/// plant's true parameters, the bristle states, or accelerations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Time (s).
+    pub t: f64,
+    /// Number of robots.
+    pub n: usize,
+    /// Object pose X (m, m, rad).
+    pub pose: Vector3<f64>,
+    /// Object velocity Ẋ.
+    pub vel: Vector3<f64>,
+    /// Joint angles per robot (rad).
+    pub q: [Vector3<f64>; MAX_ROBOTS],
+    /// Joint rates per robot (rad/s).
+    pub qd: [Vector3<f64>; MAX_ROBOTS],
+    /// Piston positions (m).
+    pub x_piston: [f64; MAX_CYL],
+    /// Piston speeds (m/s).
+    pub xd_piston: [f64; MAX_CYL],
+    /// Blind-side pressures (Pa).
+    pub p_in: [f64; MAX_CYL],
+    /// Rod-side pressures (Pa).
+    pub p_out: [f64; MAX_CYL],
+    /// Supply pressure (Pa).
+    pub p_s: f64,
+    /// Contact wrenches from force sensors (only when the controller asks for them).
+    pub f_c: Option<[Vector3<f64>; MAX_ROBOTS]>,
+}
+
+impl Measurement {
+    /// Measure the plant at state `x` (no noise: the ideal sensors of Ch. 3–7).
+    pub fn from_plant(plant: &Plant, t: f64, x: &[f64], with_forces: bool) -> Result<Self> {
+        let nc = plant.n_cyl();
+        let zeros = [0.0; MAX_CYL];
+        let o = plant.outputs(x, &zeros[..nc])?;
+        let l = plant.layout;
+        let mut p_in = [0.0; MAX_CYL];
+        let mut p_out = [0.0; MAX_CYL];
+        p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
+        p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
+        Ok(Measurement {
+            t,
+            n: plant.n_robots(),
+            pose: Vector3::new(x[0], x[1], x[2]),
+            vel: Vector3::new(x[3], x[4], x[5]),
+            q: o.q,
+            qd: o.qd,
+            x_piston: o.x_piston,
+            xd_piston: o.xd_piston,
+            p_in,
+            p_out,
+            p_s: plant.hydraulics.p_s,
+            f_c: if with_forces { Some(o.f_c) } else { None },
+        })
+    }
+}
+
+/// A feedback law with explicit state.
+pub trait Controller: Send + Sync {
+    /// Number of controller states (estimates, observers, filters).
+    fn n_states(&self) -> usize {
+        0
+    }
+    /// Initial controller state.
+    fn init_state(&self, _m: &Measurement, _xc: &mut [f64]) {}
+    /// Valve inputs u (V) for measurement `m` and controller state `xc`.
+    fn control(&self, m: &Measurement, xc: &[f64], u: &mut [f64]);
+    /// Rate of the controller state.
+    fn state_rate(&self, _m: &Measurement, _xc: &[f64], _dxc: &mut [f64]) {}
+    /// Desired object pose X_d(t), for the error channels.
+    fn reference(&self, t: f64) -> Vector3<f64>;
+    /// Whether the controller reads contact forces.
+    fn needs_contact_forces(&self) -> bool {
+        false
+    }
+}

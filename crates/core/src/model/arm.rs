@@ -1,0 +1,244 @@
+//! Rigid-body dynamics of one planar 3R arm, H(q) q̈ + C(q, q̇) q̇ + G(q) = T − Jᵀ F_c
+//! (thesis (2.10), Appendix D (D.1)–(D.22)).
+//!
+//! H and C are those of Appendix D (C is the Christoffel form, so Ḣ − 2C is
+//! skew and C(q, x) y = C(q, y) x). G uses absolute link angles: (D.20)–(D.22)
+//! as printed assume a base angle of 0 (SPEC §3). Independent checks: the
+//! Jacobian/Christoffel computation in this module's tests, Pinocchio in the
+//! Python tests, and energy conservation in `tests/`.
+
+use nalgebra::{Matrix3, RealField, Vector3};
+
+use crate::c;
+
+/// Inertial parameters of one arm (Table 3.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmParams {
+    /// Link lengths l_j (m).
+    pub l: [f64; 3],
+    /// Link masses m_j (kg).
+    pub m: [f64; 3],
+    /// Link inertias about the centre of mass I_j (kg m²).
+    pub inertia: [f64; 3],
+    /// Centre-of-mass distances a_j from joint j (m).
+    pub a: [f64; 3],
+    /// Base angle θ_b (rad), for gravity.
+    pub base_angle: f64,
+    /// Base height (m), for the potential energy.
+    pub base_y: f64,
+    /// Gravity (m/s²).
+    pub g: f64,
+}
+
+impl ArmParams {
+    /// Inertia matrix H(q) of (D.2)–(D.10).
+    #[inline]
+    pub fn inertia_matrix<T: RealField + Copy>(&self, q: &Vector3<T>) -> Matrix3<T> {
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let [m1, m2, m3] = self.m.map(c::<T>);
+        let [i1, i2, i3] = self.inertia.map(c::<T>);
+        let [a1, a2, a3] = self.a.map(c::<T>);
+        let two = c::<T>(2.0);
+        let c2 = q[1].cos();
+        let c3 = q[2].cos();
+        let c23 = (q[1] + q[2]).cos();
+        let h11 = i1 + i2 + i3 + m1 * a1 * a1 + m2 * (l1 * l1 + a2 * a2 + two * l1 * a2 * c2)
+            + m3 * (l1 * l1 + l2 * l2 + a3 * a3 + two * l1 * l2 * c2 + two * l2 * a3 * c3 + two * l1 * a3 * c23);
+        let h12 = i2 + i3 + m2 * (a2 * a2 + l1 * a2 * c2)
+            + m3 * (l2 * l2 + a3 * a3 + l1 * l2 * c2 + two * l2 * a3 * c3 + l1 * a3 * c23);
+        let h13 = i3 + m3 * (a3 * a3 + l2 * a3 * c3 + l1 * a3 * c23);
+        let h22 = i2 + i3 + m2 * a2 * a2 + m3 * (l2 * l2 + a3 * a3 + two * l2 * a3 * c3);
+        let h23 = i3 + m3 * (a3 * a3 + l2 * a3 * c3);
+        let h33 = i3 + m3 * a3 * a3;
+        Matrix3::new(h11, h12, h13, h12, h22, h23, h13, h23, h33)
+    }
+
+    /// Coriolis/centrifugal matrix C(q, q̇) of (D.11)–(D.19).
+    #[inline]
+    pub fn coriolis_matrix<T: RealField + Copy>(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Matrix3<T> {
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let [_, m2, m3] = self.m.map(c::<T>);
+        let [_, a2, a3] = self.a.map(c::<T>);
+        let s2 = q[1].sin();
+        let s3 = q[2].sin();
+        let s23 = (q[1] + q[2]).sin();
+        let (d1, d2, d3) = (qd[0], qd[1], qd[2]);
+        let p = m2 * l1 * a2 + m3 * l1 * l2; // coefficient of sin q2
+        let r = m3 * l1 * a3; // coefficient of sin(q2 + q3)
+        let s = m3 * l2 * a3; // coefficient of sin q3
+        let c11 = -p * d2 * s2 - r * (d2 + d3) * s23 - s * d3 * s3;
+        let c12 = -p * (d1 + d2) * s2 - r * (d1 + d2 + d3) * s23 - s * d3 * s3;
+        let c13 = -(r * s23 + s * s3) * (d1 + d2 + d3);
+        let c21 = p * d1 * s2 - s * d3 * s3 + r * d1 * s23;
+        let c22 = -s * d3 * s3;
+        let c23 = -s * (d1 + d2 + d3) * s3;
+        let c31 = s * (d1 + d2) * s3 + r * d1 * s23;
+        let c32 = s * (d1 + d2) * s3;
+        let c33 = T::zero();
+        Matrix3::new(c11, c12, c13, c21, c22, c23, c31, c32, c33)
+    }
+
+    /// Gravity vector G(q) = ∂U/∂q with absolute link angles (corrected (D.20)–(D.22)).
+    #[inline]
+    pub fn gravity<T: RealField + Copy>(&self, q: &Vector3<T>) -> Vector3<T> {
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let [m1, m2, m3] = self.m.map(c::<T>);
+        let [a1, a2, a3] = self.a.map(c::<T>);
+        let g = c::<T>(self.g);
+        let t1 = c::<T>(self.base_angle) + q[0];
+        let t2 = t1 + q[1];
+        let t3 = t2 + q[2];
+        let g3 = g * m3 * a3 * t3.cos();
+        let g2 = g * (m2 * a2 + m3 * l2) * t2.cos() + g3;
+        let g1 = g * (m1 * a1 + (m2 + m3) * l1) * t1.cos() + g2;
+        Vector3::new(g1, g2, g3)
+    }
+
+    /// Heights of the three link centres of mass (m).
+    #[inline]
+    pub fn com_heights<T: RealField + Copy>(&self, q: &Vector3<T>) -> [T; 3] {
+        let t1 = c::<T>(self.base_angle) + q[0];
+        let t2 = t1 + q[1];
+        let t3 = t2 + q[2];
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let [a1, a2, a3] = self.a.map(c::<T>);
+        let y0 = c::<T>(self.base_y);
+        let y1 = y0 + a1 * t1.sin();
+        let y2 = y0 + l1 * t1.sin() + a2 * t2.sin();
+        let y3 = y0 + l1 * t1.sin() + l2 * t2.sin() + a3 * t3.sin();
+        [y1, y2, y3]
+    }
+
+    /// Gravitational potential energy Σ m_j g y_j (J).
+    #[inline]
+    pub fn potential_energy<T: RealField + Copy>(&self, q: &Vector3<T>) -> T {
+        let y = self.com_heights(q);
+        let g = c::<T>(self.g);
+        (0..3).fold(T::zero(), |acc, j| acc + c::<T>(self.m[j]) * g * y[j])
+    }
+
+    /// Kinetic energy ½ q̇ᵀ H q̇ (J).
+    #[inline]
+    pub fn kinetic_energy<T: RealField + Copy>(&self, q: &Vector3<T>, qd: &Vector3<T>) -> T {
+        (qd.transpose() * self.inertia_matrix(q) * qd)[(0, 0)] * c::<T>(0.5)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! An independent computation: H from the link Jacobians
+    //! H = Σ m_j J_vjᵀ J_vj + I_j J_ωjᵀ J_ωj, C from the Christoffel symbols of
+    //! that H (∂H/∂q by dual numbers), G = ∂U/∂q by dual numbers.
+    use super::*;
+    use num_dual::Dual64;
+
+    fn params(base_angle: f64) -> ArmParams {
+        ArmParams {
+            l: [0.537, 0.336, 0.606],
+            m: [22.5, 15.7, 22.5],
+            inertia: [0.5407, 0.1477, 0.6886],
+            a: [0.2685, 0.168, 0.303],
+            base_angle,
+            base_y: 0.0,
+            g: 9.81,
+        }
+    }
+
+    /// H from link Jacobians (generic, so that ∂H/∂q comes from dual numbers).
+    fn h_jacobian<T: RealField + Copy>(p: &ArmParams, q: &Vector3<T>) -> Matrix3<T> {
+        let th = [c::<T>(p.base_angle) + q[0], c::<T>(p.base_angle) + q[0] + q[1], c::<T>(p.base_angle) + q[0] + q[1] + q[2]];
+        let mut h = Matrix3::zeros();
+        for j in 0..3 {
+            // velocity Jacobian of the centre of mass of link j
+            let mut jv = nalgebra::Matrix2x3::<T>::zeros();
+            for k in 0..=j {
+                let len = if k == j { p.a[j] } else { p.l[k] };
+                let (s, co) = th[k].sin_cos();
+                for col in 0..=k {
+                    jv[(0, col)] -= c::<T>(len) * s;
+                    jv[(1, col)] += c::<T>(len) * co;
+                }
+            }
+            let jw = Vector3::from_fn(|col, _| if col <= j { T::one() } else { T::zero() });
+            h += jv.transpose() * jv * c::<T>(p.m[j]) + jw * jw.transpose() * c::<T>(p.inertia[j]);
+        }
+        h
+    }
+
+    fn dh_dq(p: &ArmParams, q: &Vector3<f64>, k: usize) -> Matrix3<f64> {
+        let qd = Vector3::from_fn(|j, _| Dual64::new(q[j], if j == k { 1.0 } else { 0.0 }));
+        h_jacobian(p, &qd).map(|x| x.eps)
+    }
+
+    fn christoffel_c(p: &ArmParams, q: &Vector3<f64>, qd: &Vector3<f64>) -> Matrix3<f64> {
+        let dh: Vec<Matrix3<f64>> = (0..3).map(|k| dh_dq(p, q, k)).collect();
+        Matrix3::from_fn(|k, j| {
+            (0..3).map(|i| 0.5 * (dh[i][(k, j)] + dh[j][(k, i)] - dh[k][(i, j)]) * qd[i]).sum()
+        })
+    }
+
+    fn qs() -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let mut v = Vec::new();
+        for i in 0..6 {
+            let x = i as f64;
+            v.push((
+                Vector3::new(-1.2 + 0.3 * x, 0.7 + 0.41 * x, -2.9 + 0.37 * x),
+                Vector3::new(0.5 - 0.2 * x, -0.3 + 0.15 * x, 1.1 - 0.3 * x),
+            ));
+        }
+        v
+    }
+
+    #[test]
+    fn appendix_d_inertia_matches_link_jacobians() {
+        let p = params(0.0);
+        for (q, _) in qs() {
+            let d = p.inertia_matrix(&q) - h_jacobian(&p, &q);
+            assert!(d.norm() < 1e-12, "{d}");
+        }
+    }
+
+    #[test]
+    fn appendix_d_coriolis_is_the_christoffel_form() {
+        let p = params(0.0);
+        for (q, qd) in qs() {
+            let d = p.coriolis_matrix(&q, &qd) - christoffel_c(&p, &q, &qd);
+            assert!(d.norm() < 1e-11, "{d}");
+        }
+    }
+
+    #[test]
+    fn gravity_is_the_gradient_of_the_potential_for_any_base_angle() {
+        for base in [0.0, 0.7, std::f64::consts::PI] {
+            let p = params(base);
+            for (q, _) in qs() {
+                let g = p.gravity(&q);
+                for k in 0..3 {
+                    let qd = Vector3::from_fn(|j, _| Dual64::new(q[j], if j == k { 1.0 } else { 0.0 }));
+                    assert!((p.potential_energy(&qd).eps - g[k]).abs() < 1e-10);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn printed_gravity_is_minus_g_for_base_angle_pi() {
+        // SPEC §3: (D.20)–(D.22) as printed assume θ_b = 0; for θ_b = π they give −G.
+        let p0 = params(0.0);
+        let pp = params(std::f64::consts::PI);
+        for (q, _) in qs() {
+            assert!((p0.gravity(&q) + pp.gravity(&q)).norm() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn hdot_minus_2c_is_skew() {
+        let p = params(0.0);
+        for (q, qd) in qs() {
+            let qdual = Vector3::from_fn(|j, _| Dual64::new(q[j], qd[j]));
+            let hdot = p.inertia_matrix(&qdual).map(|x| x.eps);
+            let s = hdot - p.coriolis_matrix(&q, &qd) * 2.0;
+            assert!((s + s.transpose()).norm() < 1e-11);
+        }
+    }
+}

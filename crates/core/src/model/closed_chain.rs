@@ -1,0 +1,172 @@
+//! Closed-chain reduced dynamics of robots + object in object coordinates
+//! (thesis (2.36)–(2.43), SPEC §3.4):
+//! M(X) Ẍ + D(X, Ẋ) Ẋ + G(X) = T + F_env.
+//!
+//! With A_i = J_i⁻¹ W_iᵀ (so q̇_i = A_i Ẋ, (2.8), E = I in the plane):
+//! M = Σ A_iᵀ H_i A_i + M_o, G = Σ A_iᵀ G_i + G_o, T = Σ A_iᵀ T_i and
+//! D = Σ A_iᵀ (C_i A_i + H_i Ȧ_i), the thesis form (2.38), with
+//! Ȧ_i = J_i⁻¹ (Ẇ_iᵀ − J̇_i A_i). Because q = q(X) is holonomic, A_i is a
+//! Jacobian and C_i is the Christoffel form, so this D is the Christoffel
+//! matrix of M: Ṁ − 2D is skew (Property 2.10) and D(X, y) z = D(X, z) y
+//! (Property 2.11). q̈ = A Ẍ + Ȧ Ẋ is the corrected (2.9) (SPEC §3.1).
+
+use nalgebra::{Matrix3, RealField, Vector2, Vector3};
+
+use crate::c;
+use crate::error::{Error, Result};
+use crate::model::arm::ArmParams;
+use crate::model::grasp::w_block;
+use crate::model::kinematics::Arm3R;
+
+/// Everything about robot i that the chain needs at (X, Ẋ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotTerms<T: RealField + Copy> {
+    /// Joint angles q_i (rad).
+    pub q: Vector3<T>,
+    /// Joint rates q̇_i = A_i Ẋ (rad/s).
+    pub qd: Vector3<T>,
+    /// Jacobian J_i.
+    pub j: Matrix3<T>,
+    /// J_i⁻¹.
+    pub j_inv: Matrix3<T>,
+    /// A_i = J_i⁻¹ W_iᵀ.
+    pub a: Matrix3<T>,
+    /// Ȧ_i Ẋ, the velocity-product part of q̈_i.
+    pub adot_xd: Vector3<T>,
+    /// Arm inertia H_i(q_i).
+    pub h: Matrix3<T>,
+    /// Arm Coriolis matrix C_i(q_i, q̇_i).
+    pub c: Matrix3<T>,
+    /// Arm gravity G_i(q_i).
+    pub g: Vector3<T>,
+    /// Grasp offset r_i = p_e − p_o in world axes (m).
+    pub r: Vector2<T>,
+}
+
+impl<T: RealField + Copy> RobotTerms<T> {
+    /// All-zero terms (placeholder in fixed-capacity arrays).
+    pub fn zeros() -> Self {
+        RobotTerms {
+            q: Vector3::zeros(),
+            qd: Vector3::zeros(),
+            j: Matrix3::zeros(),
+            j_inv: Matrix3::zeros(),
+            a: Matrix3::zeros(),
+            adot_xd: Vector3::zeros(),
+            h: Matrix3::zeros(),
+            c: Matrix3::zeros(),
+            g: Vector3::zeros(),
+            r: Vector2::zeros(),
+        }
+    }
+
+    /// Ẇ_iᵀ as a matrix, for the object angular rate ψ̇.
+    #[inline]
+    pub fn w_t_dot(&self, psid: T) -> Matrix3<T> {
+        let mut m = Matrix3::zeros();
+        m[(0, 2)] = -psid * self.r[0];
+        m[(1, 2)] = -psid * self.r[1];
+        m
+    }
+
+    /// Ȧ_i as a matrix, for object velocity Ẋ.
+    #[inline]
+    pub fn a_dot(&self, arm: &Arm3R, xd: &Vector3<T>) -> Matrix3<T> {
+        let jdot = arm.jacobian_dot(&self.q, &self.qd);
+        self.j_inv * (self.w_t_dot(xd[2]) - jdot * self.a)
+    }
+}
+
+/// A rigid grasp (fixed in the object frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grasp {
+    /// Grasp point in the object frame (m).
+    pub point: [f64; 2],
+    /// Absolute end-effector angle when ψ_o = 0 (rad).
+    pub angle: f64,
+}
+
+impl Grasp {
+    /// End-effector pose (x, y, φ) and world offset r for object pose X.
+    #[inline]
+    pub fn end_effector<T: RealField + Copy>(&self, x: &Vector3<T>) -> (Vector3<T>, Vector2<T>) {
+        let (s, co) = x[2].sin_cos();
+        let (px, py) = (c::<T>(self.point[0]), c::<T>(self.point[1]));
+        let r = Vector2::new(co * px - s * py, s * px + co * py);
+        (Vector3::new(x[0] + r[0], x[1] + r[1], x[2] + c::<T>(self.angle)), r)
+    }
+}
+
+/// Compute robot i's terms at object state (X, Ẋ).
+#[inline]
+pub fn robot_terms<T: RealField + Copy>(
+    arm: &Arm3R,
+    dynamics: &ArmParams,
+    grasp: &Grasp,
+    x: &Vector3<T>,
+    xd: &Vector3<T>,
+    robot: usize,
+) -> Result<RobotTerms<T>> {
+    let (pose, r) = grasp.end_effector(x);
+    let q = arm.ik(&pose, robot)?;
+    let j = arm.jacobian(&q);
+    let j_inv = j.try_inverse().ok_or_else(|| Error::Unreachable {
+        robot,
+        message: "the arm Jacobian is singular at this pose".into(),
+    })?;
+    let a = j_inv * w_block(&r).transpose();
+    let qd = a * xd;
+    // Ẇᵀ Ẋ = −ψ̇² (r_x, r_y, 0)
+    let w2 = xd[2] * xd[2];
+    let wdot_xd = Vector3::new(-w2 * r[0], -w2 * r[1], T::zero());
+    let jdot = arm.jacobian_dot(&q, &qd);
+    let adot_xd = j_inv * (wdot_xd - jdot * qd);
+    Ok(RobotTerms {
+        q,
+        qd,
+        j,
+        j_inv,
+        a,
+        adot_xd,
+        h: dynamics.inertia_matrix(&q),
+        c: dynamics.coriolis_matrix(&q, &qd),
+        g: dynamics.gravity(&q),
+        r,
+    })
+}
+
+/// Reduced dynamics terms at (X, Ẋ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainTerms<T: RealField + Copy> {
+    /// M(X).
+    pub m: Matrix3<T>,
+    /// D(X, Ẋ) Ẋ.
+    pub d_xd: Vector3<T>,
+    /// G(X).
+    pub g: Vector3<T>,
+}
+
+/// Assemble M, D Ẋ and G from the robots' terms and the object's M_o, G_o.
+#[inline]
+pub fn assemble<T: RealField + Copy>(terms: &[RobotTerms<T>], m_o: Matrix3<T>, g_o: Vector3<T>) -> ChainTerms<T> {
+    let mut m = m_o;
+    let mut d_xd = Vector3::zeros();
+    let mut g = g_o;
+    for t in terms {
+        let at = t.a.transpose();
+        m += at * t.h * t.a;
+        d_xd += at * (t.c * t.qd + t.h * t.adot_xd);
+        g += at * t.g;
+    }
+    ChainTerms { m, d_xd, g }
+}
+
+/// D(X, Ẋ) as a matrix (controllers need D̂(X, Ẋ_r), SPEC §3.4).
+#[inline]
+pub fn d_matrix<T: RealField + Copy>(arms: &[&Arm3R], terms: &[RobotTerms<T>], xd: &Vector3<T>) -> Matrix3<T> {
+    let mut d = Matrix3::zeros();
+    for (arm, t) in arms.iter().zip(terms) {
+        d += t.a.transpose() * (t.c * t.a + t.h * t.a_dot(arm, xd));
+    }
+    d
+}

@@ -1,0 +1,224 @@
+//! Planar 3R kinematics: forward kinematics, closed-form inverse kinematics,
+//! Jacobian J and its time derivative J̇ (thesis (2.1), (2.6); SPEC §1–2).
+//!
+//! Joint angles are relative and counter-clockwise; the absolute angle of
+//! link j is θ_j = θ_b + q_1 + … + q_j. The end-effector "pose" is
+//! (x_e, y_e, φ_e) with φ_e = θ_3. A mirrored arm (SPEC §2) uses −q_j where a
+//! standard arm uses q_j for its joint ranges, elbow branch and actuators;
+//! `sign` is that s = ±1.
+
+use nalgebra::{Matrix3, RealField, Vector3};
+
+use crate::c;
+use crate::error::{Error, Result};
+
+/// Geometry of one planar 3R arm (SI units, radians).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm3R {
+    /// Base position (m).
+    pub base: [f64; 2],
+    /// Base angle θ_b (rad).
+    pub base_angle: f64,
+    /// Link lengths (m).
+    pub l: [f64; 3],
+    /// Mirror sign s (+1 standard, −1 mirrored).
+    pub sign: f64,
+    /// Elbow branch: s·q2 has the sign of `elbow`.
+    pub elbow: f64,
+    /// Ranges of s·q_j (rad).
+    pub range: [[f64; 2]; 3],
+}
+
+impl Arm3R {
+    /// Absolute link angles θ_1, θ_2, θ_3 for joint angles q.
+    #[inline]
+    pub fn link_angles<T: RealField + Copy>(&self, q: &Vector3<T>) -> [T; 3] {
+        let t1 = c::<T>(self.base_angle) + q[0];
+        let t2 = t1 + q[1];
+        [t1, t2, t2 + q[2]]
+    }
+
+    /// Forward kinematics: end-effector (x, y, φ) for joint angles q.
+    #[inline]
+    pub fn fk<T: RealField + Copy>(&self, q: &Vector3<T>) -> Vector3<T> {
+        let th = self.link_angles(q);
+        let mut x = c::<T>(self.base[0]);
+        let mut y = c::<T>(self.base[1]);
+        for j in 0..3 {
+            let (s, co) = th[j].sin_cos();
+            x += c::<T>(self.l[j]) * co;
+            y += c::<T>(self.l[j]) * s;
+        }
+        Vector3::new(x, y, th[2])
+    }
+
+    /// Closed-form inverse kinematics on the configured elbow branch.
+    ///
+    /// q1 and q3 are wrapped into the 2π window centred on their joint range
+    /// (q3 can pass −180°). Errors if the wrist point is out of reach. The
+    /// joint ranges themselves are not enforced here (see [`Arm3R::in_range`]).
+    pub fn ik<T: RealField + Copy>(&self, pose: &Vector3<T>, robot: usize) -> Result<Vector3<T>> {
+        let l1 = c::<T>(self.l[0]);
+        let l2 = c::<T>(self.l[1]);
+        let l3 = c::<T>(self.l[2]);
+        let (sp, cp) = pose[2].sin_cos();
+        let wx = pose[0] - l3 * cp - c::<T>(self.base[0]);
+        let wy = pose[1] - l3 * sp - c::<T>(self.base[1]);
+        let (sb, cb) = self.base_angle.sin_cos();
+        let dx = c::<T>(cb) * wx + c::<T>(sb) * wy;
+        let dy = -c::<T>(sb) * wx + c::<T>(cb) * wy;
+        let c2 = (dx * dx + dy * dy - l1 * l1 - l2 * l2) / (c::<T>(2.0) * l1 * l2);
+        if !(c2 <= T::one() && c2 >= -T::one()) {
+            return Err(Error::Unreachable {
+                robot,
+                message: format!(
+                    "end-effector pose ({:.4}, {:.4}, {:.2}°) is out of reach (cos q2 = {:.4})",
+                    pose[0].to_subset().unwrap_or(f64::NAN),
+                    pose[1].to_subset().unwrap_or(f64::NAN),
+                    pose[2].to_subset().unwrap_or(f64::NAN).to_degrees(),
+                    c2.to_subset().unwrap_or(f64::NAN)
+                ),
+            });
+        }
+        let q2 = c2.acos() * c::<T>(self.sign * self.elbow);
+        let q1 = dy.atan2(dx) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
+        let q3 = pose[2] - c::<T>(self.base_angle) - q1 - q2;
+        Ok(Vector3::new(self.wrap(q1, 0), q2, self.wrap(q3, 2)))
+    }
+
+    /// Wrap q_j into the 2π window centred on its joint range.
+    #[inline]
+    fn wrap<T: RealField + Copy>(&self, q: T, j: usize) -> T {
+        let mid = c::<T>(self.sign * 0.5 * (self.range[j][0] + self.range[j][1]));
+        let two_pi = T::two_pi();
+        let k = ((q - mid + T::pi()) / two_pi).floor();
+        q - k * two_pi
+    }
+
+    /// Whether every joint lies inside its range (with a tolerance in rad).
+    pub fn in_range(&self, q: &Vector3<f64>, tol: f64) -> bool {
+        (0..3).all(|j| {
+            let sq = self.sign * q[j];
+            sq >= self.range[j][0] - tol && sq <= self.range[j][1] + tol
+        })
+    }
+
+    /// Jacobian J = ∂(x, y, φ)/∂q (2.6).
+    #[inline]
+    pub fn jacobian<T: RealField + Copy>(&self, q: &Vector3<T>) -> Matrix3<T> {
+        let th = self.link_angles(q);
+        let mut jm = Matrix3::zeros();
+        // contribution of link j to the columns k <= j
+        for j in 0..3 {
+            let (s, co) = th[j].sin_cos();
+            let lx = -c::<T>(self.l[j]) * s;
+            let ly = c::<T>(self.l[j]) * co;
+            for k in 0..=j {
+                jm[(0, k)] += lx;
+                jm[(1, k)] += ly;
+            }
+        }
+        jm[(2, 0)] = T::one();
+        jm[(2, 1)] = T::one();
+        jm[(2, 2)] = T::one();
+        jm
+    }
+
+    /// Time derivative of the Jacobian, J̇(q, q̇).
+    #[inline]
+    pub fn jacobian_dot<T: RealField + Copy>(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Matrix3<T> {
+        let th = self.link_angles(q);
+        let w = [qd[0], qd[0] + qd[1], qd[0] + qd[1] + qd[2]];
+        let mut jd = Matrix3::zeros();
+        for j in 0..3 {
+            let (s, co) = th[j].sin_cos();
+            let lx = -c::<T>(self.l[j]) * co * w[j];
+            let ly = -c::<T>(self.l[j]) * s * w[j];
+            for k in 0..=j {
+                jd[(0, k)] += lx;
+                jd[(1, k)] += ly;
+            }
+        }
+        jd
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_dual::Dual64;
+
+    fn arm(sign: f64) -> Arm3R {
+        let d = |x: f64| x.to_radians();
+        Arm3R {
+            base: [0.2, -0.1],
+            base_angle: if sign > 0.0 { 0.3 } else { std::f64::consts::PI },
+            l: [0.537, 0.336, 0.606],
+            sign,
+            elbow: 1.0,
+            range: [[d(-80.0), d(10.0)], [d(40.0), d(170.0)], [d(-185.0), d(-70.0)]],
+        }
+    }
+
+    fn sample_q(a: &Arm3R, u: [f64; 3]) -> Vector3<f64> {
+        Vector3::from_fn(|j, _| a.sign * (a.range[j][0] + u[j] * (a.range[j][1] - a.range[j][0])))
+    }
+
+    #[test]
+    fn ik_inverts_fk_inside_the_ranges() {
+        for sign in [1.0, -1.0] {
+            let a = arm(sign);
+            for i in 0..7 {
+                for k in 0..7 {
+                    for m in 0..7 {
+                        let u = [0.02 + 0.16 * i as f64, 0.02 + 0.16 * k as f64, 0.02 + 0.16 * m as f64];
+                        let q = sample_q(&a, u);
+                        let q2 = a.ik(&a.fk(&q), 0).unwrap();
+                        assert!((q - q2).norm() < 1e-9, "sign {sign}: {q} vs {q2}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn jacobian_and_its_derivative_match_dual_numbers() {
+        let a = arm(1.0);
+        let q = sample_q(&a, [0.3, 0.6, 0.4]);
+        let qd = Vector3::new(0.7, -0.4, 1.1);
+        // d/dt fk(q + t qd) = J qd; d/dt J(q + t qd) = J̇(q, qd)
+        let qdual = Vector3::from_fn(|j, _| Dual64::new(q[j], qd[j]));
+        let pose = a.fk(&qdual);
+        let jv = a.jacobian(&q) * qd;
+        let jdual = a.jacobian(&qdual);
+        let jdot = a.jacobian_dot(&q, &qd);
+        for r in 0..3 {
+            assert!((pose[r].eps - jv[r]).abs() < 1e-12);
+            for k in 0..3 {
+                assert!((jdual[(r, k)].eps - jdot[(r, k)]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn mirrored_arm_is_the_mirror_image() {
+        let mut a = arm(1.0);
+        a.base = [0.0, 0.0];
+        a.base_angle = 0.0;
+        let mut b = arm(-1.0);
+        b.base = [2.3, 0.0];
+        let q = sample_q(&a, [0.4, 0.5, 0.6]);
+        let pa = a.fk(&q);
+        let pb = b.fk(&(-q));
+        assert!((pb[0] - (2.3 - pa[0])).abs() < 1e-12);
+        assert!((pb[1] - pa[1]).abs() < 1e-12);
+        let dphi = (pb[2] - (std::f64::consts::PI - pa[2])).rem_euclid(std::f64::consts::TAU);
+        assert!(dphi.min(std::f64::consts::TAU - dphi) < 1e-12);
+    }
+
+    #[test]
+    fn out_of_reach_is_an_error() {
+        let a = arm(1.0);
+        assert!(matches!(a.ik(&Vector3::new(5.0, 5.0, 0.0), 3), Err(Error::Unreachable { robot: 3, .. })));
+    }
+}

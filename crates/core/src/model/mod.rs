@@ -1,0 +1,20 @@
+//! The plant model (thesis Ch. 2, SPEC §3).
+
+pub mod arm;
+pub mod closed_chain;
+pub mod contact;
+pub mod friction;
+pub mod grasp;
+pub mod hydraulics;
+pub mod kinematics;
+pub mod object;
+pub mod plant;
+pub mod state;
+
+pub use arm::ArmParams;
+pub use closed_chain::{ChainTerms, RobotTerms};
+pub use friction::Friction;
+pub use hydraulics::{Actuator, Hydraulics};
+pub use kinematics::Arm3R;
+pub use plant::{Outputs, Plant};
+pub use state::StateLayout;

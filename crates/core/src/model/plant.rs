@@ -1,0 +1,490 @@
+//! The assembled plant: n hydraulic 3R robots rigidly holding one object
+//! (thesis (2.39) and (2.45)–(2.46), SPEC §3).
+//!
+//! [`Plant::derivative`] is the allocation-free hot path. Its generic twin
+//! [`Plant::derivative_t`] runs the same code on dual numbers for exact
+//! Jacobians and time derivatives.
+
+use nalgebra::{Matrix3, RealField, Vector2, Vector3};
+
+use crate::c;
+use crate::config::{FrictionModel, PlantConfig};
+use crate::error::{Error, Result};
+use crate::model::arm::ArmParams;
+use crate::model::closed_chain::{assemble, d_matrix, robot_terms, Grasp, RobotTerms};
+use crate::model::contact::Ground;
+use crate::model::friction::{Friction, LuGre};
+use crate::model::grasp;
+use crate::model::hydraulics::{Actuator, Hydraulics};
+use crate::model::kinematics::Arm3R;
+use crate::model::object::ObjectParams;
+use crate::model::state::StateLayout;
+use crate::{MAX_CYL, MAX_ROBOTS};
+
+/// One robot of the plant (SI units, radians).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Kinematics.
+    pub arm: Arm3R,
+    /// Inertial parameters.
+    pub dynamics: ArmParams,
+    /// Rigid grasp on the object.
+    pub grasp: Grasp,
+    /// Load share α^i.
+    pub alpha: f64,
+    /// Internal-force coefficient b^i.
+    pub b: f64,
+    /// The three cylinders, joint 1 first.
+    pub actuators: [Actuator; 3],
+}
+
+/// Per-step outputs of the plant at a state and input (fixed capacity, no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outputs {
+    /// Number of robots in use.
+    pub n: usize,
+    /// Joint angles per robot (rad).
+    pub q: [Vector3<f64>; MAX_ROBOTS],
+    /// Joint rates per robot (rad/s).
+    pub qd: [Vector3<f64>; MAX_ROBOTS],
+    /// Joint accelerations per robot (rad/s²).
+    pub qdd: [Vector3<f64>; MAX_ROBOTS],
+    /// Contact wrench of each end-effector on the object (N, N, N m), world axes at the grasp.
+    pub f_c: [Vector3<f64>; MAX_ROBOTS],
+    /// Piston positions (m).
+    pub x_piston: [f64; MAX_CYL],
+    /// Piston speeds (m/s).
+    pub xd_piston: [f64; MAX_CYL],
+    /// J̄ per cylinder (m/rad).
+    pub jbar: [f64; MAX_CYL],
+    /// Actuator forces A_I P_I − A_O P_O (N).
+    pub force: [f64; MAX_CYL],
+    /// Friction forces (N).
+    pub f_fr: [f64; MAX_CYL],
+    /// Saturated valve inputs (V).
+    pub u_sat: [f64; MAX_CYL],
+    /// Object acceleration Ẍ.
+    pub xdd: Vector3<f64>,
+    /// Internal force F_int = V⁺(I − W†W)F_c (2.13).
+    pub f_int: Vector3<f64>,
+    /// External wrench F_ext = W F_c (2.12).
+    pub f_ext: Vector3<f64>,
+    /// Vertical ground reaction (N).
+    pub f_ground: f64,
+}
+
+/// The plant.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// Robots in order.
+    pub robots: Vec<Robot>,
+    /// Payload.
+    pub object: ObjectParams,
+    /// Shared hydraulics.
+    pub hydraulics: Hydraulics,
+    /// Friction model of every cylinder.
+    pub friction: Friction,
+    /// Ground support.
+    pub ground: Ground,
+    /// State layout.
+    pub layout: StateLayout,
+    /// The configuration this plant was built from.
+    pub config: PlantConfig,
+}
+
+impl Plant {
+    /// Build a plant from a validated configuration; checks the initial pose.
+    pub fn new(cfg: &PlantConfig) -> Result<Self> {
+        cfg.validate()?;
+        let g = cfg.gravity;
+        let robots = cfg
+            .robots
+            .iter()
+            .map(|r| {
+                let sign = if r.mirror { -1.0 } else { 1.0 };
+                let range = r.joint_range_deg.map(|[lo, hi]| [lo.to_radians(), hi.to_radians()]);
+                let arm = Arm3R {
+                    base: r.base,
+                    base_angle: r.base_angle_deg.to_radians(),
+                    l: r.link_lengths,
+                    sign,
+                    elbow: r.elbow,
+                    range,
+                };
+                let dynamics = ArmParams {
+                    l: r.link_lengths,
+                    m: r.link_masses,
+                    inertia: r.link_inertias,
+                    a: r.link_com,
+                    base_angle: r.base_angle_deg.to_radians(),
+                    base_y: r.base[1],
+                    g,
+                };
+                let actuators = std::array::from_fn(|j| {
+                    let a = &r.actuators[j];
+                    Actuator {
+                        mount_a: a.mount_a,
+                        mount_b: a.mount_b,
+                        gamma_lo: a.gamma_lo_deg.to_radians(),
+                        q_lo: range[j][0],
+                        sign,
+                        stroke: a.stroke,
+                        area_in: a.area_in,
+                        area_out: a.area_out,
+                        dead_in: a.dead_volume_in,
+                        dead_out: a.dead_volume_out,
+                        k_valve: a.valve_gain,
+                        k_sp: a.spool_gain,
+                        beta: a.bulk_modulus,
+                    }
+                });
+                Robot {
+                    arm,
+                    dynamics,
+                    grasp: Grasp { point: r.grasp_point, angle: r.grasp_angle_deg.to_radians() },
+                    alpha: r.alpha,
+                    b: r.b,
+                    actuators,
+                }
+            })
+            .collect();
+        let h = &cfg.hydraulics;
+        let f = &cfg.friction;
+        let friction = match f.model {
+            FrictionModel::None => Friction::None,
+            FrictionModel::Viscous => Friction::Viscous(f.k_damp),
+            FrictionModel::Lugre => Friction::LuGre(LuGre {
+                sigma0: f.sigma0,
+                sigma1: f.sigma1,
+                sigma2: f.sigma2,
+                f_st: f.f_st,
+                f_sl: f.f_sl,
+                v_s: f.v_s,
+            }),
+        };
+        let plant = Plant {
+            robots,
+            object: ObjectParams { mass: cfg.object.mass, inertia: cfg.object.inertia, g },
+            hydraulics: Hydraulics {
+                p_s: h.supply_pressure,
+                p_e: h.return_pressure,
+                u_max: h.u_max,
+                dp_lam: cfg.dp_lam(),
+                p_cav: h.p_cav,
+                cav_band: h.cav_band,
+                relief: h.relief,
+                p_relief: cfg.p_relief(),
+                relief_gain: h.relief_gain,
+            },
+            friction,
+            ground: Ground { enabled: cfg.ground.enabled, y_g: cfg.ground.y_g, k_g: cfg.ground.k_g, c_g: cfg.ground.c_g },
+            layout: StateLayout::new(cfg.robots.len()),
+            config: cfg.clone(),
+        };
+        // the initial pose must be reachable, inside the joint ranges and statically feasible
+        plant.initial_state().map_err(|e| match e {
+            Error::Unreachable { robot, message } => Error::config("initial.pose", format!("robot {robot}: {message}")),
+            other => other,
+        })?;
+        Ok(plant)
+    }
+
+    /// Number of robots.
+    pub fn n_robots(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// Number of cylinders.
+    pub fn n_cyl(&self) -> usize {
+        self.layout.n_cyl
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.layout.len()
+    }
+
+    /// Robot terms for all robots at (X, Ẋ), in a fixed-capacity array.
+    #[inline]
+    pub fn robot_terms<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>) -> Result<[RobotTerms<T>; MAX_ROBOTS]> {
+        let mut terms = [RobotTerms::zeros(); MAX_ROBOTS];
+        for (i, r) in self.robots.iter().enumerate() {
+            terms[i] = robot_terms(&r.arm, &r.dynamics, &r.grasp, x, xd, i)?;
+        }
+        Ok(terms)
+    }
+
+    /// D(X, Ẋ) as a matrix.
+    pub fn d_matrix(&self, x: &Vector3<f64>, xd: &Vector3<f64>) -> Result<Matrix3<f64>> {
+        let terms = self.robot_terms(x, xd)?;
+        let arms: [&Arm3R; MAX_ROBOTS] = std::array::from_fn(|i| &self.robots[i.min(self.n_robots() - 1)].arm);
+        let n = self.n_robots();
+        Ok(d_matrix(&arms[..n], &terms[..n], xd))
+    }
+
+    /// M(X), D(X, Ẋ)Ẋ and G(X).
+    pub fn chain<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>) -> Result<crate::model::ChainTerms<T>> {
+        let terms = self.robot_terms(x, xd)?;
+        Ok(assemble(&terms[..self.n_robots()], self.object.mass_matrix(), self.object.gravity()))
+    }
+
+    /// Check lengths and finiteness of a state and an input.
+    pub fn check_inputs(&self, x: &[f64], u: &[f64]) -> Result<()> {
+        let (ns, nc) = (self.n_states(), self.n_cyl());
+        if x.len() != ns {
+            return Err(Error::Shape { what: "state".into(), got: x.len(), expected: ns });
+        }
+        if u.len() != nc {
+            return Err(Error::Shape { what: "u".into(), got: u.len(), expected: nc });
+        }
+        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "state".into(), index: k, name: self.layout.names()[k].clone(), value: x[k] });
+        }
+        if let Some(k) = u.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "u".into(), index: k, name: format!("u[{k}]"), value: u[k] });
+        }
+        Ok(())
+    }
+
+    /// State derivative ẋ = f(x, u) (checked: shapes and finiteness).
+    pub fn derivative(&self, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<()> {
+        self.check_inputs(x, u)?;
+        if dx.len() != x.len() {
+            return Err(Error::Shape { what: "dx".into(), got: dx.len(), expected: x.len() });
+        }
+        self.derivative_t(x, u, dx)
+    }
+
+    /// State derivative for any scalar type (unchecked lengths: the caller
+    /// passes slices of the layout's sizes).
+    #[inline]
+    pub fn derivative_t<T: RealField + Copy>(&self, x: &[T], u: &[T], dx: &mut [T]) -> Result<()> {
+        let l = &self.layout;
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let vel = Vector3::new(x[3], x[4], x[5]);
+        let terms = self.robot_terms(&pose, &vel)?;
+        let n = self.n_robots();
+        let chain = assemble(&terms[..n], self.object.mass_matrix(), self.object.gravity());
+        let mut tau = Vector3::zeros();
+        for (i, r) in self.robots.iter().enumerate() {
+            let t = &terms[i];
+            let mut ti = Vector3::zeros();
+            for j in 0..3 {
+                let k = 3 * i + j;
+                let act = &r.actuators[j];
+                let (xp, jbar) = act.piston(t.q[j]);
+                let xdp = jbar * t.qd[j];
+                let (p_in, p_out, z) = (x[l.p_in() + k], x[l.p_out() + k], x[l.z() + k]);
+                let (ffr, zd) = self.friction.eval(xdp, z);
+                ti[j] = jbar * (act.force(p_in, p_out) - ffr);
+                let (dpi, dpo) = self.hydraulics.pressure_rates(act, xp, xdp, p_in, p_out, u[k]);
+                dx[l.p_in() + k] = dpi;
+                dx[l.p_out() + k] = dpo;
+                dx[l.z() + k] = zd;
+            }
+            tau += t.a.transpose() * ti;
+        }
+        let f_env = Vector3::new(T::zero(), self.ground.force(pose[1], vel[1]), T::zero());
+        let rhs = tau + f_env - chain.d_xd - chain.g;
+        let xdd = chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs);
+        dx[0] = vel[0];
+        dx[1] = vel[1];
+        dx[2] = vel[2];
+        dx[3] = xdd[0];
+        dx[4] = xdd[1];
+        dx[5] = xdd[2];
+        Ok(())
+    }
+
+    /// All outputs at state `x` and input `u` (checked).
+    pub fn outputs(&self, x: &[f64], u: &[f64]) -> Result<Outputs> {
+        self.check_inputs(x, u)?;
+        let l = &self.layout;
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let vel = Vector3::new(x[3], x[4], x[5]);
+        let mut dx = [0.0; 6 + 3 * MAX_CYL];
+        self.derivative_t(x, u, &mut dx[..l.len()])?;
+        let xdd = Vector3::new(dx[3], dx[4], dx[5]);
+        let terms = self.robot_terms(&pose, &vel)?;
+        let n = self.n_robots();
+        let mut o = Outputs {
+            n,
+            q: [Vector3::zeros(); MAX_ROBOTS],
+            qd: [Vector3::zeros(); MAX_ROBOTS],
+            qdd: [Vector3::zeros(); MAX_ROBOTS],
+            f_c: [Vector3::zeros(); MAX_ROBOTS],
+            x_piston: [0.0; MAX_CYL],
+            xd_piston: [0.0; MAX_CYL],
+            jbar: [0.0; MAX_CYL],
+            force: [0.0; MAX_CYL],
+            f_fr: [0.0; MAX_CYL],
+            u_sat: [0.0; MAX_CYL],
+            xdd,
+            f_int: Vector3::zeros(),
+            f_ext: Vector3::zeros(),
+            f_ground: self.ground.force(pose[1], vel[1]),
+        };
+        let mut r = [Vector2::zeros(); MAX_ROBOTS];
+        let mut alpha = [0.0; MAX_ROBOTS];
+        let mut b = [0.0; MAX_ROBOTS];
+        for (i, rob) in self.robots.iter().enumerate() {
+            let t = &terms[i];
+            let mut ti = Vector3::zeros();
+            for j in 0..3 {
+                let k = 3 * i + j;
+                let act = &rob.actuators[j];
+                let (xp, jbar) = act.piston(t.q[j]);
+                let xdp = jbar * t.qd[j];
+                let (ffr, _) = self.friction.eval(xdp, x[l.z() + k]);
+                let f = act.force(x[l.p_in() + k], x[l.p_out() + k]);
+                o.x_piston[k] = xp;
+                o.xd_piston[k] = xdp;
+                o.jbar[k] = jbar;
+                o.force[k] = f;
+                o.f_fr[k] = ffr;
+                o.u_sat[k] = self.hydraulics.saturate(u[k]);
+                ti[j] = jbar * (f - ffr);
+            }
+            let qdd = t.a * xdd + t.adot_xd;
+            o.q[i] = t.q;
+            o.qd[i] = t.qd;
+            o.qdd[i] = qdd;
+            // robot i: H q̈ + C q̇ + G = T − Jᵀ F_c  (2.10)
+            o.f_c[i] = t.j_inv.transpose() * (ti - t.h * qdd - t.c * t.qd - t.g);
+            r[i] = t.r;
+            alpha[i] = rob.alpha;
+            b[i] = rob.b;
+        }
+        o.f_ext = grasp::external_wrench(&r[..n], &o.f_c[..n]);
+        o.f_int = grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &o.f_c[..n]);
+        Ok(o)
+    }
+
+    /// Joint angles of every robot for object pose X (rad), checking reach
+    /// and joint ranges (tolerance `tol` rad).
+    pub fn joint_angles(&self, pose: &Vector3<f64>, tol: f64) -> Result<[Vector3<f64>; MAX_ROBOTS]> {
+        let terms = self.robot_terms(pose, &Vector3::zeros())?;
+        for (i, r) in self.robots.iter().enumerate() {
+            if !r.arm.in_range(&terms[i].q, tol) {
+                let q = terms[i].q.map(f64::to_degrees);
+                return Err(Error::Unreachable {
+                    robot: i,
+                    message: format!(
+                        "pose ({:.4} m, {:.4} m, {:.2}°) needs joint angles ({:.2}°, {:.2}°, {:.2}°) outside the joint ranges",
+                        pose[0], pose[1], pose[2].to_degrees(), q[0], q[1], q[2]
+                    ),
+                });
+            }
+        }
+        Ok(std::array::from_fn(|i| terms[i].q))
+    }
+
+    /// Piston positions for object pose X (m), flat cylinder order.
+    pub fn piston_positions(&self, pose: &Vector3<f64>) -> Result<Vec<f64>> {
+        let q = self.joint_angles(pose, 1e-9)?;
+        Ok(self
+            .robots
+            .iter()
+            .enumerate()
+            .flat_map(|(i, r)| (0..3).map(move |j| r.actuators[j].piston(q[i][j]).0))
+            .collect())
+    }
+
+    /// Static initial state of the configuration (SPEC §2).
+    pub fn initial_state(&self) -> Result<Vec<f64>> {
+        let ini = &self.config.initial;
+        let pose = Vector3::new(ini.pose[0], ini.pose[1], ini.pose[2].to_radians());
+        self.static_state(&pose, &Vector3::from(ini.f_int), self.ground.enabled && ini.settle_on_ground)
+    }
+
+    /// A state at rest at `pose` (ψ in rad) with chamber pressures that hold
+    /// it in static equilibrium (SPEC §2): F_c = W†(G_o − F_g) + V F_int^d,
+    /// T_i = G_i + J_iᵀ F_c^i, F = T/J̄, P_O = P_s/2, P_I = (F + A_O P_O)/A_I.
+    /// With `on_ground`, y_o is replaced by the settled height y_g − m g/k_g.
+    pub fn static_state(&self, pose: &Vector3<f64>, f_int: &Vector3<f64>, on_ground: bool) -> Result<Vec<f64>> {
+        let mut pose = *pose;
+        if on_ground {
+            pose[1] = self.ground.settled_height(self.object.mass * self.object.g);
+        }
+        for (k, v) in pose.iter().chain(f_int.iter()).enumerate() {
+            if !v.is_finite() {
+                return Err(Error::NonFinite { what: "static pose / f_int".into(), index: k, name: String::new(), value: *v });
+            }
+        }
+        self.joint_angles(&pose, 1e-9)?;
+        let terms = self.robot_terms(&pose, &Vector3::zeros())?;
+        let f_g = self.ground.force(pose[1], 0.0);
+        let f_ext = self.object.gravity::<f64>() - Vector3::new(0.0, f_g, 0.0);
+        let l = self.layout;
+        let mut s = vec![0.0; l.len()];
+        s[0] = pose[0];
+        s[1] = pose[1];
+        s[2] = pose[2];
+        let h = &self.hydraulics;
+        for (i, r) in self.robots.iter().enumerate() {
+            let t = &terms[i];
+            let fc = grasp::w_dagger_block(r.alpha, &t.r) * f_ext + grasp::v_block(r.b, &t.r) * f_int;
+            let torque = t.g + t.j.transpose() * fc;
+            for j in 0..3 {
+                let k = 3 * i + j;
+                let act = &r.actuators[j];
+                let (_, jbar) = act.piston(t.q[j]);
+                let force = torque[j] / jbar;
+                let p_out = 0.5 * h.p_s;
+                let p_in = (force + act.area_out * p_out) / act.area_in;
+                if !(p_in >= h.p_e && p_in <= h.p_s) {
+                    return Err(Error::InfeasibleInitialState { cylinder: k, p_in, p_min: h.p_e, p_max: h.p_s });
+                }
+                s[l.p_in() + k] = p_in;
+                s[l.p_out() + k] = p_out;
+                s[l.z() + k] = 0.0;
+            }
+        }
+        Ok(s)
+    }
+
+    /// Kinetic and gravitational potential energy of robots + object (J), any scalar.
+    pub fn mechanical_energy_t<T: RealField + Copy>(&self, x: &[T]) -> Result<(T, T)> {
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let vel = Vector3::new(x[3], x[4], x[5]);
+        let chain = self.chain(&pose, &vel)?;
+        let kin = (vel.transpose() * chain.m * vel)[(0, 0)] * c::<T>(0.5);
+        let terms = self.robot_terms(&pose, &vel)?;
+        let mut pot = c::<T>(self.object.mass * self.object.g) * pose[1];
+        for (i, r) in self.robots.iter().enumerate() {
+            pot += r.dynamics.potential_energy(&terms[i].q);
+        }
+        Ok((kin, pot))
+    }
+
+    /// Energy stored by compressing the oil of every chamber relative to a
+    /// reference state, for a constant bulk modulus (SPEC §7):
+    /// E = β (V ln(V/V0) − V + V0) − P0 (V − V0) per chamber (J).
+    pub fn oil_energy(&self, x: &[f64], reference: &[f64]) -> Result<f64> {
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let pose0 = Vector3::new(reference[0], reference[1], reference[2]);
+        let q = self.robot_terms(&pose, &Vector3::zeros())?;
+        let q0 = self.robot_terms(&pose0, &Vector3::zeros())?;
+        let l = self.layout;
+        let mut e = 0.0;
+        for (i, r) in self.robots.iter().enumerate() {
+            for j in 0..3 {
+                let k = 3 * i + j;
+                let act = &r.actuators[j];
+                let (v_i, v_o) = act.volumes(act.piston(q[i].q[j]).0);
+                let (v_i0, v_o0) = act.volumes(act.piston(q0[i].q[j]).0);
+                for (v, v0, p0) in [(v_i, v_i0, reference[l.p_in() + k]), (v_o, v_o0, reference[l.p_out() + k])] {
+                    e += act.beta * (v * (v / v0).ln() - v + v0) - p0 * (v - v0);
+                }
+            }
+        }
+        Ok(e)
+    }
+
+    /// Power delivered to the mechanism: Σ ẋ (F − F_fr) over cylinders, and the ground power ẏ_o F_g (W).
+    pub fn power(&self, x: &[f64], u: &[f64]) -> Result<(f64, f64)> {
+        let o = self.outputs(x, u)?;
+        let p: f64 = (0..self.n_cyl()).map(|k| o.xd_piston[k] * (o.force[k] - o.f_fr[k])).sum();
+        Ok((p, x[4] * o.f_ground))
+    }
+}

@@ -1,0 +1,7 @@
+//! Time integration: integrators and the sampled-data loop.
+
+pub mod integrator;
+pub mod sampled;
+
+pub use integrator::{Dopri5, Rk4, System};
+pub use sampled::{simulate, IntegratorKind, SimOptions, Trajectory};

@@ -1,0 +1,248 @@
+//! The sampled-data loop: a controller called at a fixed period with
+//! zero-order hold on the valve inputs; the plant integrated between samples.
+//!
+//! Controller states advance by forward Euler over each period (what a
+//! digital controller does). Every `record_every` samples the loop records the
+//! state, the held (saturated) input, the reference and the plant outputs.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::control::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::Plant;
+use crate::sim::integrator::{Dopri5, Rk4, System};
+use crate::MAX_CYL;
+
+/// Which integrator advances the plant between samples.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "integrator", rename_all = "lowercase", deny_unknown_fields)]
+pub enum IntegratorKind {
+    /// Fixed-step RK4 with step `dt` (s), rounded down to divide the period.
+    Rk4 {
+        /// Step (s).
+        dt: f64,
+    },
+    /// Adaptive Dormand–Prince 5(4).
+    Dopri5 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+        /// Largest step (s).
+        h_max: f64,
+    },
+}
+
+/// Options of a simulation run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimOptions {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Controller period (s).
+    pub period: f64,
+    /// Integrator.
+    #[serde(flatten)]
+    pub integrator: IntegratorKind,
+    /// Record every k-th sample.
+    pub record_every: usize,
+}
+
+impl SimOptions {
+    /// Check the options; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(f, format!("must be positive and finite, got {v}")))
+            }
+        };
+        pos("duration", self.duration)?;
+        pos("period", self.period)?;
+        if self.record_every == 0 {
+            return Err(Error::config("record_every", "must be at least 1"));
+        }
+        match self.integrator {
+            IntegratorKind::Rk4 { dt } => pos("dt", dt)?,
+            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
+                pos("rtol", rtol)?;
+                pos("atol", atol)?;
+                pos("h_max", h_max)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Recorded channels, row-major (one row per recorded sample).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    /// Number of robots.
+    pub n_robots: usize,
+    /// Number of cylinders.
+    pub n_cyl: usize,
+    /// Number of plant states.
+    pub n_states: usize,
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Plant states (n_t × n_states).
+    pub state: Vec<f64>,
+    /// Held valve inputs after saturation (n_t × n_cyl) (V).
+    pub u: Vec<f64>,
+    /// Reference pose X_d (n_t × 3).
+    pub x_d: Vec<f64>,
+    /// Piston positions (n_t × n_cyl) (m).
+    pub x_piston: Vec<f64>,
+    /// Actuator forces (n_t × n_cyl) (N).
+    pub force: Vec<f64>,
+    /// Friction forces (n_t × n_cyl) (N).
+    pub f_fr: Vec<f64>,
+    /// Contact wrenches (n_t × n_robots × 3).
+    pub f_c: Vec<f64>,
+    /// Internal force (n_t × 3).
+    pub f_int: Vec<f64>,
+    /// External wrench (n_t × 3).
+    pub f_ext: Vec<f64>,
+    /// Ground reaction (n_t).
+    pub f_ground: Vec<f64>,
+    /// Accepted / rejected adaptive steps, or fixed steps taken.
+    pub steps: (usize, usize),
+}
+
+impl Trajectory {
+    /// Number of recorded samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Whether nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// The plant with a held input, as an ODE.
+struct Held<'a> {
+    plant: &'a Plant,
+    u: &'a [f64],
+}
+
+impl System for Held<'_> {
+    fn dim(&self) -> usize {
+        self.plant.n_states()
+    }
+    #[inline]
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+        self.plant.derivative_t(y, self.u, dy).map_err(|e| match e {
+            Error::Simulation { message, .. } => Error::Simulation { t, message },
+            other => Error::Simulation { t, message: other.to_string() },
+        })
+    }
+}
+
+enum Stepper {
+    Rk4(Rk4, f64),
+    Dopri5(Dopri5),
+}
+
+/// Run `controller` on `plant` from state `x0`. `progress(fraction)` is
+/// called about a hundred times.
+pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64)) -> Result<Trajectory> {
+    opts.validate()?;
+    let nc = plant.n_cyl();
+    let ns = plant.n_states();
+    let n = plant.n_robots();
+    plant.check_inputs(x0, &[0.0; MAX_CYL][..nc])?;
+    let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
+    let n_rec = n_samples / opts.record_every + 1;
+    let mut tr = Trajectory { n_robots: n, n_cyl: nc, n_states: ns, ..Default::default() };
+    for (v, w) in [
+        (&mut tr.state, ns),
+        (&mut tr.u, nc),
+        (&mut tr.x_d, 3),
+        (&mut tr.x_piston, nc),
+        (&mut tr.force, nc),
+        (&mut tr.f_fr, nc),
+        (&mut tr.f_c, 3 * n),
+        (&mut tr.f_int, 3),
+        (&mut tr.f_ext, 3),
+        (&mut tr.f_ground, 1),
+        (&mut tr.t, 1),
+    ] {
+        v.reserve(w * n_rec);
+    }
+    let mut x = x0.to_vec();
+    let mut xc = vec![0.0; controller.n_states()];
+    let mut dxc = vec![0.0; controller.n_states()];
+    let mut u = [0.0; MAX_CYL];
+    let with_forces = controller.needs_contact_forces();
+    let m0 = Measurement::from_plant(plant, 0.0, &x, with_forces)?;
+    controller.init_state(&m0, &mut xc);
+    let mut stepper = match opts.integrator {
+        IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(ns), dt.min(opts.period)),
+        IntegratorKind::Dopri5 { rtol, atol, h_max } => Stepper::Dopri5(Dopri5::new(ns, rtol, atol, h_max.min(opts.period))),
+    };
+    let report_every = (n_samples / 100).max(1);
+    for k in 0..=n_samples {
+        let t = k as f64 * opts.period;
+        let m = Measurement::from_plant(plant, t, &x, with_forces).map_err(|e| Error::Simulation { t, message: e.to_string() })?;
+        controller.control(&m, &xc, &mut u[..nc]);
+        for v in u[..nc].iter_mut() {
+            if !v.is_finite() {
+                return Err(Error::Simulation { t, message: "the controller returned a non-finite valve input".into() });
+            }
+            *v = plant.hydraulics.saturate(*v);
+        }
+        if k % opts.record_every == 0 {
+            record(plant, controller, &mut tr, t, &x, &u[..nc])?;
+        }
+        if k == n_samples {
+            break;
+        }
+        controller.state_rate(&m, &xc, &mut dxc);
+        for (a, b) in xc.iter_mut().zip(&dxc) {
+            *a += opts.period * b;
+        }
+        let sys = Held { plant, u: &u[..nc] };
+        match &mut stepper {
+            Stepper::Rk4(rk, dt) => rk.integrate(&sys, t, t + opts.period, &mut x, *dt)?,
+            Stepper::Dopri5(dp) => {
+                dp.invalidate();
+                dp.integrate(&sys, t, t + opts.period, &mut x)?
+            }
+        }
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Simulation { t: t + opts.period, message: format!("state {} became non-finite", plant.layout.names()[i]) });
+        }
+        if k % report_every == 0 {
+            progress(k as f64 / n_samples as f64);
+        }
+    }
+    progress(1.0);
+    tr.steps = match &stepper {
+        Stepper::Rk4(_, dt) => (n_samples * (opts.period / dt).ceil() as usize, 0),
+        Stepper::Dopri5(dp) => (dp.n_accepted, dp.n_rejected),
+    };
+    Ok(tr)
+}
+
+fn record(plant: &Plant, controller: &dyn Controller, tr: &mut Trajectory, t: f64, x: &[f64], u: &[f64]) -> Result<()> {
+    let o = plant.outputs(x, u).map_err(|e| Error::Simulation { t, message: e.to_string() })?;
+    let (n, nc) = (plant.n_robots(), plant.n_cyl());
+    let xd: Vector3<f64> = controller.reference(t);
+    tr.t.push(t);
+    tr.state.extend_from_slice(x);
+    tr.u.extend_from_slice(u);
+    tr.x_d.extend_from_slice(xd.as_slice());
+    tr.x_piston.extend_from_slice(&o.x_piston[..nc]);
+    tr.force.extend_from_slice(&o.force[..nc]);
+    tr.f_fr.extend_from_slice(&o.f_fr[..nc]);
+    for i in 0..n {
+        tr.f_c.extend_from_slice(o.f_c[i].as_slice());
+    }
+    tr.f_int.extend_from_slice(o.f_int.as_slice());
+    tr.f_ext.extend_from_slice(o.f_ext.as_slice());
+    tr.f_ground.push(o.f_ground);
+    Ok(())
+}
