@@ -81,3 +81,61 @@ impl Friction {
         }
     }
 }
+
+/// Largest admissible value of `h σ0 |ẋ| / min(F_sl, F_st)` for one RK4 sub-step of
+/// [`integrate_lugre`]. The bristle equation is linear in z with rate
+/// −σ0|ẋ|/s(ẋ) and s(ẋ) ≥ min(F_sl, F_st), so every sub-step has |λh| ≤ 0.25, where
+/// the RK4 amplification factor lies in (0, 1) (no overshoot of z_ss) and its
+/// relative error against e^{λh} is at most 1.0e-5 per sub-step.
+pub const LUGRE_MAX_STEP_RATIO: f64 = 0.25;
+
+/// Number of RK4 sub-steps [`integrate_lugre`] uses on the sample interval
+/// `[k dt, (k+1) dt]` with end velocities `va`, `vb` (1 for non-finite input).
+pub fn lugre_substeps(p: &LuGre, dt: f64, va: f64, vb: f64) -> usize {
+    let rate = p.sigma0 * va.abs().max(vb.abs()) / p.f_sl.min(p.f_st);
+    let r = (dt * rate / LUGRE_MAX_STEP_RATIO).ceil();
+    if r.is_finite() && r >= 1.0 {
+        r as usize
+    } else {
+        1
+    }
+}
+
+/// Integrate the bristle state along a sampled piston-velocity profile.
+///
+/// `v[k] = ẋ(k dt)`; between samples ẋ is the linear interpolant. Each sample
+/// interval is split into [`lugre_substeps`] classical RK4 steps (the bristle
+/// dynamics are stiff at speed: eigenvalue −σ0|ẋ|/s(ẋ)). Returns `(z[k], F_fr[k])`
+/// at every sample, with `z[0] = z0` and `F_fr[k]` from [`Friction::eval`] at
+/// `(v[k], z[k])`. An empty profile gives empty vectors.
+pub fn integrate_lugre(p: &LuGre, z0: f64, dt: f64, v: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let n = v.len();
+    let mut zs = Vec::with_capacity(n);
+    let mut fs = Vec::with_capacity(n);
+    if n == 0 {
+        return (zs, fs);
+    }
+    let model = Friction::LuGre(*p);
+    let mut z = z0;
+    zs.push(z);
+    fs.push(model.eval(v[0], z).0);
+    for k in 1..n {
+        let (va, vb) = (v[k - 1], v[k]);
+        let m = lugre_substeps(p, dt, va, vb);
+        let h = dt / m as f64;
+        let dv = (vb - va) / m as f64;
+        for j in 0..m {
+            let v0 = va + dv * j as f64;
+            let vh = v0 + 0.5 * dv;
+            let v1 = if j + 1 == m { vb } else { v0 + dv };
+            let k1 = p.zdot(v0, z);
+            let k2 = p.zdot(vh, z + 0.5 * h * k1);
+            let k3 = p.zdot(vh, z + 0.5 * h * k2);
+            let k4 = p.zdot(v1, z + h * k3);
+            z += h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4);
+        }
+        zs.push(z);
+        fs.push(model.eval(vb, z).0);
+    }
+    (zs, fs)
+}

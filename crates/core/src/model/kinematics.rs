@@ -90,9 +90,18 @@ impl Arm3R {
     #[inline]
     fn wrap<T: RealField + Copy>(&self, q: T, j: usize) -> T {
         let mid = c::<T>(self.sign * 0.5 * (self.range[j][0] + self.range[j][1]));
+        // comparisons only (no floor), so that dual numbers pass through
         let two_pi = T::two_pi();
-        let k = ((q - mid + T::pi()) / two_pi).floor();
-        q - k * two_pi
+        let mut q = q;
+        // atan2 differences lie within a few turns: a bounded loop, safe for non-finite input
+        for _ in 0..4 {
+            if q - mid >= T::pi() {
+                q -= two_pi;
+            } else if q - mid < -T::pi() {
+                q += two_pi;
+            }
+        }
+        q
     }
 
     /// Whether every joint lies inside its range (with a tolerance in rad).
