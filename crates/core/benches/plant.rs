@@ -1,1 +1,102 @@
-fn main(){}
+//! Criterion benchmarks of the per-step path: one plant derivative (2 robots,
+//! LuGre on), one RK4 step, one controller period with the adaptive
+//! integrator, the outputs, and one proportional-controller update.
+//! Run with `cargo bench`; compare figures as ratios within one run.
+
+use std::hint::black_box;
+
+use cohydra_core::config::{magnum, FrictionModel, PlantConfig};
+use cohydra_core::control::{Controller, Measurement, Proportional};
+use cohydra_core::sim::{Dopri5, Rk4, System};
+use cohydra_core::{Plant, Result};
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::Vector3;
+
+fn plant(model: FrictionModel, three: bool) -> Plant {
+    let mut cfg = if three {
+        PlantConfig::from_toml_str(include_str!("../../../python/cohydra/data/magnum3.toml")).unwrap()
+    } else {
+        magnum()
+    };
+    cfg.friction.model = model;
+    cfg.ground.enabled = false;
+    Plant::new(&cfg).unwrap()
+}
+
+/// A moving, loaded state away from equilibrium.
+fn moving_state(p: &Plant) -> Vec<f64> {
+    let mut x = p.static_state(&Vector3::new(1.15, -0.45, 0.02), &Vector3::new(50.0, 0.0, 10.0), false).unwrap();
+    x[3] = 0.05;
+    x[4] = 0.1;
+    x[5] = -0.05;
+    let nc = p.n_cyl();
+    for c in 0..nc {
+        x[6 + 2 * nc + c] = 2e-3;
+    }
+    x
+}
+
+struct Held<'a>(&'a Plant, [f64; 6]);
+impl System for Held<'_> {
+    fn dim(&self) -> usize {
+        self.0.n_states()
+    }
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+        self.0.derivative_t(y, &self.1, dy)
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let u = [1.0, -2.0, 0.5, -1.0, 2.0, -0.5];
+    for (name, model) in [("lugre", FrictionModel::Lugre), ("viscous", FrictionModel::Viscous)] {
+        let p = plant(model, false);
+        let x = moving_state(&p);
+        let mut dx = vec![0.0; x.len()];
+        c.bench_function(&format!("derivative/2 robots/{name}"), |b| {
+            b.iter(|| p.derivative_t(black_box(&x), black_box(&u), &mut dx).unwrap())
+        });
+    }
+    let p3 = plant(FrictionModel::Lugre, true);
+    let x3 = moving_state(&p3);
+    let u3 = [0.5; 9];
+    let mut dx3 = vec![0.0; x3.len()];
+    c.bench_function("derivative/3 robots/lugre", |b| b.iter(|| p3.derivative_t(black_box(&x3), black_box(&u3), &mut dx3).unwrap()));
+
+    let p = plant(FrictionModel::Lugre, false);
+    let x = moving_state(&p);
+    let mut dx = vec![0.0; x.len()];
+    c.bench_function("derivative/2 robots/lugre/checked", |b| b.iter(|| p.derivative(black_box(&x), black_box(&u), &mut dx).unwrap()));
+    let sys = Held(&p, u);
+    let mut rk = Rk4::new(x.len());
+    let mut y = x.clone();
+    c.bench_function("rk4 step (dt = 1e-4 s)", |b| {
+        b.iter(|| {
+            y.copy_from_slice(&x);
+            rk.step(&sys, 0.0, black_box(&mut y), 1e-4).unwrap()
+        })
+    });
+    let mut dp = Dopri5::new(x.len(), 1e-6, 1e-8, 1e-3);
+    c.bench_function("dopri5 one 1 ms period (rtol 1e-6)", |b| {
+        b.iter(|| {
+            y.copy_from_slice(&x);
+            dp.invalidate();
+            dp.integrate(&sys, 0.0, 1e-3, black_box(&mut y)).unwrap()
+        })
+    });
+    c.bench_function("outputs/2 robots", |b| b.iter(|| p.outputs(black_box(&x), black_box(&u)).unwrap()));
+    let ctrl = Proportional::new(&p, 400.0, Vector3::new(1.15, -0.35, 0.0)).unwrap();
+    let mut uo = [0.0; 6];
+    c.bench_function("controller/proportional (measurement + update)", |b| {
+        b.iter(|| {
+            let m = Measurement::from_plant(&p, 0.0, black_box(&x), false).unwrap();
+            ctrl.control(&m, &[], &mut uo);
+        })
+    });
+}
+
+criterion_group! {
+    name = plant_benches;
+    config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = benches
+}
+criterion_main!(plant_benches);

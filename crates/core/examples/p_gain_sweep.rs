@@ -16,7 +16,7 @@ fn main() {
         let ctrl = Proportional::new(&plant, gain, target).unwrap();
         let opts = SimOptions { duration: 4.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 10 };
         let t0 = std::time::Instant::now();
-        match simulate(&plant, &ctrl, &x0, &opts, &mut |_| {}) {
+        match simulate(&plant, &ctrl, &x0, &opts, &mut |_| true) {
             Ok(tr) => {
                 let nt = tr.len();
                 let ns = tr.n_states;

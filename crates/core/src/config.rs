@@ -204,9 +204,10 @@ impl Default for GroundConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialConfig {
-    /// Object pose (x_o (m), y_o (m), ψ_o (deg)).
+    /// Object pose (x_o (m), y_o (m), ψ_o (rad)).
     pub pose: [f64; 3],
-    /// With the ground on: start settled on it, y_o = y_g − m g / k_g.
+    /// With the ground on and the pose at or below ground level: start
+    /// settled on the ground, y_o = y_g − m g / k_g.
     #[serde(default = "default_true")]
     pub settle_on_ground: bool,
     /// Desired internal force held at rest, F_int^d (N, N, N m).
@@ -293,7 +294,7 @@ impl PlantConfig {
         let de = toml::Deserializer::parse(text)
             .map_err(|e| Error::config("<toml>", e.to_string()))?;
         let cfg: PlantConfig = serde_path_to_error::deserialize(de)
-            .map_err(|e| Error::config(e.path().to_string(), e.inner().message().to_string()))?;
+            .map_err(|e| field_error(&e.path().to_string(), e.inner().message()))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -301,8 +302,12 @@ impl PlantConfig {
     /// Parse a JSON document (what the Python layer sends); validated.
     pub fn from_json_str(text: &str) -> Result<Self> {
         let mut de = serde_json::Deserializer::from_str(text);
-        let cfg: PlantConfig = serde_path_to_error::deserialize(&mut de)
-            .map_err(|e| Error::config(e.path().to_string(), e.inner().to_string()))?;
+        let cfg: PlantConfig = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let msg = e.inner().to_string();
+            // drop serde_json's "at line 1 column N" (the document is generated)
+            let msg = msg.split(" at line ").next().unwrap_or(&msg).to_string();
+            field_error(&e.path().to_string(), &msg)
+        })?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -460,6 +465,25 @@ impl PlantConfig {
     }
 }
 
+/// A deserialization error as a configuration error whose field is the full
+/// dotted path (for an unknown key, the path of the key itself).
+fn field_error(path: &str, message: &str) -> Error {
+    let path = if path == "." { "" } else { path };
+    if let Some(rest) = message.strip_prefix("unknown field `") {
+        if let Some(key) = rest.split('`').next() {
+            let field = if path.is_empty() || path == key {
+                key.to_string()
+            } else if path.ends_with(&format!(".{key}")) {
+                path.to_string()
+            } else {
+                format!("{path}.{key}")
+            };
+            return Error::config(field, message);
+        }
+    }
+    Error::config(if path.is_empty() { "<root>" } else { path }, message)
+}
+
 #[derive(Default)]
 struct Validator {
     first: Option<Error>,
@@ -492,6 +516,36 @@ impl Validator {
 
 /// The canonical benchmark of SPEC §2 (two mirrored Magnum-like arms).
 pub const MAGNUM_TOML: &str = include_str!("../../../python/cohydra/data/magnum.toml");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(text: &str) -> String {
+        match PlantConfig::from_toml_str(text) {
+            Err(Error::Config { field, .. }) => field,
+            other => panic!("expected a configuration error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        assert_eq!(field_of(&MAGNUM_TOML.replace("[object]\n", "[object]\nbogus = 1\n")), "object.bogus");
+        assert_eq!(field_of(&format!("bogus = 1\n{MAGNUM_TOML}")), "bogus");
+        assert_eq!(field_of(&MAGNUM_TOML.replace("mass = 80.0", "mass = -80.0")), "object.mass");
+        assert_eq!(field_of(&MAGNUM_TOML.replacen("link_lengths = [0.537, 0.336, 0.606]", "link_lengths = [0.537, 0.336]", 1)), "robots[0].link_lengths");
+        assert_eq!(field_of(&MAGNUM_TOML.replacen("alpha = 0.5", "alpha = 0.6", 1)), "robots[*].alpha");
+        assert_eq!(field_of(&MAGNUM_TOML.replacen("b = -1.0", "b = -2.0", 1)), "robots[*].b");
+        assert_eq!(field_of(&MAGNUM_TOML.replacen("area_in = 3.167e-3", "area_in = 0.0", 1)), "robots[0].actuators[0].area_in");
+        assert_eq!(field_of(&MAGNUM_TOML.replacen("dead_volume_in = 2.14e-5", "dead_volume_in = nan", 1)), "robots[0].actuators[0].dead_volume_in");
+    }
+
+    #[test]
+    fn the_benchmark_round_trips_through_json() {
+        let cfg = magnum();
+        assert_eq!(PlantConfig::from_json_str(&cfg.to_json()).unwrap(), cfg);
+    }
+}
 
 /// Parse the canonical benchmark configuration.
 pub fn magnum() -> PlantConfig {

@@ -5,6 +5,8 @@
 //! vectors without copying. Core errors map onto the `cohydra.errors`
 //! hierarchy: `ConfigError` (also a `ValueError`), `StateError`, `SimulationError`.
 
+mod friction;
+
 use cohydra_core::control::Proportional;
 use cohydra_core::sim::{simulate as core_simulate, IntegratorKind, SimOptions, Trajectory};
 use cohydra_core::{Error, Plant, PlantConfig, MAX_CYL};
@@ -303,18 +305,32 @@ fn simulate<'py>(
     let opts = parse_options(options_json)?;
     let ctrl = build_controller(&plant.inner, controller_json)?;
     let p = &plant.inner;
+    let mut interrupt: Option<PyErr> = None;
     let (res, wall) = py.detach(|| {
         let start = std::time::Instant::now();
+        // the callback and pending signals (Ctrl-C) may stop the run
         let mut cb = |f: f64| {
-            if let Some(cb) = &progress {
-                Python::attach(|py| {
-                    let _ = cb.call1(py, (f,));
-                });
-            }
+            Python::attach(|py| {
+                let r = match &progress {
+                    Some(cb) => cb.call1(py, (f,)).map(|_| ()),
+                    None => Ok(()),
+                }
+                .and_then(|_| py.check_signals());
+                match r {
+                    Ok(()) => true,
+                    Err(e) => {
+                        interrupt = Some(e);
+                        false
+                    }
+                }
+            })
         };
         let r = core_simulate(p, &ctrl, &x0, &opts, &mut cb);
         (r, start.elapsed().as_secs_f64())
     });
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
     let tr = res.map_err(py_err)?;
     trajectory_dict(py, tr, wall)
 }
@@ -326,5 +342,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<RsPlant>()?;
     m.add("Plant", m.getattr("RsPlant")?)?;
+    friction::register(m)?;
     Ok(())
 }

@@ -81,16 +81,22 @@ impl ArmParams {
     /// Gravity vector G(q) = ∂U/∂q with absolute link angles (corrected (D.20)–(D.22)).
     #[inline]
     pub fn gravity<T: RealField + Copy>(&self, q: &Vector3<T>) -> Vector3<T> {
+        let t1 = c::<T>(self.base_angle) + q[0];
+        let t2 = t1 + q[1];
+        let t3 = t2 + q[2];
+        self.gravity_from_cos(&[t1.cos(), t2.cos(), t3.cos()])
+    }
+
+    /// G from the cosines of the absolute link angles θ_1, θ_2, θ_3.
+    #[inline]
+    pub fn gravity_from_cos<T: RealField + Copy>(&self, cos_abs: &[T; 3]) -> Vector3<T> {
         let [l1, l2, _] = self.l.map(c::<T>);
         let [m1, m2, m3] = self.m.map(c::<T>);
         let [a1, a2, a3] = self.a.map(c::<T>);
         let g = c::<T>(self.g);
-        let t1 = c::<T>(self.base_angle) + q[0];
-        let t2 = t1 + q[1];
-        let t3 = t2 + q[2];
-        let g3 = g * m3 * a3 * t3.cos();
-        let g2 = g * (m2 * a2 + m3 * l2) * t2.cos() + g3;
-        let g1 = g * (m1 * a1 + (m2 + m3) * l1) * t1.cos() + g2;
+        let g3 = g * m3 * a3 * cos_abs[2];
+        let g2 = g * (m2 * a2 + m3 * l2) * cos_abs[1] + g3;
+        let g1 = g * (m1 * a1 + (m2 + m3) * l1) * cos_abs[0] + g2;
         Vector3::new(g1, g2, g3)
     }
 

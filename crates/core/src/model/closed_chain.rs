@@ -109,7 +109,8 @@ pub fn robot_terms<T: RealField + Copy>(
 ) -> Result<RobotTerms<T>> {
     let (pose, r) = grasp.end_effector(x);
     let q = arm.ik(&pose, robot)?;
-    let j = arm.jacobian(&q);
+    let trig = arm.link_trig(&q);
+    let j = arm.jacobian_from_trig(&trig);
     let j_inv = j.try_inverse().ok_or_else(|| Error::Unreachable {
         robot,
         message: "the arm Jacobian is singular at this pose".into(),
@@ -119,7 +120,7 @@ pub fn robot_terms<T: RealField + Copy>(
     // Ẇᵀ Ẋ = −ψ̇² (r_x, r_y, 0)
     let w2 = xd[2] * xd[2];
     let wdot_xd = Vector3::new(-w2 * r[0], -w2 * r[1], T::zero());
-    let jdot = arm.jacobian_dot(&q, &qd);
+    let jdot = arm.jacobian_dot_from_trig(&trig, &qd);
     let adot_xd = j_inv * (wdot_xd - jdot * qd);
     Ok(RobotTerms {
         q,
@@ -130,7 +131,7 @@ pub fn robot_terms<T: RealField + Copy>(
         adot_xd,
         h: dynamics.inertia_matrix(&q),
         c: dynamics.coriolis_matrix(&q, &qd),
-        g: dynamics.gravity(&q),
+        g: dynamics.gravity_from_cos(&[trig[0].1, trig[1].1, trig[2].1]),
         r,
     })
 }

@@ -54,6 +54,8 @@ pub struct Actuator {
     pub k_sp: f64,
     /// Bulk modulus β (Pa).
     pub beta: f64,
+    /// L(γ_lo), the mount length at x = 0 (m); see [`Actuator::mount_length`].
+    pub len_lo: f64,
 }
 
 /// Supply and valve settings shared by all cylinders.
@@ -94,6 +96,10 @@ fn maxf<T: RealField + Copy>(a: T, b: T) -> T {
 
 impl Actuator {
     /// L(γ) of the triangle mount (m).
+    pub fn mount_length(&self, gamma: f64) -> f64 {
+        self.length(gamma)
+    }
+
     #[inline]
     fn length<T: RealField + Copy>(&self, gamma: T) -> T {
         let (a, b) = (c::<T>(self.mount_a), c::<T>(self.mount_b));
@@ -105,7 +111,7 @@ impl Actuator {
     pub fn piston<T: RealField + Copy>(&self, q: T) -> (T, T) {
         let gamma = c::<T>(self.gamma_lo) + c::<T>(self.sign) * q - c::<T>(self.q_lo);
         let len = self.length(gamma);
-        let x = len - self.length(c::<T>(self.gamma_lo));
+        let x = len - c::<T>(self.len_lo);
         let jbar = c::<T>(self.sign * self.mount_a * self.mount_b) * gamma.sin() / len;
         (x, jbar)
     }
@@ -208,7 +214,7 @@ mod tests {
     use super::*;
 
     fn act() -> Actuator {
-        Actuator {
+        let mut a = Actuator {
             mount_a: 0.69,
             mount_b: 0.1868,
             gamma_lo: 34f64.to_radians(),
@@ -222,7 +228,10 @@ mod tests {
             k_valve: 2.94415e-4,
             k_sp: 4.064e-5,
             beta: 689e6,
-        }
+            len_lo: 0.0,
+        };
+        a.len_lo = a.mount_length(a.gamma_lo);
+        a
     }
 
     fn hyd() -> Hydraulics {

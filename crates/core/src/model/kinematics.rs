@@ -112,14 +112,25 @@ impl Arm3R {
         })
     }
 
+    /// (sin θ_j, cos θ_j) of the absolute link angles, shared by J, J̇ and G.
+    #[inline]
+    pub fn link_trig<T: RealField + Copy>(&self, q: &Vector3<T>) -> [(T, T); 3] {
+        self.link_angles(q).map(|t| t.sin_cos())
+    }
+
     /// Jacobian J = ∂(x, y, φ)/∂q (2.6).
     #[inline]
     pub fn jacobian<T: RealField + Copy>(&self, q: &Vector3<T>) -> Matrix3<T> {
-        let th = self.link_angles(q);
+        self.jacobian_from_trig(&self.link_trig(q))
+    }
+
+    /// Jacobian from precomputed link trigonometry.
+    #[inline]
+    pub fn jacobian_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3]) -> Matrix3<T> {
         let mut jm = Matrix3::zeros();
         // contribution of link j to the columns k <= j
         for j in 0..3 {
-            let (s, co) = th[j].sin_cos();
+            let (s, co) = trig[j];
             let lx = -c::<T>(self.l[j]) * s;
             let ly = c::<T>(self.l[j]) * co;
             for k in 0..=j {
@@ -136,11 +147,16 @@ impl Arm3R {
     /// Time derivative of the Jacobian, J̇(q, q̇).
     #[inline]
     pub fn jacobian_dot<T: RealField + Copy>(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Matrix3<T> {
-        let th = self.link_angles(q);
+        self.jacobian_dot_from_trig(&self.link_trig(q), qd)
+    }
+
+    /// J̇ from precomputed link trigonometry.
+    #[inline]
+    pub fn jacobian_dot_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3], qd: &Vector3<T>) -> Matrix3<T> {
         let w = [qd[0], qd[0] + qd[1], qd[0] + qd[1] + qd[2]];
         let mut jd = Matrix3::zeros();
         for j in 0..3 {
-            let (s, co) = th[j].sin_cos();
+            let (s, co) = trig[j];
             let lx = -c::<T>(self.l[j]) * co * w[j];
             let ly = -c::<T>(self.l[j]) * s * w[j];
             for k in 0..=j {

@@ -122,7 +122,7 @@ impl Plant {
                 };
                 let actuators = std::array::from_fn(|j| {
                     let a = &r.actuators[j];
-                    Actuator {
+                    let mut act = Actuator {
                         mount_a: a.mount_a,
                         mount_b: a.mount_b,
                         gamma_lo: a.gamma_lo_deg.to_radians(),
@@ -136,7 +136,10 @@ impl Plant {
                         k_valve: a.valve_gain,
                         k_sp: a.spool_gain,
                         beta: a.bulk_modulus,
-                    }
+                        len_lo: 0.0,
+                    };
+                    act.len_lo = act.mount_length(act.gamma_lo);
+                    act
                 });
                 Robot {
                     arm,
@@ -393,17 +396,18 @@ impl Plant {
     /// Static initial state of the configuration (SPEC §2).
     pub fn initial_state(&self) -> Result<Vec<f64>> {
         let ini = &self.config.initial;
-        let pose = Vector3::new(ini.pose[0], ini.pose[1], ini.pose[2].to_radians());
+        let pose = Vector3::from(ini.pose);
         self.static_state(&pose, &Vector3::from(ini.f_int), self.ground.enabled && ini.settle_on_ground)
     }
 
     /// A state at rest at `pose` (ψ in rad) with chamber pressures that hold
     /// it in static equilibrium (SPEC §2): F_c = W†(G_o − F_g) + V F_int^d,
     /// T_i = G_i + J_iᵀ F_c^i, F = T/J̄, P_O = P_s/2, P_I = (F + A_O P_O)/A_I.
-    /// With `on_ground`, y_o is replaced by the settled height y_g − m g/k_g.
+    /// With `on_ground` and a pose at or below ground level, y_o is replaced
+    /// by the settled height y_g − m g/k_g (the ground carries the weight).
     pub fn static_state(&self, pose: &Vector3<f64>, f_int: &Vector3<f64>, on_ground: bool) -> Result<Vec<f64>> {
         let mut pose = *pose;
-        if on_ground {
+        if on_ground && self.ground.enabled && pose[1] <= self.ground.y_g + 1e-9 {
             pose[1] = self.ground.settled_height(self.object.mass * self.object.g);
         }
         for (k, v) in pose.iter().chain(f_int.iter()).enumerate() {

@@ -147,8 +147,9 @@ enum Stepper {
 }
 
 /// Run `controller` on `plant` from state `x0`. `progress(fraction)` is
-/// called about a hundred times.
-pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64)) -> Result<Trajectory> {
+/// called about a hundred times; returning `false` stops the run with
+/// [`Error::Simulation`] ("interrupted").
+pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
     opts.validate()?;
     let nc = plant.n_cyl();
     let ns = plant.n_states();
@@ -215,8 +216,8 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return Err(Error::Simulation { t: t + opts.period, message: format!("state {} became non-finite", plant.layout.names()[i]) });
         }
-        if k % report_every == 0 {
-            progress(k as f64 / n_samples as f64);
+        if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
+            return Err(Error::Simulation { t: t + opts.period, message: "interrupted".into() });
         }
     }
     progress(1.0);

@@ -1,0 +1,44 @@
+"""cohydra: co-operating hydraulic manipulators carrying one rigid object.
+
+A Rust-accelerated simulator of several hydraulic robot arms rigidly grasping a
+common planar object, with the thesis controllers and a sampled-data loop.
+
+Quick use::
+
+    import cohydra
+    cfg = cohydra.load_config("magnum")
+    plant = cohydra.Plant(cfg)
+    res = cohydra.simulate(cfg, duration=5.0)
+    print(res.summary())
+"""
+
+from __future__ import annotations
+
+from importlib import metadata as _metadata
+
+from .config import Config, available_configs, load_config
+from .errors import CohydraError, ConfigError, SimulationError, StateError
+from .plant import Plant
+from .result import SimResult
+from .simulate import DEMO_GAIN, lift_target, simulate
+
+try:
+    __version__: str = _metadata.version("cohydra")
+except _metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0"
+
+__all__ = [
+    "load_config",
+    "available_configs",
+    "Config",
+    "Plant",
+    "simulate",
+    "lift_target",
+    "DEMO_GAIN",
+    "SimResult",
+    "CohydraError",
+    "ConfigError",
+    "StateError",
+    "SimulationError",
+    "__version__",
+]

@@ -1,0 +1,5 @@
+"""``python -m cohydra``: the command-line interface (see :mod:`cohydra.cli`)."""
+
+from .cli import main
+
+raise SystemExit(main())

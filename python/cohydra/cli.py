@@ -1,0 +1,83 @@
+"""Command-line interface: ``cohydra demo --out DIR``.
+
+``cohydra demo`` runs the canonical benchmark (two mirrored Magnum-like arms
+carrying an 80 kg box) under the proportional baseline controller towards the
+lift target (rest pose + 0.2 m in y), writes the channels, the figures and the
+metrics JSON into the output directory and prints a summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from .errors import CohydraError
+
+__all__ = ["main", "build_parser"]
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``cohydra`` command."""
+    from .simulate import DEMO_GAIN
+
+    parser = argparse.ArgumentParser(
+        prog="cohydra",
+        description="Simulate co-operating hydraulic manipulators carrying one rigid object.",
+    )
+    parser.add_argument("--version", action="version", version=f"cohydra {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    demo = sub.add_parser(
+        "demo",
+        help="run the lift demo on the canonical benchmark and save data, figures and metrics",
+        description=(
+            "Lift the payload of the canonical benchmark by 0.2 m with the proportional "
+            "baseline controller; write channels.npz, metrics.json, run.json, config.toml "
+            "and PNG figures into --out, and print a summary."
+        ),
+    )
+    demo.add_argument("--out", required=True, metavar="DIR", help="output directory (created if missing)")
+    demo.add_argument("--duration", type=float, default=5.0, metavar="S", help="simulated time in s (default 5)")
+    demo.add_argument(
+        "--gain", type=float, default=DEMO_GAIN, metavar="G",
+        help=f"proportional gain in V/m (default {DEMO_GAIN:g}; 2000 V/m is unstable on this plant)",
+    )
+    demo.add_argument("--config", default="magnum", metavar="NAME_OR_PATH",
+                      help="shipped configuration name or TOML path (default magnum)")
+    demo.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    return parser
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    """Run the demo and write its outputs."""
+    from .simulate import simulate
+
+    res = simulate(args.config, gain=args.gain, duration=args.duration, progress=not args.no_progress)
+    out = res.save(args.out)
+    print(res.summary())
+    print(f"results written to {out}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``cohydra`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        if args.command == "demo":
+            return _run_demo(args)
+    except CohydraError as exc:
+        print(f"cohydra: error: {exc}", file=sys.stderr)
+        return 1
+    parser.error(f"unknown command {args.command!r}")
+    return 2  # pragma: no cover - parser.error exits

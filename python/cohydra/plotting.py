@@ -1,0 +1,204 @@
+"""Standard figures of a simulation run (matplotlib).
+
+Each function takes a :class:`~cohydra.SimResult` and returns one figure:
+
+* :func:`plot_position`: object pose X against the reference X_d, and the error e;
+* :func:`plot_valve_inputs`: valve voltages per cylinder with the saturation limits;
+* :func:`plot_internal_force`: all three internal-force components (the internal
+  moment is typically far larger than the horizontal force, SPEC §6);
+* :func:`plot_lifting_forces`: vertical contact force of each robot, the ground
+  reaction and the payload's weight;
+* :func:`plot_pressures`: chamber pressures with the cavitation floor and the supply.
+
+Without ``show`` the figures are plain :class:`matplotlib.figure.Figure`
+objects, not registered with pyplot, so they need no display and no closing.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .result import SimResult
+
+__all__ = [
+    "make_figures",
+    "plot_position",
+    "plot_valve_inputs",
+    "plot_internal_force",
+    "plot_lifting_forces",
+    "plot_pressures",
+]
+
+_JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
+
+
+def _headless() -> bool:
+    """Whether no graphical display is available (Linux without X11/Wayland)."""
+    return sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _figure(show: bool, nrows: int, ncols: int = 1, **kw: Any) -> tuple[Figure, np.ndarray]:
+    """A figure with a 2-D array of axes; through pyplot only when it is to be shown."""
+    size = kw.pop("figsize", (10.0, 2.6 * nrows + 1.0))
+    if show:
+        import matplotlib
+
+        if _headless() and "MPLBACKEND" not in os.environ:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=size, layout="constrained")
+    else:
+        fig = Figure(figsize=size, layout="constrained")
+    axes = np.asarray(fig.subplots(nrows, ncols, sharex=True, squeeze=False, **kw))
+    return fig, axes
+
+
+def _robot_names(res: SimResult) -> list[str]:
+    return [r.get("name") or f"robot {i + 1}" for i, r in enumerate(res.config["robots"])]
+
+
+def _title(res: SimResult, what: str) -> str:
+    ctrl = res.info.get("controller", {})
+    tail = f" — {ctrl['type']} control, K_P = {ctrl['gain']:g} V/m" if ctrl.get("type") and "gain" in ctrl else ""
+    return f"{res.config.name or 'cohydra'}: {what}{tail}"
+
+
+def plot_position(res: SimResult, show: bool = False) -> Figure:
+    """Object pose (x, y in m; ψ in rad) with its reference, and the error (mm, mrad)."""
+    fig, ax = _figure(show, 3, 2)
+    t, X = res.t, res["X"]
+    X_d = res["X_d"] if "X_d" in res else None
+    e = res["e"] if "e" in res else (X_d - X if X_d is not None else None)
+    labels = (("x_o", "m", "e_x", "mm", 1e3), ("y_o", "m", "e_y", "mm", 1e3), ("ψ_o", "rad", "e_ψ", "mrad", 1e3))
+    for k, (name, unit, ename, eunit, scale) in enumerate(labels):
+        ax[k, 0].plot(t, X[:, k], label=f"{name} (plant)")
+        if X_d is not None:
+            ax[k, 0].plot(t, X_d[:, k], "--", label=f"{name} reference")
+        ax[k, 0].set_ylabel(f"{name} ({unit})")
+        ax[k, 0].legend(loc="best", fontsize="small")
+        ax[k, 0].grid(True, alpha=0.3)
+        if e is not None:
+            ax[k, 1].plot(t, e[:, k] * scale, color="tab:red", label=f"{ename} = reference − plant")
+            ax[k, 1].legend(loc="best", fontsize="small")
+        ax[k, 1].set_ylabel(f"{ename} ({eunit})")
+        ax[k, 1].grid(True, alpha=0.3)
+    for a in ax[-1]:
+        a.set_xlabel("time (s)")
+    ax[0, 0].set_title("object pose")
+    ax[0, 1].set_title("tracking error")
+    fig.suptitle(_title(res, "object position and error"))
+    return fig
+
+
+def plot_valve_inputs(res: SimResult, show: bool = False) -> Figure:
+    """Valve inputs u (V) of every cylinder, one panel per robot, with ±u_max."""
+    names = _robot_names(res)
+    fig, ax = _figure(show, len(names))
+    t, u = res.t, res["u"]
+    u_max = float(res.config["hydraulics"]["u_max"])
+    for i, name in enumerate(names):
+        a = ax[i, 0]
+        for j in range(3):
+            k = 3 * i + j
+            if k < u.shape[1]:
+                a.plot(t, u[:, k], color=_JOINT_COLORS[j], label=f"cylinder {k} (joint {j + 1})")
+        for level in (u_max, -u_max):
+            a.axhline(level, color="k", ls=":", lw=1.0)
+        a.set_ylabel("u (V)")
+        a.set_title(f"{name}: valve inputs (dotted: ±u_max = {u_max:g} V)")
+        a.legend(loc="best", fontsize="small")
+        a.grid(True, alpha=0.3)
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "control signals"))
+    return fig
+
+
+def plot_internal_force(res: SimResult, show: bool = False) -> Figure:
+    """All three components of the internal wrench F_int (N, N, N m)."""
+    fig, ax = _figure(show, 3)
+    t, f = res.t, res["F_int"]
+    for k, (name, unit) in enumerate((("F_int,x", "N"), ("F_int,y", "N"), ("τ_int", "N m"))):
+        ax[k, 0].plot(t, f[:, k], color=_JOINT_COLORS[k], label=name)
+        ax[k, 0].set_ylabel(f"{name} ({unit})")
+        ax[k, 0].legend(loc="best", fontsize="small")
+        ax[k, 0].grid(True, alpha=0.3)
+    ax[0, 0].set_title("internal force (x > 0: the robots pull the object apart)")
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "internal force"))
+    return fig
+
+
+def plot_lifting_forces(res: SimResult, show: bool = False) -> Figure:
+    """Vertical contact force of each robot (N), the ground reaction and the weight m g."""
+    fig, ax = _figure(show, 1, figsize=(10.0, 4.5))
+    a = ax[0, 0]
+    t, lift = res.t, res["lift"]
+    styles = ("-", "--", "-.", ":")
+    for i, name in enumerate(_robot_names(res)):
+        a.plot(t, lift[:, i], ls=styles[i % len(styles)], label=f"{name} (α = {res.config['robots'][i]['alpha']:g})")
+    if "F_ground" in res and np.any(res["F_ground"] != 0.0):
+        a.plot(t, res["F_ground"], color="tab:brown", label="ground reaction")
+    weight = float(res.config["object"]["mass"]) * float(res.config["gravity"])
+    a.axhline(weight, color="k", ls="--", lw=1.0, label=f"payload weight m g = {weight:.1f} N")
+    a.set_xlabel("time (s)")
+    a.set_ylabel("vertical force on the object (N)")
+    a.legend(loc="best", fontsize="small")
+    a.grid(True, alpha=0.3)
+    fig.suptitle(_title(res, "lifting forces"))
+    return fig
+
+
+def plot_pressures(res: SimResult, show: bool = False) -> Figure:
+    """Chamber pressures (MPa) per robot: p_in solid, p_out dashed, with p_cav and P_s."""
+    names = _robot_names(res)
+    fig, ax = _figure(show, len(names), figsize=(11.5, 2.8 * len(names) + 1.0))
+    t, p_in, p_out = res.t, res["p_in"], res["p_out"]
+    hyd = res.config["hydraulics"]
+    p_s, p_cav = float(hyd["supply_pressure"]), float(hyd["p_cav"])
+    for i, name in enumerate(names):
+        a = ax[i, 0]
+        for j in range(3):
+            k = 3 * i + j
+            if k < p_in.shape[1]:
+                a.plot(t, p_in[:, k] * 1e-6, color=_JOINT_COLORS[j], label=f"p_in, cylinder {k}")
+                a.plot(t, p_out[:, k] * 1e-6, color=_JOINT_COLORS[j], ls="--", label=f"p_out, cylinder {k}")
+        a.axhline(p_s * 1e-6, color="k", ls=":", lw=1.0, label=f"supply P_s = {p_s * 1e-6:.3f} MPa")
+        a.axhline(p_cav * 1e-6, color="tab:red", ls=":", lw=1.0, label=f"cavitation floor {p_cav * 1e-6:.2f} MPa")
+        a.set_ylabel("pressure (MPa)")
+        a.set_title(f"{name}: chamber pressures")
+        a.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="x-small")
+        a.grid(True, alpha=0.3)
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "chamber pressures"))
+    return fig
+
+
+_FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], tuple[str, ...]]] = {
+    "position": (plot_position, ("X",)),
+    "valve_inputs": (plot_valve_inputs, ("u",)),
+    "internal_force": (plot_internal_force, ("F_int",)),
+    "lifting_forces": (plot_lifting_forces, ("lift",)),
+    "pressures": (plot_pressures, ("p_in", "p_out")),
+}
+
+
+def make_figures(res: SimResult, show: bool = False) -> dict[str, Figure]:
+    """Every standard figure whose channels the result has; shown with pyplot if ``show``."""
+    figures = {
+        name: func(res, show)
+        for name, (func, needed) in _FIGURES.items()
+        if all(ch in res for ch in needed)
+    }
+    if show and figures:
+        import matplotlib.pyplot as plt
+
+        plt.show()
+    return figures
