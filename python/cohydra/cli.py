@@ -25,7 +25,7 @@ def _version() -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``cohydra`` command."""
-    from .simulate import DEMO_GAIN
+    from .simulate import DEMO_DURATION, DEMO_GAIN
 
     parser = argparse.ArgumentParser(
         prog="cohydra",
@@ -44,10 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     demo.add_argument("--out", required=True, metavar="DIR", help="output directory (created if missing)")
-    demo.add_argument("--duration", type=float, default=5.0, metavar="S", help="simulated time in s (default 5)")
+    demo.add_argument("--duration", type=float, default=DEMO_DURATION, metavar="S", help=f"simulated time in s (default {DEMO_DURATION:g})")
     demo.add_argument(
         "--gain", type=float, default=DEMO_GAIN, metavar="G",
-        help=f"proportional gain in V/m (default {DEMO_GAIN:g}; 2000 V/m is unstable on this plant)",
+        help=f"proportional gain in V/m (default {DEMO_GAIN:g}; above ≈ 36 V/m the loop is unstable on this plant)",
     )
     demo.add_argument("--config", default="magnum", metavar="NAME_OR_PATH",
                       help="shipped configuration name or TOML path (default magnum)")

@@ -7,11 +7,14 @@ inputs; between samples the plant is integrated by the chosen integrator
 
 The baseline controller is the uncoordinated proportional position controller
 of the thesis's Ch. 8: each cylinder gets ``u = K_P (x_d − x)``, with x_d the
-piston positions at the target pose. At the thesis's 2000 V/m this plant has an
-unstable ≈ 43 Hz mode (a critically lapped valve gives no pressure damping at
-u = 0, SPEC §4), so the demo uses the stable, lower :data:`DEMO_GAIN`; at
-stable gains the cylinders fight each other with large internal forces, which
-is the motivation for coordinated control.
+piston positions at the target pose. A critically lapped valve gives no
+pressure damping at u = 0 (SPEC §4), so the ≈ 43 Hz hydraulic mode is damped
+only by the viscous friction: linearized at the lifted target, the loop is
+unstable above ≈ 36 V/m (at the thesis rig's 2000 V/m: ≈ +7.2 ± 272.7j 1/s;
+`cargo test --release --test baseline_linearization -- --nocapture` prints
+both). The demo therefore uses the stable :data:`DEMO_GAIN` = 30 V/m, which is
+slow (time constant ≈ 5 s) and lets the cylinders fight each other with
+internal forces of kN, which is the motivation for coordinated control.
 """
 
 from __future__ import annotations
@@ -30,10 +33,12 @@ from .errors import ConfigError
 from .plant import Plant
 from .result import SimResult
 
-__all__ = ["simulate", "lift_target", "DEMO_GAIN", "LIFT_HEIGHT", "INTEGRATORS", "CONTROLLERS"]
+__all__ = ["simulate", "lift_target", "DEMO_GAIN", "DEMO_DURATION", "LIFT_HEIGHT", "INTEGRATORS", "CONTROLLERS"]
 
-#: Proportional gain of the demo (V/m): stable on the planar benchmark, unlike 2000 V/m.
-DEMO_GAIN: float = 200.0
+#: Proportional gain of the demo (V/m): below the ≈ 36 V/m stability limit of the benchmark.
+DEMO_GAIN: float = 30.0
+#: Simulated time of the demo (s): about four time constants of the slow lift.
+DEMO_DURATION: float = 20.0
 #: Height of the lift step (m) above the rest pose X0 (SPEC §6).
 LIFT_HEIGHT: float = 0.2
 #: Integrators the core offers.
@@ -94,7 +99,7 @@ def simulate(
     controller: str = "proportional",
     gain: float = DEMO_GAIN,
     target: Any = None,
-    duration: float = 5.0,
+    duration: float = DEMO_DURATION,
     period: float = 1e-3,
     integrator: str = "rk4",
     dt: float | None = None,

@@ -382,6 +382,18 @@ impl Plant {
         Ok(std::array::from_fn(|i| terms[i].q))
     }
 
+    /// Piston positions for object pose X, any scalar (no range check; m).
+    pub fn piston_positions_t<T: RealField + Copy>(&self, pose: &Vector3<T>) -> Result<[T; MAX_CYL]> {
+        let terms = self.robot_terms(pose, &Vector3::zeros())?;
+        let mut xs = [T::zero(); MAX_CYL];
+        for (i, r) in self.robots.iter().enumerate() {
+            for j in 0..3 {
+                xs[3 * i + j] = r.actuators[j].piston(terms[i].q[j]).0;
+            }
+        }
+        Ok(xs)
+    }
+
     /// Piston positions for object pose X (m), flat cylinder order.
     pub fn piston_positions(&self, pose: &Vector3<f64>) -> Result<Vec<f64>> {
         let q = self.joint_angles(pose, 1e-9)?;
