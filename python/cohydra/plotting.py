@@ -61,6 +61,19 @@ def _figure(show: bool, nrows: int, ncols: int = 1, **kw: Any) -> tuple[Figure, 
     return fig, axes
 
 
+def _min_span(ax: Any, data: np.ndarray, span: float) -> None:
+    """Keep a y-axis at least ``span`` tall, so round-off (1e-13 of a
+    quantity that is zero by symmetry) is not blown up to fill the panel."""
+    data = np.asarray(data, dtype=float)
+    finite = data[np.isfinite(data)]
+    if finite.size == 0:
+        return
+    lo, hi = float(finite.min()), float(finite.max())
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - span / 2, mid + span / 2)
+
+
 def _robot_names(res: SimResult) -> list[str]:
     return [r.get("name") or f"robot {i + 1}" for i, r in enumerate(res.config["robots"])]
 
@@ -83,11 +96,13 @@ def plot_position(res: SimResult, show: bool = False) -> Figure:
         if X_d is not None:
             ax[k, 0].plot(t, X_d[:, k], "--", label=f"{name} reference")
         ax[k, 0].set_ylabel(f"{name} ({unit})")
+        _min_span(ax[k, 0], np.concatenate([X[:, k], X_d[:, k]]) if X_d is not None else X[:, k], 1e-3)
         ax[k, 0].legend(loc="best", fontsize="small")
         ax[k, 0].grid(True, alpha=0.3)
         if e is not None:
             ax[k, 1].plot(t, e[:, k] * scale, color="tab:red", label=f"{ename} = reference − plant")
             ax[k, 1].legend(loc="best", fontsize="small")
+            _min_span(ax[k, 1], e[:, k] * scale, 1e-3)
         ax[k, 1].set_ylabel(f"{ename} ({eunit})")
         ax[k, 1].grid(True, alpha=0.3)
     for a in ax[-1]:
@@ -128,6 +143,7 @@ def plot_internal_force(res: SimResult, show: bool = False) -> Figure:
     for k, (name, unit) in enumerate((("F_int,x", "N"), ("F_int,y", "N"), ("τ_int", "N m"))):
         ax[k, 0].plot(t, f[:, k], color=_JOINT_COLORS[k], label=name)
         ax[k, 0].set_ylabel(f"{name} ({unit})")
+        _min_span(ax[k, 0], f[:, k], 1.0)
         ax[k, 0].legend(loc="best", fontsize="small")
         ax[k, 0].grid(True, alpha=0.3)
     ax[0, 0].set_title("internal force (x > 0: the robots pull the object apart)")
