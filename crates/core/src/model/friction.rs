@@ -245,24 +245,27 @@ mod tests {
         }
 
         /// (b) ẋ → σ0 z is passive with storage ½σ0 z²: ∫ẋσ0z dt ≥ −½σ0 z0².
-        /// Trapezoid on samples 50 per fastest time constant: relative quadrature
-        /// error ~ (dt/τ)²/12 ≈ 3e-5, so the tolerance is 1e-3 ∫|ẋσ0z| dt.
+        /// Trapezoid on 100 samples per fastest time constant τ, ramps no faster than τ/2:
+        /// the quadrature error (σ0 dt Δẋ Δz / 6 per interval where ẋ, z are linear) is
+        /// ≲ 2e-4 of Q = ∫|ẋσ0z| dt + ½σ0 max z²; the tolerance is 1e-3 Q.
         #[test]
         fn bristle_map_is_passive(
             p in params(),
             z0_frac in -1.0f64..=1.0,
             vmax in 1e-4f64..1.0,
-            knots in prop::collection::vec((-1.0f64..1.0, 1usize..400), 1..8),
+            knots in prop::collection::vec((-1.0f64..1.0, 50usize..2000), 1..8),
         ) {
             let z0 = z0_frac * p.f_st / p.sigma0;
             let knots: Vec<_> = knots.iter().map(|&(x, n)| (x * vmax, n)).collect();
             let v = profile(0.0, &knots);
-            let dt = 0.02 * p.f_sl / (p.sigma0 * vmax);
+            let dt = 0.01 * p.f_sl / (p.sigma0 * vmax);
             let (z, _) = integrate_lugre(&p, z0, dt, &v);
             let y: Vec<f64> = v.iter().zip(&z).map(|(v, z)| v * p.sigma0 * z).collect();
             let abs: Vec<f64> = y.iter().map(|x| x.abs()).collect();
+            let zz = z.iter().fold(0.0f64, |m, z| m.max(z * z));
             let supply = trapz(dt, &y);
-            prop_assert!(supply >= -0.5 * p.sigma0 * z0 * z0 - 1e-3 * trapz(dt, &abs), "{supply}");
+            let tol = 1e-3 * (trapz(dt, &abs) + 0.5 * p.sigma0 * zz);
+            prop_assert!(supply >= -0.5 * p.sigma0 * z0 * z0 - tol, "{supply}");
         }
 
         /// (c) steady sliding: z → sgn(ẋ) s(ẋ)/σ0, F_fr → sgn(ẋ) s(ẋ) + σ2 ẋ, so ẋF_fr ≥ 0.
