@@ -70,6 +70,9 @@ pub struct HydraulicsConfig {
     #[serde(default)]
     pub p_relief: Option<f64>,
     /// Relief flow gain (m³/(s·Pa)): q_relief = relief_gain · max(0, p − p_relief).
+    /// The default 4e-10 passes a servovalve's full flow (≈ 3e-4 m³/s) at ≈ 10 %
+    /// override of the relief pressure, and keeps β k_r / V_min below the RK4
+    /// stability limit at dt = 1e-4 s.
     #[serde(default = "default_relief_gain")]
     pub relief_gain: f64,
 }
@@ -87,7 +90,7 @@ fn default_true() -> bool {
     true
 }
 fn default_relief_gain() -> f64 {
-    1.0e-10
+    4.0e-10
 }
 
 /// Friction model selector.

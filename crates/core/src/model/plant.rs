@@ -255,7 +255,12 @@ impl Plant {
         if dx.len() != x.len() {
             return Err(Error::Shape { what: "dx".into(), got: dx.len(), expected: x.len() });
         }
-        self.derivative_t(x, u, dx)
+        self.derivative_t(x, u, dx)?;
+        // a finite but absurd state (e.g. ẋ = 1e200) must not give a silent NaN
+        if let Some(k) = dx.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { what: "derivative".into(), index: k, name: self.layout.names()[k].clone(), value: dx[k] });
+        }
+        Ok(())
     }
 
     /// State derivative for any scalar type (unchecked lengths: the caller

@@ -1,0 +1,142 @@
+"""The default solver agrees with a tight-tolerance reference (SPEC §4, "Integrators").
+
+Runs: the `magnum` lift under the proportional baseline for 1 s, sampled at the
+default period of 1 ms (zero-order hold), recorded every period (1001 samples).
+
+* default: fixed-step RK4, dt = period / 10 = 1e-4 s;
+* reference: adaptive Dormand–Prince 5(4), rtol = 1e-10, atol = 1e-8;
+* dopri5 at its default rtol = 1e-6 (atol 1e-8);
+* a check of the reference itself at rtol = 1e-12, atol = 1e-10.
+
+The gain is passed explicitly, so that the measured numbers below stay tied to
+the scenario they were measured on: 30 V/m (the demo gain when this file was
+written; u stays below 2.5 V, no saturation, the object rises 39 mm) and
+200 V/m (the valves saturate for 0.44 s, the object rises 148 mm: the
+non-smooth saturation is crossed by the integrators).
+
+Measured maxima over all 1001 samples (|ΔX| over x, y in m; ψ differs by
+< 1e-17 rad by the mirror symmetry; |Δp| over all p_in, p_out, relative to P_s):
+
+=====================  ==============  ==============  ==============  ==============
+comparison             |ΔX| (30 V/m)   |Δp|/P_s (30)   |ΔX| (200 V/m)  |Δp|/P_s (200)
+=====================  ==============  ==============  ==============  ==============
+rk4 vs ref 1e-10       4.7e-11         2.9e-7          1.2e-9          3.8e-7
+dopri5 1e-6 vs ref     1.75e-8         8.2e-6          2.6e-9          4.3e-6
+ref 1e-10 vs 1e-12     2.5e-10         1.2e-7          2.5e-10         8.3e-8
+=====================  ==============  ==============  ==============  ==============
+
+The bounds asserted are those numbers rounded up with a margin of 7–10×
+(BOUNDS below). Note that in the 30 V/m case the rtol = 1e-10 "reference" is
+itself only about as accurate as RK4 (its error against rtol = 1e-12 is
+2.5e-10 m in X, larger than the RK4–reference difference): the tolerance
+controls the local error per step, and ~2700 steps accumulate it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from cohydra import simulate
+
+DURATION = 1.0
+PERIOD = 1e-3
+
+# (gain) -> {comparison: (bound on max |ΔX| (m), bound on max |Δp| / P_s)}; see the docstring
+BOUNDS = {
+    30.0: {
+        "rk4": (4e-10, 2e-6),
+        "dopri5_1e-6": (1.5e-7, 6e-5),
+        "reference": (2e-9, 1e-6),
+    },
+    200.0: {
+        "rk4": (1e-8, 3e-6),
+        "dopri5_1e-6": (2.5e-8, 4e-5),
+        "reference": (2e-9, 8e-7),
+    },
+}
+PSI_BOUND = 1e-12  # rad: ψ stays 0 up to rounding (mirror symmetry); measured < 1e-17
+
+
+def _run(gain: float, **options):
+    return simulate("magnum", gain=gain, duration=DURATION, progress=False, **options)
+
+
+@pytest.fixture(scope="module", params=sorted(BOUNDS))
+def runs(request):
+    gain = request.param
+    return gain, {
+        "rk4": _run(gain),
+        "dopri5_1e-6": _run(gain, integrator="dopri5", rtol=1e-6),
+        "ref": _run(gain, integrator="dopri5", rtol=1e-10, atol=1e-8),
+        "ref_tight": _run(gain, integrator="dopri5", rtol=1e-12, atol=1e-10),
+    }
+
+
+def _differences(a, b) -> tuple[float, float, float]:
+    """max |ΔX| over x, y (m); max |Δψ| (rad); max |Δp| / P_s over both chambers."""
+    np.testing.assert_array_equal(a.t, b.t)
+    p_s = float(a.config["hydraulics.supply_pressure"])
+    dx = np.abs(a["X"] - b["X"])
+    dp = max(float(np.max(np.abs(a[k] - b[k]))) for k in ("p_in", "p_out"))
+    return float(np.max(dx[:, :2])), float(np.max(dx[:, 2])), dp / p_s
+
+
+def _check(a, b, bounds: tuple[float, float], what: str) -> None:
+    for res in (a, b):
+        for key in ("X", "p_in", "p_out"):
+            assert np.all(np.isfinite(res[key])), f"{what}: non-finite {key}"
+    dx, dpsi, dp = _differences(a, b)
+    assert dx <= bounds[0], f"{what}: max |ΔX| = {dx:.3e} m > {bounds[0]:.1e} m"
+    assert dpsi <= PSI_BOUND, f"{what}: max |Δψ| = {dpsi:.3e} rad"
+    assert dp <= bounds[1], f"{what}: max |Δp|/P_s = {dp:.3e} > {bounds[1]:.1e}"
+
+
+def test_the_scenario_is_not_trivial(runs) -> None:
+    """The compared runs actually move: otherwise agreement would prove nothing."""
+    _, r = runs
+    lift = float(np.ptp(r["ref"]["X"][:, 1]))
+    assert lift > 0.03, f"object rose only {lift:.4f} m"
+    assert len(r["ref"]) == round(DURATION / PERIOD) + 1
+    p_range = max(float(np.ptp(r["ref"][k])) for k in ("p_in", "p_out"))
+    assert p_range > 1e6, "pressures barely change"
+
+
+def test_default_rk4_agrees_with_reference(runs) -> None:
+    gain, r = runs
+    _check(r["rk4"], r["ref"], BOUNDS[gain]["rk4"], f"rk4 vs dopri5(1e-10), gain {gain}")
+
+
+def test_dopri5_default_tolerance_agrees_with_reference(runs) -> None:
+    gain, r = runs
+    _check(r["dopri5_1e-6"], r["ref"], BOUNDS[gain]["dopri5_1e-6"], f"dopri5(1e-6) vs dopri5(1e-10), gain {gain}")
+
+
+def test_reference_is_converged(runs) -> None:
+    gain, r = runs
+    _check(r["ref"], r["ref_tight"], BOUNDS[gain]["reference"], f"dopri5(1e-10) vs dopri5(1e-12), gain {gain}")
+
+
+def test_step_statistics(runs) -> None:
+    """`res.stats` (and `res.metrics`) report the integrator's accepted and rejected steps."""
+    _, r = runs
+    for res in r.values():
+        for key in ("steps_accepted", "steps_rejected"):
+            assert key in res.stats, f"{key} missing from stats {res.stats}"
+            assert res.metrics[key] == res.stats[key]
+            assert isinstance(res.stats[key], int) and res.stats[key] >= 0
+    # RK4: fixed step dt = period / 10, never rejects
+    assert r["rk4"].stats["steps_accepted"] == round(DURATION / (PERIOD / 10))
+    assert r["rk4"].stats["steps_rejected"] == 0
+    # adaptive: tighter tolerances take more steps (measured 1076 < 2686 < 5206 at 30 V/m)
+    n = [r[k].stats["steps_accepted"] for k in ("dopri5_1e-6", "ref", "ref_tight")]
+    assert 0 < n[0] < n[1] < n[2], n
+    # at least one step per sampling period (the ZOH input changes at every sample)
+    assert n[0] >= round(DURATION / PERIOD)
+
+
+def test_defaults_are_rk4_at_a_tenth_of_the_period() -> None:
+    """`simulate` without solver options is RK4 with dt = period / 10 (what the brief calls the default solver)."""
+    res = simulate("magnum", duration=0.1, progress=False)
+    assert res.info["options"]["integrator"] == "rk4"
+    assert res.info["options"]["dt"] == pytest.approx(PERIOD / 10, rel=1e-15)
+    assert res.stats["steps_accepted"] == round(0.1 / (PERIOD / 10))
