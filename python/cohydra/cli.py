@@ -47,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--duration", type=float, default=DEMO_DURATION, metavar="S", help=f"simulated time in s (default {DEMO_DURATION:g})")
     demo.add_argument(
         "--gain", type=float, default=DEMO_GAIN, metavar="G",
-        help=f"proportional gain in V/m (default {DEMO_GAIN:g}; above ≈ 36 V/m the loop is unstable on this plant)",
+        help=f"proportional gain in V/m (default {DEMO_GAIN:g}; above ≈ 34 V/m the loop is unstable on this plant)",
     )
     demo.add_argument("--config", default="magnum", metavar="NAME_OR_PATH",
                       help="shipped configuration name or TOML path (default magnum)")

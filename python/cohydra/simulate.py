@@ -10,7 +10,7 @@ of the thesis's Ch. 8: each cylinder gets ``u = K_P (x_d − x)``, with x_d the
 piston positions at the target pose. A critically lapped valve gives no
 pressure damping at u = 0 (SPEC §4), so the ≈ 43 Hz hydraulic mode is damped
 only by the viscous friction: linearized at the lifted target, the loop is
-unstable above ≈ 36 V/m (at the thesis rig's 2000 V/m: ≈ +7.2 ± 272.7j 1/s;
+unstable above ≈ 34 V/m (at the thesis rig's 2000 V/m: ≈ +7.6 ± 272.7j 1/s;
 `cargo test --release --test baseline_linearization -- --nocapture` prints
 both). The demo therefore uses the stable :data:`DEMO_GAIN` = 30 V/m, which is
 slow (time constant ≈ 5 s) and lets the cylinders fight each other with
@@ -35,7 +35,7 @@ from .result import SimResult
 
 __all__ = ["simulate", "lift_target", "DEMO_GAIN", "DEMO_DURATION", "LIFT_HEIGHT", "INTEGRATORS", "CONTROLLERS"]
 
-#: Proportional gain of the demo (V/m): below the ≈ 36 V/m stability limit of the benchmark.
+#: Proportional gain of the demo (V/m): below the ≈ 34 V/m stability limit of the benchmark.
 DEMO_GAIN: float = 30.0
 #: Simulated time of the demo (s): about four time constants of the slow lift.
 DEMO_DURATION: float = 20.0

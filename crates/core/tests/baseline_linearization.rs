@@ -10,7 +10,15 @@ use nalgebra::{DMatrix, Vector3};
 use num_dual::Dual64;
 
 /// Closed-loop Jacobian ∂f/∂x of ẋ = f(x, K_P (x_d − x_piston(x))) at x.
+///
+/// At u = 0 the valve flow has a kink (which orifice opens depends on sgn u,
+/// (2.22)–(2.23)); the dual numbers then take the u ≥ 0 side. `side = −1`
+/// takes the u < 0 side instead (an input offset of −1e-300 V).
 fn closed_loop_jacobian(p: &Plant, x: &[f64], gain: f64, x_d: &[f64]) -> DMatrix<f64> {
+    closed_loop_jacobian_side(p, x, gain, x_d, 1.0)
+}
+
+fn closed_loop_jacobian_side(p: &Plant, x: &[f64], gain: f64, x_d: &[f64], side: f64) -> DMatrix<f64> {
     let n = x.len();
     let nc = p.n_cyl();
     let mut a = DMatrix::zeros(n, n);
@@ -18,7 +26,8 @@ fn closed_loop_jacobian(p: &Plant, x: &[f64], gain: f64, x_d: &[f64]) -> DMatrix
         let xd: Vec<Dual64> = (0..n).map(|i| Dual64::new(x[i], if i == k { 1.0 } else { 0.0 })).collect();
         let pose = Vector3::new(xd[0], xd[1], xd[2]);
         let xp = p.piston_positions_t(&pose).unwrap();
-        let u: Vec<Dual64> = (0..nc).map(|c| (Dual64::from(x_d[c]) - xp[c]) * gain).collect();
+        let offset = if side < 0.0 { -1e-300 } else { 0.0 };
+        let u: Vec<Dual64> = (0..nc).map(|c| (Dual64::from(x_d[c]) - xp[c]) * gain + offset).collect();
         let mut dx = vec![Dual64::from(0.0); n];
         p.derivative_t(&xd, &u, &mut dx).unwrap();
         for i in 0..n {
@@ -41,7 +50,10 @@ fn dominant_mode(gain: f64) -> (f64, f64) {
     let target = Vector3::new(1.15, -0.35, 0.0);
     let x = p.static_state(&target, &Vector3::zeros(), false).unwrap();
     let x_d = p.piston_positions(&target).unwrap();
-    let a = closed_loop_jacobian(&p, &x, gain, &x_d);
+    // u = 0 at the equilibrium, where the valve gain differs between u > 0 and u < 0:
+    // small oscillations see both sides equally, so take the mean of the one-sided
+    // Jacobians (what a central difference gives)
+    let a = (closed_loop_jacobian_side(&p, &x, gain, &x_d, 1.0) + closed_loop_jacobian_side(&p, &x, gain, &x_d, -1.0)) * 0.5;
     let eig = a.complex_eigenvalues();
     // the largest real part among the oscillatory modes (the zero eigenvalues of the
     // pressure combinations that move nothing and of the bristle states are excluded)
@@ -53,11 +65,11 @@ fn dominant_mode(gain: f64) -> (f64, f64) {
 fn rig_gain_is_unstable_on_the_closed_chain() {
     let (re, im) = dominant_mode(2000.0);
     println!("2000 V/m: most unstable mode {re:+.3} ± {im:.2}j 1/s ({:.1} Hz)", im / std::f64::consts::TAU);
-    // SPEC §4 quotes ≈ +7.6 ± 272.7j 1/s (43 Hz). The frequency is set by the geometry
-    // and the oil stiffness; the growth rate also depends on the equilibrium pressures
-    // (not stated in SPEC; here P_O = P_s/2), hence the looser bound on the real part.
+    // SPEC §4 quotes ≈ +7.6 ± 272.7j 1/s (43 Hz) at the static equilibrium with
+    // P_O = P_s/2; the bounds are the rounding of the quoted figures. (One-sided
+    // Jacobians give +7.16 (u ≥ 0) and +8.02 (u < 0), see `print_spectra`.)
     assert!(re > 0.0, "expected an unstable mode, got {re} ± {im}j");
-    assert!((re - 7.6).abs() < 1.0 && (im - 272.7).abs() < 2.0, "{re} ± {im}j");
+    assert!((re - 7.6).abs() < 0.05 && (im - 272.7).abs() < 0.05, "{re} ± {im}j");
 }
 
 #[test]
@@ -90,44 +102,61 @@ fn print_spectra() {
     let target = Vector3::new(1.15, -0.35, 0.0);
     let x = p.static_state(&target, &Vector3::zeros(), false).unwrap();
     let x_d = p.piston_positions(&target).unwrap();
-    for gain in [0.0, 1e-3, 50.0, 200.0, 2000.0] {
-        let a = closed_loop_jacobian(&p, &x, gain, &x_d);
-        let mut e: Vec<_> = a.complex_eigenvalues().iter().copied().collect();
-        e.sort_by(|a, b| b.re.partial_cmp(&a.re).unwrap());
-        println!("gain {gain}: {:?}", e.iter().map(|c| format!("{:.3}{:+.3}j", c.re, c.im)).collect::<Vec<_>>());
+    for gain in [0.0, 1e-3, 30.0, 50.0, 200.0, 2000.0] {
+        let ap = closed_loop_jacobian_side(&p, &x, gain, &x_d, 1.0);
+        let am = closed_loop_jacobian_side(&p, &x, gain, &x_d, -1.0);
+        for (name, a) in [("u>=0", ap.clone()), ("u<0", am.clone()), ("mean", (ap + am) * 0.5)] {
+            let mut e: Vec<_> = a.complex_eigenvalues().iter().copied().collect();
+            e.sort_by(|a, b| b.re.partial_cmp(&a.re).unwrap());
+            println!("gain {gain} ({name}): {:?}", e.iter().take(6).map(|c| format!("{:.3}{:+.3}j", c.re, c.im)).collect::<Vec<_>>());
+        }
     }
 }
 
 #[test]
-#[ignore]
-fn print_open_loop() {
-    for model in [FrictionModel::None, FrictionModel::Viscous] {
-        let p = common::benchmark_with(|c| { c.friction.model = model; c.ground.enabled = false; });
-        let target = Vector3::new(1.15, -0.35, 0.0);
-        let x = p.static_state(&target, &Vector3::zeros(), false).unwrap();
-        let x_d = p.piston_positions(&target).unwrap();
-        let a = closed_loop_jacobian(&p, &x, 0.0, &x_d);
-        // finite-difference check
-        let n = x.len();
-        let mut fd = DMatrix::zeros(n, n);
-        let u = vec![0.0; 6];
-        for k in 0..n {
-            let h = if k < 6 { 1e-7 } else { 1.0 };
-            let mut xp = x.clone(); xp[k] += h;
-            let mut xm = x.clone(); xm[k] -= h;
-            let mut dp = vec![0.0; n]; let mut dm = vec![0.0; n];
-            p.derivative(&xp, &u, &mut dp).unwrap();
-            p.derivative(&xm, &u, &mut dm).unwrap();
-            for i in 0..n { fd[(i, k)] = (dp[i] - dm[i]) / (2.0 * h); }
+fn exact_jacobian_matches_finite_differences_and_closed_valves_are_conservative() {
+    let p = common::benchmark_with(|c| {
+        c.friction.model = FrictionModel::None;
+        c.ground.enabled = false;
+    });
+    let target = Vector3::new(1.15, -0.35, 0.0);
+    // away from u = 0: there the valve flow has a kink (the orifice that opens
+    // depends on sgn u, (2.22)–(2.23)), and the dual numbers take the u ≥ 0 side
+    let off = target + Vector3::new(0.003, -0.004, 0.002);
+    let mut x = p.static_state(&off, &Vector3::new(30.0, 0.0, 5.0), false).unwrap();
+    x[3] = 0.02;
+    x[5] = -0.03;
+    let x_d = p.piston_positions(&target).unwrap();
+    let n = x.len();
+    let nc = p.n_cyl();
+    // central differences of the unbalanced right-hand side, in the balanced units
+    let a = closed_loop_jacobian(&p, &x, 100.0, &x_d);
+    let scale = |i: usize| if (6..6 + 2 * nc).contains(&i) { 1e6 } else { 1.0 };
+    let f = |y: &[f64]| {
+        let xp = p.piston_positions_t(&Vector3::new(y[0], y[1], y[2])).unwrap();
+        let u: Vec<f64> = (0..nc).map(|c| 100.0 * (x_d[c] - xp[c])).collect();
+        let mut d = vec![0.0; n];
+        p.derivative(y, &u, &mut d).unwrap();
+        d
+    };
+    let mut worst = 0.0f64;
+    for k in 0..n {
+        let h = 1e-6 * scale(k);
+        let (mut xp, mut xm) = (x.clone(), x.clone());
+        xp[k] += h;
+        xm[k] -= h;
+        let (dp, dm) = (f(&xp), f(&xm));
+        for i in 0..n {
+            let fd = (dp[i] - dm[i]) / (2.0 * h) * scale(k) / scale(i);
+            worst = worst.max((fd - a[(i, k)]).abs() / (a.column(k).norm() + 1e-12));
         }
-        println!("{model:?}: |A - FD| / |A| = {:.2e}", (&a - &fd).norm() / a.norm());
-        let mut e: Vec<_> = a.complex_eigenvalues().iter().copied().collect();
-        e.sort_by(|a, b| b.re.partial_cmp(&a.re).unwrap());
-        println!("{model:?}: {:?}", e.iter().map(|c| format!("{:.3}{:+.3}j", c.re, c.im)).collect::<Vec<_>>());
-        // mechanical block only: stiffness K = -∂Ẍ/∂X with pressures fixed
-        let kx = a.view((3, 0), (3, 3)).clone_owned();
-        println!("{model:?}: dXdd/dX = {kx}");
     }
+    // second-order differences with h = 1e-6 (relative): truncation ≈ 1e-12, rounding ≈ 1e-10
+    assert!(worst < 1e-6, "dual-number Jacobian vs finite differences: {worst:.2e}");
+    // valves closed, no friction: every eigenvalue is on the imaginary axis
+    let a0 = closed_loop_jacobian(&p, &p.static_state(&off, &Vector3::zeros(), false).unwrap(), 0.0, &x_d);
+    let max_re = a0.complex_eigenvalues().iter().map(|e| e.re.abs()).fold(0.0, f64::max);
+    assert!(max_re < 1e-6, "a conservative linearization has |Re λ| = {max_re:.2e}");
 }
 
 #[test]

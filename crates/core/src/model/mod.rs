@@ -16,5 +16,5 @@ pub use closed_chain::{ChainTerms, RobotTerms};
 pub use friction::Friction;
 pub use hydraulics::{Actuator, Hydraulics};
 pub use kinematics::Arm3R;
-pub use plant::{Outputs, Plant};
+pub use plant::{CylinderTerms, Outputs, Plant};
 pub use state::StateLayout;

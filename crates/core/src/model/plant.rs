@@ -73,6 +73,23 @@ pub struct Outputs {
     pub f_ground: f64,
 }
 
+/// Mechanical and friction quantities of one cylinder at a state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CylinderTerms<T> {
+    /// Piston position x (m).
+    pub x: T,
+    /// J̄ = dx/dq (m/rad).
+    pub jbar: T,
+    /// Piston speed ẋ = J̄ q̇ (m/s).
+    pub xd: T,
+    /// Actuator force A_I P_I − A_O P_O (N).
+    pub force: T,
+    /// Friction force (N).
+    pub f_fr: T,
+    /// Bristle rate ż (m/s).
+    pub zd: T,
+}
+
 /// The plant.
 #[derive(Debug, Clone)]
 pub struct Plant {
@@ -231,6 +248,16 @@ impl Plant {
         Ok(assemble(&terms[..self.n_robots()], self.object.mass_matrix(), self.object.gravity()))
     }
 
+    /// Piston, force and friction of cylinder `k` (joint j of robot i) at joint state (q_j, q̇_j).
+    #[inline]
+    pub fn cylinder<T: RealField + Copy>(&self, act: &Actuator, k: usize, q: T, qd: T, x: &[T]) -> CylinderTerms<T> {
+        let l = &self.layout;
+        let (xp, jbar) = act.piston(q);
+        let xdp = jbar * qd;
+        let (f_fr, zd) = self.friction.eval(xdp, x[l.z() + k]);
+        CylinderTerms { x: xp, jbar, xd: xdp, force: act.force(x[l.p_in() + k], x[l.p_out() + k]), f_fr, zd }
+    }
+
     /// Check lengths and finiteness of a state and an input.
     pub fn check_inputs(&self, x: &[f64], u: &[f64]) -> Result<()> {
         let (ns, nc) = (self.n_states(), self.n_cyl());
@@ -280,15 +307,12 @@ impl Plant {
             for j in 0..3 {
                 let k = 3 * i + j;
                 let act = &r.actuators[j];
-                let (xp, jbar) = act.piston(t.q[j]);
-                let xdp = jbar * t.qd[j];
-                let (p_in, p_out, z) = (x[l.p_in() + k], x[l.p_out() + k], x[l.z() + k]);
-                let (ffr, zd) = self.friction.eval(xdp, z);
-                ti[j] = jbar * (act.force(p_in, p_out) - ffr);
-                let (dpi, dpo) = self.hydraulics.pressure_rates(act, xp, xdp, p_in, p_out, u[k]);
+                let cyl = self.cylinder(act, k, t.q[j], t.qd[j], x);
+                ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
+                let (dpi, dpo) = self.hydraulics.pressure_rates(act, cyl.x, cyl.xd, x[l.p_in() + k], x[l.p_out() + k], u[k]);
                 dx[l.p_in() + k] = dpi;
                 dx[l.p_out() + k] = dpo;
-                dx[l.z() + k] = zd;
+                dx[l.z() + k] = cyl.zd;
             }
             tau += t.a.transpose() * ti;
         }
@@ -340,18 +364,14 @@ impl Plant {
             let mut ti = Vector3::zeros();
             for j in 0..3 {
                 let k = 3 * i + j;
-                let act = &rob.actuators[j];
-                let (xp, jbar) = act.piston(t.q[j]);
-                let xdp = jbar * t.qd[j];
-                let (ffr, _) = self.friction.eval(xdp, x[l.z() + k]);
-                let f = act.force(x[l.p_in() + k], x[l.p_out() + k]);
-                o.x_piston[k] = xp;
-                o.xd_piston[k] = xdp;
-                o.jbar[k] = jbar;
-                o.force[k] = f;
-                o.f_fr[k] = ffr;
+                let cyl = self.cylinder(&rob.actuators[j], k, t.q[j], t.qd[j], x);
+                o.x_piston[k] = cyl.x;
+                o.xd_piston[k] = cyl.xd;
+                o.jbar[k] = cyl.jbar;
+                o.force[k] = cyl.force;
+                o.f_fr[k] = cyl.f_fr;
                 o.u_sat[k] = self.hydraulics.saturate(u[k]);
-                ti[j] = jbar * (f - ffr);
+                ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
             }
             let qdd = t.a * xdd + t.adot_xd;
             o.q[i] = t.q;
