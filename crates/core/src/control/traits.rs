@@ -47,8 +47,26 @@ impl Measurement {
     pub fn from_plant(plant: &Plant, t: f64, x: &[f64], with_forces: bool) -> Result<Self> {
         let nc = plant.n_cyl();
         let zeros = [0.0; MAX_CYL];
-        let o = plant.outputs(x, &zeros[..nc])?;
+        plant.check_inputs(x, &zeros[..nc])?;
         let l = plant.layout;
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let vel = Vector3::new(x[3], x[4], x[5]);
+        // kinematics only; the contact forces (which need Ẍ) only when asked for
+        let terms = plant.robot_terms(&pose, &vel)?;
+        let mut q = [Vector3::zeros(); MAX_ROBOTS];
+        let mut qd = [Vector3::zeros(); MAX_ROBOTS];
+        let mut x_piston = [0.0; MAX_CYL];
+        let mut xd_piston = [0.0; MAX_CYL];
+        for (i, r) in plant.robots.iter().enumerate() {
+            q[i] = terms[i].q;
+            qd[i] = terms[i].qd;
+            for j in 0..3 {
+                let (xp, jbar) = r.actuators[j].piston(terms[i].q[j]);
+                x_piston[3 * i + j] = xp;
+                xd_piston[3 * i + j] = jbar * terms[i].qd[j];
+            }
+        }
+        let f_c = if with_forces { Some(plant.outputs(x, &zeros[..nc])?.f_c) } else { None };
         let mut p_in = [0.0; MAX_CYL];
         let mut p_out = [0.0; MAX_CYL];
         p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
@@ -56,16 +74,16 @@ impl Measurement {
         Ok(Measurement {
             t,
             n: plant.n_robots(),
-            pose: Vector3::new(x[0], x[1], x[2]),
-            vel: Vector3::new(x[3], x[4], x[5]),
-            q: o.q,
-            qd: o.qd,
-            x_piston: o.x_piston,
-            xd_piston: o.xd_piston,
+            pose,
+            vel,
+            q,
+            qd,
+            x_piston,
+            xd_piston,
             p_in,
             p_out,
             p_s: plant.hydraulics.p_s,
-            f_c: if with_forces { Some(o.f_c) } else { None },
+            f_c,
         })
     }
 }
