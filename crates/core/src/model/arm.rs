@@ -11,6 +11,42 @@ use nalgebra::{Matrix3, RealField, Vector3};
 
 use crate::c;
 
+/// Number of combined inertial parameters per arm (see [`ArmParams::theta`]).
+pub const N_THETA_ARM: usize = 8;
+
+/// Trigonometry of an arm configuration shared by H, C and G.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmTrig<T> {
+    /// cos q2.
+    pub c2: T,
+    /// sin q2.
+    pub s2: T,
+    /// cos q3.
+    pub c3: T,
+    /// sin q3.
+    pub s3: T,
+    /// cos(q2 + q3).
+    pub c23: T,
+    /// sin(q2 + q3).
+    pub s23: T,
+    /// cos of the absolute link angles θ_b + q1, … (for gravity).
+    pub cabs: [T; 3],
+}
+
+impl<T: RealField + Copy> ArmTrig<T> {
+    /// Trigonometry at joint angles q for base angle θ_b.
+    #[inline]
+    pub fn new(base_angle: f64, q: &Vector3<T>) -> Self {
+        let (s2, c2) = q[1].sin_cos();
+        let (s3, c3) = q[2].sin_cos();
+        let (s23, c23) = (q[1] + q[2]).sin_cos();
+        let t1 = c::<T>(base_angle) + q[0];
+        let t2 = t1 + q[1];
+        let t3 = t2 + q[2];
+        ArmTrig { c2, s2, c3, s3, c23, s23, cabs: [t1.cos(), t2.cos(), t3.cos()] }
+    }
+}
+
 /// Inertial parameters of one arm (Table 3.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmParams {
@@ -31,41 +67,59 @@ pub struct ArmParams {
 }
 
 impl ArmParams {
+    /// The combined, linearly appearing parameters θ of this arm (SPEC §4 order):
+    /// (I1+m1a1², I2+m2a2², I3+m3a3², m2, m3, m1a1, m2a2, m3a3).
+    pub fn theta(&self) -> [f64; N_THETA_ARM] {
+        let [m1, m2, m3] = self.m;
+        let [i1, i2, i3] = self.inertia;
+        let [a1, a2, a3] = self.a;
+        [i1 + m1 * a1 * a1, i2 + m2 * a2 * a2, i3 + m3 * a3 * a3, m2, m3, m1 * a1, m2 * a2, m3 * a3]
+    }
+
     /// Inertia matrix H(q) of (D.2)–(D.10).
     #[inline]
     pub fn inertia_matrix<T: RealField + Copy>(&self, q: &Vector3<T>) -> Matrix3<T> {
-        let [l1, l2, _] = self.l.map(c::<T>);
-        let [m1, m2, m3] = self.m.map(c::<T>);
-        let [i1, i2, i3] = self.inertia.map(c::<T>);
-        let [a1, a2, a3] = self.a.map(c::<T>);
-        let two = c::<T>(2.0);
-        let c2 = q[1].cos();
-        let c3 = q[2].cos();
-        let c23 = (q[1] + q[2]).cos();
-        let h11 = i1 + i2 + i3 + m1 * a1 * a1 + m2 * (l1 * l1 + a2 * a2 + two * l1 * a2 * c2)
-            + m3 * (l1 * l1 + l2 * l2 + a3 * a3 + two * l1 * l2 * c2 + two * l2 * a3 * c3 + two * l1 * a3 * c23);
-        let h12 = i2 + i3 + m2 * (a2 * a2 + l1 * a2 * c2)
-            + m3 * (l2 * l2 + a3 * a3 + l1 * l2 * c2 + two * l2 * a3 * c3 + l1 * a3 * c23);
-        let h13 = i3 + m3 * (a3 * a3 + l2 * a3 * c3 + l1 * a3 * c23);
-        let h22 = i2 + i3 + m2 * a2 * a2 + m3 * (l2 * l2 + a3 * a3 + two * l2 * a3 * c3);
-        let h23 = i3 + m3 * (a3 * a3 + l2 * a3 * c3);
-        let h33 = i3 + m3 * a3 * a3;
-        Matrix3::new(h11, h12, h13, h12, h22, h23, h13, h23, h33)
+        self.inertia_matrix_theta(&self.theta().map(c::<T>), &ArmTrig::new(self.base_angle, q))
     }
 
     /// Coriolis/centrifugal matrix C(q, q̇) of (D.11)–(D.19).
     #[inline]
     pub fn coriolis_matrix<T: RealField + Copy>(&self, q: &Vector3<T>, qd: &Vector3<T>) -> Matrix3<T> {
+        self.coriolis_matrix_theta(&self.theta().map(c::<T>), &ArmTrig::new(self.base_angle, q), qd)
+    }
+
+    /// Gravity vector G(q) = ∂U/∂q with absolute link angles (corrected (D.20)–(D.22)).
+    #[inline]
+    pub fn gravity<T: RealField + Copy>(&self, q: &Vector3<T>) -> Vector3<T> {
+        self.gravity_theta(&self.theta().map(c::<T>), &ArmTrig::new(self.base_angle, q))
+    }
+
+    /// H(θ, q), linear in θ (Appendix D written in the combined parameters).
+    #[inline]
+    pub fn inertia_matrix_theta<T: RealField + Copy>(&self, th: &[T; N_THETA_ARM], tr: &ArmTrig<T>) -> Matrix3<T> {
         let [l1, l2, _] = self.l.map(c::<T>);
-        let [_, m2, m3] = self.m.map(c::<T>);
-        let [_, a2, a3] = self.a.map(c::<T>);
-        let s2 = q[1].sin();
-        let s3 = q[2].sin();
-        let s23 = (q[1] + q[2]).sin();
+        let two = c::<T>(2.0);
+        let [t1, t2, t3, t4, t5, _, t7, t8] = *th;
+        let h33 = t3;
+        let h23 = t3 + t8 * l2 * tr.c3;
+        let h22 = t2 + t3 + t5 * l2 * l2 + t8 * two * l2 * tr.c3;
+        let h13 = t3 + t8 * (l2 * tr.c3 + l1 * tr.c23);
+        let h12 = t2 + t3 + t7 * l1 * tr.c2 + t5 * (l2 * l2 + l1 * l2 * tr.c2) + t8 * (two * l2 * tr.c3 + l1 * tr.c23);
+        let h11 = t1 + t2 + t3 + t4 * l1 * l1 + t5 * (l1 * l1 + l2 * l2) + (t7 * l1 + t5 * l1 * l2) * two * tr.c2
+            + t8 * two * (l2 * tr.c3 + l1 * tr.c23);
+        Matrix3::new(h11, h12, h13, h12, h22, h23, h13, h23, h33)
+    }
+
+    /// C(θ, q, q̇), linear in θ.
+    #[inline]
+    pub fn coriolis_matrix_theta<T: RealField + Copy>(&self, th: &[T; N_THETA_ARM], tr: &ArmTrig<T>, qd: &Vector3<T>) -> Matrix3<T> {
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let (t5, t7, t8) = (th[4], th[6], th[7]);
+        let (s2, s3, s23) = (tr.s2, tr.s3, tr.s23);
         let (d1, d2, d3) = (qd[0], qd[1], qd[2]);
-        let p = m2 * l1 * a2 + m3 * l1 * l2; // coefficient of sin q2
-        let r = m3 * l1 * a3; // coefficient of sin(q2 + q3)
-        let s = m3 * l2 * a3; // coefficient of sin q3
+        let p = l1 * t7 + l1 * l2 * t5; // m2 l1 a2 + m3 l1 l2: coefficient of sin q2
+        let r = l1 * t8; // m3 l1 a3: coefficient of sin(q2 + q3)
+        let s = l2 * t8; // m3 l2 a3: coefficient of sin q3
         let c11 = -p * d2 * s2 - r * (d2 + d3) * s23 - s * d3 * s3;
         let c12 = -p * (d1 + d2) * s2 - r * (d1 + d2 + d3) * s23 - s * d3 * s3;
         let c13 = -(r * s23 + s * s3) * (d1 + d2 + d3);
@@ -74,30 +128,27 @@ impl ArmParams {
         let c23 = -s * (d1 + d2 + d3) * s3;
         let c31 = s * (d1 + d2) * s3 + r * d1 * s23;
         let c32 = s * (d1 + d2) * s3;
-        let c33 = T::zero();
-        Matrix3::new(c11, c12, c13, c21, c22, c23, c31, c32, c33)
+        Matrix3::new(c11, c12, c13, c21, c22, c23, c31, c32, T::zero())
     }
 
-    /// Gravity vector G(q) = ∂U/∂q with absolute link angles (corrected (D.20)–(D.22)).
+    /// G(θ, q), linear in θ (absolute link angles).
     #[inline]
-    pub fn gravity<T: RealField + Copy>(&self, q: &Vector3<T>) -> Vector3<T> {
-        let t1 = c::<T>(self.base_angle) + q[0];
-        let t2 = t1 + q[1];
-        let t3 = t2 + q[2];
-        self.gravity_from_cos(&[t1.cos(), t2.cos(), t3.cos()])
+    pub fn gravity_theta<T: RealField + Copy>(&self, th: &[T; N_THETA_ARM], tr: &ArmTrig<T>) -> Vector3<T> {
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let g = c::<T>(self.g);
+        let [_, _, _, t4, t5, t6, t7, t8] = *th;
+        let g3 = g * t8 * tr.cabs[2];
+        let g2 = g * (t7 + t5 * l2) * tr.cabs[1] + g3;
+        let g1 = g * (t6 + (t4 + t5) * l1) * tr.cabs[0] + g2;
+        Vector3::new(g1, g2, g3)
     }
 
     /// G from the cosines of the absolute link angles θ_1, θ_2, θ_3.
     #[inline]
     pub fn gravity_from_cos<T: RealField + Copy>(&self, cos_abs: &[T; 3]) -> Vector3<T> {
-        let [l1, l2, _] = self.l.map(c::<T>);
-        let [m1, m2, m3] = self.m.map(c::<T>);
-        let [a1, a2, a3] = self.a.map(c::<T>);
-        let g = c::<T>(self.g);
-        let g3 = g * m3 * a3 * cos_abs[2];
-        let g2 = g * (m2 * a2 + m3 * l2) * cos_abs[1] + g3;
-        let g1 = g * (m1 * a1 + (m2 + m3) * l1) * cos_abs[0] + g2;
-        Vector3::new(g1, g2, g3)
+        let th = self.theta().map(c::<T>);
+        let tr = ArmTrig { c2: T::zero(), s2: T::zero(), c3: T::zero(), s3: T::zero(), c23: T::zero(), s23: T::zero(), cabs: *cos_abs };
+        self.gravity_theta(&th, &tr)
     }
 
     /// Heights of the three link centres of mass (m).

@@ -14,7 +14,7 @@ use nalgebra::{Matrix3, RealField, Vector2, Vector3};
 
 use crate::c;
 use crate::error::{Error, Result};
-use crate::model::arm::ArmParams;
+use crate::model::arm::{ArmParams, ArmTrig};
 use crate::model::grasp::w_block;
 use crate::model::kinematics::Arm3R;
 
@@ -41,6 +41,8 @@ pub struct RobotTerms<T: RealField + Copy> {
     pub g: Vector3<T>,
     /// Grasp offset r_i = p_e − p_o in world axes (m).
     pub r: Vector2<T>,
+    /// Trigonometry of q_i, for evaluating H, C, G with other parameters.
+    pub trig: ArmTrig<T>,
 }
 
 impl<T: RealField + Copy> RobotTerms<T> {
@@ -57,6 +59,7 @@ impl<T: RealField + Copy> RobotTerms<T> {
             c: Matrix3::zeros(),
             g: Vector3::zeros(),
             r: Vector2::zeros(),
+            trig: ArmTrig { c2: T::zero(), s2: T::zero(), c3: T::zero(), s3: T::zero(), c23: T::zero(), s23: T::zero(), cabs: [T::zero(); 3] },
         }
     }
 
@@ -122,6 +125,11 @@ pub fn robot_terms<T: RealField + Copy>(
     let wdot_xd = Vector3::new(-w2 * r[0], -w2 * r[1], T::zero());
     let jdot = arm.jacobian_dot_from_trig(&trig, &qd);
     let adot_xd = j_inv * (wdot_xd - jdot * qd);
+    let (s2, c2) = q[1].sin_cos();
+    let (s3, c3) = q[2].sin_cos();
+    let (s23, c23) = (q[1] + q[2]).sin_cos();
+    let atrig = ArmTrig { c2, s2, c3, s3, c23, s23, cabs: [trig[0].1, trig[1].1, trig[2].1] };
+    let th = dynamics.theta().map(c::<T>);
     Ok(RobotTerms {
         q,
         qd,
@@ -129,10 +137,11 @@ pub fn robot_terms<T: RealField + Copy>(
         j_inv,
         a,
         adot_xd,
-        h: dynamics.inertia_matrix(&q),
-        c: dynamics.coriolis_matrix(&q, &qd),
-        g: dynamics.gravity_from_cos(&[trig[0].1, trig[1].1, trig[2].1]),
+        h: dynamics.inertia_matrix_theta(&th, &atrig),
+        c: dynamics.coriolis_matrix_theta(&th, &atrig, &qd),
+        g: dynamics.gravity_theta(&th, &atrig),
         r,
+        trig: atrig,
     })
 }
 
