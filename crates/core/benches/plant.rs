@@ -89,7 +89,7 @@ fn benches(c: &mut Criterion) {
     c.bench_function("controller/proportional (measurement + update)", |b| {
         b.iter(|| {
             let m = Measurement::from_plant(&p, 0.0, black_box(&x), false).unwrap();
-            ctrl.control(&m, &[], &mut uo);
+            ctrl.update(&m, &[], &mut uo, &mut []).unwrap();
         })
     });
 }

@@ -228,7 +228,7 @@ fn parse_options(text: &str) -> PyResult<SimOptions> {
     if !(record_every >= 1.0 && record_every.fract() == 0.0) {
         return Err(config_err("record_every", "must be a positive integer"));
     }
-    let o = SimOptions { duration, period, integrator, record_every: record_every as usize };
+    let o = SimOptions { duration, period, integrator, record_every: record_every as usize, mode: Default::default() };
     o.validate().map_err(py_err)?;
     Ok(o)
 }

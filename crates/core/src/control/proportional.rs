@@ -39,10 +39,11 @@ impl Proportional {
 }
 
 impl Controller for Proportional {
-    fn control(&self, m: &Measurement, _xc: &[f64], u: &mut [f64]) {
+    fn update(&self, m: &Measurement, _xc: &[f64], u: &mut [f64], _dxc: &mut [f64]) -> Result<()> {
         for k in 0..self.n_cyl {
             u[k] = self.gain * (self.x_d[k] - m.x_piston[k]);
         }
+        Ok(())
     }
 
     fn reference(&self, _t: f64) -> Vector3<f64> {

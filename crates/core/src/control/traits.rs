@@ -89,17 +89,25 @@ impl Measurement {
 }
 
 /// A feedback law with explicit state.
+///
+/// The loop owns the controller state `xc`: [`Controller::init_state`] gives
+/// its initial value and [`Controller::update`] returns, at one instant, both
+/// the valve inputs and the rate of `xc`. In the sampled-data loop `xc`
+/// advances by forward Euler over each period; in continuous mode it is
+/// integrated together with the plant.
 pub trait Controller: Send + Sync {
     /// Number of controller states (estimates, observers, filters).
     fn n_states(&self) -> usize {
         0
     }
+    /// Names of the controller states (e.g. `g_hat[1]`, `theta_hat[4]`).
+    fn state_names(&self) -> Vec<String> {
+        (0..self.n_states()).map(|k| format!("xc[{k}]")).collect()
+    }
     /// Initial controller state.
     fn init_state(&self, _m: &Measurement, _xc: &mut [f64]) {}
-    /// Valve inputs u (V) for measurement `m` and controller state `xc`.
-    fn control(&self, m: &Measurement, xc: &[f64], u: &mut [f64]);
-    /// Rate of the controller state.
-    fn state_rate(&self, _m: &Measurement, _xc: &[f64], _dxc: &mut [f64]) {}
+    /// Valve inputs u (V) and controller-state rate for measurement `m` and state `xc`.
+    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()>;
     /// Desired object pose X_d(t), for the error channels.
     fn reference(&self, t: f64) -> Vector3<f64>;
     /// Whether the controller reads contact forces.

@@ -4,4 +4,4 @@ pub mod integrator;
 pub mod sampled;
 
 pub use integrator::{Dopri5, Rk4, System};
-pub use sampled::{simulate, IntegratorKind, SimOptions, Trajectory};
+pub use sampled::{simulate, IntegratorKind, Mode, SimOptions, Trajectory};

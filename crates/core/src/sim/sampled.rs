@@ -1,9 +1,14 @@
-//! The sampled-data loop: a controller called at a fixed period with
-//! zero-order hold on the valve inputs; the plant integrated between samples.
+//! The closed loop in two modes (SPEC §4):
+//! - **sampled**: the controller is called at a fixed period with zero-order
+//!   hold on the valve inputs; the plant is integrated between samples and the
+//!   controller states advance by forward Euler over each period (what a
+//!   digital controller does);
+//! - **continuous**: the controller states are integrated together with the
+//!   plant and the valve inputs are evaluated at every right-hand-side call
+//!   (the thesis's simulations, and the Lyapunov tests).
 //!
-//! Controller states advance by forward Euler over each period (what a
-//! digital controller does). Every `record_every` samples the loop records the
-//! state, the held (saturated) input, the reference and the plant outputs.
+//! Every `record_every` periods the loop records the state, the controller
+//! state, the (saturated) input, the reference and the plant outputs.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -34,6 +39,17 @@ pub enum IntegratorKind {
     },
 }
 
+/// Sampled-data or continuous closed loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Zero-order hold at the controller period, forward-Euler controller states.
+    #[default]
+    Sampled,
+    /// Controller states integrated with the plant, inputs evaluated continuously.
+    Continuous,
+}
+
 /// Options of a simulation run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -47,6 +63,9 @@ pub struct SimOptions {
     pub integrator: IntegratorKind,
     /// Record every k-th sample.
     pub record_every: usize,
+    /// Sampled or continuous.
+    #[serde(default)]
+    pub mode: Mode,
 }
 
 impl SimOptions {
@@ -89,6 +108,12 @@ pub struct Trajectory {
     pub t: Vec<f64>,
     /// Plant states (n_t × n_states).
     pub state: Vec<f64>,
+    /// Number of controller states.
+    pub n_xc: usize,
+    /// Names of the controller states.
+    pub xc_names: Vec<String>,
+    /// Controller states (n_t × n_xc).
+    pub xc: Vec<f64>,
     /// Held valve inputs after saturation (n_t × n_cyl) (V).
     pub u: Vec<f64>,
     /// Reference pose X_d (n_t × 3).
@@ -122,6 +147,13 @@ impl Trajectory {
     }
 }
 
+fn sim_err(t: f64, e: Error) -> Error {
+    match e {
+        Error::Simulation { message, .. } => Error::Simulation { t, message },
+        other => Error::Simulation { t, message: other.to_string() },
+    }
+}
+
 /// The plant with a held input, as an ODE.
 struct Held<'a> {
     plant: &'a Plant,
@@ -134,16 +166,78 @@ impl System for Held<'_> {
     }
     #[inline]
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
-        self.plant.derivative_t(y, self.u, dy).map_err(|e| match e {
-            Error::Simulation { message, .. } => Error::Simulation { t, message },
-            other => Error::Simulation { t, message: other.to_string() },
-        })
+        self.plant.derivative_t(y, self.u, dy).map_err(|e| sim_err(t, e))
+    }
+}
+
+/// Plant and controller states integrated together (continuous mode).
+struct ClosedLoop<'a> {
+    plant: &'a Plant,
+    controller: &'a dyn Controller,
+    with_forces: bool,
+}
+
+impl ClosedLoop<'_> {
+    /// Saturated input and controller rate at (t, y).
+    fn input(&self, t: f64, y: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
+        let ns = self.plant.n_states();
+        let m = Measurement::from_plant(self.plant, t, &y[..ns], self.with_forces).map_err(|e| sim_err(t, e))?;
+        self.controller.update(&m, &y[ns..], u, dxc).map_err(|e| sim_err(t, e))?;
+        for v in u.iter_mut() {
+            if !v.is_finite() {
+                return Err(Error::Simulation { t, message: "the controller returned a non-finite valve input".into() });
+            }
+            *v = self.plant.hydraulics.saturate(*v);
+        }
+        Ok(())
+    }
+}
+
+impl System for ClosedLoop<'_> {
+    fn dim(&self) -> usize {
+        self.plant.n_states() + self.controller.n_states()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+        let ns = self.plant.n_states();
+        let nc = self.plant.n_cyl();
+        let mut u = [0.0; MAX_CYL];
+        let (dplant, dxc) = dy.split_at_mut(ns);
+        self.input(t, y, &mut u[..nc], dxc)?;
+        self.plant.derivative_t(&y[..ns], &u[..nc], dplant).map_err(|e| sim_err(t, e))
     }
 }
 
 enum Stepper {
     Rk4(Rk4, f64),
     Dopri5(Dopri5),
+}
+
+impl Stepper {
+    fn new(kind: IntegratorKind, n: usize, period: f64) -> Self {
+        match kind {
+            IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(n), dt.min(period)),
+            IntegratorKind::Dopri5 { rtol, atol, h_max } => Stepper::Dopri5(Dopri5::new(n, rtol, atol, h_max.min(period))),
+        }
+    }
+
+    fn advance<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], fresh_rhs: bool) -> Result<()> {
+        match self {
+            Stepper::Rk4(rk, dt) => rk.integrate(sys, t0, t1, y, *dt),
+            Stepper::Dopri5(dp) => {
+                if fresh_rhs {
+                    dp.invalidate();
+                }
+                dp.integrate(sys, t0, t1, y)
+            }
+        }
+    }
+
+    fn steps(&self, n_periods: usize, period: f64) -> (usize, usize) {
+        match self {
+            Stepper::Rk4(_, dt) => (n_periods * (period / dt).ceil() as usize, 0),
+            Stepper::Dopri5(dp) => (dp.n_accepted, dp.n_rejected),
+        }
+    }
 }
 
 /// Run `controller` on `plant` from state `x0`. `progress(fraction)` is
@@ -154,12 +248,14 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
     let nc = plant.n_cyl();
     let ns = plant.n_states();
     let n = plant.n_robots();
+    let nxc = controller.n_states();
     plant.check_inputs(x0, &[0.0; MAX_CYL][..nc])?;
     let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
     let n_rec = n_samples / opts.record_every + 1;
-    let mut tr = Trajectory { n_robots: n, n_cyl: nc, n_states: ns, ..Default::default() };
+    let mut tr = Trajectory { n_robots: n, n_cyl: nc, n_states: ns, n_xc: nxc, xc_names: controller.state_names(), ..Default::default() };
     for (v, w) in [
         (&mut tr.state, ns),
+        (&mut tr.xc, nxc),
         (&mut tr.u, nc),
         (&mut tr.x_d, 3),
         (&mut tr.x_piston, nc),
@@ -173,67 +269,62 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
     ] {
         v.reserve(w * n_rec);
     }
-    let mut x = x0.to_vec();
-    let mut xc = vec![0.0; controller.n_states()];
-    let mut dxc = vec![0.0; controller.n_states()];
+    // y = [plant state, controller state]
+    let mut y = vec![0.0; ns + nxc];
+    y[..ns].copy_from_slice(x0);
+    let mut dxc = vec![0.0; nxc];
     let mut u = [0.0; MAX_CYL];
     let with_forces = controller.needs_contact_forces();
-    let m0 = Measurement::from_plant(plant, 0.0, &x, with_forces)?;
-    controller.init_state(&m0, &mut xc);
-    let mut stepper = match opts.integrator {
-        IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(ns), dt.min(opts.period)),
-        IntegratorKind::Dopri5 { rtol, atol, h_max } => Stepper::Dopri5(Dopri5::new(ns, rtol, atol, h_max.min(opts.period))),
+    let m0 = Measurement::from_plant(plant, 0.0, x0, with_forces)?;
+    controller.init_state(&m0, &mut y[ns..]);
+    let closed = ClosedLoop { plant, controller, with_forces };
+    let mut stepper = match opts.mode {
+        Mode::Sampled => Stepper::new(opts.integrator, ns, opts.period),
+        Mode::Continuous => Stepper::new(opts.integrator, ns + nxc, opts.period),
     };
     let report_every = (n_samples / 100).max(1);
     for k in 0..=n_samples {
         let t = k as f64 * opts.period;
-        let m = Measurement::from_plant(plant, t, &x, with_forces).map_err(|e| Error::Simulation { t, message: e.to_string() })?;
-        controller.control(&m, &xc, &mut u[..nc]);
-        for v in u[..nc].iter_mut() {
-            if !v.is_finite() {
-                return Err(Error::Simulation { t, message: "the controller returned a non-finite valve input".into() });
-            }
-            *v = plant.hydraulics.saturate(*v);
-        }
+        closed.input(t, &y, &mut u[..nc], &mut dxc)?;
         if k % opts.record_every == 0 {
-            record(plant, controller, &mut tr, t, &x, &u[..nc])?;
+            record(plant, controller, &mut tr, t, &y, &u[..nc])?;
         }
         if k == n_samples {
             break;
         }
-        controller.state_rate(&m, &xc, &mut dxc);
-        for (a, b) in xc.iter_mut().zip(&dxc) {
-            *a += opts.period * b;
-        }
-        let sys = Held { plant, u: &u[..nc] };
-        match &mut stepper {
-            Stepper::Rk4(rk, dt) => rk.integrate(&sys, t, t + opts.period, &mut x, *dt)?,
-            Stepper::Dopri5(dp) => {
-                dp.invalidate();
-                dp.integrate(&sys, t, t + opts.period, &mut x)?
+        let t1 = t + opts.period;
+        match opts.mode {
+            Mode::Sampled => {
+                for (a, b) in y[ns..].iter_mut().zip(&dxc) {
+                    *a += opts.period * b;
+                }
+                let sys = Held { plant, u: &u[..nc] };
+                stepper.advance(&sys, t, t1, &mut y[..ns], true)?;
             }
+            Mode::Continuous => stepper.advance(&closed, t, t1, &mut y, false)?,
         }
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return Err(Error::Simulation { t: t + opts.period, message: format!("state {} became non-finite", plant.layout.names()[i]) });
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            let name = if i < ns { plant.layout.names()[i].clone() } else { tr.xc_names[i - ns].clone() };
+            return Err(Error::Simulation { t: t1, message: format!("state {name} became non-finite") });
         }
         if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
-            return Err(Error::Simulation { t: t + opts.period, message: "interrupted".into() });
+            return Err(Error::Simulation { t: t1, message: "interrupted".into() });
         }
     }
     progress(1.0);
-    tr.steps = match &stepper {
-        Stepper::Rk4(_, dt) => (n_samples * (opts.period / dt).ceil() as usize, 0),
-        Stepper::Dopri5(dp) => (dp.n_accepted, dp.n_rejected),
-    };
+    tr.steps = stepper.steps(n_samples, opts.period);
     Ok(tr)
 }
 
-fn record(plant: &Plant, controller: &dyn Controller, tr: &mut Trajectory, t: f64, x: &[f64], u: &[f64]) -> Result<()> {
-    let o = plant.outputs(x, u).map_err(|e| Error::Simulation { t, message: e.to_string() })?;
+fn record(plant: &Plant, controller: &dyn Controller, tr: &mut Trajectory, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
+    let ns = plant.n_states();
+    let x = &y[..ns];
+    let o = plant.outputs(x, u).map_err(|e| sim_err(t, e))?;
     let (n, nc) = (plant.n_robots(), plant.n_cyl());
     let xd: Vector3<f64> = controller.reference(t);
     tr.t.push(t);
     tr.state.extend_from_slice(x);
+    tr.xc.extend_from_slice(&y[ns..]);
     tr.u.extend_from_slice(u);
     tr.x_d.extend_from_slice(xd.as_slice());
     tr.x_piston.extend_from_slice(&o.x_piston[..nc]);

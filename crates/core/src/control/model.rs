@@ -1,0 +1,216 @@
+//! What a controller knows about the plant: geometry and kinematics (link
+//! lengths, bases, grasps, actuator mounts, piston areas, dead volumes,
+//! supply) but not the true inertial, friction or hydraulic parameters —
+//! those enter only through estimates (θ̂, φ̂, ĝ_o, Ĝ_E) or, for the
+//! full-knowledge controller 3.1, through nominal values it is given.
+//!
+//! Linear parameterizations (SPEC §4):
+//! - M(X)a + D(X, w)v + G(X) = Θ(X, w, v, a) θ with
+//!   θ = (θ_robot 1, …, θ_robot n, m_o, I_o), θ_robot = (I1+m1a1², I2+m2a2²,
+//!   I3+m3a3², m2, m3, m1a1, m2a2, m3a3) — (2.44), (4.13)–(4.14).
+//! - per cylinder Ḟ = Φ(q, q̇, U) φ with φ = (β K K_sp, β) — (2.50):
+//!   Ḟ = βKK_sp (A_I Q_I/V_I + A_O Q_O/V_O) U − β (A_I²/V_I + A_O²/V_O) ẋ.
+//!
+//! Both are obtained from the model by linearity (the dynamics are written in
+//! θ, the hydraulics in φ) and checked against the plant in the tests.
+
+use nalgebra::{Matrix3, RealField, Vector3};
+
+use crate::c;
+use crate::config::PlantConfig;
+use crate::error::{Error, Result};
+use crate::model::arm::N_THETA_ARM;
+use crate::model::closed_chain::RobotTerms;
+use crate::model::hydraulics::Actuator;
+use crate::model::Plant;
+use crate::{MAX_CYL, MAX_ROBOTS};
+
+/// Largest θ: 8 per robot plus the object's (m_o, I_o).
+pub const MAX_THETA: usize = N_THETA_ARM * MAX_ROBOTS + 2;
+
+/// The controller's model of the plant.
+#[derive(Debug, Clone)]
+pub struct ControllerModel {
+    /// A plant built from the nominal configuration: its kinematics, grasps,
+    /// mounts and valve law are what the controller uses. Its inertial and
+    /// hydraulic parameters are used only where a controller is told to
+    /// (full knowledge) and to produce true values for tests.
+    pub plant: Plant,
+}
+
+impl ControllerModel {
+    /// Model from a nominal configuration.
+    pub fn new(cfg: &PlantConfig) -> Result<Self> {
+        Ok(ControllerModel { plant: Plant::new(cfg)? })
+    }
+
+    /// Number of robots.
+    pub fn n(&self) -> usize {
+        self.plant.n_robots()
+    }
+
+    /// Number of cylinders.
+    pub fn nc(&self) -> usize {
+        self.plant.n_cyl()
+    }
+
+    /// Length of θ.
+    pub fn n_theta(&self) -> usize {
+        N_THETA_ARM * self.n() + 2
+    }
+
+    /// θ of the nominal configuration (the true θ when the nominal is the plant).
+    pub fn theta_nominal(&self) -> Vec<f64> {
+        let mut th: Vec<f64> = self.plant.robots.iter().flat_map(|r| r.dynamics.theta()).collect();
+        th.push(self.plant.object.mass);
+        th.push(self.plant.object.inertia);
+        th
+    }
+
+    /// φ = (βKK_sp, β) per cylinder of the nominal configuration (length 2 n_c).
+    pub fn phi_nominal(&self) -> Vec<f64> {
+        self.plant.robots.iter().flat_map(|r| r.actuators.iter().flat_map(|a| [a.beta * a.k_valve * a.k_sp, a.beta])).collect()
+    }
+
+    /// Kinematic (and nominal dynamic) terms of every robot at (X, w).
+    #[inline]
+    pub fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<[RobotTerms<T>; MAX_ROBOTS]> {
+        self.plant.robot_terms(x, w)
+    }
+
+    /// Y = M(θ) a + D(θ; X, w) v + G(θ) with `terms` computed at (X, w).
+    #[inline]
+    pub fn dynamics_theta<T: RealField + Copy>(&self, terms: &[RobotTerms<T>], th: &[T], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> Vector3<T> {
+        let g = c::<T>(self.plant.object.g);
+        let n = self.n();
+        let (mo, io) = (th[N_THETA_ARM * n], th[N_THETA_ARM * n + 1]);
+        let mut y = Vector3::new(mo * a[0], mo * (a[1] + g), io * a[2]);
+        for (i, r) in self.plant.robots.iter().enumerate() {
+            let t = &terms[i];
+            let thi: [T; N_THETA_ARM] = std::array::from_fn(|k| th[N_THETA_ARM * i + k]);
+            let adot = t.a_dot(&r.arm, w);
+            let qd_w = t.a * w;
+            let b = t.a * a + adot * v;
+            let h = r.dynamics.inertia_matrix_theta(&thi, &t.trig);
+            let cm = r.dynamics.coriolis_matrix_theta(&thi, &t.trig, &qd_w);
+            let gv = r.dynamics.gravity_theta(&thi, &t.trig);
+            y += t.a.transpose() * (h * b + cm * (t.a * v) + gv);
+        }
+        y
+    }
+
+    /// M(θ) at the terms' pose.
+    #[inline]
+    pub fn mass_matrix_theta<T: RealField + Copy>(&self, terms: &[RobotTerms<T>], th: &[T]) -> Matrix3<T> {
+        let n = self.n();
+        let (mo, io) = (th[N_THETA_ARM * n], th[N_THETA_ARM * n + 1]);
+        let mut m = Matrix3::from_diagonal(&Vector3::new(mo, mo, io));
+        for (i, r) in self.plant.robots.iter().enumerate() {
+            let t = &terms[i];
+            let thi: [T; N_THETA_ARM] = std::array::from_fn(|k| th[N_THETA_ARM * i + k]);
+            m += t.a.transpose() * r.dynamics.inertia_matrix_theta(&thi, &t.trig) * t.a;
+        }
+        m
+    }
+
+    /// Regressor Θ(X, w, v, a) (3 × n_θ, column-major into `out`): column k is
+    /// `dynamics_theta` with θ = e_k. `out` must hold 3 n_θ entries.
+    pub fn regressor(&self, terms: &[RobotTerms<f64>], w: &Vector3<f64>, v: &Vector3<f64>, a: &Vector3<f64>, out: &mut [f64]) {
+        let n = self.n();
+        let g = self.plant.object.g;
+        for (i, r) in self.plant.robots.iter().enumerate() {
+            let t = &terms[i];
+            let adot = t.a_dot(&r.arm, w);
+            let qd_w = t.a * w;
+            let b = t.a * a + adot * v;
+            let av = t.a * v;
+            let at = t.a.transpose();
+            for k in 0..N_THETA_ARM {
+                let mut e = [0.0; N_THETA_ARM];
+                e[k] = 1.0;
+                let h = r.dynamics.inertia_matrix_theta(&e, &t.trig);
+                let cm = r.dynamics.coriolis_matrix_theta(&e, &t.trig, &qd_w);
+                let gv = r.dynamics.gravity_theta(&e, &t.trig);
+                let col = at * (h * b + cm * av + gv);
+                let j = N_THETA_ARM * i + k;
+                out[3 * j..3 * j + 3].copy_from_slice(col.as_slice());
+            }
+        }
+        let j = N_THETA_ARM * n;
+        out[3 * j..3 * j + 3].copy_from_slice(&[a[0], a[1] + g, 0.0]);
+        out[3 * j + 3..3 * j + 6].copy_from_slice(&[0.0, 0.0, a[2]]);
+    }
+
+    /// Actuator and piston data of cylinder k.
+    #[inline]
+    pub fn actuator(&self, k: usize) -> &Actuator {
+        &self.plant.robots[k / 3].actuators[k % 3]
+    }
+
+    /// The hydraulic regressor row Φ_k = (a_k(sgn U) U, −b_k ẋ) with
+    /// a_k = A_I Q_I/V_I + A_O Q_O/V_O and b_k = A_I²/V_I + A_O²/V_O, so that
+    /// Ḟ_k = φ1 a_k U − φ2 b_k ẋ. Returns (a_k, b_k) for the sign of `u`.
+    /// Q uses the same regularized orifice law as the plant; it is floored at
+    /// √(10⁻³ P_s) so that Â_cq stays invertible when a chamber leaves [P_e, P_s].
+    #[inline]
+    pub fn hydraulic_coefficients(&self, k: usize, x_piston: f64, p_in: f64, p_out: f64, p_s: f64, u_sign: f64) -> (f64, f64) {
+        let act = self.actuator(k);
+        let h = &self.plant.hydraulics;
+        let (vi, vo) = act.volumes(x_piston);
+        let floor = (1e-3 * p_s).sqrt();
+        let (qi, qo) = if u_sign >= 0.0 {
+            (h.orifice(p_s - p_in), h.orifice(p_out - h.p_e))
+        } else {
+            (h.orifice(p_in - h.p_e), h.orifice(p_s - p_out))
+        };
+        let (qi, qo) = (qi.max(floor), qo.max(floor));
+        let a = act.area_in * qi / vi + act.area_out * qo / vo;
+        let b = act.area_in * act.area_in / vi + act.area_out * act.area_out / vo;
+        (a, b)
+    }
+
+    /// Solve φ1 a_k(sgn U) U = rhs for U with the sign consistent (SPEC §4):
+    /// sgn(U) = sgn(rhs), then divide by Â_cq for that sign.
+    #[inline]
+    pub fn solve_valve(&self, k: usize, rhs: f64, phi1: f64, x_piston: f64, p_in: f64, p_out: f64, p_s: f64) -> f64 {
+        let sign = if rhs >= 0.0 { 1.0 } else { -1.0 };
+        let (a, _) = self.hydraulic_coefficients(k, x_piston, p_in, p_out, p_s, sign);
+        rhs / (phi1 * a)
+    }
+}
+
+/// Validate a positive gain vector, naming the field.
+pub fn positive_gains(field: &str, v: &[f64]) -> Result<()> {
+    for (k, g) in v.iter().enumerate() {
+        if !(g.is_finite() && *g > 0.0) {
+            return Err(Error::config(format!("{field}[{k}]"), format!("must be positive and finite, got {g}")));
+        }
+    }
+    Ok(())
+}
+
+/// Validate a non-negative gain vector, naming the field.
+pub fn nonneg_gains(field: &str, v: &[f64]) -> Result<()> {
+    for (k, g) in v.iter().enumerate() {
+        if !(g.is_finite() && *g >= 0.0) {
+            return Err(Error::config(format!("{field}[{k}]"), format!("must be non-negative and finite, got {g}")));
+        }
+    }
+    Ok(())
+}
+
+/// Expand a gain given as one value or as a full list to length `n`.
+pub fn expand(field: &str, v: &[f64], n: usize) -> Result<Vec<f64>> {
+    match v.len() {
+        1 => Ok(vec![v[0]; n]),
+        len if len == n => Ok(v.to_vec()),
+        len => Err(Error::config(field, format!("needs 1 or {n} values, got {len}"))),
+    }
+}
+
+/// Fixed-capacity copy of cylinder data.
+pub fn cyl_array(v: &[f64]) -> [f64; MAX_CYL] {
+    let mut a = [0.0; MAX_CYL];
+    a[..v.len()].copy_from_slice(v);
+    a
+}
