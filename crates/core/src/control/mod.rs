@@ -2,6 +2,7 @@
 
 pub mod model;
 pub mod proportional;
+pub mod regulating;
 pub mod traits;
 
 pub use proportional::Proportional;

@@ -250,10 +250,15 @@ impl Ptp {
         if len == 0.0 {
             return Err(err("delta", "must be non-zero"));
         }
-        // v_c = min(v_max, √(16 a_max L / 35)): see the doc comment of `Reference`
-        let v_c = v_max.min((a_max * len / SMOOTHSTEP_PEAK_SLOPE).sqrt());
+        // See the doc comment of `Reference`: the two ramps at v_max cover
+        // 35 v_max² / (16 a_max); if that is not shorter than L there is no
+        // cruise (T_c = 0 exactly) and v_c = √(16 a_max L / 35).
+        let (v_c, t_c) = if SMOOTHSTEP_PEAK_SLOPE * v_max * v_max / a_max < len {
+            (v_max, len / v_max - SMOOTHSTEP_PEAK_SLOPE * v_max / a_max)
+        } else {
+            ((a_max * len / SMOOTHSTEP_PEAK_SLOPE).sqrt(), 0.0)
+        };
         let t_a = SMOOTHSTEP_PEAK_SLOPE * v_c / a_max;
-        let t_c = (len / v_c - t_a).max(0.0);
         if !(t0 + 2.0 * t_a + t_c).is_finite() || t_a <= 0.0 {
             return Err(err("v_max", format!("gives a motion time that is not finite (v_max {v_max}, a_max {a_max}, |delta| {len})")));
         }
@@ -270,7 +275,7 @@ impl Ptp {
         if tau <= 0.0 {
             return RefSample::hold(self.start);
         }
-        if !(tau < total) {
+        if tau >= total || tau.is_nan() {
             return RefSample::hold(self.start + self.delta);
         }
         let [s, ds, dds, ddds] = if tau < self.t_a {
@@ -519,21 +524,23 @@ mod tests {
     }
 
     /// Check v, a, j against finite differences of x, v, a at `times`;
-    /// tolerances are relative to the largest magnitude of each derivative seen.
+    /// tolerances are relative to the largest magnitude of each derivative seen,
+    /// plus the round-off of the stencil (≈ 10 ε |f| / h).
     fn check_derivatives(r: &Reference, times: &[f64]) {
         let h = 1e-4;
         let scale = |g: &dyn Fn(&RefSample) -> Vector3<f64>| {
             times.iter().map(|&t| g(&r.eval(t)).norm()).fold(0.0, f64::max).max(1e-12)
         };
-        let (sv, sa, sj) = (scale(&|s| s.v), scale(&|s| s.a), scale(&|s| s.j));
+        let (sx, sv, sa, sj) = (scale(&|s| s.x), scale(&|s| s.v), scale(&|s| s.a), scale(&|s| s.j));
+        let round = |f: f64| 10.0 * f64::EPSILON * f / h;
         for &t in times {
             let s = r.eval(t);
             let fv = d5(&|t| r.eval(t).x, t, h);
             let fa = d5(&|t| r.eval(t).v, t, h);
             let fj = d5(&|t| r.eval(t).a, t, h);
-            assert!((fv - s.v).norm() <= 1e-7 * sv, "t = {t}: dx/dt {fv:?} vs v {:?}", s.v);
-            assert!((fa - s.a).norm() <= 1e-7 * sa, "t = {t}: dv/dt {fa:?} vs a {:?}", s.a);
-            assert!((fj - s.j).norm() <= 1e-6 * sj, "t = {t}: da/dt {fj:?} vs j {:?}", s.j);
+            assert!((fv - s.v).norm() <= 1e-7 * sv + round(sx), "t = {t}: dx/dt {fv:?} vs v {:?}", s.v);
+            assert!((fa - s.a).norm() <= 1e-7 * sa + round(sv), "t = {t}: dv/dt {fa:?} vs a {:?}", s.a);
+            assert!((fj - s.j).norm() <= 1e-6 * sj + round(sa), "t = {t}: da/dt {fj:?} vs j {:?}", s.j);
         }
     }
 
@@ -694,8 +701,8 @@ mod tests {
         assert!((r.eval(1.25).x.y - (-0.30)).abs() < 1e-14);
         // the join at 10 s: positions at the centre, velocities 0.04π, accelerations 0 on both sides
         let t1 = 10.0;
-        let (lo, hi) = (r.eval(t1 - 1e-10), r.eval(t1));
-        assert!((lo.x - hi.x).norm() < 1e-11 && (hi.x - center).norm() < 1e-15);
+        let (lo, hi) = (r.eval(t1 - 1e-12), r.eval(t1));
+        assert!((lo.x - hi.x).norm() < 1e-12 && (hi.x - center).norm() < 1e-15);
         assert!((lo.v.y - v_join).abs() < 1e-12 && (hi.v.y - v_join).abs() < 1e-15);
         assert!(lo.a.norm() < 1e-9 && hi.a.norm() < 1e-15);
         // the jerk jumps there (from −A0 ω0³ to −A1 ω1³), as documented
@@ -703,8 +710,8 @@ mod tests {
         // 1 Hz segment: amplitude 0.02 m at 10.25 s
         assert!((r.eval(10.25).x.y - (-0.38)).abs() < 1e-13);
         // end at 15 s: continuous into the held centre
-        let before = r.eval(15.0 - 1e-10);
-        assert!((before.x - center).norm() < 1e-11 && before.a.norm() < 1e-8);
+        let before = r.eval(15.0 - 1e-12);
+        assert!((before.x - center).norm() < 1e-12 && before.a.norm() < 1e-9);
         for t in [15.0, 15.5, 100.0] {
             assert_eq!(r.eval(t), RefSample::hold(center));
         }
@@ -853,7 +860,7 @@ mod tests {
             (ptp([0.0; 3], [0.0, f64::INFINITY, 0.0], 0.15, 0.6, 0.0), "reference.delta[1]"),
             (ptp([f64::NAN, 0.0, 0.0], y, 0.15, 0.6, 0.0), "reference.start[0]"),
             (ptp([0.0; 3], y, 0.15, 0.6, -1.0), "reference.t0"),
-            (ptp([0.0; 3], y, 1e-300, 0.6, 0.0), "reference.v_max"),
+            (ptp([0.0; 3], y, 1e-310, 0.6, 0.0), "reference.v_max"),
             (steps(vec![], vec![]), "reference.times"),
             (steps(vec![0.0, 1.0], vec![[0.0; 3]]), "reference.poses"),
             (steps(vec![0.5, 1.0], vec![[0.0; 3]; 2]), "reference.times[0]"),

@@ -1,0 +1,414 @@
+//! Regulating (set-point) controllers of thesis Ch. 3, in joint space.
+//!
+//! All three share the backstepping structure
+//! F^d = J̄⁻¹(−JᵀW†WJ⁻ᵀK_p q̃ + Ĝ + JᵀV F_int^d − JᵀV K_int (F_int − F_int^d))  (3.12)/(3.34)/(3.55)
+//! U = Â_cq⁻¹(Â_ca − Γ⁻¹J̄q̇ + Ḟ^d − K_F F̃),  F̃ = F − F^d                      (3.25)/(3.54)
+//! and differ in the gravity term Ĝ and what they estimate:
+//! - [`RegulatingVariant::Full`] (3.1): Ĝ_i = G_i(q) + J_iᵀW†_i g_o, all parameters known;
+//! - [`RegulatingVariant::Payload`] (3.2): Ĝ_i = G_i(q) + J_iᵀW†_i ĝ_o with
+//!   d/dt ĝ_o = −K_I W J⁻ᵀ K_p q̃ ((3.43), the dot is missing in print; ĝ_o is the
+//!   object-space gravity wrench, true value (0, m g, 0));
+//! - [`RegulatingVariant::General`] (3.3): Ĝ = Ĝ_E (joint space, 3 per robot) with
+//!   d/dt Ĝ_E = −K_I K_p q̃ (3.56), hydraulic parameters φ̂ = (βKK_sp, β) per
+//!   cylinder with d/dt φ̂ = Γ_φ⁻¹ Φᵀ Γ F̃ (3.57), and internal-force feedback K_int.
+//!
+//! Ḟ^d is exact: F^d is evaluated on dual numbers along (Ẋ, d/dt estimates)
+//! (SPEC §4); the derivative of the measured F_int is neglected, as in the thesis.
+//! The sign of U is resolved consistently ([`ControllerModel::solve_valve`]).
+
+use nalgebra::{RealField, Vector3};
+use num_dual::Dual64;
+use serde::{Deserialize, Serialize};
+
+use crate::c;
+use crate::config::PlantConfig;
+use crate::control::model::{expand, nonneg_gains, positive_gains, ControllerModel};
+use crate::control::traits::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::grasp;
+use crate::{MAX_CYL, MAX_ROBOTS};
+
+/// Which regulating controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RegulatingVariant {
+    /// 3.1: full knowledge.
+    Full,
+    /// 3.2: unknown payload, integral-like estimate ĝ_o.
+    Payload,
+    /// 3.3: estimates Ĝ_E and φ̂, internal-force feedback.
+    General,
+}
+
+/// Internal-force coordinates used for F_int^d and feedback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InternalBasis {
+    /// The thesis's V of (2.15) (3 components; spans null(W) only for n = 2).
+    #[default]
+    Thesis,
+    /// Wrenches between consecutive grasps (3(n − 1) components), see `grasp::internal_wrenches_full`.
+    Full,
+}
+
+fn zero_vec() -> Vec<f64> {
+    vec![0.0]
+}
+
+/// Gains and initial estimates of the regulating controllers (SI).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegulatingConfig {
+    /// Which controller.
+    pub variant: RegulatingVariant,
+    /// K_p per joint (N m/rad): one value or 3n.
+    pub k_p: Vec<f64>,
+    /// Γ per cylinder (m/N): one value or n_c.
+    pub gamma: Vec<f64>,
+    /// K_F per cylinder (1/s): one value or n_c.
+    pub k_f: Vec<f64>,
+    /// K_I: object space (3 values) for `payload`, per joint (3n) for `general`; one value broadcasts.
+    #[serde(default = "zero_vec")]
+    pub k_i: Vec<f64>,
+    /// Optional K_I used from `k_i_switch_time` on (R3: 0.1 after the first step).
+    #[serde(default)]
+    pub k_i_late: Option<Vec<f64>>,
+    /// Time of the K_I switch (s).
+    #[serde(default)]
+    pub k_i_switch_time: Option<f64>,
+    /// Internal-force feedback gain K_int (dimensionless).
+    #[serde(default)]
+    pub k_int: f64,
+    /// Γ_φ per cylinder for (βKK_sp, β): 2 values or 2 n_c (`general` only).
+    #[serde(default = "default_gamma_phi")]
+    pub gamma_phi: Vec<f64>,
+    /// Desired internal force F_int^d (3, or 3(n − 1) for the full basis).
+    #[serde(default)]
+    pub f_int_d: Vec<f64>,
+    /// Internal-force basis.
+    #[serde(default)]
+    pub internal_basis: InternalBasis,
+    /// Initial ĝ_o (N, N, N m) for `payload`.
+    #[serde(default)]
+    pub g_hat0: [f64; 3],
+    /// Initial Ĝ_E (N m per joint, 1 or 3n values) for `general`.
+    #[serde(default = "zero_vec")]
+    pub g_e_hat0: Vec<f64>,
+    /// Initial φ̂ as a multiple of the nominal φ (`general`).
+    #[serde(default = "one_f")]
+    pub phi_hat0_scale: f64,
+    /// Target poses: (start time s, pose (m, m, rad)), in time order; the first starts at 0.
+    pub targets: Vec<(f64, [f64; 3])>,
+    /// Whether the valve-flow regressor uses the applied (saturated) U (default) or the commanded one.
+    #[serde(default = "default_true_b")]
+    pub adapt_on_applied_u: bool,
+}
+
+fn default_gamma_phi() -> Vec<f64> {
+    vec![4.2e8, 5e-7]
+}
+fn one_f() -> f64 {
+    1.0
+}
+fn default_true_b() -> bool {
+    true
+}
+
+/// A regulating controller (3.1, 3.2 or 3.3).
+#[derive(Debug, Clone)]
+pub struct Regulating {
+    /// The settings.
+    pub cfg: RegulatingConfig,
+    /// The controller's model (nominal configuration).
+    pub model: ControllerModel,
+    k_p: Vec<f64>,
+    gamma: Vec<f64>,
+    k_f: Vec<f64>,
+    k_i: Vec<f64>,
+    k_i_late: Vec<f64>,
+    gamma_phi: Vec<f64>,
+    phi_nominal: Vec<f64>,
+    f_int_d: Vec<f64>,
+    /// Joint targets per target pose.
+    q_targets: Vec<(f64, [Vector3<f64>; MAX_ROBOTS])>,
+}
+
+impl Regulating {
+    /// Build from the nominal plant configuration and the settings; errors name the field.
+    pub fn new(nominal: &PlantConfig, cfg: RegulatingConfig) -> Result<Self> {
+        let model = ControllerModel::new(nominal)?;
+        let (n, nc) = (model.n(), model.nc());
+        let k_p = expand("controller.k_p", &cfg.k_p, 3 * n)?;
+        positive_gains("controller.k_p", &k_p)?;
+        let gamma = expand("controller.gamma", &cfg.gamma, nc)?;
+        positive_gains("controller.gamma", &gamma)?;
+        let k_f = expand("controller.k_f", &cfg.k_f, nc)?;
+        positive_gains("controller.k_f", &k_f)?;
+        let ni = match cfg.variant {
+            RegulatingVariant::Payload => 3,
+            RegulatingVariant::General => 3 * n,
+            RegulatingVariant::Full => 0,
+        };
+        let (k_i, k_i_late) = if ni > 0 {
+            let k = expand("controller.k_i", &cfg.k_i, ni)?;
+            positive_gains("controller.k_i", &k)?;
+            let late = match &cfg.k_i_late {
+                Some(v) => expand("controller.k_i_late", v, ni)?,
+                None => k.clone(),
+            };
+            nonneg_gains("controller.k_i_late", &late)?;
+            (k, late)
+        } else {
+            (vec![], vec![])
+        };
+        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
+            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
+        }
+        let gamma_phi = expand("controller.gamma_phi", &cfg.gamma_phi, 2 * nc).or_else(|_| {
+            if cfg.gamma_phi.len() == 2 {
+                Ok((0..nc).flat_map(|_| cfg.gamma_phi.clone()).collect())
+            } else {
+                Err(Error::config("controller.gamma_phi", "needs 2 values (βKK_sp, β) or 2 per cylinder"))
+            }
+        })?;
+        positive_gains("controller.gamma_phi", &gamma_phi)?;
+        if !(cfg.phi_hat0_scale.is_finite() && cfg.phi_hat0_scale > 0.0) {
+            return Err(Error::config("controller.phi_hat0_scale", "must be positive"));
+        }
+        let n_int = match cfg.internal_basis {
+            InternalBasis::Thesis => 3,
+            InternalBasis::Full => 3 * (n - 1),
+        };
+        let f_int_d = if cfg.f_int_d.is_empty() { vec![0.0; n_int] } else { cfg.f_int_d.clone() };
+        if f_int_d.len() != n_int {
+            return Err(Error::config("controller.f_int_d", format!("needs {n_int} values for this internal-force basis")));
+        }
+        if cfg.targets.is_empty() {
+            return Err(Error::config("controller.targets", "at least one target pose is needed"));
+        }
+        let mut q_targets = Vec::new();
+        let mut last = -1.0;
+        for (k, (t, pose)) in cfg.targets.iter().enumerate() {
+            if !(t.is_finite() && *t > last) || (k == 0 && *t != 0.0) {
+                return Err(Error::config(format!("controller.targets[{k}]"), "start times must increase from 0"));
+            }
+            last = *t;
+            let q = model
+                .plant
+                .joint_angles(&Vector3::from(*pose), 1e-9)
+                .map_err(|e| Error::config(format!("controller.targets[{k}]"), e.to_string()))?;
+            q_targets.push((*t, q));
+        }
+        let phi_nominal = model.phi_nominal();
+        Ok(Regulating { cfg, model, k_p, gamma, k_f, k_i, k_i_late, gamma_phi, phi_nominal, f_int_d, q_targets })
+    }
+
+    fn target(&self, t: f64) -> usize {
+        self.q_targets.iter().rposition(|(t0, _)| t >= *t0).unwrap_or(0)
+    }
+
+    fn k_i_at(&self, t: f64) -> &[f64] {
+        match self.cfg.k_i_switch_time {
+            Some(ts) if t >= ts => &self.k_i_late,
+            _ => &self.k_i,
+        }
+    }
+
+    fn n_est(&self) -> usize {
+        match self.cfg.variant {
+            RegulatingVariant::Full => 0,
+            RegulatingVariant::Payload => 3,
+            RegulatingVariant::General => 3 * self.model.n(),
+        }
+    }
+
+    /// The commanded internal-force term per robot (world-axes wrench at the
+    /// grasp) and its transport, from the measured internal force.
+    fn internal_command(&self, m: &Measurement) -> Result<Vec<f64>> {
+        let n = self.model.n();
+        let k_int = self.cfg.k_int;
+        let mut cmd = self.f_int_d.clone();
+        if k_int > 0.0 {
+            let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
+            let terms = self.model.terms(&m.pose, &Vector3::zeros())?;
+            let r: Vec<_> = (0..n).map(|i| terms[i].r).collect();
+            let alpha: Vec<f64> = self.model.plant.robots.iter().map(|r| r.alpha).collect();
+            let meas: Vec<f64> = match self.cfg.internal_basis {
+                InternalBasis::Thesis => {
+                    let b: Vec<f64> = self.model.plant.robots.iter().map(|r| r.b).collect();
+                    grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
+                }
+                InternalBasis::Full => grasp::internal_wrenches_full(&r, &alpha, &f_c[..n]).iter().flat_map(|v| v.iter().copied()).collect(),
+            };
+            for (k, c) in cmd.iter_mut().enumerate() {
+                *c -= k_int * (meas[k] - self.f_int_d[k]);
+            }
+        }
+        Ok(cmd)
+    }
+
+    /// F^d for any scalar (dual numbers give Ḟ^d). `est` are the estimates
+    /// (ĝ_o or Ĝ_E; empty for `full`), `int_cmd` the internal-force command.
+    pub fn desired_force<T: RealField + Copy>(&self, x: &Vector3<T>, est: &[T], qd: &[Vector3<f64>; MAX_ROBOTS], int_cmd: &[f64]) -> Result<[T; MAX_CYL]> {
+        let n = self.model.n();
+        let terms = self.model.terms(x, &Vector3::zeros())?;
+        // object-space joint-error wrench W J⁻ᵀ K_p q̃
+        let mut f_p = Vector3::zeros();
+        let mut kq = [Vector3::zeros(); MAX_ROBOTS];
+        for i in 0..n {
+            let t = &terms[i];
+            kq[i] = Vector3::from_fn(|j, _| c::<T>(self.k_p[3 * i + j]) * (t.q[j] - c::<T>(qd[i][j])));
+            f_p += grasp::w_block(&t.r) * (t.j_inv.transpose() * kq[i]);
+        }
+        let g_o = Vector3::new(T::zero(), c::<T>(self.model.plant.object.mass * self.model.plant.object.g), T::zero());
+        let mut f = [T::zero(); MAX_CYL];
+        for (i, rob) in self.model.plant.robots.iter().enumerate() {
+            let t = &terms[i];
+            let jt = t.j.transpose();
+            let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
+            let grav = match self.cfg.variant {
+                RegulatingVariant::Full => t.g + jt * (wd * g_o),
+                RegulatingVariant::Payload => t.g + jt * (wd * Vector3::new(est[0], est[1], est[2])),
+                RegulatingVariant::General => Vector3::new(est[3 * i], est[3 * i + 1], est[3 * i + 2]),
+            };
+            let internal = match self.cfg.internal_basis {
+                InternalBasis::Thesis => {
+                    grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(c::<T>(int_cmd[0]), c::<T>(int_cmd[1]), c::<T>(int_cmd[2]))
+                }
+                InternalBasis::Full => {
+                    let y = |k: isize| -> Vector3<T> {
+                        if k < 0 || k as usize >= n - 1 {
+                            Vector3::zeros()
+                        } else {
+                            let k = k as usize;
+                            Vector3::new(c::<T>(int_cmd[3 * k]), c::<T>(int_cmd[3 * k + 1]), c::<T>(int_cmd[3 * k + 2]))
+                        }
+                    };
+                    grasp::w_inverse_block(&t.r) * (y(i as isize - 1) - y(i as isize))
+                }
+            };
+            let td = -(jt * (wd * f_p)) + grav + jt * internal;
+            for j in 0..3 {
+                let (_, jbar) = rob.actuators[j].piston(t.q[j]);
+                f[3 * i + j] = td[j] / jbar;
+            }
+        }
+        Ok(f)
+    }
+
+    /// Estimate rates (d/dt ĝ_o or d/dt Ĝ_E) at pose X.
+    fn estimate_rates(&self, m: &Measurement, qd: &[Vector3<f64>; MAX_ROBOTS], out: &mut [f64]) -> Result<()> {
+        let n = self.model.n();
+        let k_i = self.k_i_at(m.t);
+        match self.cfg.variant {
+            RegulatingVariant::Full => {}
+            RegulatingVariant::Payload => {
+                let terms = self.model.terms(&m.pose, &Vector3::zeros())?;
+                let mut f_p = Vector3::zeros();
+                for i in 0..n {
+                    let kq = Vector3::from_fn(|j, _| self.k_p[3 * i + j] * (m.q[i][j] - qd[i][j]));
+                    f_p += grasp::w_block(&terms[i].r) * (terms[i].j_inv.transpose() * kq);
+                }
+                for a in 0..3 {
+                    out[a] = -k_i[a] * f_p[a];
+                }
+            }
+            RegulatingVariant::General => {
+                for i in 0..n {
+                    for j in 0..3 {
+                        let k = 3 * i + j;
+                        out[k] = -k_i[k] * self.k_p[k] * (m.q[i][j] - qd[i][j]);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// F^d and Ḟ^d at a measurement (exact, dual numbers).
+    pub fn desired_force_and_rate(&self, m: &Measurement, xc: &[f64]) -> Result<([f64; MAX_CYL], [f64; MAX_CYL])> {
+        let ne = self.n_est();
+        let qd = &self.q_targets[self.target(m.t)].1;
+        let mut rates = [0.0; 3 * MAX_ROBOTS];
+        self.estimate_rates(m, qd, &mut rates[..ne])?;
+        let int_cmd = self.internal_command(m)?;
+        let x = Vector3::from_fn(|k, _| Dual64::new(m.pose[k], m.vel[k]));
+        let est: Vec<Dual64> = (0..ne).map(|k| Dual64::new(xc[k], rates[k])).collect();
+        let fd = self.desired_force(&x, &est, qd, &int_cmd)?;
+        Ok((fd.map(|v| v.re), fd.map(|v| v.eps)))
+    }
+}
+
+impl Controller for Regulating {
+    fn n_states(&self) -> usize {
+        self.n_est() + if self.cfg.variant == RegulatingVariant::General { 2 * self.model.nc() } else { 0 }
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = match self.cfg.variant {
+            RegulatingVariant::Full => vec![],
+            RegulatingVariant::Payload => (0..3).map(|k| format!("g_hat[{k}]")).collect(),
+            RegulatingVariant::General => (0..self.n_est()).map(|k| format!("G_E_hat[{k}]")).collect(),
+        };
+        if self.cfg.variant == RegulatingVariant::General {
+            for k in 0..self.model.nc() {
+                v.push(format!("phi_hat[{k},0]"));
+                v.push(format!("phi_hat[{k},1]"));
+            }
+        }
+        v
+    }
+
+    fn init_state(&self, _m: &Measurement, xc: &mut [f64]) {
+        match self.cfg.variant {
+            RegulatingVariant::Full => {}
+            RegulatingVariant::Payload => xc[..3].copy_from_slice(&self.cfg.g_hat0),
+            RegulatingVariant::General => {
+                let ne = self.n_est();
+                let g0 = expand("controller.g_e_hat0", &self.cfg.g_e_hat0, ne).unwrap_or_else(|_| vec![0.0; ne]);
+                xc[..ne].copy_from_slice(&g0);
+                for (k, p) in self.phi_nominal.iter().enumerate() {
+                    xc[ne + k] = p * self.cfg.phi_hat0_scale;
+                }
+            }
+        }
+    }
+
+    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
+        let nc = self.model.nc();
+        let ne = self.n_est();
+        let qd = &self.q_targets[self.target(m.t)].1;
+        self.estimate_rates(m, qd, &mut dxc[..ne])?;
+        let (fd, fd_dot) = self.desired_force_and_rate(m, xc)?;
+        let u_max = self.model.plant.hydraulics.u_max;
+        for k in 0..nc {
+            let act = self.model.actuator(k);
+            let f = act.force(m.p_in[k], m.p_out[k]);
+            let f_err = f - fd[k];
+            let (phi1, phi2) = match self.cfg.variant {
+                RegulatingVariant::General => (xc[ne + 2 * k], xc[ne + 2 * k + 1]),
+                _ => (self.phi_nominal[2 * k], self.phi_nominal[2 * k + 1]),
+            };
+            let xd = m.xd_piston[k];
+            let (_, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, 1.0);
+            let rhs = phi2 * b * xd - xd / self.gamma[k] + fd_dot[k] - self.k_f[k] * f_err;
+            u[k] = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            if self.cfg.variant == RegulatingVariant::General {
+                let ua = if self.cfg.adapt_on_applied_u { u[k].clamp(-u_max, u_max) } else { u[k] };
+                let (a, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, ua);
+                // d/dt φ̂ = Γ_φ⁻¹ Φᵀ Γ F̃ with Φ_k = (a_k U, −b_k ẋ)
+                dxc[ne + 2 * k] = a * ua * self.gamma[k] * f_err / self.gamma_phi[2 * k];
+                dxc[ne + 2 * k + 1] = -b * xd * self.gamma[k] * f_err / self.gamma_phi[2 * k + 1];
+            }
+        }
+        Ok(())
+    }
+
+    fn reference(&self, t: f64) -> Vector3<f64> {
+        Vector3::from(self.cfg.targets[self.target(t)].1)
+    }
+
+    fn needs_contact_forces(&self) -> bool {
+        self.cfg.k_int > 0.0
+    }
+}
