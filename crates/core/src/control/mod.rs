@@ -3,6 +3,7 @@
 pub mod model;
 pub mod proportional;
 pub mod regulating;
+pub mod trajectory;
 pub mod traits;
 
 pub use proportional::Proportional;

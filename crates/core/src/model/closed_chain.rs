@@ -72,10 +72,12 @@ impl<T: RealField + Copy> RobotTerms<T> {
         m
     }
 
-    /// Ȧ_i as a matrix, for object velocity Ẋ.
+    /// Ȧ_i as a matrix, for object velocity Ẋ (any velocity: q̇ = A Ẋ is
+    /// recomputed, so the terms may have been evaluated at another velocity).
     #[inline]
     pub fn a_dot(&self, arm: &Arm3R, xd: &Vector3<T>) -> Matrix3<T> {
-        let jdot = arm.jacobian_dot(&self.q, &self.qd);
+        let qd = self.a * xd;
+        let jdot = arm.jacobian_dot_from_trig(&arm.link_trig(&self.q), &qd);
         self.j_inv * (self.w_t_dot(xd[2]) - jdot * self.a)
     }
 }
