@@ -3,6 +3,7 @@
 pub mod model;
 pub mod proportional;
 pub mod regulating;
+pub mod tracking;
 pub mod trajectory;
 pub mod traits;
 

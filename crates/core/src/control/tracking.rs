@@ -1,0 +1,382 @@
+//! Adaptive tracking controller with acceleration observer (thesis Ch. 4,
+//! (4.1)–(4.15), force feedback (4.38)), in object space.
+//!
+//! With e = X − X^d, X̃ = X − X̂, Ẋ_r = Ẋ^d − λ1(X̂ − X^d), Ẋ_o = Ẋ̂ − λ2 X̃,
+//! s1 = Ẋ − Ẋ_r, s2 = Ẋ − Ẋ_o:
+//! - observer (4.7): Ẍ̂ = M̂⁻¹[T − D̂(X, Ẋ)Ẋ_o − Ĝ + L_p X̃ + K_d s1 + K'_d s2] + λ2(Ẋ − Ẋ̂);
+//! - T^d (4.11) = M̂Ẍ_r + D̂(X, Ẋ_r)Ẋ_r + Ĝ − K_d(s1 − s2) − K_p e (s1 − s2 = Ẋ_o − Ẋ_r
+//!   holds no measured velocity, so Ḟ^d needs no acceleration, Remark 3);
+//! - F^d (4.38) = J̄⁻¹Jᵀ(W†T^d + V(F_int^d + K_int(F_int^d − F_int)));
+//! - U (4.8) = Â_cq⁻¹(Â_ca + Ḟ^d − Γ_F⁻¹ J̄ A s1 − K_F F̃);
+//! - θ̂' = −Γ_θ⁻¹[Θ1ᵀs1 + Θ2ᵀs2] (4.12)–(4.14), φ̂' = Γ_φ⁻¹ΦᵀΓ_F F̃ (4.15).
+//!
+//! Controller state: [X̂ (3), Ẋ̂ (3), θ̂ (8n + 2), φ̂ (2 n_c)]. Ḟ^d is exact
+//! (dual numbers along Ẋ, the observer and estimate rates and the reference's
+//! derivatives). θ order: SPEC §4 (see `control::model`).
+
+use nalgebra::{RealField, Vector3};
+use num_dual::Dual64;
+use serde::{Deserialize, Serialize};
+
+use crate::c;
+use crate::config::PlantConfig;
+use crate::control::model::{expand, nonneg_gains, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::regulating::InternalBasis;
+use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::traits::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::arm::N_THETA_ARM;
+use crate::model::grasp;
+use crate::MAX_CYL;
+
+fn d_gamma_robot() -> Vec<f64> {
+    vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0]
+}
+fn d_gamma_object() -> Vec<f64> {
+    vec![0.02, 1.0]
+}
+fn d_gamma_phi() -> Vec<f64> {
+    vec![4.2e8, 5e-7]
+}
+fn d_robot_scale() -> f64 {
+    1.5
+}
+fn d_half() -> f64 {
+    0.5
+}
+
+/// Gains and initial estimates of the tracking controller (SI; object-space
+/// gains apply to (x, y, ψ) with the same value unless three are given).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackingConfig {
+    /// λ1 (1/s).
+    pub lambda1: Vec<f64>,
+    /// λ2 (1/s).
+    pub lambda2: Vec<f64>,
+    /// K_p.
+    pub k_p: Vec<f64>,
+    /// L_p.
+    pub l_p: Vec<f64>,
+    /// K_d.
+    pub k_d: Vec<f64>,
+    /// K'_d.
+    pub k_d2: Vec<f64>,
+    /// K_F per cylinder (1/s).
+    pub k_f: Vec<f64>,
+    /// Γ_F per cylinder.
+    pub gamma_f: Vec<f64>,
+    /// Γ_θ for each robot's 8 parameters (Ch. 6 values by default; the printed
+    /// list has 15 robot entries for 16 parameters, so robot 1's 8 are used for every robot).
+    #[serde(default = "d_gamma_robot")]
+    pub gamma_theta_robot: Vec<f64>,
+    /// Γ_θ for the object's (m, I_o).
+    #[serde(default = "d_gamma_object")]
+    pub gamma_theta_object: Vec<f64>,
+    /// Γ_φ for (βKK_sp, β) of every cylinder.
+    #[serde(default = "d_gamma_phi")]
+    pub gamma_phi: Vec<f64>,
+    /// Internal-force feedback gain K_int.
+    #[serde(default)]
+    pub k_int: f64,
+    /// Desired internal force.
+    #[serde(default)]
+    pub f_int_d: Vec<f64>,
+    /// Internal-force basis.
+    #[serde(default)]
+    pub internal_basis: InternalBasis,
+    /// θ̂(0) of the robots as a multiple of the nominal.
+    #[serde(default = "d_robot_scale")]
+    pub theta_hat0_scale_robot: f64,
+    /// θ̂(0) of the object as a multiple of the nominal.
+    #[serde(default = "d_half")]
+    pub theta_hat0_scale_object: f64,
+    /// φ̂(0) as a multiple of the nominal.
+    #[serde(default = "d_half")]
+    pub phi_hat0_scale: f64,
+    /// The reference trajectory.
+    pub reference: ReferenceConfig,
+}
+
+/// The Ch. 4 tracking controller.
+#[derive(Debug, Clone)]
+pub struct Tracking {
+    /// Settings.
+    pub cfg: TrackingConfig,
+    /// The controller's model.
+    pub model: ControllerModel,
+    /// The reference.
+    pub reference: Reference,
+    l1: Vector3<f64>,
+    l2: Vector3<f64>,
+    kp: Vector3<f64>,
+    lp: Vector3<f64>,
+    kd: Vector3<f64>,
+    kd2: Vector3<f64>,
+    k_f: Vec<f64>,
+    gamma_f: Vec<f64>,
+    gamma_theta: Vec<f64>,
+    gamma_phi: Vec<f64>,
+    f_int_d: Vec<f64>,
+    theta0: Vec<f64>,
+    phi0: Vec<f64>,
+}
+
+fn vec3(field: &str, v: &[f64]) -> Result<Vector3<f64>> {
+    let e = expand(field, v, 3)?;
+    positive_gains(field, &e)?;
+    Ok(Vector3::new(e[0], e[1], e[2]))
+}
+
+impl Tracking {
+    /// Build from the nominal configuration and the settings; errors name the field.
+    pub fn new(nominal: &PlantConfig, cfg: TrackingConfig) -> Result<Self> {
+        let model = ControllerModel::new(nominal)?;
+        let (n, nc) = (model.n(), model.nc());
+        let reference = Reference::new(&cfg.reference)?;
+        let k_f = expand("controller.k_f", &cfg.k_f, nc)?;
+        positive_gains("controller.k_f", &k_f)?;
+        let gamma_f = expand("controller.gamma_f", &cfg.gamma_f, nc)?;
+        positive_gains("controller.gamma_f", &gamma_f)?;
+        if cfg.gamma_theta_robot.len() != N_THETA_ARM {
+            return Err(Error::config("controller.gamma_theta_robot", "needs 8 values"));
+        }
+        positive_gains("controller.gamma_theta_robot", &cfg.gamma_theta_robot)?;
+        if cfg.gamma_theta_object.len() != 2 {
+            return Err(Error::config("controller.gamma_theta_object", "needs 2 values"));
+        }
+        positive_gains("controller.gamma_theta_object", &cfg.gamma_theta_object)?;
+        let mut gamma_theta: Vec<f64> = (0..n).flat_map(|_| cfg.gamma_theta_robot.clone()).collect();
+        gamma_theta.extend_from_slice(&cfg.gamma_theta_object);
+        if cfg.gamma_phi.len() != 2 {
+            return Err(Error::config("controller.gamma_phi", "needs 2 values (βKK_sp, β)"));
+        }
+        positive_gains("controller.gamma_phi", &cfg.gamma_phi)?;
+        let gamma_phi: Vec<f64> = (0..nc).flat_map(|_| cfg.gamma_phi.clone()).collect();
+        nonneg_gains("controller.k_int", &[cfg.k_int])?;
+        let n_int = match cfg.internal_basis {
+            InternalBasis::Thesis => 3,
+            InternalBasis::Full => 3 * (n - 1),
+        };
+        let f_int_d = if cfg.f_int_d.is_empty() { vec![0.0; n_int] } else { cfg.f_int_d.clone() };
+        if f_int_d.len() != n_int {
+            return Err(Error::config("controller.f_int_d", format!("needs {n_int} values")));
+        }
+        for (f, v) in [
+            ("controller.theta_hat0_scale_robot", cfg.theta_hat0_scale_robot),
+            ("controller.theta_hat0_scale_object", cfg.theta_hat0_scale_object),
+            ("controller.phi_hat0_scale", cfg.phi_hat0_scale),
+        ] {
+            positive_gains(f, &[v])?;
+        }
+        let mut theta0 = model.theta_nominal();
+        for (k, v) in theta0.iter_mut().enumerate() {
+            *v *= if k < N_THETA_ARM * n { cfg.theta_hat0_scale_robot } else { cfg.theta_hat0_scale_object };
+        }
+        let phi0: Vec<f64> = model.phi_nominal().iter().map(|p| p * cfg.phi_hat0_scale).collect();
+        Ok(Tracking {
+            l1: vec3("controller.lambda1", &cfg.lambda1)?,
+            l2: vec3("controller.lambda2", &cfg.lambda2)?,
+            kp: vec3("controller.k_p", &cfg.k_p)?,
+            lp: vec3("controller.l_p", &cfg.l_p)?,
+            kd: vec3("controller.k_d", &cfg.k_d)?,
+            kd2: vec3("controller.k_d2", &cfg.k_d2)?,
+            k_f,
+            gamma_f,
+            gamma_theta,
+            gamma_phi,
+            f_int_d,
+            theta0,
+            phi0,
+            cfg,
+            model,
+            reference,
+        })
+    }
+
+    fn n_theta(&self) -> usize {
+        self.model.n_theta()
+    }
+
+    fn internal_command(&self, m: &Measurement) -> Result<Vec<f64>> {
+        let n = self.model.n();
+        let mut cmd = self.f_int_d.clone();
+        if self.cfg.k_int > 0.0 {
+            let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
+            let terms = self.model.terms(&m.pose, &Vector3::zeros())?;
+            let r: Vec<_> = (0..n).map(|i| terms[i].r).collect();
+            let alpha: Vec<f64> = self.model.plant.robots.iter().map(|r| r.alpha).collect();
+            let meas: Vec<f64> = match self.cfg.internal_basis {
+                InternalBasis::Thesis => {
+                    let b: Vec<f64> = self.model.plant.robots.iter().map(|r| r.b).collect();
+                    grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
+                }
+                InternalBasis::Full => grasp::internal_wrenches_full(&r, &alpha, &f_c[..n]).iter().flat_map(|v| v.iter().copied()).collect(),
+            };
+            for (k, c) in cmd.iter_mut().enumerate() {
+                *c += self.cfg.k_int * (self.f_int_d[k] - meas[k]);
+            }
+        }
+        Ok(cmd)
+    }
+
+    /// F^d for any scalar: pose X, observer (X̂, Ẋ̂), θ̂ and the reference (X^d, Ẋ^d, Ẍ^d).
+    #[allow(clippy::too_many_arguments)]
+    pub fn desired_force<T: RealField + Copy>(
+        &self,
+        x: &Vector3<T>,
+        xh: &Vector3<T>,
+        xdh: &Vector3<T>,
+        th: &[T],
+        rf: &[Vector3<T>; 3],
+        int_cmd: &[f64],
+    ) -> Result<[T; MAX_CYL]> {
+        let n = self.model.n();
+        let cv = |v: &Vector3<f64>| v.map(c::<T>);
+        let (l1, l2) = (cv(&self.l1), cv(&self.l2));
+        let e = x - rf[0];
+        let xdr = rf[1] - l1.component_mul(&(xh - rf[0]));
+        let xddr = rf[2] - l1.component_mul(&(xdh - rf[1]));
+        let xdo = xdh - l2.component_mul(&(x - xh));
+        let terms = self.model.terms(x, &xdr)?;
+        let td = self.model.dynamics_theta(&terms[..n], th, &xdr, &xdr, &xddr)
+            - cv(&self.kd).component_mul(&(xdo - xdr))
+            - cv(&self.kp).component_mul(&e);
+        let mut f = [T::zero(); MAX_CYL];
+        for (i, rob) in self.model.plant.robots.iter().enumerate() {
+            let t = &terms[i];
+            let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
+            let internal = match self.cfg.internal_basis {
+                InternalBasis::Thesis => grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(c::<T>(int_cmd[0]), c::<T>(int_cmd[1]), c::<T>(int_cmd[2])),
+                InternalBasis::Full => {
+                    let y = |k: isize| -> Vector3<T> {
+                        if k < 0 || k as usize >= n - 1 {
+                            Vector3::zeros()
+                        } else {
+                            let k = k as usize;
+                            Vector3::new(c::<T>(int_cmd[3 * k]), c::<T>(int_cmd[3 * k + 1]), c::<T>(int_cmd[3 * k + 2]))
+                        }
+                    };
+                    grasp::w_inverse_block(&t.r) * (y(i as isize - 1) - y(i as isize))
+                }
+            };
+            let ti = t.j.transpose() * (wd * td + internal);
+            for j in 0..3 {
+                let (_, jbar) = rob.actuators[j].piston(t.q[j]);
+                f[3 * i + j] = ti[j] / jbar;
+            }
+        }
+        Ok(f)
+    }
+}
+
+impl Controller for Tracking {
+    fn n_states(&self) -> usize {
+        6 + self.n_theta() + 2 * self.model.nc()
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = (0..3).map(|k| format!("X_hat[{k}]")).collect();
+        v.extend((0..3).map(|k| format!("Xdot_hat[{k}]")));
+        v.extend((0..self.n_theta()).map(|k| format!("theta_hat[{k}]")));
+        for k in 0..self.model.nc() {
+            v.push(format!("phi_hat[{k},0]"));
+            v.push(format!("phi_hat[{k},1]"));
+        }
+        v
+    }
+
+    fn init_state(&self, m: &Measurement, xc: &mut [f64]) {
+        let nt = self.n_theta();
+        xc[..3].copy_from_slice(m.pose.as_slice());
+        xc[3..6].copy_from_slice(m.vel.as_slice());
+        xc[6..6 + nt].copy_from_slice(&self.theta0);
+        xc[6 + nt..].copy_from_slice(&self.phi0);
+    }
+
+    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
+        let (n, nc, nt) = (self.model.n(), self.model.nc(), self.n_theta());
+        let xh = Vector3::new(xc[0], xc[1], xc[2]);
+        let xdh = Vector3::new(xc[3], xc[4], xc[5]);
+        let th = &xc[6..6 + nt];
+        let phi = &xc[6 + nt..];
+        let r = self.reference.eval(m.t);
+        let (x, xd) = (m.pose, m.vel);
+        let e = x - r.x;
+        let xt = x - xh;
+        let xdr = r.v - self.l1.component_mul(&(xh - r.x));
+        let xddr = r.a - self.l1.component_mul(&(xdh - r.v));
+        let xdo = xdh - self.l2.component_mul(&xt);
+        let s1 = xd - xdr;
+        let s2 = xd - xdo;
+        let _ = e;
+        // measured actuator forces and their generalized force T = Σ Aᵀ J̄ F
+        let terms = self.model.terms(&x, &xd)?;
+        let mut f = [0.0; MAX_CYL];
+        let mut tau = Vector3::zeros();
+        for (i, rob) in self.model.plant.robots.iter().enumerate() {
+            let mut ti = Vector3::zeros();
+            for j in 0..3 {
+                let k = 3 * i + j;
+                f[k] = rob.actuators[j].force(m.p_in[k], m.p_out[k]);
+                let (_, jbar) = rob.actuators[j].piston(terms[i].q[j]);
+                ti[j] = jbar * f[k];
+            }
+            tau += terms[i].a.transpose() * ti;
+        }
+        // acceleration observer (4.7)
+        let mh = self.model.mass_matrix_theta(&terms[..n], th);
+        let dg = self.model.dynamics_theta(&terms[..n], th, &xd, &xdo, &Vector3::zeros());
+        let rhs = tau - dg + self.lp.component_mul(&xt) + self.kd.component_mul(&s1) + self.kd2.component_mul(&s2);
+        let xddh = mh.cholesky().ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M̂ is not positive definite".into() })?.solve(&rhs)
+            + self.l2.component_mul(&(xd - xdh));
+        let xddo = xddh - self.l2.component_mul(&(xd - xdh));
+        dxc[..3].copy_from_slice(xdh.as_slice());
+        dxc[3..6].copy_from_slice(xddh.as_slice());
+        // θ̂' = −Γ_θ⁻¹ [Θ1ᵀ s1 + Θ2ᵀ s2]
+        let mut reg1 = [0.0; 3 * MAX_THETA];
+        let mut reg2 = [0.0; 3 * MAX_THETA];
+        self.model.regressor(&terms[..n], &xdr, &xdr, &xddr, &mut reg1[..3 * nt]);
+        self.model.regressor(&terms[..n], &xd, &xdo, &xddo, &mut reg2[..3 * nt]);
+        for k in 0..nt {
+            let c1 = Vector3::new(reg1[3 * k], reg1[3 * k + 1], reg1[3 * k + 2]);
+            let c2 = Vector3::new(reg2[3 * k], reg2[3 * k + 1], reg2[3 * k + 2]);
+            dxc[6 + k] = -(c1.dot(&s1) + c2.dot(&s2)) / self.gamma_theta[k];
+        }
+        // F^d and Ḟ^d (dual numbers along every time dependence)
+        let int_cmd = self.internal_command(m)?;
+        let dual = |a: &Vector3<f64>, b: &Vector3<f64>| Vector3::from_fn(|k, _| Dual64::new(a[k], b[k]));
+        let thd: Vec<Dual64> = (0..nt).map(|k| Dual64::new(th[k], dxc[6 + k])).collect();
+        let rf = [dual(&r.x, &r.v), dual(&r.v, &r.a), dual(&r.a, &r.j)];
+        let fd = self.desired_force(&dual(&x, &xd), &dual(&xh, &xdh), &dual(&xdh, &xddh), &thd, &rf, &int_cmd)?;
+        // U (4.8) and φ̂' (4.15)
+        let u_max = self.model.plant.hydraulics.u_max;
+        for (i, rob) in self.model.plant.robots.iter().enumerate() {
+            let as1 = terms[i].a * s1;
+            for j in 0..3 {
+                let k = 3 * i + j;
+                let (_, jbar) = rob.actuators[j].piston(terms[i].q[j]);
+                let f_err = f[k] - fd[k].re;
+                let (phi1, phi2) = (phi[2 * k], phi[2 * k + 1]);
+                let xdp = m.xd_piston[k];
+                let (_, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, 1.0);
+                let rhs = phi2 * b * xdp + fd[k].eps - jbar * as1[j] / self.gamma_f[k] - self.k_f[k] * f_err;
+                u[k] = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+                let ua = u[k].clamp(-u_max, u_max);
+                let (a, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, ua);
+                dxc[6 + nt + 2 * k] = a * ua * self.gamma_f[k] * f_err / self.gamma_phi[2 * k];
+                dxc[6 + nt + 2 * k + 1] = -b * xdp * self.gamma_f[k] * f_err / self.gamma_phi[2 * k + 1];
+            }
+        }
+        let _ = nc;
+        Ok(())
+    }
+
+    fn reference(&self, t: f64) -> Vector3<f64> {
+        self.reference.eval(t).x
+    }
+
+    fn needs_contact_forces(&self) -> bool {
+        self.cfg.k_int > 0.0
+    }
+}
