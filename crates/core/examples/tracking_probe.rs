@@ -56,5 +56,6 @@ fn main() {
                 tr.t[r], tr.x_d[3*r+1], 1e3 * e, tr.f_c[r * 6 + 1], tr.f_c[r * 6 + 4], tr.f_int[3 * r], tr.f_int[3 * r + 1], tr.f_int[3 * r + 2], umax, xc[6 + 16], xc[6 + 18]);
         }
     }
+    println!("stopped: {:?}", tr.stopped);
     println!("max |e| {:.3} mm; wall {:.2}s, steps {:?}", 1e3 * emax, t0.elapsed().as_secs_f64(), tr.steps);
 }

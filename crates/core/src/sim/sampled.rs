@@ -134,6 +134,10 @@ pub struct Trajectory {
     pub f_ground: Vec<f64>,
     /// Accepted / rejected adaptive steps, or fixed steps taken.
     pub steps: (usize, usize),
+    /// Why the run ended before `duration`, if it did (time, reason): the
+    /// trajectory up to that point is kept (e.g. an adaptive controller whose
+    /// estimates drift until its model is singular).
+    pub stopped: Option<(f64, String)>,
 }
 
 impl Trajectory {
@@ -283,9 +287,22 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
         Mode::Continuous => Stepper::new(opts.integrator, ns + nxc, opts.period),
     };
     let report_every = (n_samples / 100).max(1);
+    // a failure inside the run ends it early, keeping what was recorded
+    let stop = |tr: &mut Trajectory, e: Error| -> Result<()> {
+        match e {
+            Error::Simulation { t, message } if !tr.is_empty() && message != "interrupted" => {
+                tr.stopped = Some((t, message));
+                Ok(())
+            }
+            other => Err(other),
+        }
+    };
     for k in 0..=n_samples {
         let t = k as f64 * opts.period;
-        closed.input(t, &y, &mut u[..nc], &mut dxc)?;
+        if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {
+            stop(&mut tr, e)?;
+            break;
+        }
         if k % opts.record_every == 0 {
             record(plant, controller, &mut tr, t, &y, &u[..nc])?;
         }
@@ -293,19 +310,26 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
             break;
         }
         let t1 = t + opts.period;
-        match opts.mode {
+        let advanced = match opts.mode {
             Mode::Sampled => {
                 for (a, b) in y[ns..].iter_mut().zip(&dxc) {
                     *a += opts.period * b;
                 }
                 let sys = Held { plant, u: &u[..nc] };
-                stepper.advance(&sys, t, t1, &mut y[..ns], true)?;
+                stepper.advance(&sys, t, t1, &mut y[..ns], true)
             }
-            Mode::Continuous => stepper.advance(&closed, t, t1, &mut y, false)?,
-        }
-        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-            let name = if i < ns { plant.layout.names()[i].clone() } else { tr.xc_names[i - ns].clone() };
-            return Err(Error::Simulation { t: t1, message: format!("state {name} became non-finite") });
+            Mode::Continuous => stepper.advance(&closed, t, t1, &mut y, false),
+        };
+        let advanced = advanced.and_then(|_| match y.iter().position(|v| !v.is_finite()) {
+            Some(i) => {
+                let name = if i < ns { plant.layout.names()[i].clone() } else { tr.xc_names[i - ns].clone() };
+                Err(Error::Simulation { t: t1, message: format!("state {name} became non-finite") })
+            }
+            None => Ok(()),
+        });
+        if let Err(e) = advanced {
+            stop(&mut tr, e)?;
+            break;
         }
         if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
             return Err(Error::Simulation { t: t1, message: "interrupted".into() });
