@@ -1,0 +1,371 @@
+//! Closed-loop simulation from Python: built-in controllers (configured by
+//! JSON), Python controllers (a callable driving the same loop), reference
+//! trajectories.
+
+use std::sync::Mutex;
+
+use cohydra_core::control::regulating::{Regulating, RegulatingConfig};
+use cohydra_core::control::tracking::{Tracking, TrackingConfig};
+use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
+use cohydra_core::control::{Controller, Measurement, Proportional};
+use cohydra_core::sim::{simulate as core_simulate, IntegratorKind, Mode, SimOptions, Trajectory};
+use cohydra_core::{Error, Plant, PlantConfig};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use serde::de::DeserializeOwned;
+use serde_json::Value;
+
+use crate::{arr1, arr2, arr3, config_err, py_err, RsPlant};
+
+fn get_f64(v: &Value, key: &str, default: Option<f64>) -> PyResult<f64> {
+    match v.get(key) {
+        None | Some(Value::Null) => default.ok_or_else(|| config_err(key, "is required")),
+        Some(x) => x.as_f64().ok_or_else(|| config_err(key, format!("must be a number, got {x}"))),
+    }
+}
+
+fn parse_options(text: &str) -> PyResult<SimOptions> {
+    let v: Value = serde_json::from_str(text).map_err(|e| config_err("options", e.to_string()))?;
+    let known = ["duration", "period", "integrator", "dt", "rtol", "atol", "h_max", "record_every", "mode"];
+    if let Some(obj) = v.as_object() {
+        if let Some(k) = obj.keys().find(|k| !known.contains(&k.as_str())) {
+            return Err(config_err(k, "unknown simulation option"));
+        }
+    }
+    let duration = get_f64(&v, "duration", None)?;
+    let period = get_f64(&v, "period", Some(1e-3))?;
+    let integrator = match v.get("integrator").and_then(Value::as_str).unwrap_or("rk4") {
+        "rk4" => IntegratorKind::Rk4 { dt: get_f64(&v, "dt", Some(period / 10.0))? },
+        "dopri5" => IntegratorKind::Dopri5 {
+            rtol: get_f64(&v, "rtol", Some(1e-6))?,
+            atol: get_f64(&v, "atol", Some(1e-8))?,
+            h_max: get_f64(&v, "h_max", Some(period))?,
+        },
+        other => return Err(config_err("integrator", format!("unknown integrator `{other}` (use \"rk4\" or \"dopri5\")"))),
+    };
+    let record_every = get_f64(&v, "record_every", Some(1.0))?;
+    if !(record_every >= 1.0 && record_every.fract() == 0.0) {
+        return Err(config_err("record_every", "must be a positive integer"));
+    }
+    let mode = match v.get("mode").and_then(Value::as_str).unwrap_or("sampled") {
+        "sampled" => Mode::Sampled,
+        "continuous" => Mode::Continuous,
+        other => return Err(config_err("mode", format!("unknown mode `{other}` (use \"sampled\" or \"continuous\")"))),
+    };
+    let o = SimOptions { duration, period, integrator, record_every: record_every as usize, mode };
+    o.validate().map_err(py_err)?;
+    Ok(o)
+}
+
+/// Deserialize a JSON object into a core settings struct, naming bad fields `controller.<path>`.
+fn from_value<T: DeserializeOwned>(prefix: &str, v: Value) -> PyResult<T> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        let msg = e.inner().to_string();
+        let key = msg.strip_prefix("unknown field `").and_then(|r| r.split('`').next()).map(str::to_string);
+        let field = match (path.as_str(), key) {
+            (".", Some(k)) => format!("{prefix}.{k}"),
+            (p, Some(k)) if !p.ends_with(&k) => format!("{prefix}.{p}.{k}"),
+            (".", None) => prefix.to_string(),
+            (p, _) => format!("{prefix}.{p}"),
+        };
+        config_err(&field, msg)
+    })
+}
+
+/// The nominal configuration a controller's model is built from.
+fn nominal(plant: &Plant, v: &mut serde_json::Map<String, Value>) -> PyResult<PlantConfig> {
+    match v.remove("nominal") {
+        None | Some(Value::Null) => Ok(plant.config.clone()),
+        Some(n) => PlantConfig::from_json_str(&n.to_string()).map_err(|e| match e {
+            Error::Config { field, message } => config_err(&format!("controller.nominal.{field}"), message),
+            other => py_err(other),
+        }),
+    }
+}
+
+/// Build a built-in controller from its JSON description.
+pub(crate) fn build_controller(plant: &Plant, text: &str) -> PyResult<Box<dyn Controller>> {
+    let v: Value = serde_json::from_str(text).map_err(|e| config_err("controller", e.to_string()))?;
+    let mut obj = v.as_object().cloned().ok_or_else(|| config_err("controller", "must be an object"))?;
+    let kind = obj.remove("type").and_then(|t| t.as_str().map(str::to_string));
+    match kind.as_deref() {
+        Some("proportional") => {
+            let gain = get_f64(&v, "gain", None).map_err(|_| config_err("controller.gain", "must be a number"))?;
+            let target: Vec<f64> = v
+                .get("target")
+                .and_then(Value::as_array)
+                .map(|a| a.iter().filter_map(Value::as_f64).collect())
+                .ok_or_else(|| config_err("controller.target", "must be a list of 3 numbers"))?;
+            if target.len() != 3 || target.iter().any(|x| !x.is_finite()) {
+                return Err(config_err("controller.target", "must be 3 finite numbers (x m, y m, psi rad)"));
+            }
+            Ok(Box::new(Proportional::new(plant, gain, Vector3::new(target[0], target[1], target[2])).map_err(py_err)?))
+        }
+        Some("regulating") => {
+            let nom = nominal(plant, &mut obj)?;
+            let cfg: RegulatingConfig = from_value("controller", Value::Object(obj))?;
+            Ok(Box::new(Regulating::new(&nom, cfg).map_err(py_err)?))
+        }
+        Some("tracking") => {
+            let nom = nominal(plant, &mut obj)?;
+            let cfg: TrackingConfig = from_value("controller", Value::Object(obj))?;
+            Ok(Box::new(Tracking::new(&nom, cfg).map_err(py_err)?))
+        }
+        other => Err(config_err("controller.type", format!("unknown controller {other:?} (proportional, regulating, tracking)"))),
+    }
+}
+
+fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let (ns, nc, n, nx) = (tr.n_states, tr.n_cyl, tr.n_robots, tr.n_xc);
+    let nt = tr.len();
+    let block = |off: usize, w: usize| -> Vec<f64> { (0..nt).flat_map(|r| tr.state[r * ns + off..r * ns + off + w].iter().copied()).collect() };
+    let x: Vec<f64> = block(0, 3);
+    let e: Vec<f64> = tr.x_d.iter().zip(&x).map(|(a, b)| a - b).collect();
+    let lift: Vec<f64> = (0..nt).flat_map(|r| (0..n).map(move |i| (r, i))).map(|(r, i)| tr.f_c[r * 3 * n + 3 * i + 1]).collect();
+    d.set_item("X", arr2(py, x, 3)?)?;
+    d.set_item("Xdot", arr2(py, block(3, 3), 3)?)?;
+    d.set_item("p_in", arr2(py, block(6, nc), nc)?)?;
+    d.set_item("p_out", arr2(py, block(6 + nc, nc), nc)?)?;
+    d.set_item("z", arr2(py, block(6 + 2 * nc, nc), nc)?)?;
+    d.set_item("e", arr2(py, e, 3)?)?;
+    d.set_item("lift", arr2(py, lift, n)?)?;
+    d.set_item("steps_accepted", tr.steps.0)?;
+    d.set_item("steps_rejected", tr.steps.1)?;
+    d.set_item("wall_time", wall)?;
+    match &tr.stopped {
+        Some((t, why)) => {
+            d.set_item("stopped_at", *t)?;
+            d.set_item("stopped_reason", why.clone())?;
+        }
+        None => {
+            d.set_item("stopped_at", py.None())?;
+            d.set_item("stopped_reason", py.None())?;
+        }
+    }
+    d.set_item("xc_names", PyList::new(py, &tr.xc_names)?)?;
+    if nx > 0 {
+        d.set_item("xc", arr2(py, tr.xc, nx)?)?;
+    } else {
+        d.set_item("xc", PyArray1::<f64>::zeros(py, [nt * 0], false).reshape([nt, 0])?)?;
+    }
+    d.set_item("t", arr1(py, tr.t))?;
+    d.set_item("state", arr2(py, tr.state, ns)?)?;
+    d.set_item("u", arr2(py, tr.u, nc)?)?;
+    d.set_item("X_d", arr2(py, tr.x_d, 3)?)?;
+    d.set_item("x_piston", arr2(py, tr.x_piston, nc)?)?;
+    d.set_item("F", arr2(py, tr.force, nc)?)?;
+    d.set_item("F_fr", arr2(py, tr.f_fr, nc)?)?;
+    d.set_item("F_c", arr3(py, tr.f_c, n, 3)?)?;
+    d.set_item("F_int", arr2(py, tr.f_int, 3)?)?;
+    d.set_item("F_ext", arr2(py, tr.f_ext, 3)?)?;
+    d.set_item("F_ground", arr1(py, tr.f_ground))?;
+    Ok(d)
+}
+
+/// Run `ctrl` on the plant with the GIL released; progress and Ctrl-C may stop it.
+fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opts: SimOptions, progress: Option<Py<PyAny>>) -> PyResult<(Result<Trajectory, Error>, f64)> {
+    let mut interrupt: Option<PyErr> = None;
+    let (res, wall) = py.detach(|| {
+        let start = std::time::Instant::now();
+        let mut cb = |f: f64| {
+            Python::attach(|py| {
+                let r = match &progress {
+                    Some(cb) => cb.call1(py, (f,)).map(|_| ()),
+                    None => Ok(()),
+                }
+                .and_then(|_| py.check_signals());
+                match r {
+                    Ok(()) => true,
+                    Err(e) => {
+                        interrupt = Some(e);
+                        false
+                    }
+                }
+            })
+        };
+        let r = core_simulate(p, ctrl, &x0, &opts, &mut cb);
+        (r, start.elapsed().as_secs_f64())
+    });
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    Ok((res, wall))
+}
+
+/// Run the closed loop with a built-in controller.
+///
+/// `controller_json`: `{"type": "proportional" | "regulating" | "tracking", …}` (see `cohydra.scenario`).
+/// `options_json`: `{"duration", "period", "integrator": "rk4"|"dopri5", "dt", "rtol", "atol", "h_max", "record_every", "mode": "sampled"|"continuous"}`.
+/// `progress(fraction)` is called about a hundred times, with the GIL held only for the call.
+#[pyfunction]
+#[pyo3(signature = (plant, x0, controller_json, options_json, progress=None))]
+fn simulate<'py>(py: Python<'py>, plant: &RsPlant, x0: PyReadonlyArray1<'py, f64>, controller_json: &str, options_json: &str, progress: Option<Py<PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    let x0 = x0.as_slice()?.to_vec();
+    let opts = parse_options(options_json)?;
+    let ctrl = build_controller(&plant.inner, controller_json)?;
+    let (res, wall) = run(py, &plant.inner, ctrl.as_ref(), x0, opts, progress)?;
+    trajectory_dict(py, res.map_err(py_err)?, wall)
+}
+
+/// A controller written in Python: `callback(measurement: dict, xc: ndarray)`
+/// returns `u` or `(u, dxc)`. The measurement dict has `t`, `X`, `Xdot`, `q`,
+/// `qdot` (n × 3), `x_piston`, `xdot_piston`, `p_in`, `p_out`, `p_s` and, when
+/// force sensing is asked for, `F_c` (n × 3).
+struct PyController {
+    callback: Py<PyAny>,
+    reference: Option<Py<PyAny>>,
+    n_states: usize,
+    xc0: Vec<f64>,
+    forces: bool,
+    n_cyl: usize,
+    error: Mutex<Option<PyErr>>,
+}
+
+impl PyController {
+    fn fail(&self, t: f64, e: PyErr) -> Error {
+        let msg = e.to_string();
+        *self.error.lock().unwrap() = Some(e);
+        Error::Simulation { t, message: format!("the Python controller raised: {msg}") }
+    }
+}
+
+fn measurement_dict<'py>(py: Python<'py>, m: &Measurement, nc: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = m.n;
+    let rows = |v: &[Vector3<f64>]| -> Vec<f64> { v[..n].iter().flat_map(|q| q.iter().copied()).collect() };
+    d.set_item("t", m.t)?;
+    d.set_item("X", arr1(py, m.pose.as_slice().to_vec()))?;
+    d.set_item("Xdot", arr1(py, m.vel.as_slice().to_vec()))?;
+    d.set_item("q", arr2(py, rows(&m.q), 3)?)?;
+    d.set_item("qdot", arr2(py, rows(&m.qd), 3)?)?;
+    d.set_item("x_piston", arr1(py, m.x_piston[..nc].to_vec()))?;
+    d.set_item("xdot_piston", arr1(py, m.xd_piston[..nc].to_vec()))?;
+    d.set_item("p_in", arr1(py, m.p_in[..nc].to_vec()))?;
+    d.set_item("p_out", arr1(py, m.p_out[..nc].to_vec()))?;
+    d.set_item("p_s", m.p_s)?;
+    if let Some(fc) = &m.f_c {
+        d.set_item("F_c", arr2(py, rows(fc), 3)?)?;
+    }
+    Ok(d)
+}
+
+fn extract_vec(obj: &Bound<'_, PyAny>, len: usize, what: &str) -> PyResult<Vec<f64>> {
+    let v: Vec<f64> = obj.extract()?;
+    if v.len() != len {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!("the Python controller returned {what} of length {}, expected {len}", v.len())));
+    }
+    Ok(v)
+}
+
+impl Controller for PyController {
+    fn n_states(&self) -> usize {
+        self.n_states
+    }
+    fn init_state(&self, _m: &Measurement, xc: &mut [f64]) {
+        xc.copy_from_slice(&self.xc0);
+    }
+    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> cohydra_core::Result<()> {
+        Python::attach(|py| -> PyResult<()> {
+            let md = measurement_dict(py, m, self.n_cyl)?;
+            let out = self.callback.call1(py, (md, arr1(py, xc.to_vec())))?;
+            let out = out.bind(py);
+            if self.n_states > 0 {
+                let (uu, dd): (Bound<'_, PyAny>, Bound<'_, PyAny>) = out.extract()?;
+                u.copy_from_slice(&extract_vec(&uu, self.n_cyl, "u")?);
+                dxc.copy_from_slice(&extract_vec(&dd, self.n_states, "dxc")?);
+            } else {
+                u.copy_from_slice(&extract_vec(out, self.n_cyl, "u")?);
+            }
+            Ok(())
+        })
+        .map_err(|e| self.fail(m.t, e))
+    }
+    fn reference(&self, t: f64) -> Vector3<f64> {
+        match &self.reference {
+            None => Vector3::zeros(),
+            Some(f) => Python::attach(|py| f.call1(py, (t,)).and_then(|v| v.extract::<Vec<f64>>(py)))
+                .ok()
+                .filter(|v| v.len() == 3)
+                .map(|v| Vector3::new(v[0], v[1], v[2]))
+                .unwrap_or_else(|| Vector3::repeat(f64::NAN)),
+        }
+    }
+    fn needs_contact_forces(&self) -> bool {
+        self.forces
+    }
+}
+
+/// Run the closed loop with a controller written in Python (see `cohydra.simulate_python`).
+#[pyfunction]
+#[pyo3(signature = (plant, x0, callback, options_json, n_states=0, xc0=None, reference=None, contact_forces=false, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_callback<'py>(
+    py: Python<'py>,
+    plant: &RsPlant,
+    x0: PyReadonlyArray1<'py, f64>,
+    callback: Py<PyAny>,
+    options_json: &str,
+    n_states: usize,
+    xc0: Option<Vec<f64>>,
+    reference: Option<Py<PyAny>>,
+    contact_forces: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let x0 = x0.as_slice()?.to_vec();
+    let opts = parse_options(options_json)?;
+    let xc0 = xc0.unwrap_or_else(|| vec![0.0; n_states]);
+    if xc0.len() != n_states {
+        return Err(config_err("xc0", format!("needs {n_states} values")));
+    }
+    let ctrl = PyController { callback, reference, n_states, xc0, forces: contact_forces, n_cyl: plant.inner.n_cyl(), error: Mutex::new(None) };
+    let (res, wall) = run(py, &plant.inner, &ctrl, x0, opts, progress)?;
+    if let Some(e) = ctrl.error.lock().unwrap().take() {
+        return Err(e);
+    }
+    trajectory_dict(py, res.map_err(py_err)?, wall)
+}
+
+fn reference_from(text: &str) -> PyResult<Reference> {
+    let v: Value = serde_json::from_str(text).map_err(|e| config_err("reference", e.to_string()))?;
+    let cfg: ReferenceConfig = from_value("reference", v)?;
+    Reference::new(&cfg).map_err(py_err)
+}
+
+/// Evaluate a reference trajectory: dict of x, v, a, j (n_t × 3 each).
+#[pyfunction]
+fn reference_eval<'py>(py: Python<'py>, reference_json: &str, t: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+    let r = reference_from(reference_json)?;
+    let t = t.as_slice()?;
+    let mut out: [Vec<f64>; 4] = Default::default();
+    for &ti in t {
+        let s = r.eval(ti);
+        for (o, v) in out.iter_mut().zip([s.x, s.v, s.a, s.j]) {
+            o.extend_from_slice(v.as_slice());
+        }
+    }
+    let d = PyDict::new(py);
+    for (name, v) in ["x", "v", "a", "j"].iter().zip(out) {
+        d.set_item(*name, arr2(py, v, 3)?)?;
+    }
+    Ok(d)
+}
+
+/// Segments of a reference for per-segment metrics: list of (t0, t1, label), clipped to `t_end`.
+#[pyfunction]
+fn reference_segments(reference_json: &str, t_end: f64) -> PyResult<Vec<(f64, f64, String)>> {
+    let r = reference_from(reference_json)?;
+    Ok(r.segments().into_iter().filter(|(t0, _, _)| *t0 < t_end).map(|(t0, t1, l)| (t0, t1.min(t_end), l)).collect())
+}
+
+/// Register the functions of this file.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_callback, m)?)?;
+    m.add_function(wrap_pyfunction!(reference_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(reference_segments, m)?)?;
+    Ok(())
+}
