@@ -1,5 +1,6 @@
 //! Controllers: the common interface and one file per controller family.
 
+pub mod lift;
 pub mod model;
 pub mod proportional;
 pub mod regulating;

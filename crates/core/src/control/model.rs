@@ -115,9 +115,9 @@ impl ControllerModel {
 
     /// Regressor Θ(X, w, v, a) (3 × n_θ, column-major into `out`): column k is
     /// `dynamics_theta` with θ = e_k. `out` must hold 3 n_θ entries.
-    pub fn regressor(&self, terms: &[RobotTerms<f64>], w: &Vector3<f64>, v: &Vector3<f64>, a: &Vector3<f64>, out: &mut [f64]) {
+    pub fn regressor<T: RealField + Copy>(&self, terms: &[RobotTerms<T>], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, out: &mut [T]) {
         let n = self.n();
-        let g = self.plant.object.g;
+        let g = c::<T>(self.plant.object.g);
         for (i, r) in self.plant.robots.iter().enumerate() {
             let t = &terms[i];
             let adot = t.a_dot(&r.arm, w);
@@ -126,8 +126,8 @@ impl ControllerModel {
             let av = t.a * v;
             let at = t.a.transpose();
             for k in 0..N_THETA_ARM {
-                let mut e = [0.0; N_THETA_ARM];
-                e[k] = 1.0;
+                let mut e = [T::zero(); N_THETA_ARM];
+                e[k] = T::one();
                 let h = r.dynamics.inertia_matrix_theta(&e, &t.trig);
                 let cm = r.dynamics.coriolis_matrix_theta(&e, &t.trig, &qd_w);
                 let gv = r.dynamics.gravity_theta(&e, &t.trig);
@@ -137,8 +137,8 @@ impl ControllerModel {
             }
         }
         let j = N_THETA_ARM * n;
-        out[3 * j..3 * j + 3].copy_from_slice(&[a[0], a[1] + g, 0.0]);
-        out[3 * j + 3..3 * j + 6].copy_from_slice(&[0.0, 0.0, a[2]]);
+        out[3 * j..3 * j + 3].copy_from_slice(&[a[0], a[1] + g, T::zero()]);
+        out[3 * j + 3..3 * j + 6].copy_from_slice(&[T::zero(), T::zero(), a[2]]);
     }
 
     /// Actuator and piston data of cylinder k.
@@ -153,29 +153,47 @@ impl ControllerModel {
     /// Q uses the same regularized orifice law as the plant; it is floored at
     /// √(10⁻³ P_s) so that Â_cq stays invertible when a chamber leaves [P_e, P_s].
     #[inline]
-    pub fn hydraulic_coefficients(&self, k: usize, x_piston: f64, p_in: f64, p_out: f64, p_s: f64, u_sign: f64) -> (f64, f64) {
+    pub fn hydraulic_coefficients<T: RealField + Copy>(&self, k: usize, x_piston: T, p_in: T, p_out: T, p_s: f64, u_sign: T) -> (T, T) {
         let act = self.actuator(k);
         let h = &self.plant.hydraulics;
         let (vi, vo) = act.volumes(x_piston);
-        let floor = (1e-3 * p_s).sqrt();
-        let (qi, qo) = if u_sign >= 0.0 {
-            (h.orifice(p_s - p_in), h.orifice(p_out - h.p_e))
+        let floor = c::<T>((1e-3 * p_s).sqrt());
+        let ps = c::<T>(p_s);
+        let pe = c::<T>(h.p_e);
+        let (qi, qo) = if u_sign >= T::zero() {
+            (h.orifice(ps - p_in), h.orifice(p_out - pe))
         } else {
-            (h.orifice(p_in - h.p_e), h.orifice(p_s - p_out))
+            (h.orifice(p_in - pe), h.orifice(ps - p_out))
         };
-        let (qi, qo) = (qi.max(floor), qo.max(floor));
-        let a = act.area_in * qi / vi + act.area_out * qo / vo;
-        let b = act.area_in * act.area_in / vi + act.area_out * act.area_out / vo;
+        let fl = |q: T| if q > floor { q } else { floor };
+        let (qi, qo) = (fl(qi), fl(qo));
+        let (ai, ao) = (c::<T>(act.area_in), c::<T>(act.area_out));
+        let a = ai * qi / vi + ao * qo / vo;
+        let b = ai * ai / vi + ao * ao / vo;
         (a, b)
     }
 
     /// Solve φ1 a_k(sgn U) U = rhs for U with the sign consistent (SPEC §4):
     /// sgn(U) = sgn(rhs), then divide by Â_cq for that sign.
     #[inline]
-    pub fn solve_valve(&self, k: usize, rhs: f64, phi1: f64, x_piston: f64, p_in: f64, p_out: f64, p_s: f64) -> f64 {
-        let sign = if rhs >= 0.0 { 1.0 } else { -1.0 };
+    pub fn solve_valve<T: RealField + Copy>(&self, k: usize, rhs: T, phi1: T, x_piston: T, p_in: T, p_out: T, p_s: f64) -> T {
+        let sign = if rhs >= T::zero() { T::one() } else { -T::one() };
         let (a, _) = self.hydraulic_coefficients(k, x_piston, p_in, p_out, p_s, sign);
         rhs / (phi1 * a)
+    }
+
+    /// Measured internal-force coordinates from the contact wrenches (thesis V or full basis).
+    pub fn internal_coordinates<T: RealField + Copy>(&self, pose: &Vector3<T>, f_c: &[Vector3<T>], full: bool) -> Result<Vec<T>> {
+        let n = self.n();
+        let terms = self.terms(pose, &Vector3::zeros())?;
+        let r: Vec<_> = (0..n).map(|i| terms[i].r).collect();
+        let alpha: Vec<f64> = self.plant.robots.iter().map(|r| r.alpha).collect();
+        Ok(if full {
+            crate::model::grasp::internal_wrenches_full(&r, &alpha, &f_c[..n]).iter().flat_map(|v| v.iter().copied()).collect()
+        } else {
+            let b: Vec<f64> = self.plant.robots.iter().map(|r| r.b).collect();
+            crate::model::grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
+        })
     }
 }
 

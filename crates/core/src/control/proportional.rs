@@ -46,6 +46,13 @@ impl Controller for Proportional {
         Ok(())
     }
 
+    fn update_dual(&self, m: &Measurement<num_dual::Dual64>, _xc: &[num_dual::Dual64], u: &mut [num_dual::Dual64], _dxc: &mut [num_dual::Dual64]) -> Result<()> {
+        for k in 0..self.n_cyl {
+            u[k] = (num_dual::Dual64::from(self.x_d[k]) - m.x_piston[k]) * self.gain;
+        }
+        Ok(())
+    }
+
     fn reference(&self, _t: f64) -> Vector3<f64> {
         self.target
     }

@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
+use crate::control::lift::TimeLift;
 use crate::control::model::{expand, nonneg_gains, positive_gains, ControllerModel};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
@@ -222,26 +223,15 @@ impl Regulating {
         }
     }
 
-    /// The commanded internal-force term per robot (world-axes wrench at the
-    /// grasp) and its transport, from the measured internal force.
-    fn internal_command(&self, m: &Measurement) -> Result<Vec<f64>> {
-        let n = self.model.n();
+    /// The internal-force command F_int^d − K_int(F_int − F_int^d), from the measured contact wrenches.
+    fn internal_command<T: RealField + Copy>(&self, m: &Measurement<T>) -> Result<Vec<T>> {
         let k_int = self.cfg.k_int;
-        let mut cmd = self.f_int_d.clone();
+        let mut cmd: Vec<T> = self.f_int_d.iter().map(|v| c::<T>(*v)).collect();
         if k_int > 0.0 {
             let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
-            let terms = self.model.terms(&m.pose, &Vector3::zeros())?;
-            let r: Vec<_> = (0..n).map(|i| terms[i].r).collect();
-            let alpha: Vec<f64> = self.model.plant.robots.iter().map(|r| r.alpha).collect();
-            let meas: Vec<f64> = match self.cfg.internal_basis {
-                InternalBasis::Thesis => {
-                    let b: Vec<f64> = self.model.plant.robots.iter().map(|r| r.b).collect();
-                    grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
-                }
-                InternalBasis::Full => grasp::internal_wrenches_full(&r, &alpha, &f_c[..n]).iter().flat_map(|v| v.iter().copied()).collect(),
-            };
-            for (k, c) in cmd.iter_mut().enumerate() {
-                *c -= k_int * (meas[k] - self.f_int_d[k]);
+            let meas = self.model.internal_coordinates(&m.pose, &f_c, self.cfg.internal_basis == InternalBasis::Full)?;
+            for (k, cm) in cmd.iter_mut().enumerate() {
+                *cm -= c::<T>(k_int) * (meas[k] - c::<T>(self.f_int_d[k]));
             }
         }
         Ok(cmd)
@@ -249,7 +239,7 @@ impl Regulating {
 
     /// F^d for any scalar (dual numbers give Ḟ^d). `est` are the estimates
     /// (ĝ_o or Ĝ_E; empty for `full`), `int_cmd` the internal-force command.
-    pub fn desired_force<T: RealField + Copy>(&self, x: &Vector3<T>, est: &[T], qd: &[Vector3<f64>; MAX_ROBOTS], int_cmd: &[f64]) -> Result<[T; MAX_CYL]> {
+    pub fn desired_force<T: RealField + Copy>(&self, x: &Vector3<T>, est: &[T], qd: &[Vector3<f64>; MAX_ROBOTS], int_cmd: &[T]) -> Result<[T; MAX_CYL]> {
         let n = self.model.n();
         let terms = self.model.terms(x, &Vector3::zeros())?;
         // object-space joint-error wrench W J⁻ᵀ K_p q̃
@@ -272,16 +262,14 @@ impl Regulating {
                 RegulatingVariant::General => Vector3::new(est[3 * i], est[3 * i + 1], est[3 * i + 2]),
             };
             let internal = match self.cfg.internal_basis {
-                InternalBasis::Thesis => {
-                    grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(c::<T>(int_cmd[0]), c::<T>(int_cmd[1]), c::<T>(int_cmd[2]))
-                }
+                InternalBasis::Thesis => grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(int_cmd[0], int_cmd[1], int_cmd[2]),
                 InternalBasis::Full => {
                     let y = |k: isize| -> Vector3<T> {
                         if k < 0 || k as usize >= n - 1 {
                             Vector3::zeros()
                         } else {
                             let k = k as usize;
-                            Vector3::new(c::<T>(int_cmd[3 * k]), c::<T>(int_cmd[3 * k + 1]), c::<T>(int_cmd[3 * k + 2]))
+                            Vector3::new(int_cmd[3 * k], int_cmd[3 * k + 1], int_cmd[3 * k + 2])
                         }
                     };
                     grasp::w_inverse_block(&t.r) * (y(i as isize - 1) - y(i as isize))
@@ -296,8 +284,8 @@ impl Regulating {
         Ok(f)
     }
 
-    /// Estimate rates (d/dt ĝ_o or d/dt Ĝ_E) at pose X.
-    fn estimate_rates(&self, m: &Measurement, qd: &[Vector3<f64>; MAX_ROBOTS], out: &mut [f64]) -> Result<()> {
+    /// Estimate rates (d/dt ĝ_o or d/dt Ĝ_E) at a measurement.
+    fn estimate_rates<T: RealField + Copy>(&self, m: &Measurement<T>, qd: &[Vector3<f64>; MAX_ROBOTS], out: &mut [T]) -> Result<()> {
         let n = self.model.n();
         let k_i = self.k_i_at(m.t);
         match self.cfg.variant {
@@ -306,18 +294,18 @@ impl Regulating {
                 let terms = self.model.terms(&m.pose, &Vector3::zeros())?;
                 let mut f_p = Vector3::zeros();
                 for i in 0..n {
-                    let kq = Vector3::from_fn(|j, _| self.k_p[3 * i + j] * (m.q[i][j] - qd[i][j]));
+                    let kq = Vector3::from_fn(|j, _| c::<T>(self.k_p[3 * i + j]) * (m.q[i][j] - c::<T>(qd[i][j])));
                     f_p += grasp::w_block(&terms[i].r) * (terms[i].j_inv.transpose() * kq);
                 }
                 for a in 0..3 {
-                    out[a] = -k_i[a] * f_p[a];
+                    out[a] = -c::<T>(k_i[a]) * f_p[a];
                 }
             }
             RegulatingVariant::General => {
                 for i in 0..n {
                     for j in 0..3 {
                         let k = 3 * i + j;
-                        out[k] = -k_i[k] * self.k_p[k] * (m.q[i][j] - qd[i][j]);
+                        out[k] = -c::<T>(k_i[k] * self.k_p[k]) * (m.q[i][j] - c::<T>(qd[i][j]));
                     }
                 }
             }
@@ -325,17 +313,53 @@ impl Regulating {
         Ok(())
     }
 
-    /// F^d and Ḟ^d at a measurement (exact, dual numbers).
-    pub fn desired_force_and_rate(&self, m: &Measurement, xc: &[f64]) -> Result<([f64; MAX_CYL], [f64; MAX_CYL])> {
+    /// F^d and Ḟ^d at a measurement (exact: F^d on the lifted scalar along (Ẋ, estimate rates)).
+    pub fn desired_force_and_rate_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T]) -> Result<([T; MAX_CYL], [T; MAX_CYL])> {
         let ne = self.n_est();
         let qd = &self.q_targets[self.target(m.t)].1;
-        let mut rates = [0.0; 3 * MAX_ROBOTS];
+        let mut rates = [T::zero(); 3 * MAX_ROBOTS];
         self.estimate_rates(m, qd, &mut rates[..ne])?;
-        let int_cmd = self.internal_command(m)?;
-        let x = Vector3::from_fn(|k, _| Dual64::new(m.pose[k], m.vel[k]));
-        let est: Vec<Dual64> = (0..ne).map(|k| Dual64::new(xc[k], rates[k])).collect();
+        // the derivative of the measured F_int is neglected, as in the thesis
+        let int_cmd: Vec<T::L> = self.internal_command(m)?.into_iter().map(|v| T::lift(v, T::zero())).collect();
+        let x = Vector3::from_fn(|k, _| T::lift(m.pose[k], m.vel[k]));
+        let est: Vec<T::L> = (0..ne).map(|k| T::lift(xc[k], rates[k])).collect();
         let fd = self.desired_force(&x, &est, qd, &int_cmd)?;
-        Ok((fd.map(|v| v.re), fd.map(|v| v.eps)))
+        Ok((fd.map(T::value), fd.map(T::rate)))
+    }
+
+    /// F^d and Ḟ^d at a measurement (f64).
+    pub fn desired_force_and_rate(&self, m: &Measurement, xc: &[f64]) -> Result<([f64; MAX_CYL], [f64; MAX_CYL])> {
+        self.desired_force_and_rate_t(m, xc)
+    }
+
+    /// The update on any liftable scalar.
+    fn update_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T]) -> Result<()> {
+        let nc = self.model.nc();
+        let ne = self.n_est();
+        let qd = &self.q_targets[self.target(m.t)].1;
+        self.estimate_rates(m, qd, &mut dxc[..ne])?;
+        let (fd, fd_dot) = self.desired_force_and_rate_t(m, xc)?;
+        for k in 0..nc {
+            let act = self.model.actuator(k);
+            let f = act.force(m.p_in[k], m.p_out[k]);
+            let f_err = f - fd[k];
+            let (phi1, phi2) = match self.cfg.variant {
+                RegulatingVariant::General => (xc[ne + 2 * k], xc[ne + 2 * k + 1]),
+                _ => (c::<T>(self.phi_nominal[2 * k]), c::<T>(self.phi_nominal[2 * k + 1])),
+            };
+            let xd = m.xd_piston[k];
+            let (_, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, T::one());
+            let rhs = phi2 * b * xd - xd / c::<T>(self.gamma[k]) + fd_dot[k] - c::<T>(self.k_f[k]) * f_err;
+            u[k] = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            if self.cfg.variant == RegulatingVariant::General {
+                let ua = if self.cfg.adapt_on_applied_u { self.model.plant.hydraulics.saturate(u[k]) } else { u[k] };
+                let (a, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, ua);
+                // d/dt φ̂ = Γ_φ⁻¹ Φᵀ Γ F̃ with Φ_k = (a_k U, −b_k ẋ)
+                dxc[ne + 2 * k] = a * ua * c::<T>(self.gamma[k] / self.gamma_phi[2 * k]) * f_err;
+                dxc[ne + 2 * k + 1] = -b * xd * c::<T>(self.gamma[k] / self.gamma_phi[2 * k + 1]) * f_err;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -375,33 +399,11 @@ impl Controller for Regulating {
     }
 
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        let nc = self.model.nc();
-        let ne = self.n_est();
-        let qd = &self.q_targets[self.target(m.t)].1;
-        self.estimate_rates(m, qd, &mut dxc[..ne])?;
-        let (fd, fd_dot) = self.desired_force_and_rate(m, xc)?;
-        let u_max = self.model.plant.hydraulics.u_max;
-        for k in 0..nc {
-            let act = self.model.actuator(k);
-            let f = act.force(m.p_in[k], m.p_out[k]);
-            let f_err = f - fd[k];
-            let (phi1, phi2) = match self.cfg.variant {
-                RegulatingVariant::General => (xc[ne + 2 * k], xc[ne + 2 * k + 1]),
-                _ => (self.phi_nominal[2 * k], self.phi_nominal[2 * k + 1]),
-            };
-            let xd = m.xd_piston[k];
-            let (_, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, 1.0);
-            let rhs = phi2 * b * xd - xd / self.gamma[k] + fd_dot[k] - self.k_f[k] * f_err;
-            u[k] = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
-            if self.cfg.variant == RegulatingVariant::General {
-                let ua = if self.cfg.adapt_on_applied_u { u[k].clamp(-u_max, u_max) } else { u[k] };
-                let (a, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, ua);
-                // d/dt φ̂ = Γ_φ⁻¹ Φᵀ Γ F̃ with Φ_k = (a_k U, −b_k ẋ)
-                dxc[ne + 2 * k] = a * ua * self.gamma[k] * f_err / self.gamma_phi[2 * k];
-                dxc[ne + 2 * k + 1] = -b * xd * self.gamma[k] * f_err / self.gamma_phi[2 * k + 1];
-            }
-        }
-        Ok(())
+        self.update_t(m, xc, u, dxc)
+    }
+
+    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
+        self.update_t(m, xc, u, dxc)
     }
 
     fn reference(&self, t: f64) -> Vector3<f64> {

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
+use crate::control::lift::TimeLift;
 use crate::control::model::{expand, nonneg_gains, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
@@ -198,23 +199,13 @@ impl Tracking {
         self.model.n_theta()
     }
 
-    fn internal_command(&self, m: &Measurement) -> Result<Vec<f64>> {
-        let n = self.model.n();
-        let mut cmd = self.f_int_d.clone();
+    fn internal_command<T: RealField + Copy>(&self, m: &Measurement<T>) -> Result<Vec<T>> {
+        let mut cmd: Vec<T> = self.f_int_d.iter().map(|v| c::<T>(*v)).collect();
         if self.cfg.k_int > 0.0 {
             let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
-            let terms = self.model.terms(&m.pose, &Vector3::zeros())?;
-            let r: Vec<_> = (0..n).map(|i| terms[i].r).collect();
-            let alpha: Vec<f64> = self.model.plant.robots.iter().map(|r| r.alpha).collect();
-            let meas: Vec<f64> = match self.cfg.internal_basis {
-                InternalBasis::Thesis => {
-                    let b: Vec<f64> = self.model.plant.robots.iter().map(|r| r.b).collect();
-                    grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
-                }
-                InternalBasis::Full => grasp::internal_wrenches_full(&r, &alpha, &f_c[..n]).iter().flat_map(|v| v.iter().copied()).collect(),
-            };
-            for (k, c) in cmd.iter_mut().enumerate() {
-                *c += self.cfg.k_int * (self.f_int_d[k] - meas[k]);
+            let meas = self.model.internal_coordinates(&m.pose, &f_c, self.cfg.internal_basis == InternalBasis::Full)?;
+            for (k, cm) in cmd.iter_mut().enumerate() {
+                *cm += c::<T>(self.cfg.k_int) * (c::<T>(self.f_int_d[k]) - meas[k]);
             }
         }
         Ok(cmd)
@@ -229,7 +220,7 @@ impl Tracking {
         xdh: &Vector3<T>,
         th: &[T],
         rf: &[Vector3<T>; 3],
-        int_cmd: &[f64],
+        int_cmd: &[T],
     ) -> Result<[T; MAX_CYL]> {
         let n = self.model.n();
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
@@ -247,14 +238,14 @@ impl Tracking {
             let t = &terms[i];
             let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
             let internal = match self.cfg.internal_basis {
-                InternalBasis::Thesis => grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(c::<T>(int_cmd[0]), c::<T>(int_cmd[1]), c::<T>(int_cmd[2])),
+                InternalBasis::Thesis => grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(int_cmd[0], int_cmd[1], int_cmd[2]),
                 InternalBasis::Full => {
                     let y = |k: isize| -> Vector3<T> {
                         if k < 0 || k as usize >= n - 1 {
                             Vector3::zeros()
                         } else {
                             let k = k as usize;
-                            Vector3::new(c::<T>(int_cmd[3 * k]), c::<T>(int_cmd[3 * k + 1]), c::<T>(int_cmd[3 * k + 2]))
+                            Vector3::new(int_cmd[3 * k], int_cmd[3 * k + 1], int_cmd[3 * k + 2])
                         }
                     };
                     grasp::w_inverse_block(&t.r) * (y(i as isize - 1) - y(i as isize))
@@ -267,6 +258,86 @@ impl Tracking {
             }
         }
         Ok(f)
+    }
+}
+
+impl Tracking {
+    /// The update on any liftable scalar (f64 for running, Dual64 for linearizing).
+    pub fn update_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T]) -> Result<()> {
+        let (n, nt) = (self.model.n(), self.n_theta());
+        let cv = |v: &Vector3<f64>| v.map(c::<T>);
+        let (l1, l2, lp, kd, kd2) = (cv(&self.l1), cv(&self.l2), cv(&self.lp), cv(&self.kd), cv(&self.kd2));
+        let xh = Vector3::new(xc[0], xc[1], xc[2]);
+        let xdh = Vector3::new(xc[3], xc[4], xc[5]);
+        let th = &xc[6..6 + nt];
+        let phi = &xc[6 + nt..];
+        let r = self.reference.eval(m.t);
+        let (rx, rv, ra, rj) = (cv(&r.x), cv(&r.v), cv(&r.a), cv(&r.j));
+        let (x, xd) = (m.pose, m.vel);
+        let xt = x - xh;
+        let xdr = rv - l1.component_mul(&(xh - rx));
+        let xddr = ra - l1.component_mul(&(xdh - rv));
+        let xdo = xdh - l2.component_mul(&xt);
+        let s1 = xd - xdr;
+        let s2 = xd - xdo;
+        // measured actuator forces and their generalized force T = Σ Aᵀ J̄ F
+        let terms = self.model.terms(&x, &xd)?;
+        let mut f = [T::zero(); MAX_CYL];
+        let mut jbar = [T::zero(); MAX_CYL];
+        let mut tau = Vector3::zeros();
+        for (i, rob) in self.model.plant.robots.iter().enumerate() {
+            let mut ti = Vector3::zeros();
+            for j in 0..3 {
+                let k = 3 * i + j;
+                f[k] = rob.actuators[j].force(m.p_in[k], m.p_out[k]);
+                jbar[k] = rob.actuators[j].piston(terms[i].q[j]).1;
+                ti[j] = jbar[k] * f[k];
+            }
+            tau += terms[i].a.transpose() * ti;
+        }
+        // acceleration observer (4.7)
+        let mh = self.model.mass_matrix_theta(&terms[..n], th);
+        let dg = self.model.dynamics_theta(&terms[..n], th, &xd, &xdo, &Vector3::zeros());
+        let rhs = tau - dg + lp.component_mul(&xt) + kd.component_mul(&s1) + kd2.component_mul(&s2);
+        let xddh = mh.cholesky().ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M\u{302} is not positive definite".into() })?.solve(&rhs)
+            + l2.component_mul(&(xd - xdh));
+        let xddo = xddh - l2.component_mul(&(xd - xdh));
+        dxc[..3].copy_from_slice(xdh.as_slice());
+        dxc[3..6].copy_from_slice(xddh.as_slice());
+        // θ̂' = −Γ_θ⁻¹ [Θ1ᵀ s1 + Θ2ᵀ s2]
+        let mut reg1 = [T::zero(); 3 * MAX_THETA];
+        let mut reg2 = [T::zero(); 3 * MAX_THETA];
+        self.model.regressor(&terms[..n], &xdr, &xdr, &xddr, &mut reg1[..3 * nt]);
+        self.model.regressor(&terms[..n], &xd, &xdo, &xddo, &mut reg2[..3 * nt]);
+        for k in 0..nt {
+            let c1 = Vector3::new(reg1[3 * k], reg1[3 * k + 1], reg1[3 * k + 2]);
+            let c2 = Vector3::new(reg2[3 * k], reg2[3 * k + 1], reg2[3 * k + 2]);
+            dxc[6 + k] = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.gamma_theta[k]);
+        }
+        // F^d and Ḟ^d (lifted scalars along every time dependence; the measured F_int's rate is neglected)
+        let int_cmd: Vec<T::L> = self.internal_command(m)?.into_iter().map(|v| T::lift(v, T::zero())).collect();
+        let lift = |a: &Vector3<T>, b: &Vector3<T>| Vector3::from_fn(|k, _| T::lift(a[k], b[k]));
+        let thd: Vec<T::L> = (0..nt).map(|k| T::lift(th[k], dxc[6 + k])).collect();
+        let rf = [lift(&rx, &rv), lift(&rv, &ra), lift(&ra, &rj)];
+        let fd = self.desired_force(&lift(&x, &xd), &lift(&xh, &xdh), &lift(&xdh, &xddh), &thd, &rf, &int_cmd)?;
+        // U (4.8) and φ̂' (4.15)
+        for i in 0..n {
+            let as1 = terms[i].a * s1;
+            for j in 0..3 {
+                let k = 3 * i + j;
+                let f_err = f[k] - T::value(fd[k]);
+                let (phi1, phi2) = (phi[2 * k], phi[2 * k + 1]);
+                let xdp = m.xd_piston[k];
+                let (_, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, T::one());
+                let rhs = phi2 * b * xdp + T::rate(fd[k]) - jbar[k] * as1[j] / c::<T>(self.gamma_f[k]) - c::<T>(self.k_f[k]) * f_err;
+                u[k] = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+                let ua = self.model.plant.hydraulics.saturate(u[k]);
+                let (a, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, ua);
+                dxc[6 + nt + 2 * k] = a * ua * c::<T>(self.gamma_f[k] / self.gamma_phi[2 * k]) * f_err;
+                dxc[6 + nt + 2 * k + 1] = -b * xdp * c::<T>(self.gamma_f[k] / self.gamma_phi[2 * k + 1]) * f_err;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -295,81 +366,11 @@ impl Controller for Tracking {
     }
 
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        let (n, nc, nt) = (self.model.n(), self.model.nc(), self.n_theta());
-        let xh = Vector3::new(xc[0], xc[1], xc[2]);
-        let xdh = Vector3::new(xc[3], xc[4], xc[5]);
-        let th = &xc[6..6 + nt];
-        let phi = &xc[6 + nt..];
-        let r = self.reference.eval(m.t);
-        let (x, xd) = (m.pose, m.vel);
-        let e = x - r.x;
-        let xt = x - xh;
-        let xdr = r.v - self.l1.component_mul(&(xh - r.x));
-        let xddr = r.a - self.l1.component_mul(&(xdh - r.v));
-        let xdo = xdh - self.l2.component_mul(&xt);
-        let s1 = xd - xdr;
-        let s2 = xd - xdo;
-        let _ = e;
-        // measured actuator forces and their generalized force T = Σ Aᵀ J̄ F
-        let terms = self.model.terms(&x, &xd)?;
-        let mut f = [0.0; MAX_CYL];
-        let mut tau = Vector3::zeros();
-        for (i, rob) in self.model.plant.robots.iter().enumerate() {
-            let mut ti = Vector3::zeros();
-            for j in 0..3 {
-                let k = 3 * i + j;
-                f[k] = rob.actuators[j].force(m.p_in[k], m.p_out[k]);
-                let (_, jbar) = rob.actuators[j].piston(terms[i].q[j]);
-                ti[j] = jbar * f[k];
-            }
-            tau += terms[i].a.transpose() * ti;
-        }
-        // acceleration observer (4.7)
-        let mh = self.model.mass_matrix_theta(&terms[..n], th);
-        let dg = self.model.dynamics_theta(&terms[..n], th, &xd, &xdo, &Vector3::zeros());
-        let rhs = tau - dg + self.lp.component_mul(&xt) + self.kd.component_mul(&s1) + self.kd2.component_mul(&s2);
-        let xddh = mh.cholesky().ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M̂ is not positive definite".into() })?.solve(&rhs)
-            + self.l2.component_mul(&(xd - xdh));
-        let xddo = xddh - self.l2.component_mul(&(xd - xdh));
-        dxc[..3].copy_from_slice(xdh.as_slice());
-        dxc[3..6].copy_from_slice(xddh.as_slice());
-        // θ̂' = −Γ_θ⁻¹ [Θ1ᵀ s1 + Θ2ᵀ s2]
-        let mut reg1 = [0.0; 3 * MAX_THETA];
-        let mut reg2 = [0.0; 3 * MAX_THETA];
-        self.model.regressor(&terms[..n], &xdr, &xdr, &xddr, &mut reg1[..3 * nt]);
-        self.model.regressor(&terms[..n], &xd, &xdo, &xddo, &mut reg2[..3 * nt]);
-        for k in 0..nt {
-            let c1 = Vector3::new(reg1[3 * k], reg1[3 * k + 1], reg1[3 * k + 2]);
-            let c2 = Vector3::new(reg2[3 * k], reg2[3 * k + 1], reg2[3 * k + 2]);
-            dxc[6 + k] = -(c1.dot(&s1) + c2.dot(&s2)) / self.gamma_theta[k];
-        }
-        // F^d and Ḟ^d (dual numbers along every time dependence)
-        let int_cmd = self.internal_command(m)?;
-        let dual = |a: &Vector3<f64>, b: &Vector3<f64>| Vector3::from_fn(|k, _| Dual64::new(a[k], b[k]));
-        let thd: Vec<Dual64> = (0..nt).map(|k| Dual64::new(th[k], dxc[6 + k])).collect();
-        let rf = [dual(&r.x, &r.v), dual(&r.v, &r.a), dual(&r.a, &r.j)];
-        let fd = self.desired_force(&dual(&x, &xd), &dual(&xh, &xdh), &dual(&xdh, &xddh), &thd, &rf, &int_cmd)?;
-        // U (4.8) and φ̂' (4.15)
-        let u_max = self.model.plant.hydraulics.u_max;
-        for (i, rob) in self.model.plant.robots.iter().enumerate() {
-            let as1 = terms[i].a * s1;
-            for j in 0..3 {
-                let k = 3 * i + j;
-                let (_, jbar) = rob.actuators[j].piston(terms[i].q[j]);
-                let f_err = f[k] - fd[k].re;
-                let (phi1, phi2) = (phi[2 * k], phi[2 * k + 1]);
-                let xdp = m.xd_piston[k];
-                let (_, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, 1.0);
-                let rhs = phi2 * b * xdp + fd[k].eps - jbar * as1[j] / self.gamma_f[k] - self.k_f[k] * f_err;
-                u[k] = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
-                let ua = u[k].clamp(-u_max, u_max);
-                let (a, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, ua);
-                dxc[6 + nt + 2 * k] = a * ua * self.gamma_f[k] * f_err / self.gamma_phi[2 * k];
-                dxc[6 + nt + 2 * k + 1] = -b * xdp * self.gamma_f[k] * f_err / self.gamma_phi[2 * k + 1];
-            }
-        }
-        let _ = nc;
-        Ok(())
+        self.update_t(m, xc, u, dxc)
+    }
+
+    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
+        self.update_t(m, xc, u, dxc)
     }
 
     fn reference(&self, t: f64) -> Vector3<f64> {

@@ -5,7 +5,8 @@
 //! simulation loop (never in hidden fields): the controller gives its
 //! initial value and its rate, and the loop integrates it.
 
-use nalgebra::Vector3;
+use nalgebra::{RealField, Vector3};
+use num_dual::Dual64;
 
 use crate::error::Result;
 use crate::model::Plant;
@@ -13,41 +14,49 @@ use crate::{MAX_CYL, MAX_ROBOTS};
 
 /// What a controller may measure (SPEC §4): positions, velocities, chamber and
 /// supply pressures, and contact forces where force sensing is on. Never the
-/// plant's true parameters, the bristle states, or accelerations.
+/// plant's true parameters, the bristle states, or accelerations. Generic over
+/// the scalar so that the closed loop can be linearized with dual numbers.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
+pub struct Measurement<T: RealField + Copy = f64> {
     /// Time (s).
     pub t: f64,
     /// Number of robots.
     pub n: usize,
     /// Object pose X (m, m, rad).
-    pub pose: Vector3<f64>,
+    pub pose: Vector3<T>,
     /// Object velocity Ẋ.
-    pub vel: Vector3<f64>,
+    pub vel: Vector3<T>,
     /// Joint angles per robot (rad).
-    pub q: [Vector3<f64>; MAX_ROBOTS],
+    pub q: [Vector3<T>; MAX_ROBOTS],
     /// Joint rates per robot (rad/s).
-    pub qd: [Vector3<f64>; MAX_ROBOTS],
+    pub qd: [Vector3<T>; MAX_ROBOTS],
     /// Piston positions (m).
-    pub x_piston: [f64; MAX_CYL],
+    pub x_piston: [T; MAX_CYL],
     /// Piston speeds (m/s).
-    pub xd_piston: [f64; MAX_CYL],
+    pub xd_piston: [T; MAX_CYL],
     /// Blind-side pressures (Pa).
-    pub p_in: [f64; MAX_CYL],
+    pub p_in: [T; MAX_CYL],
     /// Rod-side pressures (Pa).
-    pub p_out: [f64; MAX_CYL],
+    pub p_out: [T; MAX_CYL],
     /// Supply pressure (Pa).
     pub p_s: f64,
     /// Contact wrenches from force sensors (only when the controller asks for them).
-    pub f_c: Option<[Vector3<f64>; MAX_ROBOTS]>,
+    pub f_c: Option<[Vector3<T>; MAX_ROBOTS]>,
 }
 
-impl Measurement {
+impl Measurement<f64> {
     /// Measure the plant at state `x` (no noise: the ideal sensors of Ch. 3–7).
     pub fn from_plant(plant: &Plant, t: f64, x: &[f64], with_forces: bool) -> Result<Self> {
         let nc = plant.n_cyl();
-        let zeros = [0.0; MAX_CYL];
-        plant.check_inputs(x, &zeros[..nc])?;
+        plant.check_inputs(x, &[0.0; MAX_CYL][..nc])?;
+        Self::from_plant_t(plant, t, x, with_forces)
+    }
+}
+
+impl<T: RealField + Copy> Measurement<T> {
+    /// Measure the plant at state `x`, any scalar (unchecked).
+    pub fn from_plant_t(plant: &Plant, t: f64, x: &[T], with_forces: bool) -> Result<Self> {
+        let nc = plant.n_cyl();
         let l = plant.layout;
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
@@ -55,8 +64,8 @@ impl Measurement {
         let terms = plant.robot_terms(&pose, &vel)?;
         let mut q = [Vector3::zeros(); MAX_ROBOTS];
         let mut qd = [Vector3::zeros(); MAX_ROBOTS];
-        let mut x_piston = [0.0; MAX_CYL];
-        let mut xd_piston = [0.0; MAX_CYL];
+        let mut x_piston = [T::zero(); MAX_CYL];
+        let mut xd_piston = [T::zero(); MAX_CYL];
         for (i, r) in plant.robots.iter().enumerate() {
             q[i] = terms[i].q;
             qd[i] = terms[i].qd;
@@ -66,25 +75,12 @@ impl Measurement {
                 xd_piston[3 * i + j] = jbar * terms[i].qd[j];
             }
         }
-        let f_c = if with_forces { Some(plant.outputs(x, &zeros[..nc])?.f_c) } else { None };
-        let mut p_in = [0.0; MAX_CYL];
-        let mut p_out = [0.0; MAX_CYL];
+        let f_c = if with_forces { Some(plant.contact_forces_t(x)?) } else { None };
+        let mut p_in = [T::zero(); MAX_CYL];
+        let mut p_out = [T::zero(); MAX_CYL];
         p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
         p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
-        Ok(Measurement {
-            t,
-            n: plant.n_robots(),
-            pose,
-            vel,
-            q,
-            qd,
-            x_piston,
-            xd_piston,
-            p_in,
-            p_out,
-            p_s: plant.hydraulics.p_s,
-            f_c,
-        })
+        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c })
     }
 }
 
@@ -108,6 +104,11 @@ pub trait Controller: Send + Sync {
     fn init_state(&self, _m: &Measurement, _xc: &mut [f64]) {}
     /// Valve inputs u (V) and controller-state rate for measurement `m` and state `xc`.
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()>;
+    /// The same on dual numbers, for the exact linearization of the closed
+    /// loop (`sim::linearize`). Controllers that cannot be linearized say so.
+    fn update_dual(&self, _m: &Measurement<Dual64>, _xc: &[Dual64], _u: &mut [Dual64], _dxc: &mut [Dual64]) -> Result<()> {
+        Err(crate::error::Error::config("controller", "this controller cannot be linearized"))
+    }
     /// Desired object pose X_d(t), for the error channels.
     fn reference(&self, t: f64) -> Vector3<f64>;
     /// Whether the controller reads contact forces.

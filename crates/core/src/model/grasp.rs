@@ -50,18 +50,18 @@ pub fn default_b(n: usize) -> Vec<f64> {
 }
 
 /// External wrench at the object centre F_ext = W F_c (2.12).
-pub fn external_wrench(r: &[Vector2<f64>], fc: &[Vector3<f64>]) -> Vector3<f64> {
+pub fn external_wrench<T: RealField + Copy>(r: &[Vector2<T>], fc: &[Vector3<T>]) -> Vector3<T> {
     r.iter().zip(fc).fold(Vector3::zeros(), |acc, (ri, fi)| acc + w_block(ri) * fi)
 }
 
 /// Internal force F_int = V⁺ (I − W†W) F_c (2.13) with the thesis's V.
-pub fn internal_force(r: &[Vector2<f64>], alpha: &[f64], b: &[f64], fc: &[Vector3<f64>]) -> Vector3<f64> {
+pub fn internal_force<T: RealField + Copy>(r: &[Vector2<T>], alpha: &[f64], b: &[f64], fc: &[Vector3<T>]) -> Vector3<T> {
     let f_ext = external_wrench(r, fc);
     let mut vtv = Matrix3::zeros();
     let mut vtres = Vector3::zeros();
     for i in 0..r.len() {
-        let vi = v_block(b[i], &r[i]);
-        let res = fc[i] - w_dagger_block(alpha[i], &r[i]) * f_ext;
+        let vi = v_block(crate::c::<T>(b[i]), &r[i]);
+        let res = fc[i] - w_dagger_block(crate::c::<T>(alpha[i]), &r[i]) * f_ext;
         vtv += vi.transpose() * vi;
         vtres += vi.transpose() * res;
     }
@@ -81,11 +81,11 @@ pub fn contact_wrenches(r: &[Vector2<f64>], alpha: &[f64], b: &[f64], f_ext: &Ve
 /// y_{−1} = y_{n−1} = 0: y_k is the internal wrench that grasps k+1..n−1
 /// together exert, seen at the object centre. For n = 2 and b = (−1, +1),
 /// y_0 equals the thesis's F_int.
-pub fn internal_wrenches_full(r: &[Vector2<f64>], alpha: &[f64], fc: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+pub fn internal_wrenches_full<T: RealField + Copy>(r: &[Vector2<T>], alpha: &[f64], fc: &[Vector3<T>]) -> Vec<Vector3<T>> {
     let n = r.len();
     let f_ext = external_wrench(r, fc);
     // residual wrenches transported to the object centre: W_i (F_i − W†_i F_ext)
-    let res: Vec<Vector3<f64>> = (0..n).map(|i| w_block(&r[i]) * (fc[i] - w_dagger_block(alpha[i], &r[i]) * f_ext)).collect();
+    let res: Vec<Vector3<T>> = (0..n).map(|i| w_block(&r[i]) * (fc[i] - w_dagger_block(crate::c::<T>(alpha[i]), &r[i]) * f_ext)).collect();
     // N y: grasp i gets y_i − y_{i+1} (y_0 = y_n = 0, 1-based pairs); invert by prefix sums
     let mut y = Vec::with_capacity(n.saturating_sub(1));
     let mut acc = Vector3::zeros();

@@ -388,6 +388,29 @@ impl Plant {
         Ok(o)
     }
 
+    /// Contact wrenches F_c of every robot at state x, any scalar (the
+    /// accelerations do not depend on the valve inputs, so none are needed).
+    pub fn contact_forces_t<T: RealField + Copy>(&self, x: &[T]) -> Result<[Vector3<T>; MAX_ROBOTS]> {
+        let l = &self.layout;
+        let mut dx = [T::zero(); 6 + 3 * MAX_CYL];
+        let u = [T::zero(); MAX_CYL];
+        self.derivative_t(x, &u[..l.n_cyl], &mut dx[..l.len()])?;
+        let xdd = Vector3::new(dx[3], dx[4], dx[5]);
+        let terms = self.robot_terms(&Vector3::new(x[0], x[1], x[2]), &Vector3::new(x[3], x[4], x[5]))?;
+        let mut f_c = [Vector3::zeros(); MAX_ROBOTS];
+        for (i, r) in self.robots.iter().enumerate() {
+            let t = &terms[i];
+            let mut ti = Vector3::zeros();
+            for j in 0..3 {
+                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t.q[j], t.qd[j], x);
+                ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
+            }
+            let qdd = t.a * xdd + t.adot_xd;
+            f_c[i] = t.j_inv.transpose() * (ti - t.h * qdd - t.c * t.qd - t.g);
+        }
+        Ok(f_c)
+    }
+
     /// Joint angles of every robot for object pose X (rad), checking reach
     /// and joint ranges (tolerance `tol` rad).
     pub fn joint_angles(&self, pose: &Vector3<f64>, tol: f64) -> Result<[Vector3<f64>; MAX_ROBOTS]> {

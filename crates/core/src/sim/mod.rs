@@ -1,7 +1,9 @@
 //! Time integration: integrators and the sampled-data loop.
 
 pub mod integrator;
+pub mod linearize;
 pub mod sampled;
 
 pub use integrator::{Dopri5, Rk4, System};
+pub use linearize::{linearize, Linearization};
 pub use sampled::{simulate, IntegratorKind, Mode, SimOptions, Trajectory};

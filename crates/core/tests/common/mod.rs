@@ -23,3 +23,83 @@ pub fn free_benchmark(model: FrictionModel) -> Plant {
         c.friction.model = model;
     })
 }
+
+/// The three-robot variant of the benchmark (`magnum3.toml`).
+pub fn magnum3() -> PlantConfig {
+    PlantConfig::from_toml_str(include_str!("../../../../python/cohydra/data/magnum3.toml")).unwrap()
+}
+
+/// Settings of a regulating controller with scalar gains and one target pose.
+pub fn regulating_cfg(
+    variant: cohydra_core::control::regulating::RegulatingVariant,
+    k_p: f64,
+    gamma: f64,
+    k_f: f64,
+    k_i: f64,
+    target: [f64; 3],
+) -> cohydra_core::control::regulating::RegulatingConfig {
+    cohydra_core::control::regulating::RegulatingConfig {
+        variant,
+        k_p: vec![k_p],
+        gamma: vec![gamma],
+        k_f: vec![k_f],
+        k_i: vec![k_i],
+        k_i_late: None,
+        k_i_switch_time: None,
+        k_int: 0.0,
+        gamma_phi: vec![4.2e8, 5e-7],
+        f_int_d: vec![],
+        internal_basis: Default::default(),
+        g_hat0: [0.0; 3],
+        g_e_hat0: vec![0.0],
+        phi_hat0_scale: 1.0,
+        targets: vec![(0.0, target)],
+        adapt_on_applied_u: true,
+    }
+}
+
+/// The Ch. 4 tracking controller settings of R5 (λ 50, K_p 1e4, L_p 3e3,
+/// K_d = K'_d 700, Ch. 6 K_F / Γ_F / Γ_θ / Γ_φ, estimates ≥ 50 % off).
+pub fn tracking_cfg(reference: cohydra_core::control::trajectory::ReferenceConfig) -> cohydra_core::control::tracking::TrackingConfig {
+    cohydra_core::control::tracking::TrackingConfig {
+        lambda1: vec![50.0],
+        lambda2: vec![50.0],
+        k_p: vec![1e4],
+        l_p: vec![3e3],
+        k_d: vec![700.0],
+        k_d2: vec![700.0],
+        k_f: vec![200.0],
+        gamma_f: vec![0.05],
+        gamma_theta_robot: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0],
+        gamma_theta_object: vec![0.02, 1.0],
+        gamma_phi: vec![4.2e8, 5e-7],
+        k_int: 0.0,
+        f_int_d: vec![],
+        internal_basis: Default::default(),
+        theta_hat0_scale_robot: 1.5,
+        theta_hat0_scale_object: 0.5,
+        phi_hat0_scale: 0.5,
+        reference,
+    }
+}
+
+/// The R5 point-to-point reference: 0.3 m up from (1.15, −0.55, 0) at 0.15 m/s, 0.6 m/s².
+pub fn ptp_reference() -> cohydra_core::control::trajectory::ReferenceConfig {
+    cohydra_core::control::trajectory::ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 }
+}
+
+/// Continuous-mode options: dopri5 with the given tolerances, 1 ms period, every sample recorded.
+pub fn continuous(duration: f64, rtol: f64, atol: f64, record_every: usize) -> cohydra_core::sim::SimOptions {
+    cohydra_core::sim::SimOptions {
+        duration,
+        period: 1e-3,
+        integrator: cohydra_core::sim::IntegratorKind::Dopri5 { rtol, atol, h_max: 1e-3 },
+        record_every,
+        mode: cohydra_core::sim::Mode::Continuous,
+    }
+}
+
+/// Row `k` of a row-major array of width `w`.
+pub fn row(v: &[f64], k: usize, w: usize) -> &[f64] {
+    &v[k * w..(k + 1) * w]
+}

@@ -1,0 +1,72 @@
+//! Exact linearization of the continuous closed loop (plant + controller
+//! states) by forward-mode dual numbers: column k of A = ∂f/∂y is the ε part
+//! of f(y + ε e_k). The controllers' own Ḟ^d then needs a second, independent
+//! dual direction (see `control::lift`).
+
+use nalgebra::{Complex, DMatrix};
+use num_dual::Dual64;
+
+use crate::control::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::Plant;
+use crate::MAX_CYL;
+
+/// The state matrix of the closed loop at one point, with its spectrum.
+#[derive(Debug, Clone)]
+pub struct Linearization {
+    /// A = ∂f/∂y, y = [plant state, controller state], in SI units.
+    pub a: DMatrix<f64>,
+    /// Names of y's entries.
+    pub names: Vec<String>,
+    /// Eigenvalues of A (1/s), largest real part first.
+    pub eigenvalues: Vec<Complex<f64>>,
+}
+
+/// The closed-loop right-hand side on dual numbers.
+fn closed_loop_dual(plant: &Plant, controller: &dyn Controller, t: f64, y: &[Dual64], dy: &mut [Dual64]) -> Result<()> {
+    let ns = plant.n_states();
+    let nc = plant.n_cyl();
+    let m = Measurement::from_plant_t(plant, t, &y[..ns], controller.needs_contact_forces())?;
+    let mut u = [Dual64::from(0.0); MAX_CYL];
+    let (dplant, dxc) = dy.split_at_mut(ns);
+    controller.update_dual(&m, &y[ns..], &mut u[..nc], dxc)?;
+    for v in u[..nc].iter_mut() {
+        *v = plant.hydraulics.saturate(*v);
+    }
+    plant.derivative_t(&y[..ns], &u[..nc], dplant)
+}
+
+/// Linearize the continuous closed loop at time `t` and point `y`.
+///
+/// The eigenvalues are computed on a balanced matrix S⁻¹AS with
+/// S = diag(max(1, |y_i|)) (pressures in Pa next to positions in m otherwise
+/// cost the eigen-solver its accuracy); the spectrum is the same.
+pub fn linearize(plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64]) -> Result<Linearization> {
+    let ns = plant.n_states();
+    let n = ns + controller.n_states();
+    if y.len() != n {
+        return Err(Error::Shape { what: "closed-loop state".into(), got: y.len(), expected: n });
+    }
+    if let Some(k) = y.iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFinite { what: "closed-loop state".into(), index: k, name: String::new(), value: y[k] });
+    }
+    let mut a = DMatrix::zeros(n, n);
+    let mut yd = vec![Dual64::from(0.0); n];
+    let mut dy = vec![Dual64::from(0.0); n];
+    for k in 0..n {
+        for (i, v) in yd.iter_mut().enumerate() {
+            *v = Dual64::new(y[i], if i == k { 1.0 } else { 0.0 });
+        }
+        closed_loop_dual(plant, controller, t, &yd, &mut dy)?;
+        for i in 0..n {
+            a[(i, k)] = dy[i].eps;
+        }
+    }
+    let s: Vec<f64> = y.iter().map(|v| v.abs().max(1.0)).collect();
+    let balanced = DMatrix::from_fn(n, n, |i, k| a[(i, k)] * s[k] / s[i]);
+    let mut eigenvalues: Vec<Complex<f64>> = balanced.complex_eigenvalues().iter().copied().collect();
+    eigenvalues.sort_by(|p, q| q.re.partial_cmp(&p.re).unwrap_or(std::cmp::Ordering::Equal));
+    let mut names = plant.layout.names();
+    names.extend(controller.state_names());
+    Ok(Linearization { a, names, eigenvalues })
+}
