@@ -308,3 +308,271 @@ fn tracking_desired_force_rate_is_its_time_derivative() {
     assert!(e4 < 1e-5, "4th-order FD disagrees with Ḟ^d: {e4:.3e}");
     assert!(e2 > 10.0 * e4, "2nd order {e2:.3e} vs 4th order {e4:.3e}");
 }
+
+// ---------------------------------------------------------------------------
+// 4. Three-robot lift with 3.2 and the internal-force bases
+// ---------------------------------------------------------------------------
+
+struct LiftResult {
+    final_pose_error: f64,
+    g_hat: Vector3<f64>,
+    /// Largest |internal wrench| (full basis, N and N m) over the last second.
+    internal_late: f64,
+    /// Largest |internal wrench| over the whole run.
+    internal_peak: f64,
+    wall: f64,
+}
+
+fn three_robot_lift(basis: InternalBasis, k_int: f64, f_int_d: Vec<f64>) -> LiftResult {
+    let cfg = common::magnum3();
+    assert!(cfg.ground.enabled);
+    let plant = Plant::new(&cfg).unwrap();
+    let target = [1.15, -0.35, 0.0];
+    let mut rc = common::regulating_cfg(RegulatingVariant::Payload, 50.0, 1e-4, 10.0, 1.0, target);
+    rc.internal_basis = basis;
+    rc.k_int = k_int;
+    rc.f_int_d = f_int_d.clone();
+    let ctrl = Regulating::new(&cfg, rc).unwrap();
+    let x0 = plant.initial_state().unwrap();
+    let t0 = std::time::Instant::now();
+    let tr = simulate(&plant, &ctrl, &x0, &common::continuous(20.0, 1e-8, 1e-8, 10), &mut |_| true).unwrap();
+    let wall = t0.elapsed().as_secs_f64();
+    assert!(tr.stopped.is_none(), "{:?}", tr.stopped);
+    let (nt, ns, n) = (tr.len(), tr.n_states, plant.n_robots());
+    let last = common::row(&tr.state, nt - 1, ns);
+    let final_pose_error = (v3(target) - Vector3::new(last[0], last[1], last[2])).norm();
+    let xc = common::row(&tr.xc, nt - 1, tr.n_xc);
+    let g_hat = Vector3::new(xc[0], xc[1], xc[2]);
+    let alpha: Vec<f64> = plant.robots.iter().map(|r| r.alpha).collect();
+    let internal = |k: usize| -> f64 {
+        let s = common::row(&tr.state, k, ns);
+        let terms = plant.robot_terms(&Vector3::new(s[0], s[1], s[2]), &Vector3::zeros()).unwrap();
+        let r: Vec<Vector2<f64>> = (0..n).map(|i| terms[i].r).collect();
+        let fc: Vec<Vector3<f64>> = (0..n).map(|i| Vector3::from_column_slice(&tr.f_c[(k * n + i) * 3..(k * n + i) * 3 + 3])).collect();
+        let y = internal_wrenches_full(&r, &alpha, &fc);
+        y.iter().enumerate().map(|(j, yj)| (yj - Vector3::from_column_slice(f_int_d.get(3 * j..3 * j + 3).unwrap_or(&[0.0; 3]))).amax()).fold(0.0, f64::max)
+    };
+    let late = (0..nt).filter(|&k| tr.t[k] >= 19.0).map(internal).fold(0.0, f64::max);
+    let peak = (0..nt).map(internal).fold(0.0, f64::max);
+    LiftResult { final_pose_error, g_hat, internal_late: late, internal_peak: peak, wall }
+}
+
+fn check_lift(label: &str, r: &LiftResult) {
+    let mg = 80.0 * 9.81;
+    eprintln!(
+        "{label}: |X − X^d| {:.3e} m, ĝ_o ({:.3}, {:.3}, {:.3}) vs (0, {mg:.1}, 0), internal wrench max {:.3e} (last s) / {:.3e} (peak), wall {:.1} s",
+        r.final_pose_error, r.g_hat[0], r.g_hat[1], r.g_hat[2], r.internal_late, r.internal_peak, r.wall
+    );
+    assert!(r.final_pose_error < 1e-3, "{label}: final pose error {} m", r.final_pose_error);
+    assert!((r.g_hat[1] - mg).abs() < 0.01 * mg, "{label}: ĝ_o,y = {} N", r.g_hat[1]);
+    assert!(r.g_hat[0].abs() < 0.01 * mg && r.g_hat[2].abs() < 0.01 * mg, "{label}: ĝ_o = {}", r.g_hat);
+}
+
+#[test]
+fn three_robot_lift_with_the_full_internal_basis() {
+    let r = three_robot_lift(InternalBasis::Full, 0.0, vec![]);
+    check_lift("3 robots, full basis, K_int 0", &r);
+}
+
+#[test]
+fn three_robot_lift_with_the_thesis_internal_basis() {
+    let r = three_robot_lift(InternalBasis::Thesis, 0.0, vec![]);
+    check_lift("3 robots, thesis basis, K_int 0", &r);
+}
+
+#[test]
+fn three_robot_lift_with_internal_force_feedback() {
+    let r = three_robot_lift(InternalBasis::Full, 1.0, vec![]);
+    check_lift("3 robots, full basis, K_int 1", &r);
+    // at the equilibrium the contact wrenches' internal part is the commanded one, 0
+    assert!(r.internal_late < 1.0, "internal wrenches settle at {} (N, N m)", r.internal_late);
+}
+
+// ---------------------------------------------------------------------------
+// 5. Invalid gains are rejected, naming the field
+// ---------------------------------------------------------------------------
+
+fn config_field<T: std::fmt::Debug>(r: cohydra_core::Result<T>) -> String {
+    match r {
+        Err(Error::Config { field, .. }) => field,
+        other => panic!("expected a configuration error, got {other:?}"),
+    }
+}
+
+fn bad_gain() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), Just(-0.0), -1e3f64..-1e-12, Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)]
+}
+
+/// The regulating gains per field: (name, length for 2 robots and the variant).
+fn regulating_lists(variant: RegulatingVariant) -> Vec<(&'static str, usize)> {
+    let mut v = vec![("k_p", 6), ("gamma", 6), ("k_f", 6)];
+    match variant {
+        RegulatingVariant::Payload => v.push(("k_i", 3)),
+        RegulatingVariant::General => v.push(("k_i", 6)),
+        RegulatingVariant::Full => {}
+    }
+    v
+}
+
+fn set_regulating(rc: &mut cohydra_core::control::regulating::RegulatingConfig, name: &str, v: Vec<f64>) {
+    match name {
+        "k_p" => rc.k_p = v,
+        "gamma" => rc.gamma = v,
+        "k_f" => rc.k_f = v,
+        "k_i" => rc.k_i = v,
+        "gamma_phi" => rc.gamma_phi = v,
+        _ => unreachable!(),
+    }
+}
+
+const TRACKING_LISTS: [(&str, usize); 11] = [
+    ("lambda1", 3),
+    ("lambda2", 3),
+    ("k_p", 3),
+    ("l_p", 3),
+    ("k_d", 3),
+    ("k_d2", 3),
+    ("k_f", 6),
+    ("gamma_f", 6),
+    ("gamma_theta_robot", 8),
+    ("gamma_theta_object", 2),
+    ("gamma_phi", 2),
+];
+
+fn set_tracking(tc: &mut cohydra_core::control::tracking::TrackingConfig, name: &str, v: Vec<f64>) {
+    match name {
+        "lambda1" => tc.lambda1 = v,
+        "lambda2" => tc.lambda2 = v,
+        "k_p" => tc.k_p = v,
+        "l_p" => tc.l_p = v,
+        "k_d" => tc.k_d = v,
+        "k_d2" => tc.k_d2 = v,
+        "k_f" => tc.k_f = v,
+        "gamma_f" => tc.gamma_f = v,
+        "gamma_theta_robot" => tc.gamma_theta_robot = v,
+        "gamma_theta_object" => tc.gamma_theta_object = v,
+        "gamma_phi" => tc.gamma_phi = v,
+        _ => unreachable!(),
+    }
+}
+
+fn variant_strategy() -> impl Strategy<Value = RegulatingVariant> {
+    prop_oneof![Just(RegulatingVariant::Full), Just(RegulatingVariant::Payload), Just(RegulatingVariant::General)]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    /// A full-length list of valid gains with one entry replaced by a non-positive or
+    /// non-finite value is rejected as `controller.<name>[<index>]`; the list without
+    /// the bad entry is accepted.
+    #[test]
+    fn regulating_rejects_a_bad_gain_entry(variant in variant_strategy(), which in 0usize..4, idx in 0usize..6, good in prop::collection::vec(1e-3f64..1e3, 6), bad in bad_gain()) {
+        let cfg = magnum();
+        let lists = regulating_lists(variant);
+        let (name, len) = lists[which % lists.len()];
+        let idx = idx % len;
+        let mut rc = common::regulating_cfg(variant, 50.0, 1e-4, 10.0, 1.0, [1.15, -0.35, 0.0]);
+        set_regulating(&mut rc, name, good[..len].to_vec());
+        prop_assert!(Regulating::new(&cfg, rc.clone()).is_ok());
+        let mut v = good[..len].to_vec();
+        v[idx] = bad;
+        set_regulating(&mut rc, name, v);
+        prop_assert_eq!(config_field(Regulating::new(&cfg, rc)), format!("controller.{name}[{idx}]"));
+    }
+
+    #[test]
+    fn tracking_rejects_a_bad_gain_entry(which in 0usize..TRACKING_LISTS.len(), idx in 0usize..8, good in prop::collection::vec(1e-3f64..1e3, 8), bad in bad_gain()) {
+        let mut cfg = magnum();
+        cfg.ground.enabled = false;
+        let (name, len) = TRACKING_LISTS[which];
+        let idx = idx % len;
+        let mut tc = common::tracking_cfg(common::ptp_reference());
+        set_tracking(&mut tc, name, good[..len].to_vec());
+        prop_assert!(Tracking::new(&cfg, tc.clone()).is_ok());
+        let mut v = good[..len].to_vec();
+        v[idx] = bad;
+        set_tracking(&mut tc, name, v);
+        prop_assert_eq!(config_field(Tracking::new(&cfg, tc)), format!("controller.{name}[{idx}]"));
+    }
+}
+
+#[test]
+fn regulating_rejects_bad_scalars_and_wrong_lengths() {
+    let cfg = magnum();
+    let base = || common::regulating_cfg(RegulatingVariant::Payload, 50.0, 1e-4, 10.0, 1.0, [1.15, -0.35, 0.0]);
+    assert!(Regulating::new(&cfg, base()).is_ok());
+    // a single value broadcasts, so a bad single value is entry 0
+    for (name, field) in [("k_p", "controller.k_p[0]"), ("gamma", "controller.gamma[0]"), ("k_f", "controller.k_f[0]"), ("k_i", "controller.k_i[0]")] {
+        for bad in [0.0, -1.0, f64::NAN] {
+            let mut rc = base();
+            set_regulating(&mut rc, name, vec![bad]);
+            assert_eq!(config_field(Regulating::new(&cfg, rc)), field, "{name} = {bad}");
+        }
+    }
+    // the example of the brief: the third joint gain
+    let mut rc = base();
+    rc.k_p = vec![50.0, 50.0, 0.0, 50.0, 50.0, 50.0];
+    assert_eq!(config_field(Regulating::new(&cfg, rc)), "controller.k_p[2]");
+    // K_int ≥ 0 (0 is allowed)
+    for bad in [-1.0, -1e-9, f64::NAN, f64::INFINITY] {
+        let mut rc = base();
+        rc.k_int = bad;
+        assert_eq!(config_field(Regulating::new(&cfg, rc)), "controller.k_int", "k_int = {bad}");
+    }
+    // wrong lengths (one value or one per joint / cylinder / estimate)
+    for (name, len) in [("k_p", 2), ("k_p", 7), ("gamma", 3), ("k_f", 5), ("k_i", 2), ("k_i", 6), ("gamma_phi", 3)] {
+        let mut rc = base();
+        set_regulating(&mut rc, name, vec![1.0; len]);
+        assert_eq!(config_field(Regulating::new(&cfg, rc)), format!("controller.{name}"), "{name} with {len} values");
+    }
+    // 3.3 takes K_I per joint
+    let mut rc = base();
+    rc.variant = RegulatingVariant::General;
+    rc.k_i = vec![1.0; 3];
+    assert_eq!(config_field(Regulating::new(&cfg, rc)), "controller.k_i");
+    // the internal-force target must fit the basis (3 for the thesis's V, 3(n−1) for the full one)
+    let cfg3 = common::magnum3();
+    let mut rc = base();
+    rc.internal_basis = InternalBasis::Full;
+    rc.f_int_d = vec![0.0; 3];
+    assert_eq!(config_field(Regulating::new(&cfg3, rc.clone())), "controller.f_int_d");
+    rc.f_int_d = vec![0.0; 6];
+    assert!(Regulating::new(&cfg3, rc).is_ok());
+}
+
+#[test]
+fn tracking_rejects_bad_scalars_and_wrong_lengths() {
+    let mut cfg = magnum();
+    cfg.ground.enabled = false;
+    let base = || common::tracking_cfg(common::ptp_reference());
+    assert!(Tracking::new(&cfg, base()).is_ok());
+    for (name, _) in TRACKING_LISTS.iter().take(8) {
+        for bad in [0.0, -1.0, f64::NAN] {
+            let mut tc = base();
+            set_tracking(&mut tc, name, vec![bad]);
+            assert_eq!(config_field(Tracking::new(&cfg, tc)), format!("controller.{name}[0]"), "{name} = {bad}");
+        }
+    }
+    for bad in [-1.0, f64::NAN] {
+        let mut tc = base();
+        tc.k_int = bad;
+        let field = config_field(Tracking::new(&cfg, tc));
+        // (Regulating names this field `controller.k_int`, Tracking `controller.k_int[0]`)
+        assert!(field == "controller.k_int" || field == "controller.k_int[0]", "k_int = {bad}: {field}");
+    }
+    for (name, len) in [("lambda1", 2), ("lambda2", 4), ("k_p", 2), ("l_p", 6), ("k_d", 2), ("k_d2", 2), ("k_f", 3), ("gamma_f", 7), ("gamma_theta_robot", 7), ("gamma_theta_object", 3), ("gamma_phi", 4)] {
+        let mut tc = base();
+        set_tracking(&mut tc, name, vec![1.0; len]);
+        assert_eq!(config_field(Tracking::new(&cfg, tc)), format!("controller.{name}"), "{name} with {len} values");
+    }
+    for (name, v) in [("controller.theta_hat0_scale_robot", 0.0), ("controller.theta_hat0_scale_object", -1.0), ("controller.phi_hat0_scale", f64::NAN)] {
+        let mut tc = base();
+        match name {
+            "controller.theta_hat0_scale_robot" => tc.theta_hat0_scale_robot = v,
+            "controller.theta_hat0_scale_object" => tc.theta_hat0_scale_object = v,
+            _ => tc.phi_hat0_scale = v,
+        }
+        assert_eq!(config_field(Tracking::new(&cfg, tc)), format!("{name}[0]"));
+    }
+}

@@ -361,11 +361,42 @@ fn reference_segments(reference_json: &str, t_end: f64) -> PyResult<Vec<(f64, f6
     Ok(r.segments().into_iter().filter(|(t0, _, _)| *t0 < t_end).map(|(t0, t1, l)| (t0, t1.min(t_end), l)).collect())
 }
 
+/// Linearize the continuous closed loop with a built-in controller at time `t`
+/// and point `y` = [plant state, controller state] (exact, dual numbers).
+/// Returns `A` (n × n), `names`, `eigenvalues` (complex, largest real part first).
+#[pyfunction]
+fn linearize<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, y: PyReadonlyArray1<'py, f64>, t: f64) -> PyResult<Bound<'py, PyDict>> {
+    let y = y.as_slice()?.to_vec();
+    let ctrl = build_controller(&plant.inner, controller_json)?;
+    let lin = py.detach(|| cohydra_core::sim::linearize(&plant.inner, ctrl.as_ref(), t, &y)).map_err(py_err)?;
+    let n = lin.names.len();
+    let d = PyDict::new(py);
+    let rows: Vec<f64> = (0..n).flat_map(|i| (0..n).map(move |k| (i, k))).map(|(i, k)| lin.a[(i, k)]).collect();
+    d.set_item("A", arr2(py, rows, n)?)?;
+    d.set_item("names", PyList::new(py, &lin.names)?)?;
+    d.set_item("eigenvalues_re", arr1(py, lin.eigenvalues.iter().map(|c| c.re).collect()))?;
+    d.set_item("eigenvalues_im", arr1(py, lin.eigenvalues.iter().map(|c| c.im).collect()))?;
+    Ok(d)
+}
+
+/// Initial controller state of a built-in controller at the plant state `x` (t = 0).
+#[pyfunction]
+fn controller_initial_state<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, x: PyReadonlyArray1<'py, f64>) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<String>)> {
+    let x = x.as_slice()?;
+    let ctrl = build_controller(&plant.inner, controller_json)?;
+    let m = Measurement::from_plant(&plant.inner, 0.0, x, ctrl.needs_contact_forces()).map_err(py_err)?;
+    let mut xc = vec![0.0; ctrl.n_states()];
+    ctrl.init_state(&m, &mut xc);
+    Ok((arr1(py, xc), ctrl.state_names()))
+}
+
 /// Register the functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_callback, m)?)?;
     m.add_function(wrap_pyfunction!(reference_eval, m)?)?;
     m.add_function(wrap_pyfunction!(reference_segments, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize, m)?)?;
+    m.add_function(wrap_pyfunction!(controller_initial_state, m)?)?;
     Ok(())
 }
