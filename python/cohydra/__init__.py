@@ -10,6 +10,8 @@ Quick use::
     plant = cohydra.Plant(cfg)
     res = cohydra.simulate(cfg, duration=5.0)
     print(res.summary())
+    res = cohydra.run("R1")          # a thesis scenario (see cohydra.list_scenarios())
+    res.save("results/R1")
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from .config import Config, available_configs, load_config
 from .errors import CohydraError, ConfigError, SimulationError, StateError
 from .plant import Plant
 from .result import SimResult
+from .scenario import Scenario, list_scenarios, load_scenario, run
 from .simulate import DEMO_GAIN, lift_target, simulate
 
 try:
@@ -36,6 +39,10 @@ __all__ = [
     "lift_target",
     "DEMO_GAIN",
     "SimResult",
+    "run",
+    "Scenario",
+    "list_scenarios",
+    "load_scenario",
     "CohydraError",
     "ConfigError",
     "StateError",

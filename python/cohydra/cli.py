@@ -1,4 +1,10 @@
-"""Command-line interface: ``cohydra demo --out DIR``.
+"""Command-line interface: ``cohydra run``, ``cohydra scenarios``, ``cohydra demo``.
+
+``cohydra run R1 --out results/R1 [--mode sampled|continuous] [--duration S]
+[--period S] [--no-progress] [--no-figures]`` runs a thesis scenario (a shipped id
+or a scenario TOML path), writes channels.npz, metrics.json, run.json,
+config.toml, scenario.toml and the figures into the output directory and prints
+a summary. ``cohydra scenarios`` lists the shipped scenarios with their titles.
 
 ``cohydra demo`` runs the canonical benchmark (two mirrored Magnum-like arms
 carrying an 80 kg box) under the proportional baseline controller towards the
@@ -52,6 +58,24 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--config", default="magnum", metavar="NAME_OR_PATH",
                       help="shipped configuration name or TOML path (default magnum)")
     demo.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+
+    run = sub.add_parser(
+        "run",
+        help="run a thesis scenario (R1, R2, ... or a scenario TOML file) and save data, figures and metrics",
+        description=(
+            "Run a scenario (see `cohydra scenarios`); write channels.npz, metrics.json, run.json, "
+            "config.toml, scenario.toml and PNG figures into --out, and print a summary."
+        ),
+    )
+    run.add_argument("scenario", metavar="SCENARIO", help="shipped scenario id (e.g. R1) or a scenario TOML path")
+    run.add_argument("--out", metavar="DIR", help="output directory (default results/<id>)")
+    run.add_argument("--mode", choices=("sampled", "continuous"), help="override the scenario's loop mode")
+    run.add_argument("--duration", type=float, metavar="S", help="override the simulated time (s)")
+    run.add_argument("--period", type=float, metavar="S", help="override the controller/output period (s)")
+    run.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    run.add_argument("--no-figures", action="store_true", help="write data and metrics only")
+
+    sub.add_parser("scenarios", help="list the shipped scenarios", description="List the shipped scenarios.")
     return parser
 
 
@@ -66,6 +90,29 @@ def _run_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_scenario(args: argparse.Namespace) -> int:
+    """Run a scenario and write its outputs."""
+    from .scenario import Scenario, run
+
+    sc = Scenario.load(args.scenario)
+    res = run(sc, progress=not args.no_progress, mode=args.mode, duration=args.duration, period=args.period)
+    out = res.save(args.out or f"results/{sc.id}", figures=not args.no_figures)
+    print(res.summary())
+    print(f"results written to {out}")
+    return 0
+
+
+def _list_scenarios() -> int:
+    """Print the shipped scenarios."""
+    from .scenario import Scenario, list_scenarios
+
+    for sid in list_scenarios():
+        sc = Scenario.load(sid)
+        sim = sc.simulation
+        print(f"{sid:<6} {sc.title}  [{sim['duration']:g} s, {sim['mode']}]")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``cohydra`` command; returns the exit status."""
     parser = build_parser()
@@ -76,6 +123,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "demo":
             return _run_demo(args)
+        if args.command == "run":
+            return _run_scenario(args)
+        if args.command == "scenarios":
+            return _list_scenarios()
     except CohydraError as exc:
         print(f"cohydra: error: {exc}", file=sys.stderr)
         return 1

@@ -8,7 +8,14 @@ Each function takes a :class:`~cohydra.SimResult` and returns one figure:
   moment is typically far larger than the horizontal force, SPEC §6);
 * :func:`plot_lifting_forces`: vertical contact force of each robot, the ground
   reaction and the payload's weight;
-* :func:`plot_pressures`: chamber pressures with the cavitation floor and the supply.
+* :func:`plot_pressures`: chamber pressures with the cavitation floor and the supply;
+* :func:`plot_estimates`: the controller's parameter estimates: ĝ_o against the true
+  weight, Ĝ_E, φ̂/φ and θ̂/θ (1 = the true value) and the observer error;
+* :func:`plot_friction`: actuator friction forces (LuGre runs).
+
+For scenario runs the figures carry the scenario's id and title, and the
+control signals show robot 1 only (as the thesis does) unless the load shares
+α differ, when every robot is shown.
 
 Without ``show`` the figures are plain :class:`matplotlib.figure.Figure`
 objects, not registered with pyplot, so they need no display and no closing.
@@ -34,6 +41,8 @@ __all__ = [
     "plot_internal_force",
     "plot_lifting_forces",
     "plot_pressures",
+    "plot_estimates",
+    "plot_friction",
 ]
 
 _JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
@@ -79,6 +88,10 @@ def _robot_names(res: SimResult) -> list[str]:
 
 
 def _title(res: SimResult, what: str) -> str:
+    sc = res.info.get("scenario")
+    if isinstance(sc, dict) and sc.get("id"):
+        figs = f" (thesis Figs {sc['thesis_figures']})" if sc.get("thesis_figures") else ""
+        return f"{sc['id']}: {what}{figs}\n{sc.get('title', '')}"
     ctrl = res.info.get("controller", {})
     tail = f" — {ctrl['type']} control, K_P = {ctrl['gain']:g} V/m" if ctrl.get("type") and "gain" in ctrl else ""
     return f"{res.config.name or 'cohydra'}: {what}{tail}"
@@ -114,13 +127,19 @@ def plot_position(res: SimResult, show: bool = False) -> Figure:
 
 
 def plot_valve_inputs(res: SimResult, show: bool = False) -> Figure:
-    """Valve inputs u (V) of every cylinder, one panel per robot, with ±u_max."""
+    """Valve inputs u (V) of every cylinder, one panel per robot, with ±u_max.
+
+    For a scenario run with equal load shares only robot 1 is drawn (the thesis's figures).
+    """
     names = _robot_names(res)
-    fig, ax = _figure(show, len(names))
+    alphas = {float(r["alpha"]) for r in res.config["robots"]}
+    robots = [0] if "scenario" in res.info and len(alphas) == 1 else list(range(len(names)))
+    fig, ax = _figure(show, len(robots))
     t, u = res.t, res["u"]
     u_max = float(res.config["hydraulics"]["u_max"])
-    for i, name in enumerate(names):
-        a = ax[i, 0]
+    for row, i in enumerate(robots):
+        name = names[i]
+        a = ax[row, 0]
         for j in range(3):
             k = 3 * i + j
             if k < u.shape[1]:
@@ -197,12 +216,119 @@ def plot_pressures(res: SimResult, show: bool = False) -> Figure:
     return fig
 
 
-_FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], tuple[str, ...]]] = {
-    "position": (plot_position, ("X",)),
-    "valve_inputs": (plot_valve_inputs, ("u",)),
-    "internal_force": (plot_internal_force, ("F_int",)),
-    "lifting_forces": (plot_lifting_forces, ("lift",)),
-    "pressures": (plot_pressures, ("p_in", "p_out")),
+_ESTIMATES = ("g_hat", "G_E_hat", "phi_hat", "theta_hat", "X_hat")
+
+
+def _estimate_panels(res: SimResult) -> list[str]:
+    panels = []
+    if "g_hat" in res:
+        panels.append("g_hat")
+    if "G_E_hat" in res:
+        panels += [f"G_E_hat:{i}" for i in range(res.config.n_robots)]
+    if "phi_hat" in res:
+        panels += ["phi_hat:0", "phi_hat:1"]
+    if "theta_hat" in res:
+        panels += [f"theta_hat:{i}" for i in range(res.config.n_robots)] + ["theta_hat:object"]
+    if "X_hat" in res and "X" in res:
+        panels.append("observer")
+    return panels
+
+
+def plot_estimates(res: SimResult, show: bool = False) -> Figure:
+    """Parameter estimates: ĝ_o (N) with the true weight, Ĝ_E (N m), φ̂/φ and θ̂/θ, observer error X − X̂."""
+    from ._metrics import true_phi, true_theta, weight
+
+    panels = _estimate_panels(res)
+    fig, ax = _figure(show, len(panels), figsize=(10.0, 2.4 * len(panels) + 1.0))
+    t, names = res.t, _robot_names(res)
+    for row, panel in enumerate(panels):
+        a = ax[row, 0]
+        kind, _, which = panel.partition(":")
+        if kind == "g_hat":
+            g = res["g_hat"]
+            for k, label in enumerate(("ĝ_o,x (N)", "ĝ_o,y (N)", "ĝ_o,ψ (N m)")):
+                a.plot(t, g[:, k], color=_JOINT_COLORS[k], label=label)
+            w = weight(res.config)
+            a.axhline(w, color="k", ls="--", lw=1.0, label=f"true weight m g = {w:.1f} N")
+            a.set_ylabel("ĝ_o")
+            a.set_title("payload estimate (3.43)")
+        elif kind == "G_E_hat":
+            i = int(which)
+            g = res["G_E_hat"]
+            for j in range(3):
+                if 3 * i + j < g.shape[1]:
+                    a.plot(t, g[:, 3 * i + j], color=_JOINT_COLORS[j], label=f"joint {j + 1}")
+            a.set_ylabel("Ĝ_E (N m)")
+            a.set_title(f"{names[i]}: gravity estimate Ĝ_E (3.56)")
+        elif kind == "phi_hat":
+            k = int(which)
+            ratio = res["phi_hat"][:, :, k] / true_phi(res.config)[None, :, k]
+            for c in range(ratio.shape[1]):
+                a.plot(t, ratio[:, c], lw=1.0, label=f"cylinder {c}")
+            a.axhline(1.0, color="k", ls="--", lw=1.0)
+            a.set_ylabel("φ̂/φ")
+            a.set_title(("βKK_sp" if k == 0 else "β") + " estimate / true value")
+        elif kind == "theta_hat":
+            th = res["theta_hat"]
+            truth = true_theta(res.config)
+            cols = range(8 * res.config.n_robots, min(8 * res.config.n_robots + 2, th.shape[1])) \
+                if which == "object" else range(8 * int(which), 8 * int(which) + 8)
+            labels = ("m_o", "I_o") if which == "object" else \
+                ("I1+m1a1²", "I2+m2a2²", "I3+m3a3²", "m2", "m3", "m1a1", "m2a2", "m3a3")
+            for label, col in zip(labels, cols, strict=False):
+                if col < min(th.shape[1], truth.size):
+                    a.plot(t, th[:, col] / truth[col], lw=1.0, label=label)
+            a.axhline(1.0, color="k", ls="--", lw=1.0)
+            a.set_ylabel("θ̂/θ")
+            a.set_title("object parameters" if which == "object" else f"{names[int(which)]}: link parameters")
+        else:
+            err = (res["X"] - res["X_hat"]) * 1e3
+            for k, label in enumerate(("x (mm)", "y (mm)", "ψ (mrad)")):
+                a.plot(t, err[:, k], color=_JOINT_COLORS[k], label=label)
+            a.set_ylabel("X − X̂")
+            a.set_title("acceleration-observer error")
+        a.legend(loc="best", fontsize="x-small", ncol=2)
+        a.grid(True, alpha=0.3)
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "parameter estimates"))
+    return fig
+
+
+def plot_friction(res: SimResult, show: bool = False) -> Figure:
+    """Actuator friction forces F_fr (N), one panel per robot."""
+    names = _robot_names(res)
+    fig, ax = _figure(show, len(names))
+    t, f = res.t, res["F_fr"]
+    for i, name in enumerate(names):
+        a = ax[i, 0]
+        for j in range(3):
+            if 3 * i + j < f.shape[1]:
+                a.plot(t, f[:, 3 * i + j], color=_JOINT_COLORS[j], label=f"cylinder {3 * i + j} (joint {j + 1})")
+        a.set_ylabel("F_fr (N)")
+        a.set_title(f"{name}: friction force ({res.config['friction']['model']})")
+        a.legend(loc="best", fontsize="small")
+        a.grid(True, alpha=0.3)
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "friction"))
+    return fig
+
+
+def _has_estimates(res: SimResult) -> bool:
+    return any(ch in res for ch in _ESTIMATES)
+
+
+def _lugre(res: SimResult) -> bool:
+    return "F_fr" in res and res.config["friction"]["model"] == "lugre"
+
+
+_FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], Callable[[SimResult], bool]]] = {
+    "position": (plot_position, lambda r: "X" in r),
+    "valve_inputs": (plot_valve_inputs, lambda r: "u" in r),
+    "internal_force": (plot_internal_force, lambda r: "F_int" in r),
+    "lifting_forces": (plot_lifting_forces, lambda r: "lift" in r),
+    "estimates": (plot_estimates, _has_estimates),
+    "pressures": (plot_pressures, lambda r: "p_in" in r and "p_out" in r),
+    "friction": (plot_friction, _lugre),
 }
 
 
@@ -210,8 +336,8 @@ def make_figures(res: SimResult, show: bool = False) -> dict[str, Figure]:
     """Every standard figure whose channels the result has; shown with pyplot if ``show``."""
     figures = {
         name: func(res, show)
-        for name, (func, needed) in _FIGURES.items()
-        if all(ch in res for ch in needed)
+        for name, (func, wanted) in _FIGURES.items()
+        if wanted(res)
     }
     if show and figures:
         import matplotlib.pyplot as plt

@@ -16,8 +16,18 @@ Channels (``nt`` recorded samples, ``nc`` cylinders, ``n`` robots; SI units)::
     F_int, F_ext (nt, 3) internal and external wrench (N, N, N m)
     lift (nt, n)         vertical contact force of each robot (N)
     F_ground (nt,)       ground reaction (N)
+    xc (nt, nxc)         controller states, named by ``SimResult.xc_names``
 
-plus the scalar ``wall_time`` (s) of the run.
+and, grouped from ``xc`` by name when the controller has them::
+
+    g_hat (nt, 3)        payload gravity-wrench estimate ĝ_o (N, N, N m), controller 3.2
+    G_E_hat (nt, 3n)     joint-space gravity estimate Ĝ_E (N m), controller 3.3
+    phi_hat (nt, nc, 2)  hydraulic estimates φ̂ = (βKK_sp, β) per cylinder
+    theta_hat (nt, nθ)   dynamic-parameter estimates θ̂ (SPEC §4 order), Ch. 4
+    X_hat, Xdot_hat      acceleration-observer states (nt, 3), Ch. 4
+
+plus ``Xdot_d``, ``Xddot_d`` (nt, 3) for moving (ptp, sine) references, and the
+scalar ``wall_time`` (s) of the run.
 """
 
 from __future__ import annotations
@@ -112,20 +122,73 @@ class SimResult:
     lists them and the module docstring gives their shapes and units.
     """
 
-    def __init__(self, channels: Mapping[str, Any], config: Config, info: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, channels: Mapping[str, Any], config: Config, info: Mapping[str, Any] | None = None,
+                 scenario: Any = None) -> None:
         data = dict(channels)
         wall = data.pop("wall_time", None)
+        names = data.pop("xc_names", None)
         if "t" not in data:
             raise ValueError("a result needs a `t` channel")
+        self.info: dict[str, Any] = dict(info or {})
+        # the core reports an early end as stopped_at (s) / stopped_reason, both None otherwise
+        stopped_at, reason = data.pop("stopped_at", None), data.pop("stopped_reason", None)
+        stopped = data.pop("stopped", None if stopped_at is None and reason is None else (stopped_at, reason))
+        if stopped is not None and not (isinstance(stopped, np.ndarray) and stopped.size == 0):
+            self.info["stopped"] = _stopped(stopped)
+        for key in [k for k, v in data.items() if _is_text(v)]:
+            self.info.setdefault("notes", {})[key] = _json_safe(data.pop(key))
         #: Scalar run statistics returned with the channels (e.g. integrator step counts).
         self.stats: dict[str, Any] = {k: np.asarray(v).item() for k, v in data.items() if np.ndim(v) == 0}
         self._channels: dict[str, np.ndarray] = {
             k: np.asarray(v) for k, v in data.items() if k not in self.stats
         }
+        #: Names of the controller states, one per column of the ``xc`` channel.
+        self.xc_names: list[str] = [] if names is None else [str(n) for n in np.asarray(names).ravel()]
+        if "xc" in self._channels and self.xc_names:
+            from ._metrics import controller_channels
+
+            taken = set(self._channels) - set(controller_channels(self._channels["xc"], self.xc_names, set()))
+            self._channels.update(controller_channels(self._channels["xc"], self.xc_names, taken))
         self.wall_time: float | None = None if wall is None else float(np.asarray(wall))
         self.config: Config = config
-        self.info: dict[str, Any] = dict(info or {})
+        self._scenario = scenario
         self._metrics: dict[str, Any] | None = None
+        self._add_reference_channels()
+
+    # ------------------------------------------------------------------ scenario
+
+    @property
+    def scenario(self) -> Any:
+        """The :class:`~cohydra.Scenario` this run came from, or ``None``."""
+        if self._scenario is None and isinstance(self.info.get("scenario"), Mapping):
+            from .scenario import Scenario
+
+            self._scenario = Scenario(self.info["scenario"])
+        return self._scenario
+
+    @property
+    def reference(self) -> dict[str, Any] | None:
+        """The run's reference (a ReferenceConfig dict): the scenario's, or a step to the target."""
+        sc = self.info.get("scenario")
+        if isinstance(sc, Mapping) and isinstance(sc.get("reference"), Mapping):
+            return dict(sc["reference"])
+        target = self.info.get("controller", {}).get("target")
+        return None if target is None else {"type": "step", "pose": list(target)}
+
+    def _add_reference_channels(self) -> None:
+        """``Xdot_d``, ``Xddot_d`` of a moving reference, from ``_core.reference_eval``."""
+        ref = self.reference
+        if ref is None or ref.get("type") not in ("ptp", "sine") or "Xdot_d" in self._channels:
+            return
+        from ._native import core
+
+        func = getattr(core(), "reference_eval", None)
+        if func is None:
+            return
+        ev = func(json.dumps(ref), np.ascontiguousarray(self.t, dtype=np.float64))
+        self._channels.setdefault("X_d", np.asarray(ev["x"]))
+        self._channels["Xdot_d"] = np.asarray(ev["v"])
+        self._channels["Xddot_d"] = np.asarray(ev["a"])
 
     # ------------------------------------------------------------------ access
 
@@ -160,10 +223,33 @@ class SimResult:
 
     @property
     def metrics(self) -> dict[str, Any]:
-        """Scalar metrics of the run (see :func:`compute_metrics`), computed once."""
+        """Scalar metrics of the run, computed once (JSON-safe).
+
+        The keys of :func:`compute_metrics`, and: ``error`` (max/RMS position error in mm as
+        the Euclidean norm of (e_x, e_y), angle error in mrad, over the run); ``segments``
+        (the same per reference segment: the steps of a step series, ptp motion/hold, sine
+        start transient and segments; a single step is the whole run), each with
+        ``steady_position_error_mm`` (mean over its last 10 %); ``steady_state`` (errors over
+        the last 10 % of the run); ``steady_internal_force_N`` (3 components) and
+        ``max_abs_internal_force_N``; ``steady_lift_N`` per robot, ``lift_ratio`` (robot 1 /
+        robot 2) and ``alpha_ratio``; final estimates ``g_hat_final`` and ``g_hat_over_weight``
+        (ĝ_o,y / m g), ``G_E_hat_final``, ``phi_hat_ratio_final`` (φ̂/φ per cylinder),
+        ``theta_hat_ratio_final`` (θ̂/θ), ``max_observer_error_mm``; ``stopped`` if the run
+        ended early; ``scenario`` and ``expect`` (what the thesis reports) for scenario runs.
+        """
         if self._metrics is None:
+            from ._metrics import scenario_metrics
+
             metrics = compute_metrics(self._channels, self.config, self.wall_time)
+            metrics.update(_json_safe(scenario_metrics(self._channels, self.config, self.reference)))
             metrics.update(_json_safe(self.stats))
+            if self.info.get("stopped"):
+                metrics["stopped"] = _json_safe(self.info["stopped"])
+            sc = self.info.get("scenario")
+            if isinstance(sc, Mapping):
+                metrics["scenario"] = sc.get("id")
+                if sc.get("expect"):
+                    metrics["expect"] = _json_safe(sc["expect"])
             self._metrics = metrics
         return self._metrics
 
@@ -173,7 +259,9 @@ class SimResult:
         """Draw the standard figure set; return ``{name: matplotlib Figure}``.
 
         Figures: ``position`` (pose and error), ``valve_inputs``,
-        ``internal_force``, ``lifting_forces`` and ``pressures``.
+        ``internal_force``, ``lifting_forces``, ``estimates`` (when the controller
+        estimates parameters), ``pressures`` and ``friction`` (LuGre runs); see
+        :mod:`cohydra.plotting`.
         """
         from .plotting import make_figures
 
@@ -182,9 +270,11 @@ class SimResult:
     def save(self, directory: str | os.PathLike[str], figures: bool = True) -> Path:
         """Write the run into ``directory``; return its path.
 
-        Files: ``channels.npz`` (every channel, the scalar statistics and ``wall_time``),
-        ``metrics.json``, ``run.json`` (controller and solver settings),
-        ``config.toml`` (the plant configuration) and one PNG per figure.
+        Files: ``channels.npz`` (every channel, ``xc_names``, the scalar statistics and
+        ``wall_time``), ``metrics.json``, ``run.json`` (controller and solver settings and,
+        for scenario runs, the scenario), ``config.toml`` (the plant configuration),
+        ``scenario.toml`` (scenario runs; ``cohydra run DIR/scenario.toml`` repeats the run)
+        and one PNG per figure.
         """
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
@@ -192,10 +282,14 @@ class SimResult:
         arrays.update({k: np.asarray(v) for k, v in self.stats.items()})
         if self.wall_time is not None:
             arrays["wall_time"] = np.asarray(self.wall_time)
+        if self.xc_names:
+            arrays["xc_names"] = np.asarray(self.xc_names, dtype=str)
         np.savez_compressed(out / "channels.npz", **arrays)
         (out / "metrics.json").write_text(json.dumps(self.metrics, indent=2) + "\n", encoding="utf-8")
         (out / "run.json").write_text(json.dumps(_json_safe(self.info), indent=2) + "\n", encoding="utf-8")
         self.config.save(out / "config.toml")
+        if self.scenario is not None:
+            self.scenario.save(out / "scenario.toml")
         if figures:
             for name, fig in self.plot(show=False).items():
                 fig.savefig(out / f"{name}.png", dpi=120)
@@ -216,8 +310,23 @@ class SimResult:
         m = self.metrics
         ctrl = self.info.get("controller", {})
         lines = [f"cohydra run: configuration {self.config.name!r}"]
-        if ctrl:
+        sc = self.info.get("scenario")
+        if isinstance(sc, Mapping):
+            lines[0] = f"cohydra run {sc.get('id')}: {sc.get('title', '')}"
+            kind = ctrl.get("type", "") + (f"/{ctrl['variant']}" if ctrl.get("variant") else "")
+            mode = self.info.get("options", {}).get("mode", "sampled")
+            lines.append(f"  configuration {self.config.name!r}, {kind} controller, {mode} mode")
+        elif ctrl:
             lines[0] += f", {ctrl.get('type')} controller (gain {ctrl.get('gain')} V/m)"
+        ref = self.reference if isinstance(sc, Mapping) else None
+        if ref is not None and ref.get("type") != "step":
+            desc = {"steps": lambda r: f"{len(r['times'])} steps",
+                    "ptp": lambda r: f"ptp by {r['delta']} from {r['start']}",
+                    "sine": lambda r: f"sine about {r['center']}, {r['amplitudes']} m at {r['frequencies']} Hz"}
+            lines.append(f"  reference: {desc[ref['type']](ref)}")
+        target = ctrl.get("target") if ctrl.get("target") is not None else (ref or {}).get("pose")
+        if target is not None:
+            ctrl = {**ctrl, "target": target}
         if ctrl.get("target") is not None:
             x, y, psi = ctrl["target"]
             lines.append(f"  target pose: x = {x:.4f} m, y = {y:.4f} m, psi = {psi:.4f} rad")
@@ -242,6 +351,21 @@ class SimResult:
             names = [r.get("name") or f"robot {i + 1}" for i, r in enumerate(self.config["robots"])]
             lifts = ", ".join(f"{n} {_fmt(v)} N" for n, v in zip(names, m["final_lift"], strict=False))
             lines.append(f"  final lifting forces: {lifts}")
+        for seg in m.get("segments", []) if len(m.get("segments", [])) > 1 else []:
+            lines.append(f"  {seg['label']:<16} [{seg['t0']:7.2f}, {seg['t1']:7.2f}] s: max |e| "
+                         f"{_fmt(seg['max_position_error_mm'])} mm (rms {_fmt(seg['rms_position_error_mm'])}), "
+                         f"end {_fmt(seg['steady_position_error_mm'])} mm, max |e_ψ| "
+                         f"{_fmt(seg['max_angle_error_mrad'])} mrad")
+        if "lift_ratio" in m:
+            lines.append(f"  lift ratio (last 10 %) {_fmt(m['lift_ratio'])} (α ratio {_fmt(m['alpha_ratio'])})")
+        if "g_hat_over_weight" in m:
+            lines.append(f"  payload estimate ĝ_o,y / m g = {_fmt(m['g_hat_over_weight'])}")
+        for key, label in (("phi_hat_ratio_range", "φ̂/φ"), ("theta_hat_ratio_range", "θ̂/θ")):
+            if key in m:
+                lo, hi = m[key]
+                lines.append(f"  final {label} in [{_fmt(lo)}, {_fmt(hi)}]")
+        if m.get("stopped"):
+            lines.append(f"  STOPPED EARLY at t = {_fmt(m['stopped'].get('t'))} s: {m['stopped'].get('reason')}")
         if "peak_abs_u" in m:
             lines.append(f"  peak |u| = {_fmt(m['peak_abs_u'])} V, saturated for {_fmt(m['saturation_time'])} s")
         if "p_min" in m:
@@ -253,6 +377,30 @@ class SimResult:
         span = f"{float(self.t[-1]):.3f}" if len(self) else "0"
         return (f"SimResult(config={self.config.name!r}, samples={len(self)}, t_end={span} s, "
                 f"channels={len(self._channels)})")
+
+
+def _is_text(value: Any) -> bool:
+    """Whether a returned value is metadata (text, or a tuple holding text) rather than a channel."""
+    if value is None or isinstance(value, str):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "USO"
+    if isinstance(value, (list, tuple)):
+        return any(_is_text(v) for v in value)
+    return False
+
+
+def _stopped(value: Any) -> dict[str, Any]:
+    """Normalize the core's early-stop record ((t, reason), a dict or a message) to ``{t, reason}``."""
+    if isinstance(value, Mapping):
+        return {"t": value.get("t"), "reason": value.get("reason", value.get("message"))}
+    if isinstance(value, (list, tuple, np.ndarray)) and len(value) == 2:
+        t, reason = value
+        try:
+            return {"t": float(t), "reason": str(reason)}
+        except (TypeError, ValueError):
+            pass
+    return {"t": None, "reason": str(value)}
 
 
 def _fmt(value: float | None, scale: float = 1.0) -> str:

@@ -1,0 +1,241 @@
+"""Scenario-level metrics of a run: per reference segment, steady state, load sharing, estimates.
+
+Used by :class:`~cohydra.SimResult` when the run knows its scenario (or at
+least its reference). All values are JSON-safe; units are in the key names
+(``_mm``, ``_mrad``, ``_N``) or documented in :meth:`SimResult.metrics`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ._native import core
+from .config import Config
+
+__all__ = ["true_phi", "true_theta", "weight", "reference_segments", "controller_channels", "scenario_metrics"]
+
+_XC_NAME = re.compile(r"^([A-Za-z_]\w*)\[(\d+)(?:,(\d+))?\]$")
+_SMOOTHSTEP_PEAK_SLOPE = 35.0 / 16.0
+_START_TRANSIENT = 1.0
+
+
+# --------------------------------------------------------------------------- true values
+
+
+def weight(config: Config) -> float:
+    """The payload's weight m g (N)."""
+    return float(config["object"]["mass"]) * float(config["gravity"])
+
+
+def true_phi(config: Config) -> np.ndarray:
+    """φ = (β K K_sp, β) per cylinder, shape (n_c, 2) (SPEC §4)."""
+    rows = [(a["bulk_modulus"] * a["valve_gain"] * a["spool_gain"], a["bulk_modulus"])
+            for r in config["robots"] for a in r["actuators"]]
+    return np.asarray(rows, dtype=np.float64).reshape(-1, 2)
+
+
+def true_theta(config: Config) -> np.ndarray:
+    """θ in the SPEC §4 order: per robot (I1+m1a1², I2+m2a2², I3+m3a3², m2, m3, m1a1, m2a2, m3a3), then (m_o, I_o)."""
+    out: list[float] = []
+    for r in config["robots"]:
+        m, inertia, a = (np.asarray(r[k], dtype=np.float64) for k in ("link_masses", "link_inertias", "link_com"))
+        out += list(inertia + m * a**2) + [m[1], m[2]] + list(m * a)
+    out += [float(config["object"]["mass"]), float(config["object"]["inertia"])]
+    return np.asarray(out)
+
+
+# --------------------------------------------------------------------------- controller states
+
+
+def controller_channels(xc: np.ndarray, names: list[str], taken: set[str]) -> dict[str, np.ndarray]:
+    """Group controller states named ``base[i]`` / ``base[i,j]`` into arrays (nt, n) / (nt, n, m).
+
+    ``g_hat[0..2]`` → ``g_hat`` (nt, 3); ``phi_hat[k,0..1]`` → ``phi_hat`` (nt, n_c, 2). Names that do
+    not parse, or whose base collides with a name in ``taken``, are left in ``xc`` only.
+    """
+    xc = np.asarray(xc, dtype=np.float64)
+    if xc.ndim != 2 or xc.shape[1] != len(names):
+        return {}
+    groups: dict[str, list[tuple[int, int | None, int]]] = {}
+    for col, name in enumerate(names):
+        match = _XC_NAME.match(str(name))
+        if match and match.group(1) not in taken:
+            j = None if match.group(3) is None else int(match.group(3))
+            groups.setdefault(match.group(1), []).append((int(match.group(2)), j, col))
+    out: dict[str, np.ndarray] = {}
+    for base, entries in groups.items():
+        if all(j is None for _, j, _ in entries):
+            arr = np.full((xc.shape[0], 1 + max(i for i, _, _ in entries)), np.nan)
+            for i, _, col in entries:
+                arr[:, i] = xc[:, col]
+        elif all(j is not None for _, j, _ in entries):
+            shape = (xc.shape[0], 1 + max(i for i, _, _ in entries), 1 + max(j for _, j, _ in entries))
+            arr = np.full(shape, np.nan)
+            for i, j, col in entries:
+                arr[:, i, j] = xc[:, col]
+        else:
+            continue
+        out[base] = arr
+    return out
+
+
+# --------------------------------------------------------------------------- segments
+
+
+def _ptp_duration(ref: Mapping[str, Any]) -> float:
+    """Motion time of the core's C³ point-to-point profile (see trajectory.rs)."""
+    length = math.sqrt(sum(float(d) ** 2 for d in ref["delta"]))
+    v_max, a_max = float(ref["v_max"]), float(ref["a_max"])
+    v_c = min(v_max, math.sqrt(a_max * length / _SMOOTHSTEP_PEAK_SLOPE))
+    t_a = _SMOOTHSTEP_PEAK_SLOPE * v_c / a_max
+    return t_a + length / v_c
+
+
+def _fallback_segments(ref: Mapping[str, Any], t_end: float) -> list[tuple[float, float, str]]:
+    if ref["type"] == "ptp":
+        t0 = float(ref.get("t0", 0.0))
+        t1 = t0 + _ptp_duration(ref)
+        return ([(0.0, t0, "rest")] if t0 > 0 else []) + [(t0, t1, "motion"), (t1, t_end, "hold")]
+    ends = np.cumsum(np.asarray(ref["periods"], dtype=float) / np.asarray(ref["frequencies"], dtype=float))
+    starts = np.concatenate([[0.0], ends[:-1]])
+    transient = min(_START_TRANSIENT, float(ends[0]))
+    out = [(0.0, transient, "start transient")]
+    seen: dict[str, int] = {}
+    for s, e, f in zip(starts, ends, ref["frequencies"], strict=True):
+        base = f"{float(f):g} Hz"
+        seen[base] = seen.get(base, 0) + 1
+        label = base if seen[base] == 1 else f"{base} ({seen[base]})"
+        s = max(float(s), transient)
+        if e > s:
+            out.append((s, float(e), label))
+    if t_end > ends[-1]:
+        out.append((float(ends[-1]), t_end, "hold"))
+    return out
+
+
+def reference_segments(ref: Mapping[str, Any], t_end: float) -> list[tuple[float, float, str]]:
+    """Reporting intervals (t0, t1, label) of a reference over a run ending at ``t_end``.
+
+    A single step is the whole run; steps are the step intervals (the last one up to
+    ``t_end``); ptp and sine use ``_core.reference_segments`` (or the same rule in Python).
+    """
+    kind = ref.get("type")
+    if kind == "step":
+        raw = [(0.0, t_end, "step 1")]
+    elif kind == "steps":
+        times = [float(t) for t in ref["times"]]
+        raw = [(t, times[k + 1] if k + 1 < len(times) else t_end, f"step {k + 1}") for k, t in enumerate(times)]
+    else:
+        func = getattr(core(), "reference_segments", None)
+        raw = ([(float(a), float(b), str(c)) for a, b, c in func(json.dumps(dict(ref)), float(t_end))]
+               if func is not None else _fallback_segments(ref, t_end))
+    out = []
+    for a, b, label in raw:
+        a, b = max(a, 0.0), min(b, t_end)
+        if b > a:
+            out.append((a, b, label))
+    return out
+
+
+# --------------------------------------------------------------------------- metrics
+
+
+def _tail(t: np.ndarray, t0: float, t1: float, fraction: float = 0.1) -> np.ndarray:
+    """Mask of the samples in the last ``fraction`` of [t0, t1] (at least one sample)."""
+    mask = (t >= t1 - fraction * (t1 - t0)) & (t <= t1)
+    if not np.any(mask):
+        mask[int(np.argmin(np.abs(t - t1)))] = True
+    return mask
+
+
+def _error_stats(e: np.ndarray) -> dict[str, float]:
+    pos = np.hypot(e[:, 0], e[:, 1]) * 1e3
+    ang = np.abs(e[:, 2]) * 1e3
+    return {
+        "max_position_error_mm": float(np.max(pos)),
+        "rms_position_error_mm": float(np.sqrt(np.mean(pos**2))),
+        "max_angle_error_mrad": float(np.max(ang)),
+        "rms_angle_error_mrad": float(np.sqrt(np.mean(ang**2))),
+    }
+
+
+def scenario_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: Mapping[str, Any] | None
+                     ) -> dict[str, Any]:
+    """Segment errors, steady state, load sharing and final estimates (see SimResult.metrics)."""
+    t = np.asarray(channels["t"], dtype=np.float64)
+    if t.size == 0:
+        return {}
+    out: dict[str, Any] = {}
+    t_end = float(t[-1])
+    tail = _tail(t, float(t[0]), t_end)
+    if "e" in channels:
+        e = np.asarray(channels["e"], dtype=np.float64)
+        whole = _error_stats(e)
+        steady = _error_stats(e[tail])
+        out["error"] = whole
+        out["steady_state"] = {
+            "position_error_mm": float(np.mean(np.hypot(e[tail, 0], e[tail, 1])) * 1e3),
+            "angle_error_mrad": float(np.mean(np.abs(e[tail, 2])) * 1e3),
+            "max_position_error_mm": steady["max_position_error_mm"],
+        }
+        if reference is not None:
+            segs = []
+            for a, b, label in reference_segments(reference, t_end):
+                last = b >= t_end
+                mask = (t >= a) & ((t <= b) if last else (t < b))
+                if not np.any(mask):
+                    continue
+                seg = {"label": label, "t0": a, "t1": b, **_error_stats(e[mask])}
+                end = _tail(t, a, b) & mask
+                seg["steady_position_error_mm"] = float(np.mean(np.hypot(e[end, 0], e[end, 1])) * 1e3)
+                segs.append(seg)
+            out["segments"] = segs
+    if "F_int" in channels:
+        f = np.asarray(channels["F_int"], dtype=np.float64)
+        out["steady_internal_force_N"] = [float(v) for v in np.mean(f[tail], axis=0)]
+        out["max_abs_internal_force_N"] = [float(v) for v in np.max(np.abs(f), axis=0)]
+    if "lift" in channels:
+        lift = np.asarray(channels["lift"], dtype=np.float64)
+        steady_lift = np.mean(lift[tail], axis=0)
+        out["steady_lift_N"] = [float(v) for v in steady_lift]
+        if lift.shape[1] >= 2 and steady_lift[-1] != 0.0:
+            out["lift_ratio"] = float(steady_lift[0] / steady_lift[1])
+            alphas = [float(r["alpha"]) for r in config["robots"]]
+            out["alpha_ratio"] = alphas[0] / alphas[1]
+    out.update(_estimate_metrics(channels, config))
+    return out
+
+
+def _estimate_metrics(channels: Mapping[str, np.ndarray], config: Config) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if "g_hat" in channels:
+        g = np.asarray(channels["g_hat"])[-1]
+        out["g_hat_final"] = [float(v) for v in g]
+        out["weight_N"] = weight(config)
+        out["g_hat_over_weight"] = float(g[1] / weight(config))
+    if "G_E_hat" in channels:
+        out["G_E_hat_final"] = [float(v) for v in np.asarray(channels["G_E_hat"])[-1]]
+    if "phi_hat" in channels:
+        phi = np.asarray(channels["phi_hat"])[-1]
+        truth = true_phi(config)
+        if phi.shape == truth.shape:
+            ratio = phi / truth
+            out["phi_hat_ratio_final"] = ratio.tolist()
+            out["phi_hat_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
+    if "theta_hat" in channels:
+        th = np.asarray(channels["theta_hat"])[-1]
+        truth = true_theta(config)
+        k = min(th.size, truth.size)
+        ratio = th[:k] / truth[:k]
+        out["theta_hat_ratio_final"] = ratio.tolist()
+        out["theta_hat_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
+    if "X_hat" in channels and "X" in channels:
+        err = np.asarray(channels["X"]) - np.asarray(channels["X_hat"])
+        out["max_observer_error_mm"] = float(np.max(np.hypot(err[:, 0], err[:, 1])) * 1e3)
+    return out
