@@ -20,7 +20,9 @@ from importlib import metadata as _metadata
 
 from .config import Config, available_configs, load_config
 from .errors import CohydraError, ConfigError, SimulationError, StateError
+from .linearize import Linearization, linearize
 from .plant import Plant
+from .pycontrol import simulate_python
 from .result import SimResult
 from .scenario import Scenario, list_scenarios, load_scenario, run
 from .simulate import DEMO_GAIN, lift_target, simulate
@@ -36,6 +38,9 @@ __all__ = [
     "Config",
     "Plant",
     "simulate",
+    "simulate_python",
+    "linearize",
+    "Linearization",
     "lift_target",
     "DEMO_GAIN",
     "SimResult",

@@ -65,8 +65,10 @@ fn check_theta(cfg: &PlantConfig, x: &Vector3<f64>, w: &Vector3<f64>, v: &Vector
     let chain = plant.chain(x, w).unwrap();
     let d_w = plant.d_matrix(x, w).unwrap();
     let plant_wv = chain.m * a + d_w * v + chain.g;
-    // Scale: the largest of the three terms; all three are sums of a few hundred
-    // products of O(1e3) numbers, so agreement is to rounding (≈ 1e-14 relative).
+    // Scale: the sum of the three terms' sizes. All sides are sums of a few hundred
+    // products, so agreement is to rounding: measured ≤ 5e-16 relative over 3000 states
+    // (n = 2 and 3); 1e-12 allows for unlucky cancellation and still catches any wrong
+    // parameter (one θ entry is ≥ 1e-2 of the total).
     let scale = (chain.m * a).norm() + (d_w * v).norm() + chain.g.norm();
     prop_assert!(rel(theta_theta, dyn_wv, scale) < 1e-12, "Θθ {} vs dynamics_theta {}", theta_theta, dyn_wv);
     prop_assert!(rel(dyn_wv, plant_wv, scale) < 1e-12, "dynamics_theta {} vs M a + D(X,w) v + G {}", dyn_wv, plant_wv);
@@ -164,6 +166,7 @@ fn check_phi(cfg: &PlantConfig, x: Vector3<f64>, xd: Vector3<f64>, pi: &[f64], p
         let phi_f = phi[2 * k] * a_k * u[k] - phi[2 * k + 1] * b_k * o.xd_piston[k];
         // Both sides are the same regularized orifice law; the two terms of Ḟ are
         // O(1e6–1e7) N/s and cancel only partly, so compare to their sum of magnitudes.
+        // Measured ≤ 6e-16 relative over 3000 states; 1e-12 is rounding with a margin.
         let scale = (phi[2 * k] * a_k * u[k]).abs() + (phi[2 * k + 1] * b_k * o.xd_piston[k]).abs();
         prop_assert!((f_dot - phi_f).abs() <= 1e-12 * scale, "cylinder {}: Ḟ {} vs Φφ {} (u {})", k, f_dot, phi_f, u[k]);
         // φ = (βKK_sp, β) of the nominal actuator
@@ -196,8 +199,8 @@ fn hydraulic_coefficients_depend_on_the_valve_direction() {
     let cfg = magnum();
     let model = ControllerModel::new(&cfg).unwrap();
     let p_s = model.plant.hydraulics.p_s;
-    let (a_pos, b_pos) = model.hydraulic_coefficients(0, 0.1, 5e6, 1e6, p_s, 1.0);
-    let (a_neg, b_neg) = model.hydraulic_coefficients(0, 0.1, 5e6, 1e6, p_s, -1.0);
+    let (a_pos, b_pos): (f64, f64) = model.hydraulic_coefficients(0, 0.1, 5e6, 1e6, p_s, 1.0);
+    let (a_neg, b_neg): (f64, f64) = model.hydraulic_coefficients(0, 0.1, 5e6, 1e6, p_s, -1.0);
     assert_eq!(b_pos, b_neg);
     assert!((a_pos - a_neg).abs() > 0.1 * a_pos, "{a_pos} vs {a_neg}");
 }
@@ -219,11 +222,11 @@ fn central2(f: &[[f64; MAX_CYL]], k: usize, c: usize, h: f64) -> f64 {
 
 /// Largest |Ḟ^d − FD(F^d)| over the samples in `window`, relative to the largest
 /// |Ḟ^d| of that cylinder over the window, for the 4th- and the 2nd-order stencils.
-fn rate_errors(f: &[[f64; MAX_CYL]], rate: &[[f64; MAX_CYL]], nc: usize, window: std::ops::Range<usize>, h: f64) -> (f64, f64) {
+fn rate_errors(f: &[[f64; MAX_CYL]], rate: &[[f64; MAX_CYL]], nc: usize, window: &[usize], h: f64) -> (f64, f64) {
     let (mut e4, mut e2) = (0.0f64, 0.0f64);
     for c in 0..nc {
-        let scale = window.clone().map(|k| rate[k][c].abs()).fold(0.0, f64::max);
-        for k in window.clone() {
+        let scale = window.iter().map(|&k| rate[k][c].abs()).fold(0.0, f64::max);
+        for &k in window {
             e4 = e4.max((rate[k][c] - central4(f, k, c, h)).abs() / scale);
             e2 = e2.max((rate[k][c] - central2(f, k, c, h)).abs() / scale);
         }
@@ -239,7 +242,7 @@ fn regulating_desired_force_rate_is_its_time_derivative() {
     let ctrl = Regulating::new(&cfg, common::regulating_cfg(RegulatingVariant::Payload, 50.0, 1e-4, 10.0, 1.0, [1.15, -0.35, 0.0])).unwrap();
     let x0 = plant.initial_state().unwrap();
     let h = 1e-3;
-    let tr = simulate(&plant, &ctrl, &x0, &common::continuous(2.0, 1e-10, 1e-10, 1), &mut |_| true).unwrap();
+    let tr = simulate(&plant, &ctrl, &x0, &common::continuous(4.0, 1e-10, 1e-10, 1), &mut |_| true).unwrap();
     assert!(tr.stopped.is_none(), "{:?}", tr.stopped);
     let (nt, ns, nx, nc) = (tr.len(), tr.n_states, tr.n_xc, plant.n_cyl());
     let mut f = Vec::with_capacity(nt);
@@ -250,22 +253,30 @@ fn regulating_desired_force_rate_is_its_time_derivative() {
         f.push(fd);
         rate.push(fd_dot);
     }
-    // The object rests on the (stiff, unilateral) ground until ĝ_o has grown enough to
-    // lift it: the lift-off is a kink in the motion. Use the samples from 50 ms after
-    // the last ground contact on.
+    // The object rests on the compliant ground until ĝ_o has grown enough to lift it
+    // (≈ 2.2 s with K_I = 1): the unilateral contact makes the lift-off a kink in the
+    // motion, and so does every start or end of valve saturation (the input is clipped:
+    // Ṗ has a kink, F^d a jump in its 4th derivative). Use every sample more than 10 ms
+    // away from both.
     let lift_off = (0..nt).rposition(|k| tr.f_ground[k] > 0.0).expect("starts on the ground");
-    let start = lift_off + 50;
-    assert!(start + 200 < nt - 2, "lift-off at {} s leaves no window", tr.t[lift_off]);
-    let sat = (0..nt * nc).filter(|&i| tr.u[i].abs() >= plant.hydraulics.u_max).count();
-    let (e4, e2) = rate_errors(&f, &rate, nc, start..nt - 2, h);
-    let (e4_all, _) = rate_errors(&f, &rate, nc, 2..nt - 2, h);
-    eprintln!("regulating: lift-off {:.3} s, window {:.3}..{:.3} s, saturated samples {sat}; rel. error 4th order {e4:.2e}, 2nd order {e2:.2e}, 4th order incl. lift-off {e4_all:.2e}",
-        tr.t[lift_off], tr.t[start], tr.t[nt - 3]);
-    // Tolerance: stencil truncation h⁴ f⁽⁵⁾/30 plus integration noise amplified by 1.5/h
-    // (rtol 1e-10 on F^d ~ 1e3 N gives ~1e-4 N/s against Ḟ^d ~ 1e3 N/s); see the report.
-    assert!(e4 < 1e-5, "4th-order FD disagrees with Ḟ^d: {e4:.3e}");
-    // and the comparison is sharp: the 2nd-order stencil is visibly worse (O(h²) ≫ O(h⁴))
-    assert!(e2 > 10.0 * e4, "2nd order {e2:.3e} vs 4th order {e4:.3e}");
+    assert!(lift_off < nt - 1000, "lift-off at {} s leaves no window in flight", tr.t[lift_off]);
+    let saturated: Vec<usize> = (0..nt).filter(|&k| (0..nc).any(|c| tr.u[k * nc + c].abs() >= plant.hydraulics.u_max)).collect();
+    let window: Vec<usize> = (2..nt - 2).filter(|&k| k.abs_diff(lift_off) > 10 && saturated.iter().all(|&j| k.abs_diff(j) > 10)).collect();
+    assert!(window.len() > nt / 2);
+    let all: Vec<usize> = (2..nt - 2).collect();
+    let (e4, e2) = rate_errors(&f, &rate, nc, &window, h);
+    let (e4_all, _) = rate_errors(&f, &rate, nc, &all, h);
+    eprintln!("regulating: lift-off {:.3} s, {} saturated samples ({:.3}..{:.3} s); rel. error 4th order {e4:.2e}, 2nd order {e2:.2e}, 4th order incl. lift-off and saturation {e4_all:.2e}",
+        tr.t[lift_off], saturated.len(), saturated.first().map_or(f64::NAN, |&k| tr.t[k]), saturated.last().map_or(f64::NAN, |&k| tr.t[k]));
+    // Measured: 1.4e-8 (2nd order 1.8e-5; 4.3e-7 with the saturation interval included).
+    // The error is the stencil's truncation h⁴ f⁽⁵⁾/30, not the integrator's: rtol 1e-12
+    // gives the same numbers, and integration noise (rtol 1e-10 on F^d ~ 1e3 N, amplified
+    // by 1.5/h) is ~1e-4 N/s, ~1e-7 of Ḟ^d ~ 1e3 N/s. 1e-6 leaves a margin of ~70 and still
+    // resolves any missing term of Ḟ^d (e.g. dropping the ĝ_o' part is an error ~1e-1).
+    assert!(e4 < 1e-6, "4th-order FD disagrees with Ḟ^d: {e4:.3e}");
+    assert!(e4_all < 1e-4, "including the non-smooth instants: {e4_all:.3e}");
+    // and the comparison is sharp: the 2nd-order stencil is far worse (O(h²) ≫ O(h⁴))
+    assert!(e2 > 100.0 * e4, "2nd order {e2:.3e} vs 4th order {e4:.3e}");
 }
 
 /// The Ch. 4 tracking controller on the ptp reference (R5 gains, estimates off).
@@ -300,13 +311,25 @@ fn tracking_desired_force_rate_is_its_time_derivative() {
         rate.push(fd.map(|v| v.eps));
     }
     let sat = (0..nt * nc).filter(|&i| tr.u[i].abs() >= plant.hydraulics.u_max).count();
-    // the observer and θ̂ start with a fast transient (estimates 50 % off): skip its first 0.2 s
-    let start = 200;
-    let (e4, e2) = rate_errors(&f, &rate, nc, start..nt - 2, h);
-    let (e4_all, _) = rate_errors(&f, &rate, nc, 2..nt - 2, h);
-    eprintln!("tracking: window {:.3}..{:.3} s, saturated samples {sat}; rel. error 4th order {e4:.2e}, 2nd order {e2:.2e}, 4th order from 2 ms {e4_all:.2e}", tr.t[start], tr.t[nt - 3]);
-    assert!(e4 < 1e-5, "4th-order FD disagrees with Ḟ^d: {e4:.3e}");
-    assert!(e2 > 10.0 * e4, "2nd order {e2:.3e} vs 4th order {e4:.3e}");
+    // The reference is C⁴ (velocity shaped by a 7th-order smoothstep): its 5th derivative
+    // jumps where the ramps meet the cruise and the hold, at t_a, t_a + t_c and T, and F^d
+    // (which holds Ẍ^d) has a jump in its 3rd derivative there, where the 4th-order stencil
+    // is only O(h²). Skip 5 ms around those instants, and the first 0.1 s (the observer and
+    // θ̂ start from 50 %-off estimates: fast transient modes, large f⁽⁵⁾).
+    let t_a = 35.0 / 16.0 * 0.15 / 0.6;
+    let t_c = 0.3 / 0.15 - t_a;
+    let joints = [t_a, t_a + t_c, 2.0 * t_a + t_c];
+    let window: Vec<usize> = (100..nt - 2).filter(|&k| joints.iter().all(|tj| (tr.t[k] - tj).abs() > 5e-3)).collect();
+    let all: Vec<usize> = (2..nt - 2).collect();
+    let (e4, e2) = rate_errors(&f, &rate, nc, &window, h);
+    let (e4_all, _) = rate_errors(&f, &rate, nc, &all, h);
+    eprintln!("tracking: saturated samples {sat}; rel. error 4th order {e4:.2e}, 2nd order {e2:.2e}, 4th order incl. the reference's joints {e4_all:.2e}");
+    // Measured: 3.1e-8 (2nd order 5.2e-5). With the first 0.1 s (observer and θ̂ transient
+    // from 50 %-off estimates, fast modes) and the reference's joints included: 3.6e-4, at
+    // the first samples. Same tolerance argument as for the regulating controller.
+    assert!(e4 < 1e-6, "4th-order FD disagrees with Ḟ^d: {e4:.3e}");
+    assert!(e4_all < 1e-3, "including the start and the reference's joints: {e4_all:.3e}");
+    assert!(e2 > 100.0 * e4, "2nd order {e2:.3e} vs 4th order {e4:.3e}");
 }
 
 // ---------------------------------------------------------------------------
@@ -384,8 +407,24 @@ fn three_robot_lift_with_the_thesis_internal_basis() {
 fn three_robot_lift_with_internal_force_feedback() {
     let r = three_robot_lift(InternalBasis::Full, 1.0, vec![]);
     check_lift("3 robots, full basis, K_int 1", &r);
-    // at the equilibrium the contact wrenches' internal part is the commanded one, 0
+    // At the equilibrium F = F^d, so the contact wrenches' internal part is the commanded
+    // F_int^d − K_int (F_int − F_int^d), whose fixed point is F_int = F_int^d = 0.
+    // Measured: 3e-5 over the last second (peak 14 N during the lift, 24 N without K_int).
+    // 1 N is ~0.4 % of the 262 N each robot carries.
     assert!(r.internal_late < 1.0, "internal wrenches settle at {} (N, N m)", r.internal_late);
+}
+
+/// A non-zero F_int^d in the full basis: the command (through (W^i)⁻¹(y_{i−1} − y_i)) and
+/// the measurement (`internal_wrenches_full`) must use the same coordinates, or the
+/// feedback settles elsewhere.
+#[test]
+fn three_robot_lift_holds_a_commanded_internal_wrench() {
+    let f_int_d = vec![100.0, -50.0, 20.0, -80.0, 30.0, 10.0];
+    for k_int in [0.0, 1.0] {
+        let r = three_robot_lift(InternalBasis::Full, k_int, f_int_d.clone());
+        check_lift(&format!("3 robots, full basis, K_int {k_int}, F_int^d {f_int_d:?}"), &r);
+        assert!(r.internal_late < 1.0, "K_int {k_int}: internal wrenches settle {} (N, N m) away from F_int^d", r.internal_late);
+    }
 }
 
 // ---------------------------------------------------------------------------
