@@ -7,6 +7,7 @@
 //! 3. Ḟ^d (dual numbers) is the time derivative of F^d along closed-loop trajectories.
 //! 4. Three-robot lift with 3.2: target, payload estimate, internal-force bases.
 //! 5. Invalid gains are rejected, naming the field.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -120,7 +121,10 @@ proptest! {
 // 2. Φ φ = Ḟ
 // ---------------------------------------------------------------------------
 
-fn hydraulics_strategy() -> impl Strategy<Value = (Vector3<f64>, Vector3<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
+/// (pose, velocity, p_in, p_out, u).
+type HydraulicState = (Vector3<f64>, Vector3<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn hydraulics_strategy() -> impl Strategy<Value = HydraulicState> {
     (
         state_strategy(0.5),
         prop::collection::vec(1e6f64..6e6, MAX_CYL),
@@ -272,7 +276,7 @@ fn regulating_desired_force_rate_is_its_time_derivative() {
     // The error is the stencil's truncation h⁴ f⁽⁵⁾/30, not the integrator's: rtol 1e-12
     // gives the same numbers, and integration noise (rtol 1e-10 on F^d ~ 1e3 N, amplified
     // by 1.5/h) is ~1e-4 N/s, ~1e-7 of Ḟ^d ~ 1e3 N/s. 1e-6 leaves a margin of ~70 and still
-    // resolves any missing term of Ḟ^d (e.g. dropping the ĝ_o' part is an error ~1e-1).
+    // resolves any missing term of Ḟ^d (ĝ_o' alone is ≈ 250 N/s while the object is on the ground).
     assert!(e4 < 1e-6, "4th-order FD disagrees with Ḟ^d: {e4:.3e}");
     assert!(e4_all < 1e-4, "including the non-smooth instants: {e4_all:.3e}");
     // and the comparison is sharp: the 2nd-order stencil is far worse (O(h²) ≫ O(h⁴))
@@ -383,8 +387,8 @@ fn three_robot_lift(basis: InternalBasis, k_int: f64, f_int_d: Vec<f64>) -> Lift
 fn check_lift(label: &str, r: &LiftResult) {
     let mg = 80.0 * 9.81;
     eprintln!(
-        "{label}: |X − X^d| {:.3e} m, ĝ_o ({:.3}, {:.3}, {:.3}) vs (0, {mg:.1}, 0), internal wrench max {:.3e} (last s) / {:.3e} (peak), wall {:.1} s",
-        r.final_pose_error, r.g_hat[0], r.g_hat[1], r.g_hat[2], r.internal_late, r.internal_peak, r.wall
+        "{label}: |X − X^d| {:.3e} m, ĝ_o − (0, m g, 0) = ({:.2e}, {:.2e}, {:.2e}), internal wrench max {:.3e} (last s) / {:.3e} (peak), wall {:.1} s",
+        r.final_pose_error, r.g_hat[0], r.g_hat[1] - mg, r.g_hat[2], r.internal_late, r.internal_peak, r.wall
     );
     assert!(r.final_pose_error < 1e-3, "{label}: final pose error {} m", r.final_pose_error);
     assert!((r.g_hat[1] - mg).abs() < 0.01 * mg, "{label}: ĝ_o,y = {} N", r.g_hat[1]);

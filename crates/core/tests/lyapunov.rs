@@ -24,6 +24,7 @@
 //! The third caveat is not a restriction: (3.20) only needs W W† = I, i.e. Σα = 1
 //! (q̇ᵀJᵀ(I − W†W) = ẊᵀW(I − W†W) = Ẋᵀ(W − WW†W) = 0), and a separate test checks
 //! (3.26) with α = (⅔, ⅓).
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 

@@ -148,6 +148,7 @@ impl RsPlant {
         d.set_item("F_int", arr1(py, o.f_int.as_slice().to_vec()))?;
         d.set_item("F_ext", arr1(py, o.f_ext.as_slice().to_vec()))?;
         d.set_item("F_ground", o.f_ground)?;
+        d.set_item("F_fr_object", arr1(py, o.f_fr_object.as_slice().to_vec()))?;
         Ok(d)
     }
 

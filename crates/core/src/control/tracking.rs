@@ -154,7 +154,9 @@ impl Tracking {
         }
         positive_gains("controller.gamma_phi", &cfg.gamma_phi)?;
         let gamma_phi: Vec<f64> = (0..nc).flat_map(|_| cfg.gamma_phi.clone()).collect();
-        nonneg_gains("controller.k_int", &[cfg.k_int])?;
+        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
+            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
+        }
         let n_int = match cfg.internal_basis {
             InternalBasis::Thesis => 3,
             InternalBasis::Full => 3 * (n - 1),

@@ -71,6 +71,8 @@ pub struct Outputs {
     pub f_ext: Vector3<f64>,
     /// Vertical ground reaction (N).
     pub f_ground: f64,
+    /// The cylinders' friction as a wrench on the object, Σ A_iᵀ (J̄_i F_fr,i) = W J⁻ᵀ J̄ F_fr (N, N, N m).
+    pub f_fr_object: Vector3<f64>,
 }
 
 /// Mechanical and friction quantities of one cylinder at a state.
@@ -355,6 +357,7 @@ impl Plant {
             f_int: Vector3::zeros(),
             f_ext: Vector3::zeros(),
             f_ground: self.ground.force(pose[1], vel[1]),
+            f_fr_object: Vector3::zeros(),
         };
         let mut r = [Vector2::zeros(); MAX_ROBOTS];
         let mut alpha = [0.0; MAX_ROBOTS];
@@ -373,6 +376,8 @@ impl Plant {
                 o.u_sat[k] = self.hydraulics.saturate(u[k]);
                 ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
             }
+            let fr = Vector3::new(o.jbar[3 * i] * o.f_fr[3 * i], o.jbar[3 * i + 1] * o.f_fr[3 * i + 1], o.jbar[3 * i + 2] * o.f_fr[3 * i + 2]);
+            o.f_fr_object += t.a.transpose() * fr;
             let qdd = t.a * xdd + t.adot_xd;
             o.q[i] = t.q;
             o.qd[i] = t.qd;
