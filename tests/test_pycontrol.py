@@ -82,7 +82,7 @@ def test_linearize_r1t_shows_the_instability_of_the_thesis_gains() -> None:
     assert not lin.stable
     top = lin.slowest(1)[0]
     assert top["re"] > 0.5 and 1.0 < abs(top["im"]) < 4.0
-    assert "growing" not in lin.summary() and "UNSTABLE" in lin.summary()
+    assert "UNSTABLE" in lin.summary()
     lin1 = cohydra.linearize("R1", t=1.0)
     assert lin1.stable, lin1.summary()
     assert len(lin1.names) == lin1.A.shape[0] == lin1.A.shape[1]

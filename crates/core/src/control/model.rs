@@ -173,6 +173,15 @@ impl ControllerModel {
         (a, b)
     }
 
+    /// b_k = A_I²/V_I + A_O²/V_O (sign-independent part of Φ_k).
+    #[inline]
+    pub fn hydraulic_b<T: RealField + Copy>(&self, k: usize, x_piston: T) -> T {
+        let act = self.actuator(k);
+        let (vi, vo) = act.volumes(x_piston);
+        let (ai, ao) = (c::<T>(act.area_in), c::<T>(act.area_out));
+        ai * ai / vi + ao * ao / vo
+    }
+
     /// Solve φ1 a_k(sgn U) U = rhs for U with the sign consistent (SPEC §4):
     /// sgn(U) = sgn(rhs), then divide by Â_cq for that sign.
     #[inline]

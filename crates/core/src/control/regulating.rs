@@ -348,12 +348,13 @@ impl Regulating {
                 _ => (c::<T>(self.phi_nominal[2 * k]), c::<T>(self.phi_nominal[2 * k + 1])),
             };
             let xd = m.xd_piston[k];
-            let (_, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, T::one());
+            let b = self.model.hydraulic_b(k, m.x_piston[k]);
             let rhs = phi2 * b * xd - xd / c::<T>(self.gamma[k]) + fd_dot[k] - c::<T>(self.k_f[k]) * f_err;
-            u[k] = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            // sgn U = sgn rhs (SPEC §4); the same a_k serves the inverse and the adaptation
+            let (a, _) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, rhs);
+            u[k] = rhs / (phi1 * a);
             if self.cfg.variant == RegulatingVariant::General {
                 let ua = if self.cfg.adapt_on_applied_u { self.model.plant.hydraulics.saturate(u[k]) } else { u[k] };
-                let (a, b) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, ua);
                 // d/dt φ̂ = Γ_φ⁻¹ Φᵀ Γ F̃ with Φ_k = (a_k U, −b_k ẋ)
                 dxc[ne + 2 * k] = a * ua * c::<T>(self.gamma[k] / self.gamma_phi[2 * k]) * f_err;
                 dxc[ne + 2 * k + 1] = -b * xd * c::<T>(self.gamma[k] / self.gamma_phi[2 * k + 1]) * f_err;
