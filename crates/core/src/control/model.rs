@@ -125,13 +125,9 @@ impl ControllerModel {
             let b = t.a * a + adot * v;
             let av = t.a * v;
             let at = t.a.transpose();
-            for k in 0..N_THETA_ARM {
-                let mut e = [T::zero(); N_THETA_ARM];
-                e[k] = T::one();
-                let h = r.dynamics.inertia_matrix_theta(&e, &t.trig);
-                let cm = r.dynamics.coriolis_matrix_theta(&e, &t.trig, &qd_w);
-                let gv = r.dynamics.gravity_theta(&e, &t.trig);
-                let col = at * (h * b + cm * av + gv);
+            let cols = r.dynamics.theta_columns(&t.trig, &qd_w, &b, &av);
+            for (k, y) in cols.iter().enumerate() {
+                let col = at * y;
                 let j = N_THETA_ARM * i + k;
                 out[3 * j..3 * j + 3].copy_from_slice(col.as_slice());
             }

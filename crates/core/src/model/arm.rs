@@ -143,6 +143,44 @@ impl ArmParams {
         Vector3::new(g1, g2, g3)
     }
 
+    /// The eight θ-columns y_k = H_k b + C_k(q̇) c + G_k, where H(θ) = Σ θ_k H_k,
+    /// C(θ) = Σ θ_k C_k, G(θ) = Σ θ_k G_k: the arm's part of the regressor
+    /// Θ, computed in one pass (equal to evaluating H, C, G at θ = e_k).
+    #[inline]
+    pub fn theta_columns<T: RealField + Copy>(&self, tr: &ArmTrig<T>, qd: &Vector3<T>, b: &Vector3<T>, cv: &Vector3<T>) -> [Vector3<T>; N_THETA_ARM] {
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let two = c::<T>(2.0);
+        let g = c::<T>(self.g);
+        let z = T::zero();
+        let (c2, c3, c23) = (tr.c2, tr.c3, tr.c23);
+        let sym = |h11: T, h12: T, h13: T, h22: T, h23: T, h33: T| Matrix3::new(h11, h12, h13, h12, h22, h23, h13, h23, h33);
+        // C for unit p (sin q2 coefficient), r (sin(q2+q3)) and s (sin q3), cf. coriolis_matrix_theta
+        let (d1, d2, d3) = (qd[0], qd[1], qd[2]);
+        let (s2, s3, s23) = (tr.s2, tr.s3, tr.s23);
+        let cp = Matrix3::new(-d2 * s2, -(d1 + d2) * s2, z, d1 * s2, z, z, z, z, z);
+        let cr = Matrix3::new(-(d2 + d3) * s23, -(d1 + d2 + d3) * s23, -(d1 + d2 + d3) * s23, d1 * s23, z, z, d1 * s23, z, z);
+        let cs = Matrix3::new(-d3 * s3, -d3 * s3, -(d1 + d2 + d3) * s3, -d3 * s3, -d3 * s3, -(d1 + d2 + d3) * s3, (d1 + d2) * s3, (d1 + d2) * s3, z);
+        let [ca1, ca2, ca3] = tr.cabs;
+        let h1 = sym(T::one(), z, z, z, z, z);
+        let h2 = sym(T::one(), T::one(), z, T::one(), z, z);
+        let h3 = sym(T::one(), T::one(), T::one(), T::one(), T::one(), T::one());
+        let h4 = sym(l1 * l1, z, z, z, z, z);
+        let h5 = sym(l1 * l1 + l2 * l2 + two * l1 * l2 * c2, l2 * l2 + l1 * l2 * c2, z, l2 * l2, z, z);
+        let h7 = sym(two * l1 * c2, l1 * c2, z, z, z, z);
+        let e3 = l2 * c3 + l1 * c23;
+        let h8 = sym(two * e3, two * l2 * c3 + l1 * c23, e3, two * l2 * c3, l2 * c3, z);
+        [
+            h1 * b,
+            h2 * b,
+            h3 * b,
+            h4 * b + Vector3::new(g * l1 * ca1, z, z),
+            h5 * b + cp * cv * (l1 * l2) + Vector3::new(g * (l1 * ca1 + l2 * ca2), g * l2 * ca2, z),
+            Vector3::new(g * ca1, z, z),
+            h7 * b + cp * cv * l1 + Vector3::new(g * ca2, g * ca2, z),
+            h8 * b + (cr * l1 + cs * l2) * cv + Vector3::new(g * ca3, g * ca3, g * ca3),
+        ]
+    }
+
     /// G from the cosines of the absolute link angles θ_1, θ_2, θ_3.
     #[inline]
     pub fn gravity_from_cos<T: RealField + Copy>(&self, cos_abs: &[T; 3]) -> Vector3<T> {
@@ -285,6 +323,23 @@ mod tests {
         let pp = params(std::f64::consts::PI);
         for (q, _) in qs() {
             assert!((p0.gravity(&q) + pp.gravity(&q)).norm() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn theta_columns_are_the_unit_theta_evaluations() {
+        let p = params(0.4);
+        for (q, qd) in qs() {
+            let tr = ArmTrig::new(p.base_angle, &q);
+            let b = Vector3::new(0.3, -1.2, 0.7);
+            let cv = Vector3::new(-0.5, 0.9, 0.2);
+            let cols = p.theta_columns(&tr, &qd, &b, &cv);
+            for k in 0..N_THETA_ARM {
+                let mut e = [0.0; N_THETA_ARM];
+                e[k] = 1.0;
+                let y = p.inertia_matrix_theta(&e, &tr) * b + p.coriolis_matrix_theta(&e, &tr, &qd) * cv + p.gravity_theta(&e, &tr);
+                assert!((cols[k] - y).norm() < 1e-12 * (1.0 + y.norm()), "column {k}: {} vs {y}", cols[k]);
+            }
         }
     }
 

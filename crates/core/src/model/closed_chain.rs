@@ -43,6 +43,8 @@ pub struct RobotTerms<T: RealField + Copy> {
     pub r: Vector2<T>,
     /// Trigonometry of q_i, for evaluating H, C, G with other parameters.
     pub trig: ArmTrig<T>,
+    /// (sin, cos) of the absolute link angles, for J̇ at other velocities.
+    pub link_trig: [(T, T); 3],
 }
 
 impl<T: RealField + Copy> RobotTerms<T> {
@@ -60,6 +62,7 @@ impl<T: RealField + Copy> RobotTerms<T> {
             g: Vector3::zeros(),
             r: Vector2::zeros(),
             trig: ArmTrig { c2: T::zero(), s2: T::zero(), c3: T::zero(), s3: T::zero(), c23: T::zero(), s23: T::zero(), cabs: [T::zero(); 3] },
+            link_trig: [(T::zero(), T::zero()); 3],
         }
     }
 
@@ -77,7 +80,7 @@ impl<T: RealField + Copy> RobotTerms<T> {
     #[inline]
     pub fn a_dot(&self, arm: &Arm3R, xd: &Vector3<T>) -> Matrix3<T> {
         let qd = self.a * xd;
-        let jdot = arm.jacobian_dot_from_trig(&arm.link_trig(&self.q), &qd);
+        let jdot = arm.jacobian_dot_from_trig(&self.link_trig, &qd);
         self.j_inv * (self.w_t_dot(xd[2]) - jdot * self.a)
     }
 }
@@ -144,6 +147,7 @@ pub fn robot_terms<T: RealField + Copy>(
         g: dynamics.gravity_theta(&th, &atrig),
         r,
         trig: atrig,
+        link_trig: trig,
     })
 }
 
