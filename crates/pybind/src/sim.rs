@@ -390,6 +390,27 @@ fn controller_initial_state<'py>(py: Python<'py>, plant: &RsPlant, controller_js
     Ok((arr1(py, xc), ctrl.state_names()))
 }
 
+/// F^d and its exact rate Ḟ^d of a regulating controller at plant state `x`,
+/// controller state `xc` and time `t` (for Lyapunov checks from Python).
+#[pyfunction]
+fn regulating_desired_force<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, x: PyReadonlyArray1<'py, f64>, xc: Vec<f64>, t: f64) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let v: Value = serde_json::from_str(controller_json).map_err(|e| config_err("controller", e.to_string()))?;
+    let mut obj = v.as_object().cloned().ok_or_else(|| config_err("controller", "must be an object"))?;
+    if obj.remove("type").and_then(|t| t.as_str().map(str::to_string)).as_deref() != Some("regulating") {
+        return Err(config_err("controller.type", "only regulating controllers have this F^d"));
+    }
+    let nom = nominal(&plant.inner, &mut obj)?;
+    let cfg: RegulatingConfig = from_value("controller", Value::Object(obj))?;
+    let ctrl = Regulating::new(&nom, cfg).map_err(py_err)?;
+    if xc.len() != ctrl.n_states() {
+        return Err(config_err("xc", format!("needs {} values", ctrl.n_states())));
+    }
+    let m = Measurement::from_plant(&plant.inner, t, x.as_slice()?, ctrl.needs_contact_forces()).map_err(py_err)?;
+    let (fd, rate) = ctrl.desired_force_and_rate(&m, &xc).map_err(py_err)?;
+    let nc = plant.inner.n_cyl();
+    Ok((arr1(py, fd[..nc].to_vec()), arr1(py, rate[..nc].to_vec())))
+}
+
 /// Register the functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
@@ -398,5 +419,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reference_segments, m)?)?;
     m.add_function(wrap_pyfunction!(linearize, m)?)?;
     m.add_function(wrap_pyfunction!(controller_initial_state, m)?)?;
+    m.add_function(wrap_pyfunction!(regulating_desired_force, m)?)?;
     Ok(())
 }

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, nonneg_gains, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::model::{expand, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
