@@ -105,50 +105,16 @@ fn controller_benches(c: &mut Criterion) {
     let m = Measurement::from_plant(&p, 0.3, &x, false).unwrap();
     let mut u = [0.0; 6];
     for (name, variant) in [("3.1 full", RegulatingVariant::Full), ("3.2 payload", RegulatingVariant::Payload), ("3.3 general", RegulatingVariant::General)] {
-        let rc = RegulatingConfig {
-            variant,
-            k_p: vec![50.0],
-            gamma: vec![1e-4],
-            k_f: vec![10.0],
-            k_i: vec![1.0],
-            k_i_late: None,
-            k_i_switch_time: None,
-            k_int: 0.0,
-            gamma_phi: vec![4.2e8, 5e-7],
-            f_int_d: vec![],
-            internal_basis: Default::default(),
-            g_hat0: [0.0, 700.0, 0.0],
-            g_e_hat0: vec![0.0],
-            phi_hat0_scale: 0.5,
-            targets: vec![(0.0, [1.15, -0.35, 0.0])],
-            adapt_on_applied_u: true,
-        };
+        let mut rc = RegulatingConfig::new(variant, 50.0, 1e-4, 10.0, 1.0, [1.15, -0.35, 0.0]);
+        rc.g_hat0 = [0.0, 700.0, 0.0];
+        rc.phi_hat0_scale = 0.5;
         let ctrl = Regulating::new(&cfg, rc).unwrap();
         let mut xc = vec![0.0; ctrl.n_states()];
         ctrl.init_state(&m, &mut xc);
         let mut dxc = vec![0.0; xc.len()];
         c.bench_function(&format!("controller/{name} update"), |b| b.iter(|| ctrl.update(black_box(&m), &xc, &mut u, &mut dxc).unwrap()));
     }
-    let tc = TrackingConfig {
-        lambda1: vec![50.0],
-        lambda2: vec![50.0],
-        k_p: vec![1e4],
-        l_p: vec![3e3],
-        k_d: vec![700.0],
-        k_d2: vec![700.0],
-        k_f: vec![200.0],
-        gamma_f: vec![0.05],
-        gamma_theta_robot: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0],
-        gamma_theta_object: vec![0.02, 1.0],
-        gamma_phi: vec![4.2e8, 5e-7],
-        k_int: 0.0,
-        f_int_d: vec![],
-        internal_basis: Default::default(),
-        theta_hat0_scale_robot: 1.5,
-        theta_hat0_scale_object: 0.5,
-        phi_hat0_scale: 0.5,
-        reference: ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 },
-    };
+    let tc = TrackingConfig::chapter4(ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 });
     let ctrl = Tracking::new(&cfg, tc).unwrap();
     let mut xc = vec![0.0; ctrl.n_states()];
     ctrl.init_state(&m, &mut xc);

@@ -10,11 +10,8 @@ fn main() {
     let cfg = magnum();
     let plant = Plant::new(&cfg).unwrap();
     for (kp, gamma, kf, ki) in [(8.0, 0.01, 40.0, 5.0), (50.0, 1e-4, 10.0, 1.0)] {
-        let rc = RegulatingConfig {
-            variant: RegulatingVariant::Payload, k_p: vec![kp], gamma: vec![gamma], k_f: vec![kf], k_i: vec![ki], k_i_late: None, k_i_switch_time: None,
-            k_int: 0.0, gamma_phi: vec![4.2e8, 5e-7], f_int_d: vec![], internal_basis: Default::default(), g_hat0: [0.0, 784.8, 0.0],
-            g_e_hat0: vec![0.0], phi_hat0_scale: 1.0, targets: vec![(0.0, [1.15, -0.35, 0.0])], adapt_on_applied_u: true,
-        };
+        let mut rc = RegulatingConfig::new(RegulatingVariant::Payload, kp, gamma, kf, ki, [1.15, -0.35, 0.0]);
+        rc.g_hat0 = [0.0, 784.8, 0.0];
         let ctrl = Regulating::new(&cfg, rc).unwrap();
         let x = plant.static_state(&Vector3::new(1.15, -0.35, 0.0), &Vector3::zeros(), false).unwrap();
         let m = Measurement::from_plant(&plant, 0.0, &x, false).unwrap();

@@ -17,24 +17,9 @@ fn main() {
     let cfg = magnum();
     let plant = Plant::new(&cfg).unwrap();
     let x0 = plant.initial_state().unwrap();
-    let rc = RegulatingConfig {
-        variant,
-        k_p: vec![kp],
-        gamma: vec![gamma],
-        k_f: vec![kf],
-        k_i: vec![ki],
-        k_i_late: None,
-        k_i_switch_time: None,
-        k_int: f(7, 0.0),
-        gamma_phi: vec![4.2e8, 5e-7],
-        f_int_d: vec![],
-        internal_basis: Default::default(),
-        g_hat0: [0.0; 3],
-        g_e_hat0: vec![0.0],
-        phi_hat0_scale: f(8, 1.0),
-        targets: vec![(0.0, [1.15, -0.35, 0.0])],
-        adapt_on_applied_u: true,
-    };
+    let mut rc = RegulatingConfig::new(variant, kp, gamma, kf, ki, [1.15, -0.35, 0.0]);
+    rc.k_int = f(7, 0.0);
+    rc.phi_hat0_scale = f(8, 1.0);
     let ctrl = Regulating::new(&cfg, rc).unwrap();
     let opts = SimOptions { duration: dur, period: 1e-3, integrator: IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3 }, record_every: 100, mode: Mode::Continuous };
     let t0 = std::time::Instant::now();

@@ -24,13 +24,8 @@ fn main() {
         ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 }
     };
     let plant = Plant::new(&cfg).unwrap();
-    let tc = TrackingConfig {
-        lambda1: vec![50.0], lambda2: vec![50.0], k_p: vec![1e4], l_p: vec![3e3], k_d: vec![700.0], k_d2: vec![700.0],
-        k_f: vec![200.0], gamma_f: vec![0.05],
-        gamma_theta_robot: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0], gamma_theta_object: vec![0.02, 1.0], gamma_phi: vec![4.2e8, 5e-7],
-        k_int, f_int_d: vec![], internal_basis: Default::default(),
-        theta_hat0_scale_robot: 1.5, theta_hat0_scale_object: 0.5, phi_hat0_scale: 0.5, reference,
-    };
+    let mut tc = TrackingConfig::chapter4(reference);
+    tc.k_int = k_int;
     let ctrl = Tracking::new(&cfg, tc).unwrap();
     let start = ctrl.reference.start();
     let x0 = plant.static_state(&start, &Vector3::zeros(), false).unwrap();

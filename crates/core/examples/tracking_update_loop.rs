@@ -11,12 +11,7 @@ fn main() {
     let p = Plant::new(&cfg).unwrap();
     let mut x = p.static_state(&Vector3::new(1.15, -0.45, 0.02), &Vector3::new(50.0, 0.0, 10.0), false).unwrap();
     x[4] = 0.1;
-    let tc = TrackingConfig {
-        lambda1: vec![50.0], lambda2: vec![50.0], k_p: vec![1e4], l_p: vec![3e3], k_d: vec![700.0], k_d2: vec![700.0], k_f: vec![200.0], gamma_f: vec![0.05],
-        gamma_theta_robot: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0], gamma_theta_object: vec![0.02, 1.0], gamma_phi: vec![4.2e8, 5e-7],
-        k_int: 0.0, f_int_d: vec![], internal_basis: Default::default(), theta_hat0_scale_robot: 1.5, theta_hat0_scale_object: 0.5, phi_hat0_scale: 0.5,
-        reference: ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 },
-    };
+    let tc = TrackingConfig::chapter4(ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 });
     let ctrl = Tracking::new(&cfg, tc).unwrap();
     let m = Measurement::from_plant(&p, 0.3, &x, false).unwrap();
     let mut xc = vec![0.0; ctrl.n_states()];

@@ -14,49 +14,15 @@ use cohydra_core::Plant;
 use nalgebra::Vector3;
 
 fn regulating(variant: RegulatingVariant, kp: f64, gamma: f64, kf: f64, ki: f64, g0: f64) -> Regulating {
-    let rc = RegulatingConfig {
-        variant,
-        k_p: vec![kp],
-        gamma: vec![gamma],
-        k_f: vec![kf],
-        k_i: vec![ki],
-        k_i_late: None,
-        k_i_switch_time: None,
-        k_int: 0.0,
-        gamma_phi: vec![4.2e8, 5e-7],
-        f_int_d: vec![],
-        internal_basis: Default::default(),
-        g_hat0: [0.0, g0, 0.0],
-        g_e_hat0: vec![5.0],
-        phi_hat0_scale: 0.7,
-        targets: vec![(0.0, [1.15, -0.35, 0.0])],
-        adapt_on_applied_u: true,
-    };
+    let mut rc = RegulatingConfig::new(variant, kp, gamma, kf, ki, [1.15, -0.35, 0.0]);
+    rc.g_hat0 = [0.0, g0, 0.0];
+    rc.g_e_hat0 = vec![5.0];
+    rc.phi_hat0_scale = 0.7;
     Regulating::new(&magnum(), rc).unwrap()
 }
 
 fn tracking() -> Tracking {
-    let tc = TrackingConfig {
-        lambda1: vec![50.0],
-        lambda2: vec![50.0],
-        k_p: vec![1e4],
-        l_p: vec![3e3],
-        k_d: vec![700.0],
-        k_d2: vec![700.0],
-        k_f: vec![200.0],
-        gamma_f: vec![0.05],
-        gamma_theta_robot: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0],
-        gamma_theta_object: vec![0.02, 1.0],
-        gamma_phi: vec![4.2e8, 5e-7],
-        k_int: 0.0,
-        f_int_d: vec![],
-        internal_basis: Default::default(),
-        theta_hat0_scale_robot: 1.5,
-        theta_hat0_scale_object: 0.5,
-        phi_hat0_scale: 0.5,
-        reference: ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 },
-    };
-    Tracking::new(&magnum(), tc).unwrap()
+    Tracking::new(&magnum(), TrackingConfig::chapter4(ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 })).unwrap()
 }
 
 /// A moving state near `pose`, with the controller state perturbed from its initial value.

@@ -202,6 +202,25 @@ impl ControllerModel {
     }
 }
 
+/// The internal-force command of robot i as a wrench at its grasp (world
+/// axes): V_i·cmd for the thesis's basis, (W_i)⁻¹(cmd_{i−1} − cmd_i) for the
+/// full basis of consecutive-grasp wrenches (`grasp::internal_wrenches_full`).
+#[inline]
+pub fn internal_wrench<T: RealField + Copy>(full: bool, b: f64, r: &nalgebra::Vector2<T>, cmd: &[T], i: usize, n: usize) -> Vector3<T> {
+    if !full {
+        return crate::model::grasp::v_block(c::<T>(b), r) * Vector3::new(cmd[0], cmd[1], cmd[2]);
+    }
+    let y = |k: isize| -> Vector3<T> {
+        if k < 0 || k as usize >= n - 1 {
+            Vector3::zeros()
+        } else {
+            let k = k as usize;
+            Vector3::new(cmd[3 * k], cmd[3 * k + 1], cmd[3 * k + 2])
+        }
+    };
+    crate::model::grasp::w_inverse_block(r) * (y(i as isize - 1) - y(i as isize))
+}
+
 /// Validate a positive gain vector, naming the field.
 pub fn positive_gains(field: &str, v: &[f64]) -> Result<()> {
     for (k, g) in v.iter().enumerate() {

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, nonneg_gains, positive_gains, ControllerModel};
+use crate::control::model::{expand, internal_wrench, nonneg_gains, positive_gains, ControllerModel};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::grasp;
@@ -113,6 +113,32 @@ fn one_f() -> f64 {
 }
 fn default_true_b() -> bool {
     true
+}
+
+impl RegulatingConfig {
+    /// Settings with the given gains (K_p per joint, Γ, K_F per cylinder, K_I) and
+    /// defaults for the rest: no force feedback, zero initial estimates, φ̂(0) = φ,
+    /// the Ch. 6 Γ_φ, one target pose held from t = 0.
+    pub fn new(variant: RegulatingVariant, k_p: f64, gamma: f64, k_f: f64, k_i: f64, target: [f64; 3]) -> Self {
+        RegulatingConfig {
+            variant,
+            k_p: vec![k_p],
+            gamma: vec![gamma],
+            k_f: vec![k_f],
+            k_i: vec![k_i],
+            k_i_late: None,
+            k_i_switch_time: None,
+            k_int: 0.0,
+            gamma_phi: default_gamma_phi(),
+            f_int_d: vec![],
+            internal_basis: InternalBasis::Thesis,
+            g_hat0: [0.0; 3],
+            g_e_hat0: vec![0.0],
+            phi_hat0_scale: 1.0,
+            targets: vec![(0.0, target)],
+            adapt_on_applied_u: true,
+        }
+    }
 }
 
 /// A regulating controller (3.1, 3.2 or 3.3).
@@ -261,20 +287,7 @@ impl Regulating {
                 RegulatingVariant::Payload => t.g + jt * (wd * Vector3::new(est[0], est[1], est[2])),
                 RegulatingVariant::General => Vector3::new(est[3 * i], est[3 * i + 1], est[3 * i + 2]),
             };
-            let internal = match self.cfg.internal_basis {
-                InternalBasis::Thesis => grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(int_cmd[0], int_cmd[1], int_cmd[2]),
-                InternalBasis::Full => {
-                    let y = |k: isize| -> Vector3<T> {
-                        if k < 0 || k as usize >= n - 1 {
-                            Vector3::zeros()
-                        } else {
-                            let k = k as usize;
-                            Vector3::new(int_cmd[3 * k], int_cmd[3 * k + 1], int_cmd[3 * k + 2])
-                        }
-                    };
-                    grasp::w_inverse_block(&t.r) * (y(i as isize - 1) - y(i as isize))
-                }
-            };
+            let internal = internal_wrench(self.cfg.internal_basis == InternalBasis::Full, rob.b, &t.r, int_cmd, i, n);
             let td = -(jt * (wd * f_p)) + grav + jt * internal;
             for j in 0..3 {
                 let (_, jbar) = rob.actuators[j].piston(t.q[j]);

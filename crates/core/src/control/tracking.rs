@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::model::{expand, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
@@ -97,6 +97,34 @@ pub struct TrackingConfig {
     pub phi_hat0_scale: f64,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
+}
+
+impl TrackingConfig {
+    /// The Ch. 4 simulation settings (R5/R6): λ1 = λ2 = 50, K_p 1e4, L_p 3e3,
+    /// K_d = K'_d = 700, and the Ch. 6 K_F 200, Γ_F 0.05, Γ_θ, Γ_φ; estimates
+    /// 50 % off; no force feedback.
+    pub fn chapter4(reference: ReferenceConfig) -> Self {
+        TrackingConfig {
+            lambda1: vec![50.0],
+            lambda2: vec![50.0],
+            k_p: vec![1e4],
+            l_p: vec![3e3],
+            k_d: vec![700.0],
+            k_d2: vec![700.0],
+            k_f: vec![200.0],
+            gamma_f: vec![0.05],
+            gamma_theta_robot: d_gamma_robot(),
+            gamma_theta_object: d_gamma_object(),
+            gamma_phi: d_gamma_phi(),
+            k_int: 0.0,
+            f_int_d: vec![],
+            internal_basis: InternalBasis::Thesis,
+            theta_hat0_scale_robot: d_robot_scale(),
+            theta_hat0_scale_object: d_half(),
+            phi_hat0_scale: d_half(),
+            reference,
+        }
+    }
 }
 
 /// The Ch. 4 tracking controller.
@@ -239,20 +267,7 @@ impl Tracking {
         for (i, rob) in self.model.plant.robots.iter().enumerate() {
             let t = &terms[i];
             let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
-            let internal = match self.cfg.internal_basis {
-                InternalBasis::Thesis => grasp::v_block(c::<T>(rob.b), &t.r) * Vector3::new(int_cmd[0], int_cmd[1], int_cmd[2]),
-                InternalBasis::Full => {
-                    let y = |k: isize| -> Vector3<T> {
-                        if k < 0 || k as usize >= n - 1 {
-                            Vector3::zeros()
-                        } else {
-                            let k = k as usize;
-                            Vector3::new(int_cmd[3 * k], int_cmd[3 * k + 1], int_cmd[3 * k + 2])
-                        }
-                    };
-                    grasp::w_inverse_block(&t.r) * (y(i as isize - 1) - y(i as isize))
-                }
-            };
+            let internal = internal_wrench(self.cfg.internal_basis == InternalBasis::Full, rob.b, &t.r, int_cmd, i, n);
             let ti = t.j.transpose() * (wd * td + internal);
             for j in 0..3 {
                 let (_, jbar) = rob.actuators[j].piston(t.q[j]);

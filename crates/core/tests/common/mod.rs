@@ -38,49 +38,13 @@ pub fn regulating_cfg(
     k_i: f64,
     target: [f64; 3],
 ) -> cohydra_core::control::regulating::RegulatingConfig {
-    cohydra_core::control::regulating::RegulatingConfig {
-        variant,
-        k_p: vec![k_p],
-        gamma: vec![gamma],
-        k_f: vec![k_f],
-        k_i: vec![k_i],
-        k_i_late: None,
-        k_i_switch_time: None,
-        k_int: 0.0,
-        gamma_phi: vec![4.2e8, 5e-7],
-        f_int_d: vec![],
-        internal_basis: Default::default(),
-        g_hat0: [0.0; 3],
-        g_e_hat0: vec![0.0],
-        phi_hat0_scale: 1.0,
-        targets: vec![(0.0, target)],
-        adapt_on_applied_u: true,
-    }
+    cohydra_core::control::regulating::RegulatingConfig::new(variant, k_p, gamma, k_f, k_i, target)
 }
 
 /// The Ch. 4 tracking controller settings of R5 (λ 50, K_p 1e4, L_p 3e3,
 /// K_d = K'_d 700, Ch. 6 K_F / Γ_F / Γ_θ / Γ_φ, estimates ≥ 50 % off).
 pub fn tracking_cfg(reference: cohydra_core::control::trajectory::ReferenceConfig) -> cohydra_core::control::tracking::TrackingConfig {
-    cohydra_core::control::tracking::TrackingConfig {
-        lambda1: vec![50.0],
-        lambda2: vec![50.0],
-        k_p: vec![1e4],
-        l_p: vec![3e3],
-        k_d: vec![700.0],
-        k_d2: vec![700.0],
-        k_f: vec![200.0],
-        gamma_f: vec![0.05],
-        gamma_theta_robot: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0],
-        gamma_theta_object: vec![0.02, 1.0],
-        gamma_phi: vec![4.2e8, 5e-7],
-        k_int: 0.0,
-        f_int_d: vec![],
-        internal_basis: Default::default(),
-        theta_hat0_scale_robot: 1.5,
-        theta_hat0_scale_object: 0.5,
-        phi_hat0_scale: 0.5,
-        reference,
-    }
+    cohydra_core::control::tracking::TrackingConfig::chapter4(reference)
 }
 
 /// The R5 point-to-point reference: 0.3 m up from (1.15, −0.55, 0) at 0.15 m/s, 0.6 m/s².
