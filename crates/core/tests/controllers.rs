@@ -518,6 +518,8 @@ proptest! {
         let mut rc = common::regulating_cfg(variant, 50.0, 1e-4, 10.0, 1.0, [1.15, -0.35, 0.0]);
         set_regulating(&mut rc, name, good[..len].to_vec());
         prop_assert!(Regulating::new(&cfg, rc.clone()).is_ok());
+        // K_I = 0 is allowed (no adaptation): for k_i, zero is not a bad value
+        let bad = if name == "k_i" && bad == 0.0 { -1.0 } else { bad };
         let mut v = good[..len].to_vec();
         v[idx] = bad;
         set_regulating(&mut rc, name, v);
@@ -548,6 +550,9 @@ fn regulating_rejects_bad_scalars_and_wrong_lengths() {
     // a single value broadcasts, so a bad single value is entry 0
     for (name, field) in [("k_p", "controller.k_p[0]"), ("gamma", "controller.gamma[0]"), ("k_f", "controller.k_f[0]"), ("k_i", "controller.k_i[0]")] {
         for bad in [0.0, -1.0, f64::NAN] {
+            if name == "k_i" && bad == 0.0 {
+                continue; // K_I = 0 is allowed: no adaptation
+            }
             let mut rc = base();
             set_regulating(&mut rc, name, vec![bad]);
             assert_eq!(config_field(Regulating::new(&cfg, rc)), field, "{name} = {bad}");

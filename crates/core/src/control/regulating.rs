@@ -178,7 +178,7 @@ impl Regulating {
         };
         let (k_i, k_i_late) = if ni > 0 {
             let k = expand("controller.k_i", &cfg.k_i, ni)?;
-            positive_gains("controller.k_i", &k)?;
+            nonneg_gains("controller.k_i", &k)?;
             let late = match &cfg.k_i_late {
                 Some(v) => expand("controller.k_i_late", v, ni)?,
                 None => k.clone(),

@@ -130,9 +130,11 @@ pub fn robot_terms<T: RealField + Copy>(
     let wdot_xd = Vector3::new(-w2 * r[0], -w2 * r[1], T::zero());
     let jdot = arm.jacobian_dot_from_trig(&trig, &qd);
     let adot_xd = j_inv * (wdot_xd - jdot * qd);
-    let (s2, c2) = q[1].sin_cos();
-    let (s3, c3) = q[2].sin_cos();
-    let (s23, c23) = (q[1] + q[2]).sin_cos();
+    // relative-angle trigonometry from the absolute one (q2 = θ2 − θ1, q3 = θ3 − θ2)
+    let diff = |a: (T, T), b: (T, T)| (a.0 * b.1 - a.1 * b.0, a.1 * b.1 + a.0 * b.0);
+    let (s2, c2) = diff(trig[1], trig[0]);
+    let (s3, c3) = diff(trig[2], trig[1]);
+    let (s23, c23) = diff(trig[2], trig[0]);
     let atrig = ArmTrig { c2, s2, c3, s3, c23, s23, cabs: [trig[0].1, trig[1].1, trig[2].1] };
     let th = dynamics.theta().map(c::<T>);
     Ok(RobotTerms {

@@ -80,8 +80,11 @@ impl Arm3R {
                 ),
             });
         }
-        let q2 = c2.acos() * c::<T>(self.sign * self.elbow);
-        let q1 = dy.atan2(dx) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
+        let sgn = c::<T>(self.sign * self.elbow);
+        let q2 = c2.acos() * sgn;
+        // sin q2 and cos q2 without re-evaluating them: cos q2 = c2, sin q2 = ±√(1 − c2²)
+        let s2 = (T::one() - c2 * c2).sqrt() * sgn;
+        let q1 = dy.atan2(dx) - (l2 * s2).atan2(l1 + l2 * c2);
         let q3 = pose[2] - c::<T>(self.base_angle) - q1 - q2;
         Ok(Vector3::new(self.wrap(q1, 0), q2, self.wrap(q3, 2)))
     }

@@ -62,11 +62,27 @@ pub fn linearize(plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64]) 
             a[(i, k)] = dy[i].eps;
         }
     }
+    let names = || {
+        let mut names = plant.layout.names();
+        names.extend(controller.state_names());
+        names
+    };
+    if let Some(idx) = a.iter().position(|v| !v.is_finite()) {
+        let (i, k) = (idx % n, idx / n);
+        let nm = names();
+        return Err(Error::Simulation { t, message: format!("the closed-loop Jacobian is not finite at ∂{}/∂{}", nm[i], nm[k]) });
+    }
     let s: Vec<f64> = y.iter().map(|v| v.abs().max(1.0)).collect();
     let balanced = DMatrix::from_fn(n, n, |i, k| a[(i, k)] * s[k] / s[i]);
-    let mut eigenvalues: Vec<Complex<f64>> = balanced.complex_eigenvalues().iter().copied().collect();
+    // the Schur iteration has an iteration cap (nalgebra's default has none and can
+    // cycle on these badly scaled, highly non-normal matrices); fall back to the
+    // unbalanced matrix, then report failure instead of hanging
+    let schur = |m: &DMatrix<f64>| nalgebra::linalg::Schur::try_new(m.clone(), 1e-14, 100 * n.max(10));
+    let schur = schur(&balanced).or_else(|| schur(&a)).ok_or_else(|| Error::Simulation {
+        t,
+        message: "the eigenvalue iteration did not converge for the closed-loop matrix".into(),
+    })?;
+    let mut eigenvalues: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     eigenvalues.sort_by(|p, q| q.re.partial_cmp(&p.re).unwrap_or(std::cmp::Ordering::Equal));
-    let mut names = plant.layout.names();
-    names.extend(controller.state_names());
-    Ok(Linearization { a, names, eigenvalues })
+    Ok(Linearization { a, names: names(), eigenvalues })
 }
