@@ -69,8 +69,9 @@ def test_scenario_contents_follow_the_spec() -> None:
     alphas = [r["alpha"] for r in Scenario.load("R2").plant_config["robots"]]
     assert alphas == pytest.approx([2 / 3, 1 / 3])
     r4 = Scenario.load("R4").controller
-    assert (r4["variant"], r4["k_p"], r4["k_i"], r4["k_int"]) == ("general", [12.0], [2.0], 0.0)
-    assert (r4["phi_hat0_scale"], r4["g_e_hat0"], r4["gamma"], r4["k_f"]) == (0.5, [0.0], [0.01], [40.0])
+    # R4 is retuned (the thesis's K_p 12 / Γ 0.01 / K_F 40 are unstable here, see its notes); K_I is the thesis's
+    assert (r4["variant"], r4["k_p"], r4["gamma"], r4["k_f"], r4["k_i"], r4["k_int"]) == ("general", [200.0], [1e-4], [10.0], [2.0], 0.0)
+    assert (r4["phi_hat0_scale"], r4["g_e_hat0"]) == (0.5, [0.0])
     for sid in ("R7", "R8", "R8b", "R9", "R9b"):
         fr = Scenario.load(sid).plant_config["friction"]
         assert fr["model"] == "lugre"

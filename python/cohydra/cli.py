@@ -1,4 +1,4 @@
-"""Command-line interface: ``cohydra run``, ``cohydra scenarios``, ``cohydra demo``.
+"""Command-line interface: ``cohydra run``, ``cohydra scenarios``, ``cohydra demo``, ``cohydra reproduce``.
 
 ``cohydra run R1 --out results/R1 [--mode sampled|continuous] [--duration S]
 [--period S] [--no-progress] [--no-figures]`` runs a thesis scenario (a shipped id
@@ -10,6 +10,10 @@ a summary. ``cohydra scenarios`` lists the shipped scenarios with their titles.
 carrying an 80 kg box) under the proportional baseline controller towards the
 lift target (rest pose + 0.2 m in y), writes the channels, the figures and the
 metrics JSON into the output directory and prints a summary.
+
+``cohydra reproduce --out docs [--no-figures] [--quiet]`` runs every thesis
+scenario and writes the reproduction report ``docs/reproduction.md`` with its
+figures in ``docs/figures/`` (see :mod:`cohydra.reproduce`).
 """
 
 from __future__ import annotations
@@ -76,6 +80,18 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true", help="write data and metrics only")
 
     sub.add_parser("scenarios", help="list the shipped scenarios", description="List the shipped scenarios.")
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="run every thesis scenario and write the reproduction report (reproduction.md and figures)",
+        description=(
+            "Run R1-R9 (with R1t, R8b, R9b), compare with what the thesis reports and write "
+            "DIR/reproduction.md and DIR/figures/<id>/*.png."
+        ),
+    )
+    rep.add_argument("--out", default="docs", metavar="DIR", help="output directory (default docs)")
+    rep.add_argument("--no-figures", action="store_true", help="write the report without drawing figures")
+    rep.add_argument("--quiet", action="store_true", help="no progress output")
     return parser
 
 
@@ -99,6 +115,15 @@ def _run_scenario(args: argparse.Namespace) -> int:
     out = res.save(args.out or f"results/{sc.id}", figures=not args.no_figures)
     print(res.summary())
     print(f"results written to {out}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    """Write the reproduction report."""
+    from .reproduce import reproduce
+
+    path = reproduce(args.out, figures=not args.no_figures, log=(lambda s: None) if args.quiet else None)
+    print(f"report written to {path}")
     return 0
 
 
@@ -127,6 +152,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run_scenario(args)
         if args.command == "scenarios":
             return _list_scenarios()
+        if args.command == "reproduce":
+            return _reproduce(args)
     except CohydraError as exc:
         print(f"cohydra: error: {exc}", file=sys.stderr)
         return 1
