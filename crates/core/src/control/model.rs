@@ -221,6 +221,25 @@ pub fn internal_wrench<T: RealField + Copy>(full: bool, b: f64, r: &nalgebra::Ve
     crate::model::grasp::w_inverse_block(r) * (y(i as isize - 1) - y(i as isize))
 }
 
+/// The desired internal force F_int^d for a basis (thesis: 3 values, full:
+/// 3(n − 1)); empty means zero. Errors name `controller.f_int_d`.
+pub fn internal_target(full: bool, f_int_d: &[f64], n: usize) -> Result<Vec<f64>> {
+    let n_int = if full { 3 * (n - 1) } else { 3 };
+    let v = if f_int_d.is_empty() { vec![0.0; n_int] } else { f_int_d.to_vec() };
+    if v.len() != n_int {
+        return Err(Error::config("controller.f_int_d", format!("needs {n_int} values for this internal-force basis")));
+    }
+    all_finite("controller.f_int_d", &v)?;
+    Ok(v)
+}
+
+fn all_finite(field: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(k) => Err(Error::config(format!("{field}[{k}]"), format!("must be finite, got {}", v[k]))),
+        None => Ok(()),
+    }
+}
+
 /// Validate a positive gain vector, naming the field.
 pub fn positive_gains(field: &str, v: &[f64]) -> Result<()> {
     for (k, g) in v.iter().enumerate() {

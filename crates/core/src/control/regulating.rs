@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, internal_wrench, nonneg_gains, positive_gains, ControllerModel};
+use crate::control::model::{expand, internal_target, internal_wrench, nonneg_gains, positive_gains, ControllerModel};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::grasp;
@@ -202,14 +202,7 @@ impl Regulating {
         if !(cfg.phi_hat0_scale.is_finite() && cfg.phi_hat0_scale > 0.0) {
             return Err(Error::config("controller.phi_hat0_scale", "must be positive"));
         }
-        let n_int = match cfg.internal_basis {
-            InternalBasis::Thesis => 3,
-            InternalBasis::Full => 3 * (n - 1),
-        };
-        let f_int_d = if cfg.f_int_d.is_empty() { vec![0.0; n_int] } else { cfg.f_int_d.clone() };
-        if f_int_d.len() != n_int {
-            return Err(Error::config("controller.f_int_d", format!("needs {n_int} values for this internal-force basis")));
-        }
+        let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
         if cfg.targets.is_empty() {
             return Err(Error::config("controller.targets", "at least one target pose is needed"));
         }

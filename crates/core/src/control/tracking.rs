@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::model::{expand, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
@@ -185,14 +185,7 @@ impl Tracking {
         if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
             return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
         }
-        let n_int = match cfg.internal_basis {
-            InternalBasis::Thesis => 3,
-            InternalBasis::Full => 3 * (n - 1),
-        };
-        let f_int_d = if cfg.f_int_d.is_empty() { vec![0.0; n_int] } else { cfg.f_int_d.clone() };
-        if f_int_d.len() != n_int {
-            return Err(Error::config("controller.f_int_d", format!("needs {n_int} values")));
-        }
+        let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
         for (f, v) in [
             ("controller.theta_hat0_scale_robot", cfg.theta_hat0_scale_robot),
             ("controller.theta_hat0_scale_object", cfg.theta_hat0_scale_object),
