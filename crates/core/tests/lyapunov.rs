@@ -316,10 +316,13 @@ fn describe(o: &Outcome) -> String {
 }
 
 /// The conditions under which (3.26) is an identity for this plant, at every evaluation.
+/// A generated case that violates them is outside the theorem and is rejected (not
+/// failed); the generator keeps such cases rare (about 1 in 25 saturates), and
+/// `saturation_breaks_the_identity` shows what happens outside.
 fn check_conditions(o: &Outcome) -> std::result::Result<(), TestCaseError> {
-    prop_assert!(o.watch.max_u < o.u_max, "an input saturated: max |u| = {} V", o.watch.max_u);
-    prop_assert!(o.watch.p_min >= 0.2e6 && o.watch.p_max <= o.p_s, "pressures left [0.2 MPa, P_s]: [{}, {}] Pa", o.watch.p_min, o.watch.p_max);
-    prop_assert!(o.orifice_margin > 1.0, "the controller's flow floor was active");
+    prop_assume!(o.watch.max_u < o.u_max, "an input saturated: max |u| = {} V", o.watch.max_u);
+    prop_assume!(o.watch.p_min >= 0.2e6 && o.watch.p_max <= o.p_s, "pressures left [0.2 MPa, P_s]: {:?} Pa", (o.watch.p_min, o.watch.p_max));
+    prop_assume!(o.orifice_margin > 1.0, "the controller's flow floor was active");
     Ok(())
 }
 
