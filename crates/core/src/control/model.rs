@@ -179,12 +179,12 @@ impl ControllerModel {
     }
 
     /// Solve φ1 a_k(sgn U) U = rhs for U with the sign consistent (SPEC §4):
-    /// sgn(U) = sgn(rhs), then divide by Â_cq for that sign.
+    /// sgn(U) = sgn(rhs), then divide by Â_cq for that sign. Returns (U, a_k);
+    /// a_k also serves the φ̂ adaptation (saturation keeps the sign of U).
     #[inline]
-    pub fn solve_valve<T: RealField + Copy>(&self, k: usize, rhs: T, phi1: T, x_piston: T, p_in: T, p_out: T, p_s: f64) -> T {
-        let sign = if rhs >= T::zero() { T::one() } else { -T::one() };
-        let (a, _) = self.hydraulic_coefficients(k, x_piston, p_in, p_out, p_s, sign);
-        rhs / (phi1 * a)
+    pub fn solve_valve<T: RealField + Copy>(&self, k: usize, rhs: T, phi1: T, x_piston: T, p_in: T, p_out: T, p_s: f64) -> (T, T) {
+        let (a, _) = self.hydraulic_coefficients(k, x_piston, p_in, p_out, p_s, rhs);
+        (rhs / (phi1 * a), a)
     }
 
     /// Measured internal-force coordinates from the contact wrenches (thesis V or full basis).

@@ -356,9 +356,9 @@ impl Regulating {
             let xd = m.xd_piston[k];
             let b = self.model.hydraulic_b(k, m.x_piston[k]);
             let rhs = phi2 * b * xd - xd / c::<T>(self.gamma[k]) + fd_dot[k] - c::<T>(self.k_f[k]) * f_err;
-            // sgn U = sgn rhs (SPEC §4); the same a_k serves the inverse and the adaptation
-            let (a, _) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, rhs);
-            u[k] = rhs / (phi1 * a);
+            // sgn U = sgn rhs (SPEC §4); the same a_k serves the φ̂ adaptation
+            let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            u[k] = uk;
             if self.cfg.variant == RegulatingVariant::General {
                 let ua = if self.cfg.adapt_on_applied_u { self.model.plant.hydraulics.saturate(u[k]) } else { u[k] };
                 // d/dt φ̂ = Γ_φ⁻¹ Φᵀ Γ F̃ with Φ_k = (a_k U, −b_k ẋ)

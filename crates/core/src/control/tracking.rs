@@ -340,9 +340,9 @@ impl Tracking {
                 let xdp = m.xd_piston[k];
                 let b = self.model.hydraulic_b(k, m.x_piston[k]);
                 let rhs = phi2 * b * xdp + T::rate(fd[k]) - jbar[k] * as1[j] / c::<T>(self.gamma_f[k]) - c::<T>(self.k_f[k]) * f_err;
-                // sgn U = sgn rhs; the same a_k serves the inverse and the adaptation (saturation keeps the sign)
-                let (a, _) = self.model.hydraulic_coefficients(k, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s, rhs);
-                u[k] = rhs / (phi1 * a);
+                // sgn U = sgn rhs (SPEC §4); the same a_k serves the φ̂ adaptation
+                let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+                u[k] = uk;
                 let ua = self.model.plant.hydraulics.saturate(u[k]);
                 dxc[6 + nt + 2 * k] = a * ua * c::<T>(self.gamma_f[k] / self.gamma_phi[2 * k]) * f_err;
                 dxc[6 + nt + 2 * k + 1] = -b * xdp * c::<T>(self.gamma_f[k] / self.gamma_phi[2 * k + 1]) * f_err;

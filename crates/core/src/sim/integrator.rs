@@ -169,7 +169,6 @@ impl Dopri5 {
 
     /// Integrate from t0 to t1 in place, adapting the step.
     pub fn integrate<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64]) -> Result<()> {
-        let n = y.len();
         let mut t = t0;
         if !self.fsal_valid {
             sys.rhs(t, y, &mut self.k[0])?;
@@ -198,7 +197,6 @@ impl Dopri5 {
                 if !last || hnew < self.h {
                     self.h = hnew;
                 }
-                let _ = n;
             } else {
                 last = false;
                 self.n_rejected += 1;
