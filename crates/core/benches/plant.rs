@@ -110,14 +110,14 @@ fn controller_benches(c: &mut Criterion) {
         rc.phi_hat0_scale = 0.5;
         let ctrl = Regulating::new(&cfg, rc).unwrap();
         let mut xc = vec![0.0; ctrl.n_states()];
-        ctrl.init_state(&m, &mut xc);
+        ctrl.init_state(&m, &mut xc).unwrap();
         let mut dxc = vec![0.0; xc.len()];
         c.bench_function(&format!("controller/{name} update"), |b| b.iter(|| ctrl.update(black_box(&m), &xc, &mut u, &mut dxc).unwrap()));
     }
     let tc = TrackingConfig::chapter4(ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 });
     let ctrl = Tracking::new(&cfg, tc).unwrap();
     let mut xc = vec![0.0; ctrl.n_states()];
-    ctrl.init_state(&m, &mut xc);
+    ctrl.init_state(&m, &mut xc).unwrap();
     let mut dxc = vec![0.0; xc.len()];
     c.bench_function("controller/4 tracking update", |b| b.iter(|| ctrl.update(black_box(&m), &xc, &mut u, &mut dxc).unwrap()));
     c.bench_function("controller/measurement (kinematics only)", |b| b.iter(|| Measurement::from_plant(&p, 0.3, black_box(&x), false).unwrap()));

@@ -17,7 +17,7 @@ fn main() {
         let m = Measurement::from_plant(&plant, 0.0, &x, false).unwrap();
         let mut y = x.clone();
         let mut xc = vec![0.0; ctrl.n_states()];
-        ctrl.init_state(&m, &mut xc);
+        ctrl.init_state(&m, &mut xc).unwrap();
         y.extend(xc);
         let lin = linearize(&plant, &ctrl, 1.0, &y).unwrap();
         println!("Kp {kp} Γ {gamma} KF {kf} KI {ki}: {:?}", lin.eigenvalues.iter().take(6).map(|c| format!("{:.3}{:+.3}j", c.re, c.im)).collect::<Vec<_>>());

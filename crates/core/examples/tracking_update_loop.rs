@@ -15,7 +15,7 @@ fn main() {
     let ctrl = Tracking::new(&cfg, tc).unwrap();
     let m = Measurement::from_plant(&p, 0.3, &x, false).unwrap();
     let mut xc = vec![0.0; ctrl.n_states()];
-    ctrl.init_state(&m, &mut xc);
+    ctrl.init_state(&m, &mut xc).unwrap();
     let mut dxc = vec![0.0; xc.len()];
     let mut u = [0.0; 6];
     let mut acc = 0.0;

@@ -37,7 +37,7 @@ fn point(plant: &Plant, ctrl: &dyn Controller, pose: Vector3<f64>) -> Vec<f64> {
     }
     let m = Measurement::from_plant(plant, 0.4, &x, false).unwrap();
     let mut xc = vec![0.0; ctrl.n_states()];
-    ctrl.init_state(&m, &mut xc);
+    ctrl.init_state(&m, &mut xc).unwrap();
     for (k, v) in xc.iter_mut().enumerate() {
         *v *= 1.0 + 0.01 * ((k % 5) as f64 - 2.0);
         *v += 1e-3 * (k as f64).sin();

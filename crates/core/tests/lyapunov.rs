@@ -67,7 +67,7 @@ impl Controller for Watched<'_> {
     fn n_states(&self) -> usize {
         self.inner.n_states()
     }
-    fn init_state(&self, m: &Measurement, xc: &mut [f64]) {
+    fn init_state(&self, m: &Measurement, xc: &mut [f64]) -> Result<()> {
         self.inner.init_state(m, xc)
     }
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {

@@ -8,7 +8,7 @@ use cohydra_core::control::regulating::{Regulating, RegulatingConfig};
 use cohydra_core::control::tracking::{Tracking, TrackingConfig};
 use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
 use cohydra_core::control::{Controller, Measurement, Proportional};
-use cohydra_core::sim::{simulate as core_simulate, IntegratorKind, Mode, SimOptions, Trajectory};
+use cohydra_core::sim::{simulate as core_simulate, IntegratorKind, Mode, SimOptions, Trajectory, XcMethod};
 use cohydra_core::{Error, Plant, PlantConfig};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
@@ -26,9 +26,9 @@ fn get_f64(v: &Value, key: &str, default: Option<f64>) -> PyResult<f64> {
     }
 }
 
-fn parse_options(text: &str) -> PyResult<SimOptions> {
+pub(crate) fn parse_options(text: &str) -> PyResult<SimOptions> {
     let v: Value = serde_json::from_str(text).map_err(|e| config_err("options", e.to_string()))?;
-    let known = ["duration", "period", "integrator", "dt", "rtol", "atol", "h_max", "record_every", "mode"];
+    let known = ["duration", "period", "integrator", "dt", "rtol", "atol", "h_max", "record_every", "mode", "xc_method"];
     if let Some(obj) = v.as_object() {
         if let Some(k) = obj.keys().find(|k| !known.contains(&k.as_str())) {
             return Err(config_err(k, "unknown simulation option"));
@@ -54,7 +54,12 @@ fn parse_options(text: &str) -> PyResult<SimOptions> {
         "continuous" => Mode::Continuous,
         other => return Err(config_err("mode", format!("unknown mode `{other}` (use \"sampled\" or \"continuous\")"))),
     };
-    let o = SimOptions { duration, period, integrator, record_every: record_every as usize, mode };
+    let xc_method = match v.get("xc_method").and_then(Value::as_str).unwrap_or("euler") {
+        "euler" => XcMethod::Euler,
+        "rk4" => XcMethod::Rk4,
+        other => return Err(config_err("xc_method", format!("unknown controller-state update `{other}` (use \"euler\" or \"rk4\")"))),
+    };
+    let o = SimOptions { duration, period, integrator, record_every: record_every as usize, mode, xc_method };
     o.validate().map_err(py_err)?;
     Ok(o)
 }
@@ -118,7 +123,7 @@ pub(crate) fn build_controller(plant: &Plant, text: &str) -> PyResult<Box<dyn Co
     }
 }
 
-fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (ns, nc, n, nx) = (tr.n_states, tr.n_cyl, tr.n_robots, tr.n_xc);
     let nt = tr.len();
@@ -265,8 +270,9 @@ impl Controller for PyController {
     fn n_states(&self) -> usize {
         self.n_states
     }
-    fn init_state(&self, _m: &Measurement, xc: &mut [f64]) {
+    fn init_state(&self, _m: &Measurement, xc: &mut [f64]) -> cohydra_core::Result<()> {
         xc.copy_from_slice(&self.xc0);
+        Ok(())
     }
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> cohydra_core::Result<()> {
         Python::attach(|py| -> PyResult<()> {
@@ -384,9 +390,10 @@ fn linearize<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, y: Py
 fn controller_initial_state<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, x: PyReadonlyArray1<'py, f64>) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<String>)> {
     let x = x.as_slice()?;
     let ctrl = build_controller(&plant.inner, controller_json)?;
-    let m = Measurement::from_plant(&plant.inner, 0.0, x, ctrl.needs_contact_forces()).map_err(py_err)?;
+    plant.inner.check_inputs(x, &vec![0.0; plant.inner.n_cyl()]).map_err(py_err)?;
+    let m = Measurement::for_controller(&plant.inner, 0.0, x, ctrl.as_ref()).map_err(py_err)?;
     let mut xc = vec![0.0; ctrl.n_states()];
-    ctrl.init_state(&m, &mut xc);
+    ctrl.init_state(&m, &mut xc).map_err(py_err)?;
     Ok((arr1(py, xc), ctrl.state_names()))
 }
 

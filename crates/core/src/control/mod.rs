@@ -1,7 +1,12 @@
 //! Controllers: the common interface and one file per controller family.
 
+pub mod accel_feedback;
+pub mod dsc;
+pub mod friction_comp;
+pub mod friction_tracking;
 pub mod lift;
 pub mod model;
+pub mod projection;
 pub mod proportional;
 pub mod regulating;
 pub mod tracking;

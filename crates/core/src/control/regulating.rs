@@ -390,19 +390,20 @@ impl Controller for Regulating {
         v
     }
 
-    fn init_state(&self, _m: &Measurement, xc: &mut [f64]) {
+    fn init_state(&self, _m: &Measurement, xc: &mut [f64]) -> Result<()> {
         match self.cfg.variant {
             RegulatingVariant::Full => {}
             RegulatingVariant::Payload => xc[..3].copy_from_slice(&self.cfg.g_hat0),
             RegulatingVariant::General => {
                 let ne = self.n_est();
-                let g0 = expand("controller.g_e_hat0", &self.cfg.g_e_hat0, ne).unwrap_or_else(|_| vec![0.0; ne]);
+                let g0 = expand("controller.g_e_hat0", &self.cfg.g_e_hat0, ne)?;
                 xc[..ne].copy_from_slice(&g0);
                 for (k, p) in self.phi_nominal.iter().enumerate() {
                     xc[ne + k] = p * self.cfg.phi_hat0_scale;
                 }
             }
         }
+        Ok(())
     }
 
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {

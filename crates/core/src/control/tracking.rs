@@ -368,12 +368,13 @@ impl Controller for Tracking {
         v
     }
 
-    fn init_state(&self, m: &Measurement, xc: &mut [f64]) {
+    fn init_state(&self, m: &Measurement, xc: &mut [f64]) -> Result<()> {
         let nt = self.n_theta();
         xc[..3].copy_from_slice(m.pose.as_slice());
         xc[3..6].copy_from_slice(m.vel.as_slice());
         xc[6..6 + nt].copy_from_slice(&self.theta0);
         xc[6 + nt..].copy_from_slice(&self.phi0);
+        Ok(())
     }
 
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {

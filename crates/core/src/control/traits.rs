@@ -42,6 +42,9 @@ pub struct Measurement<T: RealField + Copy = f64> {
     pub p_s: f64,
     /// Contact wrenches from force sensors (only when the controller asks for them).
     pub f_c: Option<[Vector3<T>; MAX_ROBOTS]>,
+    /// Object acceleration Ẍ (only for the controller that is allowed to
+    /// measure it, 6.1 of the thesis; SPEC §4).
+    pub acc: Option<Vector3<T>>,
 }
 
 impl Measurement<f64> {
@@ -80,7 +83,16 @@ impl<T: RealField + Copy> Measurement<T> {
         let mut p_out = [T::zero(); MAX_CYL];
         p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
         p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
-        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c })
+        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc: None })
+    }
+
+    /// Measure what `controller` reads (contact forces, acceleration) at state `x`, any scalar (unchecked).
+    pub fn for_controller(plant: &Plant, t: f64, x: &[T], controller: &dyn Controller) -> Result<Self> {
+        let mut m = Self::from_plant_t(plant, t, x, controller.needs_contact_forces())?;
+        if controller.needs_acceleration() {
+            m.acc = Some(plant.acceleration_t(x)?);
+        }
+        Ok(m)
     }
 }
 
@@ -100,8 +112,11 @@ pub trait Controller: Send + Sync {
     fn state_names(&self) -> Vec<String> {
         (0..self.n_states()).map(|k| format!("xc[{k}]")).collect()
     }
-    /// Initial controller state.
-    fn init_state(&self, _m: &Measurement, _xc: &mut [f64]) {}
+    /// Initial controller state (may evaluate the control law, e.g. a filter
+    /// started at its input, hence fallible).
+    fn init_state(&self, _m: &Measurement, _xc: &mut [f64]) -> Result<()> {
+        Ok(())
+    }
     /// Valve inputs u (V) and controller-state rate for measurement `m` and state `xc`.
     fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()>;
     /// The same on dual numbers, for the exact linearization of the closed
@@ -115,4 +130,13 @@ pub trait Controller: Send + Sync {
     fn needs_contact_forces(&self) -> bool {
         false
     }
+    /// Whether the controller reads the object acceleration (only 6.1).
+    fn needs_acceleration(&self) -> bool {
+        false
+    }
+    /// Keep the controller state in its admissible set after an integration
+    /// step (the discontinuous projection (7.10) clamps estimates to their
+    /// bounds; its rate law already stops at a bound, the clamp removes the
+    /// overshoot of a finite step). Default: nothing to do.
+    fn project_state(&self, _xc: &mut [f64]) {}
 }

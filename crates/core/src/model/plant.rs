@@ -393,6 +393,15 @@ impl Plant {
         Ok(o)
     }
 
+    /// Object acceleration Ẍ at state x, any scalar (independent of the valve inputs).
+    pub fn acceleration_t<T: RealField + Copy>(&self, x: &[T]) -> Result<Vector3<T>> {
+        let l = &self.layout;
+        let mut dx = [T::zero(); 6 + 3 * MAX_CYL];
+        let u = [T::zero(); MAX_CYL];
+        self.derivative_t(x, &u[..l.n_cyl], &mut dx[..l.len()])?;
+        Ok(Vector3::new(dx[3], dx[4], dx[5]))
+    }
+
     /// Contact wrenches F_c of every robot at state x, any scalar (the
     /// accelerations do not depend on the valve inputs, so none are needed).
     pub fn contact_forces_t<T: RealField + Copy>(&self, x: &[T]) -> Result<[Vector3<T>; MAX_ROBOTS]> {

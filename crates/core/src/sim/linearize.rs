@@ -26,7 +26,7 @@ pub struct Linearization {
 fn closed_loop_dual(plant: &Plant, controller: &dyn Controller, t: f64, y: &[Dual64], dy: &mut [Dual64]) -> Result<()> {
     let ns = plant.n_states();
     let nc = plant.n_cyl();
-    let m = Measurement::from_plant_t(plant, t, &y[..ns], controller.needs_contact_forces())?;
+    let m = Measurement::for_controller(plant, t, &y[..ns], controller)?;
     let mut u = [Dual64::from(0.0); MAX_CYL];
     let (dplant, dxc) = dy.split_at_mut(ns);
     controller.update_dual(&m, &y[ns..], &mut u[..nc], dxc)?;

@@ -6,4 +6,4 @@ pub mod sampled;
 
 pub use integrator::{Dopri5, Rk4, System};
 pub use linearize::{linearize, Linearization};
-pub use sampled::{simulate, IntegratorKind, Mode, SimOptions, Trajectory};
+pub use sampled::{simulate, IntegratorKind, Mode, SimOptions, Trajectory, XcMethod};

@@ -1,8 +1,9 @@
 //! The closed loop in two modes (SPEC §4):
 //! - **sampled**: the controller is called at a fixed period with zero-order
 //!   hold on the valve inputs; the plant is integrated between samples and the
-//!   controller states advance by forward Euler over each period (what a
-//!   digital controller does);
+//!   controller states advance over each period from the held sample, by
+//!   forward Euler (the simplest digital controller) or by RK4 sub-stepping of
+//!   the controller's own ODE with the measurement held ([`XcMethod`]);
 //! - **continuous**: the controller states are integrated together with the
 //!   plant and the valve inputs are evaluated at every right-hand-side call
 //!   (the thesis's simulations, and the Lyapunov tests).
@@ -50,6 +51,20 @@ pub enum Mode {
     Continuous,
 }
 
+/// How a sampled-data controller advances its states over one period, with
+/// the sampled measurement held (a digital controller can do either).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum XcMethod {
+    /// x_c ← x_c + T f(m_k, x_c).
+    #[default]
+    Euler,
+    /// One classical RK4 step of ẋ_c = f(m_k, x_c) over the period (for a
+    /// linear filter such as the DSC's (7.6) this is its exact update to
+    /// O((T/τ0)⁵)).
+    Rk4,
+}
+
 /// Options of a simulation run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -66,6 +81,9 @@ pub struct SimOptions {
     /// Sampled or continuous.
     #[serde(default)]
     pub mode: Mode,
+    /// Controller-state update in sampled mode.
+    #[serde(default)]
+    pub xc_method: XcMethod,
 }
 
 impl SimOptions {
@@ -149,6 +167,60 @@ impl Trajectory {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+
+    /// An empty trajectory for a run of `controller` on `plant`, with room for every record.
+    pub fn for_run(plant: &Plant, controller: &dyn Controller, opts: &SimOptions) -> Self {
+        let (nc, ns, n, nxc) = (plant.n_cyl(), plant.n_states(), plant.n_robots(), controller.n_states());
+        let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
+        let n_rec = n_samples / opts.record_every.max(1) + 1;
+        let mut tr = Trajectory { n_robots: n, n_cyl: nc, n_states: ns, n_xc: nxc, xc_names: controller.state_names(), ..Default::default() };
+        for (v, w) in [
+            (&mut tr.state, ns),
+            (&mut tr.xc, nxc),
+            (&mut tr.u, nc),
+            (&mut tr.x_d, 3),
+            (&mut tr.x_piston, nc),
+            (&mut tr.force, nc),
+            (&mut tr.f_fr, nc),
+            (&mut tr.f_c, 3 * n),
+            (&mut tr.f_int, 3),
+            (&mut tr.f_ext, 3),
+            (&mut tr.f_ground, 1),
+            (&mut tr.t, 1),
+        ] {
+            v.reserve(w * n_rec);
+        }
+        tr
+    }
+}
+
+/// Where the loop sends each recorded sample (every `record_every` periods):
+/// a [`Trajectory`] keeps them all; a streaming sink (e.g. the batch metrics of
+/// [`crate::sim::batch`]) folds them into a few numbers.
+pub trait Recorder {
+    /// Record the sample at `t`: `y` = [plant state, controller state], `u` the held (saturated) input.
+    fn record(&mut self, plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()>;
+    /// Whether nothing has been recorded (a failure before the first record is an error, not an early stop).
+    fn is_empty(&self) -> bool;
+    /// The run ended early at `t` for `reason`; what was recorded is kept.
+    fn stop(&mut self, t: f64, reason: String);
+    /// The run is over; `steps` as in [`Trajectory::steps`].
+    fn finish(&mut self, _steps: (usize, usize)) {}
+}
+
+impl Recorder for Trajectory {
+    fn record(&mut self, plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
+        record(plant, controller, self, t, y, u)
+    }
+    fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    fn stop(&mut self, t: f64, reason: String) {
+        self.stopped = Some((t, reason));
+    }
+    fn finish(&mut self, steps: (usize, usize)) {
+        self.steps = steps;
+    }
 }
 
 fn sim_err(t: f64, e: Error) -> Error {
@@ -178,14 +250,14 @@ impl System for Held<'_> {
 struct ClosedLoop<'a> {
     plant: &'a Plant,
     controller: &'a dyn Controller,
-    with_forces: bool,
 }
 
 impl ClosedLoop<'_> {
     /// Saturated input and controller rate at (t, y).
     fn input(&self, t: f64, y: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
         let ns = self.plant.n_states();
-        let m = Measurement::from_plant(self.plant, t, &y[..ns], self.with_forces).map_err(|e| sim_err(t, e))?;
+        self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..self.plant.n_cyl()]).map_err(|e| sim_err(t, e))?;
+        let m = Measurement::for_controller(self.plant, t, &y[..ns], self.controller).map_err(|e| sim_err(t, e))?;
         self.controller.update(&m, &y[ns..], u, dxc).map_err(|e| sim_err(t, e))?;
         for v in u.iter_mut() {
             if !v.is_finite() {
@@ -249,49 +321,43 @@ impl Stepper {
 /// [`Error::Simulation`] ("interrupted").
 pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
     opts.validate()?;
+    let mut tr = Trajectory::for_run(plant, controller, opts);
+    simulate_into(plant, controller, x0, opts, progress, &mut tr)?;
+    Ok(tr)
+}
+
+/// [`simulate`], sending every recorded sample to `tr` instead of keeping a
+/// [`Trajectory`] (so a streaming [`Recorder`] runs in memory independent of the run length).
+pub fn simulate_into<R: Recorder + ?Sized>(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool, tr: &mut R) -> Result<()> {
+    opts.validate()?;
     let nc = plant.n_cyl();
     let ns = plant.n_states();
-    let n = plant.n_robots();
     let nxc = controller.n_states();
     plant.check_inputs(x0, &[0.0; MAX_CYL][..nc])?;
     let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
-    let n_rec = n_samples / opts.record_every + 1;
-    let mut tr = Trajectory { n_robots: n, n_cyl: nc, n_states: ns, n_xc: nxc, xc_names: controller.state_names(), ..Default::default() };
-    for (v, w) in [
-        (&mut tr.state, ns),
-        (&mut tr.xc, nxc),
-        (&mut tr.u, nc),
-        (&mut tr.x_d, 3),
-        (&mut tr.x_piston, nc),
-        (&mut tr.force, nc),
-        (&mut tr.f_fr, nc),
-        (&mut tr.f_c, 3 * n),
-        (&mut tr.f_int, 3),
-        (&mut tr.f_ext, 3),
-        (&mut tr.f_ground, 1),
-        (&mut tr.t, 1),
-    ] {
-        v.reserve(w * n_rec);
-    }
     // y = [plant state, controller state]
     let mut y = vec![0.0; ns + nxc];
     y[..ns].copy_from_slice(x0);
     let mut dxc = vec![0.0; nxc];
     let mut u = [0.0; MAX_CYL];
-    let with_forces = controller.needs_contact_forces();
-    let m0 = Measurement::from_plant(plant, 0.0, x0, with_forces)?;
-    controller.init_state(&m0, &mut y[ns..]);
-    let closed = ClosedLoop { plant, controller, with_forces };
+    let m0 = Measurement::for_controller(plant, 0.0, x0, controller)?;
+    controller.init_state(&m0, &mut y[ns..])?;
+    controller.project_state(&mut y[ns..]);
+    let closed = ClosedLoop { plant, controller };
+    let mut xc_stage: Vec<Vec<f64>> = match (opts.mode, opts.xc_method) {
+        (Mode::Sampled, XcMethod::Rk4) => vec![vec![0.0; nxc]; 4],
+        _ => Vec::new(),
+    };
     let mut stepper = match opts.mode {
         Mode::Sampled => Stepper::new(opts.integrator, ns, opts.period),
         Mode::Continuous => Stepper::new(opts.integrator, ns + nxc, opts.period),
     };
     let report_every = (n_samples / 100).max(1);
     // a failure inside the run ends it early, keeping what was recorded
-    let stop = |tr: &mut Trajectory, e: Error| -> Result<()> {
+    let stop = |tr: &mut R, e: Error| -> Result<()> {
         match e {
             Error::Simulation { t, message } if !tr.is_empty() && message != "interrupted" => {
-                tr.stopped = Some((t, message));
+                tr.stop(t, message);
                 Ok(())
             }
             other => Err(other),
@@ -300,11 +366,11 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
     for k in 0..=n_samples {
         let t = k as f64 * opts.period;
         if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {
-            stop(&mut tr, e)?;
+            stop(tr, e)?;
             break;
         }
         if k % opts.record_every == 0 {
-            record(plant, controller, &mut tr, t, &y, &u[..nc])?;
+            tr.record(plant, controller, t, &y, &u[..nc])?;
         }
         if k == n_samples {
             break;
@@ -312,23 +378,30 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
         let t1 = t + opts.period;
         let advanced = match opts.mode {
             Mode::Sampled => {
-                for (a, b) in y[ns..].iter_mut().zip(&dxc) {
-                    *a += opts.period * b;
-                }
+                let xc_step = match opts.xc_method {
+                    XcMethod::Euler => {
+                        for (a, b) in y[ns..].iter_mut().zip(&dxc) {
+                            *a += opts.period * b;
+                        }
+                        Ok(())
+                    }
+                    XcMethod::Rk4 => rk4_held(plant, controller, t, opts.period, &mut y, &dxc, &mut xc_stage),
+                };
                 let sys = Held { plant, u: &u[..nc] };
-                stepper.advance(&sys, t, t1, &mut y[..ns], true)
+                xc_step.and_then(|_| stepper.advance(&sys, t, t1, &mut y[..ns], true))
             }
             Mode::Continuous => stepper.advance(&closed, t, t1, &mut y, false),
         };
+        controller.project_state(&mut y[ns..]);
         let advanced = advanced.and_then(|_| match y.iter().position(|v| !v.is_finite()) {
             Some(i) => {
-                let name = if i < ns { plant.layout.names()[i].clone() } else { tr.xc_names[i - ns].clone() };
+                let name = if i < ns { plant.layout.names()[i].clone() } else { controller.state_names()[i - ns].clone() };
                 Err(Error::Simulation { t: t1, message: format!("state {name} became non-finite") })
             }
             None => Ok(()),
         });
         if let Err(e) = advanced {
-            stop(&mut tr, e)?;
+            stop(tr, e)?;
             break;
         }
         if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
@@ -336,8 +409,34 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
         }
     }
     progress(1.0);
-    tr.steps = stepper.steps(n_samples, opts.period);
-    Ok(tr)
+    tr.finish(stepper.steps(n_samples, opts.period));
+    Ok(())
+}
+
+/// One RK4 step of the controller states over `h` with the measurement of
+/// the sample at `t` held; `k1` is the rate already computed at the sample.
+/// `st` holds four scratch vectors (stage point, k2, k3, k4).
+fn rk4_held(plant: &Plant, controller: &dyn Controller, t: f64, h: f64, y: &mut [f64], k1: &[f64], st: &mut [Vec<f64>]) -> Result<()> {
+    let ns = plant.n_states();
+    let nc = plant.n_cyl();
+    let m = Measurement::for_controller(plant, t, &y[..ns], controller).map_err(|e| sim_err(t, e))?;
+    let mut u = [0.0; MAX_CYL];
+    let [tmp, k2, k3, k4, ..] = st else { unreachable!("rk4_held needs four scratch vectors") };
+    let xc = &y[ns..];
+    let mut stage = |c: f64, prev: &[f64], out: &mut [f64]| -> Result<()> {
+        for i in 0..xc.len() {
+            tmp[i] = xc[i] + c * h * prev[i];
+        }
+        controller.update(&m, tmp, &mut u[..nc], out).map_err(|e| sim_err(t, e))
+    };
+    stage(0.5, k1, k2)?;
+    stage(0.5, k2, k3)?;
+    stage(1.0, k3, k4)?;
+    let xc = &mut y[ns..];
+    for i in 0..xc.len() {
+        xc[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+    Ok(())
 }
 
 fn record(plant: &Plant, controller: &dyn Controller, tr: &mut Trajectory, t: f64, y: &[f64], u: &[f64]) -> Result<()> {

@@ -1,0 +1,569 @@
+//! Dynamic surface control with friction compensation (thesis Ch. 7,
+//! (7.1)–(7.12), force feedback (7.54)), in object space.
+//!
+//! With e = X − X^d, Ẋ_r = Ẋ^d − λe, s = ė + λe:
+//! - τ^d (7.9) = M̂Ẍ_r + D̂(X, Ẋ_r)Ẋ_r + J_a[σ̂12]J_aᵀẊ_r + Ĝ − K_d s;
+//! - F̄ (7.7)/(7.54) = J̄⁻¹Jᵀ(W†τ^d + V(F_int^d + K_int(F_int^d − F_int))) + F̂_fc,
+//!   F̂_fc (7.8) = [σ̂0]ẑ0 − [σ̂1][|ẋ|/g(ẋ)]ẑ1;
+//! - the first-order filter (7.6): Ḟ^d = −(F^d − F̄)/τ0, F^d(0) = F̄(0), which
+//!   replaces the analytic Ḟ^d of backstepping (no model differentiation);
+//! - U (7.4) = Â_cq⁻¹(Â_ca + Ḟ^d − Γ_F⁻¹J_aᵀs − K_F(F − F^d));
+//! - adaptation with discontinuous projection (7.10): θ̂' = Proj(w_θ Y_θ),
+//!   Y_θ = −Θᵀ(X, Ẋ_r, Ẍ_r)s; σ̂0' = Proj(w_σ0 Y_σ0), Y_σ0 = −[ẑ0]J_aᵀs;
+//!   σ̂1' = Proj(w_σ1 Y_σ1), Y_σ1 = [|ẋ|/g][ẑ1]J_aᵀs; φ̂' = Proj(w_φ Y_φ),
+//!   Y_φ = ΦᵀΓ_F F̃ ((7.18)–(7.28));
+//! - observers (7.11)–(7.12): ẑ0' = ẋ − [|ẋ|/g]ẑ0 − Γ_z0⁻¹J_aᵀs,
+//!   ẑ1' = ẋ − [|ẋ|/g]ẑ1 + [|ẋ|/g]Γ_z1⁻¹J_aᵀs.
+//!
+//! Controller state: [θ̂ (8n + 2 + n_c), φ̂ (2 n_c), σ̂0 (n_c), σ̂1 (n_c),
+//! ẑ0 (n_c), ẑ1 (n_c), F^d (n_c)]. θ order: SPEC §4 with σ12 last.
+
+use nalgebra::{RealField, Vector3};
+use num_dual::Dual64;
+use serde::{Deserialize, Serialize};
+
+use crate::c;
+use crate::config::PlantConfig;
+use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja_t, lever_arms, obj_gains, regressor_f, theta_nominal_f, BristleModel};
+use crate::control::model::{internal_target, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::projection::Bounds;
+use crate::control::regulating::InternalBasis;
+use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::traits::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::arm::N_THETA_ARM;
+use crate::model::grasp;
+use crate::{MAX_CYL, MAX_ROBOTS};
+
+/// Largest extended θ (robots, object, σ12 per cylinder).
+pub const MAX_THETA_F: usize = MAX_THETA + MAX_CYL;
+/// Largest internal-force command (full basis, 3(n − 1)).
+pub const MAX_INT: usize = 3 * (MAX_ROBOTS - 1);
+
+fn d_lambda() -> Vec<f64> {
+    vec![200.0]
+}
+fn d_tau0() -> Vec<f64> {
+    vec![0.01]
+}
+fn d_kd() -> Vec<f64> {
+    vec![2000.0]
+}
+fn d_kf() -> Vec<f64> {
+    vec![2.0]
+}
+fn d_gamma_f() -> Vec<f64> {
+    vec![0.05]
+}
+fn d_w_robot() -> Vec<f64> {
+    vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.2, 1.0]
+}
+fn d_w_object() -> Vec<f64> {
+    vec![50.0, 1.0]
+}
+fn d_w_s12() -> Vec<f64> {
+    vec![1e7]
+}
+fn d_w_phi() -> Vec<f64> {
+    vec![2.4e-9, 2e6]
+}
+fn d_w_s0() -> Vec<f64> {
+    vec![2e9]
+}
+fn d_w_s1() -> Vec<f64> {
+    vec![5e6]
+}
+fn d_gz() -> Vec<f64> {
+    vec![10.0]
+}
+fn d_1_5() -> f64 {
+    1.5
+}
+fn d_half() -> f64 {
+    0.5
+}
+fn d_lo() -> f64 {
+    0.1
+}
+fn d_hi() -> f64 {
+    10.0
+}
+fn d_k_int() -> f64 {
+    3.0
+}
+
+/// Gains, initial estimates and projection bounds of the DSC controller
+/// (defaults: the Ch. 7 values of Section 7.2). Object-space gains take 1 or
+/// 3 values, per-cylinder gains 1 or n_c.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DscConfig {
+    /// λ (1/s).
+    #[serde(default = "d_lambda")]
+    pub lambda: Vec<f64>,
+    /// Filter time constant τ0 per cylinder (s).
+    #[serde(default = "d_tau0")]
+    pub tau0: Vec<f64>,
+    /// K_d (N s/m, N m s/rad).
+    #[serde(default = "d_kd")]
+    pub k_d: Vec<f64>,
+    /// K_F per cylinder (1/s).
+    #[serde(default = "d_kf")]
+    pub k_f: Vec<f64>,
+    /// Γ_F per cylinder (m/(N s)).
+    #[serde(default = "d_gamma_f")]
+    pub gamma_f: Vec<f64>,
+    /// w_θ of each robot's 8 parameters (the printed list has 15 robot
+    /// entries for 16 parameters: robot 1's 8 are used for every robot).
+    #[serde(default = "d_w_robot")]
+    pub w_theta_robot: Vec<f64>,
+    /// w_θ of the object's (m, I_o).
+    #[serde(default = "d_w_object")]
+    pub w_theta_object: Vec<f64>,
+    /// w_θ of σ12 (1 or n_c values).
+    #[serde(default = "d_w_s12")]
+    pub w_theta_sigma12: Vec<f64>,
+    /// w_φ of (βKK_sp, β).
+    #[serde(default = "d_w_phi")]
+    pub w_phi: Vec<f64>,
+    /// w_σ0 per cylinder.
+    #[serde(default = "d_w_s0")]
+    pub w_sigma0: Vec<f64>,
+    /// w_σ1 per cylinder.
+    #[serde(default = "d_w_s1")]
+    pub w_sigma1: Vec<f64>,
+    /// Γ_z0 per cylinder (s⁻¹ m ... as printed).
+    #[serde(default = "d_gz")]
+    pub gamma_z0: Vec<f64>,
+    /// Γ_z1 per cylinder.
+    #[serde(default = "d_gz")]
+    pub gamma_z1: Vec<f64>,
+    /// Internal-force feedback gain K_int.
+    #[serde(default = "d_k_int")]
+    pub k_int: f64,
+    /// Desired internal force.
+    #[serde(default)]
+    pub f_int_d: Vec<f64>,
+    /// Internal-force basis.
+    #[serde(default)]
+    pub internal_basis: InternalBasis,
+    /// θ̂(0) of the robots as a multiple of the nominal.
+    #[serde(default = "d_1_5")]
+    pub theta_hat0_scale_robot: f64,
+    /// θ̂(0) of the object as a multiple of the nominal.
+    #[serde(default = "d_half")]
+    pub theta_hat0_scale_object: f64,
+    /// σ̂12(0), σ̂0(0), σ̂1(0) as multiples of the nominal (over-estimated by
+    /// default: with the ptp at ≈ 95 % valve opening, under-compensated
+    /// friction saturates the valves; see the scenario notes).
+    #[serde(default = "d_1_5")]
+    pub friction_hat0_scale: f64,
+    /// φ̂(0) as a multiple of the nominal.
+    #[serde(default = "d_half")]
+    pub phi_hat0_scale: f64,
+    /// Default lower projection bound as a multiple of the nominal value.
+    #[serde(default = "d_lo")]
+    pub bound_lower_scale: f64,
+    /// Default upper projection bound as a multiple of the nominal value.
+    #[serde(default = "d_hi")]
+    pub bound_upper_scale: f64,
+    /// Explicit bounds (empty: the scales above; 1 value: for every element).
+    #[serde(default)]
+    pub theta_lower: Vec<f64>,
+    /// Upper θ bounds.
+    #[serde(default)]
+    pub theta_upper: Vec<f64>,
+    /// Lower φ bounds (2 n_c, in φ order).
+    #[serde(default)]
+    pub phi_lower: Vec<f64>,
+    /// Upper φ bounds.
+    #[serde(default)]
+    pub phi_upper: Vec<f64>,
+    /// Lower σ0 bounds.
+    #[serde(default)]
+    pub sigma0_lower: Vec<f64>,
+    /// Upper σ0 bounds.
+    #[serde(default)]
+    pub sigma0_upper: Vec<f64>,
+    /// Lower σ1 bounds.
+    #[serde(default)]
+    pub sigma1_lower: Vec<f64>,
+    /// Upper σ1 bounds.
+    #[serde(default)]
+    pub sigma1_upper: Vec<f64>,
+    /// The reference trajectory.
+    pub reference: ReferenceConfig,
+}
+
+impl DscConfig {
+    /// The Ch. 7 settings (Section 7.2) for a reference.
+    pub fn chapter7(reference: ReferenceConfig) -> Self {
+        serde_json::from_value(serde_json::json!({ "reference": reference })).expect("defaults are complete")
+    }
+}
+
+/// The Ch. 7 DSC controller.
+#[derive(Debug, Clone)]
+pub struct Dsc {
+    /// Settings.
+    pub cfg: DscConfig,
+    /// The controller's model.
+    pub model: ControllerModel,
+    /// What it knows of the bristles.
+    pub bristle: BristleModel,
+    /// The reference.
+    pub reference: Reference,
+    lambda: Vector3<f64>,
+    kd: Vector3<f64>,
+    tau0: [f64; MAX_CYL],
+    k_f: [f64; MAX_CYL],
+    gamma_f: [f64; MAX_CYL],
+    w_theta: Vec<f64>,
+    w_phi: Vec<f64>,
+    w_s0: [f64; MAX_CYL],
+    w_s1: [f64; MAX_CYL],
+    gz0: [f64; MAX_CYL],
+    gz1: [f64; MAX_CYL],
+    f_int_d: Vec<f64>,
+    x0: Vec<f64>,
+    /// Projection bounds of [θ̂, φ̂, σ̂0, σ̂1] (in state order).
+    pub bounds: Bounds,
+}
+
+/// Offsets of the blocks of a friction controller state [θ̂, φ̂, σ̂0, σ̂1, ẑ0, ẑ1, …].
+#[derive(Debug, Clone, Copy)]
+pub struct FrictionLayout {
+    /// Start of θ̂.
+    pub th: usize,
+    /// n_θ (extended).
+    pub nt: usize,
+    /// Number of cylinders.
+    pub nc: usize,
+}
+
+impl FrictionLayout {
+    /// Start of φ̂.
+    pub fn phi(&self) -> usize {
+        self.th + self.nt
+    }
+    /// Start of σ̂0.
+    pub fn s0(&self) -> usize {
+        self.phi() + 2 * self.nc
+    }
+    /// Start of σ̂1.
+    pub fn s1(&self) -> usize {
+        self.s0() + self.nc
+    }
+    /// Start of ẑ0.
+    pub fn z0(&self) -> usize {
+        self.s1() + self.nc
+    }
+    /// Start of ẑ1.
+    pub fn z1(&self) -> usize {
+        self.z0() + self.nc
+    }
+    /// End of the block.
+    pub fn end(&self) -> usize {
+        self.z1() + self.nc
+    }
+    /// State names of the block.
+    pub fn names(&self) -> Vec<String> {
+        let mut v: Vec<String> = (0..self.nt).map(|k| format!("theta_hat[{k}]")).collect();
+        for k in 0..self.nc {
+            v.push(format!("phi_hat[{k},0]"));
+            v.push(format!("phi_hat[{k},1]"));
+        }
+        for name in ["sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat"] {
+            v.extend((0..self.nc).map(|k| format!("{name}[{k}]")));
+        }
+        v
+    }
+}
+
+/// Initial estimates [θ̂, φ̂, σ̂0, σ̂1] and the nominal values they scale.
+pub fn initial_estimates(model: &ControllerModel, scale_robot: f64, scale_object: f64, scale_friction: f64, scale_phi: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+    for (f, v) in [
+        ("controller.theta_hat0_scale_robot", scale_robot),
+        ("controller.theta_hat0_scale_object", scale_object),
+        ("controller.friction_hat0_scale", scale_friction),
+        ("controller.phi_hat0_scale", scale_phi),
+    ] {
+        positive_gains(f, &[v])?;
+    }
+    let (n, nc) = (model.n(), model.nc());
+    let bristle = BristleModel::new(model)?;
+    let mut nominal = theta_nominal_f(model);
+    let mut init: Vec<f64> = nominal
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            v * if k < N_THETA_ARM * n {
+                scale_robot
+            } else if k < model.n_theta() {
+                scale_object
+            } else {
+                scale_friction
+            }
+        })
+        .collect();
+    let phi = model.phi_nominal();
+    init.extend(phi.iter().map(|p| p * scale_phi));
+    nominal.extend(phi);
+    for p in [bristle.lugre.sigma0, bristle.lugre.sigma1] {
+        nominal.extend(std::iter::repeat_n(p, nc));
+        init.extend(std::iter::repeat_n(p * scale_friction, nc));
+    }
+    Ok((nominal, init))
+}
+
+fn per_robot_theta(field_robot: &str, robot: &[f64], field_object: &str, object: &[f64], field_s12: &str, s12: &[f64], n: usize, nc: usize) -> Result<Vec<f64>> {
+    if robot.len() != N_THETA_ARM {
+        return Err(Error::config(field_robot, "needs 8 values"));
+    }
+    positive_gains(field_robot, robot)?;
+    if object.len() != 2 {
+        return Err(Error::config(field_object, "needs 2 values"));
+    }
+    positive_gains(field_object, object)?;
+    let s = cyl_gains(field_s12, s12, nc)?;
+    let mut v: Vec<f64> = (0..n).flat_map(|_| robot.iter().copied()).collect();
+    v.extend_from_slice(object);
+    v.extend_from_slice(&s[..nc]);
+    Ok(v)
+}
+
+/// φ gains given for one cylinder's (βKK_sp, β) (2 values) or for all (2 n_c).
+pub fn phi_gains(field: &str, v: &[f64], nc: usize) -> Result<Vec<f64>> {
+    positive_gains(field, v)?;
+    match v.len() {
+        2 => Ok((0..nc).flat_map(|_| v.iter().copied()).collect()),
+        l if l == 2 * nc => Ok(v.to_vec()),
+        l => Err(Error::config(field, format!("needs 2 or {} values, got {l}", 2 * nc))),
+    }
+}
+
+/// The internal-force command F_int^d + K_int(F_int^d − F_int) into a fixed array.
+pub fn internal_command<T: RealField + Copy>(model: &ControllerModel, basis: InternalBasis, k_int: f64, f_int_d: &[f64], m: &Measurement<T>) -> Result<[T; MAX_INT]> {
+    let mut cmd = [T::zero(); MAX_INT];
+    for (k, v) in f_int_d.iter().enumerate() {
+        cmd[k] = c::<T>(*v);
+    }
+    if k_int > 0.0 {
+        let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
+        let meas = model.internal_coordinates(&m.pose, &f_c, basis == InternalBasis::Full)?;
+        for (k, cm) in cmd.iter_mut().enumerate().take(f_int_d.len()) {
+            *cm += c::<T>(k_int) * (c::<T>(f_int_d[k]) - meas[k]);
+        }
+    }
+    Ok(cmd)
+}
+
+/// J̄⁻¹Jᵀ(W†τ + V cmd) per cylinder: the actuator forces that produce the
+/// object wrench τ shared by α and the internal command (F^d without F̂_fc).
+pub fn distribute<T: RealField + Copy>(model: &ControllerModel, basis: InternalBasis, terms: &[crate::model::closed_chain::RobotTerms<T>], jbar: &[T; MAX_CYL], tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
+    let n = model.n();
+    let mut f = [T::zero(); MAX_CYL];
+    for (i, rob) in model.plant.robots.iter().enumerate() {
+        let t = &terms[i];
+        let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
+        let internal = internal_wrench(basis == InternalBasis::Full, rob.b, &t.r, cmd, i, n);
+        let ti = t.j.transpose() * (wd * tau + internal);
+        for j in 0..3 {
+            f[3 * i + j] = ti[j] / jbar[3 * i + j];
+        }
+    }
+    f
+}
+
+impl Dsc {
+    /// Build from the nominal configuration and the settings; errors name the field.
+    pub fn new(nominal: &PlantConfig, cfg: DscConfig) -> Result<Self> {
+        let model = ControllerModel::new(nominal)?;
+        let bristle = BristleModel::new(&model)?;
+        let (n, nc) = (model.n(), model.nc());
+        let reference = Reference::new(&cfg.reference)?;
+        let w_theta = per_robot_theta(
+            "controller.w_theta_robot",
+            &cfg.w_theta_robot,
+            "controller.w_theta_object",
+            &cfg.w_theta_object,
+            "controller.w_theta_sigma12",
+            &cfg.w_theta_sigma12,
+            n,
+            nc,
+        )?;
+        let w_phi = phi_gains("controller.w_phi", &cfg.w_phi, nc)?;
+        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
+            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
+        }
+        let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
+        let (nominal_est, init) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
+        positive_gains("controller.bound_lower_scale", &[cfg.bound_lower_scale])?;
+        positive_gains("controller.bound_upper_scale", &[cfg.bound_upper_scale])?;
+        let ntf = w_theta.len();
+        let mut lo = Vec::new();
+        let mut hi = Vec::new();
+        let blocks: [(&str, usize, usize, &[f64], &[f64]); 4] = [
+            ("controller.theta", 0, ntf, &cfg.theta_lower, &cfg.theta_upper),
+            ("controller.phi", ntf, ntf + 2 * nc, &cfg.phi_lower, &cfg.phi_upper),
+            ("controller.sigma0", ntf + 2 * nc, ntf + 3 * nc, &cfg.sigma0_lower, &cfg.sigma0_upper),
+            ("controller.sigma1", ntf + 3 * nc, ntf + 4 * nc, &cfg.sigma1_lower, &cfg.sigma1_upper),
+        ];
+        for (field, a, b, l, u) in blocks {
+            let bd = Bounds::new(field, &nominal_est[a..b], l, u, cfg.bound_lower_scale, cfg.bound_upper_scale, &init[a..b])?;
+            lo.extend(bd.lo);
+            hi.extend(bd.hi);
+        }
+        let mut x0 = init;
+        x0.extend(std::iter::repeat_n(0.0, 3 * nc)); // ẑ0, ẑ1, F^d (set in init_state)
+        Ok(Dsc {
+            lambda: obj_gains("controller.lambda", &cfg.lambda)?,
+            kd: obj_gains("controller.k_d", &cfg.k_d)?,
+            tau0: cyl_gains("controller.tau0", &cfg.tau0, nc)?,
+            k_f: cyl_gains("controller.k_f", &cfg.k_f, nc)?,
+            gamma_f: cyl_gains("controller.gamma_f", &cfg.gamma_f, nc)?,
+            w_theta,
+            w_phi,
+            w_s0: cyl_gains("controller.w_sigma0", &cfg.w_sigma0, nc)?,
+            w_s1: cyl_gains("controller.w_sigma1", &cfg.w_sigma1, nc)?,
+            gz0: cyl_gains("controller.gamma_z0", &cfg.gamma_z0, nc)?,
+            gz1: cyl_gains("controller.gamma_z1", &cfg.gamma_z1, nc)?,
+            f_int_d,
+            x0,
+            bounds: Bounds { lo, hi },
+            cfg,
+            bristle,
+            model,
+            reference,
+        })
+    }
+
+    /// Layout of the estimate and observer block.
+    pub fn layout(&self) -> FrictionLayout {
+        FrictionLayout { th: 0, nt: self.model.n_theta() + self.model.nc(), nc: self.model.nc() }
+    }
+
+    /// Start of the filter state F^d.
+    fn fd_offset(&self) -> usize {
+        self.layout().end()
+    }
+
+    /// The update on any scalar (f64 to run, Dual64 to linearize). With
+    /// `fbar_only`, only F̄ is written into `u` (for the filter's start).
+    pub fn update_t<T: RealField + Copy>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T], fbar_only: bool) -> Result<()> {
+        let n = self.model.n();
+        let lay = self.layout();
+        let (nt, nc) = (lay.nt, lay.nc);
+        let cv = |v: &Vector3<f64>| v.map(c::<T>);
+        let lam = cv(&self.lambda);
+        let th = &xc[..nt];
+        let r = self.reference.eval(m.t);
+        let (rx, rv, ra) = (cv(&r.x), cv(&r.v), cv(&r.a));
+        let (x, xd) = (m.pose, m.vel);
+        let e = x - rx;
+        let ed = xd - rv;
+        let xdr = rv - lam.component_mul(&e);
+        let xddr = ra - lam.component_mul(&ed);
+        let s = xd - xdr;
+        let terms = self.model.terms(&x, &xd)?;
+        let terms = &terms[..n];
+        let jbar = lever_arms(&self.model, terms);
+        let jas = ja_t(terms, &jbar, &s);
+        // F̄ (7.7)/(7.54) with F̂_fc (7.8)
+        let td = dynamics_theta_f(&self.model, terms, &jbar, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m)?;
+        let mut fbar = distribute(&self.model, self.cfg.internal_basis, terms, &jbar, &td, &cmd);
+        let mut ratio = [T::zero(); MAX_CYL];
+        for k in 0..nc {
+            ratio[k] = self.bristle.ratio(m.xd_piston[k]);
+            let (s0, s1, z0, z1) = (xc[lay.s0() + k], xc[lay.s1() + k], xc[lay.z0() + k], xc[lay.z1() + k]);
+            fbar[k] += s0 * z0 - s1 * ratio[k] * z1;
+        }
+        if fbar_only {
+            u[..nc].copy_from_slice(&fbar[..nc]);
+            return Ok(());
+        }
+        // θ̂' = Proj(w_θ Y_θ), Y_θ = −Θᵀ s
+        let mut reg = [T::zero(); 3 * MAX_THETA_F];
+        regressor_f(&self.model, terms, &jbar, &xdr, &xdr, &xddr, &mut reg[..3 * nt]);
+        for k in 0..nt {
+            let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
+            let y = -col.dot(&s) * c::<T>(self.w_theta[k]);
+            dxc[k] = self.bounds.proj(k, th[k], y);
+        }
+        let fd0 = self.fd_offset();
+        for k in 0..nc {
+            let (s0, s1, z0, z1) = (xc[lay.s0() + k], xc[lay.s1() + k], xc[lay.z0() + k], xc[lay.z1() + k]);
+            let (v, rk) = (m.xd_piston[k], ratio[k]);
+            // friction estimates and observers
+            dxc[lay.s0() + k] = self.bounds.proj(lay.s0() + k, s0, -z0 * jas[k] * c::<T>(self.w_s0[k]));
+            dxc[lay.s1() + k] = self.bounds.proj(lay.s1() + k, s1, rk * z1 * jas[k] * c::<T>(self.w_s1[k]));
+            dxc[lay.z0() + k] = v - rk * z0 - jas[k] / c::<T>(self.gz0[k]);
+            dxc[lay.z1() + k] = v - rk * z1 + rk * jas[k] / c::<T>(self.gz1[k]);
+            // the filter (7.6)
+            let fd = xc[fd0 + k];
+            let fd_rate = -(fd - fbar[k]) / c::<T>(self.tau0[k]);
+            dxc[fd0 + k] = fd_rate;
+            // U (7.4), sgn U = sgn rhs (SPEC §4)
+            let (i, j) = (k / 3, k % 3);
+            let f = self.model.plant.robots[i].actuators[j].force(m.p_in[k], m.p_out[k]);
+            let f_err = f - fd;
+            let (phi1, phi2) = (xc[lay.phi() + 2 * k], xc[lay.phi() + 2 * k + 1]);
+            let b = self.model.hydraulic_b(k, m.x_piston[k]);
+            let rhs = phi2 * b * v + fd_rate - jas[k] / c::<T>(self.gamma_f[k]) - c::<T>(self.k_f[k]) * f_err;
+            let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            u[k] = uk;
+            let ua = self.model.plant.hydraulics.saturate(uk);
+            // φ̂' = Proj(w_φ ΦᵀΓ_F F̃), Φ_k = (a_k U, −b_k ẋ)
+            let gf = c::<T>(self.gamma_f[k]);
+            let (p1, p2) = (lay.phi() + 2 * k, lay.phi() + 2 * k + 1);
+            dxc[p1] = self.bounds.proj(p1, phi1, a * ua * gf * f_err * c::<T>(self.w_phi[2 * k]));
+            dxc[p2] = self.bounds.proj(p2, phi2, -b * v * gf * f_err * c::<T>(self.w_phi[2 * k + 1]));
+        }
+        Ok(())
+    }
+}
+
+impl Controller for Dsc {
+    fn n_states(&self) -> usize {
+        self.layout().end() + self.model.nc()
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let mut v = self.layout().names();
+        v.extend((0..self.model.nc()).map(|k| format!("F_d[{k}]")));
+        v
+    }
+
+    fn init_state(&self, m: &Measurement, xc: &mut [f64]) -> Result<()> {
+        xc.copy_from_slice(&self.x0);
+        // F^d(0) = F̄(0) (7.6)
+        let mut fbar = [0.0; MAX_CYL];
+        let mut scratch = vec![0.0; self.n_states()];
+        self.update_t(m, xc, &mut fbar, &mut scratch, true)?;
+        let (o, nc) = (self.fd_offset(), self.model.nc());
+        xc[o..o + nc].copy_from_slice(&fbar[..nc]);
+        Ok(())
+    }
+
+    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
+        self.update_t(m, xc, u, dxc, false)
+    }
+
+    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
+        self.update_t(m, xc, u, dxc, false)
+    }
+
+    fn reference(&self, t: f64) -> Vector3<f64> {
+        self.reference.eval(t).x
+    }
+
+    fn needs_contact_forces(&self) -> bool {
+        self.cfg.k_int > 0.0
+    }
+
+    fn project_state(&self, xc: &mut [f64]) {
+        let nb = self.bounds.lo.len();
+        self.bounds.clamp(&mut xc[..nb]);
+    }
+}

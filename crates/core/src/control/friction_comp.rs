@@ -1,0 +1,301 @@
+//! Friction compensation shared by the controllers of thesis Ch. 6 and 7.
+//!
+//! With LuGre in every cylinder the object dynamics read (6.1)
+//!
+//! M Ẍ + D Ẋ + J_a[σ12]J_aᵀ Ẋ + G = J_a (F − [σ0] z + [σ1][|ẋ|/g(ẋ)] z),
+//!
+//! J_a = Eᵀ W J⁻ᵀ J̄ (here Σ_i A_iᵀ J̄_i: J_aᵀ Ẋ = ẋ, the piston speeds),
+//! σ12 = σ1 + σ2, and g(ẋ) = s(ẋ)/σ0 with s the Stribeck curve (2.33a). The
+//! viscous part J_a[σ12]J_aᵀẊ is linear in σ12 and joins θ (6.4): θ =
+//! (θ_robots, m_o, I_o, σ12 per cylinder). The dry part F_fc = [σ0]z −
+//! [σ1][|ẋ|/g]z is estimated as F̂_fc = [σ̂0]ẑ0 − [σ̂1][|ẋ|/g]ẑ1 (6.11) with
+//! two observers of z.
+//!
+//! The controllers take g(ẋ) as known (the thesis does: it appears in every
+//! observer), from the nominal configuration's LuGre parameters; σ0, σ1 and
+//! σ12 are estimated.
+//!
+//! Observer error dynamics (z̃ = ẑ − z, plant ż = ẋ − [|ẋ|/g] z): for
+//! (6.17)/(7.11), z̃0' = −[|ẋ|/g] z̃0 − Γ_z0⁻¹ J_aᵀ s, and for (6.18)/(7.12),
+//! z̃1' = −[|ẋ|/g] z̃1 + [|ẋ|/g] Γ_z1⁻¹ J_aᵀ s. The printed (6.24) and (7.23)
+//! drop the minus sign of the first term, (6.25) adds a spurious ẋ and drops
+//! the same sign, (7.24) drops it too; (6.63)–(6.64) are right. Only the forms
+//! here cancel the cross terms of (6.23) and give (6.26); the unit tests
+//! check them against the plant's bristle equation.
+
+use nalgebra::{RealField, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::c;
+use crate::control::model::ControllerModel;
+use crate::error::{Error, Result};
+use crate::model::closed_chain::RobotTerms;
+use crate::model::friction::{Friction, LuGre};
+use crate::MAX_CYL;
+
+/// How |ẋ_r| enters F̂^r_fc of controller 6.2, where it must be differentiated.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum AbsForm {
+    /// |ẋ_r| itself, with the derivative set to zero at ẋ_r = 0 (what the
+    /// thesis did, Section 6.3).
+    #[default]
+    Thesis,
+    /// ẋ_r tanh(ẋ_r/ε) (Remark 6.2.1 (v)); K_d is replaced by K_d + K_ds in
+    /// (6.38) and (6.51).
+    Tanh {
+        /// ε (m/s).
+        eps: f64,
+        /// K_ds (N s/m, object space, the same for x, y, ψ).
+        k_ds: f64,
+    },
+}
+
+/// |x| with derivative zero at x = 0 (the thesis's one-sided choice).
+#[inline]
+pub fn abs0<T: RealField + Copy>(x: T) -> T {
+    if x > T::zero() {
+        x
+    } else if x < T::zero() {
+        -x
+    } else {
+        x * T::zero()
+    }
+}
+
+/// What the controllers know of the bristle model: g(ẋ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BristleModel {
+    /// The nominal LuGre parameters (only s(ẋ)/σ0 is used).
+    pub lugre: LuGre,
+}
+
+impl BristleModel {
+    /// From the controller's nominal plant, which must use LuGre friction.
+    pub fn new(model: &ControllerModel) -> Result<Self> {
+        match model.plant.friction {
+            Friction::LuGre(lugre) => Ok(BristleModel { lugre }),
+            _ => Err(Error::config(
+                "controller.nominal.friction.model",
+                "the friction-compensating controllers need g(ẋ) of a LuGre model; set friction.model = \"lugre\" in the nominal configuration",
+            )),
+        }
+    }
+
+    /// |v|/g(v) = σ0 |v| / s(v) (1/s).
+    #[inline]
+    pub fn ratio<T: RealField + Copy>(&self, v: T) -> T {
+        c::<T>(self.lugre.sigma0) * abs0(v) / self.lugre.stribeck(v)
+    }
+
+    /// |v|/g(v) in the form `form` (for F̂^r_fc of 6.2).
+    #[inline]
+    pub fn ratio_form<T: RealField + Copy>(&self, v: T, form: AbsForm) -> T {
+        match form {
+            AbsForm::Thesis => self.ratio(v),
+            AbsForm::Tanh { eps, .. } => c::<T>(self.lugre.sigma0) * v * (v / c::<T>(eps)).tanh() / self.lugre.stribeck(v),
+        }
+    }
+}
+
+/// The piston lever arms J̄_k of every cylinder at the terms' pose.
+#[inline]
+pub fn lever_arms<T: RealField + Copy>(model: &ControllerModel, terms: &[RobotTerms<T>]) -> [T; MAX_CYL] {
+    let mut jbar = [T::zero(); MAX_CYL];
+    for (i, rob) in model.plant.robots.iter().enumerate() {
+        for j in 0..3 {
+            jbar[3 * i + j] = rob.actuators[j].piston(terms[i].q[j]).1;
+        }
+    }
+    jbar
+}
+
+/// J_aᵀ v: the piston speeds for object velocity v.
+#[inline]
+pub fn ja_t<T: RealField + Copy>(terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], v: &Vector3<T>) -> [T; MAX_CYL] {
+    let mut out = [T::zero(); MAX_CYL];
+    for (i, t) in terms.iter().enumerate() {
+        let qv = t.a * v;
+        for j in 0..3 {
+            out[3 * i + j] = jbar[3 * i + j] * qv[j];
+        }
+    }
+    out
+}
+
+/// J_a y: the object-space generalized force of cylinder forces y.
+#[inline]
+pub fn ja<T: RealField + Copy>(terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], y: &[T]) -> Vector3<T> {
+    let mut out = Vector3::zeros();
+    for (i, t) in terms.iter().enumerate() {
+        let yi = Vector3::new(jbar[3 * i] * y[3 * i], jbar[3 * i + 1] * y[3 * i + 1], jbar[3 * i + 2] * y[3 * i + 2]);
+        out += t.a.transpose() * yi;
+    }
+    out
+}
+
+/// Θ_f θ = M a + D(X, w) v + G + J_a[σ12]J_aᵀ v: `dynamics_theta` plus the
+/// viscous friction term, with θ = (θ_robots, m_o, I_o, σ12) of length n_θ + n_c.
+#[inline]
+pub fn dynamics_theta_f<T: RealField + Copy>(
+    model: &ControllerModel,
+    terms: &[RobotTerms<T>],
+    jbar: &[T; MAX_CYL],
+    th: &[T],
+    w: &Vector3<T>,
+    v: &Vector3<T>,
+    a: &Vector3<T>,
+) -> Vector3<T> {
+    let (nt, nc) = (model.n_theta(), model.nc());
+    let xv = ja_t(terms, jbar, v);
+    let mut y = [T::zero(); MAX_CYL];
+    for k in 0..nc {
+        y[k] = th[nt + k] * xv[k];
+    }
+    model.dynamics_theta(terms, &th[..nt], w, v, a) + ja(terms, jbar, &y[..nc])
+}
+
+/// The regressor of [`dynamics_theta_f`] (3 × (n_θ + n_c), column-major into `out`).
+pub fn regressor_f<T: RealField + Copy>(
+    model: &ControllerModel,
+    terms: &[RobotTerms<T>],
+    jbar: &[T; MAX_CYL],
+    w: &Vector3<T>,
+    v: &Vector3<T>,
+    a: &Vector3<T>,
+    out: &mut [T],
+) {
+    let (nt, nc) = (model.n_theta(), model.nc());
+    model.regressor(terms, w, v, a, &mut out[..3 * nt]);
+    let xv = ja_t(terms, jbar, v);
+    for k in 0..nc {
+        let (i, j) = (k / 3, k % 3);
+        // column k of J_a times (J_aᵀ v)_k
+        let col = terms[i].a.row(j).transpose() * (jbar[k] * xv[k]);
+        out[3 * (nt + k)..3 * (nt + k) + 3].copy_from_slice(col.as_slice());
+    }
+}
+
+/// θ_nominal extended with σ12 = σ1 + σ2 of every cylinder (0 without LuGre).
+pub fn theta_nominal_f(model: &ControllerModel) -> Vec<f64> {
+    let mut th = model.theta_nominal();
+    let s12 = match model.plant.friction {
+        Friction::LuGre(p) => p.sigma1 + p.sigma2,
+        _ => 0.0,
+    };
+    th.extend(std::iter::repeat_n(s12, model.nc()));
+    th
+}
+
+/// Expand a per-cylinder gain (1 or n_c values) into a fixed array, checking positivity.
+pub fn cyl_gains(field: &str, v: &[f64], nc: usize) -> Result<[f64; MAX_CYL]> {
+    let e = crate::control::model::expand(field, v, nc)?;
+    crate::control::model::positive_gains(field, &e)?;
+    Ok(crate::control::model::cyl_array(&e))
+}
+
+/// Expand an object-space gain (1 or 3 values), checking positivity.
+pub fn obj_gains(field: &str, v: &[f64]) -> Result<Vector3<f64>> {
+    let e = crate::control::model::expand(field, v, 3)?;
+    crate::control::model::positive_gains(field, &e)?;
+    Ok(Vector3::new(e[0], e[1], e[2]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> ControllerModel {
+        let mut cfg = crate::config::magnum();
+        cfg.friction.model = crate::config::FrictionModel::Lugre;
+        cfg.friction.f_st = 2200.0;
+        cfg.friction.f_sl = 1500.0;
+        ControllerModel::new(&cfg).unwrap()
+    }
+
+    /// J_a maps piston forces to the object generalized force: the power
+    /// identity (J_a y)·v = y·(J_aᵀ v) and J_aᵀ Ẋ = the plant's piston speeds.
+    #[test]
+    fn ja_is_the_adjoint_of_the_piston_speed_map() {
+        let m = model();
+        let x = Vector3::new(1.17, -0.5, 0.03);
+        let v = Vector3::new(0.05, -0.11, 0.2);
+        let terms = m.terms(&x, &v).unwrap();
+        let n = m.n();
+        let jb = lever_arms(&m, &terms[..n]);
+        let xd = ja_t(&terms[..n], &jb, &v);
+        for (i, r) in m.plant.robots.iter().enumerate() {
+            for j in 0..3 {
+                let (_, jbar) = r.actuators[j].piston(terms[i].q[j]);
+                assert!((xd[3 * i + j] - jbar * terms[i].qd[j]).abs() < 1e-15);
+            }
+        }
+        let y: Vec<f64> = (0..m.nc()).map(|k| 100.0 * (k as f64 + 1.0).sin()).collect();
+        let lhs = ja(&terms[..n], &jb, &y).dot(&v);
+        let rhs: f64 = (0..m.nc()).map(|k| y[k] * xd[k]).sum();
+        assert!((lhs - rhs).abs() < 1e-12 * rhs.abs().max(1.0));
+    }
+
+    /// Θ_f θ = dynamics_theta_f(θ) column by column, for the σ12 columns too.
+    #[test]
+    fn regressor_f_matches_the_dynamics() {
+        let m = model();
+        let x = Vector3::new(1.12, -0.45, -0.02);
+        let (w, v, a) = (Vector3::new(0.1, 0.2, -0.1), Vector3::new(-0.05, 0.15, 0.3), Vector3::new(0.4, -1.0, 0.7));
+        let terms = m.terms(&x, &w).unwrap();
+        let n = m.n();
+        let jb = lever_arms(&m, &terms[..n]);
+        let th: Vec<f64> = theta_nominal_f(&m).iter().enumerate().map(|(k, t)| t * (1.0 + 0.1 * k as f64)).collect();
+        let nt = th.len();
+        let mut reg = vec![0.0; 3 * nt];
+        regressor_f(&m, &terms[..n], &jb, &w, &v, &a, &mut reg);
+        let mut y = Vector3::zeros();
+        for k in 0..nt {
+            y += Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]) * th[k];
+        }
+        let direct = dynamics_theta_f(&m, &terms[..n], &jb, &th, &w, &v, &a);
+        assert!((y - direct).norm() < 1e-10 * direct.norm());
+        // the σ12 part alone is J_a[σ12]J_aᵀ v
+        let mut th0 = vec![0.0; nt];
+        th0[m.n_theta()..].copy_from_slice(&th[m.n_theta()..]);
+        let with = dynamics_theta_f(&m, &terms[..n], &jb, &th0, &w, &v, &a) - m.dynamics_theta(&terms[..n], &th0[..m.n_theta()], &w, &v, &a);
+        let xv = ja_t(&terms[..n], &jb, &v);
+        let yy: Vec<f64> = (0..m.nc()).map(|k| th[m.n_theta() + k] * xv[k]).collect();
+        assert!((with - ja(&terms[..n], &jb, &yy)).norm() < 1e-10 * with.norm());
+    }
+
+    /// The observer error dynamics: with the plant's ż = ẋ − [|ẋ|/g] z and the
+    /// observers (6.17)/(6.18), z̃0' and z̃1' equal the corrected forms of the
+    /// module doc and differ from the printed (6.24), (6.25), (7.23), (7.24).
+    #[test]
+    fn observer_error_signs() {
+        let m = model();
+        let b = BristleModel::new(&m).unwrap();
+        let (gz0, gz1) = (10.0, 10.0);
+        for &(v, z, zh0, zh1, jas) in &[(0.03, 2e-3, 5e-3, -1e-3, 4e-3), (-0.2, -6e-3, 1e-3, 2e-3, -1e-2), (1e-4, 1e-3, -2e-3, 3e-3, 2e-3)] {
+            let r = b.ratio(v);
+            let zdot = b.lugre.zdot(v, z); // the plant
+            let zh0d = v - r * zh0 - jas / gz0; // (6.17)
+            let zh1d = v - r * zh1 + r * jas / gz1; // (6.18)
+            let (zt0, zt1) = (zh0 - z, zh1 - z);
+            let right0 = -r * zt0 - jas / gz0;
+            let right1 = -r * zt1 + r * jas / gz1;
+            assert!((zh0d - zdot - right0).abs() < 1e-12 * (1.0 + right0.abs()));
+            assert!((zh1d - zdot - right1).abs() < 1e-12 * (1.0 + right1.abs()));
+            let printed_624 = r * zt0 - jas / gz0;
+            let printed_625 = v - r * zt1 + r * jas / gz1;
+            let printed_724 = r * zt1 + r * jas / gz1;
+            assert!((zh0d - zdot - printed_624).abs() > 1e-6 * r * zt0.abs());
+            assert!((zh1d - zdot - printed_625).abs() > 0.5 * v.abs());
+            assert!((zh1d - zdot - printed_724).abs() > 1e-6 * r * zt1.abs());
+        }
+    }
+
+    #[test]
+    fn abs0_has_zero_derivative_at_zero() {
+        use num_dual::Dual64;
+        assert_eq!(abs0(Dual64::new(0.0, 1.0)).eps, 0.0);
+        assert_eq!(abs0(Dual64::new(-2.0, 1.0)).eps, -1.0);
+        assert_eq!(abs0(Dual64::new(2.0, 1.0)).eps, 1.0);
+    }
+}

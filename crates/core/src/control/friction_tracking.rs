@@ -1,0 +1,462 @@
+//! Adaptive tracking with LuGre friction compensation and an acceleration
+//! observer (thesis 6.2, (6.31)–(6.52), force feedback (6.85)), in object space.
+//!
+//! With e = X − X^d, X̃ = X − X̂, Ẋ_r = Ẋ^d − λ1(X̂ − X^d), Ẋ_o = Ẋ̂ − λ2X̃,
+//! s1 = Ẋ − Ẋ_r, s2 = Ẋ − Ẋ_o, ẋ_r = J_aᵀẊ_r (6.37) and r(v) = |v|/g(v):
+//! - observer (6.38): M̂Ẍ_o = J_a(F − F̂_fc) − D̂(X, Ẋ)Ẋ_o − J_a[σ̂12]J_aᵀẊ_o − Ĝ
+//!   + L_pX̃ + K_d s1 + K'_d s2, F̂_fc (6.39) = [σ̂0]ẑ0 − [σ̂1][r(ẋ)]ẑ1. The printed
+//!   (6.38) omits the σ̂12 term, but (6.61) (the s2 dynamics with Θ2θ̃ of (6.42))
+//!   only follows with it, so it is included;
+//! - θ̂' (6.40) = −Γ_θ⁻¹[Θ1ᵀs1 + Θ2ᵀs2] with Θ1 = Θ_f(X, Ẋ_r, Ẋ_r, Ẍ_r) (6.41),
+//!   Θ2 = Θ_f(X, Ẋ, Ẋ_o, Ẍ_o) (6.42); φ̂' (6.43) = Γ_φ⁻¹ΦᵀΓ_F F̃;
+//! - σ̂0' (6.44) = −Γ_σ0⁻¹[ẑ0]J_aᵀ(s1 + s2), σ̂1' (6.45) = Γ_σ1⁻¹[ẑ1]([r(ẋ_r)]J_aᵀs1 + [r(ẋ)]J_aᵀs2);
+//! - ẑ0' (6.46) = ẋ − [r(ẋ)]ẑ0 − Γ_z0⁻¹J_aᵀ(s1 + s2),
+//!   ẑ1' (6.47) = ẋ − [r(ẋ)]ẑ1 + Γ_z1⁻¹([r(ẋ_r)]J_aᵀs1 + [r(ẋ)]J_aᵀs2);
+//! - τ^d (6.51) = Θ1θ̂ − K_d(s1 − s2) − K_p e (the printed σ12 is σ̂12: (6.51)
+//!   itself equates it to Θ1θ̂); F^d (6.50)/(6.85) = J̄⁻¹Jᵀ(W†τ^d + V(F_int^d +
+//!   K_int(F_int^d − F_int))) + F̂^r_fc, F̂^r_fc (6.52) = [σ̂0]ẑ0 − [σ̂1][r(ẋ_r)]ẑ1;
+//! - U (6.48) = Â_cq⁻¹(Â_ca + Ḟ^d − Γ_F⁻¹J_aᵀs1 − K_F F̃).
+//!
+//! F^d depends on X, X̂, Ẋ̂, θ̂, σ̂, ẑ and the reference, never on Ẋ directly
+//! (s1 − s2 = Ẋ_o − Ẋ_r), so Ḟ^d needs no acceleration; it is exact (dual
+//! numbers along Ẋ, the observer and estimate rates and the reference
+//! derivatives). |ẋ_r| is taken with derivative 0 at ẋ_r = 0 as the thesis did,
+//! or replaced by ẋ_r tanh(ẋ_r/ε) with K_d → K_d + K_ds ((6.87), [`AbsForm`]).
+//!
+//! Controller state: [X̂ (3), Ẋ̂ (3), θ̂ (8n + 2 + n_c), φ̂ (2n_c), σ̂0, σ̂1, ẑ0, ẑ1 (n_c each)].
+
+use nalgebra::{RealField, Vector3};
+use num_dual::Dual64;
+use serde::{Deserialize, Serialize};
+
+use crate::c;
+use crate::config::PlantConfig;
+use crate::control::dsc::{distribute, initial_estimates, internal_command, phi_gains, FrictionLayout, MAX_INT, MAX_THETA_F};
+use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja, ja_t, lever_arms, obj_gains, regressor_f, AbsForm, BristleModel};
+use crate::control::lift::TimeLift;
+use crate::control::model::{internal_target, positive_gains, ControllerModel};
+use crate::control::regulating::InternalBasis;
+use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::traits::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::arm::N_THETA_ARM;
+use crate::MAX_CYL;
+
+fn d50() -> Vec<f64> {
+    vec![50.0]
+}
+fn d_kp() -> Vec<f64> {
+    vec![1000.0]
+}
+fn d_lp() -> Vec<f64> {
+    vec![300.0]
+}
+fn d700() -> Vec<f64> {
+    vec![700.0]
+}
+fn d_kf() -> Vec<f64> {
+    vec![200.0]
+}
+fn d_gf() -> Vec<f64> {
+    vec![0.05]
+}
+fn d_g_robot() -> Vec<f64> {
+    vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0]
+}
+fn d_g_object() -> Vec<f64> {
+    vec![0.02, 1.0]
+}
+fn d_g_s12() -> Vec<f64> {
+    vec![1e-4]
+}
+fn d_g_phi() -> Vec<f64> {
+    vec![4.2e8, 5e-7]
+}
+fn d_g_s0() -> Vec<f64> {
+    vec![5e-10]
+}
+fn d_g_s1() -> Vec<f64> {
+    vec![1e-5]
+}
+fn d_gz() -> Vec<f64> {
+    vec![10.0]
+}
+fn d_1_5() -> f64 {
+    1.5
+}
+fn d_half() -> f64 {
+    0.5
+}
+
+/// Gains of the Ch. 6 friction-compensating tracking controllers (defaults:
+/// Section 6.3). Object-space gains take 1 or 3 values, per-cylinder 1 or n_c.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionTrackingConfig {
+    /// λ1 (1/s).
+    #[serde(default = "d50")]
+    pub lambda1: Vec<f64>,
+    /// λ2 (1/s).
+    #[serde(default = "d50")]
+    pub lambda2: Vec<f64>,
+    /// K_p.
+    #[serde(default = "d_kp")]
+    pub k_p: Vec<f64>,
+    /// L_p.
+    #[serde(default = "d_lp")]
+    pub l_p: Vec<f64>,
+    /// K_d.
+    #[serde(default = "d700")]
+    pub k_d: Vec<f64>,
+    /// K'_d.
+    #[serde(default = "d700")]
+    pub k_d2: Vec<f64>,
+    /// K_F per cylinder (1/s).
+    #[serde(default = "d_kf")]
+    pub k_f: Vec<f64>,
+    /// Γ_F per cylinder.
+    #[serde(default = "d_gf")]
+    pub gamma_f: Vec<f64>,
+    /// Γ_θ of each robot's 8 parameters (robot 1's printed values for every robot).
+    #[serde(default = "d_g_robot")]
+    pub gamma_theta_robot: Vec<f64>,
+    /// Γ_θ of the object's (m, I_o).
+    #[serde(default = "d_g_object")]
+    pub gamma_theta_object: Vec<f64>,
+    /// Γ_θ of σ12 (1 or n_c values).
+    #[serde(default = "d_g_s12")]
+    pub gamma_theta_sigma12: Vec<f64>,
+    /// Γ_φ of (βKK_sp, β) (2 or 2 n_c values).
+    #[serde(default = "d_g_phi")]
+    pub gamma_phi: Vec<f64>,
+    /// Γ_σ0 per cylinder.
+    #[serde(default = "d_g_s0")]
+    pub gamma_sigma0: Vec<f64>,
+    /// Γ_σ1 per cylinder.
+    #[serde(default = "d_g_s1")]
+    pub gamma_sigma1: Vec<f64>,
+    /// Γ_z0 per cylinder.
+    #[serde(default = "d_gz")]
+    pub gamma_z0: Vec<f64>,
+    /// Γ_z1 per cylinder.
+    #[serde(default = "d_gz")]
+    pub gamma_z1: Vec<f64>,
+    /// |ẋ_r| in F̂^r_fc: the thesis's form or the tanh smoothing (6.87).
+    #[serde(default)]
+    pub abs_form: AbsForm,
+    /// Internal-force feedback gain K_int.
+    #[serde(default)]
+    pub k_int: f64,
+    /// Desired internal force.
+    #[serde(default)]
+    pub f_int_d: Vec<f64>,
+    /// Internal-force basis.
+    #[serde(default)]
+    pub internal_basis: InternalBasis,
+    /// θ̂(0) of the robots as a multiple of the nominal.
+    #[serde(default = "d_1_5")]
+    pub theta_hat0_scale_robot: f64,
+    /// θ̂(0) of the object as a multiple of the nominal.
+    #[serde(default = "d_half")]
+    pub theta_hat0_scale_object: f64,
+    /// σ̂12(0), σ̂0(0), σ̂1(0) as multiples of the nominal (over-estimated by
+    /// default: with the ptp at ≈ 95 % valve opening, under-compensated
+    /// friction saturates the valves; see the scenario notes).
+    #[serde(default = "d_1_5")]
+    pub friction_hat0_scale: f64,
+    /// φ̂(0) as a multiple of the nominal.
+    #[serde(default = "d_half")]
+    pub phi_hat0_scale: f64,
+    /// The reference trajectory.
+    pub reference: ReferenceConfig,
+}
+
+impl FrictionTrackingConfig {
+    /// The Section 6.3 settings for a reference.
+    pub fn chapter6(reference: ReferenceConfig) -> Self {
+        serde_json::from_value(serde_json::json!({ "reference": reference })).expect("defaults are complete")
+    }
+}
+
+/// Gains as fixed-size arrays, validated.
+#[derive(Debug, Clone)]
+pub(crate) struct FrictionGains {
+    pub k_f: [f64; MAX_CYL],
+    pub gamma_f: [f64; MAX_CYL],
+    pub gamma_theta: Vec<f64>,
+    pub gamma_phi: Vec<f64>,
+    pub g_s0: [f64; MAX_CYL],
+    pub g_s1: [f64; MAX_CYL],
+    pub gz0: [f64; MAX_CYL],
+    pub gz1: [f64; MAX_CYL],
+}
+
+impl FrictionGains {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(model: &ControllerModel, k_f: &[f64], gamma_f: &[f64], g_robot: &[f64], g_object: &[f64], g_s12: &[f64], g_phi: &[f64], g_s0: &[f64], g_s1: &[f64], gz0: &[f64], gz1: &[f64]) -> Result<Self> {
+        let (n, nc) = (model.n(), model.nc());
+        if g_robot.len() != N_THETA_ARM {
+            return Err(Error::config("controller.gamma_theta_robot", "needs 8 values"));
+        }
+        positive_gains("controller.gamma_theta_robot", g_robot)?;
+        if g_object.len() != 2 {
+            return Err(Error::config("controller.gamma_theta_object", "needs 2 values"));
+        }
+        positive_gains("controller.gamma_theta_object", g_object)?;
+        let s12 = cyl_gains("controller.gamma_theta_sigma12", g_s12, nc)?;
+        let mut gamma_theta: Vec<f64> = (0..n).flat_map(|_| g_robot.iter().copied()).collect();
+        gamma_theta.extend_from_slice(g_object);
+        gamma_theta.extend_from_slice(&s12[..nc]);
+        Ok(FrictionGains {
+            k_f: cyl_gains("controller.k_f", k_f, nc)?,
+            gamma_f: cyl_gains("controller.gamma_f", gamma_f, nc)?,
+            gamma_theta,
+            gamma_phi: phi_gains("controller.gamma_phi", g_phi, nc)?,
+            g_s0: cyl_gains("controller.gamma_sigma0", g_s0, nc)?,
+            g_s1: cyl_gains("controller.gamma_sigma1", g_s1, nc)?,
+            gz0: cyl_gains("controller.gamma_z0", gz0, nc)?,
+            gz1: cyl_gains("controller.gamma_z1", gz1, nc)?,
+        })
+    }
+}
+
+/// The Ch. 6.2 controller.
+#[derive(Debug, Clone)]
+pub struct FrictionTracking {
+    /// Settings.
+    pub cfg: FrictionTrackingConfig,
+    /// The controller's model.
+    pub model: ControllerModel,
+    /// What it knows of the bristles.
+    pub bristle: BristleModel,
+    /// The reference.
+    pub reference: Reference,
+    l1: Vector3<f64>,
+    l2: Vector3<f64>,
+    kp: Vector3<f64>,
+    lp: Vector3<f64>,
+    kd: Vector3<f64>,
+    kd2: Vector3<f64>,
+    g: FrictionGains,
+    f_int_d: Vec<f64>,
+    est0: Vec<f64>,
+}
+
+impl FrictionTracking {
+    /// Build from the nominal configuration and the settings; errors name the field.
+    pub fn new(nominal: &PlantConfig, cfg: FrictionTrackingConfig) -> Result<Self> {
+        let model = ControllerModel::new(nominal)?;
+        let bristle = BristleModel::new(&model)?;
+        let n = model.n();
+        let reference = Reference::new(&cfg.reference)?;
+        let g = FrictionGains::new(
+            &model,
+            &cfg.k_f,
+            &cfg.gamma_f,
+            &cfg.gamma_theta_robot,
+            &cfg.gamma_theta_object,
+            &cfg.gamma_theta_sigma12,
+            &cfg.gamma_phi,
+            &cfg.gamma_sigma0,
+            &cfg.gamma_sigma1,
+            &cfg.gamma_z0,
+            &cfg.gamma_z1,
+        )?;
+        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
+            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
+        }
+        if let AbsForm::Tanh { eps, k_ds } = cfg.abs_form {
+            positive_gains("controller.abs_form.eps", &[eps])?;
+            crate::control::model::nonneg_gains("controller.abs_form.k_ds", &[k_ds])?;
+        }
+        let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
+        let (_, est0) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
+        let k_ds = match cfg.abs_form {
+            AbsForm::Tanh { k_ds, .. } => k_ds,
+            AbsForm::Thesis => 0.0,
+        };
+        Ok(FrictionTracking {
+            l1: obj_gains("controller.lambda1", &cfg.lambda1)?,
+            l2: obj_gains("controller.lambda2", &cfg.lambda2)?,
+            kp: obj_gains("controller.k_p", &cfg.k_p)?,
+            lp: obj_gains("controller.l_p", &cfg.l_p)?,
+            kd: obj_gains("controller.k_d", &cfg.k_d)?.add_scalar(k_ds),
+            kd2: obj_gains("controller.k_d2", &cfg.k_d2)?,
+            g,
+            f_int_d,
+            est0,
+            cfg,
+            bristle,
+            model,
+            reference,
+        })
+    }
+
+    /// Layout of the estimate and observer block (after X̂, Ẋ̂).
+    pub fn layout(&self) -> FrictionLayout {
+        FrictionLayout { th: 6, nt: self.model.n_theta() + self.model.nc(), nc: self.model.nc() }
+    }
+
+    /// F^d for any scalar: pose X, observer (X̂, Ẋ̂), the estimate block `est`
+    /// (θ̂, φ̂, σ̂0, σ̂1, ẑ0, ẑ1 in layout order, offset by 6) and the reference.
+    pub fn desired_force<T: RealField + Copy>(&self, x: &Vector3<T>, xh: &Vector3<T>, xdh: &Vector3<T>, est: &[T], rf: &[Vector3<T>; 3], int_cmd: &[T]) -> Result<[T; MAX_CYL]> {
+        let n = self.model.n();
+        let lay = self.layout();
+        let o = |k: usize| k - 6;
+        let cv = |v: &Vector3<f64>| v.map(c::<T>);
+        let (l1, l2) = (cv(&self.l1), cv(&self.l2));
+        let e = x - rf[0];
+        let xdr = rf[1] - l1.component_mul(&(xh - rf[0]));
+        let xddr = rf[2] - l1.component_mul(&(xdh - rf[1]));
+        let xdo = xdh - l2.component_mul(&(x - xh));
+        let terms = self.model.terms(x, &xdr)?;
+        let terms = &terms[..n];
+        let jbar = lever_arms(&self.model, terms);
+        let th = &est[..lay.nt];
+        let td = dynamics_theta_f(&self.model, terms, &jbar, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&(xdo - xdr)) - cv(&self.kp).component_mul(&e);
+        let mut f = distribute(&self.model, self.cfg.internal_basis, terms, &jbar, &td, int_cmd);
+        let xr = ja_t(terms, &jbar, &xdr);
+        for k in 0..lay.nc {
+            let rr = self.bristle.ratio_form(xr[k], self.cfg.abs_form);
+            f[k] += est[o(lay.s0()) + k] * est[o(lay.z0()) + k] - est[o(lay.s1()) + k] * rr * est[o(lay.z1()) + k];
+        }
+        Ok(f)
+    }
+
+    /// The update on any liftable scalar (f64 to run, Dual64 to linearize).
+    pub fn update_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T]) -> Result<()> {
+        let n = self.model.n();
+        let lay = self.layout();
+        let (nt, nc) = (lay.nt, lay.nc);
+        let cv = |v: &Vector3<f64>| v.map(c::<T>);
+        let (l1, l2, lp, kd, kd2) = (cv(&self.l1), cv(&self.l2), cv(&self.lp), cv(&self.kd), cv(&self.kd2));
+        let xh = Vector3::new(xc[0], xc[1], xc[2]);
+        let xdh = Vector3::new(xc[3], xc[4], xc[5]);
+        let th = &xc[lay.th..lay.th + nt];
+        let r = self.reference.eval(m.t);
+        let (rx, rv, ra, rj) = (cv(&r.x), cv(&r.v), cv(&r.a), cv(&r.j));
+        let (x, xd) = (m.pose, m.vel);
+        let xt = x - xh;
+        let xdr = rv - l1.component_mul(&(xh - rx));
+        let xddr = ra - l1.component_mul(&(xdh - rv));
+        let xdo = xdh - l2.component_mul(&xt);
+        let s1 = xd - xdr;
+        let s2 = xd - xdo;
+        let terms = self.model.terms(&x, &xd)?;
+        let terms = &terms[..n];
+        let jbar = lever_arms(&self.model, terms);
+        let mut f = [T::zero(); MAX_CYL];
+        let mut ratio = [T::zero(); MAX_CYL];
+        let mut ffc = [T::zero(); MAX_CYL];
+        for k in 0..nc {
+            f[k] = self.model.actuator(k).force(m.p_in[k], m.p_out[k]);
+            ratio[k] = self.bristle.ratio(m.xd_piston[k]);
+            ffc[k] = xc[lay.s0() + k] * xc[lay.z0() + k] - xc[lay.s1() + k] * ratio[k] * xc[lay.z1() + k];
+        }
+        // acceleration observer (6.38), with the σ̂12 term
+        let mut fnet = [T::zero(); MAX_CYL];
+        for k in 0..nc {
+            fnet[k] = f[k] - ffc[k];
+        }
+        let mh = self.model.mass_matrix_theta(terms, &th[..self.model.n_theta()]);
+        let dg = dynamics_theta_f(&self.model, terms, &jbar, th, &xd, &xdo, &Vector3::zeros());
+        let rhs = ja(terms, &jbar, &fnet[..nc]) - dg + lp.component_mul(&xt) + kd.component_mul(&s1) + kd2.component_mul(&s2);
+        let xddo = mh.cholesky().ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M\u{302} is not positive definite".into() })?.solve(&rhs);
+        let xddh = xddo + l2.component_mul(&(xd - xdh));
+        dxc[..3].copy_from_slice(xdh.as_slice());
+        dxc[3..6].copy_from_slice(xddh.as_slice());
+        // θ̂' (6.40)
+        let mut reg1 = [T::zero(); 3 * MAX_THETA_F];
+        let mut reg2 = [T::zero(); 3 * MAX_THETA_F];
+        regressor_f(&self.model, terms, &jbar, &xdr, &xdr, &xddr, &mut reg1[..3 * nt]);
+        regressor_f(&self.model, terms, &jbar, &xd, &xdo, &xddo, &mut reg2[..3 * nt]);
+        for k in 0..nt {
+            let c1 = Vector3::new(reg1[3 * k], reg1[3 * k + 1], reg1[3 * k + 2]);
+            let c2 = Vector3::new(reg2[3 * k], reg2[3 * k + 1], reg2[3 * k + 2]);
+            dxc[lay.th + k] = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.g.gamma_theta[k]);
+        }
+        // friction estimates and observers (6.44)–(6.47)
+        let js1 = ja_t(terms, &jbar, &s1);
+        let js2 = ja_t(terms, &jbar, &s2);
+        let xr = ja_t(terms, &jbar, &xdr);
+        for k in 0..nc {
+            let rr = self.bristle.ratio(xr[k]);
+            let (z0, z1) = (xc[lay.z0() + k], xc[lay.z1() + k]);
+            let (v, rk) = (m.xd_piston[k], ratio[k]);
+            let mix = rr * js1[k] + rk * js2[k];
+            dxc[lay.s0() + k] = -z0 * (js1[k] + js2[k]) / c::<T>(self.g.g_s0[k]);
+            dxc[lay.s1() + k] = z1 * mix / c::<T>(self.g.g_s1[k]);
+            dxc[lay.z0() + k] = v - rk * z0 - (js1[k] + js2[k]) / c::<T>(self.g.gz0[k]);
+            dxc[lay.z1() + k] = v - rk * z1 + mix / c::<T>(self.g.gz1[k]);
+        }
+        // F^d and Ḟ^d on lifted scalars (the measured F_int's rate is neglected, as in the thesis)
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m)?;
+        let mut cmd_l = [T::lift(T::zero(), T::zero()); MAX_INT];
+        for (l, v) in cmd_l.iter_mut().zip(cmd.iter()) {
+            *l = T::lift(*v, T::zero());
+        }
+        let lift = |a: &Vector3<T>, b: &Vector3<T>| Vector3::from_fn(|k, _| T::lift(a[k], b[k]));
+        let ne = lay.end() - 6;
+        let mut est = [T::lift(T::zero(), T::zero()); MAX_THETA_F + 6 * MAX_CYL];
+        for k in 0..ne {
+            est[k] = T::lift(xc[6 + k], dxc[6 + k]);
+        }
+        let rf = [lift(&rx, &rv), lift(&rv, &ra), lift(&ra, &rj)];
+        let fd = self.desired_force(&lift(&x, &xd), &lift(&xh, &xdh), &lift(&xdh, &xddh), &est[..ne], &rf, &cmd_l)?;
+        // U (6.48) and φ̂' (6.43)
+        for k in 0..nc {
+            let f_err = f[k] - T::value(fd[k]);
+            let (p1, p2) = (lay.phi() + 2 * k, lay.phi() + 2 * k + 1);
+            let (phi1, phi2) = (xc[p1], xc[p2]);
+            let xdp = m.xd_piston[k];
+            let b = self.model.hydraulic_b(k, m.x_piston[k]);
+            let rhs = phi2 * b * xdp + T::rate(fd[k]) - js1[k] / c::<T>(self.g.gamma_f[k]) - c::<T>(self.g.k_f[k]) * f_err;
+            let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            u[k] = uk;
+            let ua = self.model.plant.hydraulics.saturate(uk);
+            dxc[p1] = a * ua * c::<T>(self.g.gamma_f[k] / self.g.gamma_phi[2 * k]) * f_err;
+            dxc[p2] = -b * xdp * c::<T>(self.g.gamma_f[k] / self.g.gamma_phi[2 * k + 1]) * f_err;
+        }
+        Ok(())
+    }
+}
+
+impl Controller for FrictionTracking {
+    fn n_states(&self) -> usize {
+        self.layout().end()
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = (0..3).map(|k| format!("X_hat[{k}]")).collect();
+        v.extend((0..3).map(|k| format!("Xdot_hat[{k}]")));
+        v.extend(self.layout().names());
+        v
+    }
+
+    fn init_state(&self, m: &Measurement, xc: &mut [f64]) -> Result<()> {
+        xc[..3].copy_from_slice(m.pose.as_slice());
+        xc[3..6].copy_from_slice(m.vel.as_slice());
+        let ne = self.est0.len();
+        xc[6..6 + ne].copy_from_slice(&self.est0);
+        for v in xc[6 + ne..].iter_mut() {
+            *v = 0.0; // ẑ0(0) = ẑ1(0) = 0
+        }
+        Ok(())
+    }
+
+    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
+        self.update_t(m, xc, u, dxc)
+    }
+
+    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
+        self.update_t(m, xc, u, dxc)
+    }
+
+    fn reference(&self, t: f64) -> Vector3<f64> {
+        self.reference.eval(t).x
+    }
+
+    fn needs_contact_forces(&self) -> bool {
+        self.cfg.k_int > 0.0
+    }
+}
