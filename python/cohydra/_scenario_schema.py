@@ -23,7 +23,9 @@ TOP_KEYS: dict[str, bool] = {
     "id": True, "title": True, "chapter": False, "thesis_figures": False, "thesis_reports": False,
     "notes": False, "plant": False, "controller": True, "reference": True, "simulation": True, "expect": False,
 }
-CONTROLLER_TYPES = ("proportional", "regulating", "tracking")
+CONTROLLER_TYPES = ("proportional", "regulating", "tracking", "accel_feedback", "friction_tracking", "dsc")
+#: Controllers that track a reference in object space and start at rest at its start point.
+TRACKING_TYPES = ("tracking", "accel_feedback", "friction_tracking", "dsc")
 REFERENCE_TYPES = ("step", "steps", "ptp", "sine")
 #: Defaults of the ``[simulation]`` table (the thesis scenarios are continuous-time, SPEC §4).
 SIMULATION_DEFAULTS: dict[str, Any] = {
@@ -210,8 +212,68 @@ TRACKING: dict[str, tuple[_Spec, bool]] = {
     "phi_hat0_scale": (_num("pos"), False),
     "nominal": (_nominal, False),
 }
+def _abs_form(v: Any, f: str, ctx: dict[str, int]) -> dict[str, Any]:
+    v = table(v, f)
+    kind = string(v.get("type", "thesis"), f + ".type", ("thesis", "tanh"))
+    if kind == "thesis":
+        known_keys(v, ("type",), f + ".")
+        return {"type": "thesis"}
+    known_keys(v, ("type", "eps", "k_ds"), f + ".")
+    for key in ("eps", "k_ds"):
+        if key not in v:
+            raise ConfigError("is required", field=f"{f}.{key}")
+    return {"type": "tanh", "eps": number(v["eps"], f + ".eps", "pos"), "k_ds": number(v["k_ds"], f + ".k_ds", "nonneg")}
+
+
+_PHI = lambda ctx: (2, 2 * ctx["nc"])  # noqa: E731
+_FRICTION_COMMON: dict[str, tuple[_Spec, bool]] = {
+    "k_f": (_gains(_CYLS, "pos"), False),
+    "gamma_f": (_gains(_CYLS, "pos"), False),
+    "k_int": (_num("nonneg"), False),
+    "f_int_d": (_f_int_d, False),
+    "internal_basis": (_choice("thesis", "full"), False),
+    "theta_hat0_scale_robot": (_num("pos"), False),
+    "theta_hat0_scale_object": (_num("pos"), False),
+    "friction_hat0_scale": (_num("pos"), False),
+    "phi_hat0_scale": (_num("pos"), False),
+    "nominal": (_nominal, False),
+}
+_CH6_ADAPT: dict[str, tuple[_Spec, bool]] = {
+    "gamma_theta_robot": (lambda v, f, ctx: vector(v, f, (8,), "pos"), False),
+    "gamma_theta_object": (lambda v, f, ctx: vector(v, f, (2,), "pos"), False),
+    "gamma_theta_sigma12": (_gains(_CYLS, "pos"), False),
+    "gamma_phi": (_gains(_PHI, "pos"), False),
+    **{k: (_gains(_CYLS, "pos"), False) for k in ("gamma_sigma0", "gamma_sigma1", "gamma_z0", "gamma_z1")},
+}
+ACCEL_FEEDBACK: dict[str, tuple[_Spec, bool]] = {
+    **{k: (_gains(_OBJ, "pos"), False) for k in ("lambda", "k_d")},
+    **_CH6_ADAPT, **_FRICTION_COMMON,
+    "coriolis": (_choice("measured", "reference"), False),
+    "z_hat0": (_gains(_CYLS, "any"), False),
+}
+FRICTION_TRACKING: dict[str, tuple[_Spec, bool]] = {
+    **{k: (_gains(_OBJ, "pos"), False) for k in ("lambda1", "lambda2", "k_p", "l_p", "k_d", "k_d2")},
+    **_CH6_ADAPT, **_FRICTION_COMMON,
+    "abs_form": (_abs_form, False),
+}
+_BOUNDS = {f"{p}_{w}": (_gains(lambda ctx: (1, 2 * ctx["nc"], 8 * ctx["n"] + 2 + ctx["nc"], ctx["nc"]), "any"), False)
+           for p in ("theta", "phi", "sigma0", "sigma1") for w in ("lower", "upper")}
+DSC: dict[str, tuple[_Spec, bool]] = {
+    **{k: (_gains(_OBJ, "pos"), False) for k in ("lambda", "k_d")},
+    "tau0": (_gains(_CYLS, "pos"), False),
+    "w_theta_robot": (lambda v, f, ctx: vector(v, f, (8,), "pos"), False),
+    "w_theta_object": (lambda v, f, ctx: vector(v, f, (2,), "pos"), False),
+    "w_theta_sigma12": (_gains(_CYLS, "pos"), False),
+    "w_phi": (_gains(_PHI, "pos"), False),
+    **{k: (_gains(_CYLS, "pos"), False) for k in ("w_sigma0", "w_sigma1", "gamma_z0", "gamma_z1")},
+    "bound_lower_scale": (_num("pos"), False),
+    "bound_upper_scale": (_num("pos"), False),
+    **_BOUNDS,
+    **_FRICTION_COMMON,
+}
 PROPORTIONAL: dict[str, tuple[_Spec, bool]] = {"gain": (_num("pos"), True)}
-_CONTROLLERS = {"regulating": REGULATING, "tracking": TRACKING, "proportional": PROPORTIONAL}
+_CONTROLLERS = {"regulating": REGULATING, "tracking": TRACKING, "proportional": PROPORTIONAL,
+                "accel_feedback": ACCEL_FEEDBACK, "friction_tracking": FRICTION_TRACKING, "dsc": DSC}
 
 
 def check_controller(data: Any, n_robots: int, n_cyl: int) -> dict[str, Any]:
@@ -291,7 +353,7 @@ def check_reference(data: Any) -> dict[str, Any]:
 def check_simulation(data: Any) -> dict[str, Any]:
     """``[simulation]``: duration and solver settings, defaults filled in."""
     data = table(data, "simulation")
-    keys = ("duration", "mode", "period", "integrator", "dt", "rtol", "atol", "h_max", "record_every")
+    keys = ("duration", "mode", "period", "integrator", "dt", "rtol", "atol", "h_max", "record_every", "xc_method")
     known_keys(data, keys, "simulation.")
     if "duration" not in data:
         raise ConfigError("is required", field="simulation.duration")
@@ -299,6 +361,8 @@ def check_simulation(data: Any) -> dict[str, Any]:
     out["duration"] = number(out["duration"], "simulation.duration", "pos")
     out["mode"] = string(out["mode"], "simulation.mode", ("sampled", "continuous"))
     out["integrator"] = string(out["integrator"], "simulation.integrator", ("rk4", "dopri5"))
+    if "xc_method" in out:
+        out["xc_method"] = string(out["xc_method"], "simulation.xc_method", ("euler", "rk4"))
     for key in ("period", "dt", "rtol", "atol", "h_max"):
         if key in out:
             out[key] = number(out[key], f"simulation.{key}", "pos")

@@ -34,6 +34,13 @@ Schema (SI units; unknown keys and bad values raise
     #   k_f, gamma_f (1 or n_c), gamma_theta_robot (8), gamma_theta_object (2),
     #   gamma_phi (2), k_int, f_int_d, internal_basis, theta_hat0_scale_robot,
     #   theta_hat0_scale_object, phi_hat0_scale
+    # accel_feedback (6.1), friction_tracking (6.2), dsc (Ch. 7): every gain has the thesis's
+    #   default (Sections 6.3 and 7.2); see the Rust docs of AccelFeedbackConfig,
+    #   FrictionTrackingConfig and DscConfig for the field list (lambda, lambda1/2, k_p, l_p,
+    #   k_d, k_d2, tau0, k_f, gamma_f, gamma_theta_* / w_theta_*, gamma_phi / w_phi,
+    #   gamma_sigma0/1 / w_sigma0/1, gamma_z0/1, k_int, f_int_d, abs_form = {type = "tanh",
+    #   eps, k_ds}, coriolis = "measured" | "reference", projection bounds *_lower/*_upper,
+    #   bound_lower_scale/bound_upper_scale, *_hat0_scale).
     # Scalars are wrapped into lists where the core takes a list.
     [controller.nominal]           # optional: the configuration the controller's model is
     config = "magnum"              # built from (default: the plant's own configuration)
@@ -54,6 +61,7 @@ Schema (SI units; unknown keys and bad values raise
     rtol = 1e-6
     atol = 1e-8
     record_every = 10              # record every k-th period
+    xc_method = "euler"            # sampled mode: controller states by "euler" or "rk4" (measurement held)
 
     [expect]                       # free-form numbers/strings the thesis reports (report table)
 
@@ -332,7 +340,7 @@ class Scenario:
         kind = spec["type"]
         if kind == "regulating":
             spec["targets"] = self.targets()
-        elif kind == "tracking":
+        elif kind in schema.TRACKING_TYPES:
             spec["reference"] = self.reference
         else:
             spec["target"] = list(self._data["reference"]["pose"])
@@ -348,11 +356,13 @@ class Scenario:
         opts.update({k: sim[k] for k in keys if k in sim})
         if sim["mode"] != "sampled":  # sampled is the core's default (and all an older core knows)
             opts["mode"] = sim["mode"]
+        if sim.get("xc_method", "euler") != "euler":
+            opts["xc_method"] = sim["xc_method"]
         return opts
 
     def initial_state(self, plant: Plant) -> np.ndarray:
         """x0: the configured initial state (regulating/proportional) or rest at the reference start (tracking)."""
-        if self._data["controller"]["type"] == "tracking":
+        if self._data["controller"]["type"] in schema.TRACKING_TYPES:
             return plant.static_state(self.reference_start(), on_ground=False)
         return plant.initial_state()
 

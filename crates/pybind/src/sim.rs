@@ -4,6 +4,9 @@
 
 use std::sync::Mutex;
 
+use cohydra_core::control::accel_feedback::{AccelFeedback, AccelFeedbackConfig};
+use cohydra_core::control::dsc::{Dsc, DscConfig};
+use cohydra_core::control::friction_tracking::{FrictionTracking, FrictionTrackingConfig};
 use cohydra_core::control::regulating::{Regulating, RegulatingConfig};
 use cohydra_core::control::tracking::{Tracking, TrackingConfig};
 use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
@@ -119,7 +122,22 @@ pub(crate) fn build_controller(plant: &Plant, text: &str) -> PyResult<Box<dyn Co
             let cfg: TrackingConfig = from_value("controller", Value::Object(obj))?;
             Ok(Box::new(Tracking::new(&nom, cfg).map_err(py_err)?))
         }
-        other => Err(config_err("controller.type", format!("unknown controller {other:?} (proportional, regulating, tracking)"))),
+        Some("accel_feedback") => {
+            let nom = nominal(plant, &mut obj)?;
+            let cfg: AccelFeedbackConfig = from_value("controller", Value::Object(obj))?;
+            Ok(Box::new(AccelFeedback::new(&nom, cfg).map_err(py_err)?))
+        }
+        Some("friction_tracking") => {
+            let nom = nominal(plant, &mut obj)?;
+            let cfg: FrictionTrackingConfig = from_value("controller", Value::Object(obj))?;
+            Ok(Box::new(FrictionTracking::new(&nom, cfg).map_err(py_err)?))
+        }
+        Some("dsc") => {
+            let nom = nominal(plant, &mut obj)?;
+            let cfg: DscConfig = from_value("controller", Value::Object(obj))?;
+            Ok(Box::new(Dsc::new(&nom, cfg).map_err(py_err)?))
+        }
+        other => Err(config_err("controller.type", format!("unknown controller {other:?} (proportional, regulating, tracking, accel_feedback, friction_tracking, dsc)"))),
     }
 }
 
