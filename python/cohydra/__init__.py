@@ -21,6 +21,7 @@ from importlib import metadata as _metadata
 from .config import Config, available_configs, load_config
 from .errors import CohydraError, ConfigError, SimulationError, StateError
 from .linearize import Linearization, linearize
+from .montecarlo import Study, montecarlo, replay
 from .plant import Plant
 from .pycontrol import simulate_python
 from .result import SimResult
@@ -41,6 +42,9 @@ __all__ = [
     "simulate_python",
     "linearize",
     "Linearization",
+    "montecarlo",
+    "replay",
+    "Study",
     "lift_target",
     "DEMO_GAIN",
     "SimResult",

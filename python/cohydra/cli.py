@@ -1,4 +1,5 @@
-"""Command-line interface: ``cohydra run``, ``cohydra scenarios``, ``cohydra demo``, ``cohydra reproduce``.
+"""Command-line interface: ``cohydra run``, ``cohydra scenarios``, ``cohydra demo``, ``cohydra reproduce``,
+``cohydra montecarlo``.
 
 ``cohydra run R1 --out results/R1 [--mode sampled|continuous] [--duration S]
 [--period S] [--no-progress] [--no-figures]`` runs a thesis scenario (a shipped id
@@ -14,6 +15,11 @@ metrics JSON into the output directory and prints a summary.
 ``cohydra reproduce --out docs [--no-figures] [--quiet]`` runs every thesis
 scenario and writes the reproduction report ``docs/reproduction.md`` with its
 figures in ``docs/figures/`` (see :mod:`cohydra.reproduce`).
+
+``cohydra montecarlo SCENARIO --samples N --vary FIELD=DIST ... [--seed S]
+[--workers W] [--out DIR]`` runs a Monte-Carlo study (see :mod:`cohydra.montecarlo`)
+and writes ``table.parquet``, ``summary.json``, ``study.json`` and the summary
+figure ``summary.png`` into the output directory.
 """
 
 from __future__ import annotations
@@ -92,6 +98,38 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="docs", metavar="DIR", help="output directory (default docs)")
     rep.add_argument("--no-figures", action="store_true", help="write the report without drawing figures")
     rep.add_argument("--quiet", action="store_true", help="no progress output")
+
+    mc = sub.add_parser(
+        "montecarlo",
+        help="run a Monte-Carlo study of a scenario (parallel, seeded) and save its table, figure and summary",
+        description=(
+            "Run SCENARIO N times with the --vary fields drawn per sample (seeded, replayable) on all "
+            "cores; write table.parquet (one row per sample), summary.json, study.json and summary.png into --out. "
+            "DIST is uniform(a,b), normal(mean,std), loguniform(a,b), choice(v1,v2,...), "
+            "scale:<dist> (a factor on the nominal value) or ±P%% (scale:uniform(1-P/100,1+P/100)); "
+            "FIELD is plant.<config field> ([*] for every index), controller.<field>, reference.<field> "
+            "or simulation.<field>."
+        ),
+    )
+    mc.add_argument("scenario", metavar="SCENARIO", help="shipped scenario id (e.g. R5) or a scenario TOML path")
+    mc.add_argument("--samples", type=int, metavar="N", help="number of samples (default: the rows of --cases)")
+    mc.add_argument("--vary", action="append", default=[], metavar="FIELD=DIST",
+                    help="a varied field and its distribution, e.g. plant.object.mass=uniform(40,120); repeatable")
+    mc.add_argument("--cases", metavar="FILE", help="explicit cases: a CSV or Parquet file, one column per field")
+    mc.add_argument("--seed", type=int, metavar="S", help="study seed (default: fresh, recorded in study.json)")
+    mc.add_argument("--workers", type=int, default=0, metavar="W", help="threads (default 0: one per core)")
+    mc.add_argument("--out", metavar="DIR", help="output directory (default results/montecarlo-<id>)")
+    mc.add_argument("--duration", type=float, metavar="S", help="override the simulated time (s)")
+    mc.add_argument("--mode", choices=("sampled", "continuous"), help="override the scenario's loop mode")
+    mc.add_argument("--max-position-error", type=float, metavar="M",
+                    help="stop a run as diverged once its position error exceeds M metres")
+    mc.add_argument("--keep-worst", type=int, default=0, metavar="K",
+                    help="keep full traces of the K worst runs (by --worst-by) in DIR/traces/")
+    mc.add_argument("--worst-by", default="error.max_position_error_mm", metavar="METRIC",
+                    help="metric column ranking the worst runs (default error.max_position_error_mm)")
+    mc.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster (scheduler address, e.g. tcp://host:8786)")
+    mc.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    mc.add_argument("--no-figures", action="store_true", help="write the table and the summaries only")
     return parser
 
 
@@ -127,6 +165,57 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_vary(items: Sequence[str]) -> dict[str, str]:
+    """``FIELD=DIST`` arguments as a dict (the distribution is parsed by cohydra.montecarlo)."""
+    from .errors import ConfigError
+
+    out: dict[str, str] = {}
+    for item in items:
+        field, sep, dist = item.partition("=")
+        if not sep or not field.strip() or not dist.strip():
+            raise ConfigError(f"--vary takes FIELD=DIST (e.g. plant.object.mass=uniform(40,120)), got {item!r}",
+                              field="--vary")
+        out[field.strip()] = dist.strip()
+    return out
+
+
+def _montecarlo(args: argparse.Namespace) -> int:
+    """Run a Monte-Carlo study and write its outputs."""
+    from .montecarlo import montecarlo
+    from .scenario import Scenario
+
+    sc = Scenario.load(args.scenario)
+    cases = None
+    if args.cases:
+        import pandas as pd
+
+        cases = pd.read_parquet(args.cases) if args.cases.endswith(".parquet") else pd.read_csv(args.cases)
+    overrides = {k: v for k, v in (("duration", args.duration), ("mode", args.mode)) if v is not None}
+    client = None
+    if args.dask:
+        from distributed import Client
+
+        client = Client(args.dask)
+    try:
+        study = montecarlo(sc, samples=args.samples, vary=_parse_vary(args.vary), cases=cases, seed=args.seed,
+                           workers=args.workers, client=client, max_position_error=args.max_position_error,
+                           keep_worst=args.keep_worst, worst_by=args.worst_by, progress=not args.no_progress,
+                           **overrides)
+    finally:
+        if client is not None:
+            client.close()
+    out = study.save(args.out or f"results/montecarlo-{sc.id}", figure=not args.no_figures)
+    s = study.summary()
+    status = ", ".join(f"{k} {v}" for k, v in s["status"].items())
+    rate = f", {s['runs_per_second']:.3g} runs/s" if s.get("runs_per_second") else ""
+    print(f"{sc.id}: {s['finished']} of {s['samples']} samples ({status}) in {s['wall_time']:.3g} s{rate}; "
+          f"seed {study.seed}" + (" — INTERRUPTED" if study.interrupted else ""))
+    for name, q in s["metrics"].items():
+        print(f"  {name:<36} median {q['median']:.4g}  p95 {q['p95']:.4g}  max {q['max']:.4g}")
+    print(f"results written to {out}")
+    return 0
+
+
 def _list_scenarios() -> int:
     """Print the shipped scenarios."""
     from .scenario import Scenario, list_scenarios
@@ -154,6 +243,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _list_scenarios()
         if args.command == "reproduce":
             return _reproduce(args)
+        if args.command == "montecarlo":
+            return _montecarlo(args)
     except CohydraError as exc:
         print(f"cohydra: error: {exc}", file=sys.stderr)
         return 1

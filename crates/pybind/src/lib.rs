@@ -5,6 +5,7 @@
 //! vectors without copying. Core errors map onto the `cohydra.errors`
 //! hierarchy: `ConfigError` (also a `ValueError`), `StateError`, `SimulationError`.
 
+mod batch;
 mod friction;
 mod sim;
 
@@ -205,5 +206,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RsPlant>()?;
     m.add("Plant", m.getattr("RsPlant")?)?;
     friction::register(m)?;
+    batch::register(m)?;
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! Time integration: integrators and the sampled-data loop.
 
+pub mod batch;
 pub mod integrator;
 pub mod linearize;
 pub mod sampled;

@@ -1,0 +1,210 @@
+//! Monte-Carlo batches from Python (`cohydra.montecarlo`).
+//!
+//! `BatchRun(workers, traces)` starts a background thread that holds no GIL
+//! and runs samples on a rayon pool of `workers` threads (0: one per core) as
+//! they are queued with `submit(index, …)` (so Python can prepare the next
+//! samples while the first ones run). Python polls `done()` for a progress
+//! bar; `cancel()` stops it (queued samples are skipped, running ones are
+//! interrupted); `join()` closes the queue, waits with the GIL released and
+//! returns `(index, dict)` for every sample that finished.
+//!
+//! A job is four JSON documents: the plant configuration, the controller (as
+//! for `_core.simulate`, with its `nominal` configuration), the simulation
+//! options, and `{"x0": "initial" | {"static": [x, y, psi], "on_ground": bool},
+//! "segments": [[t0, t1, label], …], "max_position_error": m | null}`.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{channel, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+use cohydra_core::sim::batch::{run_one, run_stream, BatchControl, RunMetrics, RunOutcome};
+use cohydra_core::{Plant, PlantConfig};
+use nalgebra::Vector3;
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use serde_json::Value;
+
+use crate::sim::{build_controller, parse_options, trajectory_dict};
+
+type Job = (String, String, String, String);
+type Finished = Result<Vec<(usize, RunOutcome)>, String>;
+
+fn extra_x0(plant: &Plant, v: &Value) -> Result<Vec<f64>, String> {
+    match v.get("x0") {
+        None | Some(Value::Null) => plant.initial_state().map_err(|e| e.to_string()),
+        Some(Value::String(s)) if s == "initial" => plant.initial_state().map_err(|e| e.to_string()),
+        Some(Value::Object(o)) => {
+            let pose: Vec<f64> = o
+                .get("static")
+                .and_then(Value::as_array)
+                .map(|a| a.iter().filter_map(Value::as_f64).collect())
+                .filter(|p: &Vec<f64>| p.len() == 3)
+                .ok_or("x0.static must be 3 numbers")?;
+            let on_ground = o.get("on_ground").and_then(Value::as_bool).unwrap_or(false);
+            plant
+                .static_state(&Vector3::new(pose[0], pose[1], pose[2]), &Vector3::zeros(), on_ground)
+                .map_err(|e| e.to_string())
+        }
+        Some(other) => Err(format!("x0 must be \"initial\" or {{\"static\": pose}}, got {other}")),
+    }
+}
+
+fn extra_segments(v: &Value) -> Result<Vec<(f64, f64, String)>, String> {
+    let Some(list) = v.get("segments").and_then(Value::as_array) else { return Ok(Vec::new()) };
+    list.iter()
+        .map(|s| {
+            let a = s.as_array().filter(|a| a.len() == 3).ok_or("a segment is [t0, t1, label]")?;
+            match (a[0].as_f64(), a[1].as_f64(), a[2].as_str()) {
+                (Some(t0), Some(t1), Some(l)) => Ok((t0, t1, l.to_string())),
+                _ => Err("a segment is [t0, t1, label]".to_string()),
+            }
+        })
+        .collect()
+}
+
+/// Build and run one sample; every failure becomes a `failed` outcome naming its cause.
+fn run_job(job: &Job, traces: bool, cancel: &AtomicBool) -> Option<RunOutcome> {
+    let (plant_json, controller_json, options_json, extra_json) = job;
+    let setup = || -> Result<_, String> {
+        let cfg = PlantConfig::from_json_str(plant_json).map_err(|e| e.to_string())?;
+        let plant = Plant::new(&cfg).map_err(|e| e.to_string())?;
+        let opts = parse_options(options_json).map_err(|e| e.to_string())?;
+        let ctrl = build_controller(&plant, controller_json).map_err(|e| e.to_string())?;
+        let extra: Value = serde_json::from_str(extra_json).map_err(|e| format!("sample extras: {e}"))?;
+        let x0 = extra_x0(&plant, &extra)?;
+        let segments = extra_segments(&extra)?;
+        let limit = extra.get("max_position_error").and_then(Value::as_f64);
+        Ok((plant, opts, ctrl, x0, segments, limit))
+    };
+    let work = || match setup() {
+        Err(msg) => Some(RunOutcome::failed(msg)),
+        Ok((plant, opts, ctrl, x0, segments, limit)) => {
+            let mut metrics = RunMetrics::new(&plant, &opts, &segments, limit);
+            if traces {
+                metrics = metrics.with_trace(&plant, ctrl.as_ref(), &opts);
+            }
+            run_one(&plant, ctrl.as_ref(), &x0, &opts, metrics, cancel)
+        }
+    };
+    match catch_unwind(AssertUnwindSafe(work)) {
+        Ok(out) => out,
+        Err(p) => {
+            let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+            Some(RunOutcome::failed(format!("internal error (panic): {msg}")))
+        }
+    }
+}
+
+/// A batch of closed-loop runs in a background thread (see the module docs).
+#[pyclass(frozen, module = "cohydra._core")]
+struct BatchRun {
+    control: Arc<BatchControl>,
+    sender: Mutex<Option<Sender<(usize, Job)>>>,
+    submitted: AtomicUsize,
+    handle: Mutex<Option<JoinHandle<Finished>>>,
+}
+
+#[pymethods]
+impl BatchRun {
+    /// Start the batch thread with `workers` threads (0: one per core); `traces` keeps full trajectories.
+    #[new]
+    #[pyo3(signature = (workers=0, traces=false))]
+    fn new(workers: usize, traces: bool) -> PyResult<Self> {
+        let control = Arc::new(BatchControl::default());
+        let ctl = Arc::clone(&control);
+        let (tx, rx) = channel::<(usize, Job)>();
+        let handle = std::thread::Builder::new()
+            .name("cohydra-batch".into())
+            .spawn(move || run_stream(rx, workers, &ctl, |_, job| run_job(&job, traces, &ctl.cancel)).map_err(|e| e.to_string()))
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the batch thread: {e}")))?;
+        Ok(BatchRun { control, sender: Mutex::new(Some(tx)), submitted: AtomicUsize::new(0), handle: Mutex::new(Some(handle)) })
+    }
+
+    /// Queue sample `index` (its four JSON documents); it starts as soon as a thread is free.
+    fn submit(&self, index: usize, plant: String, controller: String, options: String, extra: String) -> PyResult<()> {
+        let guard = self.sender.lock().unwrap();
+        let tx = guard.as_ref().ok_or_else(|| PyRuntimeError::new_err("the batch is closed"))?;
+        tx.send((index, (plant, controller, options, extra))).map_err(|_| PyRuntimeError::new_err("the batch thread has ended"))?;
+        self.submitted.fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// No more samples: the batch ends when the queued ones are done.
+    fn close(&self) {
+        self.sender.lock().unwrap().take();
+    }
+
+    /// Samples finished so far.
+    fn done(&self) -> usize {
+        self.control.done.load(Ordering::Relaxed)
+    }
+
+    /// Samples queued so far.
+    fn submitted(&self) -> usize {
+        self.submitted.load(Ordering::Relaxed)
+    }
+
+    /// Whether the batch thread has ended (closed and all samples done, or cancelled and closed).
+    fn finished(&self) -> bool {
+        self.handle.lock().unwrap().as_ref().is_none_or(|h| h.is_finished())
+    }
+
+    /// Stop: queued samples are skipped, running ones interrupted; also closes the queue.
+    fn cancel(&self) {
+        self.control.cancel.store(true, Ordering::Relaxed);
+        self.close();
+    }
+
+    /// Close the queue, wait for the batch (GIL released) and return `[(index, dict), …]` for the
+    /// samples that finished, sorted by index.
+    fn join<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        self.close();
+        let handle = self.handle.lock().unwrap().take().ok_or_else(|| PyRuntimeError::new_err("the batch was already joined"))?;
+        let res = py.detach(|| handle.join());
+        let outcomes = match res {
+            Ok(Ok(v)) => v,
+            Ok(Err(msg)) => return Err(PyRuntimeError::new_err(msg)),
+            Err(_) => return Err(PyRuntimeError::new_err("the batch thread panicked")),
+        };
+        let out = PyList::empty(py);
+        for (i, o) in outcomes {
+            out.append((i, outcome_dict(py, o)?))?;
+        }
+        Ok(out)
+    }
+}
+
+impl Drop for BatchRun {
+    fn drop(&mut self) {
+        self.control.cancel.store(true, Ordering::Relaxed);
+        if let Ok(mut s) = self.sender.lock() {
+            s.take();
+        }
+    }
+}
+
+fn outcome_dict<'py>(py: Python<'py>, o: RunOutcome) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", o.status.as_str())?;
+    d.set_item("reason", o.reason)?;
+    d.set_item("stopped_at", o.stopped_at)?;
+    d.set_item("wall_time", o.wall_time)?;
+    let m = PyDict::new(py);
+    for (k, v) in o.metrics {
+        m.set_item(k, v)?;
+    }
+    d.set_item("metrics", m)?;
+    match o.trajectory {
+        Some(tr) => d.set_item("trace", trajectory_dict(py, tr, o.wall_time)?)?,
+        None => d.set_item("trace", py.None())?,
+    }
+    Ok(d)
+}
+
+/// Register the class of this file.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<BatchRun>()
+}
