@@ -27,8 +27,8 @@ import time
 VARY = {
     "plant.object.mass": "uniform(40, 120)",
     "plant.robots[*].actuators[*].bulk_modulus": "±30%",
-    "plant.friction.k_damp": "±50%",
 }
+FRICTION = {"viscous": "plant.friction.k_damp", "lugre": "plant.friction.{f_st,f_sl,sigma2}"}
 
 _CHILD = r"""
 import json, resource, sys
@@ -65,6 +65,9 @@ def main() -> None:
     args = ap.parse_args()
 
     sc = cohydra.load_scenario(args.scenario)
+    friction = FRICTION.get(sc.plant_config["friction"]["model"])
+    if friction:
+        VARY[friction] = "±50%"
     duration = args.duration or float(sc.simulation["duration"])
     cores = os.cpu_count() or 1
     print(f"scenario {sc.id}, {duration:g} s simulated per run, {args.samples} samples, {cores} cores")
