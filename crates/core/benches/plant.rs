@@ -1,16 +1,20 @@
 //! Criterion benchmarks of the per-step path: one plant derivative (2 robots,
 //! LuGre on), one RK4 step, one controller period with the adaptive
-//! integrator, the outputs, and one proportional-controller update.
+//! integrator, the outputs, every controller's update, and R15 (DSC) run
+//! sampled at 1 kHz.
 //! Run with `cargo bench`; compare figures as ratios within one run.
 
 use std::hint::black_box;
 
 use cohydra_core::config::{magnum, FrictionModel, PlantConfig};
+use cohydra_core::control::accel_feedback::{AccelFeedback, AccelFeedbackConfig};
+use cohydra_core::control::dsc::{Dsc, DscConfig};
+use cohydra_core::control::friction_tracking::{FrictionTracking, FrictionTrackingConfig};
 use cohydra_core::control::regulating::{Regulating, RegulatingConfig, RegulatingVariant};
 use cohydra_core::control::tracking::{Tracking, TrackingConfig};
 use cohydra_core::control::trajectory::ReferenceConfig;
 use cohydra_core::control::{Controller, Measurement, Proportional};
-use cohydra_core::sim::{Dopri5, Rk4, System};
+use cohydra_core::sim::{simulate, Dopri5, IntegratorKind, Mode, Rk4, SimOptions, System, XcMethod};
 use cohydra_core::{Plant, Result};
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
@@ -123,9 +127,49 @@ fn controller_benches(c: &mut Criterion) {
     c.bench_function("controller/measurement (kinematics only)", |b| b.iter(|| Measurement::from_plant(&p, 0.3, black_box(&x), false).unwrap()));
 }
 
+fn friction_controller_benches(c: &mut Criterion) {
+    let mut cfg = magnum();
+    cfg.ground.enabled = false;
+    cfg.friction.model = FrictionModel::Lugre;
+    cfg.friction.f_st = 2200.0;
+    cfg.friction.f_sl = 1500.0;
+    let p = Plant::new(&cfg).unwrap();
+    let x = moving_state(&p);
+    let ptp = ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 };
+    let sine = ReferenceConfig::Sine { center: [1.15, -0.40, 0.0], axis: [0.0, 1.0, 0.0], amplitudes: vec![0.1, 0.02], frequencies: vec![0.2, 1.0], periods: vec![2.0, 5.0] };
+    let mut u = [0.0; 6];
+    let mut bench = |name: &str, ctrl: &dyn Controller, forces: bool| {
+        let mut m = Measurement::from_plant(&p, 0.3, &x, forces).unwrap();
+        if ctrl.needs_acceleration() {
+            m.acc = Some(p.acceleration_t(&x).unwrap());
+        }
+        let mut xc = vec![0.0; ctrl.n_states()];
+        ctrl.init_state(&m, &mut xc).unwrap();
+        let mut dxc = vec![0.0; xc.len()];
+        c.bench_function(name, |b| b.iter(|| ctrl.update(black_box(&m), &xc, &mut u, &mut dxc).unwrap()));
+    };
+    let mut dc = DscConfig::chapter7(ptp.clone());
+    dc.k_int = 0.0;
+    bench("controller/7 DSC update", &Dsc::new(&cfg, dc).unwrap(), false);
+    bench("controller/7 DSC update (K_int 3, forces measured)", &Dsc::new(&cfg, DscConfig::chapter7(ptp.clone())).unwrap(), true);
+    bench("controller/6.2 friction tracking update", &FrictionTracking::new(&cfg, FrictionTrackingConfig::chapter6(ptp.clone())).unwrap(), false);
+    bench("controller/6.1 acceleration feedback update", &AccelFeedback::new(&cfg, AccelFeedbackConfig::chapter6(ptp)).unwrap(), false);
+    c.bench_function("controller/measurement with contact forces", |b| b.iter(|| Measurement::from_plant(&p, 0.3, black_box(&x), true).unwrap()));
+    // R15 (DSC, sinusoid, K_int 3) at 1 kHz with zero-order hold, one full 15 s run
+    let ctrl = Dsc::new(&cfg, DscConfig::chapter7(sine)).unwrap();
+    let x0 = p.static_state(&ctrl.reference.start(), &Vector3::zeros(), false).unwrap();
+    let mut group = c.benchmark_group("R15 sampled 1 kHz (15 s simulated)");
+    group.sample_size(10);
+    for (name, integrator) in [("dopri5 rtol 1e-5", IntegratorKind::Dopri5 { rtol: 1e-5, atol: 1e-7, h_max: 1e-3 }), ("rk4 dt 1 ms", IntegratorKind::Rk4 { dt: 1e-3 })] {
+        let opts = SimOptions { duration: 15.0, period: 1e-3, integrator, record_every: 10, mode: Mode::Sampled, xc_method: XcMethod::Euler };
+        group.bench_function(name, |b| b.iter(|| simulate(&p, &ctrl, &x0, &opts, &mut |_| true).unwrap()));
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = plant_benches;
     config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = benches, controller_benches
+    targets = benches, controller_benches, friction_controller_benches
 }
 criterion_main!(plant_benches);

@@ -320,7 +320,7 @@ impl AccelFeedback {
             dxc[lay.z1() + k] = v - rk * z1 + rk * js[k] / c::<T>(self.g.gz1[k]);
         }
         // F^d and Ḟ^d along (Ẋ, Ẍ, the estimate rates, the reference)
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m)?;
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, terms)?;
         let mut cmd_l = [T::lift(T::zero(), T::zero()); MAX_INT];
         for (l, v) in cmd_l.iter_mut().zip(cmd.iter()) {
             *l = T::lift(*v, T::zero());
@@ -362,7 +362,8 @@ impl AccelFeedback {
         let lift = |a: &Vector3<f64>, b: &Vector3<f64>| Vector3::from_fn(|k, _| Dual64::new(a[k], b[k]));
         let lay = self.layout();
         let est: Vec<Dual64> = (0..lay.end()).map(|k| Dual64::new(xc[k], dxc[k])).collect();
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m)?;
+        let terms = self.model.terms(&m.pose, &m.vel)?;
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, &terms[..self.model.n()])?;
         let cmd_l: Vec<Dual64> = cmd.iter().map(|v| Dual64::from(*v)).collect();
         let fd = self.desired_force(&lift(&m.pose, &m.vel), &lift(&m.vel, &acc), &est, &[lift(&r.x, &r.v), lift(&r.v, &r.a), lift(&r.a, &r.j)], &cmd_l)?;
         Ok((fd.map(|d| d.re), fd.map(|d| d.eps)))

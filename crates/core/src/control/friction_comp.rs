@@ -226,7 +226,7 @@ mod tests {
         let xd = ja_t(&terms[..n], &jb, &v);
         for (i, r) in m.plant.robots.iter().enumerate() {
             for j in 0..3 {
-                let (_, jbar) = r.actuators[j].piston(terms[i].q[j]);
+                let (_, jbar): (f64, f64) = r.actuators[j].piston(terms[i].q[j]);
                 assert!((xd[3 * i + j] - jbar * terms[i].qd[j]).abs() < 1e-15);
             }
         }
@@ -272,9 +272,10 @@ mod tests {
         let m = model();
         let b = BristleModel::new(&m).unwrap();
         let (gz0, gz1) = (10.0, 10.0);
-        for &(v, z, zh0, zh1, jas) in &[(0.03, 2e-3, 5e-3, -1e-3, 4e-3), (-0.2, -6e-3, 1e-3, 2e-3, -1e-2), (1e-4, 1e-3, -2e-3, 3e-3, 2e-3)] {
-            let r = b.ratio(v);
-            let zdot = b.lugre.zdot(v, z); // the plant
+        let cases: [(f64, f64, f64, f64, f64); 3] = [(0.03, 2e-3, 5e-3, -1e-3, 4e-3), (-0.2, -6e-3, 1e-3, 2e-3, -1e-2), (1e-4, 1e-3, -2e-3, 3e-3, 2e-3)];
+        for &(v, z, zh0, zh1, jas) in &cases {
+            let r: f64 = b.ratio(v);
+            let zdot: f64 = b.lugre.zdot(v, z); // the plant
             let zh0d = v - r * zh0 - jas / gz0; // (6.17)
             let zh1d = v - r * zh1 + r * jas / gz1; // (6.18)
             let (zt0, zt1) = (zh0 - z, zh1 - z);

@@ -390,7 +390,7 @@ impl FrictionTracking {
             dxc[lay.z1() + k] = v - rk * z1 + mix / c::<T>(self.g.gz1[k]);
         }
         // F^d and Ḟ^d on lifted scalars (the measured F_int's rate is neglected, as in the thesis)
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m)?;
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, terms)?;
         let mut cmd_l = [T::lift(T::zero(), T::zero()); MAX_INT];
         for (l, v) in cmd_l.iter_mut().zip(cmd.iter()) {
             *l = T::lift(*v, T::zero());

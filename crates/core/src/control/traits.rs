@@ -59,11 +59,20 @@ impl Measurement<f64> {
 impl<T: RealField + Copy> Measurement<T> {
     /// Measure the plant at state `x`, any scalar (unchecked).
     pub fn from_plant_t(plant: &Plant, t: f64, x: &[T], with_forces: bool) -> Result<Self> {
+        Self::measure(plant, t, x, with_forces, false)
+    }
+
+    /// Measure what `controller` reads (contact forces, acceleration) at state `x`, any scalar (unchecked).
+    pub fn for_controller(plant: &Plant, t: f64, x: &[T], controller: &dyn Controller) -> Result<Self> {
+        Self::measure(plant, t, x, controller.needs_contact_forces(), controller.needs_acceleration())
+    }
+
+    fn measure(plant: &Plant, t: f64, x: &[T], with_forces: bool, with_acc: bool) -> Result<Self> {
         let nc = plant.n_cyl();
         let l = plant.layout;
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        // kinematics only; the contact forces (which need Ẍ) only when asked for
+        // kinematics always; the dynamics (Ẍ, and F_c which needs Ẍ) only when asked for
         let terms = plant.robot_terms(&pose, &vel)?;
         let mut q = [Vector3::zeros(); MAX_ROBOTS];
         let mut qd = [Vector3::zeros(); MAX_ROBOTS];
@@ -78,21 +87,17 @@ impl<T: RealField + Copy> Measurement<T> {
                 xd_piston[3 * i + j] = jbar * terms[i].qd[j];
             }
         }
-        let f_c = if with_forces { Some(plant.contact_forces_t(x)?) } else { None };
+        let (acc, f_c) = if with_forces || with_acc {
+            let (xdd, f_c) = plant.accel_and_contacts_from_terms(x, &terms)?;
+            (with_acc.then_some(xdd), with_forces.then_some(f_c))
+        } else {
+            (None, None)
+        };
         let mut p_in = [T::zero(); MAX_CYL];
         let mut p_out = [T::zero(); MAX_CYL];
         p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
         p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
-        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc: None })
-    }
-
-    /// Measure what `controller` reads (contact forces, acceleration) at state `x`, any scalar (unchecked).
-    pub fn for_controller(plant: &Plant, t: f64, x: &[T], controller: &dyn Controller) -> Result<Self> {
-        let mut m = Self::from_plant_t(plant, t, x, controller.needs_contact_forces())?;
-        if controller.needs_acceleration() {
-            m.acc = Some(plant.acceleration_t(x)?);
-        }
-        Ok(m)
+        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc })
     }
 }
 

@@ -116,8 +116,7 @@ pub fn robot_terms<T: RealField + Copy>(
     robot: usize,
 ) -> Result<RobotTerms<T>> {
     let (pose, r) = grasp.end_effector(x);
-    let q = arm.ik(&pose, robot)?;
-    let trig = arm.link_trig(&q);
+    let (q, trig) = arm.ik_with_trig(&pose, robot)?;
     let j = arm.jacobian_from_trig(&trig);
     let j_inv = j.try_inverse().ok_or_else(|| Error::Unreachable {
         robot,

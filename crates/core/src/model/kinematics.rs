@@ -58,6 +58,16 @@ impl Arm3R {
     /// (q3 can pass −180°). Errors if the wrist point is out of reach. The
     /// joint ranges themselves are not enforced here (see [`Arm3R::in_range`]).
     pub fn ik<T: RealField + Copy>(&self, pose: &Vector3<T>, robot: usize) -> Result<Vector3<T>> {
+        Ok(self.ik_with_trig(pose, robot)?.0)
+    }
+
+    /// [`Arm3R::ik`] together with the link trigonometry (sin θ_j, cos θ_j),
+    /// obtained algebraically instead of from the angles: with the wrist
+    /// point w (world axes) and v = (l1 + l2 cos q2, l2 sin q2), |v| = |w| (law
+    /// of cosines), so e^{iθ1} = w · conj(v) / |w|²; e^{iθ2} = (w − l1 e^{iθ1}) / l2;
+    /// e^{iθ3} = e^{iφ_e}. Equal to `link_trig(ik(pose))` (unit test), without
+    /// three sin/cos evaluations per arm.
+    pub fn ik_with_trig<T: RealField + Copy>(&self, pose: &Vector3<T>, robot: usize) -> Result<(Vector3<T>, [(T, T); 3])> {
         let l1 = c::<T>(self.l[0]);
         let l2 = c::<T>(self.l[1]);
         let l3 = c::<T>(self.l[2]);
@@ -86,7 +96,12 @@ impl Arm3R {
         let s2 = (T::one() - c2 * c2).sqrt() * sgn;
         let q1 = dy.atan2(dx) - (l2 * s2).atan2(l1 + l2 * c2);
         let q3 = pose[2] - c::<T>(self.base_angle) - q1 - q2;
-        Ok(Vector3::new(self.wrap(q1, 0), q2, self.wrap(q3, 2)))
+        let (vx, vy) = (l1 + l2 * c2, l2 * s2);
+        let w2 = wx * wx + wy * wy;
+        let (c1, s1) = ((wx * vx + wy * vy) / w2, (wy * vx - wx * vy) / w2);
+        let (c2a, s2a) = ((wx - l1 * c1) / l2, (wy - l1 * s1) / l2);
+        let trig = [(s1, c1), (s2a, c2a), (sp, cp)];
+        Ok((Vector3::new(self.wrap(q1, 0), q2, self.wrap(q3, 2)), trig))
     }
 
     /// Wrap q_j into the 2π window centred on its joint range.
@@ -203,6 +218,27 @@ mod tests {
                         let q = sample_q(&a, u);
                         let q2 = a.ik(&a.fk(&q), 0).unwrap();
                         assert!((q - q2).norm() < 1e-9, "sign {sign}: {q} vs {q2}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The algebraic link trigonometry of `ik_with_trig` equals sin/cos of the
+    /// link angles of the returned q, values and (dual) derivatives.
+    #[test]
+    fn ik_trigonometry_is_that_of_the_angles() {
+        for sign in [1.0, -1.0] {
+            let a = arm(sign);
+            for i in 0..5 {
+                let q = sample_q(&a, [0.1 + 0.2 * i as f64, 0.9 - 0.2 * i as f64, 0.5]);
+                let pose = a.fk(&q);
+                let pd = Vector3::new(Dual64::new(pose[0], 0.3), Dual64::new(pose[1], -0.7), Dual64::new(pose[2], 0.2));
+                let (qd, trig) = a.ik_with_trig(&pd, 0).unwrap();
+                let exact = a.link_trig(&qd);
+                for j in 0..3 {
+                    for (x, y) in [(trig[j].0, exact[j].0), (trig[j].1, exact[j].1)] {
+                        assert!((x.re - y.re).abs() < 1e-12 && (x.eps - y.eps).abs() < 1e-10, "sign {sign} link {j}: {x} vs {y}");
                     }
                 }
             }

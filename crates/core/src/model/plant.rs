@@ -393,6 +393,35 @@ impl Plant {
         Ok(o)
     }
 
+    /// Object acceleration Ẍ and contact wrenches F_c at state x from robot
+    /// terms already evaluated at (X, Ẋ) (what a measurement needs, without
+    /// recomputing the kinematics): the same equations as `derivative_t` and
+    /// `contact_forces_t`, checked against them in the tests.
+    pub fn accel_and_contacts_from_terms<T: RealField + Copy>(&self, x: &[T], terms: &[RobotTerms<T>; MAX_ROBOTS]) -> Result<(Vector3<T>, [Vector3<T>; MAX_ROBOTS])> {
+        let n = self.n_robots();
+        let chain = assemble(&terms[..n], self.object.mass_matrix(), self.object.gravity());
+        let mut tau = Vector3::zeros();
+        let mut tis = [Vector3::zeros(); MAX_ROBOTS];
+        for (i, r) in self.robots.iter().enumerate() {
+            let t = &terms[i];
+            for j in 0..3 {
+                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t.q[j], t.qd[j], x);
+                tis[i][j] = cyl.jbar * (cyl.force - cyl.f_fr);
+            }
+            tau += t.a.transpose() * tis[i];
+        }
+        let f_env = Vector3::new(T::zero(), self.ground.force(x[1], x[4]), T::zero());
+        let rhs = tau + f_env - chain.d_xd - chain.g;
+        let xdd = chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs);
+        let mut f_c = [Vector3::zeros(); MAX_ROBOTS];
+        for i in 0..n {
+            let t = &terms[i];
+            let qdd = t.a * xdd + t.adot_xd;
+            f_c[i] = t.j_inv.transpose() * (tis[i] - t.h * qdd - t.c * t.qd - t.g);
+        }
+        Ok((xdd, f_c))
+    }
+
     /// Object acceleration Ẍ at state x, any scalar (independent of the valve inputs).
     pub fn acceleration_t<T: RealField + Copy>(&self, x: &[T]) -> Result<Vector3<T>> {
         let l = &self.layout;
