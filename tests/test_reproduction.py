@@ -22,6 +22,7 @@ from __future__ import annotations
 import cohydra
 import numpy as np
 import pytest
+from cohydra import _reproduce_ch67 as ch67
 from cohydra import reproduce as rp
 from cohydra._metrics import true_theta, weight
 
@@ -327,6 +328,137 @@ def test_r9b_force_feedback_smaller_internal_force(runs) -> None:
     assert abs(b["F_int"][k][2]) < abs(a["F_int"][-1][2]) / 2
     # The same drift of the object-mass estimate (measured 5.3 m_o at the stop).
     assert b["theta_hat"][-1, 16] / true_theta(b.config)[16] > 2.0
+
+
+# --------------------------------------------------------------------------- R10–R15 (Ch. 6–7)
+
+
+def _fc_corr(res, c: int = 1) -> float:
+    return float(np.corrcoef(res["F_fc"][:, c], res["F_fc_hat"][:, c])[0, 1])
+
+
+def _assert_steady_internal_identity(res) -> None:
+    # (6.86)/(7.55) at rest: F_int = −(1+K_int)⁻¹ V⁺(I − W†W) J⁻ᵀ (G_m + J̄(F_fc − F̂_fc)); 1 % of the largest
+    # component (measured agreement 0.1 % for DSC, where the filter leaves a small ε̃, 1e-5 for 6.2).
+    pred, meas = ch67.steady_internal_prediction(res), res["F_int"][-1]
+    np.testing.assert_allclose(pred, meas, atol=0.01 * np.max(np.abs(meas)))
+
+
+def test_r10_ptp_tracks_and_friction_estimate_follows(runs) -> None:
+    res = runs("R10")
+    m = res.metrics
+    # Thesis: "follows the path closely" (no number); measured motion max 3.33 mm, hold max 0.0054 mm.
+    assert _within_factor(_seg(res, "motion")["max_position_error_mm"], 3.33)
+    # 6.2 proves e → 0 (Barbalat): measured 2e-6 mm at 6 s.
+    assert _pos_err_mm(res)[-1] < 0.01
+    # Thesis: internal force ≠ 0 without force feedback; measured (31.1 N, 0, −252 N m).
+    assert _within_factor(m["steady_internal_force_N"][0], 31.1)
+    assert _within_factor(m["steady_internal_force_N"][2], -251.6)
+    _assert_steady_internal_identity(res)
+    # F̂_fc follows F_fc for link 2 of robot 1 (Fig. 6.7): measured correlation 0.99994.
+    assert _fc_corr(res) > 0.99
+    # Touches the valve limit briefly (measured 0.01 s at ≈ 95 % opening); a longer saturation is a change.
+    assert m["saturation_time"] <= 0.05
+    assert m["lift_ratio"] == pytest.approx(1.0, rel=1e-3)
+
+
+def test_r11_force_feedback_divides_internal_force(runs) -> None:
+    a, b = runs("R10").metrics, runs("R11").metrics
+    # (6.86): the steady F_int is divided by 1 + K_int = 4 (measured 4.0004 in f_x and τ); 1 %.
+    for j in (0, 2):
+        assert a["steady_internal_force_N"][j] / b["steady_internal_force_N"][j] == pytest.approx(4.0, rel=0.01)
+    # Thesis ≈ 40 N; measured 7.76 N (the arms' internal weight term is ≈ 4× smaller here, see the report).
+    assert _within_factor(b["steady_internal_force_N"][0], 7.76)
+    # Lower peak control signals than R10 (measured 9.75 V against 10 V = u_max), no saturation.
+    assert b["peak_abs_u"] < a["peak_abs_u"] and b["saturation_time"] == 0.0
+    _assert_steady_internal_identity(runs("R11"))
+
+
+def _sat_after_start(res) -> float:
+    t_end = max(s["t1"] for s in res.metrics["segments"] if s["label"] in ("0.2 Hz", "1 Hz"))
+    return ch67._window_sat(res, 1.0, t_end)
+
+
+def test_r12_sinusoid_amplitudes(runs) -> None:
+    res = runs("R12")
+    # Thesis: 1 Hz amplitude ≈ 0.4 mm; measured 0.337 mm (max over the last period).
+    assert _within_factor(_seg(res, "1 Hz")["amplitude_position_error_mm"], 0.337)
+    # Not reported by the thesis; measured 0.2 Hz amplitude 1.43 mm (a stick–slip spike at the reversal in its
+    # last period), start transient max 4.54 mm.
+    assert _within_factor(_seg(res, "0.2 Hz")["amplitude_position_error_mm"], 1.43)
+    assert _within_factor(_seg(res, "start transient")["max_position_error_mm"], 4.54)
+    # "No saturation": none after the start transient (measured 0.14 s inside the first second).
+    assert _sat_after_start(res) == 0.0
+    assert res.metrics["lift_ratio"] == pytest.approx(1.0, rel=1e-3)
+
+
+def test_r13_dsc_ptp(runs) -> None:
+    res = runs("R13")
+    m = res.metrics
+    # Thesis: near-zero steady error; measured 7e-6 mm at 6 s (motion max 0.81 mm).
+    assert _pos_err_mm(res)[-1] < 0.01
+    assert _within_factor(_seg(res, "motion")["max_position_error_mm"], 0.814)
+    # Thesis ≈ 40 N with K_int 3; measured 9.88 N (K_int 0 gives 39.5 N, see below and the report).
+    assert _within_factor(m["steady_internal_force_N"][0], 9.88)
+    _assert_steady_internal_identity(res)
+    assert _fc_corr(res) > 0.99  # Fig. 7.7; measured 0.9999
+    assert m["saturation_time"] == 0.0  # measured peak 9.55 V
+    # (7.55): K_int 3 divides the K_int 0 internal force by 4 (measured 3.99 in f_x); 2 % (filter residual ε̃).
+    f0 = runs("R13", k_int=0.0).metrics["steady_internal_force_N"]
+    assert f0[0] / m["steady_internal_force_N"][0] == pytest.approx(4.0, rel=0.02)
+
+
+def test_r14_uneven_lifting_forces(runs) -> None:
+    res = runs("R14")
+    m = res.metrics
+    lift, w, f_y = m["steady_lift_N"], weight(res.config), m["steady_internal_force_N"][1]
+    # In the commanded direction, not exactly 0.6/0.4 (measured 492.5 N / 292.3 N, ratio 1.685 vs 1.5).
+    assert lift[0] > lift[1] and m["lift_ratio"] > 1.0
+    assert abs(lift[0] / (lift[0] + lift[1]) - 0.6) > 0.01
+    # The offset is the vertical internal force: lift_i = α_i m g ∓ F_int,y (W†(α) plus V F_int); 0.5 N.
+    assert lift[0] == pytest.approx(0.6 * w - f_y, abs=0.5)
+    assert lift[1] == pytest.approx(0.4 * w + f_y, abs=0.5)
+    assert _within_factor(f_y, -21.6)
+    _assert_steady_internal_identity(res)
+
+
+def test_r15_dsc_sinusoid(runs) -> None:
+    res = runs("R15")
+    # Thesis ≈ 1 mm (0.2 Hz) and ≈ 0.2 mm (1 Hz); measured amplitudes 0.632 mm and 0.245 mm.
+    assert _within_factor(_seg(res, "0.2 Hz")["amplitude_position_error_mm"], 0.632)
+    assert _within_factor(_seg(res, "1 Hz")["amplitude_position_error_mm"], 0.245)
+    # Start transient (first second) reported separately: measured 3.30 mm.
+    assert _within_factor(_seg(res, "start transient")["max_position_error_mm"], 3.30)
+    # No saturation during the sinusoid (measured: one sample at 15.0 s, where the reference stops at full speed).
+    assert _sat_after_start(res) == 0.0
+    # σ̂1 ends at the projection bound 10× on some cylinder (measured 9.996): estimates stay inside [0.1, 10]×.
+    assert 0.1 - 1e-9 <= res.metrics["sigma1_hat_ratio_range"][0] <= res.metrics["sigma1_hat_ratio_range"][1] <= 10 + 1e-9
+
+
+def test_r15_sampled_1khz_penalty_is_small(runs) -> None:
+    # SPEC §4 predicts ≈ 0.6 / 1.7 mm at 1 kHz ZOH with forward-Euler controller states (≈ 10× continuous);
+    # measured here 0.44 / 0.063 mm (0.2 Hz / 1 Hz amplitudes) against 0.63 / 0.245 mm continuous: the sampled
+    # loop is *better* (see the report). Bound: not above continuous mode; factor-2 band on the 1 kHz values.
+    base = cohydra.load_scenario("R15").with_changes({"simulation.record_every": 1})
+    cont = cohydra.run(base, progress=False)
+    sc = base.with_changes({"simulation.mode": "sampled", "simulation.period": 1e-3, "simulation.h_max": 1e-3,
+                            "simulation.xc_method": "euler"})
+    res = cohydra.run(sc, progress=False)
+    assert res.metrics.get("stopped") is None
+    for label, measured in (("0.2 Hz", 0.442), ("1 Hz", 0.063)):
+        amp = _seg(res, label)["amplitude_position_error_mm"]
+        assert amp < _seg(cont, label)["amplitude_position_error_mm"]
+        assert _within_factor(amp, measured)
+
+
+def test_ch4_without_friction_compensation_fails_on_the_r10_plant() -> None:
+    # The thesis's argument: the Ch. 4 controller (R5 gains) on the F_st 2200 / F_sl 1500 plant does not
+    # finish (measured: M̂ indefinite at 1.49 s, 0.82 s saturated, 25 mm error) while 6.2 and DSC do.
+    plant = cohydra.load_scenario("R10").to_dict()["plant"]["changes"]
+    res = cohydra.run(cohydra.load_scenario("R5").with_changes({"plant.changes": plant}), progress=False)
+    stop = res.metrics.get("stopped")
+    assert stop is not None and _within_factor(stop["t"], 1.49)
+    assert res.metrics["max_abs_error"]["y"] > 0.005
 
 
 # --------------------------------------------------------------------------- the report

@@ -18,11 +18,23 @@ import numpy as np
 from ._native import core
 from .config import Config
 
-__all__ = ["true_phi", "true_theta", "weight", "reference_segments", "controller_channels", "scenario_metrics"]
+__all__ = [
+    "controller_channels",
+    "friction_channels",
+    "n_cylinders",
+    "reference_segments",
+    "scenario_metrics",
+    "stribeck",
+    "true_friction",
+    "true_phi",
+    "true_theta",
+    "weight",
+]
 
 _XC_NAME = re.compile(r"^([A-Za-z_]\w*)\[(\d+)(?:,(\d+))?\]$")
 _SMOOTHSTEP_PEAK_SLOPE = 35.0 / 16.0
 _START_TRANSIENT = 1.0
+_HZ_LABEL = re.compile(r"^([0-9.]+) Hz")
 
 
 # --------------------------------------------------------------------------- true values
@@ -40,14 +52,77 @@ def true_phi(config: Config) -> np.ndarray:
     return np.asarray(rows, dtype=np.float64).reshape(-1, 2)
 
 
-def true_theta(config: Config) -> np.ndarray:
-    """θ in the SPEC §4 order: per robot (I1+m1a1², I2+m2a2², I3+m3a3², m2, m3, m1a1, m2a2, m3a3), then (m_o, I_o)."""
+def n_cylinders(config: Config) -> int:
+    """Number of cylinders (valve inputs) of a configuration."""
+    return sum(len(r["actuators"]) for r in config["robots"])
+
+
+def true_theta(config: Config, sigma12: bool = False) -> np.ndarray:
+    """θ in the SPEC §4 order: per robot (I1+m1a1², I2+m2a2², I3+m3a3², m2, m3, m1a1, m2a2, m3a3), then (m_o, I_o).
+
+    With ``sigma12`` (the controllers of Ch. 6–7, whose θ has one more entry per cylinder) the
+    combined viscous coefficient σ12 = σ1 + σ2 of every cylinder follows (:func:`true_friction`).
+    """
     out: list[float] = []
     for r in config["robots"]:
         m, inertia, a = (np.asarray(r[k], dtype=np.float64) for k in ("link_masses", "link_inertias", "link_com"))
         out += list(inertia + m * a**2) + [m[1], m[2]] + list(m * a)
     out += [float(config["object"]["mass"]), float(config["object"]["inertia"])]
+    if sigma12:
+        out += list(true_friction(config)["sigma12"])
     return np.asarray(out)
+
+
+def true_friction(config: Config) -> dict[str, np.ndarray]:
+    """The plant's friction parameters per cylinder: ``sigma0`` (N/m), ``sigma1``, ``sigma12`` (N s/m).
+
+    σ12 = σ1 + σ2 is the viscous part J_a[σ12]J_aᵀẊ that joins θ in Ch. 6 (6.4). A viscous-only
+    plant (F_fr = k_damp ẋ) has σ0 = σ1 = 0 and σ12 = k_damp; a friction-free one all zeros.
+    """
+    f = config["friction"]
+    n = n_cylinders(config)
+    if f["model"] == "lugre":
+        s0, s1, s12 = float(f["sigma0"]), float(f["sigma1"]), float(f["sigma1"]) + float(f["sigma2"])
+    elif f["model"] == "viscous":
+        s0, s1, s12 = 0.0, 0.0, float(f["k_damp"])
+    else:
+        s0 = s1 = s12 = 0.0
+    return {"sigma0": np.full(n, s0), "sigma1": np.full(n, s1), "sigma12": np.full(n, s12)}
+
+
+def stribeck(config: Config, v: np.ndarray) -> np.ndarray:
+    """s(ẋ) = σ0 g(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (N) of a LuGre configuration (2.33a)."""
+    f = config["friction"]
+    v = np.asarray(v, dtype=np.float64)
+    return float(f["f_sl"]) + (float(f["f_st"]) - float(f["f_sl"])) * np.exp(-((v / float(f["v_s"])) ** 2))
+
+
+def friction_channels(channels: Mapping[str, np.ndarray], config: Config, nominal: Config | None = None
+                      ) -> dict[str, np.ndarray]:
+    """The dry-friction part of LuGre and the controllers' estimate of it, per cylinder (nt, n_c), N.
+
+    ``F_fc`` = σ0 z − σ1 (|ẋ|/g(ẋ)) z (the plant's, from its bristle states ``z``) and ``F_fc_hat``
+    = σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11) from the controller states, with g(ẋ) = s(ẋ)/σ0 of the
+    plant and of the controller's ``nominal`` configuration (the controllers take g as known) and
+    ẋ = ``xdot_piston``. With ż = ẋ − (|ẋ|/g) z the plant's friction force is
+    F_fr = σ0 z + σ1 ż + σ2 ẋ = F_fc + (σ1 + σ2) ẋ. Empty unless the plant is LuGre and the
+    channels have ``xdot_piston`` and ``z``; ``F_fc_hat`` only with σ̂0, σ̂1, ẑ0, ẑ1.
+    """
+    if config["friction"]["model"] != "lugre" or "xdot_piston" not in channels or "z" not in channels:
+        return {}
+    v = np.asarray(channels["xdot_piston"], dtype=np.float64)
+    z = np.asarray(channels["z"], dtype=np.float64)
+    f = config["friction"]
+    s0, s1 = float(f["sigma0"]), float(f["sigma1"])
+    out = {"F_fc": s0 * z - s1 * (np.abs(v) * s0 / stribeck(config, v)) * z}
+    if all(k in channels for k in ("sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat")):
+        nom = nominal if nominal is not None and nominal["friction"]["model"] == "lugre" else config
+        rate = np.abs(v) * float(nom["friction"]["sigma0"]) / stribeck(nom, v)  # |ẋ|/g(ẋ), 1/s
+        est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
+               - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
+        if est.shape == z.shape:
+            out["F_fc_hat"] = est
+    return out
 
 
 # --------------------------------------------------------------------------- controller states
@@ -194,6 +269,11 @@ def scenario_metrics(channels: Mapping[str, np.ndarray], config: Config, referen
                 seg = {"label": label, "t0": a, "t1": b, **_error_stats(e[mask])}
                 end = _tail(t, a, b) & mask
                 seg["steady_position_error_mm"] = float(np.mean(np.hypot(e[end, 0], e[end, 1])) * 1e3)
+                hz = _HZ_LABEL.match(label)
+                if hz and float(hz.group(1)) > 0:
+                    # the periodic error amplitude: max over the segment's last full period
+                    last = mask & (t >= max(a, b - 1.0 / float(hz.group(1))))
+                    seg["amplitude_position_error_mm"] = float(np.max(np.hypot(e[last, 0], e[last, 1])) * 1e3)
                 segs.append(seg)
             out["segments"] = segs
     if "F_int" in channels:
@@ -230,11 +310,36 @@ def _estimate_metrics(channels: Mapping[str, np.ndarray], config: Config) -> dic
             out["phi_hat_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
     if "theta_hat" in channels:
         th = np.asarray(channels["theta_hat"])[-1]
-        truth = true_theta(config)
+        n_c = n_cylinders(config)
+        truth = true_theta(config, sigma12=th.size == true_theta(config).size + n_c)
         k = min(th.size, truth.size)
-        ratio = th[:k] / truth[:k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = th[:k] / truth[:k]
         out["theta_hat_ratio_final"] = ratio.tolist()
-        out["theta_hat_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
+        out["theta_hat_ratio_range"] = [float(np.nanmin(ratio)), float(np.nanmax(ratio))]
+        if th.size == truth.size and truth.size == true_theta(config).size + n_c:
+            s12 = ratio[-n_c:]
+            out["sigma12_hat_ratio_final"] = s12.tolist()
+            out["sigma12_hat_ratio_range"] = [float(np.min(s12)), float(np.max(s12))]
+    truth_f = true_friction(config)
+    for name, key in (("sigma0_hat", "sigma0"), ("sigma1_hat", "sigma1")):
+        if name in channels and np.all(truth_f[key] != 0.0):
+            est = np.asarray(channels[name])[-1]
+            if est.shape == truth_f[key].shape:
+                ratio = est / truth_f[key]
+                out[f"{name}_ratio_final"] = ratio.tolist()
+                out[f"{name}_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
+    if "F_fc" in channels and "F_fc_hat" in channels:
+        f, fh = np.asarray(channels["F_fc"]), np.asarray(channels["F_fc_hat"])
+        rms = np.sqrt(np.mean(f**2, axis=0))
+        err = np.sqrt(np.mean((fh - f) ** 2, axis=0))
+        out["friction_estimate"] = {
+            "rms_F_fc_N": rms.tolist(),
+            "rms_error_N": err.tolist(),
+            "relative_rms_error": (err / np.where(rms > 0, rms, np.nan)).tolist(),
+            "correlation": [float(np.corrcoef(f[:, c], fh[:, c])[0, 1]) if np.std(f[:, c]) > 0 and np.std(fh[:, c]) > 0
+                            else float("nan") for c in range(f.shape[1])],
+        }
     if "X_hat" in channels and "X" in channels:
         err = np.asarray(channels["X"]) - np.asarray(channels["X_hat"])
         out["max_observer_error_mm"] = float(np.max(np.hypot(err[:, 0], err[:, 1])) * 1e3)

@@ -11,7 +11,9 @@ Each function takes a :class:`~cohydra.SimResult` and returns one figure:
 * :func:`plot_pressures`: chamber pressures with the cavitation floor and the supply;
 * :func:`plot_estimates`: the controller's parameter estimates: ĝ_o against the true
   weight, Ĝ_E, φ̂/φ and θ̂/θ (1 = the true value) and the observer error;
-* :func:`plot_friction`: actuator friction forces (LuGre runs).
+* :func:`plot_friction`: actuator friction forces (LuGre runs);
+* :func:`plot_friction_estimate`: the dry-friction part F_fc of one cylinder against the
+  controller's estimate F̂_fc (Ch. 6–7 controllers; thesis Figs 6.7 and 7.7).
 
 For scenario runs the figures carry the scenario's id and title, and the
 control signals show robot 1 only (as the thesis does) unless the load shares
@@ -43,6 +45,7 @@ __all__ = [
     "plot_pressures",
     "plot_estimates",
     "plot_friction",
+    "plot_friction_estimate",
 ]
 
 _JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
@@ -216,31 +219,51 @@ def plot_pressures(res: SimResult, show: bool = False) -> Figure:
     return fig
 
 
-_ESTIMATES = ("g_hat", "G_E_hat", "phi_hat", "theta_hat", "X_hat")
+_ESTIMATES = ("g_hat", "G_E_hat", "phi_hat", "theta_hat", "X_hat", "sigma0_hat", "sigma1_hat")
 
 
-def _estimate_panels(res: SimResult) -> list[str]:
+def _has_sigma12(res: SimResult) -> bool:
+    from ._metrics import n_cylinders, true_theta
+
+    return "theta_hat" in res and res["theta_hat"].shape[1] == true_theta(res.config).size + n_cylinders(res.config)
+
+
+def _estimate_panels(res: SimResult, robots: list[int] | None = None) -> list[str]:
     panels = []
+    robots = list(range(res.config.n_robots)) if robots is None else robots
     if "g_hat" in res:
         panels.append("g_hat")
     if "G_E_hat" in res:
-        panels += [f"G_E_hat:{i}" for i in range(res.config.n_robots)]
+        panels += [f"G_E_hat:{i}" for i in robots]
     if "phi_hat" in res:
         panels += ["phi_hat:0", "phi_hat:1"]
     if "theta_hat" in res:
-        panels += [f"theta_hat:{i}" for i in range(res.config.n_robots)] + ["theta_hat:object"]
+        panels += [f"theta_hat:{i}" for i in robots] + ["theta_hat:object"]
+        if _has_sigma12(res):
+            panels.append("theta_hat:sigma12")
+    for name in ("sigma0_hat", "sigma1_hat"):
+        if name in res:
+            panels.append(name)
     if "X_hat" in res and "X" in res:
         panels.append("observer")
     return panels
 
 
-def plot_estimates(res: SimResult, show: bool = False) -> Figure:
-    """Parameter estimates: ĝ_o (N) with the true weight, Ĝ_E (N m), φ̂/φ and θ̂/θ, observer error X − X̂."""
-    from ._metrics import true_phi, true_theta, weight
+def plot_estimates(res: SimResult, show: bool = False, relative: bool = False, robots: list[int] | None = None
+                   ) -> Figure:
+    """Parameter estimates: ĝ_o (N) with the true weight, Ĝ_E (N m), φ̂/φ, θ̂/θ (with σ̂12/σ12 for Ch. 6–7),
+    σ̂0/σ0, σ̂1/σ1, observer error X − X̂.
 
-    panels = _estimate_panels(res)
+    With ``relative`` the ratios are drawn as relative errors (p̂ − p)/p (0 = the true value), as the
+    thesis's Figs 6.5 and 7.5 do; ``robots`` limits the per-robot panels (default: every robot).
+    """
+    from ._metrics import true_friction, true_phi, true_theta, weight
+
+    panels = _estimate_panels(res, robots)
     fig, ax = _figure(show, len(panels), figsize=(10.0, 2.4 * len(panels) + 1.0))
     t, names = res.t, _robot_names(res)
+    shift = 1.0 if relative else 0.0
+    rlabel = "relative error" if relative else "ratio"
     for row, panel in enumerate(panels):
         a = ax[row, 0]
         kind, _, which = panel.partition(":")
@@ -264,23 +287,42 @@ def plot_estimates(res: SimResult, show: bool = False) -> Figure:
             k = int(which)
             ratio = res["phi_hat"][:, :, k] / true_phi(res.config)[None, :, k]
             for c in range(ratio.shape[1]):
-                a.plot(t, ratio[:, c], lw=1.0, label=f"cylinder {c}")
-            a.axhline(1.0, color="k", ls="--", lw=1.0)
-            a.set_ylabel("φ̂/φ")
-            a.set_title(("βKK_sp" if k == 0 else "β") + " estimate / true value")
+                a.plot(t, ratio[:, c] - shift, lw=1.0, label=f"cylinder {c}")
+            a.axhline(1.0 - shift, color="k", ls="--", lw=1.0)
+            a.set_ylabel("(φ̂ − φ)/φ" if relative else "φ̂/φ")
+            a.set_title(("βKK_sp" if k == 0 else "β") + f" estimate: {rlabel} to the true value")
         elif kind == "theta_hat":
             th = res["theta_hat"]
-            truth = true_theta(res.config)
-            cols = range(8 * res.config.n_robots, min(8 * res.config.n_robots + 2, th.shape[1])) \
-                if which == "object" else range(8 * int(which), 8 * int(which) + 8)
-            labels = ("m_o", "I_o") if which == "object" else \
-                ("I1+m1a1²", "I2+m2a2²", "I3+m3a3²", "m2", "m3", "m1a1", "m2a2", "m3a3")
+            truth = true_theta(res.config, sigma12=_has_sigma12(res))
+            n_obj = 8 * res.config.n_robots
+            if which == "object":
+                cols, labels = range(n_obj, n_obj + 2), ("m_o", "I_o")
+            elif which == "sigma12":
+                cols = range(n_obj + 2, th.shape[1])
+                labels = tuple(f"σ12, cylinder {c}" for c in range(len(cols)))
+            else:
+                cols = range(8 * int(which), 8 * int(which) + 8)
+                labels = ("I1+m1a1²", "I2+m2a2²", "I3+m3a3²", "m2", "m3", "m1a1", "m2a2", "m3a3")
             for label, col in zip(labels, cols, strict=False):
                 if col < min(th.shape[1], truth.size):
-                    a.plot(t, th[:, col] / truth[col], lw=1.0, label=label)
-            a.axhline(1.0, color="k", ls="--", lw=1.0)
-            a.set_ylabel("θ̂/θ")
-            a.set_title("object parameters" if which == "object" else f"{names[int(which)]}: link parameters")
+                    a.plot(t, th[:, col] / truth[col] - shift, lw=1.0, label=label)
+            a.axhline(1.0 - shift, color="k", ls="--", lw=1.0)
+            a.set_ylabel("(θ̂ − θ)/θ" if relative else "θ̂/θ")
+            a.set_title({"object": "object parameters", "sigma12": "viscous friction σ12 = σ1 + σ2 per cylinder"}.get(
+                which, f"{names[int(which)] if which.isdigit() else which}: link parameters"))
+        elif kind in ("sigma0_hat", "sigma1_hat"):
+            key = kind.removesuffix("_hat")
+            truth = true_friction(res.config)[key]
+            est = res[kind]
+            for c in range(min(est.shape[1], truth.size)):
+                if truth[c] != 0.0:
+                    a.plot(t, est[:, c] / truth[c] - shift, lw=1.0, label=f"cylinder {c}")
+            a.axhline(1.0 - shift, color="k", ls="--", lw=1.0)
+            sym = "σ0" if key == "sigma0" else "σ1"
+            hat = f"σ̂{key[-1]}"
+            a.set_ylabel(f"({hat} − {sym})/{sym}" if relative else f"{hat}/{sym}")
+            a.set_title(f"LuGre {'bristle stiffness' if key == 'sigma0' else 'bristle damping'} estimate "
+                        f"σ̂{key[-1]}: {rlabel} to the true value")
         else:
             err = (res["X"] - res["X_hat"]) * 1e3
             for k, label in enumerate(("x (mm)", "y (mm)", "ψ (mrad)")):
@@ -313,6 +355,32 @@ def plot_friction(res: SimResult, show: bool = False) -> Figure:
     return fig
 
 
+def plot_friction_estimate(res: SimResult, show: bool = False, cylinder: int = 1) -> Figure:
+    """Dry friction F_fc = σ0 z − σ1 (|ẋ|/g) z of one cylinder against its estimate F̂_fc (N), and the error.
+
+    The default cylinder 1 is link 2 of robot 1, the one the thesis shows (Figs 6.7, 7.7).
+    """
+    fig, ax = _figure(show, 2, figsize=(10.0, 6.0))
+    t, f, fh = res.t, res["F_fc"][:, cylinder], res["F_fc_hat"][:, cylinder]
+    robot, joint = divmod(cylinder, 3)
+    where = f"cylinder {cylinder} (link {joint + 1} of {_robot_names(res)[robot]})"
+    ax[0, 0].plot(t, f, color="k", label="F_fc (plant)")
+    ax[0, 0].plot(t, fh, color="tab:red", ls="--", label="F̂_fc (controller)")
+    if "F_fr" in res:
+        ax[0, 0].plot(t, res["F_fr"][:, cylinder], color="tab:gray", lw=0.8, alpha=0.6,
+                      label="F_fr = F_fc + (σ1 + σ2) ẋ (plant)")
+    ax[0, 0].set_ylabel("force (N)")
+    ax[0, 0].set_title(f"dry friction and its estimate, {where}")
+    ax[1, 0].plot(t, fh - f, color="tab:red", label="F̂_fc − F_fc")
+    ax[1, 0].set_ylabel("estimate error (N)")
+    for a in ax[:, 0]:
+        a.legend(loc="best", fontsize="small")
+        a.grid(True, alpha=0.3)
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "friction and its estimate"))
+    return fig
+
+
 def _has_estimates(res: SimResult) -> bool:
     return any(ch in res for ch in _ESTIMATES)
 
@@ -329,6 +397,7 @@ _FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], Callable[[SimResu
     "estimates": (plot_estimates, _has_estimates),
     "pressures": (plot_pressures, lambda r: "p_in" in r and "p_out" in r),
     "friction": (plot_friction, _lugre),
+    "friction_estimate": (plot_friction_estimate, lambda r: "F_fc" in r and "F_fc_hat" in r and r["F_fc"].shape[1] > 1),
 }
 
 

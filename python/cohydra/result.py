@@ -23,8 +23,18 @@ and, grouped from ``xc`` by name when the controller has them::
     g_hat (nt, 3)        payload gravity-wrench estimate ĝ_o (N, N, N m), controller 3.2
     G_E_hat (nt, 3n)     joint-space gravity estimate Ĝ_E (N m), controller 3.3
     phi_hat (nt, nc, 2)  hydraulic estimates φ̂ = (βKK_sp, β) per cylinder
-    theta_hat (nt, nθ)   dynamic-parameter estimates θ̂ (SPEC §4 order), Ch. 4
-    X_hat, Xdot_hat      acceleration-observer states (nt, 3), Ch. 4
+    theta_hat (nt, nθ)   dynamic-parameter estimates θ̂ (SPEC §4 order), Ch. 4; in Ch. 6–7
+                         followed by σ̂12 per cylinder
+    X_hat, Xdot_hat      acceleration-observer states (nt, 3), Ch. 4 and 6.2
+    sigma0_hat, sigma1_hat (nt, nc)  LuGre estimates σ̂0, σ̂1 per cylinder, Ch. 6–7
+    z0_hat, z1_hat (nt, nc)          bristle-state observers ẑ0, ẑ1, Ch. 6–7
+    F_d (nt, nc)         filtered desired actuator force, DSC (Ch. 7)
+
+and, for LuGre plants (from the state, through the plant's kinematics)::
+
+    xdot_piston (nt, nc) piston speeds ẋ (m/s)
+    F_fc (nt, nc)        dry-friction part σ0 z − σ1 (|ẋ|/g(ẋ)) z of F_fr (N); F_fr = F_fc + (σ1 + σ2) ẋ
+    F_fc_hat (nt, nc)    its estimate σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11), Ch. 6–7 controllers
 
 plus ``Xdot_d``, ``Xddot_d`` (nt, 3) for moving (ptp, sine) references, and the
 scalar ``wall_time`` (s) of the run.
@@ -154,6 +164,7 @@ class SimResult:
         self._scenario = scenario
         self._metrics: dict[str, Any] | None = None
         self._add_reference_channels()
+        self._add_friction_channels()
 
     # ------------------------------------------------------------------ scenario
 
@@ -189,6 +200,28 @@ class SimResult:
         self._channels.setdefault("X_d", np.asarray(ev["x"]))
         self._channels["Xdot_d"] = np.asarray(ev["v"])
         self._channels["Xddot_d"] = np.asarray(ev["a"])
+
+    def _add_friction_channels(self) -> None:
+        """``xdot_piston`` and ``F_fc`` (and ``F_fc_hat`` for the Ch. 6–7 controllers) of a LuGre run."""
+        if self.config["friction"]["model"] != "lugre" or "state" not in self._channels:
+            return
+        state = np.asarray(self._channels["state"], dtype=np.float64)
+        if state.ndim != 2 or state.shape[0] == 0:
+            return
+        if "xdot_piston" not in self._channels:
+            from .plant import Plant
+
+            try:
+                plant = Plant(self.config)
+                self._channels["xdot_piston"] = np.array([plant.outputs(s)["xdot_piston"] for s in state])
+            except Exception:  # noqa: BLE001 - a derived channel must never break loading a result
+                return
+        from ._metrics import friction_channels
+
+        sc = self._scenario
+        nominal = getattr(sc, "nominal_config", None) if sc is not None else None
+        for key, value in friction_channels(self._channels, self.config, nominal).items():
+            self._channels.setdefault(key, value)
 
     # ------------------------------------------------------------------ access
 
@@ -234,7 +267,11 @@ class SimResult:
         ``max_abs_internal_force_N``; ``steady_lift_N`` per robot, ``lift_ratio`` (robot 1 /
         robot 2) and ``alpha_ratio``; final estimates ``g_hat_final`` and ``g_hat_over_weight``
         (ĝ_o,y / m g), ``G_E_hat_final``, ``phi_hat_ratio_final`` (φ̂/φ per cylinder),
-        ``theta_hat_ratio_final`` (θ̂/θ), ``max_observer_error_mm``; ``stopped`` if the run
+        ``theta_hat_ratio_final`` (θ̂/θ, with σ̂12/σ12 last for Ch. 6–7), ``sigma0_hat_ratio_final``,
+        ``sigma1_hat_ratio_final``, ``sigma12_hat_ratio_final`` (per cylinder; ``*_range`` their min/max),
+        ``friction_estimate`` (per cylinder: ``rms_F_fc_N``, ``rms_error_N`` of F̂_fc − F_fc,
+        ``relative_rms_error``, ``correlation``), ``max_observer_error_mm``; sine segments also
+        carry ``amplitude_position_error_mm`` (max over the segment's last full period); ``stopped`` if the run
         ended early; ``scenario`` and ``expect`` (what the thesis reports) for scenario runs.
         """
         if self._metrics is None:
@@ -360,10 +397,16 @@ class SimResult:
             lines.append(f"  lift ratio (last 10 %) {_fmt(m['lift_ratio'])} (α ratio {_fmt(m['alpha_ratio'])})")
         if "g_hat_over_weight" in m:
             lines.append(f"  payload estimate ĝ_o,y / m g = {_fmt(m['g_hat_over_weight'])}")
-        for key, label in (("phi_hat_ratio_range", "φ̂/φ"), ("theta_hat_ratio_range", "θ̂/θ")):
+        for key, label in (("phi_hat_ratio_range", "φ̂/φ"), ("theta_hat_ratio_range", "θ̂/θ"),
+                           ("sigma0_hat_ratio_range", "σ̂0/σ0"), ("sigma1_hat_ratio_range", "σ̂1/σ1"),
+                           ("sigma12_hat_ratio_range", "σ̂12/σ12")):
             if key in m:
                 lo, hi = m[key]
                 lines.append(f"  final {label} in [{_fmt(lo)}, {_fmt(hi)}]")
+        if "friction_estimate" in m:
+            rel = [v for v in m["friction_estimate"]["relative_rms_error"] if v is not None]
+            if rel:
+                lines.append(f"  dry-friction estimate: rms |F̂_fc − F_fc| / rms F_fc in [{_fmt(min(rel))}, {_fmt(max(rel))}]")
         if m.get("stopped"):
             lines.append(f"  STOPPED EARLY at t = {_fmt(m['stopped'].get('t'))} s: {m['stopped'].get('reason')}")
         if "peak_abs_u" in m:

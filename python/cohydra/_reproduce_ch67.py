@@ -1,0 +1,592 @@
+# ruff: noqa: ISC004  (the report is prose: long messages built from adjacent literals inside lists)
+"""The Ch. 6–7 part of the reproduction report (R10–R15), called by :mod:`cohydra.reproduce`.
+
+Sections R10–R15 (friction-compensating tracking 6.2 and dynamic surface control), the comparison
+the thesis argues for (the Ch. 4 controller without friction compensation against 6.2 and DSC on
+the same plant, F_st 2200 N / F_sl 1500 N), and the sampled-data study of R15 under DSC.
+
+Public helpers (also used by the tests):
+
+* :func:`steady_internal_prediction` — the steady internal force that (6.86)/(7.55) predict at rest:
+  −(1 + K_int)⁻¹ V⁺(I − W†W) J⁻ᵀ (G_m + J̄ (F_fc − F̂_fc));
+* :func:`comparison_runs` — the runs of the comparison table;
+* :func:`sampled_study` — R15 at several control rates, forward-Euler and RK4 controller states.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import ScalarFormatter
+
+from . import plotting
+from . import reproduce as rp
+from .plant import Plant
+from .result import SimResult
+from .scenario import Scenario, load_scenario, run
+
+__all__ = [
+    "RATES_HZ",
+    "SCENARIOS_CH67",
+    "comparison_md",
+    "comparison_runs",
+    "prepare",
+    "sampled_md",
+    "sampled_study",
+    "sections",
+    "steady_internal_prediction",
+]
+
+#: The Ch. 6–7 scenarios, in order.
+SCENARIOS_CH67: tuple[str, ...] = ("R10", "R11", "R12", "R13", "R14", "R15")
+#: Control rates of the sampled-data study (Hz).
+RATES_HZ: tuple[float, ...] = (1000.0, 2000.0, 5000.0, 10000.0, 20000.0)
+_XC_METHODS = ("euler", "rk4")
+_SINE_LABELS = ("0.2 Hz", "1 Hz")
+_FRICTION_CYLINDER = 1  # link 2 of robot 1, the cylinder of thesis Figs 6.7 and 7.7
+
+g, vec, wrench, compare, worst, seg = rp._g, rp._vec, rp._wrench, rp._compare, rp._worst, rp._seg
+MATCHES, SAME, DIFFERS = rp.MATCHES, rp.SAME, rp.DIFFERS
+Item, Check, Section = rp.Item, rp.Check, rp.Section
+
+
+# =========================================================================== analysis helpers
+
+
+def _k_int(res: SimResult) -> float:
+    return float(np.atleast_1d(np.asarray(res.scenario.controller.get("k_int", 0.0), dtype=np.float64))[0])
+
+
+def steady_internal_prediction(res: SimResult, k: int = -1) -> np.ndarray:
+    """(6.86)/(7.55) at rest at sample ``k``: −(1 + K_int)⁻¹ V⁺(I − W†W) J⁻ᵀ (G_m + J̄ (F_fc − F̂_fc)) (N, N, N m).
+
+    At rest with zero tracking error H_m q̈^d + C_m q̇^d vanish; what remains is the internal part of the
+    arms' weight and of the dry-friction estimate error, divided by 1 + K_int by the force feedback.
+    """
+    plant = Plant(res.config)
+    s = res["state"][k]
+    out = plant.outputs(s)
+    A = rp.object_jacobians(plant, s)
+    d_f = np.asarray(res["F_fc"][k]) - np.asarray(res["F_fc_hat"][k])
+    torque = rp.arm_gravity(plant, out["q"]) + (out["Jbar"] * d_f).reshape(plant.n_robots, 3)
+    return -rp.internal_part(res.config, res["X"][k], A, torque) / (1.0 + _k_int(res))
+
+
+def _window_sat(res: SimResult, t0: float, t1: float) -> float:
+    """Time (s) in [t0, t1) during which any valve input is saturated."""
+    u = np.abs(np.asarray(res["u"]))
+    u_max = float(res.config["hydraulics"]["u_max"])
+    t = res.t
+    sat = np.any(u >= u_max - 1e-9, axis=1)[:-1] & (t[:-1] >= t0) & (t[:-1] < t1)
+    return float(np.sum(np.diff(t)[sat]))
+
+
+def _segment_rows(res: SimResult) -> list[dict[str, Any]]:
+    return [{"label": s["label"], "max": s["max_position_error_mm"], "rms": s["rms_position_error_mm"],
+             "amp": s.get("amplitude_position_error_mm")} for s in res.metrics["segments"]]
+
+
+def _f_int_x_mean(res: SimResult, label: str) -> float:
+    s = seg(res, label)
+    mask = (res.t >= s["t0"]) & (res.t < s["t1"])
+    return float(np.mean(np.abs(res["F_int"][mask, 0])))
+
+
+def comparison_runs() -> list[tuple[str, str, SimResult]]:
+    """(controller, case, result) of the comparison table, all on the R10 plant (F_st 2200 N / F_sl 1500 N).
+
+    Ch. 4 (no friction compensation): R5 (ptp) and R6 (sinusoid) with the R10 plant, K_int 0 and 3;
+    6.2: R10, R11 (ptp), R12 (sinusoid); DSC: R13 (ptp), R15 (sinusoid).
+    """
+    plant = load_scenario("R10").to_dict()["plant"]["changes"]
+    out = []
+    for sid, ref in (("R5", "ptp"), ("R6", "sinusoid")):
+        for k_int in (0.0, 3.0):
+            sc = load_scenario(sid).with_changes({"plant.changes": plant, "controller.k_int": k_int})
+            out.append((f"Ch. 4 tracking ({sid} gains), no friction compensation", f"{ref}, K_int {k_int:g}",
+                        run(sc, progress=False)))
+    for sid, ctrl, case in (("R10", "6.2 friction-compensating", "ptp, K_int 0"),
+                            ("R11", "6.2 friction-compensating", "ptp, K_int 3"),
+                            ("R13", "7 DSC", "ptp, K_int 3"),
+                            ("R12", "6.2 friction-compensating", "sinusoid, K_int 3"),
+                            ("R15", "7 DSC", "sinusoid, K_int 3")):
+        out.append((f"{ctrl} ({sid})", case, run(sid, progress=False)))
+    return out
+
+
+def _sampled(base: Scenario, rate: float, method: str) -> SimResult:
+    period = 1.0 / rate
+    sc = base.with_changes({"simulation.mode": "sampled", "simulation.period": period,
+                            "simulation.integrator": "dopri5", "simulation.h_max": period,
+                            "simulation.xc_method": method,
+                            "simulation.record_every": max(1, round(1e-3 / period))})
+    return run(sc, progress=False)
+
+
+def _study_row(label: str, res: SimResult, wall: float) -> dict[str, Any]:
+    m = res.metrics
+    row: dict[str, Any] = {"label": label, "peak_abs_u": m["peak_abs_u"], "sat": m["saturation_time"],
+                           "wall": wall, "stopped": m.get("stopped"), "segments": {}}
+    for s in m["segments"]:
+        row["segments"][s["label"]] = {"max": s["max_position_error_mm"], "rms": s["rms_position_error_mm"],
+                                       "amp": s.get("amplitude_position_error_mm")}
+    return row
+
+
+def sampled_study(sid: str = "R15", rates_hz: Sequence[float] = RATES_HZ,
+                  methods: Sequence[str] = _XC_METHODS) -> dict[str, Any]:
+    """Scenario ``sid`` in continuous mode and sampled (ZOH) at each rate with each ``xc_method``.
+
+    Sampled runs integrate the plant with dopri5 (the scenario's tolerances) with h_max = period; every
+    run is recorded on a 1 ms grid so that the maxima are comparable. Returns ``{"continuous": row,
+    "sampled": {method: [row per rate]}, "rates": rates}``.
+    """
+    base = load_scenario(sid).with_changes({"simulation.record_every": 1})
+    t0 = time.perf_counter()
+    cont = run(base, progress=False)
+    out: dict[str, Any] = {"continuous": _study_row("continuous", cont, time.perf_counter() - t0),
+                           "sampled": {}, "rates": list(rates_hz)}
+    for method in methods:
+        rows = []
+        for rate in rates_hz:
+            t0 = time.perf_counter()
+            res = _sampled(base, rate, method)
+            rows.append(_study_row(f"{rate / 1e3:g} kHz", res, time.perf_counter() - t0))
+        out["sampled"][method] = rows
+    return out
+
+
+# =========================================================================== figures
+
+
+def _figures(ctx: Any, sec: Section, res: SimResult, figs: str) -> None:
+    """The thesis's figure set: tracking error, control signals, internal force, lifting forces,
+    parameter estimates (relative errors), F̂_fc against F_fc for link 2 of robot 1."""
+    makers = {
+        "position": (lambda: plotting.plot_position(res), f"position and tracking error (thesis Fig. {figs[0]})"),
+        "valve_inputs": (lambda: plotting.plot_valve_inputs(res), f"control signals (Fig. {figs[1]})"),
+        "internal_force": (lambda: plotting.plot_internal_force(res),
+                           f"internal force, all three components (Fig. {figs[2]}: horizontal only)"),
+        "lifting_forces": (lambda: plotting.plot_lifting_forces(res), f"lifting forces (Fig. {figs[3]})"),
+        "estimates": (lambda: plotting.plot_estimates(res, relative=True, robots=[0]),
+                      f"parameter estimates, relative errors (p̂ − p)/p, robot 1 and shared (Fig. {figs[4]})"),
+        "friction_estimate": (lambda: plotting.plot_friction_estimate(res, cylinder=_FRICTION_CYLINDER),
+                              f"dry friction F_fc and its estimate F̂_fc, link 2 of robot 1 (Fig. {figs[5]})"),
+    }
+    for name, (make, caption) in makers.items():
+        if "–" in caption and "Fig. –" in caption:
+            caption = caption.replace(" (Fig. –)", "")
+        link = ctx.save(sec.sid, name, make()) if ctx.figures else f"figures/{sec.sid}/{name}.png"
+        sec.figures.append((link, caption))
+
+
+def _sampled_figure(study: dict[str, Any]) -> Figure:
+    fig = Figure(figsize=(10.0, 4.6), layout="constrained")
+    axes = fig.subplots(1, 3, squeeze=False)[0]
+    rates = np.asarray(study["rates"]) / 1e3
+    panels = (("start transient", "max", "start transient\n(max over the first second)"),
+              ("0.2 Hz", "amp", "0.2 Hz segment\n(amplitude: max over the last period)"),
+              ("1 Hz", "amp", "1 Hz segment\n(amplitude: max over the last period)"))
+    styles = {"euler": ("tab:red", "o-", "sampled, forward-Euler controller states"),
+              "rk4": ("tab:blue", "s--", "sampled, RK4 controller states")}
+    for a, (label, key, title) in zip(axes, panels, strict=True):
+        for method, rows in study["sampled"].items():
+            color, style, name = styles.get(method, ("k", "x-", method))
+            a.loglog(rates, [r["segments"][label][key] for r in rows], style, color=color, label=name)
+        c = study["continuous"]["segments"][label][key]
+        a.axhline(c, color="k", lw=1.2, label="continuous mode")
+        vals = [c] + [r["segments"][label][key] for rows in study["sampled"].values() for r in rows]
+        a.set_ylim(min(vals) / 1.15, max(vals) * 1.15)
+        a.yaxis.set_major_formatter(ScalarFormatter())
+        a.yaxis.set_minor_formatter(ScalarFormatter())
+        a.tick_params(axis="y", which="minor", labelsize="x-small")
+        a.set_xlabel("control rate (kHz)")
+        a.set_title(title, fontsize="medium")
+        a.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("position error ‖(e_x, e_y)‖ (mm)")
+    axes[1].legend(loc="lower right", fontsize="small")
+    fig.suptitle("R15 (DSC, sinusoid): error against control rate, zero-order hold")
+    return fig
+
+
+# =========================================================================== sections
+
+
+def _common_items(res: SimResult, at_rest: bool = True) -> tuple[list[Item], list[Check]]:
+    """F̂_fc against F_fc (link 2 of robot 1), estimates, and (``at_rest``) the (6.86)/(7.55) identity."""
+    m = res.metrics
+    fe = m["friction_estimate"]
+    c = _FRICTION_CYLINDER
+    pred = steady_internal_prediction(res)
+    meas = np.asarray(res["F_int"][-1])
+    s0 = m["sigma0_hat_ratio_final"][c]
+    items = [
+        Item("F̂_fc against F_fc, link 2 of robot 1", "follows it reasonably well",
+             f"correlation {fe['correlation'][c]:.4f}; rms error {g(fe['rms_error_N'][c], 3)} N of rms "
+             f"{g(fe['rms_F_fc_N'][c], 3)} N ({fe['relative_rms_error'][c]:.0%}; σ̂0/σ0 = {s0:.2f} there)",
+             MATCHES if fe["correlation"][c] > 0.9 else DIFFERS),
+        Item("estimates at the end (ratio to the truth)", "do not converge",
+             f"θ̂/θ in [{g(m['theta_hat_ratio_range'][0], 2)}, {g(m['theta_hat_ratio_range'][1], 2)}], "
+             f"σ̂0/σ0 in [{g(m['sigma0_hat_ratio_range'][0], 3)}, {g(m['sigma0_hat_ratio_range'][1], 3)}], "
+             f"σ̂1/σ1 in [{g(m['sigma1_hat_ratio_range'][0], 3)}, {g(m['sigma1_hat_ratio_range'][1], 3)}], "
+             f"σ̂12/σ12 in [{g(m['sigma12_hat_ratio_range'][0], 3)}, {g(m['sigma12_hat_ratio_range'][1], 3)}]",
+             MATCHES),
+    ]
+    tol = 0.01 * max(float(np.max(np.abs(meas))), 1.0)
+    if not at_rest:
+        return items, []
+    checks = [Check("steady F_int equals (6.86)/(7.55) at rest, −(1+K_int)⁻¹V⁺(I − W†W)J⁻ᵀ(G_m + J̄(F_fc − F̂_fc)), "
+                    "within 1 % of its largest component",
+                    bool(np.max(np.abs(pred - meas)) < tol), f"{vec(pred, 4)} predicted, {vec(meas, 4)} measured")]
+    return items, checks
+
+
+def _ptp(ctx: Any, sid: str, case: str, figs: str) -> Section:
+    res = ctx.res(sid)
+    m = res.metrics
+    motion, hold = seg(res, "motion"), seg(res, "hold")
+    final = float(rp._pos_err_mm(res)[-1])
+    f_int = m["steady_internal_force_N"]
+    thesis = res.scenario.to_dict().get("thesis_reports", "")
+    sec = Section(sid, case, thesis,
+                  f"motion max {g(motion['max_position_error_mm'], 2)} mm → {g(final, 2)} mm; "
+                  f"F_int,x {g(f_int[0], 2)} N; peak |u| {m['peak_abs_u']:.2f} V")
+    items, checks = _common_items(res)
+    sec.items += [
+        Item("tracking error during the motion (max / RMS)", "follows the path closely (no number)",
+             f"{g(motion['max_position_error_mm'], 3)} / {g(motion['rms_position_error_mm'], 3)} mm", MATCHES),
+        Item("error at the end (hold max)", "→ 0" if res.scenario.controller.get("type") != "dsc"
+             else "near zero (bounded, arbitrarily small)",
+             f"{g(final, 2)} mm at {m['duration']:g} s (hold max {g(hold['max_position_error_mm'], 3)} mm)",
+             MATCHES if final < 0.01 else DIFFERS),
+        Item("peak |u|, saturation", "smooth, reasonable", f"{m['peak_abs_u']:.2f} V, saturated "
+             f"{g(m['saturation_time'], 2)} s", MATCHES if m["saturation_time"] <= 0.05 else DIFFERS),
+        Item("internal force (steady)", "≈ 40 N (horizontal)" if _k_int(res) > 0 else "≠ 0 (no number)",
+             wrench(f_int), compare(f_int[0], 40.0) if _k_int(res) > 0 else MATCHES),
+    ] + items
+    sec.checks += checks + [Check("error at the end below 0.01 mm", final < 0.01, f"{g(final, 2)} mm")]
+    _figures(ctx, sec, res, figs)
+    return sec
+
+
+def _sine(ctx: Any, sid: str, case: str, figs: str, thesis_amp: dict[str, float]) -> Section:
+    res = ctx.res(sid)
+    m = res.metrics
+    start = seg(res, "start transient")
+    rows = {s["label"]: s for s in m["segments"]}
+    f_int = m["steady_internal_force_N"]
+    t_stop = max(rows[lab]["t1"] for lab in _SINE_LABELS)
+    sat_after = _window_sat(res, 1.0, t_stop)
+    sat_start = _window_sat(res, 0.0, 1.0)
+    thesis = res.scenario.to_dict().get("thesis_reports", "")
+    amps = {lab: rows[lab]["amplitude_position_error_mm"] for lab in _SINE_LABELS}
+    sec = Section(sid, case, thesis,
+                  f"amplitude {' / '.join(g(amps[lab], 2) for lab in _SINE_LABELS)} mm (0.2 / 1 Hz); "
+                  f"start {g(start['max_position_error_mm'], 2)} mm; saturated {g(sat_after, 2)} s after the start")
+    for lab in _SINE_LABELS:
+        r = rows[lab]
+        th = thesis_amp.get(lab)
+        sec.items.append(Item(f"{lab} segment error amplitude (max over its last period; segment max / RMS)",
+                              f"≈ {g(th, 2)} mm" if th else "(not reported)",
+                              f"{g(r['amplitude_position_error_mm'], 3)} mm ({g(r['max_position_error_mm'], 3)} / "
+                              f"{g(r['rms_position_error_mm'], 3)} mm)",
+                              compare(r["amplitude_position_error_mm"], th) if th else MATCHES))
+    sec.items += [
+        Item("start transient (first second): max / RMS", "(not reported separately)",
+             f"{g(start['max_position_error_mm'], 3)} / {g(start['rms_position_error_mm'], 3)} mm", MATCHES),
+        Item("saturation", "none", f"{g(sat_start, 2)} s in the start transient, {g(sat_after, 2)} s from 1 s to "
+             f"the end of the sinusoid ({g(t_stop, 3)} s), {g(m['saturation_time'], 2)} s in the whole run "
+             f"(peak |u| {m['peak_abs_u']:.2f} V)", MATCHES if sat_after == 0.0 else DIFFERS),
+        Item("mean |F_int,x| per segment (0.2 Hz / 1 Hz)", "changes slightly; closer to zero on the small sinusoid",
+             " / ".join(f"{g(_f_int_x_mean(res, lab), 3)} N" for lab in _SINE_LABELS) + f"; at the end {wrench(f_int)}",
+             MATCHES),
+        Item("lifting forces", "even", f"ratio {m['lift_ratio']:.5f}", MATCHES if abs(m["lift_ratio"] - 1) < 1e-3
+             else DIFFERS),
+    ]
+    items, checks = _common_items(res, at_rest=False)
+    sec.items += items
+    sec.checks += checks + [Check("no saturation after the start transient", sat_after == 0.0, f"{g(sat_after, 2)} s")]
+    _figures(ctx, sec, res, figs)
+    return sec
+
+
+def _r10(ctx: Any) -> Section:
+    sec = _ptp(ctx, "R10", "6.2 (friction-compensating, acceleration observer), ptp 0.3 m, no force feedback",
+               ("6.2", "6.3", "6.4", "6.6", "6.5", "6.7"))
+    res = ctx.res("R10")
+    m = res.metrics
+    sat = [t for t, u in zip(res.t, np.max(np.abs(res["u"]), axis=1), strict=True) if u >= 10.0 - 1e-9]
+    sec.notes.append(
+        f"Tracking is close ({g(seg(res, 'motion')['max_position_error_mm'], 2)} mm at most during the motion, "
+        f"{g(seg(res, 'hold')['max_position_error_mm'], 2)} mm during the hold) but the valve of one cylinder touches "
+        f"its limit for {g(m['saturation_time'], 2)} s (samples at t = {', '.join(g(t, 3) for t in sat[:4])} s): "
+        "this ptp uses ≈ 95 % of the opening (SPEC §6) and the 1.5× initial friction estimates add to the demand. "
+        "The steady internal force is exactly what (6.86) predicts at rest (check above): the internal part of the "
+        f"arms' weight ({vec(-ctx.extra['ch67_gravity_internal']['R10'], 3)} alone) plus that of the dry-friction "
+        "estimate error J̄(F_fc − F̂_fc), which flips the sign of the horizontal component. F̂_fc has the shape of F_fc "
+        "(correlation above) but not its size: in pre-sliding ẑ0 follows z, so F̂_fc ≈ σ̂0 z, and σ̂0 of that cylinder "
+        "adapts little from its 1.5× start (Γ_σ0 = 5e-10 makes σ̂0 slow).")
+    return sec
+
+
+def _r11(ctx: Any) -> Section:
+    sec = _ptp(ctx, "R11", "6.2, ptp 0.3 m, internal-force feedback K_int 3", ("6.8", "6.9", "6.10", "–", "–", "–"))
+    r10, r11 = ctx.res("R10").metrics, ctx.res("R11").metrics
+    ratio = r10["steady_internal_force_N"][0] / r11["steady_internal_force_N"][0]
+    lower = r11["peak_abs_u"] < r10["peak_abs_u"]
+    sec.items += [
+        Item("peak |u| against R10", "lower than without force feedback",
+             f"{r11['peak_abs_u']:.3f} V vs {r10['peak_abs_u']:.3f} V (R10); saturated {g(r11['saturation_time'], 2)} s vs "
+             f"{g(r10['saturation_time'], 2)} s", MATCHES if lower else DIFFERS),
+        Item("F_int,x reduction R10 → R11", "(6.86): factor 1 + K_int = 4", f"{ratio:.4f}",
+             MATCHES if abs(ratio - 4.0) < 0.04 else DIFFERS),
+        Item("tracking error against R10", "very similar",
+             f"motion max {g(seg(ctx.res('R11'), 'motion')['max_position_error_mm'], 4)} mm vs "
+             f"{g(seg(ctx.res('R10'), 'motion')['max_position_error_mm'], 4)} mm", MATCHES),
+    ]
+    sec.checks.append(Check("peak |u| below R10's", lower, f"{r11['peak_abs_u']:.3f} V < {r10['peak_abs_u']:.3f} V"))
+    f = r11["steady_internal_force_N"]
+    sec.notes.append(
+        f"The horizontal internal force is {g(f[0], 2)} N, {g(40.0 / f[0], 2)}× below the thesis's ≈ 40 N: the "
+        "force feedback divides the no-feedback internal force by 1 + K_int = 4 exactly (R10 → R11 ratio "
+        f"{ratio:.3f}, as (6.86) says), and the no-feedback value is fixed by the arm geometry at the end pose "
+        f"(R10: {g(r10['steady_internal_force_N'][0], 3)} N) and by the friction-estimate error, both of which "
+        "differ from the thesis's (its geometry is not given; SPEC §2 fixes ours). If the thesis's 40 N is "
+        "likewise a quarter of its no-feedback value, its arms' internal weight term was ≈ 4× ours. The internal "
+        f"moment ({g(f[2], 3)} N m) is again much larger than the horizontal force. Peak |u| is lower, as the "
+        "thesis reports, and the brief saturation of R10 disappears.")
+    return sec
+
+
+def _r12(ctx: Any) -> Section:
+    sec = _sine(ctx, "R12", "6.2, sinusoid 0.1 m at 0.2 Hz then 0.02 m at 1 Hz, K_int 3",
+                ("6.12", "6.13", "6.14", "6.15", "–", "–"), {"1 Hz": 0.4})
+    res = ctx.res("R12")
+    r = seg(res, "0.2 Hz")
+    sec.notes.append(
+        "The amplitude is the largest error over the segment's last full period (the periodic error, as read "
+        "off the thesis's plot); the segment maxima include what is left of the start transient and, at 0.2 Hz, "
+        f"error spikes at the velocity reversals (up to {g(r['max_position_error_mm'], 2)} mm): the piston sticks "
+        "and breaks away against F_st = 2200 N there, and F̂_fc lags. The valves saturate only in the start "
+        "transient (the reference starts at 0.04π m/s against a plant at rest); the thesis's reference starts the "
+        "same way, but it does not report the first second separately. The 1 Hz amplitude, "
+        f"{g(seg(res, '1 Hz')['amplitude_position_error_mm'], 2)} mm, is {compare(seg(res, '1 Hz')['amplitude_position_error_mm'], 0.4)} "
+        "against the thesis's ≈ 0.4 mm. The steady-internal-force identity is not checked here: the run ends 1 s "
+        "after the reference stops at full speed, so the object is not at rest and K_d s ≠ 0 adds to F_int.")
+    return sec
+
+
+def _r13(ctx: Any) -> Section:
+    sec = _ptp(ctx, "R13", "7 (DSC), ptp 0.3 m, K_int 3", ("7.2", "7.3", "7.4", "7.6", "7.5", "7.7"))
+    m = ctx.res("R13").metrics
+    f0 = ctx.extra["ch67_R13_kint0"].metrics["steady_internal_force_N"]
+    sec.items.append(Item("the same with K_int 0 (extra run)", "(not shown)", wrench(f0),
+                          compare(f0[0], 40.0)))
+    f = m["steady_internal_force_N"]
+    sec.notes.append(
+        f"Near-zero steady error as reported. The horizontal internal force with K_int = 3 is {g(f[0], 2)} N, "
+        f"{g(40.0 / f[0], 2)}× below the thesis's 40 N; without force feedback DSC gives {g(f0[0], 3)} N — the "
+        "thesis's value — and (7.55) divides it by 1 + K_int = 4 (the identity check above holds to 1 %). Either "
+        "the thesis's internal weight term was ≈ 4× ours (its geometry differs and is not printed) or its 40 N "
+        "belongs to a run without effective force feedback (the text says K_int = 3); the text does not let us "
+        "tell which. As in R10, F̂_fc has the shape of F_fc but "
+        "σ̂0 of link 2 stays near its 1.5× start. σ̂1 of some cylinders ends at "
+        f"{g(m['sigma1_hat_ratio_range'][1], 2)}× the truth (the projection keeps it within 10×).")
+    return sec
+
+
+def _r14(ctx: Any) -> Section:
+    sec = _ptp(ctx, "R14", "7 (DSC), ptp, α = (0.6, 0.4), K_int 3", ("7.8", "7.10/7.11", "7.9", "7.12", "–", "–"))
+    res = ctx.res("R14")
+    m = res.metrics
+    lift = m["steady_lift_N"]
+    share = lift[0] / sum(lift)
+    w = rp.weight(res.config)
+    pred_lift = [0.6 * w - m["steady_internal_force_N"][1], 0.4 * w + m["steady_internal_force_N"][1]]
+    r13 = ctx.res("R13")
+    sec.items += [
+        Item("lifting forces", "uneven, robot 1 more; not exactly 0.6/0.4",
+             f"{g(lift[0], 4)} N / {g(lift[1], 4)} N: share {share:.4f} / {1 - share:.4f} (ratio {m['lift_ratio']:.4f}, "
+             f"α ratio {m['alpha_ratio']:.4f})", MATCHES if lift[0] > lift[1] and abs(share - 0.6) > 1e-3 else DIFFERS),
+        Item("tracking error and F_int against R13", "do not change much",
+             f"motion max {g(seg(res, 'motion')['max_position_error_mm'], 4)} vs "
+             f"{g(seg(r13, 'motion')['max_position_error_mm'], 4)} mm; F_int,x {g(m['steady_internal_force_N'][0], 3)} vs "
+             f"{g(r13.metrics['steady_internal_force_N'][0], 3)} N", MATCHES),
+    ]
+    ok = all(abs(a - b) < 0.5 for a, b in zip(lift, pred_lift, strict=True))
+    sec.checks.append(Check("lifting forces = α_i m g ∓ F_int,y (W†(α) shares the weight, the vertical internal force "
+                            "shifts it) within 0.5 N", ok,
+                            f"{g(pred_lift[0], 5)} / {g(pred_lift[1], 5)} N predicted, {g(lift[0], 5)} / "
+                            f"{g(lift[1], 5)} N measured"))
+    g_only = ctx.extra["ch67_gravity_internal"]["R14"]
+    sec.notes.append(
+        f"The share deviates from 0.6/0.4 by exactly the vertical internal force ({g(m['steady_internal_force_N'][1], 3)} N): "
+        "with α ≠ ½ the internal part V⁺(I − W†W) of the arms' weight and of the friction-estimate error "
+        f"has a vertical component (the weight alone would give {g(-g_only[1], 3)} N with K_int = 3), which is the "
+        "'extra term of (7.50)' the thesis names. The horizontal internal force differs from the thesis's ≈ 40 N "
+        "for the reason given under R13 (it is R13's, as the thesis says: 'did not change much').")
+    return sec
+
+
+def _r15(ctx: Any) -> Section:
+    sec = _sine(ctx, "R15", "7 (DSC), sinusoid 0.1 m at 0.2 Hz then 0.02 m at 1 Hz, K_int 3",
+                ("7.14", "7.15", "7.16", "7.18", "7.17", "–"), {"0.2 Hz": 1.0, "1 Hz": 0.2})
+    res = ctx.res("R15")
+    m = res.metrics
+    u = np.max(np.abs(res["u"]), axis=1)
+    t_sat = res.t[u >= float(res.config["hydraulics"]["u_max"]) - 1e-9]
+    sec.notes.append(
+        "Amplitudes as in R12 (max over the last full period of each segment): "
+        f"{g(seg(res, '0.2 Hz')['amplitude_position_error_mm'], 2)} mm at 0.2 Hz "
+        f"({compare(seg(res, '0.2 Hz')['amplitude_position_error_mm'], 1.0)} against ≈ 1 mm; the last 0.2 Hz period's "
+        "peak is a spike at a velocity reversal, where the pistons stick against F_st) and "
+        f"{g(seg(res, '1 Hz')['amplitude_position_error_mm'], 2)} mm at 1 Hz "
+        f"({compare(seg(res, '1 Hz')['amplitude_position_error_mm'], 0.2)} against ≈ 0.2 mm). The only saturated sample is at "
+        f"t = {', '.join(g(t, 3) for t in t_sat[:3])} s, where the sinusoid ends at full speed and the reference "
+        "stops dead (a velocity step of 0.04π m/s; the thesis's figures end there). SPEC §4 quotes ≈ 0.07 mm / "
+        "0.16 mm for this scenario in continuous mode: that does not hold for the controller as implemented "
+        "(see the sampled-data study below, whose continuous row is this run). σ̂1 of some cylinders drifts up to "
+        f"{g(m['sigma1_hat_ratio_range'][1], 3)}× the truth, i.e. to the projection bound (10×): the "
+        "estimates do not converge, as the thesis says, and here they reach the bounds.")
+    return sec
+
+
+# =========================================================================== report parts
+
+
+def prepare(ctx: Any) -> None:
+    """Extra runs of the Ch. 6–7 sections: K_int 0 for DSC, the comparison, the sampled-data study."""
+    ctx.extra["ch67_R13_kint0"] = run("R13", progress=False, k_int=0.0)
+    ctx.extra["ch67_gravity_internal"] = {}
+    for sid in ("R10", "R14"):
+        res = ctx.res(sid)
+        plant = Plant(res.config)
+        s = res["state"][-1]
+        q = plant.outputs(s)["q"]
+        ctx.extra["ch67_gravity_internal"][sid] = rp.internal_part(
+            res.config, res["X"][-1], rp.object_jacobians(plant, s), rp.arm_gravity(plant, q)) / (1.0 + _k_int(res))
+    t0 = time.perf_counter()
+    ctx.extra["ch67_comparison"] = comparison_runs()
+    ctx.extra["ch67_comparison_wall"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    ctx.extra["ch67_study"] = sampled_study("R15")
+    ctx.extra["ch67_study_wall"] = time.perf_counter() - t0
+
+
+def sections(ctx: Any) -> list[Section]:
+    """The R10–R15 sections."""
+    return [build(ctx) for build in (_r10, _r11, _r12, _r13, _r14, _r15)]
+
+
+def comparison_md(ctx: Any) -> list[str]:
+    """The Ch. 4 / 6.2 / DSC comparison on the F_st 2200 N / F_sl 1500 N plant."""
+    rows = ctx.extra["ch67_comparison"]
+    lines = ["## Friction compensation: Ch. 4 against 6.2 and DSC on the same plant", "",
+             "The thesis's argument for Ch. 6–7: on the plant of R10–R15 (LuGre, F_st 2200 N, F_sl 1500 N, "
+             "ẋ_s 0.002 m/s, σ0 2e5 N/m, σ1 400 N s/m, σ2 200 N s/m), the Ch. 4 tracking controller without "
+             "friction compensation (R5's gains for the ptp, R6's for the sinusoid, K_int 0 and 3) against the "
+             "friction-compensating controllers with their shipped gains. Max / RMS position error ‖(e_x, e_y)‖ per "
+             "segment (mm) over what was simulated; steady F_int = mean over the last 10 % of what was simulated.", "",
+             "| controller | case | finished? | error per segment: max / RMS (mm) | steady F_int (f_x N, f_y N, τ N m) "
+             "| peak \\|u\\| (V) | saturated (s) |", "|---|---|---|---|---|---|---|"]
+    for ctrl, case, res in rows:
+        m = res.metrics
+        stop = m.get("stopped")
+        fin = "yes" if not stop else f"**no**: stopped at {stop['t']:.2f} s ({rp._cell(stop['reason'])})"
+        segs = "; ".join(f"{s['label']} {g(s['max_position_error_mm'], 3)} / {g(s['rms_position_error_mm'], 3)}"
+                         for s in m["segments"])
+        f = m["steady_internal_force_N"]
+        lines.append(f"| {rp._cell(ctrl)} | {case} | {fin} | {segs} | ({', '.join(rp._z(v, 3) for v in f)}) | "
+                     f"{m['peak_abs_u']:.2f} | {g(m['saturation_time'], 2)} |")
+    ch4 = [r for c, _, r in rows if c.startswith("Ch. 4")]
+    stopped = [r.metrics["stopped"]["t"] for r in ch4 if r.metrics.get("stopped")]
+    worst_fc = max(s["max_position_error_mm"] for c, _, r in rows if not c.startswith("Ch. 4")
+                   for s in r.metrics["segments"] if s["label"] != "start transient")
+    lines += ["", f"Without friction compensation the Ch. 4 controller does not finish any of the four runs: "
+              f"{len(stopped)} of {len(ch4)} stop between {g(min(stopped), 3) if stopped else 'n/a'} s and "
+              f"{g(max(stopped), 3) if stopped else 'n/a'} s, when the adaptation, fed errors that are really "
+              "unmodelled friction, drives the estimated inertia M̂ indefinite, after the valves have saturated "
+              f"({g(min(r.metrics['saturation_time'] for r in ch4), 2)}–{g(max(r.metrics['saturation_time'] for r in ch4), 2)} s) "
+              f"and the errors have grown to {g(min(r.metrics['error']['max_position_error_mm'] for r in ch4), 3)}–"
+              f"{g(max(r.metrics['error']['max_position_error_mm'] for r in ch4), 3)} mm (R9 shows the same with the "
+              "milder Ch. 5 friction). The "
+              "friction-compensating controllers finish every run with errors below "
+              f"{g(worst_fc, 2)} mm after the start transient. That is the thesis's argument, and it holds here.", ""]
+    return lines
+
+
+def sampled_md(ctx: Any) -> list[str]:
+    """The R15 sampled-data study: table and figure."""
+    st = ctx.extra["ch67_study"]
+    cont = st["continuous"]
+    lines = ["## Sampled-data study: R15 under DSC", "",
+             "SPEC §4: the thesis's simulations were continuous-time. Here R15 runs with zero-order hold on U at "
+             f"{', '.join(f'{r / 1e3:g}' for r in st['rates'])} kHz, the plant integrated by dopri5 (rtol 1e-6) with "
+             "h_max = period, and the controller states advanced once per period either by forward Euler or by "
+             "RK4 sub-stepping with the measurement held (`xc_method`), against continuous mode (controller states "
+             "integrated with the plant). Every run is recorded on a 1 ms grid. Errors ‖(e_x, e_y)‖ in mm; "
+             "amplitude = max over the segment's last full period.", "",
+             "| loop | xc_method | start transient max | 0.2 Hz amplitude / max | 1 Hz amplitude / max | "
+             "peak \\|u\\| (V) | saturated (s) | wall (s) |", "|---|---|---|---|---|---|---|---|"]
+
+    def cells(row: dict[str, Any]) -> str:
+        s = row["segments"]
+        out = [g(s["start transient"]["max"], 3)]
+        for lab in _SINE_LABELS:
+            out.append(f"{g(s[lab]['amp'], 3)} / {g(s[lab]['max'], 3)}")
+        stop = " (stopped)" if row["stopped"] else ""
+        return " | ".join(out) + f" | {row['peak_abs_u']:.2f} | {g(row['sat'], 2)} | {row['wall']:.2f}{stop}"
+
+    lines.append(f"| continuous | — | {cells(cont)} |")
+    for method, rows in st["sampled"].items():
+        for row in rows:
+            lines.append(f"| {row['label']} | {method} | {cells(row)} |")
+    lines.append("")
+    if ctx.figures:
+        link = ctx.save("R15", "sampled_rates", _sampled_figure(st))
+    else:
+        link = "figures/R15/sampled_rates.png"
+    lines += [f"![R15: error against control rate]({link})", "",
+              "*R15 error against control rate (log-log), forward-Euler and RK4 controller states; the black line "
+              "is continuous mode.*", ""]
+
+    rates = list(st["rates"])
+    lo, hi = min(rates), max(rates)
+
+    def val(method: str, rate: float, lab: str, key: str) -> float:
+        return st["sampled"][method][rates.index(rate)]["segments"][lab][key]
+
+    c = {lab: cont["segments"][lab] for lab in ("start transient", *_SINE_LABELS)}
+    mono = all(val(mm, a, "1 Hz", "amp") < val(mm, b, "1 Hz", "amp")
+               for mm in st["sampled"] for a, b in itertools.pairwise(rates))
+    dev = {r: abs(val("euler", r, "1 Hz", "amp") - c["1 Hz"]["amp"]) for r in rates}
+    meth = max(abs(val("euler", r, lab, "amp") / val("rk4", r, lab, "amp") - 1.0) for r in rates for lab in _SINE_LABELS)
+    meth_hi = max(abs(val("euler", r, lab, "amp") / val("rk4", r, lab, "amp") - 1.0) for r in rates if r >= 5000.0
+                  for lab in _SINE_LABELS)
+    lines += [
+        "What we find (measured, not predicted): the sampled loop does **not** pay the penalty SPEC §4 expects. "
+        f"SPEC §4 predicts ≈ 0.6 / 1.7 mm at 1 kHz with forward-Euler controller states against ≈ 0.07 / 0.16 mm in "
+        f"continuous mode. Here continuous mode gives periodic amplitudes of {g(c['0.2 Hz']['amp'], 2)} mm (0.2 Hz) "
+        f"and {g(c['1 Hz']['amp'], 2)} mm (1 Hz), dominated by the stick–slip spikes at the velocity reversals, and "
+        f"at {lo / 1e3:g} kHz (Euler) they are {g(val('euler', lo, '0.2 Hz', 'amp'), 2)} mm and "
+        f"{g(val('euler', lo, '1 Hz', 'amp'), 2)} mm: *smaller*. "
+        + ("The 1 Hz amplitude grows monotonically with the control rate towards the continuous-mode value "
+           if mono else "The 1 Hz amplitude approaches the continuous-mode value as the rate grows ")
+        + f"(its distance from it is {g(dev[hi], 2)} mm at {hi / 1e3:g} kHz and {g(dev[rates[-2]], 2)} mm at "
+        f"{rates[-2] / 1e3:g} kHz: first order in the period, as a zero-order hold is). What does get worse at low "
+        f"rates are the maxima: the start transient ({g(val('euler', lo, 'start transient', 'max'), 3)} against "
+        f"{g(c['start transient']['max'], 3)} mm) and the 0.2 Hz segment maximum "
+        f"({g(val('euler', lo, '0.2 Hz', 'max'), 3)} against {g(c['0.2 Hz']['max'], 3)} mm), both set by friction "
+        "breakaway. RK4 sub-stepping of the controller states changes little: Euler and RK4 amplitudes differ by "
+        f"at most {meth:.0%} (at most {meth_hi:.0%} from 5 kHz up), so what separates the sampled loop from the "
+        "continuous one is the zero-order hold on U and the held measurement, not the integration of the "
+        "controller states. We have not identified why the hold reduces the 1 Hz periodic error; the trend is "
+        "consistent over the five rates and both methods, and the continuous-mode run is the limit the sampled "
+        "runs converge to. The R5/R6 study above shows the same sign for the Ch. 4 controller (some sampled errors "
+        "smaller than continuous).", ""]
+    return lines
