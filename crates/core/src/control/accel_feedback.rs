@@ -31,11 +31,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
-use crate::control::dsc::{distribute, initial_estimates, internal_command, FrictionLayout, MAX_INT, MAX_THETA_F};
+use crate::control::dsc::{distribute, initial_estimates, FrictionLayout, MAX_THETA_F};
 use crate::control::friction_comp::{dynamics_theta_f, ja_t, lever_arms, obj_gains, regressor_f, BristleModel};
 use crate::control::friction_tracking::FrictionGains;
 use crate::control::lift::TimeLift;
-use crate::control::model::{internal_target, ControllerModel};
+use crate::control::model::{internal_command, internal_target, ControllerModel, MAX_INT};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
@@ -320,7 +320,7 @@ impl AccelFeedback {
             dxc[lay.z1() + k] = v - rk * z1 + rk * js[k] / c::<T>(self.g.gz1[k]);
         }
         // F^d and Ḟ^d along (Ẋ, Ẍ, the estimate rates, the reference)
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, terms)?;
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(terms))?;
         let mut cmd_l = [T::lift(T::zero(), T::zero()); MAX_INT];
         for (l, v) in cmd_l.iter_mut().zip(cmd.iter()) {
             *l = T::lift(*v, T::zero());
@@ -363,7 +363,7 @@ impl AccelFeedback {
         let lay = self.layout();
         let est: Vec<Dual64> = (0..lay.end()).map(|k| Dual64::new(xc[k], dxc[k])).collect();
         let terms = self.model.terms(&m.pose, &m.vel)?;
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, &terms[..self.model.n()])?;
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(&terms[..self.model.n()]))?;
         let cmd_l: Vec<Dual64> = cmd.iter().map(|v| Dual64::from(*v)).collect();
         let fd = self.desired_force(&lift(&m.pose, &m.vel), &lift(&m.vel, &acc), &est, &[lift(&r.x, &r.v), lift(&r.v, &r.a), lift(&r.a, &r.j)], &cmd_l)?;
         Ok((fd.map(|d| d.re), fd.map(|d| d.eps)))

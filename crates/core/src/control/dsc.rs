@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja_t, lever_arms, obj_gains, regressor_f, theta_nominal_f, BristleModel};
-use crate::control::model::{internal_target, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::model::{internal_command, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::projection::Bounds;
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
@@ -33,12 +33,10 @@ use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
 use crate::model::grasp;
-use crate::{MAX_CYL, MAX_ROBOTS};
+use crate::MAX_CYL;
 
 /// Largest extended θ (robots, object, σ12 per cylinder).
 pub const MAX_THETA_F: usize = MAX_THETA + MAX_CYL;
-/// Largest internal-force command (full basis, 3(n − 1)).
-pub const MAX_INT: usize = 3 * (MAX_ROBOTS - 1);
 
 fn d_lambda() -> Vec<f64> {
     vec![200.0]
@@ -342,41 +340,6 @@ pub fn phi_gains(field: &str, v: &[f64], nc: usize) -> Result<Vec<f64>> {
     }
 }
 
-/// The internal-force command F_int^d + K_int(F_int^d − F_int) into a fixed
-/// array; `terms` (at the measured pose) give the grasp offsets.
-pub fn internal_command<T: RealField + Copy>(
-    model: &ControllerModel,
-    basis: InternalBasis,
-    k_int: f64,
-    f_int_d: &[f64],
-    m: &Measurement<T>,
-    terms: &[crate::model::closed_chain::RobotTerms<T>],
-) -> Result<[T; MAX_INT]> {
-    let mut cmd = [T::zero(); MAX_INT];
-    for (k, v) in f_int_d.iter().enumerate() {
-        cmd[k] = c::<T>(*v);
-    }
-    if k_int > 0.0 {
-        let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
-        let n = model.n();
-        let r: [nalgebra::Vector2<T>; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { terms[i].r } else { nalgebra::Vector2::zeros() });
-        let alpha: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].alpha } else { 0.0 });
-        let mut meas = [T::zero(); MAX_INT];
-        if basis == InternalBasis::Full {
-            for (k, w) in grasp::internal_wrenches_full(&r[..n], &alpha[..n], &f_c[..n]).iter().enumerate() {
-                meas[3 * k..3 * k + 3].copy_from_slice(w.as_slice());
-            }
-        } else {
-            let b: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].b } else { 0.0 });
-            meas[..3].copy_from_slice(grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n]).as_slice());
-        }
-        for (k, cm) in cmd.iter_mut().enumerate().take(f_int_d.len()) {
-            *cm += c::<T>(k_int) * (c::<T>(f_int_d[k]) - meas[k]);
-        }
-    }
-    Ok(cmd)
-}
-
 /// J̄⁻¹Jᵀ(W†τ + V cmd) per cylinder: the actuator forces that produce the
 /// object wrench τ shared by α and the internal command (F^d without F̂_fc).
 pub fn distribute<T: RealField + Copy>(model: &ControllerModel, basis: InternalBasis, terms: &[crate::model::closed_chain::RobotTerms<T>], jbar: &[T; MAX_CYL], tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
@@ -490,7 +453,7 @@ impl Dsc {
         let jas = ja_t(terms, &jbar, &s);
         // F̄ (7.7)/(7.54) with F̂_fc (7.8)
         let td = dynamics_theta_f(&self.model, terms, &jbar, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, terms)?;
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(terms))?;
         let mut fbar = distribute(&self.model, self.cfg.internal_basis, terms, &jbar, &td, &cmd);
         let mut ratio = [T::zero(); MAX_CYL];
         for k in 0..nc {

@@ -31,10 +31,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
-use crate::control::dsc::{distribute, initial_estimates, internal_command, phi_gains, FrictionLayout, MAX_INT, MAX_THETA_F};
+use crate::control::dsc::{distribute, initial_estimates, phi_gains, FrictionLayout, MAX_THETA_F};
 use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja, ja_t, lever_arms, obj_gains, regressor_f, AbsForm, BristleModel};
 use crate::control::lift::TimeLift;
-use crate::control::model::{internal_target, positive_gains, ControllerModel};
+use crate::control::model::{internal_command, internal_target, positive_gains, ControllerModel, MAX_INT};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
@@ -390,7 +390,7 @@ impl FrictionTracking {
             dxc[lay.z1() + k] = v - rk * z1 + mix / c::<T>(self.g.gz1[k]);
         }
         // F^d and Ḟ^d on lifted scalars (the measured F_int's rate is neglected, as in the thesis)
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, terms)?;
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(terms))?;
         let mut cmd_l = [T::lift(T::zero(), T::zero()); MAX_INT];
         for (l, v) in cmd_l.iter_mut().zip(cmd.iter()) {
             *l = T::lift(*v, T::zero());

@@ -22,11 +22,15 @@ use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
 use crate::model::closed_chain::RobotTerms;
 use crate::model::hydraulics::Actuator;
+use crate::control::regulating::InternalBasis;
+use crate::control::traits::Measurement;
 use crate::model::Plant;
 use crate::{MAX_CYL, MAX_ROBOTS};
 
 /// Largest θ: 8 per robot plus the object's (m_o, I_o).
 pub const MAX_THETA: usize = N_THETA_ARM * MAX_ROBOTS + 2;
+/// Largest internal-force command (full basis, 3(n − 1)).
+pub const MAX_INT: usize = 3 * (MAX_ROBOTS - 1);
 
 /// The controller's model of the plant.
 #[derive(Debug, Clone)]
@@ -200,6 +204,49 @@ impl ControllerModel {
             crate::model::grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
         })
     }
+}
+
+/// The internal-force command F_int^d + K_int(F_int^d − F_int) into a fixed
+/// array; `terms` (at the measured pose, if at hand) give the grasp offsets.
+pub fn internal_command<T: RealField + Copy>(
+    model: &ControllerModel,
+    basis: InternalBasis,
+    k_int: f64,
+    f_int_d: &[f64],
+    m: &Measurement<T>,
+    terms: Option<&[RobotTerms<T>]>,
+) -> Result<[T; MAX_INT]> {
+    let mut cmd = [T::zero(); MAX_INT];
+    for (k, v) in f_int_d.iter().enumerate() {
+        cmd[k] = c::<T>(*v);
+    }
+    if k_int > 0.0 {
+        let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
+        let n = model.n();
+        let own;
+        let terms = match terms {
+            Some(t) => t,
+            None => {
+                own = model.terms(&m.pose, &Vector3::zeros())?;
+                &own[..n]
+            }
+        };
+        let r: [nalgebra::Vector2<T>; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { terms[i].r } else { nalgebra::Vector2::zeros() });
+        let alpha: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].alpha } else { 0.0 });
+        let mut meas = [T::zero(); MAX_INT];
+        if basis == InternalBasis::Full {
+            for (k, w) in crate::model::grasp::internal_wrenches_full(&r[..n], &alpha[..n], &f_c[..n]).iter().enumerate() {
+                meas[3 * k..3 * k + 3].copy_from_slice(w.as_slice());
+            }
+        } else {
+            let b: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].b } else { 0.0 });
+            meas[..3].copy_from_slice(crate::model::grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n]).as_slice());
+        }
+        for (k, cm) in cmd.iter_mut().enumerate().take(f_int_d.len()) {
+            *cm += c::<T>(k_int) * (c::<T>(f_int_d[k]) - meas[k]);
+        }
+    }
+    Ok(cmd)
 }
 
 /// The internal-force command of robot i as a wrench at its grasp (world

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, internal_target, internal_wrench, nonneg_gains, positive_gains, ControllerModel};
+use crate::control::model::{expand, internal_command, internal_target, internal_wrench, nonneg_gains, positive_gains, ControllerModel};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::grasp;
@@ -242,20 +242,6 @@ impl Regulating {
         }
     }
 
-    /// The internal-force command F_int^d − K_int(F_int − F_int^d), from the measured contact wrenches.
-    fn internal_command<T: RealField + Copy>(&self, m: &Measurement<T>) -> Result<Vec<T>> {
-        let k_int = self.cfg.k_int;
-        let mut cmd: Vec<T> = self.f_int_d.iter().map(|v| c::<T>(*v)).collect();
-        if k_int > 0.0 {
-            let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
-            let meas = self.model.internal_coordinates(&m.pose, &f_c, self.cfg.internal_basis == InternalBasis::Full)?;
-            for (k, cm) in cmd.iter_mut().enumerate() {
-                *cm -= c::<T>(k_int) * (meas[k] - c::<T>(self.f_int_d[k]));
-            }
-        }
-        Ok(cmd)
-    }
-
     /// F^d for any scalar (dual numbers give Ḟ^d). `est` are the estimates
     /// (ĝ_o or Ĝ_E; empty for `full`), `int_cmd` the internal-force command.
     pub fn desired_force<T: RealField + Copy>(&self, x: &Vector3<T>, est: &[T], qd: &[Vector3<f64>; MAX_ROBOTS], int_cmd: &[T]) -> Result<[T; MAX_CYL]> {
@@ -326,7 +312,10 @@ impl Regulating {
         let mut rates = [T::zero(); 3 * MAX_ROBOTS];
         self.estimate_rates(m, qd, &mut rates[..ne])?;
         // the derivative of the measured F_int is neglected, as in the thesis
-        let int_cmd: Vec<T::L> = self.internal_command(m)?.into_iter().map(|v| T::lift(v, T::zero())).collect();
+        let int_cmd: Vec<T::L> = {
+            let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, None)?;
+            cmd.iter().take(self.f_int_d.len()).map(|v| T::lift(*v, T::zero())).collect()
+        };
         let x = Vector3::from_fn(|k, _| T::lift(m.pose[k], m.vel[k]));
         let est: Vec<T::L> = (0..ne).map(|k| T::lift(xc[k], rates[k])).collect();
         let fd = self.desired_force(&x, &est, qd, &int_cmd)?;

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::model::{expand, internal_command, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_INT, MAX_THETA};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
@@ -222,18 +222,6 @@ impl Tracking {
         self.model.n_theta()
     }
 
-    fn internal_command<T: RealField + Copy>(&self, m: &Measurement<T>) -> Result<Vec<T>> {
-        let mut cmd: Vec<T> = self.f_int_d.iter().map(|v| c::<T>(*v)).collect();
-        if self.cfg.k_int > 0.0 {
-            let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
-            let meas = self.model.internal_coordinates(&m.pose, &f_c, self.cfg.internal_basis == InternalBasis::Full)?;
-            for (k, cm) in cmd.iter_mut().enumerate() {
-                *cm += c::<T>(self.cfg.k_int) * (c::<T>(self.f_int_d[k]) - meas[k]);
-            }
-        }
-        Ok(cmd)
-    }
-
     /// F^d for any scalar: pose X, observer (X̂, Ẋ̂), θ̂ and the reference (X^d, Ẋ^d, Ẍ^d).
     #[allow(clippy::too_many_arguments)]
     pub fn desired_force<T: RealField + Copy>(
@@ -325,7 +313,8 @@ impl Tracking {
             dxc[6 + k] = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.gamma_theta[k]);
         }
         // F^d and Ḟ^d (lifted scalars along every time dependence; the measured F_int's rate is neglected)
-        let int_cmd: Vec<T::L> = self.internal_command(m)?.into_iter().map(|v| T::lift(v, T::zero())).collect();
+        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(&terms[..n]))?;
+        let int_cmd: [T::L; MAX_INT] = std::array::from_fn(|k| T::lift(cmd[k], T::zero()));
         let lift = |a: &Vector3<T>, b: &Vector3<T>| Vector3::from_fn(|k, _| T::lift(a[k], b[k]));
         let thd: Vec<T::L> = (0..nt).map(|k| T::lift(th[k], dxc[6 + k])).collect();
         let rf = [lift(&rx, &rv), lift(&rv, &ra), lift(&ra, &rj)];
