@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -81,17 +82,25 @@ def main() -> None:
 
     cohydra.montecarlo(sc, samples=2, vary=VARY, seed=0, workers=1, duration=duration, progress=False)  # warm-up
     rates = {}
+    cpu_per_run = {}
+    print(f"load average before: {os.getloadavg()[0]:.2f} (other processes compete for the cores)")
     for workers in (1, cores):
+        c0 = resource.getrusage(resource.RUSAGE_SELF)
         t0 = time.perf_counter()
         st = cohydra.montecarlo(sc, samples=args.samples, vary=VARY, seed=1, workers=workers, duration=duration,
                                 progress=False)
         wall = time.perf_counter() - t0
+        c1 = resource.getrusage(resource.RUSAGE_SELF)
+        cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
         rates[workers] = args.samples / wall
+        cpu_per_run[workers] = cpu / args.samples
         run_wall = float(st.table["wall_time"].mean())
+        status = {str(k): int(v) for k, v in st.table["status"].value_counts().items()}
         print(f"  workers={workers}: {wall:.2f} s for {args.samples} runs -> {rates[workers]:.2f} runs/s "
-              f"(mean run wall time {run_wall * 1e3:.1f} ms; status {dict(st.table['status'].value_counts())})")
+              f"(CPU {cpu_per_run[workers] * 1e3:.1f} ms/run, mean run wall time {run_wall * 1e3:.1f} ms; {status})")
     eff = rates[cores] / rates[1]
-    print(f"parallel efficiency on {cores} cores: {eff:.2f}x (ideal {cores}x)")
+    print(f"parallel efficiency on {cores} cores: {eff:.2f}x (ideal {cores}x); "
+          f"CPU time per run, all cores / one thread: {cpu_per_run[cores] / cpu_per_run[1]:.3f}")
     print(f"Python preparation per sample: {prep * 1e3:.2f} ms")
 
     if args.no_memory:
