@@ -7,6 +7,7 @@
 
 mod batch;
 mod friction;
+mod lyapunov;
 mod sim;
 
 use cohydra_core::{Error, Plant, PlantConfig, MAX_CYL};
@@ -207,5 +208,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Plant", m.getattr("RsPlant")?)?;
     friction::register(m)?;
     batch::register(m)?;
+    lyapunov::register(m)?;
     Ok(())
 }
