@@ -102,9 +102,9 @@ impl BristleModel {
 #[inline]
 pub fn lever_arms<T: RealField + Copy>(model: &ControllerModel, terms: &[RobotTerms<T>]) -> [T; MAX_CYL] {
     let mut jbar = [T::zero(); MAX_CYL];
-    for (i, rob) in model.plant.robots.iter().enumerate() {
+    for i in 0..model.n() {
         for j in 0..3 {
-            jbar[3 * i + j] = rob.actuators[j].piston(terms[i].q[j]).1;
+            jbar[3 * i + j] = terms[i].jbar[j];
         }
     }
     jbar

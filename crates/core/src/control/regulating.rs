@@ -269,7 +269,7 @@ impl Regulating {
             let internal = internal_wrench(self.cfg.internal_basis == InternalBasis::Full, rob.b, &t.r, int_cmd, i, n);
             let td = -(jt * (wd * f_p)) + grav + jt * internal;
             for j in 0..3 {
-                let (_, jbar) = rob.actuators[j].piston(t.q[j]);
+                let jbar = t.jbar[j];
                 f[3 * i + j] = td[j] / jbar;
             }
         }

@@ -251,7 +251,7 @@ impl Tracking {
             let internal = internal_wrench(self.cfg.internal_basis == InternalBasis::Full, rob.b, &t.r, int_cmd, i, n);
             let ti = t.j.transpose() * (wd * td + internal);
             for j in 0..3 {
-                let (_, jbar) = rob.actuators[j].piston(t.q[j]);
+                let jbar = t.jbar[j];
                 f[3 * i + j] = ti[j] / jbar;
             }
         }
@@ -288,7 +288,7 @@ impl Tracking {
             for j in 0..3 {
                 let k = 3 * i + j;
                 f[k] = rob.actuators[j].force(m.p_in[k], m.p_out[k]);
-                jbar[k] = rob.actuators[j].piston(terms[i].q[j]).1;
+                jbar[k] = terms[i].jbar[j];
                 ti[j] = jbar[k] * f[k];
             }
             tau += terms[i].a.transpose() * ti;

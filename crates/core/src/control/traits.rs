@@ -78,13 +78,12 @@ impl<T: RealField + Copy> Measurement<T> {
         let mut qd = [Vector3::zeros(); MAX_ROBOTS];
         let mut x_piston = [T::zero(); MAX_CYL];
         let mut xd_piston = [T::zero(); MAX_CYL];
-        for (i, r) in plant.robots.iter().enumerate() {
+        for i in 0..plant.n_robots() {
             q[i] = terms[i].q;
             qd[i] = terms[i].qd;
             for j in 0..3 {
-                let (xp, jbar) = r.actuators[j].piston(terms[i].q[j]);
-                x_piston[3 * i + j] = xp;
-                xd_piston[3 * i + j] = jbar * terms[i].qd[j];
+                x_piston[3 * i + j] = terms[i].xp[j];
+                xd_piston[3 * i + j] = terms[i].jbar[j] * terms[i].qd[j];
             }
         }
         let (acc, f_c) = if with_forces || with_acc {

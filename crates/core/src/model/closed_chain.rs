@@ -45,6 +45,10 @@ pub struct RobotTerms<T: RealField + Copy> {
     pub trig: ArmTrig<T>,
     /// (sin, cos) of the absolute link angles, for J̇ at other velocities.
     pub link_trig: [(T, T); 3],
+    /// Piston positions x_j (m) of the robot's actuators (filled by `Plant::robot_terms`).
+    pub xp: Vector3<T>,
+    /// Piston lever arms J̄_j = dx_j/dq_j (m/rad) (filled by `Plant::robot_terms`).
+    pub jbar: Vector3<T>,
 }
 
 impl<T: RealField + Copy> RobotTerms<T> {
@@ -63,6 +67,8 @@ impl<T: RealField + Copy> RobotTerms<T> {
             r: Vector2::zeros(),
             trig: ArmTrig { c2: T::zero(), s2: T::zero(), c3: T::zero(), s3: T::zero(), c23: T::zero(), s23: T::zero(), cabs: [T::zero(); 3] },
             link_trig: [(T::zero(), T::zero()); 3],
+            xp: Vector3::zeros(),
+            jbar: Vector3::zeros(),
         }
     }
 
@@ -92,9 +98,26 @@ pub struct Grasp {
     pub point: [f64; 2],
     /// Absolute end-effector angle when ψ_o = 0 (rad).
     pub angle: f64,
+    /// (sin, cos) of `angle` (derived).
+    pub angle_sc: (f64, f64),
 }
 
 impl Grasp {
+    /// A grasp at `point` (object frame, m) with end-effector angle `angle` (rad) at ψ_o = 0.
+    pub fn new(point: [f64; 2], angle: f64) -> Self {
+        Grasp { point, angle, angle_sc: angle.sin_cos() }
+    }
+
+    /// End-effector pose, world offset r and (sin φ_e, cos φ_e) for object pose X.
+    #[inline]
+    pub fn end_effector_sc<T: RealField + Copy>(&self, x: &Vector3<T>) -> (Vector3<T>, Vector2<T>, (T, T)) {
+        let (s, co) = x[2].sin_cos();
+        let (px, py) = (c::<T>(self.point[0]), c::<T>(self.point[1]));
+        let r = Vector2::new(co * px - s * py, s * px + co * py);
+        let (sa, ca) = (c::<T>(self.angle_sc.0), c::<T>(self.angle_sc.1));
+        (Vector3::new(x[0] + r[0], x[1] + r[1], x[2] + c::<T>(self.angle)), r, (s * ca + co * sa, co * ca - s * sa))
+    }
+
     /// End-effector pose (x, y, φ) and world offset r for object pose X.
     #[inline]
     pub fn end_effector<T: RealField + Copy>(&self, x: &Vector3<T>) -> (Vector3<T>, Vector2<T>) {
@@ -115,8 +138,8 @@ pub fn robot_terms<T: RealField + Copy>(
     xd: &Vector3<T>,
     robot: usize,
 ) -> Result<RobotTerms<T>> {
-    let (pose, r) = grasp.end_effector(x);
-    let (q, trig) = arm.ik_with_trig(&pose, robot)?;
+    let (pose, r, sc_phi) = grasp.end_effector_sc(x);
+    let (q, trig) = arm.ik_with_trig_sc(&pose, sc_phi, robot)?;
     let j = arm.jacobian_from_trig(&trig);
     let j_inv = j.try_inverse().ok_or_else(|| Error::Unreachable {
         robot,
@@ -149,6 +172,8 @@ pub fn robot_terms<T: RealField + Copy>(
         r,
         trig: atrig,
         link_trig: trig,
+        xp: Vector3::zeros(),
+        jbar: Vector3::zeros(),
     })
 }
 

@@ -56,6 +56,9 @@ pub struct Actuator {
     pub beta: f64,
     /// L(γ_lo), the mount length at x = 0 (m); see [`Actuator::mount_length`].
     pub len_lo: f64,
+    /// (sin κ, cos κ) of κ = γ_lo − q_lo (derived; see [`Actuator::with_derived`]),
+    /// so that γ = κ + s q needs no trigonometry given that of q.
+    pub kappa_sc: (f64, f64),
 }
 
 /// Supply and valve settings shared by all cylinders.
@@ -95,6 +98,26 @@ fn maxf<T: RealField + Copy>(a: T, b: T) -> T {
 }
 
 impl Actuator {
+    /// Fill the derived fields (`len_lo`, `kappa_sc`) from the others.
+    pub fn with_derived(mut self) -> Self {
+        self.len_lo = self.mount_length(self.gamma_lo);
+        self.kappa_sc = (self.gamma_lo - self.q_lo).sin_cos();
+        self
+    }
+
+    /// [`Actuator::piston`] from (sin q, cos q): cos γ = cos κ cos q − s sin κ sin q,
+    /// sin γ = sin κ cos q + s cos κ sin q (no trigonometric calls).
+    #[inline]
+    pub fn piston_from_trig<T: RealField + Copy>(&self, sq: T, cq: T) -> (T, T) {
+        let (sk, ck) = (c::<T>(self.kappa_sc.0), c::<T>(self.kappa_sc.1));
+        let s = c::<T>(self.sign);
+        let cg = ck * cq - s * sk * sq;
+        let sg = sk * cq + s * ck * sq;
+        let (a, b) = (c::<T>(self.mount_a), c::<T>(self.mount_b));
+        let len = (a * a + b * b - c::<T>(2.0) * a * b * cg).sqrt();
+        (len - c::<T>(self.len_lo), c::<T>(self.sign * self.mount_a * self.mount_b) * sg / len)
+    }
+
     /// L(γ) of the triangle mount (m).
     pub fn mount_length(&self, gamma: f64) -> f64 {
         self.length(gamma)
@@ -229,9 +252,26 @@ mod tests {
             k_sp: 4.064e-5,
             beta: 689e6,
             len_lo: 0.0,
+            kappa_sc: (0.0, 1.0),
         };
-        a.len_lo = a.mount_length(a.gamma_lo);
+        a = a.with_derived();
         a
+    }
+
+    #[test]
+    fn piston_from_trig_equals_piston() {
+        for sign in [1.0, -1.0] {
+            let mut a = act();
+            a.sign = sign;
+            a.q_lo = sign * a.q_lo;
+            let a = a.with_derived();
+            for k in 0..7 {
+                let q = sign * (-1.3 + 0.2 * k as f64);
+                let (x0, j0) = a.piston(q);
+                let (x1, j1) = a.piston_from_trig(q.sin(), q.cos());
+                assert!((x0 - x1).abs() < 1e-14 && (j0 - j1).abs() < 1e-14, "sign {sign} q {q}: {x0} {j0} vs {x1} {j1}");
+            }
+        }
     }
 
     fn hyd() -> Hydraulics {

@@ -27,9 +27,17 @@ pub struct Arm3R {
     pub elbow: f64,
     /// Ranges of s·q_j (rad).
     pub range: [[f64; 2]; 3],
+    /// (sin θ_b, cos θ_b) (derived; see [`Arm3R::with_derived`]).
+    pub base_sc: (f64, f64),
 }
 
 impl Arm3R {
+    /// Fill the derived field `base_sc` from `base_angle`.
+    pub fn with_derived(mut self) -> Self {
+        self.base_sc = self.base_angle.sin_cos();
+        self
+    }
+
     /// Absolute link angles θ_1, θ_2, θ_3 for joint angles q.
     #[inline]
     pub fn link_angles<T: RealField + Copy>(&self, q: &Vector3<T>) -> [T; 3] {
@@ -68,13 +76,18 @@ impl Arm3R {
     /// e^{iθ3} = e^{iφ_e}. Equal to `link_trig(ik(pose))` (unit test), without
     /// three sin/cos evaluations per arm.
     pub fn ik_with_trig<T: RealField + Copy>(&self, pose: &Vector3<T>, robot: usize) -> Result<(Vector3<T>, [(T, T); 3])> {
+        self.ik_with_trig_sc(pose, pose[2].sin_cos(), robot)
+    }
+
+    /// [`Arm3R::ik_with_trig`] given (sin φ_e, cos φ_e) of the pose's angle.
+    pub fn ik_with_trig_sc<T: RealField + Copy>(&self, pose: &Vector3<T>, sc_phi: (T, T), robot: usize) -> Result<(Vector3<T>, [(T, T); 3])> {
         let l1 = c::<T>(self.l[0]);
         let l2 = c::<T>(self.l[1]);
         let l3 = c::<T>(self.l[2]);
-        let (sp, cp) = pose[2].sin_cos();
+        let (sp, cp) = sc_phi;
         let wx = pose[0] - l3 * cp - c::<T>(self.base[0]);
         let wy = pose[1] - l3 * sp - c::<T>(self.base[1]);
-        let (sb, cb) = self.base_angle.sin_cos();
+        let (sb, cb) = self.base_sc;
         let dx = c::<T>(cb) * wx + c::<T>(sb) * wy;
         let dy = -c::<T>(sb) * wx + c::<T>(cb) * wy;
         let c2 = (dx * dx + dy * dy - l1 * l1 - l2 * l2) / (c::<T>(2.0) * l1 * l2);
@@ -200,7 +213,9 @@ mod tests {
             sign,
             elbow: 1.0,
             range: [[d(-80.0), d(10.0)], [d(40.0), d(170.0)], [d(-185.0), d(-70.0)]],
+            base_sc: (0.0, 1.0),
         }
+        .with_derived()
     }
 
     fn sample_q(a: &Arm3R, u: [f64; 3]) -> Vector3<f64> {

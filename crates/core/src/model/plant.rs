@@ -129,7 +129,9 @@ impl Plant {
                     sign,
                     elbow: r.elbow,
                     range,
-                };
+                    base_sc: (0.0, 1.0),
+                }
+                .with_derived();
                 let dynamics = ArmParams {
                     l: r.link_lengths,
                     m: r.link_masses,
@@ -156,14 +158,15 @@ impl Plant {
                         k_sp: a.spool_gain,
                         beta: a.bulk_modulus,
                         len_lo: 0.0,
+                        kappa_sc: (0.0, 1.0),
                     };
-                    act.len_lo = act.mount_length(act.gamma_lo);
+                    act = act.with_derived();
                     act
                 });
                 Robot {
                     arm,
                     dynamics,
-                    grasp: Grasp { point: r.grasp_point, angle: r.grasp_angle_deg.to_radians() },
+                    grasp: Grasp::new(r.grasp_point, r.grasp_angle_deg.to_radians()),
                     alpha: r.alpha,
                     b: r.b,
                     actuators,
@@ -232,6 +235,16 @@ impl Plant {
         let mut terms = [RobotTerms::zeros(); MAX_ROBOTS];
         for (i, r) in self.robots.iter().enumerate() {
             terms[i] = robot_terms(&r.arm, &r.dynamics, &r.grasp, x, xd, i)?;
+            let t = &mut terms[i];
+            // joint trigonometry: q1 = θ1 − θ_b, q2 and q3 from the relative-angle trig
+            let (sb, cb) = r.arm.base_sc;
+            let (s1, c1) = t.link_trig[0];
+            let sc = [(s1 * c::<T>(cb) - c1 * c::<T>(sb), c1 * c::<T>(cb) + s1 * c::<T>(sb)), (t.trig.s2, t.trig.c2), (t.trig.s3, t.trig.c3)];
+            for j in 0..3 {
+                let (xp, jbar) = r.actuators[j].piston_from_trig(sc[j].0, sc[j].1);
+                t.xp[j] = xp;
+                t.jbar[j] = jbar;
+            }
         }
         Ok(terms)
     }
@@ -250,12 +263,13 @@ impl Plant {
         Ok(assemble(&terms[..self.n_robots()], self.object.mass_matrix(), self.object.gravity()))
     }
 
-    /// Piston, force and friction of cylinder `k` (joint j of robot i) at joint state (q_j, q̇_j).
+    /// Piston, force and friction of cylinder `k` (joint j of robot i, with
+    /// `t` that robot's terms: the piston position and lever arm are cached there).
     #[inline]
-    pub fn cylinder<T: RealField + Copy>(&self, act: &Actuator, k: usize, q: T, qd: T, x: &[T]) -> CylinderTerms<T> {
+    pub fn cylinder<T: RealField + Copy>(&self, act: &Actuator, k: usize, t: &RobotTerms<T>, j: usize, x: &[T]) -> CylinderTerms<T> {
         let l = &self.layout;
-        let (xp, jbar) = act.piston(q);
-        let xdp = jbar * qd;
+        let (xp, jbar) = (t.xp[j], t.jbar[j]);
+        let xdp = jbar * t.qd[j];
         let (f_fr, zd) = self.friction.eval(xdp, x[l.z() + k]);
         CylinderTerms { x: xp, jbar, xd: xdp, force: act.force(x[l.p_in() + k], x[l.p_out() + k]), f_fr, zd }
     }
@@ -309,7 +323,7 @@ impl Plant {
             for j in 0..3 {
                 let k = 3 * i + j;
                 let act = &r.actuators[j];
-                let cyl = self.cylinder(act, k, t.q[j], t.qd[j], x);
+                let cyl = self.cylinder(act, k, t, j, x);
                 ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
                 let (dpi, dpo) = self.hydraulics.pressure_rates(act, cyl.x, cyl.xd, x[l.p_in() + k], x[l.p_out() + k], u[k]);
                 dx[l.p_in() + k] = dpi;
@@ -367,7 +381,7 @@ impl Plant {
             let mut ti = Vector3::zeros();
             for j in 0..3 {
                 let k = 3 * i + j;
-                let cyl = self.cylinder(&rob.actuators[j], k, t.q[j], t.qd[j], x);
+                let cyl = self.cylinder(&rob.actuators[j], k, t, j, x);
                 o.x_piston[k] = cyl.x;
                 o.xd_piston[k] = cyl.xd;
                 o.jbar[k] = cyl.jbar;
@@ -405,7 +419,7 @@ impl Plant {
         for (i, r) in self.robots.iter().enumerate() {
             let t = &terms[i];
             for j in 0..3 {
-                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t.q[j], t.qd[j], x);
+                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t, j, x);
                 tis[i][j] = cyl.jbar * (cyl.force - cyl.f_fr);
             }
             tau += t.a.transpose() * tis[i];
@@ -445,7 +459,7 @@ impl Plant {
             let t = &terms[i];
             let mut ti = Vector3::zeros();
             for j in 0..3 {
-                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t.q[j], t.qd[j], x);
+                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t, j, x);
                 ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
             }
             let qdd = t.a * xdd + t.adot_xd;

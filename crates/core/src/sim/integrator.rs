@@ -51,7 +51,8 @@ impl Rk4 {
 
     /// Integrate from t0 to t1 with at most step `h_max` (equal steps).
     pub fn integrate<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], h_max: f64) -> Result<()> {
-        let n = ((t1 - t0) / h_max).ceil().max(1.0) as usize;
+        // the relative slack keeps t1 − t0 = h_max (up to rounding) at one step
+        let n = ((t1 - t0) / h_max * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = (t1 - t0) / n as f64;
         for i in 0..n {
             self.step(sys, t0 + i as f64 * h, y, h)?;
@@ -248,6 +249,33 @@ impl Dopri5 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    struct Count(std::cell::Cell<usize>);
+    impl System for Count {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, _y: &[f64], dy: &mut [f64]) -> Result<()> {
+            self.0.set(self.0.get() + 1);
+            dy[0] = 1.0;
+            Ok(())
+        }
+    }
+
+    /// A period equal to the step up to rounding (t1 = t0 + T with t0 = k T) is one step.
+    #[test]
+    fn rk4_takes_one_step_per_period_of_one_step() {
+        let sys = Count(std::cell::Cell::new(0));
+        let mut rk = Rk4::new(1);
+        let mut y = [0.0];
+        let period = 1e-3;
+        for k in 0..1000 {
+            let t = k as f64 * period;
+            rk.integrate(&sys, t, t + period, &mut y, period).unwrap();
+        }
+        assert_eq!(sys.0.get(), 4 * 1000);
+        assert!((y[0] - 1.0).abs() < 1e-12);
+    }
 
     /// Harmonic oscillator ẍ = −ω² x.
     struct Osc(f64);
