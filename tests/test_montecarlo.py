@@ -232,13 +232,14 @@ def test_traces_on_request_and_for_the_worst(r5, tmp_path):
 
 
 def test_ctrl_c_keeps_finished_rows():
-    timer = threading.Timer(0.4, _thread.interrupt_main)
+    # 2000 one-second runs take ~30 s; interrupted after 1 s, tens of rows are done (and not all)
+    timer = threading.Timer(1.0, _thread.interrupt_main)
     timer.start()
     with pytest.warns(UserWarning, match="interrupted"):
-        study = _study(samples=200, workers=2, duration=1.0, vary={"plant.object.mass": "uniform(60, 100)"})
+        study = _study(samples=2000, workers=2, duration=1.0, vary={"plant.object.mass": "uniform(60, 100)"})
     timer.cancel()
     n = len(study.table)
-    assert study.interrupted and 0 < n < 200
+    assert study.interrupted and 0 < n < 2000
     assert (study.table["status"] == "ok").all()
     i = int(study.table["index"].iloc[-1])
     res = cohydra.replay(study, i)
