@@ -91,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
         "reproduce",
         help="run every thesis scenario and write the reproduction report (reproduction.md and figures)",
         description=(
-            "Run R1-R9 (with R1t, R8b, R9b), compare with what the thesis reports and write "
+            "Run R1-R15 (with R1t, R8b, R9b), compare with what the thesis reports and write "
             "DIR/reproduction.md and DIR/figures/<id>/*.png."
         ),
     )

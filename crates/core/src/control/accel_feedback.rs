@@ -33,6 +33,7 @@ use crate::c;
 use crate::config::PlantConfig;
 use crate::control::dsc::{distribute, initial_estimates, FrictionLayout, MAX_THETA_F};
 use crate::control::friction_comp::{dynamics_theta_f, ja_t, lever_arms, obj_gains, regressor_f, BristleModel};
+use crate::control::friction_tracking::ch6_defaults::*;
 use crate::control::friction_tracking::FrictionGains;
 use crate::control::lift::TimeLift;
 use crate::control::model::{internal_command, internal_target, ControllerModel, MAX_INT};
@@ -51,46 +52,6 @@ pub enum CoriolisForm {
     Measured,
     /// D̂(X, Ẋ_r)Ẋ_r as printed in (6.12).
     Reference,
-}
-
-fn d50() -> Vec<f64> {
-    vec![50.0]
-}
-fn d700() -> Vec<f64> {
-    vec![700.0]
-}
-fn d_kf() -> Vec<f64> {
-    vec![200.0]
-}
-fn d_gf() -> Vec<f64> {
-    vec![0.05]
-}
-fn d_g_robot() -> Vec<f64> {
-    vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0]
-}
-fn d_g_object() -> Vec<f64> {
-    vec![0.02, 1.0]
-}
-fn d_g_s12() -> Vec<f64> {
-    vec![1e-4]
-}
-fn d_g_phi() -> Vec<f64> {
-    vec![4.2e8, 5e-7]
-}
-fn d_g_s0() -> Vec<f64> {
-    vec![5e-10]
-}
-fn d_g_s1() -> Vec<f64> {
-    vec![1e-5]
-}
-fn d_gz() -> Vec<f64> {
-    vec![10.0]
-}
-fn d_1_5() -> f64 {
-    1.5
-}
-fn d_half() -> f64 {
-    0.5
 }
 
 /// Gains of controller 6.1 (defaults: the Section 6.3 values where they apply).
@@ -339,34 +300,14 @@ impl AccelFeedback {
             let f = self.model.actuator(k).force(m.p_in[k], m.p_out[k]);
             let f_err = f - T::value(fd[k]);
             let (p1, p2) = (lay.phi() + 2 * k, lay.phi() + 2 * k + 1);
-            let (phi1, phi2) = (xc[p1], xc[p2]);
-            let xdp = m.xd_piston[k];
-            let b = self.model.hydraulic_b(k, m.x_piston[k]);
-            let rhs = phi2 * b * xdp + T::rate(fd[k]) - js[k] / c::<T>(self.g.gamma_f[k]) - c::<T>(self.g.k_f[k]) * f_err;
-            let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            let rate_gain = (1.0 / self.g.gamma_phi[2 * k], 1.0 / self.g.gamma_phi[2 * k + 1]);
+            let feedback = js[k] / c::<T>(self.g.gamma_f[k]);
+            let (uk, d1, d2) = self.model.valve_law(k, m, f_err, T::rate(fd[k]), feedback, (xc[p1], xc[p2]), self.g.k_f[k], self.g.gamma_f[k], rate_gain);
             u[k] = uk;
-            let ua = self.model.plant.hydraulics.saturate(uk);
-            dxc[p1] = a * ua * c::<T>(self.g.gamma_f[k] / self.g.gamma_phi[2 * k]) * f_err;
-            dxc[p2] = -b * xdp * c::<T>(self.g.gamma_f[k] / self.g.gamma_phi[2 * k + 1]) * f_err;
+            dxc[p1] = d1;
+            dxc[p2] = d2;
         }
         Ok(())
-    }
-
-    /// F^d and its exact rate Ḟ^d at a measurement and state (for Lyapunov checks).
-    pub fn desired_force_and_rate(&self, m: &Measurement, xc: &[f64]) -> Result<([f64; MAX_CYL], [f64; MAX_CYL])> {
-        let mut u = [0.0; MAX_CYL];
-        let mut dxc = vec![0.0; self.n_states()];
-        self.update_t(m, xc, &mut u[..self.model.nc()], &mut dxc)?;
-        let acc = m.acc.ok_or_else(|| Error::config("controller", "controller 6.1 needs the measured acceleration"))?;
-        let r = self.reference.eval(m.t);
-        let lift = |a: &Vector3<f64>, b: &Vector3<f64>| Vector3::from_fn(|k, _| Dual64::new(a[k], b[k]));
-        let lay = self.layout();
-        let est: Vec<Dual64> = (0..lay.end()).map(|k| Dual64::new(xc[k], dxc[k])).collect();
-        let terms = self.model.terms(&m.pose, &m.vel)?;
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(&terms[..self.model.n()]))?;
-        let cmd_l: Vec<Dual64> = cmd.iter().map(|v| Dual64::from(*v)).collect();
-        let fd = self.desired_force(&lift(&m.pose, &m.vel), &lift(&m.vel, &acc), &est, &[lift(&r.x, &r.v), lift(&r.v, &r.a), lift(&r.a, &r.j)], &cmd_l)?;
-        Ok((fd.map(|d| d.re), fd.map(|d| d.eps)))
     }
 }
 

@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
+use crate::control::friction_tracking::ch6_defaults::{d_1_5, d_gz, d_half};
 use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja_t, lever_arms, obj_gains, regressor_f, theta_nominal_f, BristleModel};
 use crate::control::model::{internal_command, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::projection::Bounds;
@@ -70,15 +71,6 @@ fn d_w_s0() -> Vec<f64> {
 }
 fn d_w_s1() -> Vec<f64> {
     vec![5e6]
-}
-fn d_gz() -> Vec<f64> {
-    vec![10.0]
-}
-fn d_1_5() -> f64 {
-    1.5
-}
-fn d_half() -> f64 {
-    0.5
 }
 fn d_lo() -> f64 {
     0.1
@@ -486,21 +478,17 @@ impl Dsc {
             let fd = xc[fd0 + k];
             let fd_rate = -(fd - fbar[k]) / c::<T>(self.tau0[k]);
             dxc[fd0 + k] = fd_rate;
-            // U (7.4), sgn U = sgn rhs (SPEC §4)
-            let (i, j) = (k / 3, k % 3);
-            let f = self.model.plant.robots[i].actuators[j].force(m.p_in[k], m.p_out[k]);
+            // U (7.4)
+            let f = self.model.actuator(k).force(m.p_in[k], m.p_out[k]);
             let f_err = f - fd;
-            let (phi1, phi2) = (xc[lay.phi() + 2 * k], xc[lay.phi() + 2 * k + 1]);
-            let b = self.model.hydraulic_b(k, m.x_piston[k]);
-            let rhs = phi2 * b * v + fd_rate - jas[k] / c::<T>(self.gamma_f[k]) - c::<T>(self.k_f[k]) * f_err;
-            let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
-            u[k] = uk;
-            let ua = self.model.plant.hydraulics.saturate(uk);
-            // φ̂' = Proj(w_φ ΦᵀΓ_F F̃), Φ_k = (a_k U, −b_k ẋ)
-            let gf = c::<T>(self.gamma_f[k]);
             let (p1, p2) = (lay.phi() + 2 * k, lay.phi() + 2 * k + 1);
-            dxc[p1] = self.bounds.proj(p1, phi1, a * ua * gf * f_err * c::<T>(self.w_phi[2 * k]));
-            dxc[p2] = self.bounds.proj(p2, phi2, -b * v * gf * f_err * c::<T>(self.w_phi[2 * k + 1]));
+            let (phi1, phi2) = (xc[p1], xc[p2]);
+            let feedback = jas[k] / c::<T>(self.gamma_f[k]);
+            let (uk, d1, d2) = self.model.valve_law(k, m, f_err, fd_rate, feedback, (phi1, phi2), self.k_f[k], self.gamma_f[k], (self.w_phi[2 * k], self.w_phi[2 * k + 1]));
+            u[k] = uk;
+            // φ̂' = Proj(w_φ ΦᵀΓ_F F̃)
+            dxc[p1] = self.bounds.proj(p1, phi1, d1);
+            dxc[p2] = self.bounds.proj(p2, phi2, d2);
         }
         Ok(())
     }

@@ -42,51 +42,55 @@ use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
 use crate::MAX_CYL;
 
-fn d50() -> Vec<f64> {
-    vec![50.0]
+/// The Section 6.3 values (shared by 6.1 and 6.2; DSC reuses the common ones).
+pub(crate) mod ch6_defaults {
+    pub(crate) fn d50() -> Vec<f64> {
+        vec![50.0]
+    }
+    pub(crate) fn d_kp() -> Vec<f64> {
+        vec![1000.0]
+    }
+    pub(crate) fn d_lp() -> Vec<f64> {
+        vec![300.0]
+    }
+    pub(crate) fn d700() -> Vec<f64> {
+        vec![700.0]
+    }
+    pub(crate) fn d_kf() -> Vec<f64> {
+        vec![200.0]
+    }
+    pub(crate) fn d_gf() -> Vec<f64> {
+        vec![0.05]
+    }
+    pub(crate) fn d_g_robot() -> Vec<f64> {
+        vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0]
+    }
+    pub(crate) fn d_g_object() -> Vec<f64> {
+        vec![0.02, 1.0]
+    }
+    pub(crate) fn d_g_s12() -> Vec<f64> {
+        vec![1e-4]
+    }
+    pub(crate) fn d_g_phi() -> Vec<f64> {
+        vec![4.2e8, 5e-7]
+    }
+    pub(crate) fn d_g_s0() -> Vec<f64> {
+        vec![5e-10]
+    }
+    pub(crate) fn d_g_s1() -> Vec<f64> {
+        vec![1e-5]
+    }
+    pub(crate) fn d_gz() -> Vec<f64> {
+        vec![10.0]
+    }
+    pub(crate) fn d_1_5() -> f64 {
+        1.5
+    }
+    pub(crate) fn d_half() -> f64 {
+        0.5
+    }
 }
-fn d_kp() -> Vec<f64> {
-    vec![1000.0]
-}
-fn d_lp() -> Vec<f64> {
-    vec![300.0]
-}
-fn d700() -> Vec<f64> {
-    vec![700.0]
-}
-fn d_kf() -> Vec<f64> {
-    vec![200.0]
-}
-fn d_gf() -> Vec<f64> {
-    vec![0.05]
-}
-fn d_g_robot() -> Vec<f64> {
-    vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0]
-}
-fn d_g_object() -> Vec<f64> {
-    vec![0.02, 1.0]
-}
-fn d_g_s12() -> Vec<f64> {
-    vec![1e-4]
-}
-fn d_g_phi() -> Vec<f64> {
-    vec![4.2e8, 5e-7]
-}
-fn d_g_s0() -> Vec<f64> {
-    vec![5e-10]
-}
-fn d_g_s1() -> Vec<f64> {
-    vec![1e-5]
-}
-fn d_gz() -> Vec<f64> {
-    vec![10.0]
-}
-fn d_1_5() -> f64 {
-    1.5
-}
-fn d_half() -> f64 {
-    0.5
-}
+use ch6_defaults::*;
 
 /// Gains of the Ch. 6 friction-compensating tracking controllers (defaults:
 /// Section 6.3). Object-space gains take 1 or 3 values, per-cylinder 1 or n_c.
@@ -407,15 +411,12 @@ impl FrictionTracking {
         for k in 0..nc {
             let f_err = f[k] - T::value(fd[k]);
             let (p1, p2) = (lay.phi() + 2 * k, lay.phi() + 2 * k + 1);
-            let (phi1, phi2) = (xc[p1], xc[p2]);
-            let xdp = m.xd_piston[k];
-            let b = self.model.hydraulic_b(k, m.x_piston[k]);
-            let rhs = phi2 * b * xdp + T::rate(fd[k]) - js1[k] / c::<T>(self.g.gamma_f[k]) - c::<T>(self.g.k_f[k]) * f_err;
-            let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+            let rate_gain = (1.0 / self.g.gamma_phi[2 * k], 1.0 / self.g.gamma_phi[2 * k + 1]);
+            let feedback = js1[k] / c::<T>(self.g.gamma_f[k]);
+            let (uk, d1, d2) = self.model.valve_law(k, m, f_err, T::rate(fd[k]), feedback, (xc[p1], xc[p2]), self.g.k_f[k], self.g.gamma_f[k], rate_gain);
             u[k] = uk;
-            let ua = self.model.plant.hydraulics.saturate(uk);
-            dxc[p1] = a * ua * c::<T>(self.g.gamma_f[k] / self.g.gamma_phi[2 * k]) * f_err;
-            dxc[p2] = -b * xdp * c::<T>(self.g.gamma_f[k] / self.g.gamma_phi[2 * k + 1]) * f_err;
+            dxc[p1] = d1;
+            dxc[p2] = d2;
         }
         Ok(())
     }

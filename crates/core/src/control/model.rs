@@ -191,6 +191,35 @@ impl ControllerModel {
         (rhs / (phi1 * a), a)
     }
 
+    /// The backstepping valve law shared by the tracking-type controllers
+    /// ((4.8), (6.8), (6.48), (7.4)) for cylinder k: with F̃ = F − F^d,
+    /// U = Â_cq⁻¹(Â_ca + Ḟ^d − `feedback` − K_F F̃), Â_ca = φ̂2 b_k ẋ, and the
+    /// φ̂ adaptation direction Φ_kᵀ Γ_F F̃ = (a_k U_sat, −b_k ẋ) Γ_F F̃ scaled by
+    /// `rate_gain` (Γ_φ⁻¹ for backstepping, w_φ for DSC). `feedback` is the
+    /// Γ_F⁻¹ J_aᵀ s term. Returns (U, φ̂1', φ̂2') before any projection.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn valve_law<T: RealField + Copy>(
+        &self,
+        k: usize,
+        m: &Measurement<T>,
+        f_err: T,
+        fd_rate: T,
+        feedback: T,
+        phi: (T, T),
+        k_f: f64,
+        gamma_f: f64,
+        rate_gain: (f64, f64),
+    ) -> (T, T, T) {
+        let xdp = m.xd_piston[k];
+        let b = self.hydraulic_b(k, m.x_piston[k]);
+        let rhs = phi.1 * b * xdp + fd_rate - feedback - c::<T>(k_f) * f_err;
+        // sgn U = sgn rhs (SPEC §4); the same a_k serves the φ̂ adaptation
+        let (uk, a) = self.solve_valve(k, rhs, phi.0, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+        let ua = self.plant.hydraulics.saturate(uk);
+        (uk, a * ua * c::<T>(gamma_f * rate_gain.0) * f_err, -b * xdp * c::<T>(gamma_f * rate_gain.1) * f_err)
+    }
+
     /// Measured internal-force coordinates from the contact wrenches (thesis V or full basis).
     pub fn internal_coordinates<T: RealField + Copy>(&self, pose: &Vector3<T>, f_c: &[Vector3<T>], full: bool) -> Result<Vec<T>> {
         let n = self.n();

@@ -325,16 +325,12 @@ impl Tracking {
             for j in 0..3 {
                 let k = 3 * i + j;
                 let f_err = f[k] - T::value(fd[k]);
-                let (phi1, phi2) = (phi[2 * k], phi[2 * k + 1]);
-                let xdp = m.xd_piston[k];
-                let b = self.model.hydraulic_b(k, m.x_piston[k]);
-                let rhs = phi2 * b * xdp + T::rate(fd[k]) - jbar[k] * as1[j] / c::<T>(self.gamma_f[k]) - c::<T>(self.k_f[k]) * f_err;
-                // sgn U = sgn rhs (SPEC §4); the same a_k serves the φ̂ adaptation
-                let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
+                let feedback = jbar[k] * as1[j] / c::<T>(self.gamma_f[k]);
+                let rate_gain = (1.0 / self.gamma_phi[2 * k], 1.0 / self.gamma_phi[2 * k + 1]);
+                let (uk, d1, d2) = self.model.valve_law(k, m, f_err, T::rate(fd[k]), feedback, (phi[2 * k], phi[2 * k + 1]), self.k_f[k], self.gamma_f[k], rate_gain);
                 u[k] = uk;
-                let ua = self.model.plant.hydraulics.saturate(u[k]);
-                dxc[6 + nt + 2 * k] = a * ua * c::<T>(self.gamma_f[k] / self.gamma_phi[2 * k]) * f_err;
-                dxc[6 + nt + 2 * k + 1] = -b * xdp * c::<T>(self.gamma_f[k] / self.gamma_phi[2 * k + 1]) * f_err;
+                dxc[6 + nt + 2 * k] = d1;
+                dxc[6 + nt + 2 * k + 1] = d2;
             }
         }
         Ok(())

@@ -409,8 +409,8 @@ impl Plant {
 
     /// Object acceleration Ẍ and contact wrenches F_c at state x from robot
     /// terms already evaluated at (X, Ẋ) (what a measurement needs, without
-    /// recomputing the kinematics): the same equations as `derivative_t` and
-    /// `contact_forces_t`, checked against them in the tests.
+    /// recomputing the kinematics): the equations of `derivative_t` and
+    /// `outputs`, checked against them in `tests/measurement.rs`.
     pub fn accel_and_contacts_from_terms<T: RealField + Copy>(&self, x: &[T], terms: &[RobotTerms<T>; MAX_ROBOTS]) -> Result<(Vector3<T>, [Vector3<T>; MAX_ROBOTS])> {
         let n = self.n_robots();
         let chain = assemble(&terms[..n], self.object.mass_matrix(), self.object.gravity());
@@ -438,34 +438,15 @@ impl Plant {
 
     /// Object acceleration Ẍ at state x, any scalar (independent of the valve inputs).
     pub fn acceleration_t<T: RealField + Copy>(&self, x: &[T]) -> Result<Vector3<T>> {
-        let l = &self.layout;
-        let mut dx = [T::zero(); 6 + 3 * MAX_CYL];
-        let u = [T::zero(); MAX_CYL];
-        self.derivative_t(x, &u[..l.n_cyl], &mut dx[..l.len()])?;
-        Ok(Vector3::new(dx[3], dx[4], dx[5]))
+        let terms = self.robot_terms(&Vector3::new(x[0], x[1], x[2]), &Vector3::new(x[3], x[4], x[5]))?;
+        Ok(self.accel_and_contacts_from_terms(x, &terms)?.0)
     }
 
     /// Contact wrenches F_c of every robot at state x, any scalar (the
     /// accelerations do not depend on the valve inputs, so none are needed).
     pub fn contact_forces_t<T: RealField + Copy>(&self, x: &[T]) -> Result<[Vector3<T>; MAX_ROBOTS]> {
-        let l = &self.layout;
-        let mut dx = [T::zero(); 6 + 3 * MAX_CYL];
-        let u = [T::zero(); MAX_CYL];
-        self.derivative_t(x, &u[..l.n_cyl], &mut dx[..l.len()])?;
-        let xdd = Vector3::new(dx[3], dx[4], dx[5]);
         let terms = self.robot_terms(&Vector3::new(x[0], x[1], x[2]), &Vector3::new(x[3], x[4], x[5]))?;
-        let mut f_c = [Vector3::zeros(); MAX_ROBOTS];
-        for (i, r) in self.robots.iter().enumerate() {
-            let t = &terms[i];
-            let mut ti = Vector3::zeros();
-            for j in 0..3 {
-                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t, j, x);
-                ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
-            }
-            let qdd = t.a * xdd + t.adot_xd;
-            f_c[i] = t.j_inv.transpose() * (ti - t.h * qdd - t.c * t.qd - t.g);
-        }
-        Ok(f_c)
+        Ok(self.accel_and_contacts_from_terms(x, &terms)?.1)
     }
 
     /// Joint angles of every robot for object pose X (rad), checking reach
