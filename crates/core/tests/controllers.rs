@@ -11,6 +11,7 @@
 
 mod common;
 
+use cohydra_core::control::Mechanism;
 use cohydra_core::config::{magnum, PlantConfig};
 use cohydra_core::control::model::ControllerModel;
 use cohydra_core::control::regulating::{InternalBasis, Regulating, RegulatingVariant};

@@ -25,14 +25,14 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::friction_tracking::ch6_defaults::{d_1_5, d_gz, d_half};
-use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja_t, lever_arms, obj_gains, regressor_f, theta_nominal_f, BristleModel};
-use crate::control::model::{internal_command, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::friction_comp::{cyl_gains, dynamics_theta_fm, obj_gains, regressor_fm, theta_nominal_f, BristleModel};
+use crate::control::mechanism::Mechanism;
+use crate::control::model::{internal_command_m, internal_target_n, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::projection::Bounds;
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
-use crate::model::arm::N_THETA_ARM;
 use crate::model::grasp;
 use crate::MAX_CYL;
 
@@ -192,13 +192,13 @@ impl DscConfig {
     }
 }
 
-/// The Ch. 7 DSC controller.
+/// The Ch. 7 DSC controller, on any [`Mechanism`] (the planar chain by default).
 #[derive(Debug, Clone)]
-pub struct Dsc {
+pub struct Dsc<M: Mechanism = ControllerModel> {
     /// Settings.
     pub cfg: DscConfig,
     /// The controller's model.
-    pub model: ControllerModel,
+    pub model: M,
     /// What it knows of the bristles.
     pub bristle: BristleModel,
     /// The reference.
@@ -271,7 +271,7 @@ impl FrictionLayout {
 }
 
 /// Initial estimates [θ̂, φ̂, σ̂0, σ̂1] and the nominal values they scale.
-pub fn initial_estimates(model: &ControllerModel, scale_robot: f64, scale_object: f64, scale_friction: f64, scale_phi: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+pub fn initial_estimates<M: Mechanism>(model: &M, scale_robot: f64, scale_object: f64, scale_friction: f64, scale_phi: f64) -> Result<(Vec<f64>, Vec<f64>)> {
     for (f, v) in [
         ("controller.theta_hat0_scale_robot", scale_robot),
         ("controller.theta_hat0_scale_object", scale_object),
@@ -281,22 +281,23 @@ pub fn initial_estimates(model: &ControllerModel, scale_robot: f64, scale_object
         positive_gains(f, &[v])?;
     }
     let (n, nc) = (model.n(), model.nc());
+    let n_rob = n * model.n_theta_robot();
     let bristle = BristleModel::new(model)?;
     let mut nominal = theta_nominal_f(model);
     let mut init: Vec<f64> = nominal
         .iter()
         .enumerate()
         .map(|(k, v)| {
-            v * if k < N_THETA_ARM * n {
+            v * if k < n_rob {
                 scale_robot
-            } else if k < model.n_theta() {
+            } else if k < Mechanism::n_theta(model) {
                 scale_object
             } else {
                 scale_friction
             }
         })
         .collect();
-    let phi = model.phi_nominal();
+    let phi = Mechanism::phi_nominal(model);
     init.extend(phi.iter().map(|p| p * scale_phi));
     nominal.extend(phi);
     for p in [bristle.lugre.sigma0, bristle.lugre.sigma1] {
@@ -306,13 +307,18 @@ pub fn initial_estimates(model: &ControllerModel, scale_robot: f64, scale_object
     Ok((nominal, init))
 }
 
-fn per_robot_theta(field_robot: &str, robot: &[f64], field_object: &str, object: &[f64], field_s12: &str, s12: &[f64], n: usize, nc: usize) -> Result<Vec<f64>> {
-    if robot.len() != N_THETA_ARM {
-        return Err(Error::config(field_robot, "needs 8 values"));
+/// Adaptation gains of θ (robots, object, σ12) from the per-robot, object and
+/// per-cylinder lists, checked against the mechanism's θ layout.
+#[allow(clippy::too_many_arguments)]
+pub fn per_robot_theta<M: Mechanism>(model: &M, field_robot: &str, robot: &[f64], field_object: &str, object: &[f64], field_s12: &str, s12: &[f64]) -> Result<Vec<f64>> {
+    let (n, nc) = (model.n(), model.nc());
+    let (nr, no) = (model.n_theta_robot(), model.n_theta_object());
+    if robot.len() != nr {
+        return Err(Error::config(field_robot, format!("needs {nr} values (one per inertial parameter of a robot), got {}", robot.len())));
     }
     positive_gains(field_robot, robot)?;
-    if object.len() != 2 {
-        return Err(Error::config(field_object, "needs 2 values"));
+    if object.len() != no {
+        return Err(Error::config(field_object, format!("needs {no} values (one per inertial parameter of the object), got {}", object.len())));
     }
     positive_gains(field_object, object)?;
     let s = cyl_gains(field_s12, s12, nc)?;
@@ -349,28 +355,33 @@ pub fn distribute<T: RealField + Copy>(model: &ControllerModel, basis: InternalB
     f
 }
 
-impl Dsc {
-    /// Build from the nominal configuration and the settings; errors name the field.
+impl Dsc<ControllerModel> {
+    /// Build from the nominal configuration of the planar chain and the settings; errors name the field.
     pub fn new(nominal: &PlantConfig, cfg: DscConfig) -> Result<Self> {
-        let model = ControllerModel::new(nominal)?;
+        Self::with_model(ControllerModel::new(nominal)?, cfg)
+    }
+}
+
+impl<M: Mechanism> Dsc<M> {
+    /// Build on a mechanism model (its nominal parameters) with the settings; errors name the field.
+    pub fn with_model(model: M, cfg: DscConfig) -> Result<Self> {
         let bristle = BristleModel::new(&model)?;
-        let (n, nc) = (model.n(), model.nc());
+        let nc = model.nc();
         let reference = Reference::new(&cfg.reference)?;
         let w_theta = per_robot_theta(
+            &model,
             "controller.w_theta_robot",
             &cfg.w_theta_robot,
             "controller.w_theta_object",
             &cfg.w_theta_object,
             "controller.w_theta_sigma12",
             &cfg.w_theta_sigma12,
-            n,
-            nc,
         )?;
         let w_phi = phi_gains("controller.w_phi", &cfg.w_phi, nc)?;
         if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
             return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
         }
-        let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
+        let f_int_d = internal_target_n(model.n_internal(cfg.internal_basis), &cfg.f_int_d)?;
         let (nominal_est, init) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
         positive_gains("controller.bound_lower_scale", &[cfg.bound_lower_scale])?;
         positive_gains("controller.bound_upper_scale", &[cfg.bound_upper_scale])?;
@@ -414,7 +425,7 @@ impl Dsc {
 
     /// Layout of the estimate and observer block.
     pub fn layout(&self) -> FrictionLayout {
-        FrictionLayout { th: 0, nt: self.model.n_theta() + self.model.nc(), nc: self.model.nc() }
+        FrictionLayout { th: 0, nt: Mechanism::n_theta(&self.model) + self.model.nc(), nc: self.model.nc() }
     }
 
     /// Start of the filter state F^d.
@@ -425,7 +436,6 @@ impl Dsc {
     /// The update on any scalar (f64 to run, Dual64 to linearize). With
     /// `fbar_only`, only F̄ is written into `u` (for the filter's start).
     pub fn update_t<T: RealField + Copy>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T], fbar_only: bool) -> Result<()> {
-        let n = self.model.n();
         let lay = self.layout();
         let (nt, nc) = (lay.nt, lay.nc);
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
@@ -440,13 +450,11 @@ impl Dsc {
         let xddr = ra - lam.component_mul(&ed);
         let s = xd - xdr;
         let terms = self.model.terms(&x, &xd)?;
-        let terms = &terms[..n];
-        let jbar = lever_arms(&self.model, terms);
-        let jas = ja_t(terms, &jbar, &s);
+        let jas = self.model.ja_t(&terms, &s);
         // F̄ (7.7)/(7.54) with F̂_fc (7.8)
-        let td = dynamics_theta_f(&self.model, terms, &jbar, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
-        let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(terms))?;
-        let mut fbar = distribute(&self.model, self.cfg.internal_basis, terms, &jbar, &td, &cmd);
+        let td = dynamics_theta_fm(&self.model, &terms, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
+        let cmd = internal_command_m(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, &terms)?;
+        let mut fbar = self.model.distribute(self.cfg.internal_basis, &terms, &td, &cmd);
         let mut ratio = [T::zero(); MAX_CYL];
         for k in 0..nc {
             ratio[k] = self.bristle.ratio(m.xd_piston[k]);
@@ -459,7 +467,7 @@ impl Dsc {
         }
         // θ̂' = Proj(w_θ Y_θ), Y_θ = −Θᵀ s
         let mut reg = [T::zero(); 3 * MAX_THETA_F];
-        regressor_f(&self.model, terms, &jbar, &xdr, &xdr, &xddr, &mut reg[..3 * nt]);
+        regressor_fm(&self.model, &terms, &xdr, &xdr, &xddr, &mut reg[..3 * nt]);
         for k in 0..nt {
             let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
             let y = -col.dot(&s) * c::<T>(self.w_theta[k]);
@@ -494,7 +502,7 @@ impl Dsc {
     }
 }
 
-impl Controller for Dsc {
+impl<M: Mechanism + 'static> Controller for Dsc<M> {
     fn n_states(&self) -> usize {
         self.layout().end() + self.model.nc()
     }

@@ -30,7 +30,8 @@ use crate::c;
 use crate::control::model::ControllerModel;
 use crate::error::{Error, Result};
 use crate::model::closed_chain::RobotTerms;
-use crate::model::friction::{Friction, LuGre};
+use crate::control::mechanism::Mechanism;
+use crate::model::friction::LuGre;
 use crate::MAX_CYL;
 
 /// How |ẋ_r| enters F̂^r_fc of controller 6.2, where it must be differentiated.
@@ -71,11 +72,11 @@ pub struct BristleModel {
 }
 
 impl BristleModel {
-    /// From the controller's nominal plant, which must use LuGre friction.
-    pub fn new(model: &ControllerModel) -> Result<Self> {
-        match model.plant.friction {
-            Friction::LuGre(lugre) => Ok(BristleModel { lugre }),
-            _ => Err(Error::config(
+    /// From the controller's nominal model, which must use LuGre friction.
+    pub fn new<M: Mechanism>(model: &M) -> Result<Self> {
+        match model.lugre() {
+            Some(lugre) => Ok(BristleModel { lugre }),
+            None => Err(Error::config(
                 "controller.nominal.friction.model",
                 "the friction-compensating controllers need g(ẋ) of a LuGre model; set friction.model = \"lugre\" in the nominal configuration",
             )),
@@ -177,14 +178,35 @@ pub fn regressor_f<T: RealField + Copy>(
 }
 
 /// θ_nominal extended with σ12 = σ1 + σ2 of every cylinder (0 without LuGre).
-pub fn theta_nominal_f(model: &ControllerModel) -> Vec<f64> {
-    let mut th = model.theta_nominal();
-    let s12 = match model.plant.friction {
-        Friction::LuGre(p) => p.sigma1 + p.sigma2,
-        _ => 0.0,
-    };
-    th.extend(std::iter::repeat_n(s12, model.nc()));
+pub fn theta_nominal_f<M: Mechanism>(model: &M) -> Vec<f64> {
+    let mut th = Mechanism::theta_nominal(model);
+    th.extend(std::iter::repeat_n(model.sigma12_nominal(), Mechanism::nc(model)));
     th
+}
+
+/// [`dynamics_theta_f`] for any [`Mechanism`]: Θ_f θ = M a + D(X, w) v + G +
+/// J_a[σ12]J_aᵀ v with θ = (inertial θ, σ12 per cylinder).
+#[inline]
+pub fn dynamics_theta_fm<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Terms<T>, th: &[T], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> Vector3<T> {
+    let (nt, nc) = (Mechanism::n_theta(model), Mechanism::nc(model));
+    let xv = model.ja_t(terms, v);
+    let mut y = [T::zero(); MAX_CYL];
+    for k in 0..nc {
+        y[k] = th[nt + k] * xv[k];
+    }
+    Mechanism::dynamics_theta(model, terms, &th[..nt], w, v, a) + model.ja(terms, &y[..nc])
+}
+
+/// The regressor of [`dynamics_theta_fm`] (3 × (n_θ + n_c), column-major into `out`).
+pub fn regressor_fm<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Terms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, out: &mut [T]) {
+    let (nt, nc) = (Mechanism::n_theta(model), Mechanism::nc(model));
+    Mechanism::regressor(model, terms, w, v, a, &mut out[..3 * nt]);
+    let xv = model.ja_t(terms, v);
+    for k in 0..nc {
+        // column k of J_a times (J_aᵀ v)_k
+        let col = model.ja_column(terms, k) * xv[k];
+        out[3 * (nt + k)..3 * (nt + k) + 3].copy_from_slice(col.as_slice());
+    }
 }
 
 /// Expand a per-cylinder gain (1 or n_c values) into a fixed array, checking positivity.

@@ -30,6 +30,7 @@ use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
+use crate::control::mechanism::Mechanism;
 use crate::config::PlantConfig;
 use crate::control::dsc::{distribute, initial_estimates, phi_gains, FrictionLayout, MAX_THETA_F};
 use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja, ja_t, lever_arms, obj_gains, regressor_f, AbsForm, BristleModel};

@@ -5,6 +5,8 @@ pub mod dsc;
 pub mod friction_comp;
 pub mod friction_tracking;
 pub mod lift;
+pub mod line_model;
+pub mod mechanism;
 pub mod model;
 pub mod projection;
 pub mod proportional;
@@ -13,5 +15,6 @@ pub mod tracking;
 pub mod trajectory;
 pub mod traits;
 
+pub use mechanism::Mechanism;
 pub use proportional::Proportional;
 pub use traits::{Controller, Measurement};

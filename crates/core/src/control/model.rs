@@ -21,10 +21,13 @@ use crate::config::PlantConfig;
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
 use crate::model::closed_chain::RobotTerms;
-use crate::model::hydraulics::Actuator;
+use crate::model::hydraulics::{Actuator, Hydraulics};
 use crate::control::regulating::InternalBasis;
 use crate::control::traits::Measurement;
 use crate::model::Plant;
+use crate::control::mechanism::Mechanism;
+use crate::control::friction_comp::{ja, ja_t};
+use crate::model::friction::{Friction, LuGre};
 use crate::{MAX_CYL, MAX_ROBOTS};
 
 /// Largest θ: 8 per robot plus the object's (m_o, I_o).
@@ -141,85 +144,6 @@ impl ControllerModel {
         out[3 * j + 3..3 * j + 6].copy_from_slice(&[T::zero(), T::zero(), a[2]]);
     }
 
-    /// Actuator and piston data of cylinder k.
-    #[inline]
-    pub fn actuator(&self, k: usize) -> &Actuator {
-        &self.plant.robots[k / 3].actuators[k % 3]
-    }
-
-    /// The hydraulic regressor row Φ_k = (a_k(sgn U) U, −b_k ẋ) with
-    /// a_k = A_I Q_I/V_I + A_O Q_O/V_O and b_k = A_I²/V_I + A_O²/V_O, so that
-    /// Ḟ_k = φ1 a_k U − φ2 b_k ẋ. Returns (a_k, b_k) for the sign of `u`.
-    /// Q uses the same regularized orifice law as the plant; it is floored at
-    /// √(10⁻³ P_s) so that Â_cq stays invertible when a chamber leaves [P_e, P_s].
-    #[inline]
-    pub fn hydraulic_coefficients<T: RealField + Copy>(&self, k: usize, x_piston: T, p_in: T, p_out: T, p_s: f64, u_sign: T) -> (T, T) {
-        let act = self.actuator(k);
-        let h = &self.plant.hydraulics;
-        let (vi, vo) = act.volumes(x_piston);
-        let floor = c::<T>((1e-3 * p_s).sqrt());
-        let ps = c::<T>(p_s);
-        let pe = c::<T>(h.p_e);
-        let (qi, qo) = if u_sign >= T::zero() {
-            (h.orifice(ps - p_in), h.orifice(p_out - pe))
-        } else {
-            (h.orifice(p_in - pe), h.orifice(ps - p_out))
-        };
-        let fl = |q: T| if q > floor { q } else { floor };
-        let (qi, qo) = (fl(qi), fl(qo));
-        let (ai, ao) = (c::<T>(act.area_in), c::<T>(act.area_out));
-        let a = ai * qi / vi + ao * qo / vo;
-        let b = ai * ai / vi + ao * ao / vo;
-        (a, b)
-    }
-
-    /// b_k = A_I²/V_I + A_O²/V_O (sign-independent part of Φ_k).
-    #[inline]
-    pub fn hydraulic_b<T: RealField + Copy>(&self, k: usize, x_piston: T) -> T {
-        let act = self.actuator(k);
-        let (vi, vo) = act.volumes(x_piston);
-        let (ai, ao) = (c::<T>(act.area_in), c::<T>(act.area_out));
-        ai * ai / vi + ao * ao / vo
-    }
-
-    /// Solve φ1 a_k(sgn U) U = rhs for U with the sign consistent (SPEC §4):
-    /// sgn(U) = sgn(rhs), then divide by Â_cq for that sign. Returns (U, a_k);
-    /// a_k also serves the φ̂ adaptation (saturation keeps the sign of U).
-    #[inline]
-    pub fn solve_valve<T: RealField + Copy>(&self, k: usize, rhs: T, phi1: T, x_piston: T, p_in: T, p_out: T, p_s: f64) -> (T, T) {
-        let (a, _) = self.hydraulic_coefficients(k, x_piston, p_in, p_out, p_s, rhs);
-        (rhs / (phi1 * a), a)
-    }
-
-    /// The backstepping valve law shared by the tracking-type controllers
-    /// ((4.8), (6.8), (6.48), (7.4)) for cylinder k: with F̃ = F − F^d,
-    /// U = Â_cq⁻¹(Â_ca + Ḟ^d − `feedback` − K_F F̃), Â_ca = φ̂2 b_k ẋ, and the
-    /// φ̂ adaptation direction Φ_kᵀ Γ_F F̃ = (a_k U_sat, −b_k ẋ) Γ_F F̃ scaled by
-    /// `rate_gain` (Γ_φ⁻¹ for backstepping, w_φ for DSC). `feedback` is the
-    /// Γ_F⁻¹ J_aᵀ s term. Returns (U, φ̂1', φ̂2') before any projection.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    pub fn valve_law<T: RealField + Copy>(
-        &self,
-        k: usize,
-        m: &Measurement<T>,
-        f_err: T,
-        fd_rate: T,
-        feedback: T,
-        phi: (T, T),
-        k_f: f64,
-        gamma_f: f64,
-        rate_gain: (f64, f64),
-    ) -> (T, T, T) {
-        let xdp = m.xd_piston[k];
-        let b = self.hydraulic_b(k, m.x_piston[k]);
-        let rhs = phi.1 * b * xdp + fd_rate - feedback - c::<T>(k_f) * f_err;
-        // sgn U = sgn rhs (SPEC §4); the same a_k serves the φ̂ adaptation
-        let (uk, a) = self.solve_valve(k, rhs, phi.0, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
-        let ua = self.plant.hydraulics.saturate(uk);
-        (uk, a * ua * c::<T>(gamma_f * rate_gain.0) * f_err, -b * xdp * c::<T>(gamma_f * rate_gain.1) * f_err)
-    }
-
     /// Measured internal-force coordinates from the contact wrenches (thesis V or full basis).
     pub fn internal_coordinates<T: RealField + Copy>(&self, pose: &Vector3<T>, f_c: &[Vector3<T>], full: bool) -> Result<Vec<T>> {
         let n = self.n();
@@ -260,17 +184,40 @@ pub fn internal_command<T: RealField + Copy>(
                 &own[..n]
             }
         };
-        let r: [nalgebra::Vector2<T>; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { terms[i].r } else { nalgebra::Vector2::zeros() });
-        let alpha: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].alpha } else { 0.0 });
         let mut meas = [T::zero(); MAX_INT];
-        if basis == InternalBasis::Full {
-            for (k, w) in crate::model::grasp::internal_wrenches_full(&r[..n], &alpha[..n], &f_c[..n]).iter().enumerate() {
-                meas[3 * k..3 * k + 3].copy_from_slice(w.as_slice());
-            }
-        } else {
-            let b: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].b } else { 0.0 });
-            meas[..3].copy_from_slice(crate::model::grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n]).as_slice());
+        planar_internal_measured(model, basis, &f_c, terms, &mut meas);
+        for (k, cm) in cmd.iter_mut().enumerate().take(f_int_d.len()) {
+            *cm += c::<T>(k_int) * (c::<T>(f_int_d[k]) - meas[k]);
         }
+    }
+    Ok(cmd)
+}
+
+/// Measured internal-force coordinates of the planar chain from contact wrenches `f_c` (thesis V or full basis).
+fn planar_internal_measured<T: RealField + Copy>(model: &ControllerModel, basis: InternalBasis, f_c: &[Vector3<T>; MAX_ROBOTS], terms: &[RobotTerms<T>], meas: &mut [T]) {
+    let n = model.n();
+    let r: [nalgebra::Vector2<T>; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { terms[i].r } else { nalgebra::Vector2::zeros() });
+    let alpha: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].alpha } else { 0.0 });
+    if basis == InternalBasis::Full {
+        for (k, w) in crate::model::grasp::internal_wrenches_full(&r[..n], &alpha[..n], &f_c[..n]).iter().enumerate() {
+            meas[3 * k..3 * k + 3].copy_from_slice(w.as_slice());
+        }
+    } else {
+        let b: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].b } else { 0.0 });
+        meas[..3].copy_from_slice(crate::model::grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n]).as_slice());
+    }
+}
+
+/// The internal-force command F_int^d + K_int(F_int^d − F_int) for any
+/// mechanism (the DSC path); `terms` are at the measured pose.
+pub fn internal_command_m<M: Mechanism, T: RealField + Copy>(model: &M, basis: InternalBasis, k_int: f64, f_int_d: &[f64], m: &Measurement<T>, terms: &M::Terms<T>) -> Result<[T; MAX_INT]> {
+    let mut cmd = [T::zero(); MAX_INT];
+    for (k, v) in f_int_d.iter().enumerate() {
+        cmd[k] = c::<T>(*v);
+    }
+    if k_int > 0.0 {
+        let mut meas = [T::zero(); MAX_INT];
+        model.internal_measured(basis, m, terms, &mut meas)?;
         for (k, cm) in cmd.iter_mut().enumerate().take(f_int_d.len()) {
             *cm += c::<T>(k_int) * (c::<T>(f_int_d[k]) - meas[k]);
         }
@@ -300,7 +247,11 @@ pub fn internal_wrench<T: RealField + Copy>(full: bool, b: f64, r: &nalgebra::Ve
 /// The desired internal force F_int^d for a basis (thesis: 3 values, full:
 /// 3(n − 1)); empty means zero. Errors name `controller.f_int_d`.
 pub fn internal_target(full: bool, f_int_d: &[f64], n: usize) -> Result<Vec<f64>> {
-    let n_int = if full { 3 * (n - 1) } else { 3 };
+    internal_target_n(if full { 3 * (n - 1) } else { 3 }, f_int_d)
+}
+
+/// [`internal_target`] for `n_int` internal-force components.
+pub fn internal_target_n(n_int: usize, f_int_d: &[f64]) -> Result<Vec<f64>> {
     let v = if f_int_d.is_empty() { vec![0.0; n_int] } else { f_int_d.to_vec() };
     if v.len() != n_int {
         return Err(Error::config("controller.f_int_d", format!("needs {n_int} values for this internal-force basis")));
@@ -350,4 +301,100 @@ pub fn cyl_array(v: &[f64]) -> [f64; MAX_CYL] {
     let mut a = [0.0; MAX_CYL];
     a[..v.len()].copy_from_slice(v);
     a
+}
+
+/// The planar chain's kinematic terms at one (pose, velocity): every robot's
+/// terms and the piston lever arms J̄.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanarTerms<T: RealField + Copy> {
+    /// Terms of each robot.
+    pub robots: [RobotTerms<T>; MAX_ROBOTS],
+    /// J̄ per cylinder.
+    pub jbar: [T; MAX_CYL],
+}
+
+impl Mechanism for ControllerModel {
+    type Terms<T: RealField + Copy> = PlanarTerms<T>;
+
+    fn n(&self) -> usize {
+        self.plant.n_robots()
+    }
+    fn nc(&self) -> usize {
+        self.plant.n_cyl()
+    }
+    fn dof(&self) -> usize {
+        3
+    }
+    fn n_theta_robot(&self) -> usize {
+        N_THETA_ARM
+    }
+    fn n_theta_object(&self) -> usize {
+        2
+    }
+    fn theta_nominal(&self) -> Vec<f64> {
+        ControllerModel::theta_nominal(self)
+    }
+    fn phi_nominal(&self) -> Vec<f64> {
+        ControllerModel::phi_nominal(self)
+    }
+    fn lugre(&self) -> Option<LuGre> {
+        match self.plant.friction {
+            Friction::LuGre(p) => Some(p),
+            _ => None,
+        }
+    }
+    fn hydraulics(&self) -> &Hydraulics {
+        &self.plant.hydraulics
+    }
+    #[inline]
+    fn actuator(&self, k: usize) -> &Actuator {
+        &self.plant.robots[k / 3].actuators[k % 3]
+    }
+    #[inline]
+    fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<PlanarTerms<T>> {
+        let robots = self.plant.robot_terms(x, w)?;
+        let mut jbar = [T::zero(); MAX_CYL];
+        for i in 0..self.n() {
+            for j in 0..3 {
+                jbar[3 * i + j] = robots[i].jbar[j];
+            }
+        }
+        Ok(PlanarTerms { robots, jbar })
+    }
+    #[inline]
+    fn ja_t<T: RealField + Copy>(&self, t: &PlanarTerms<T>, v: &Vector3<T>) -> [T; MAX_CYL] {
+        ja_t(&t.robots[..self.n()], &t.jbar, v)
+    }
+    #[inline]
+    fn ja<T: RealField + Copy>(&self, t: &PlanarTerms<T>, y: &[T]) -> Vector3<T> {
+        ja(&t.robots[..self.n()], &t.jbar, y)
+    }
+    #[inline]
+    fn ja_column<T: RealField + Copy>(&self, t: &PlanarTerms<T>, k: usize) -> Vector3<T> {
+        t.robots[k / 3].a.row(k % 3).transpose() * t.jbar[k]
+    }
+    #[inline]
+    fn dynamics_theta<T: RealField + Copy>(&self, t: &PlanarTerms<T>, th: &[T], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> Vector3<T> {
+        ControllerModel::dynamics_theta(self, &t.robots[..self.n()], th, w, v, a)
+    }
+    #[inline]
+    fn regressor<T: RealField + Copy>(&self, t: &PlanarTerms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, out: &mut [T]) {
+        ControllerModel::regressor(self, &t.robots[..self.n()], w, v, a, out)
+    }
+    #[inline]
+    fn distribute<T: RealField + Copy>(&self, basis: InternalBasis, t: &PlanarTerms<T>, tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
+        crate::control::dsc::distribute(self, basis, &t.robots[..self.n()], &t.jbar, tau, cmd)
+    }
+    fn n_internal(&self, basis: InternalBasis) -> usize {
+        if basis == InternalBasis::Full {
+            3 * (self.n() - 1)
+        } else {
+            3
+        }
+    }
+    fn internal_measured<T: RealField + Copy>(&self, basis: InternalBasis, m: &Measurement<T>, t: &PlanarTerms<T>, out: &mut [T]) -> Result<()> {
+        let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
+        planar_internal_measured(self, basis, &f_c, &t.robots[..self.n()], out);
+        Ok(())
+    }
 }

@@ -21,6 +21,7 @@ use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
+use crate::control::mechanism::Mechanism;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
 use crate::control::model::{expand, internal_command, internal_target, internal_wrench, nonneg_gains, positive_gains, ControllerModel};

@@ -19,6 +19,7 @@ use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
+use crate::control::mechanism::Mechanism;
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
 use crate::control::model::{expand, internal_command, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_INT, MAX_THETA};

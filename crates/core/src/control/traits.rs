@@ -9,6 +9,7 @@ use nalgebra::{RealField, Vector3};
 use num_dual::Dual64;
 
 use crate::error::Result;
+use crate::model::plant_model::PlantModel;
 use crate::model::Plant;
 use crate::{MAX_CYL, MAX_ROBOTS};
 
@@ -48,6 +49,11 @@ pub struct Measurement<T: RealField + Copy = f64> {
 }
 
 impl Measurement<f64> {
+    /// What `controller` reads of any plant (contact forces, acceleration) at state `x` (unchecked).
+    pub fn for_model<P: PlantModel + ?Sized>(plant: &P, t: f64, x: &[f64], controller: &dyn Controller) -> Result<Self> {
+        plant.measure(t, x, controller.needs_contact_forces(), controller.needs_acceleration())
+    }
+
     /// Measure the plant at state `x` (no noise: the ideal sensors of Ch. 3–7).
     pub fn from_plant(plant: &Plant, t: f64, x: &[f64], with_forces: bool) -> Result<Self> {
         let nc = plant.n_cyl();
@@ -59,15 +65,17 @@ impl Measurement<f64> {
 impl<T: RealField + Copy> Measurement<T> {
     /// Measure the plant at state `x`, any scalar (unchecked).
     pub fn from_plant_t(plant: &Plant, t: f64, x: &[T], with_forces: bool) -> Result<Self> {
-        Self::measure(plant, t, x, with_forces, false)
+        Self::measure_plant(plant, t, x, with_forces, false)
     }
 
     /// Measure what `controller` reads (contact forces, acceleration) at state `x`, any scalar (unchecked).
     pub fn for_controller(plant: &Plant, t: f64, x: &[T], controller: &dyn Controller) -> Result<Self> {
-        Self::measure(plant, t, x, controller.needs_contact_forces(), controller.needs_acceleration())
+        Self::measure_plant(plant, t, x, controller.needs_contact_forces(), controller.needs_acceleration())
     }
 
-    fn measure(plant: &Plant, t: f64, x: &[T], with_forces: bool, with_acc: bool) -> Result<Self> {
+    /// The ideal sensors of the planar plant at state `x` (unchecked): the
+    /// dynamics (Ẍ, and F_c which needs Ẍ) only when asked for.
+    pub fn measure_plant(plant: &Plant, t: f64, x: &[T], with_forces: bool, with_acc: bool) -> Result<Self> {
         let nc = plant.n_cyl();
         let l = plant.layout;
         let pose = Vector3::new(x[0], x[1], x[2]);

@@ -123,6 +123,22 @@ pub enum ReferenceConfig {
         /// Duration of each segment in periods (a positive whole number).
         periods: Vec<f64>,
     },
+    /// Back-and-forth travel from rest (the rig reference of thesis Section
+    /// 8.3): X^d(t) = start + axis · (travel/2)(1 − cos 2πf t) for
+    /// 0 ≤ t ≤ periods/f, then the start pose is held. Starts and ends at rest
+    /// (the acceleration jumps to (travel/2)(2πf)² at t = 0).
+    Travel {
+        /// Start pose (m, m, rad).
+        start: [f64; 3],
+        /// Direction of the travel in (x, y, ψ) space; normalized when built.
+        axis: [f64; 3],
+        /// Travel distance, the peak-to-peak amplitude (m, ≥ 0).
+        travel: f64,
+        /// Frequency (Hz, > 0).
+        frequency: f64,
+        /// Duration in periods (a positive whole number).
+        periods: f64,
+    },
 }
 
 /// The step series R3 of SPEC §6: object-centre offsets (0, +0.2), (+0.1, +0.2),
@@ -176,6 +192,7 @@ enum Kind {
     Steps { times: Vec<f64>, poses: Vec<Vector3<f64>>, hold: f64 },
     Ptp(Ptp),
     Sine { center: Vector3<f64>, axis: Vector3<f64>, segs: Vec<SineSegment> },
+    Travel { start: Vector3<f64>, axis: Vector3<f64>, half: f64, omega: f64, freq: f64, t_end: f64 },
 }
 
 /// A validated reference trajectory, built from a [`ReferenceConfig`].
@@ -378,6 +395,23 @@ impl Reference {
                 }
                 Kind::Sine { center, axis, segs }
             }
+            ReferenceConfig::Travel { start, axis, travel, frequency, periods } => {
+                let start = check_vec3("start", start)?;
+                let axis = check_vec3("axis", axis)?;
+                let norm = axis.norm();
+                if !(norm > 0.0 && norm.is_finite()) {
+                    return Err(err("axis", "must be a non-zero vector"));
+                }
+                if !(travel.is_finite() && *travel >= 0.0) {
+                    return Err(err("travel", format!("must be finite and ≥ 0, got {travel}")));
+                }
+                let freq = check_positive("frequency", *frequency)?;
+                let per = check_positive("periods", *periods)?;
+                if per.fract() != 0.0 {
+                    return Err(err("periods", format!("must be a whole number of periods, got {per}")));
+                }
+                Kind::Travel { start, axis: axis / norm, half: 0.5 * travel, omega: 2.0 * std::f64::consts::PI * freq, freq, t_end: per / freq }
+            }
         };
         Ok(Reference { cfg: cfg.clone(), kind })
     }
@@ -416,6 +450,19 @@ impl Reference {
                         }
                     }
                     _ => RefSample::hold(*center),
+                }
+            }
+            Kind::Travel { start, axis, half, omega, t_end, .. } => {
+                if !(t >= 0.0 && t <= *t_end) {
+                    return RefSample::hold(*start);
+                }
+                let (sin, cos) = (omega * t).sin_cos();
+                let (h, w) = (*half, *omega);
+                RefSample {
+                    x: start + axis * (h * (1.0 - cos)),
+                    v: axis * (h * w * sin),
+                    a: axis * (h * w * w * cos),
+                    j: axis * (-h * w * w * w * sin),
                 }
             }
         }
@@ -472,6 +519,7 @@ impl Reference {
                 }
                 out
             }
+            Kind::Travel { freq, t_end, .. } => vec![(0.0, *t_end, format!("{freq} Hz")), (*t_end, f64::INFINITY, "hold".to_string())],
         }
     }
 
@@ -483,6 +531,7 @@ impl Reference {
             Kind::Steps { times, hold, .. } => times[times.len() - 1] + hold,
             Kind::Ptp(p) => p.t0 + p.duration(),
             Kind::Sine { segs, .. } => segs[segs.len() - 1].t_end,
+            Kind::Travel { t_end, .. } => *t_end,
         }
     }
 
@@ -910,5 +959,29 @@ mod tests {
         // unknown keys and unknown types are rejected
         assert!(toml::from_str::<ReferenceConfig>(&format!("{text}\nvmax = 1.0")).is_err());
         assert!(toml::from_str::<ReferenceConfig>("type = \"ramp\"\npose = [0, 0, 0]").is_err());
+    }
+
+    /// The rig's travel reference: starts and ends at rest at `start`, peaks
+    /// at start + travel, and its derivatives are those of its position
+    /// (central differences, independent of the analytic forms).
+    #[test]
+    fn travel_starts_at_rest_and_derivatives_agree() {
+        let cfg = ReferenceConfig::Travel { start: [0.2, 0.0, 0.0], axis: [2.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 2.0 };
+        let r = Reference::new(&cfg).unwrap();
+        assert!((r.duration_hint() - 10.0).abs() < 1e-12);
+        let s0 = r.eval(0.0);
+        assert!((s0.x[0] - 0.2).abs() < 1e-15 && s0.v.norm() < 1e-15);
+        assert!((r.eval(2.5).x[0] - 0.32).abs() < 1e-12);
+        assert!((r.eval(10.0).x[0] - 0.2).abs() < 1e-12 && r.eval(10.0).v.norm() < 1e-12);
+        assert_eq!(r.eval(12.0).x, Vector3::new(0.2, 0.0, 0.0));
+        let h = 1e-5;
+        for &t in &[0.3, 1.7, 4.2, 8.9] {
+            let (p, m, c) = (r.eval(t + h), r.eval(t - h), r.eval(t));
+            assert!(((p.x - m.x) / (2.0 * h) - c.v).norm() < 1e-8);
+            assert!(((p.v - m.v) / (2.0 * h) - c.a).norm() < 1e-7);
+            assert!(((p.a - m.a) / (2.0 * h) - c.j).norm() < 1e-6);
+        }
+        let bad = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.1, frequency: 0.2, periods: 1.5 };
+        assert_eq!(field_of(Reference::new(&bad).unwrap_err()), "reference.periods");
     }
 }

@@ -9,6 +9,8 @@ pub mod hydraulics;
 pub mod kinematics;
 pub mod object;
 pub mod plant;
+pub mod plant_model;
+pub mod rig;
 pub mod state;
 
 pub use arm::ArmParams;
@@ -17,4 +19,6 @@ pub use friction::Friction;
 pub use hydraulics::{Actuator, Hydraulics};
 pub use kinematics::Arm3R;
 pub use plant::{CylinderTerms, Outputs, Plant};
+pub use plant_model::PlantModel;
+pub use rig::{RigConfig, RigPlant};
 pub use state::StateLayout;

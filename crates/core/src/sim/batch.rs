@@ -29,7 +29,7 @@ use rayon::prelude::*;
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
-use crate::model::Plant;
+use crate::model::PlantModel;
 use crate::sim::sampled::{simulate_into, Recorder, SimOptions, Trajectory};
 
 /// Fraction of a window taken as its steady state (as in the Python metrics).
@@ -158,7 +158,7 @@ pub struct RunMetrics {
 impl RunMetrics {
     /// Metrics of a run of `opts` on `plant`, with reporting `segments` (t0, t1, label) already
     /// clipped to [`planned_end`]; `max_position_error` (m) stops the run as diverged when exceeded.
-    pub fn new(plant: &Plant, opts: &SimOptions, segments: &[(f64, f64, String)], max_position_error: Option<f64>) -> Self {
+    pub fn new(plant: &dyn PlantModel, opts: &SimOptions, segments: &[(f64, f64, String)], max_position_error: Option<f64>) -> Self {
         let t_end = planned_end(opts);
         let segments = segments
             .iter()
@@ -181,7 +181,7 @@ impl RunMetrics {
         let n = plant.n_robots();
         RunMetrics {
             n_robots: n,
-            u_max: plant.hydraulics.u_max,
+            u_max: plant.u_max(),
             t_end,
             // the run starts at t = 0: the Python metrics' t[-1] - 0.1 (t[-1] - t[0])
             tail_from: t_end - TAIL_FRACTION * (t_end - 0.0),
@@ -215,7 +215,7 @@ impl RunMetrics {
     }
 
     /// Keep the full trajectory as well.
-    pub fn with_trace(mut self, plant: &Plant, controller: &dyn Controller, opts: &SimOptions) -> Self {
+    pub fn with_trace(mut self, plant: &dyn PlantModel, controller: &dyn Controller, opts: &SimOptions) -> Self {
         self.trace = Some(Trajectory::for_run(plant, controller, opts));
         self
     }
@@ -313,19 +313,20 @@ impl RunMetrics {
 }
 
 impl Recorder for RunMetrics {
-    fn record(&mut self, plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
+    fn record(&mut self, plant: &dyn PlantModel, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
         if let Some(tr) = self.trace.as_mut() {
             tr.record(plant, controller, t, y, u)?;
         }
         let ns = plant.n_states();
         let nc = plant.n_cyl();
         let x = &y[..ns];
-        let o = plant.outputs(x, u).map_err(|e| match e {
+        let o = plant.outputs_at(x, u).map_err(|e| match e {
             e @ Error::Simulation { .. } => e,
             other => Error::Simulation { t, message: other.to_string() },
         })?;
         let xd = controller.reference(t);
-        let e = [xd[0] - x[0], xd[1] - x[1], xd[2] - x[2]];
+        let pose = plant.pose(x);
+        let e = [xd[0] - pose[0], xd[1] - pose[1], xd[2] - pose[2]];
         if self.n == 0 {
             self.t_first = t;
         }
@@ -382,8 +383,8 @@ impl Recorder for RunMetrics {
             }
         }
         self.prev_sat = Some((t, saturated));
-        let l = plant.layout;
-        for &p in x[l.p_in()..l.p_in() + nc].iter().chain(&x[l.p_out()..l.p_out() + nc]) {
+        let (pi, po) = plant.pressure_offsets();
+        for &p in x[pi..pi + nc].iter().chain(&x[po..po + nc]) {
             self.p_min = self.p_min.min(p);
             self.p_max = self.p_max.max(p);
         }
@@ -438,7 +439,7 @@ impl RunOutcome {
 
 /// Run one sample: the closed loop from `x0`, folded into `metrics`. Returns
 /// `None` if `cancel` was raised while it ran (the sample did not finish).
-pub fn run_one(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, mut metrics: RunMetrics, cancel: &AtomicBool) -> Option<RunOutcome> {
+pub fn run_one(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, mut metrics: RunMetrics, cancel: &AtomicBool) -> Option<RunOutcome> {
     let start = Instant::now();
     let mut progress = |_f: f64| !cancel.load(Ordering::Relaxed);
     let res = simulate_into(plant, controller, x0, opts, &mut progress, &mut metrics);
@@ -547,6 +548,7 @@ where
 mod tests {
     use super::*;
     use crate::config::magnum;
+    use crate::model::Plant;
     use crate::control::Proportional;
     use crate::sim::sampled::{simulate, IntegratorKind, Mode};
     use nalgebra::Vector3;

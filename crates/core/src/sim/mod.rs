@@ -3,8 +3,11 @@
 pub mod batch;
 pub mod integrator;
 pub mod linearize;
+pub mod rig_loop;
 pub mod sampled;
+pub mod sensors;
 
 pub use integrator::{Dopri5, Rk4, System};
 pub use linearize::{linearize, Linearization};
+pub use rig_loop::{simulate_rig, RigLoopConfig};
 pub use sampled::{simulate, IntegratorKind, Mode, SimOptions, Trajectory, XcMethod};

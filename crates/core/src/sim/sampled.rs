@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
-use crate::model::Plant;
+use crate::model::PlantModel;
 use crate::sim::integrator::{Dopri5, Rk4, System};
 use crate::MAX_CYL;
 
@@ -152,6 +152,11 @@ pub struct Trajectory {
     pub f_ground: Vec<f64>,
     /// Accepted / rejected adaptive steps, or fixed steps taken.
     pub steps: (usize, usize),
+    /// Names of extra channels a loop records (e.g. the rig's measured
+    /// signals); empty for the plain loop.
+    pub extra_names: Vec<String>,
+    /// Extra channels (n_t × extra_names.len()).
+    pub extra: Vec<f64>,
     /// Why the run ended before `duration`, if it did (time, reason): the
     /// trajectory up to that point is kept (e.g. an adaptive controller whose
     /// estimates drift until its model is singular).
@@ -169,7 +174,7 @@ impl Trajectory {
     }
 
     /// An empty trajectory for a run of `controller` on `plant`, with room for every record.
-    pub fn for_run(plant: &Plant, controller: &dyn Controller, opts: &SimOptions) -> Self {
+    pub fn for_run(plant: &dyn PlantModel, controller: &dyn Controller, opts: &SimOptions) -> Self {
         let (nc, ns, n, nxc) = (plant.n_cyl(), plant.n_states(), plant.n_robots(), controller.n_states());
         let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
         let n_rec = n_samples / opts.record_every.max(1) + 1;
@@ -199,7 +204,7 @@ impl Trajectory {
 /// [`crate::sim::batch`]) folds them into a few numbers.
 pub trait Recorder {
     /// Record the sample at `t`: `y` = [plant state, controller state], `u` the held (saturated) input.
-    fn record(&mut self, plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()>;
+    fn record(&mut self, plant: &dyn PlantModel, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()>;
     /// Whether nothing has been recorded (a failure before the first record is an error, not an early stop).
     fn is_empty(&self) -> bool;
     /// The run ended early at `t` for `reason`; what was recorded is kept.
@@ -209,7 +214,7 @@ pub trait Recorder {
 }
 
 impl Recorder for Trajectory {
-    fn record(&mut self, plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
+    fn record(&mut self, plant: &dyn PlantModel, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
         record(plant, controller, self, t, y, u)
     }
     fn is_empty(&self) -> bool {
@@ -223,7 +228,7 @@ impl Recorder for Trajectory {
     }
 }
 
-fn sim_err(t: f64, e: Error) -> Error {
+pub(crate) fn sim_err(t: f64, e: Error) -> Error {
     match e {
         Error::Simulation { message, .. } => Error::Simulation { t, message },
         other => Error::Simulation { t, message: other.to_string() },
@@ -231,9 +236,9 @@ fn sim_err(t: f64, e: Error) -> Error {
 }
 
 /// The plant with a held input, as an ODE.
-struct Held<'a> {
-    plant: &'a Plant,
-    u: &'a [f64],
+pub(crate) struct Held<'a> {
+    pub(crate) plant: &'a dyn PlantModel,
+    pub(crate) u: &'a [f64],
 }
 
 impl System for Held<'_> {
@@ -242,13 +247,13 @@ impl System for Held<'_> {
     }
     #[inline]
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
-        self.plant.derivative_t(y, self.u, dy).map_err(|e| sim_err(t, e))
+        self.plant.derivative_at(t, y, self.u, dy).map_err(|e| sim_err(t, e))
     }
 }
 
 /// Plant and controller states integrated together (continuous mode).
 struct ClosedLoop<'a> {
-    plant: &'a Plant,
+    plant: &'a dyn PlantModel,
     controller: &'a dyn Controller,
 }
 
@@ -257,13 +262,13 @@ impl ClosedLoop<'_> {
     fn input(&self, t: f64, y: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
         let ns = self.plant.n_states();
         self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..self.plant.n_cyl()]).map_err(|e| sim_err(t, e))?;
-        let m = Measurement::for_controller(self.plant, t, &y[..ns], self.controller).map_err(|e| sim_err(t, e))?;
+        let m = Measurement::for_model(self.plant, t, &y[..ns], self.controller).map_err(|e| sim_err(t, e))?;
         self.controller.update(&m, &y[ns..], u, dxc).map_err(|e| sim_err(t, e))?;
         for v in u.iter_mut() {
             if !v.is_finite() {
                 return Err(Error::Simulation { t, message: "the controller returned a non-finite valve input".into() });
             }
-            *v = self.plant.hydraulics.saturate(*v);
+            *v = self.plant.saturate(*v);
         }
         Ok(())
     }
@@ -279,24 +284,24 @@ impl System for ClosedLoop<'_> {
         let mut u = [0.0; MAX_CYL];
         let (dplant, dxc) = dy.split_at_mut(ns);
         self.input(t, y, &mut u[..nc], dxc)?;
-        self.plant.derivative_t(&y[..ns], &u[..nc], dplant).map_err(|e| sim_err(t, e))
+        self.plant.derivative_at(t, &y[..ns], &u[..nc], dplant).map_err(|e| sim_err(t, e))
     }
 }
 
-enum Stepper {
+pub(crate) enum Stepper {
     Rk4(Rk4, f64),
     Dopri5(Dopri5),
 }
 
 impl Stepper {
-    fn new(kind: IntegratorKind, n: usize, period: f64) -> Self {
+    pub(crate) fn new(kind: IntegratorKind, n: usize, period: f64) -> Self {
         match kind {
             IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(n), dt.min(period)),
             IntegratorKind::Dopri5 { rtol, atol, h_max } => Stepper::Dopri5(Dopri5::new(n, rtol, atol, h_max.min(period))),
         }
     }
 
-    fn advance<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], fresh_rhs: bool) -> Result<()> {
+    pub(crate) fn advance<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], fresh_rhs: bool) -> Result<()> {
         match self {
             Stepper::Rk4(rk, dt) => rk.integrate(sys, t0, t1, y, *dt),
             Stepper::Dopri5(dp) => {
@@ -308,7 +313,7 @@ impl Stepper {
         }
     }
 
-    fn steps(&self, n_periods: usize, period: f64) -> (usize, usize) {
+    pub(crate) fn steps(&self, n_periods: usize, period: f64) -> (usize, usize) {
         match self {
             Stepper::Rk4(_, dt) => (n_periods * (period / dt).ceil() as usize, 0),
             Stepper::Dopri5(dp) => (dp.n_accepted, dp.n_rejected),
@@ -319,7 +324,7 @@ impl Stepper {
 /// Run `controller` on `plant` from state `x0`. `progress(fraction)` is
 /// called about a hundred times; returning `false` stops the run with
 /// [`Error::Simulation`] ("interrupted").
-pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
+pub fn simulate(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
     opts.validate()?;
     let mut tr = Trajectory::for_run(plant, controller, opts);
     simulate_into(plant, controller, x0, opts, progress, &mut tr)?;
@@ -328,7 +333,7 @@ pub fn simulate(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &S
 
 /// [`simulate`], sending every recorded sample to `tr` instead of keeping a
 /// [`Trajectory`] (so a streaming [`Recorder`] runs in memory independent of the run length).
-pub fn simulate_into<R: Recorder + ?Sized>(plant: &Plant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool, tr: &mut R) -> Result<()> {
+pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool, tr: &mut R) -> Result<()> {
     opts.validate()?;
     let nc = plant.n_cyl();
     let ns = plant.n_states();
@@ -340,7 +345,7 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &Plant, controller: &dyn Contr
     y[..ns].copy_from_slice(x0);
     let mut dxc = vec![0.0; nxc];
     let mut u = [0.0; MAX_CYL];
-    let m0 = Measurement::for_controller(plant, 0.0, x0, controller)?;
+    let m0 = Measurement::for_model(plant, 0.0, x0, controller)?;
     controller.init_state(&m0, &mut y[ns..])?;
     controller.project_state(&mut y[ns..]);
     let closed = ClosedLoop { plant, controller };
@@ -395,7 +400,7 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &Plant, controller: &dyn Contr
         controller.project_state(&mut y[ns..]);
         let advanced = advanced.and_then(|_| match y.iter().position(|v| !v.is_finite()) {
             Some(i) => {
-                let name = if i < ns { plant.layout.names()[i].clone() } else { controller.state_names()[i - ns].clone() };
+                let name = if i < ns { plant.state_names()[i].clone() } else { controller.state_names()[i - ns].clone() };
                 Err(Error::Simulation { t: t1, message: format!("state {name} became non-finite") })
             }
             None => Ok(()),
@@ -416,13 +421,21 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &Plant, controller: &dyn Contr
 /// One RK4 step of the controller states over `h` with the measurement of
 /// the sample at `t` held; `k1` is the rate already computed at the sample.
 /// `st` holds four scratch vectors (stage point, k2, k3, k4).
-fn rk4_held(plant: &Plant, controller: &dyn Controller, t: f64, h: f64, y: &mut [f64], k1: &[f64], st: &mut [Vec<f64>]) -> Result<()> {
+fn rk4_held(plant: &dyn PlantModel, controller: &dyn Controller, t: f64, h: f64, y: &mut [f64], k1: &[f64], st: &mut [Vec<f64>]) -> Result<()> {
     let ns = plant.n_states();
     let nc = plant.n_cyl();
-    let m = Measurement::for_controller(plant, t, &y[..ns], controller).map_err(|e| sim_err(t, e))?;
+    let m = Measurement::for_model(plant, t, &y[..ns], controller).map_err(|e| sim_err(t, e))?;
+    rk4_xc(controller, &m, nc, t, h, &mut y[ns..], k1, st)
+}
+
+/// One RK4 step of the controller states `xc` over `h` with the measurement
+/// `m` (taken at `t`) held; `k1` is the rate at the sample; `st` holds four scratch vectors.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rk4_xc(controller: &dyn Controller, m: &Measurement, nc: usize, t: f64, h: f64, xc_io: &mut [f64], k1: &[f64], st: &mut [Vec<f64>]) -> Result<()> {
     let mut u = [0.0; MAX_CYL];
-    let [tmp, k2, k3, k4, ..] = st else { unreachable!("rk4_held needs four scratch vectors") };
-    let xc = &y[ns..];
+    let [tmp, k2, k3, k4, ..] = st else { unreachable!("rk4_xc needs four scratch vectors") };
+    let m = *m;
+    let xc = &*xc_io;
     let mut stage = |c: f64, prev: &[f64], out: &mut [f64]| -> Result<()> {
         for i in 0..xc.len() {
             tmp[i] = xc[i] + c * h * prev[i];
@@ -432,17 +445,17 @@ fn rk4_held(plant: &Plant, controller: &dyn Controller, t: f64, h: f64, y: &mut 
     stage(0.5, k1, k2)?;
     stage(0.5, k2, k3)?;
     stage(1.0, k3, k4)?;
-    let xc = &mut y[ns..];
+    let xc = xc_io;
     for i in 0..xc.len() {
         xc[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
     Ok(())
 }
 
-fn record(plant: &Plant, controller: &dyn Controller, tr: &mut Trajectory, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
+fn record(plant: &dyn PlantModel, controller: &dyn Controller, tr: &mut Trajectory, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
     let ns = plant.n_states();
     let x = &y[..ns];
-    let o = plant.outputs(x, u).map_err(|e| sim_err(t, e))?;
+    let o = plant.outputs_at(x, u).map_err(|e| sim_err(t, e))?;
     let (n, nc) = (plant.n_robots(), plant.n_cyl());
     let xd: Vector3<f64> = controller.reference(t);
     tr.t.push(t);

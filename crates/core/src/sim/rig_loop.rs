@@ -1,0 +1,243 @@
+//! The rig's distributed sampled-data loop (thesis Section 8.2, Fig. 8.3):
+//! two workstations, one per actuator, each running the same controller on
+//! its own copy of the controller state and applying only its own valve
+//! input. Each reads its own encoder (quantized), velocity (filtered
+//! difference), chamber pressures (noisy) and — workstation 1 — the load cell
+//! (noisy); the other side's readings arrive over the network after a delay
+//! of `network_delay` samples. The object position is actuator 1's encoder
+//! (Section 8.2.3), so workstation 2 sees it delayed. The supply pressure the
+//! controllers use is the nominal one.
+//!
+//! With ideal sensors and no delay both workstations see the plant's ideal
+//! measurement, their states stay equal, and the loop is the plain sampled
+//! loop of [`crate::sim::sampled`] (a test checks it).
+//!
+//! Sensor and network states (encoder zero, filter states, delay buffers,
+//! the noise generator) are explicit and owned by the loop; the run is
+//! reproducible from `sensors.seed`.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::control::{Controller, Measurement};
+use crate::error::{Error, Result};
+use crate::model::plant_model::PlantModel;
+use crate::model::rig::RigPlant;
+use crate::sim::sampled::{rk4_xc, sim_err, Held, Mode, Recorder, SimOptions, Stepper, Trajectory, XcMethod};
+use crate::sim::sensors::{quantize, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
+use crate::{MAX_CYL, MAX_ROBOTS};
+
+fn d_delay() -> usize {
+    1
+}
+
+/// Sensors and network of the rig loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigLoopConfig {
+    /// Sensor models.
+    #[serde(default)]
+    pub sensors: SensorConfig,
+    /// Delay of the link between the workstations (samples).
+    #[serde(default = "d_delay")]
+    pub network_delay: usize,
+}
+
+impl Default for RigLoopConfig {
+    fn default() -> Self {
+        RigLoopConfig { sensors: SensorConfig::default(), network_delay: 1 }
+    }
+}
+
+impl RigLoopConfig {
+    /// Ideal sensors, no delay.
+    pub fn ideal() -> Self {
+        RigLoopConfig { sensors: SensorConfig::ideal(), network_delay: 0 }
+    }
+
+    /// Check the settings; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.sensors;
+        for (f, v) in [
+            ("sensors.encoder_resolution", s.encoder_resolution),
+            ("sensors.velocity_cutoff_hz", s.velocity_cutoff_hz),
+            ("sensors.pressure_noise", s.pressure_noise),
+            ("sensors.load_cell_noise", s.load_cell_noise),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::config(f, format!("must be non-negative and finite, got {v}")));
+            }
+        }
+        if self.network_delay > MAX_DELAY {
+            return Err(Error::config("network_delay", format!("at most {MAX_DELAY} samples, got {}", self.network_delay)));
+        }
+        Ok(())
+    }
+}
+
+/// Names of the extra channels the rig loop records.
+pub const RIG_CHANNELS: [&str; 6] = ["x_measured", "xdot_measured", "x_measured_ws2", "load_cell", "p_s", "p_s_true"];
+
+/// The sensor and network state of the loop.
+struct Sensors {
+    cfg: SensorConfig,
+    rng: Rng,
+    filters: [FilteredDifference; 2],
+    /// 1 → 2 and 2 → 1.
+    links: [DelayLine; 2],
+}
+
+impl Sensors {
+    /// One sample: each workstation's own message, and what it received.
+    fn read(&mut self, plant: &RigPlant, t: f64, x: &[f64], m_true: &Measurement) -> ([Message; 2], [Message; 2]) {
+        let _ = t;
+        let mut own = [Message::default(); 2];
+        for k in 0..2 {
+            let enc = plant.x0[k] + quantize(m_true.x_piston[k] - plant.x0[k], self.cfg.encoder_resolution);
+            let v = if self.cfg.velocity_cutoff_hz > 0.0 { self.filters[k].step(enc) } else { m_true.xd_piston[k] };
+            let (n1, n2) = (self.rng.normal(), self.rng.normal());
+            own[k] = Message { x: enc, v, p_in: x[plant.p_in() + k] + self.cfg.pressure_noise * n1, p_out: x[plant.p_out() + k] + self.cfg.pressure_noise * n2, load: 0.0 };
+        }
+        let n3 = self.rng.normal();
+        own[0].load = m_true.f_c.map_or(0.0, |f| f[0][0]) + self.cfg.load_cell_noise * n3;
+        let at2 = self.links[0].push(own[0]);
+        let at1 = self.links[1].push(own[1]);
+        (own, [at1, at2])
+    }
+}
+
+/// The measurement workstation `w` assembles from its own and the received message.
+fn assemble(plant: &RigPlant, t: f64, w: usize, own: &[Message; 2], recv: &[Message; 2], forces: bool) -> Measurement {
+    let msgs = if w == 0 { [own[0], recv[0]] } else { [recv[1], own[1]] };
+    let d0 = plant.dir[0];
+    let mut m = Measurement {
+        t,
+        n: 2,
+        pose: Vector3::new(d0 * (msgs[0].x - plant.x0[0]), 0.0, 0.0),
+        vel: Vector3::new(d0 * msgs[0].v, 0.0, 0.0),
+        q: [Vector3::zeros(); MAX_ROBOTS],
+        qd: [Vector3::zeros(); MAX_ROBOTS],
+        x_piston: [0.0; MAX_CYL],
+        xd_piston: [0.0; MAX_CYL],
+        p_in: [0.0; MAX_CYL],
+        p_out: [0.0; MAX_CYL],
+        p_s: plant.hydraulics.p_s,
+        f_c: None,
+        acc: None,
+    };
+    for k in 0..2 {
+        m.q[k][0] = msgs[k].x;
+        m.qd[k][0] = msgs[k].v;
+        m.x_piston[k] = msgs[k].x;
+        m.xd_piston[k] = msgs[k].v;
+        m.p_in[k] = msgs[k].p_in;
+        m.p_out[k] = msgs[k].p_out;
+    }
+    if forces {
+        let mut f = [Vector3::zeros(); MAX_ROBOTS];
+        f[0][0] = msgs[0].load;
+        f[1][0] = -msgs[0].load; // (8.3)
+        m.f_c = Some(f);
+    }
+    m
+}
+
+/// Run `controller` on the rig through the two-workstation loop from `x0`.
+/// The recorded controller state is workstation 1's. `opts.mode` must be
+/// sampled (the rig models real computers).
+pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, rig: &RigLoopConfig, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
+    opts.validate()?;
+    rig.validate()?;
+    if opts.mode != Mode::Sampled {
+        return Err(Error::config("simulation.mode", "the rig loop is sampled (its controllers run on real computers)"));
+    }
+    let mut tr = Trajectory::for_run(plant, controller, opts);
+    tr.extra_names = RIG_CHANNELS.iter().map(|s| s.to_string()).collect();
+    let nc = 2;
+    let ns = PlantModel::n_states(plant);
+    let nxc = controller.n_states();
+    PlantModel::check_inputs(plant, x0, &[0.0; 2])?;
+    let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
+    let mut x = x0.to_vec();
+    let mut xc = [vec![0.0; nxc], vec![0.0; nxc]];
+    let mut dxc = [vec![0.0; nxc], vec![0.0; nxc]];
+    let mut yrec = vec![0.0; ns + nxc];
+    let mut uw = [0.0; MAX_CYL];
+    let mut u = [0.0; 2];
+    let mut st: Vec<Vec<f64>> = if opts.xc_method == XcMethod::Rk4 { vec![vec![0.0; nxc]; 4] } else { Vec::new() };
+    let mut stepper = Stepper::new(opts.integrator, ns, opts.period);
+    let forces = controller.needs_contact_forces();
+    let m0 = plant.measure(0.0, &x, true, false)?;
+    let fill = |k: usize| Message { x: m0.x_piston[k], v: 0.0, p_in: x0[plant.p_in() + k], p_out: x0[plant.p_out() + k], load: m0.f_c.map_or(0.0, |f| f[0][0]) };
+    let mut sensors = Sensors {
+        cfg: rig.sensors,
+        rng: Rng::new(rig.sensors.seed),
+        filters: [FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, m0.x_piston[0]), FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, m0.x_piston[1])],
+        links: [DelayLine::new(rig.network_delay, fill(0)), DelayLine::new(rig.network_delay, fill(1))],
+    };
+    let report_every = (n_samples / 100).max(1);
+    let mut extra = [0.0; RIG_CHANNELS.len()];
+    let ps_i = plant.p_s();
+    for k in 0..=n_samples {
+        let t = k as f64 * opts.period;
+        let step = (|| -> Result<()> {
+            let m_true = plant.measure(t, &x, true, false).map_err(|e| sim_err(t, e))?;
+            let (own, recv) = sensors.read(plant, t, &x, &m_true);
+            let ms = [assemble(plant, t, 0, &own, &recv, forces), assemble(plant, t, 1, &own, &recv, forces)];
+            for w in 0..2 {
+                if k == 0 {
+                    controller.init_state(&ms[w], &mut xc[w])?;
+                    controller.project_state(&mut xc[w]);
+                }
+                controller.update(&ms[w], &xc[w], &mut uw[..nc], &mut dxc[w]).map_err(|e| sim_err(t, e))?;
+                if !uw[w].is_finite() {
+                    return Err(Error::Simulation { t, message: format!("workstation {} returned a non-finite valve input", w + 1) });
+                }
+                u[w] = plant.saturate(uw[w]);
+            }
+            if k % opts.record_every == 0 {
+                yrec[..ns].copy_from_slice(&x);
+                yrec[ns..].copy_from_slice(&xc[0]);
+                extra = [ms[0].pose[0], ms[0].vel[0], ms[1].pose[0], own[0].load, ms[0].p_s, x[ps_i]];
+                tr.record(plant, controller, t, &yrec, &u)?;
+                tr.extra.extend_from_slice(&extra);
+            }
+            if k == n_samples {
+                return Ok(());
+            }
+            for w in 0..2 {
+                match opts.xc_method {
+                    XcMethod::Euler => {
+                        for (a, b) in xc[w].iter_mut().zip(&dxc[w]) {
+                            *a += opts.period * b;
+                        }
+                    }
+                    XcMethod::Rk4 => rk4_xc(controller, &ms[w], nc, t, opts.period, &mut xc[w], &dxc[w], &mut st)?,
+                }
+                controller.project_state(&mut xc[w]);
+            }
+            let sys = Held { plant, u: &u };
+            stepper.advance(&sys, t, t + opts.period, &mut x, true)?;
+            if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+                return Err(Error::Simulation { t: t + opts.period, message: format!("state {} became non-finite", PlantModel::state_names(plant)[i]) });
+            }
+            Ok(())
+        })();
+        if let Err(e) = step {
+            match e {
+                Error::Simulation { t, message } if !tr.is_empty() => {
+                    tr.stopped = Some((t, message));
+                    break;
+                }
+                other => return Err(other),
+            }
+        }
+        if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
+            return Err(Error::Simulation { t, message: "interrupted".into() });
+        }
+    }
+    let _ = extra;
+    progress(1.0);
+    tr.finish(stepper.steps(n_samples, opts.period));
+    Ok(tr)
+}
