@@ -75,6 +75,12 @@ pub struct HydraulicsConfig {
     /// stability limit at dt = 1e-4 s.
     #[serde(default = "default_relief_gain")]
     pub relief_gain: f64,
+    /// Servovalve spool time constant τ (s): the spool follows the saturated
+    /// input as a first-order lag, τ ẋ_sp = sat(u) − x_sp (SPEC §5; a rated
+    /// rise time t_r gives τ = t_r / 2.2). The default 0 is an ideal valve
+    /// (x_sp = sat(u) at every instant, no spool states), as in the thesis.
+    #[serde(default)]
+    pub valve_tau: f64,
 }
 
 fn default_u_max() -> f64 {
@@ -362,6 +368,7 @@ impl PlantConfig {
             }
         }
         v.nonneg("hydraulics.relief_gain", h.relief_gain);
+        v.nonneg("hydraulics.valve_tau", h.valve_tau);
 
         let f = &self.friction;
         v.nonneg("friction.k_damp", f.k_damp);

@@ -10,6 +10,12 @@
 //! for x_sp < 0: q_I = K x_sp φ(P_I − P_e), q_O = K x_sp φ(P_s − P_O).
 //! (q_I flows into the blind chamber, q_O out of the rod chamber.)
 //!
+//! **Spool dynamics** (optional, SPEC §5): with `valve_tau` τ > 0 the spool
+//! is a first-order lag, τ ẋ_sp = sat(u) − x_sp, with x_sp in volts of
+//! equivalent input (the spool displacement is K_sp x_sp, and at steady state
+//! x_sp = sat(u)); the flows above then use K_sp x_sp instead of K_sp sat(u).
+//! With τ = 0 (the default) the valve is ideal, x_sp ≡ sat(u).
+//!
 //! **Chambers** (2.25)–(2.26), with C = β / (V̄ + A x) (SPEC §3: (2.45)–(2.46)
 //! as printed count the volume twice):
 //! Ṗ_I = β_I/(V̄_I + A_I x) (q_I − A_I ẋ − q_rI), Ṗ_O = β_O/(V̄_O − A_O x) (A_O ẋ − q_O − q_rO),
@@ -82,6 +88,11 @@ pub struct Hydraulics {
     pub p_relief: f64,
     /// Relief flow gain (m³/(s Pa)).
     pub relief_gain: f64,
+    /// Spool time constant τ (s) of the first-order lag
+    /// τ ẋ_sp = sat(u) − x_sp, x_sp in volts of equivalent input (so that
+    /// x_sp = sat(u) at steady state). 0 = ideal valve: x_sp = sat(u) at every
+    /// instant and the plant state has no spool block.
+    pub valve_tau: f64,
 }
 
 /// Smallest chamber volume used, as a fraction of the dead volume, so that a
@@ -175,10 +186,31 @@ impl Hydraulics {
         dp / (dp * dp + l * l).sqrt().sqrt()
     }
 
-    /// Valve flows (q_I into the blind side, q_O out of the rod side) (m³/s).
+    /// Whether the spool has dynamics (τ > 0), i.e. the state has a spool block.
+    #[inline]
+    pub fn has_spool_dynamics(&self) -> bool {
+        self.valve_tau > 0.0
+    }
+
+    /// Spool rate ẋ_sp = (sat(u) − x_sp)/τ (V/s) of the first-order lag; only
+    /// meaningful with τ > 0.
+    #[inline]
+    pub fn spool_rate<T: RealField + Copy>(&self, u: T, x_sp: T) -> T {
+        (self.saturate(u) - x_sp) / c::<T>(self.valve_tau)
+    }
+
+    /// Valve flows (q_I into the blind side, q_O out of the rod side) (m³/s)
+    /// for input u (V), which is saturated: an ideal valve, x_sp = sat(u).
     #[inline]
     pub fn valve_flows<T: RealField + Copy>(&self, act: &Actuator, u: T, p_in: T, p_out: T) -> (T, T) {
-        let xsp = c::<T>(act.k_sp) * self.saturate(u);
+        self.valve_flows_at_spool(act, self.saturate(u), p_in, p_out)
+    }
+
+    /// Valve flows (m³/s) at spool position `x_sp` (V of equivalent input,
+    /// spool displacement K_sp x_sp); `x_sp` is used as given (not saturated).
+    #[inline]
+    pub fn valve_flows_at_spool<T: RealField + Copy>(&self, act: &Actuator, x_sp: T, p_in: T, p_out: T) -> (T, T) {
+        let xsp = c::<T>(act.k_sp) * x_sp;
         let k = c::<T>(act.k_valve) * xsp;
         let (ps, pe) = (c::<T>(self.p_s), c::<T>(self.p_e));
         if xsp >= T::zero() {
@@ -218,10 +250,19 @@ impl Hydraulics {
         }
     }
 
-    /// Chamber pressure rates (Ṗ_I, Ṗ_O) (Pa/s) for piston position x and speed ẋ.
+    /// Chamber pressure rates (Ṗ_I, Ṗ_O) (Pa/s) for piston position x and
+    /// speed ẋ, with an ideal valve at input u (saturated: x_sp = sat(u)).
     #[inline]
     pub fn pressure_rates<T: RealField + Copy>(&self, act: &Actuator, x: T, xd: T, p_in: T, p_out: T, u: T) -> (T, T) {
-        let (qi, qo) = self.valve_flows(act, u, p_in, p_out);
+        self.pressure_rates_at_spool(act, x, xd, p_in, p_out, self.saturate(u))
+    }
+
+    /// Chamber pressure rates (Pa/s) at spool position `x_sp` (V of
+    /// equivalent input, used as given): what the plant uses when the spool
+    /// has dynamics, with `x_sp` its state.
+    #[inline]
+    pub fn pressure_rates_at_spool<T: RealField + Copy>(&self, act: &Actuator, x: T, xd: T, p_in: T, p_out: T, x_sp: T) -> (T, T) {
+        let (qi, qo) = self.valve_flows_at_spool(act, x_sp, p_in, p_out);
         let (vi, vo) = act.volumes(x);
         let beta = c::<T>(act.beta);
         let net_in = qi - c::<T>(act.area_in) * xd - self.relief_flow(p_in);
@@ -285,6 +326,7 @@ mod tests {
             relief: true,
             p_relief: 1.2 * 6.895e6,
             relief_gain: 1e-10,
+            valve_tau: 0.0,
         }
     }
 

@@ -200,10 +200,11 @@ impl Plant {
                 relief: h.relief,
                 p_relief: cfg.p_relief(),
                 relief_gain: h.relief_gain,
+                valve_tau: h.valve_tau,
             },
             friction,
             ground: Ground { enabled: cfg.ground.enabled, y_g: cfg.ground.y_g, k_g: cfg.ground.k_g, c_g: cfg.ground.c_g },
-            layout: StateLayout::new(cfg.robots.len()),
+            layout: StateLayout::new(cfg.robots.len(), h.valve_tau > 0.0),
             config: cfg.clone(),
         };
         // the initial pose must be reachable, inside the joint ranges and statically feasible
@@ -325,7 +326,16 @@ impl Plant {
                 let act = &r.actuators[j];
                 let cyl = self.cylinder(act, k, t, j, x);
                 ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
-                let (dpi, dpo) = self.hydraulics.pressure_rates(act, cyl.x, cyl.xd, x[l.p_in() + k], x[l.p_out() + k], u[k]);
+                // the valve opening: the spool state with valve dynamics, else sat(u)
+                let hy = &self.hydraulics;
+                let x_sp = match l.spool() {
+                    Some(s) => {
+                        dx[s + k] = hy.spool_rate(u[k], x[s + k]);
+                        x[s + k]
+                    }
+                    None => hy.saturate(u[k]),
+                };
+                let (dpi, dpo) = hy.pressure_rates_at_spool(act, cyl.x, cyl.xd, x[l.p_in() + k], x[l.p_out() + k], x_sp);
                 dx[l.p_in() + k] = dpi;
                 dx[l.p_out() + k] = dpo;
                 dx[l.z() + k] = cyl.zd;
@@ -350,7 +360,7 @@ impl Plant {
         let l = &self.layout;
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        let mut dx = [0.0; 6 + 3 * MAX_CYL];
+        let mut dx = [0.0; 6 + 4 * MAX_CYL];
         self.derivative_t(x, u, &mut dx[..l.len()])?;
         let xdd = Vector3::new(dx[3], dx[4], dx[5]);
         let terms = self.robot_terms(&pose, &vel)?;
@@ -503,6 +513,9 @@ impl Plant {
     /// T_i = G_i + J_iᵀ F_c^i, F = T/J̄, P_O = P_s/2, P_I = (F + A_O P_O)/A_I.
     /// With `on_ground` and a pose at or below ground level, y_o is replaced
     /// by the settled height y_g − m g/k_g (the ground carries the weight).
+    /// The bristle states are 0 and, with valve dynamics, the spool states
+    /// x_sp are 0 V: the state is held by closed valves (u = 0, no flow), so
+    /// it is an equilibrium of the plant with u = 0.
     pub fn static_state(&self, pose: &Vector3<f64>, f_int: &Vector3<f64>, on_ground: bool) -> Result<Vec<f64>> {
         let mut pose = *pose;
         if on_ground && self.ground.enabled && pose[1] <= self.ground.y_g + 1e-9 {
@@ -540,6 +553,9 @@ impl Plant {
                 s[l.p_in() + k] = p_in;
                 s[l.p_out() + k] = p_out;
                 s[l.z() + k] = 0.0;
+                if let Some(sp) = l.spool() {
+                    s[sp + k] = 0.0;
+                }
             }
         }
         Ok(s)
