@@ -8,6 +8,7 @@
 mod batch;
 mod friction;
 mod lyapunov;
+mod rig;
 mod sim;
 
 use cohydra_core::{Error, Plant, PlantConfig, MAX_CYL};
@@ -209,5 +210,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     friction::register(m)?;
     batch::register(m)?;
     lyapunov::register(m)?;
+    rig::register(m)?;
     Ok(())
 }

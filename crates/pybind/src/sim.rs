@@ -22,7 +22,7 @@ use serde_json::Value;
 
 use crate::{arr1, arr2, arr3, config_err, py_err, RsPlant};
 
-fn get_f64(v: &Value, key: &str, default: Option<f64>) -> PyResult<f64> {
+pub(crate) fn get_f64(v: &Value, key: &str, default: Option<f64>) -> PyResult<f64> {
     match v.get(key) {
         None | Some(Value::Null) => default.ok_or_else(|| config_err(key, "is required")),
         Some(x) => x.as_f64().ok_or_else(|| config_err(key, format!("must be a number, got {x}"))),
@@ -68,7 +68,7 @@ pub(crate) fn parse_options(text: &str) -> PyResult<SimOptions> {
 }
 
 /// Deserialize a JSON object into a core settings struct, naming bad fields `controller.<path>`.
-fn from_value<T: DeserializeOwned>(prefix: &str, v: Value) -> PyResult<T> {
+pub(crate) fn from_value<T: DeserializeOwned>(prefix: &str, v: Value) -> PyResult<T> {
     serde_path_to_error::deserialize(v).map_err(|e| {
         let path = e.path().to_string();
         let msg = e.inner().to_string();
@@ -141,19 +141,42 @@ pub(crate) fn build_controller(plant: &Plant, text: &str) -> PyResult<Box<dyn Co
     }
 }
 
+/// Where a plant's state keeps the channels of the result dict: the state
+/// columns of X and Ẋ (None: identically zero, e.g. the rig's y and ψ) and
+/// the offsets of the pressure and bristle blocks.
+pub(crate) struct Columns {
+    pub pose: [Option<usize>; 3],
+    pub vel: [Option<usize>; 3],
+    pub p_in: usize,
+    pub p_out: usize,
+    pub z: usize,
+}
+
 pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -> PyResult<Bound<'py, PyDict>> {
+    let nc = tr.n_cyl;
+    let cols = Columns { pose: [Some(0), Some(1), Some(2)], vel: [Some(3), Some(4), Some(5)], p_in: 6, p_out: 6 + nc, z: 6 + 2 * nc };
+    trajectory_dict_cols(py, tr, wall, &cols)
+}
+
+pub(crate) fn trajectory_dict_cols<'py>(py: Python<'py>, tr: Trajectory, wall: f64, cols: &Columns) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (ns, nc, n, nx) = (tr.n_states, tr.n_cyl, tr.n_robots, tr.n_xc);
     let nt = tr.len();
     let block = |off: usize, w: usize| -> Vec<f64> { (0..nt).flat_map(|r| tr.state[r * ns + off..r * ns + off + w].iter().copied()).collect() };
-    let x: Vec<f64> = block(0, 3);
+    let pick = |c: &[Option<usize>; 3]| -> Vec<f64> { (0..nt).flat_map(|r| c.map(|k| k.map_or(0.0, |k| tr.state[r * ns + k]))).collect() };
+    let x: Vec<f64> = pick(&cols.pose);
     let e: Vec<f64> = tr.x_d.iter().zip(&x).map(|(a, b)| a - b).collect();
     let lift: Vec<f64> = (0..nt).flat_map(|r| (0..n).map(move |i| (r, i))).map(|(r, i)| tr.f_c[r * 3 * n + 3 * i + 1]).collect();
     d.set_item("X", arr2(py, x, 3)?)?;
-    d.set_item("Xdot", arr2(py, block(3, 3), 3)?)?;
-    d.set_item("p_in", arr2(py, block(6, nc), nc)?)?;
-    d.set_item("p_out", arr2(py, block(6 + nc, nc), nc)?)?;
-    d.set_item("z", arr2(py, block(6 + 2 * nc, nc), nc)?)?;
+    d.set_item("Xdot", arr2(py, pick(&cols.vel), 3)?)?;
+    d.set_item("p_in", arr2(py, block(cols.p_in, nc), nc)?)?;
+    d.set_item("p_out", arr2(py, block(cols.p_out, nc), nc)?)?;
+    d.set_item("z", arr2(py, block(cols.z, nc), nc)?)?;
+    let ne = tr.extra_names.len();
+    for (j, name) in tr.extra_names.iter().enumerate() {
+        let v: Vec<f64> = (0..nt).map(|r| tr.extra[r * ne + j]).collect();
+        d.set_item(name.as_str(), arr1(py, v))?;
+    }
     d.set_item("e", arr2(py, e, 3)?)?;
     d.set_item("lift", arr2(py, lift, n)?)?;
     d.set_item("steps_accepted", tr.steps.0)?;

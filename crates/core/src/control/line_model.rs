@@ -88,6 +88,13 @@ impl Mechanism for LineModel {
     fn actuator(&self, k: usize) -> &Actuator {
         &self.rig.actuators[k]
     }
+    fn piston_positions(&self, pose: &Vector3<f64>) -> Result<[f64; MAX_CYL]> {
+        let mut out = [0.0; MAX_CYL];
+        for k in 0..2 {
+            out[k] = self.rig.x0[k] + self.rig.dir[k] * pose[0];
+        }
+        Ok(out)
+    }
     #[inline]
     fn terms<T: RealField + Copy>(&self, _x: &Vector3<T>, _w: &Vector3<T>) -> Result<LineTerms> {
         Ok(LineTerms)

@@ -57,6 +57,8 @@ pub trait Mechanism: Clone + std::fmt::Debug + Send + Sync {
     /// Cylinder k.
     fn actuator(&self, k: usize) -> &Actuator;
 
+    /// Piston positions at object pose `pose` (inverse kinematics).
+    fn piston_positions(&self, pose: &Vector3<f64>) -> Result<[f64; MAX_CYL]>;
     /// Kinematic terms at pose `x`, velocity `w`.
     fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<Self::Terms<T>>;
     /// J_aᵀ v: the piston speeds for object velocity v.

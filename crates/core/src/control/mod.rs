@@ -16,5 +16,5 @@ pub mod trajectory;
 pub mod traits;
 
 pub use mechanism::Mechanism;
-pub use proportional::Proportional;
+pub use proportional::{Proportional, ProportionalTracking};
 pub use traits::{Controller, Measurement};

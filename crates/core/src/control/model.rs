@@ -350,6 +350,9 @@ impl Mechanism for ControllerModel {
     fn actuator(&self, k: usize) -> &Actuator {
         &self.plant.robots[k / 3].actuators[k % 3]
     }
+    fn piston_positions(&self, pose: &Vector3<f64>) -> Result<[f64; MAX_CYL]> {
+        self.plant.piston_positions_t(pose)
+    }
     #[inline]
     fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<PlanarTerms<T>> {
         let robots = self.plant.robot_terms(x, w)?;

@@ -11,6 +11,8 @@ use nalgebra::Vector3;
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::Plant;
+use crate::control::mechanism::Mechanism;
+use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::MAX_CYL;
 
 /// Proportional piston-position controller.
@@ -55,5 +57,44 @@ impl Controller for Proportional {
 
     fn reference(&self, _t: f64) -> Vector3<f64> {
         self.target
+    }
+}
+
+/// Proportional tracking, one loop per cylinder (the baseline of thesis
+/// Section 8.3, experiment 2): u_j = K_P (x_d,j(t) − x_j), with x_d,j the
+/// piston positions of the reference pose X^d(t) on any [`Mechanism`].
+#[derive(Debug, Clone)]
+pub struct ProportionalTracking<M: Mechanism> {
+    /// Gain K_P (V/m).
+    pub gain: f64,
+    /// The mechanism (its inverse kinematics).
+    pub model: M,
+    /// The reference.
+    pub reference: Reference,
+}
+
+impl<M: Mechanism> ProportionalTracking<M> {
+    /// Build; errors name the field.
+    pub fn new(model: M, gain: f64, reference: &ReferenceConfig) -> Result<Self> {
+        if !(gain.is_finite() && gain > 0.0) {
+            return Err(Error::config("controller.gain", format!("must be positive and finite, got {gain}")));
+        }
+        let reference = Reference::new(reference)?;
+        model.piston_positions(&reference.start()).map_err(|e| Error::config("controller.reference", e.to_string()))?;
+        Ok(ProportionalTracking { gain, model, reference })
+    }
+}
+
+impl<M: Mechanism + 'static> Controller for ProportionalTracking<M> {
+    fn update(&self, m: &Measurement, _xc: &[f64], u: &mut [f64], _dxc: &mut [f64]) -> Result<()> {
+        let xd = self.model.piston_positions(&self.reference.eval(m.t).x)?;
+        for k in 0..self.model.nc() {
+            u[k] = self.gain * (xd[k] - m.x_piston[k]);
+        }
+        Ok(())
+    }
+
+    fn reference(&self, t: f64) -> Vector3<f64> {
+        self.reference.eval(t).x
     }
 }

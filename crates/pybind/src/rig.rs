@@ -1,0 +1,152 @@
+//! The test rig of thesis Ch. 8 from Python: the rig plant, its controllers
+//! (the same DSC code on the single-axis mechanism, and the proportional
+//! baseline) and the two-workstation loop with its sensors and network.
+
+use cohydra_core::control::dsc::{Dsc, DscConfig};
+use cohydra_core::control::line_model::LineModel;
+use cohydra_core::control::trajectory::ReferenceConfig;
+use cohydra_core::control::{Controller, ProportionalTracking};
+use cohydra_core::model::rig::{RigConfig, RigPlant};
+use cohydra_core::model::PlantModel;
+use cohydra_core::sim::{simulate_rig as core_simulate_rig, RigLoopConfig};
+use cohydra_core::Error;
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde_json::Value;
+
+use crate::sim::{from_value, get_f64, parse_options, trajectory_dict_cols, Columns};
+use crate::{config_err, py_err};
+
+/// Parse a rig configuration; errors name `plant.<field>`.
+fn rig_config(text: &str, prefix: &str) -> PyResult<RigConfig> {
+    let v: Value = serde_json::from_str(text).map_err(|e| config_err(prefix, e.to_string()))?;
+    let cfg: RigConfig = from_value(prefix, v)?;
+    cfg.validate().map_err(|e| match e {
+        Error::Config { field, message } => config_err(&format!("{prefix}.{field}"), message),
+        other => py_err(other),
+    })?;
+    Ok(cfg)
+}
+
+fn build(plant_cfg: &RigConfig, text: &str) -> PyResult<Box<dyn Controller>> {
+    let v: Value = serde_json::from_str(text).map_err(|e| config_err("controller", e.to_string()))?;
+    let mut obj = v.as_object().cloned().ok_or_else(|| config_err("controller", "must be an object"))?;
+    let kind = obj.remove("type").and_then(|t| t.as_str().map(str::to_string));
+    let nominal = match obj.remove("nominal") {
+        None | Some(Value::Null) => plant_cfg.clone(),
+        Some(n) => rig_config(&n.to_string(), "controller.nominal")?,
+    };
+    let alpha = match obj.remove("alpha") {
+        None | Some(Value::Null) => None,
+        Some(a) => {
+            let a: Vec<f64> = serde_json::from_value(a).map_err(|e| config_err("controller.alpha", e.to_string()))?;
+            if a.len() != 2 {
+                return Err(config_err("controller.alpha", "needs 2 load shares"));
+            }
+            Some([a[0], a[1]])
+        }
+    };
+    let model = LineModel::new(&nominal, alpha).map_err(py_err)?;
+    match kind.as_deref() {
+        Some("dsc") => {
+            let cfg: DscConfig = from_value("controller", Value::Object(obj))?;
+            Ok(Box::new(Dsc::with_model(model, cfg).map_err(py_err)?))
+        }
+        Some("proportional") => {
+            let gain = get_f64(&v, "gain", None).map_err(|_| config_err("controller.gain", "must be a number"))?;
+            let r = obj.remove("reference").ok_or_else(|| config_err("controller.reference", "is required"))?;
+            let reference: ReferenceConfig = from_value("controller.reference", r)?;
+            obj.remove("gain");
+            if let Some(k) = obj.keys().next() {
+                return Err(config_err(&format!("controller.{k}"), "unknown field of the proportional controller"));
+            }
+            Ok(Box::new(ProportionalTracking::new(model, gain, &reference).map_err(py_err)?))
+        }
+        other => Err(config_err("controller.type", format!("unknown rig controller {other:?} (dsc, proportional)"))),
+    }
+}
+
+/// Run a controller on the rig through the two-workstation loop.
+///
+/// `plant_json`: the rig configuration (`cohydra.rig`); `controller_json`:
+/// `{"type": "dsc" | "proportional", …}` (DSC fields as for the planar
+/// benchmark, with per-robot θ gains of length 1 and object gains of length
+/// 1; optional `nominal` rig and `alpha`); `options_json`: the simulation
+/// options; `rig_json`: `{"sensors": {…}, "network_delay": …}`; `x0`: start
+/// state (default: the rig's rest state).
+#[pyfunction]
+#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, x0=None, progress=None))]
+fn simulate_rig<'py>(
+    py: Python<'py>,
+    plant_json: &str,
+    controller_json: &str,
+    options_json: &str,
+    rig_json: &str,
+    x0: Option<PyReadonlyArray1<'py, f64>>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = rig_config(plant_json, "plant")?;
+    let plant = RigPlant::new(&cfg).map_err(py_err)?;
+    let ctrl = build(&cfg, controller_json)?;
+    let opts = parse_options(options_json)?;
+    let rv: Value = serde_json::from_str(rig_json).map_err(|e| config_err("rig", e.to_string()))?;
+    let rig: RigLoopConfig = from_value("rig", rv)?;
+    let x0 = match x0 {
+        Some(a) => a.as_slice()?.to_vec(),
+        None => plant.initial_state(),
+    };
+    let mut interrupt: Option<PyErr> = None;
+    let (res, wall) = py.detach(|| {
+        let start = std::time::Instant::now();
+        let mut cb = |f: f64| {
+            Python::attach(|py| {
+                let r = match &progress {
+                    Some(cb) => cb.call1(py, (f,)).map(|_| ()),
+                    None => Ok(()),
+                }
+                .and_then(|_| py.check_signals());
+                match r {
+                    Ok(()) => true,
+                    Err(e) => {
+                        interrupt = Some(e);
+                        false
+                    }
+                }
+            })
+        };
+        let r = core_simulate_rig(&plant, ctrl.as_ref(), &x0, &opts, &rig, &mut cb);
+        (r, start.elapsed().as_secs_f64())
+    });
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    let tr = res.map_err(py_err)?;
+    let (p_in, p_out) = plant.pressure_offsets();
+    let vel = if plant.rigid() { 1 } else { 2 };
+    let cols = Columns { pose: [Some(0), None, None], vel: [Some(vel), None, None], p_in, p_out, z: plant.z() };
+    let d = trajectory_dict_cols(py, tr, wall, &cols)?;
+    d.set_item("state_names", PlantModel::state_names(&plant))?;
+    Ok(d)
+}
+
+/// The rig's rest state and its state names.
+#[pyfunction]
+fn rig_initial_state<'py>(py: Python<'py>, plant_json: &str) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<String>)> {
+    let plant = RigPlant::new(&rig_config(plant_json, "plant")?).map_err(py_err)?;
+    Ok((PyArray1::from_vec(py, plant.initial_state()), PlantModel::state_names(&plant)))
+}
+
+/// The rig configuration with every default filled in (JSON).
+#[pyfunction]
+fn rig_config_normalized(plant_json: &str) -> PyResult<String> {
+    let cfg = rig_config(plant_json, "plant")?;
+    serde_json::to_string(&cfg).map_err(|e| config_err("plant", e.to_string()))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate_rig, m)?)?;
+    m.add_function(wrap_pyfunction!(rig_initial_state, m)?)?;
+    m.add_function(wrap_pyfunction!(rig_config_normalized, m)?)?;
+    Ok(())
+}
