@@ -167,9 +167,47 @@ fn friction_controller_benches(c: &mut Criterion) {
     group.finish();
 }
 
+/// The rig of Ch. 8: plant derivative, DSC update on the line mechanism, and a
+/// whole 10 s R16-like run through the two-workstation loop.
+fn rig_benches(c: &mut Criterion) {
+    use cohydra_core::control::line_model::LineModel;
+    use cohydra_core::model::rig::{RigConfig, RigPlant};
+    use cohydra_core::model::PlantModel;
+    use cohydra_core::sim::{simulate_rig, RigLoopConfig};
+    let mut cfg = RigConfig::default();
+    cfg.hydraulics.supply_droop = 0.1;
+    cfg.hydraulics.supply_ripple = 0.03;
+    let rig = RigPlant::new(&cfg).unwrap();
+    let mut x = rig.initial_state();
+    x[2] = 0.05;
+    x[3] = 0.049;
+    let mut dx = vec![0.0; x.len()];
+    c.bench_function("rig/plant derivative", |b| b.iter(|| rig.derivative_at(0.1, black_box(&x), &[1.0, -1.0], &mut dx).unwrap()));
+    let reference = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 2.0 };
+    let dc: DscConfig = serde_json::from_value(serde_json::json!({
+        "reference": reference, "lambda": [100.0], "tau0": [0.005], "k_d": [200.0], "k_f": [100.0, 200.0], "gamma_f": [0.01],
+        "k_int": 2.25, "f_int_d": [0.0], "w_theta_robot": [1.0], "w_theta_object": [1.0], "w_theta_sigma12": [1e5],
+        "w_phi": [8e-12, 2e6], "w_sigma0": [1e9], "w_sigma1": [1e4], "gamma_z0": [1.0], "gamma_z1": [1.0]
+    }))
+    .unwrap();
+    let ctrl = Dsc::with_model(LineModel::new(&cfg, None).unwrap(), dc).unwrap();
+    let m = rig.measure(0.1, &x, true, false).unwrap();
+    let mut xc = vec![0.0; ctrl.n_states()];
+    ctrl.init_state(&m, &mut xc).unwrap();
+    let mut dxc = vec![0.0; xc.len()];
+    let mut u = [0.0; 2];
+    c.bench_function("rig/DSC update (line mechanism)", |b| b.iter(|| ctrl.update(black_box(&m), &xc, &mut u, &mut dxc).unwrap()));
+    let mut group = c.benchmark_group("rig R16 (10 s simulated, 1 kHz, two workstations)");
+    group.sample_size(10);
+    let opts = SimOptions { duration: 10.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler };
+    let x0 = rig.initial_state();
+    group.bench_function("rk4 dt 0.1 ms", |b| b.iter(|| simulate_rig(&rig, &ctrl, &x0, &opts, &RigLoopConfig::default(), &mut |_| true).unwrap()));
+    group.finish();
+}
+
 criterion_group! {
     name = plant_benches;
     config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = benches, controller_benches, friction_controller_benches
+    targets = benches, controller_benches, friction_controller_benches, rig_benches
 }
 criterion_main!(plant_benches);
