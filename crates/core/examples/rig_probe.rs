@@ -20,7 +20,8 @@ fn main() {
     cfg.hydraulics.supply_droop = 0.1;
     cfg.hydraulics.supply_ripple = 0.03;
     let plant = RigPlant::new(&cfg).unwrap();
-    let reference = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 2.0 };
+    let periods: f64 = std::env::var("PERIODS").ok().and_then(|s| s.parse().ok()).unwrap_or(2.0);
+    let reference = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods };
     let model = LineModel::new(&cfg, None).unwrap();
     let mut d: DscConfig = serde_json::from_value(serde_json::json!({
         "reference": reference, "lambda": [100.0], "tau0": [0.005], "k_d": [200.0], "k_f": [100.0, 200.0], "gamma_f": [0.01],
@@ -33,9 +34,12 @@ fn main() {
     }
     if kind == "dsc0" { d.k_int = 0.0; }
     let ctrl: Box<dyn Controller> = if kind == "p" { Box::new(ProportionalTracking::new(model, 2000.0, &reference).unwrap()) } else { Box::new(Dsc::with_model(model, d).unwrap()) };
-    let opts = SimOptions { duration: 10.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler };
+    let opts = SimOptions { duration: 5.0 * periods, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler };
     let mut rig = RigLoopConfig::default();
     rig.network_delay = delay;
+    if std::env::var("LOCAL").is_ok() {
+        rig.object_position = cohydra_core::sim::ObjectPosition::Local;
+    }
     rig.sensors.encoder_resolution = res * 1e-3;
     let x0 = plant.initial_state();
     let t0 = std::time::Instant::now();

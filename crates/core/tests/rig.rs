@@ -192,3 +192,30 @@ fn stiff_spring_approaches_the_rigid_object() {
     // measured: 9.6e-7 m / 0.063 N at the rig's 602.54 N/mm, 3.2e-8 m / 0.0074 N at 100× stiffer
     assert!(d3.0 < 1e-7 && d3.1 < 0.02, "{d3:?}");
 }
+
+/// The network delay on the object position drives the internal force: with
+/// the thesis's layout (workstation 2 receives actuator 1's encoder one
+/// sample late) the two halves disagree on X and squeeze the stiff object;
+/// with each workstation on its own encoder (`object_position = "local"`)
+/// the internal force is an order of magnitude smaller. Measured over the
+/// second period of the R16 setting: ±≈215 N against ±≈20 N.
+#[test]
+fn delayed_object_position_drives_the_internal_force() {
+    let mut cfg = RigConfig::default();
+    cfg.hydraulics.supply_droop = 0.1;
+    cfg.hydraulics.supply_ripple = 0.03;
+    let rig = RigPlant::new(&cfg).unwrap();
+    let reference = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 2.0 };
+    let ctrl = Dsc::with_model(LineModel::new(&cfg, None).unwrap(), table_8_1(reference)).unwrap();
+    let opts = sampled(10.0, 1e-4);
+    let range = |source: cohydra_core::sim::ObjectPosition| {
+        let mut l = RigLoopConfig::default();
+        l.object_position = source;
+        let tr = simulate_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, &mut |_| true).unwrap();
+        let f: Vec<f64> = (0..tr.len()).filter(|&r| tr.t[r] >= 5.0).map(|r| tr.f_int[3 * r]).collect();
+        f.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    let thesis = range(cohydra_core::sim::ObjectPosition::Actuator1);
+    let local = range(cohydra_core::sim::ObjectPosition::Local);
+    assert!(thesis > 100.0 && local < 50.0 && thesis > 4.0 * local, "actuator-1 position {thesis} N, local {local} N");
+}

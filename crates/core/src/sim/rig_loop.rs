@@ -5,7 +5,8 @@
 //! difference), chamber pressures (noisy) and — workstation 1 — the load cell
 //! (noisy); the other side's readings arrive over the network after a delay
 //! of `network_delay` samples. The object position is actuator 1's encoder
-//! (Section 8.2.3), so workstation 2 sees it delayed. The supply pressure the
+//! (Section 8.2.3), so workstation 2 sees it delayed (`object_position =
+//! "local"`: each workstation uses its own encoder instead). The supply pressure the
 //! controllers use is the nominal one.
 //!
 //! With ideal sensors and no delay both workstations see the plant's ideal
@@ -41,18 +42,34 @@ pub struct RigLoopConfig {
     /// Delay of the link between the workstations (samples).
     #[serde(default = "d_delay")]
     pub network_delay: usize,
+    /// Where each workstation takes the object position from.
+    #[serde(default)]
+    pub object_position: ObjectPosition,
+}
+
+/// The object-position source of the workstations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObjectPosition {
+    /// Actuator 1's encoder for both (Section 8.2.3: the more accurate one);
+    /// workstation 2 receives it over the network.
+    #[default]
+    Actuator1,
+    /// Each workstation its own encoder (X = d_i(x_i − x_i⁰); the two differ
+    /// by the spring deflection, but neither waits for the network).
+    Local,
 }
 
 impl Default for RigLoopConfig {
     fn default() -> Self {
-        RigLoopConfig { sensors: SensorConfig::default(), network_delay: 1 }
+        RigLoopConfig { sensors: SensorConfig::default(), network_delay: 1, object_position: ObjectPosition::Actuator1 }
     }
 }
 
 impl RigLoopConfig {
     /// Ideal sensors, no delay.
     pub fn ideal() -> Self {
-        RigLoopConfig { sensors: SensorConfig::ideal(), network_delay: 0 }
+        RigLoopConfig { sensors: SensorConfig::ideal(), network_delay: 0, object_position: ObjectPosition::Actuator1 }
     }
 
     /// Check the settings; errors name the field.
@@ -107,14 +124,18 @@ impl Sensors {
 }
 
 /// The measurement workstation `w` assembles from its own and the received message.
-fn assemble(plant: &RigPlant, t: f64, w: usize, own: &[Message; 2], recv: &[Message; 2], forces: bool) -> Measurement {
+fn assemble(plant: &RigPlant, t: f64, w: usize, own: &[Message; 2], recv: &[Message; 2], forces: bool, source: ObjectPosition) -> Measurement {
     let msgs = if w == 0 { [own[0], recv[0]] } else { [recv[1], own[1]] };
-    let d0 = plant.dir[0];
+    let j = match source {
+        ObjectPosition::Actuator1 => 0,
+        ObjectPosition::Local => w,
+    };
+    let dj = plant.dir[j];
     let mut m = Measurement {
         t,
         n: 2,
-        pose: Vector3::new(d0 * (msgs[0].x - plant.x0[0]), 0.0, 0.0),
-        vel: Vector3::new(d0 * msgs[0].v, 0.0, 0.0),
+        pose: Vector3::new(dj * (msgs[j].x - plant.x0[j]), 0.0, 0.0),
+        vel: Vector3::new(dj * msgs[j].v, 0.0, 0.0),
         q: [Vector3::zeros(); MAX_ROBOTS],
         qd: [Vector3::zeros(); MAX_ROBOTS],
         x_piston: [0.0; MAX_CYL],
@@ -183,7 +204,7 @@ pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], o
         let step = (|| -> Result<()> {
             let m_true = plant.measure(t, &x, true, false).map_err(|e| sim_err(t, e))?;
             let (own, recv) = sensors.read(plant, t, &x, &m_true);
-            let ms = [assemble(plant, t, 0, &own, &recv, forces), assemble(plant, t, 1, &own, &recv, forces)];
+            let ms = [assemble(plant, t, 0, &own, &recv, forces, rig.object_position), assemble(plant, t, 1, &own, &recv, forces, rig.object_position)];
             for w in 0..2 {
                 if k == 0 {
                     controller.init_state(&ms[w], &mut xc[w])?;
