@@ -16,17 +16,26 @@ from typing import Any
 from .errors import ConfigError
 
 __all__ = ["TOP_KEYS", "CONTROLLER_TYPES", "REFERENCE_TYPES", "SIMULATION_DEFAULTS",
-           "check_top", "check_plant", "check_controller", "check_reference", "check_simulation", "check_expect"]
+           "PLANT_KINDS", "RIG_CONTROLLER_TYPES", "RIG_SIMULATION_DEFAULTS",
+           "check_top", "check_plant", "check_controller", "check_reference", "check_simulation", "check_expect",
+           "check_rig_controller", "check_rig_simulation", "plant_kind"]
 
 #: Top-level keys of a scenario document; True marks the required ones.
 TOP_KEYS: dict[str, bool] = {
     "id": True, "title": True, "chapter": False, "thesis_figures": False, "thesis_reports": False,
-    "notes": False, "plant": False, "controller": True, "reference": True, "simulation": True, "expect": False,
+    "notes": False, "plant": False, "rig": False, "controller": True, "reference": True, "simulation": True,
+    "expect": False,
 }
 CONTROLLER_TYPES = ("proportional", "regulating", "tracking", "accel_feedback", "friction_tracking", "dsc")
 #: Controllers that track a reference in object space and start at rest at its start point.
 TRACKING_TYPES = ("tracking", "accel_feedback", "friction_tracking", "dsc")
-REFERENCE_TYPES = ("step", "steps", "ptp", "sine")
+REFERENCE_TYPES = ("step", "steps", "ptp", "sine", "travel")
+#: Plant kinds: the planar benchmark (Ch. 2–7) and the single-axis rig (Ch. 8, :mod:`cohydra.rig`).
+PLANT_KINDS = ("planar", "rig")
+#: Controllers on the rig.
+RIG_CONTROLLER_TYPES = ("dsc", "proportional")
+#: Defaults of ``[simulation]`` for the rig (its loop is sampled only; 1 kHz, RK4 with 0.1 ms).
+RIG_SIMULATION_DEFAULTS: dict[str, Any] = {"mode": "sampled", "period": 1e-3, "integrator": "rk4", "dt": 1e-4}
 #: Defaults of the ``[simulation]`` table (the thesis scenarios are continuous-time, SPEC §4).
 SIMULATION_DEFAULTS: dict[str, Any] = {
     "mode": "continuous", "period": 1e-3, "integrator": "dopri5", "rtol": 1e-6, "atol": 1e-8, "record_every": 1,
@@ -134,9 +143,19 @@ def check_top(data: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def plant_kind(data: Any) -> str:
+    """``plant.kind``: ``"planar"`` (default) or ``"rig"``."""
+    if not isinstance(data, Mapping):
+        return "planar"
+    return string(data.get("kind", "planar"), "plant.kind", PLANT_KINDS)
+
+
 def check_plant(data: Any) -> dict[str, Any]:
     """``[plant]``: ``config`` (shipped name or path) and ``changes`` (dotted path → value)."""
     data = table(data if data is not None else {}, "plant")
+    if plant_kind(data) == "rig":
+        raise ConfigError("a rig plant is checked by cohydra.rig", field="plant.kind")
+    data.pop("kind", None)
     known_keys(data, ("config", "changes"), "plant.")
     out = {"config": string(data.get("config", "magnum"), "plant.config")}
     out["changes"] = table(data.get("changes", {}), "plant.changes")
@@ -276,6 +295,68 @@ _CONTROLLERS = {"regulating": REGULATING, "tracking": TRACKING, "proportional": 
                 "accel_feedback": ACCEL_FEEDBACK, "friction_tracking": FRICTION_TRACKING, "dsc": DSC}
 
 
+def _rig_nominal(v: Any, f: str, ctx: dict[str, int]) -> dict[str, Any]:
+    from .rig import RigConfig
+
+    v = dict(table(v, f))
+    v.pop("kind", None)
+    return RigConfig(v, field=f).to_dict()
+
+
+_RIG_CYL = lambda ctx: (1, 2)  # noqa: E731
+_RIG_COMMON: dict[str, tuple[_Spec, bool]] = {
+    "nominal": (_rig_nominal, False),
+    "alpha": (lambda v, f, ctx: vector(v, f, (2,), "nonneg"), False),
+}
+#: The DSC on the rig (thesis Table 8.1): θ = (m_rod1, m_rod2, m_o, σ12 per cylinder), so
+#: w_theta_robot and w_theta_object take one value each; per-cylinder gains 1 or 2 values.
+RIG_DSC: dict[str, tuple[_Spec, bool]] = {
+    **{k: (_gains(lambda ctx: (1, 3), "pos"), False) for k in ("lambda", "k_d")},
+    **{k: (_gains(_RIG_CYL, "pos"), False)
+       for k in ("tau0", "k_f", "gamma_f", "w_theta_sigma12", "w_sigma0", "w_sigma1", "gamma_z0", "gamma_z1")},
+    "w_theta_robot": (lambda v, f, ctx: vector(v, f, (1,), "pos", scalar_ok=True), False),
+    "w_theta_object": (lambda v, f, ctx: vector(v, f, (1,), "pos", scalar_ok=True), False),
+    "w_phi": (_gains(lambda ctx: (2, 4), "pos"), False),
+    "k_int": (_num("nonneg"), False),
+    "f_int_d": (lambda v, f, ctx: vector(v, f, (0, 1), scalar_ok=True), False),
+    **{k: (_num("pos"), False) for k in ("theta_hat0_scale_robot", "theta_hat0_scale_object", "friction_hat0_scale",
+                                         "phi_hat0_scale", "bound_lower_scale", "bound_upper_scale")},
+    **{f"{p}_{w}": (_gains(lambda ctx: (1, 2, 4, 5), "any"), False)
+       for p in ("theta", "phi", "sigma0", "sigma1") for w in ("lower", "upper")},
+    **_RIG_COMMON,
+}
+RIG_PROPORTIONAL: dict[str, tuple[_Spec, bool]] = {"gain": (_num("pos"), True), **_RIG_COMMON}
+RIG_CONTROLLERS = {"dsc": RIG_DSC, "proportional": RIG_PROPORTIONAL}
+
+
+def check_rig_controller(data: Any) -> dict[str, Any]:
+    """``[controller]`` of a rig scenario: ``type`` = ``"dsc"`` | ``"proportional"`` and its gains."""
+    data = table(data, "controller")
+    if "type" not in data:
+        raise ConfigError("is required", field="controller.type")
+    kind = string(data["type"], "controller.type", RIG_CONTROLLER_TYPES)
+    spec = RIG_CONTROLLERS[kind]
+    known_keys(data, {"type": None, **spec}, "controller.")
+    out: dict[str, Any] = {"type": kind}
+    for key, (check, required) in spec.items():
+        if key in data:
+            out[key] = check(data[key], f"controller.{key}", {})
+        elif required:
+            raise ConfigError("is required", field=f"controller.{key}")
+    if "alpha" in out and abs(sum(out["alpha"]) - 1.0) > 1e-9:
+        raise ConfigError(f"load shares must sum to 1, got {out['alpha']}", field="controller.alpha")
+    return out
+
+
+def check_rig_simulation(data: Any) -> dict[str, Any]:
+    """``[simulation]`` of a rig scenario: the rig's defaults, and the loop must be sampled."""
+    data = table(data, "simulation")
+    out = check_simulation({**RIG_SIMULATION_DEFAULTS, **data})
+    if out["mode"] != "sampled":
+        raise ConfigError("the rig's two-workstation loop is sampled only", field="simulation.mode")
+    return out
+
+
 def check_controller(data: Any, n_robots: int, n_cyl: int) -> dict[str, Any]:
     """``[controller]``: ``type`` and that type's gains (see :mod:`cohydra.scenario`)."""
     data = table(data, "controller")
@@ -305,7 +386,8 @@ def check_reference(data: Any) -> dict[str, Any]:
         raise ConfigError("is required", field="reference.type")
     kind = string(data["type"], "reference.type", REFERENCE_TYPES)
     keys = {"step": ("pose",), "steps": ("times", "poses"), "ptp": ("start", "delta", "v_max", "a_max", "t0"),
-            "sine": ("center", "axis", "amplitudes", "frequencies", "periods")}[kind]
+            "sine": ("center", "axis", "amplitudes", "frequencies", "periods"),
+            "travel": ("start", "axis", "travel", "frequency", "periods")}[kind]
     known_keys(data, ("type",) + keys, "reference.")
     for key in keys:
         if key not in data and key not in ("t0", "axis"):
@@ -333,6 +415,16 @@ def check_reference(data: Any) -> dict[str, Any]:
         out["v_max"] = number(data["v_max"], "reference.v_max", "pos")
         out["a_max"] = number(data["a_max"], "reference.a_max", "pos")
         out["t0"] = number(data.get("t0", 0.0), "reference.t0", "nonneg")
+    elif kind == "travel":
+        out["start"] = pose(data["start"], "reference.start")
+        out["axis"] = pose(data.get("axis", [1.0, 0.0, 0.0]), "reference.axis")
+        if not any(out["axis"]):
+            raise ConfigError("must be a non-zero vector", field="reference.axis")
+        out["travel"] = number(data["travel"], "reference.travel", "nonneg")
+        out["frequency"] = number(data["frequency"], "reference.frequency", "pos")
+        out["periods"] = number(data["periods"], "reference.periods", "pos")
+        if out["periods"] != int(out["periods"]):
+            raise ConfigError(f"must be a whole number of periods, got {out['periods']}", field="reference.periods")
     else:
         out["center"] = pose(data["center"], "reference.center")
         out["axis"] = pose(data.get("axis", [0.0, 1.0, 0.0]), "reference.axis")

@@ -36,8 +36,14 @@ and, for LuGre plants (from the state, through the plant's kinematics)::
     F_fc (nt, nc)        dry-friction part σ0 z − σ1 (|ẋ|/g(ẋ)) z of F_fr (N); F_fr = F_fc + (σ1 + σ2) ẋ
     F_fc_hat (nt, nc)    its estimate σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11), Ch. 6–7 controllers
 
-plus ``Xdot_d``, ``Xddot_d`` (nt, 3) for moving (ptp, sine) references, and the
+plus ``Xdot_d``, ``Xddot_d`` (nt, 3) for moving (ptp, sine, travel) references, and the
 scalar ``wall_time`` (s) of the run.
+
+Results of the test rig (thesis Ch. 8, ``plant.kind = "rig"``) have a
+:class:`cohydra.rig.RigConfig` as :attr:`SimResult.config`, use column 0 of the
+pose channels and of ``F_int`` (the spring tension), add the loop's channels
+``x_measured``, ``xdot_measured``, ``x_measured_ws2``, ``load_cell``, ``p_s``,
+``p_s_true`` and have no lifting forces; see :mod:`cohydra.rig`.
 """
 
 from __future__ import annotations
@@ -160,11 +166,26 @@ class SimResult:
             taken = set(self._channels) - set(controller_channels(self._channels["xc"], self.xc_names, set()))
             self._channels.update(controller_channels(self._channels["xc"], self.xc_names, taken))
         self.wall_time: float | None = None if wall is None else float(np.asarray(wall))
-        self.config: Config = config
+        self.config: Any = config
         self._scenario = scenario
         self._metrics: dict[str, Any] | None = None
+        if self.is_rig:
+            self.info["plant_kind"] = "rig"
+            notes = self.info.get("notes", {})
+            names = notes.pop("state_names", None) if isinstance(notes, dict) else None
+            if isinstance(notes, dict) and not notes:
+                self.info.pop("notes", None)
+            if names is not None:
+                self.info["state_names"] = [str(n) for n in names]
+            for key in ("lift", "F_ground"):  # vertical forces: meaningless on the horizontal rig
+                self._channels.pop(key, None)
         self._add_reference_channels()
         self._add_friction_channels()
+
+    @property
+    def is_rig(self) -> bool:
+        """Whether this is a run of the test rig (thesis Ch. 8)."""
+        return getattr(self.config, "kind", None) == "rig"
 
     # ------------------------------------------------------------------ scenario
 
@@ -189,7 +210,7 @@ class SimResult:
     def _add_reference_channels(self) -> None:
         """``Xdot_d``, ``Xddot_d`` of a moving reference, from ``_core.reference_eval``."""
         ref = self.reference
-        if ref is None or ref.get("type") not in ("ptp", "sine") or "Xdot_d" in self._channels:
+        if ref is None or ref.get("type") not in ("ptp", "sine", "travel") or "Xdot_d" in self._channels:
             return
         from ._native import core
 
@@ -203,6 +224,16 @@ class SimResult:
 
     def _add_friction_channels(self) -> None:
         """``xdot_piston`` and ``F_fc`` (and ``F_fc_hat`` for the Ch. 6–7 controllers) of a LuGre run."""
+        if self.is_rig:
+            from .rig import rig_channels
+
+            try:
+                extra = rig_channels(self._channels, self.config, self._nominal_rig(), self.info.get("state_names"))
+            except Exception:  # noqa: BLE001 - a derived channel must never break loading a result
+                return
+            for key, value in extra.items():
+                self._channels.setdefault(key, value)
+            return
         if self.config["friction"]["model"] != "lugre" or "state" not in self._channels:
             return
         state = np.asarray(self._channels["state"], dtype=np.float64)
@@ -222,6 +253,16 @@ class SimResult:
         nominal = getattr(sc, "nominal_config", None) if sc is not None else None
         for key, value in friction_channels(self._channels, self.config, nominal).items():
             self._channels.setdefault(key, value)
+
+    def _nominal_rig(self) -> Any:
+        """The rig controller's nominal configuration (None: the plant's)."""
+        sc = self.info.get("scenario")
+        nom = sc.get("controller", {}).get("nominal") if isinstance(sc, Mapping) else None
+        if not isinstance(nom, Mapping):
+            return None
+        from .rig import RigConfig
+
+        return RigConfig(nom)
 
     # ------------------------------------------------------------------ access
 
@@ -274,6 +315,19 @@ class SimResult:
         carry ``amplitude_position_error_mm`` (max over the segment's last full period); ``stopped`` if the run
         ended early; ``scenario`` and ``expect`` (what the thesis reports) for scenario runs.
         """
+        if self._metrics is None and self.is_rig:
+            from .rig import rig_metrics
+
+            metrics = rig_metrics(self._channels, self.config, self.reference, self.wall_time, self._nominal_rig())
+            metrics.update(_json_safe(self.stats))
+            if self.info.get("stopped"):
+                metrics["stopped"] = _json_safe(self.info["stopped"])
+            sc = self.info.get("scenario")
+            if isinstance(sc, Mapping):
+                metrics["scenario"] = sc.get("id")
+                if sc.get("expect"):
+                    metrics["expect"] = _json_safe(sc["expect"])
+            self._metrics = metrics
         if self._metrics is None:
             from ._metrics import scenario_metrics
 
@@ -340,10 +394,19 @@ class SimResult:
             channels = {k: npz[k] for k in npz.files}
         info_path = src / "run.json"
         info = json.loads(info_path.read_text(encoding="utf-8")) if info_path.exists() else {}
-        return cls(channels, load_config(src / "config.toml"), info)
+        from .rig import is_rig_config_file, load_rig_config
+
+        cfg_path = src / "config.toml"
+        if info.get("plant_kind") == "rig" or is_rig_config_file(cfg_path):
+            return cls(channels, load_rig_config(cfg_path), info)
+        return cls(channels, load_config(cfg_path), info)
 
     def summary(self) -> str:
         """A short human-readable report of the run's metrics."""
+        if self.is_rig:
+            from .rig import rig_summary
+
+            return rig_summary(self)
         m = self.metrics
         ctrl = self.info.get("controller", {})
         lines = [f"cohydra run: configuration {self.config.name!r}"]
@@ -359,7 +422,8 @@ class SimResult:
         if ref is not None and ref.get("type") != "step":
             desc = {"steps": lambda r: f"{len(r['times'])} steps",
                     "ptp": lambda r: f"ptp by {r['delta']} from {r['start']}",
-                    "sine": lambda r: f"sine about {r['center']}, {r['amplitudes']} m at {r['frequencies']} Hz"}
+                    "sine": lambda r: f"sine about {r['center']}, {r['amplitudes']} m at {r['frequencies']} Hz",
+                    "travel": lambda r: f"travel {r['travel']} m from {r['start']} at {r['frequency']} Hz"}
             lines.append(f"  reference: {desc[ref['type']](ref)}")
         target = ctrl.get("target") if ctrl.get("target") is not None else (ref or {}).get("pose")
         if target is not None:

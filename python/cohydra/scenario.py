@@ -185,6 +185,13 @@ class Scenario:
 
     def __init__(self, data: Mapping[str, Any], source: str | None = None, base_dir: Path | None = None) -> None:
         top = schema.check_top(data)
+        self._source = source
+        self._base_dir = base_dir
+        if schema.plant_kind(top.get("plant")) == "rig":
+            self._init_rig(top)
+            return
+        if "rig" in top:
+            raise ConfigError('the [rig] table belongs to a rig scenario (plant.kind = "rig")', field="rig")
         plant = schema.check_plant(top.get("plant"))
         self._config = _config_from(plant, base_dir, "plant")
         n, nc = self._config.n_robots, self._config.n_cylinders
@@ -203,8 +210,31 @@ class Scenario:
             "simulation": schema.check_simulation(top["simulation"]),
             "expect": schema.check_expect(top.get("expect")),
         }
-        self._source = source
-        self._base_dir = base_dir
+        self._check_reference_in_core()
+
+    def _init_rig(self, top: dict[str, Any]) -> None:
+        """A rig scenario (``plant.kind = "rig"``, thesis Ch. 8; see :mod:`cohydra.rig`)."""
+        from .rig import RigConfig, check_rig_loop
+
+        raw = schema.table(top["plant"], "plant")
+        fields = {k: v for k, v in raw.items() if k != "kind"}
+        known_keys = ("name", "hydraulics", "actuators", "friction", "object")
+        schema.known_keys(fields, known_keys, "plant.")
+        self._config = RigConfig(fields)
+        controller = schema.check_rig_controller(top["controller"])
+        self._nominal = RigConfig(controller["nominal"], field="controller.nominal") if "nominal" in controller else None
+        reference = schema.check_reference(top["reference"])
+        if reference["type"] in ("step", "steps"):
+            raise ConfigError("the rig's controllers track a moving reference (travel, sine or ptp)",
+                              field="reference.type")
+        self._data = {
+            **{k: top[k] for k in ("id", "title", "chapter", "thesis_figures", "thesis_reports", "notes") if k in top},
+            "plant": {"kind": "rig", **self._config.to_dict()},
+            "rig": check_rig_loop(top.get("rig")),
+            "controller": controller, "reference": reference,
+            "simulation": schema.check_rig_simulation(top["simulation"]),
+            "expect": schema.check_expect(top.get("expect")),
+        }
         self._check_reference_in_core()
 
     def _check_reference_in_core(self) -> None:
@@ -281,12 +311,23 @@ class Scenario:
         return copy.deepcopy(self._data["expect"])
 
     @property
-    def plant_config(self) -> Config:
-        """The plant configuration (``plant.config`` with ``plant.changes`` applied)."""
+    def plant_kind(self) -> str:
+        """``"planar"`` (the benchmark of Ch. 2–7) or ``"rig"`` (the test rig of Ch. 8)."""
+        return "rig" if self._data["plant"].get("kind") == "rig" else "planar"
+
+    @property
+    def rig(self) -> dict[str, Any] | None:
+        """The validated ``[rig]`` table (sensors, network_delay) of a rig scenario, else ``None``."""
+        return copy.deepcopy(self._data["rig"]) if "rig" in self._data else None
+
+    @property
+    def plant_config(self) -> Any:
+        """The plant configuration: a :class:`~cohydra.Config` (``plant.config`` with ``plant.changes``
+        applied), or for a rig scenario a :class:`cohydra.rig.RigConfig`."""
         return self._config
 
     @property
-    def nominal_config(self) -> Config | None:
+    def nominal_config(self) -> Any:
         """The controller's nominal configuration, or ``None`` (= the plant's)."""
         return self._nominal
 
@@ -323,7 +364,8 @@ class Scenario:
         """The reference's start pose X^d(0) (m, m, rad)."""
         ref = self._data["reference"]
         return list({"step": lambda: ref["pose"], "steps": lambda: ref["poses"][0],
-                     "ptp": lambda: ref["start"], "sine": lambda: ref["center"]}[ref["type"]]())
+                     "ptp": lambda: ref["start"], "sine": lambda: ref["center"],
+                     "travel": lambda: ref["start"]}[ref["type"]]())
 
     def targets(self) -> list[list[Any]]:
         """Step/steps reference as the regulating controllers' ``targets``: ``[[t_start, pose], …]``."""
@@ -338,6 +380,11 @@ class Scenario:
         """The controller JSON document for ``_core.simulate``."""
         spec = {k: v for k, v in self.controller.items() if k != "nominal"}
         kind = spec["type"]
+        if self.plant_kind == "rig":
+            spec["reference"] = self.reference
+            if self._nominal is not None:
+                spec["nominal"] = self._nominal.to_dict()
+            return spec
         if kind == "regulating":
             spec["targets"] = self.targets()
         elif kind in schema.TRACKING_TYPES:
@@ -376,6 +423,8 @@ class Scenario:
     def __repr__(self) -> str:
         ctrl = self._data["controller"]
         kind = ctrl["type"] + (f"/{ctrl['variant']}" if "variant" in ctrl else "")
+        if self.plant_kind == "rig":
+            kind += ", plant=rig"
         return (f"Scenario(id={self.id!r}, controller={kind}, reference={self._data['reference']['type']}, "
                 f"duration={self._data['simulation']['duration']:g} s, mode={self._data['simulation']['mode']})")
 
@@ -391,7 +440,12 @@ def _override_path(key: str, scenario: Scenario) -> str:
         return key.replace("__", ".")
     if key in ("integrator", "dt", "rtol", "atol", "h_max", "record_every"):
         return f"simulation.{key}"
-    if key in schema._CONTROLLERS[scenario.controller["type"]]:
+    if scenario.plant_kind == "rig":
+        if key in schema.RIG_CONTROLLERS[scenario.controller["type"]]:
+            return f"controller.{key}"
+        if key in ("network_delay", "sensors"):
+            return f"rig.{key}"
+    elif key in schema._CONTROLLERS[scenario.controller["type"]]:
         return f"controller.{key}"
     raise ConfigError(f"unknown override {key!r}: use a simulation or controller field, "
                       "or a dotted path with `__` (e.g. plant__changes__object__mass)", field=key)
@@ -430,6 +484,10 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
     changes.update({_override_path(k, sc): v for k, v in overrides.items()})
     if changes:
         sc = sc.with_changes(changes)
+    if sc.plant_kind == "rig":
+        from .rig import run_rig
+
+        return run_rig(sc, progress=progress)
     plant = Plant(sc.plant_config)
     x0 = sc.initial_state(plant)
     spec, opts = sc.controller_spec(), sc.options()
