@@ -15,6 +15,10 @@ Each function takes a :class:`~cohydra.SimResult` and returns one figure:
 * :func:`plot_friction_estimate`: the dry-friction part F_fc of one cylinder against the
   controller's estimate F̂_fc (Ch. 6–7 controllers; thesis Figs 6.7 and 7.7).
 
+The test rig (thesis Ch. 8, Figs 8.4–8.25) has its own set: :func:`plot_rig_position`,
+:func:`plot_rig_internal_force`, :func:`plot_rig_valve_inputs`, :func:`plot_rig_pressures`,
+:func:`plot_rig_estimates` and :func:`plot_rig_friction`; :func:`make_figures` picks it for rig results.
+
 For scenario runs the figures carry the scenario's id and title, and the
 control signals show robot 1 only (as the thesis does) unless the load shares
 α differ, when every robot is shown.
@@ -46,6 +50,12 @@ __all__ = [
     "plot_estimates",
     "plot_friction",
     "plot_friction_estimate",
+    "plot_rig_position",
+    "plot_rig_internal_force",
+    "plot_rig_valve_inputs",
+    "plot_rig_pressures",
+    "plot_rig_estimates",
+    "plot_rig_friction",
 ]
 
 _JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
@@ -401,11 +411,143 @@ _FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], Callable[[SimResu
 }
 
 
+# --------------------------------------------------------------------------- the test rig (Ch. 8)
+
+
+def _rig_axes(ax: Any, ylabel: str) -> None:
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+
+
+def plot_rig_position(res: SimResult, show: bool = False) -> Figure:
+    """Rig: desired and actual object position (m) and the position error (mm) (thesis Figs 8.4–8.5)."""
+    fig, ax = _figure(show, 2, figsize=(10.0, 6.0))
+    t = res.t
+    ax[0, 0].plot(t, res["X_d"][:, 0], "--", label="desired X^d")
+    ax[0, 0].plot(t, res["X"][:, 0], label="actual X (actuator 1 side)")
+    if "x_measured" in res:
+        ax[0, 0].plot(t, res["x_measured"], ":", lw=0.8, label="encoder (workstation 1)")
+    _rig_axes(ax[0, 0], "object position (m)")
+    ax[1, 0].plot(t, res["e"][:, 0] * 1e3, color="tab:red", label="e = X^d − X")
+    _min_span(ax[1, 0], res["e"][:, 0] * 1e3, 1e-3)
+    _rig_axes(ax[1, 0], "position error (mm)")
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "object position and error"))
+    return fig
+
+
+def plot_rig_internal_force(res: SimResult, show: bool = False) -> Figure:
+    """Rig: the internal force, true spring tension and the load-cell reading (N) (Figs 8.6, 8.14, 8.17, …)."""
+    fig, ax = _figure(show, 1, figsize=(10.0, 3.8))
+    a = ax[0, 0]
+    if "load_cell" in res:
+        a.plot(res.t, res["load_cell"], color="tab:gray", lw=0.6, alpha=0.8, label="load cell (measured)")
+    a.plot(res.t, res["F_int"][:, 0], color="tab:blue", label="spring tension F_int (true)")
+    target = (res.info.get("scenario") or {}).get("controller", {}).get("f_int_d")
+    if target:
+        a.axhline(float(target[0]), color="k", ls="--", lw=0.8, label="F_int^d")
+    _rig_axes(a, "internal force (N)")
+    a.set_xlabel("time (s)")
+    fig.suptitle(_title(res, "internal force (negative = squeezed)"))
+    return fig
+
+
+def plot_rig_valve_inputs(res: SimResult, show: bool = False) -> Figure:
+    """Rig: control signals of both valves (V) with ±u_max (Figs 8.7–8.8)."""
+    fig, ax = _figure(show, 2, figsize=(10.0, 5.5))
+    u_max = float(res.config["hydraulics"]["u_max"])
+    for k in range(2):
+        a = ax[k, 0]
+        a.plot(res.t, res["u"][:, k], color=_JOINT_COLORS[k], label=f"u{k + 1} (actuator {k + 1})")
+        for level in (u_max, -u_max):
+            a.axhline(level, color="k", ls=":", lw=0.8)
+        _rig_axes(a, "valve input (V)")
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "control signals"))
+    return fig
+
+
+def plot_rig_pressures(res: SimResult, show: bool = False) -> Figure:
+    """Rig: the true supply pressure against the nominal one the controllers use, and actuator 1's
+    chamber pressures (MPa) (Figs 8.9–8.10)."""
+    fig, ax = _figure(show, 2, figsize=(10.0, 5.5))
+    t = res.t
+    if "p_s_true" in res:
+        ax[0, 0].plot(t, res["p_s_true"] / 1e6, label="supply P_s (true)")
+    if "p_s" in res:
+        ax[0, 0].plot(t, res["p_s"] / 1e6, "--", label="supply used by the controllers (nominal)")
+    _rig_axes(ax[0, 0], "supply (MPa)")
+    ax[1, 0].plot(t, res["p_in"][:, 0] / 1e6, label="P_I (actuator 1)")
+    ax[1, 0].plot(t, res["p_out"][:, 0] / 1e6, label="P_O (actuator 1)")
+    _rig_axes(ax[1, 0], "chamber pressure (MPa)")
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "supply and chamber pressures"))
+    return fig
+
+
+def plot_rig_estimates(res: SimResult, show: bool = False) -> Figure:
+    """Rig, DSC: parameter estimates relative to their nominal values (1 = nominal) (Fig. 8.11)."""
+    from .rig import nominal_values
+
+    nominal = res._nominal_rig() or res.config
+    nom = nominal_values(nominal)
+    panels = [("theta_hat", "theta", ("m_rod1", "m_rod2", "m_o", "σ12 (1)", "σ12 (2)"), "θ̂ / θ"),
+              ("phi_hat", "phi", ("βKK_sp (1)", "β (1)", "βKK_sp (2)", "β (2)"), "φ̂ / φ"),
+              ("sigma0_hat", "sigma0", ("σ0 (1)", "σ0 (2)"), "σ̂0 / σ0"),
+              ("sigma1_hat", "sigma1", ("σ1 (1)", "σ1 (2)"), "σ̂1 / σ1")]
+    panels = [p for p in panels if p[0] in res]
+    fig, ax = _figure(show, max(len(panels), 1), figsize=(10.0, 2.3 * max(len(panels), 1) + 1.0))
+    for row, (ch, key, labels, ylabel) in enumerate(panels):
+        est = np.asarray(res[ch]).reshape(len(res), -1)
+        ref = np.asarray(nom[key]).ravel()
+        for j in range(min(est.shape[1], ref.size)):
+            ax[row, 0].plot(res.t, est[:, j] / ref[j], label=labels[j] if j < len(labels) else f"{j}")
+        _min_span(ax[row, 0], est / ref[: est.shape[1]], 0.1)
+        _rig_axes(ax[row, 0], ylabel)
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, "parameter estimates relative to nominal"))
+    return fig
+
+
+def plot_rig_friction(res: SimResult, show: bool = False) -> Figure:
+    """Rig: friction of actuator 1: the LuGre force F_fr and its dry part F_fc, with the DSC's estimate
+    F̂_fc when the controller has one (Fig. 8.12)."""
+    fig, ax = _figure(show, 1, figsize=(10.0, 3.8))
+    a = ax[0, 0]
+    if "F_fr" in res:
+        a.plot(res.t, res["F_fr"][:, 0], color="tab:gray", lw=0.8, label="friction F_fr (true)")
+    if "F_fc" in res:
+        a.plot(res.t, res["F_fc"][:, 0], color="tab:blue", label="dry part F_fc (true)")
+    if "F_fc_hat" in res:
+        a.plot(res.t, res["F_fc_hat"][:, 0], "--", color="tab:red", label="estimate F̂_fc")
+    _rig_axes(a, "actuator 1 friction (N)")
+    a.set_xlabel("time (s)")
+    fig.suptitle(_title(res, "friction of actuator 1 and its estimate"))
+    return fig
+
+
+_RIG_FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], Callable[[SimResult], bool]]] = {
+    "position": (plot_rig_position, lambda r: "X" in r and "X_d" in r and "e" in r),
+    "internal_force": (plot_rig_internal_force, lambda r: "F_int" in r),
+    "valve_inputs": (plot_rig_valve_inputs, lambda r: "u" in r),
+    "pressures": (plot_rig_pressures, lambda r: "p_in" in r and "p_out" in r),
+    "estimates": (plot_rig_estimates, lambda r: any(k in r for k in ("theta_hat", "phi_hat", "sigma0_hat"))),
+    "friction": (plot_rig_friction, lambda r: "F_fr" in r or "F_fc" in r),
+}
+
+
 def make_figures(res: SimResult, show: bool = False) -> dict[str, Figure]:
-    """Every standard figure whose channels the result has; shown with pyplot if ``show``."""
+    """Every standard figure whose channels the result has; shown with pyplot if ``show``.
+
+    Rig results (thesis Ch. 8) get the rig's set: ``position``, ``internal_force`` (spring tension
+    and load cell), ``valve_inputs`` (both valves), ``pressures`` (true and nominal supply, actuator 1's
+    chambers), ``estimates`` (DSC, relative to nominal) and ``friction`` (actuator 1, with F̂_fc).
+    """
+    table = _RIG_FIGURES if getattr(res, "is_rig", False) else _FIGURES
     figures = {
         name: func(res, show)
-        for name, (func, wanted) in _FIGURES.items()
+        for name, (func, wanted) in table.items()
         if wanted(res)
     }
     if show and figures:

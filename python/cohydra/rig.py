@@ -55,6 +55,7 @@ RIG_LOOP_DEFAULTS: dict[str, Any] = {
     "sensors": {"encoder_resolution": 3.8e-5, "velocity_cutoff_hz": 50.0, "pressure_noise": 2.0e4,
                 "load_cell_noise": 2.0, "seed": 0},
     "network_delay": 1,
+    "object_position": "actuator1",
 }
 _MAX_DELAY = 64
 #: Samples after which the rig's errors are reported as ``error_after_start`` (s).
@@ -240,7 +241,9 @@ def is_rig_config_file(path: str | os.PathLike[str]) -> bool:
 
 def check_rig_loop(data: Any) -> dict[str, Any]:
     """The ``[rig]`` table: ``sensors`` (encoder_resolution m, velocity_cutoff_hz Hz, pressure_noise Pa,
-    load_cell_noise N, all ≥ 0 (0 = ideal); seed, an integer ≥ 0) and ``network_delay`` (samples, 0–64)."""
+    load_cell_noise N, all ≥ 0 (0 = ideal); seed, an integer ≥ 0), ``network_delay`` (samples, 0–64) and
+    ``object_position`` (``"actuator1"``: both workstations use actuator 1's encoder, workstation 2 over the
+    network, Section 8.2.3; ``"local"``: each its own encoder)."""
     from . import _scenario_schema as schema
 
     data = schema.table(data if data is not None else {}, "rig")
@@ -255,7 +258,8 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
     delay = schema.integer(data.get("network_delay", RIG_LOOP_DEFAULTS["network_delay"]), "rig.network_delay", minimum=0)
     if delay > _MAX_DELAY:
         raise ConfigError(f"at most {_MAX_DELAY} samples, got {delay}", field="rig.network_delay")
-    return {"sensors": out_s, "network_delay": delay}
+    source = schema.string(data.get("object_position", "actuator1"), "rig.object_position", ("actuator1", "local"))
+    return {"sensors": out_s, "network_delay": delay, "object_position": source}
 
 
 # --------------------------------------------------------------------------- running

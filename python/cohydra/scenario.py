@@ -68,6 +68,51 @@ Schema (SI units; unknown keys and bad values raise
 Initial state: regulating and proportional scenarios start from the
 configuration's initial state (at rest on the ground, SPEC §2); tracking ones
 at rest at the reference's start pose, off the ground.
+
+The test rig (thesis Ch. 8, SPEC §5; :mod:`cohydra.rig`) is a second plant kind.
+Its fields sit directly under ``[plant]`` (partial tables are laid over the rig's
+defaults; the validated scenario holds the full normalized rig), so dotted paths
+such as ``plant.hydraulics.valve_lag`` or ``plant.actuators[0].x0`` work in
+:meth:`Scenario.with_changes`::
+
+    [plant]
+    kind = "rig"                   # default "planar" (the [plant] config/changes form above)
+    name = "rig"
+    hydraulics = { supply_droop = 0.1, supply_ripple = 0.08, valve_lag = true }
+                                   # supply_pressure, return_pressure, u_max, bulk_modulus,
+                                   # line_volume, supply_ripple_hz, supply_tau
+    # actuators = [{ ... }, { ... }]  stroke, area, rated_flow_lpm, rise_time, moving_mass,
+    #                                 direction (+1/−1), x0
+    # friction = { ... }              LuGre sigma0, sigma1, sigma2, f_st, f_sl, v_s
+    # object = { ... }                mass_1, mass_2, stiffness, damping, rigid, f_int0
+
+    [rig]                          # the two-workstation loop (defaults shown)
+    network_delay = 1              # samples (0–64)
+    object_position = "actuator1"  # or "local" (each workstation its own encoder)
+    sensors = { encoder_resolution = 3.8e-5, velocity_cutoff_hz = 50.0, pressure_noise = 2.0e4,
+                load_cell_noise = 2.0, seed = 0 }   # 0 = ideal sensor
+
+    [controller]
+    type = "dsc"                   # or "proportional" (gain, V/m per actuator)
+    # dsc: the DscConfig fields with the rig's θ = (m_rod1, m_rod2, m_o, σ12 ×2):
+    #   w_theta_robot (1 value), w_theta_object (1), w_theta_sigma12 (1 or 2), w_phi (2 or 4),
+    #   per-cylinder gains (tau0, k_f, gamma_f, w_sigma0/1, gamma_z0/1) 1 or 2 values, f_int_d (1);
+    # both: optional alpha = [a1, a2] (load shares; default the plate masses) and a
+    #   [controller.nominal] rig table (default: the plant's own rig)
+
+    [reference]
+    type = "travel"                # X^d = start + axis · travel/2 · (1 − cos 2πft); also sine, ptp
+    start = [0.0, 0.0, 0.0]
+    axis = [1.0, 0.0, 0.0]
+    travel = 0.12
+    frequency = 0.2
+    periods = 2.0
+
+    [simulation]                   # rig defaults: mode "sampled" (the only one), period 1e-3,
+    duration = 10.0                # integrator "rk4", dt 1e-4
+
+A rig scenario starts at rest at the rig's initial state (the reference's start
+is the object displacement 0).
 """
 
 from __future__ import annotations
