@@ -32,8 +32,8 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::control::mechanism::Mechanism;
 use crate::config::PlantConfig;
-use crate::control::dsc::{distribute, initial_estimates, FrictionLayout, MAX_THETA_F};
-use crate::control::friction_comp::{dynamics_theta_f, ja_t, lever_arms, obj_gains, regressor_f, BristleModel};
+use crate::control::dsc::{initial_estimates, FrictionLayout, MAX_THETA_F};
+use crate::control::friction_comp::{dynamics_theta_f, obj_gains, regressor_f, BristleModel};
 use crate::control::friction_tracking::ch6_defaults::*;
 use crate::control::friction_tracking::FrictionGains;
 use crate::control::lift::TimeLift;
@@ -216,7 +216,6 @@ impl AccelFeedback {
 
     /// F^d for any scalar: pose X, velocity Ẋ, the state `xc` and the reference (X^d, Ẋ^d, Ẍ^d).
     pub fn desired_force<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>, xc: &[T], rf: &[Vector3<T>; 3], int_cmd: &[T]) -> Result<[T; MAX_CYL]> {
-        let n = self.model.n();
         let lay = self.layout();
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
         let lam = cv(&self.lambda);
@@ -224,16 +223,14 @@ impl AccelFeedback {
         let xdr = rf[1] - lam.component_mul(&e);
         let xddr = rf[2] - lam.component_mul(&(xd - rf[1]));
         let s = xd - xdr;
-        let terms = self.model.terms(x, xd)?;
-        let terms = &terms[..n];
-        let jbar = lever_arms(&self.model, terms);
+        let pt = Mechanism::terms(&self.model, x, xd)?;
         let w = match self.cfg.coriolis {
             CoriolisForm::Measured => *xd,
             CoriolisForm::Reference => xdr,
         };
-        let td = dynamics_theta_f(&self.model, terms, &jbar, &xc[..lay.nt], &w, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
-        let mut f = distribute(&self.model, self.cfg.internal_basis, terms, &jbar, &td, int_cmd);
-        let xp = ja_t(terms, &jbar, xd);
+        let td = dynamics_theta_f(&self.model, &pt, &xc[..lay.nt], &w, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
+        let mut f = self.model.distribute(self.cfg.internal_basis, &pt, &td, int_cmd);
+        let xp = Mechanism::ja_t(&self.model, &pt, xd);
         for k in 0..lay.nc {
             let rk = self.bristle.ratio(xp[k]);
             f[k] += xc[lay.s0() + k] * xc[lay.z0() + k] - xc[lay.s1() + k] * rk * xc[lay.z1() + k];
@@ -256,22 +253,21 @@ impl AccelFeedback {
         let xdr = rv - lam.component_mul(&e);
         let xddr = ra - lam.component_mul(&(xd - rv));
         let s = xd - xdr;
-        let terms = self.model.terms(&x, &xd)?;
-        let terms = &terms[..n];
-        let jbar = lever_arms(&self.model, terms);
+        let pt = Mechanism::terms(&self.model, &x, &xd)?;
+        let terms = &pt.robots[..n];
         let w = match self.cfg.coriolis {
             CoriolisForm::Measured => xd,
             CoriolisForm::Reference => xdr,
         };
         // θ̂' (6.13)
         let mut reg = [T::zero(); 3 * MAX_THETA_F];
-        regressor_f(&self.model, terms, &jbar, &w, &xdr, &xddr, &mut reg[..3 * nt]);
+        regressor_f(&self.model, &pt, &w, &xdr, &xddr, &mut reg[..3 * nt]);
         for k in 0..nt {
             let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
             dxc[lay.th + k] = -col.dot(&s) / c::<T>(self.g.gamma_theta[k]);
         }
         // friction estimates (6.15)–(6.16) and observers (6.17)–(6.18)
-        let js = ja_t(terms, &jbar, &s);
+        let js = Mechanism::ja_t(&self.model, &pt, &s);
         for k in 0..nc {
             let (z0, z1) = (xc[lay.z0() + k], xc[lay.z1() + k]);
             let v = m.xd_piston[k];

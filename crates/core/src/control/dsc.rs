@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::friction_tracking::ch6_defaults::{d_1_5, d_gz, d_half};
-use crate::control::friction_comp::{cyl_gains, dynamics_theta_fm, obj_gains, regressor_fm, theta_nominal_f, BristleModel};
+use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, obj_gains, regressor_f, theta_nominal_f, BristleModel};
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command_m, internal_target_n, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
 use crate::control::projection::Bounds;
@@ -452,7 +452,7 @@ impl<M: Mechanism> Dsc<M> {
         let terms = self.model.terms(&x, &xd)?;
         let jas = self.model.ja_t(&terms, &s);
         // F̄ (7.7)/(7.54) with F̂_fc (7.8)
-        let td = dynamics_theta_fm(&self.model, &terms, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
+        let td = dynamics_theta_f(&self.model, &terms, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
         let cmd = internal_command_m(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, &terms)?;
         let mut fbar = self.model.distribute(self.cfg.internal_basis, &terms, &td, &cmd);
         let mut ratio = [T::zero(); MAX_CYL];
@@ -467,7 +467,7 @@ impl<M: Mechanism> Dsc<M> {
         }
         // θ̂' = Proj(w_θ Y_θ), Y_θ = −Θᵀ s
         let mut reg = [T::zero(); 3 * MAX_THETA_F];
-        regressor_fm(&self.model, &terms, &xdr, &xdr, &xddr, &mut reg[..3 * nt]);
+        regressor_f(&self.model, &terms, &xdr, &xdr, &xddr, &mut reg[..3 * nt]);
         for k in 0..nt {
             let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
             let y = -col.dot(&s) * c::<T>(self.w_theta[k]);

@@ -135,48 +135,6 @@ pub fn ja<T: RealField + Copy>(terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], y: 
     out
 }
 
-/// Θ_f θ = M a + D(X, w) v + G + J_a[σ12]J_aᵀ v: `dynamics_theta` plus the
-/// viscous friction term, with θ = (θ_robots, m_o, I_o, σ12) of length n_θ + n_c.
-#[inline]
-pub fn dynamics_theta_f<T: RealField + Copy>(
-    model: &ControllerModel,
-    terms: &[RobotTerms<T>],
-    jbar: &[T; MAX_CYL],
-    th: &[T],
-    w: &Vector3<T>,
-    v: &Vector3<T>,
-    a: &Vector3<T>,
-) -> Vector3<T> {
-    let (nt, nc) = (model.n_theta(), model.nc());
-    let xv = ja_t(terms, jbar, v);
-    let mut y = [T::zero(); MAX_CYL];
-    for k in 0..nc {
-        y[k] = th[nt + k] * xv[k];
-    }
-    model.dynamics_theta(terms, &th[..nt], w, v, a) + ja(terms, jbar, &y[..nc])
-}
-
-/// The regressor of [`dynamics_theta_f`] (3 × (n_θ + n_c), column-major into `out`).
-pub fn regressor_f<T: RealField + Copy>(
-    model: &ControllerModel,
-    terms: &[RobotTerms<T>],
-    jbar: &[T; MAX_CYL],
-    w: &Vector3<T>,
-    v: &Vector3<T>,
-    a: &Vector3<T>,
-    out: &mut [T],
-) {
-    let (nt, nc) = (model.n_theta(), model.nc());
-    model.regressor(terms, w, v, a, &mut out[..3 * nt]);
-    let xv = ja_t(terms, jbar, v);
-    for k in 0..nc {
-        let (i, j) = (k / 3, k % 3);
-        // column k of J_a times (J_aᵀ v)_k
-        let col = terms[i].a.row(j).transpose() * (jbar[k] * xv[k]);
-        out[3 * (nt + k)..3 * (nt + k) + 3].copy_from_slice(col.as_slice());
-    }
-}
-
 /// θ_nominal extended with σ12 = σ1 + σ2 of every cylinder (0 without LuGre).
 pub fn theta_nominal_f<M: Mechanism>(model: &M) -> Vec<f64> {
     let mut th = Mechanism::theta_nominal(model);
@@ -184,10 +142,10 @@ pub fn theta_nominal_f<M: Mechanism>(model: &M) -> Vec<f64> {
     th
 }
 
-/// [`dynamics_theta_f`] for any [`Mechanism`]: Θ_f θ = M a + D(X, w) v + G +
+/// Θ_f θ for any [`Mechanism`] (`dynamics_theta` plus the viscous friction term): Θ_f θ = M a + D(X, w) v + G +
 /// J_a[σ12]J_aᵀ v with θ = (inertial θ, σ12 per cylinder).
 #[inline]
-pub fn dynamics_theta_fm<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Terms<T>, th: &[T], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> Vector3<T> {
+pub fn dynamics_theta_f<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Terms<T>, th: &[T], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> Vector3<T> {
     let (nt, nc) = (Mechanism::n_theta(model), Mechanism::nc(model));
     let xv = model.ja_t(terms, v);
     let mut y = [T::zero(); MAX_CYL];
@@ -197,8 +155,8 @@ pub fn dynamics_theta_fm<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M
     Mechanism::dynamics_theta(model, terms, &th[..nt], w, v, a) + model.ja(terms, &y[..nc])
 }
 
-/// The regressor of [`dynamics_theta_fm`] (3 × (n_θ + n_c), column-major into `out`).
-pub fn regressor_fm<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Terms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, out: &mut [T]) {
+/// The regressor of [`dynamics_theta_f`] (3 × (n_θ + n_c), column-major into `out`).
+pub fn regressor_f<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Terms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, out: &mut [T]) {
     let (nt, nc) = (Mechanism::n_theta(model), Mechanism::nc(model));
     Mechanism::regressor(model, terms, w, v, a, &mut out[..3 * nt]);
     let xv = model.ja_t(terms, v);
@@ -258,32 +216,44 @@ mod tests {
         assert!((lhs - rhs).abs() < 1e-12 * rhs.abs().max(1.0));
     }
 
-    /// Θ_f θ = dynamics_theta_f(θ) column by column, for the σ12 columns too.
-    #[test]
-    fn regressor_f_matches_the_dynamics() {
-        let m = model();
-        let x = Vector3::new(1.12, -0.45, -0.02);
-        let (w, v, a) = (Vector3::new(0.1, 0.2, -0.1), Vector3::new(-0.05, 0.15, 0.3), Vector3::new(0.4, -1.0, 0.7));
-        let terms = m.terms(&x, &w).unwrap();
-        let n = m.n();
-        let jb = lever_arms(&m, &terms[..n]);
-        let th: Vec<f64> = theta_nominal_f(&m).iter().enumerate().map(|(k, t)| t * (1.0 + 0.1 * k as f64)).collect();
+    /// Θ_f θ = dynamics_theta_f(θ) column by column, for the σ12 columns too,
+    /// on both mechanisms (the planar chain and the rig's line).
+    fn check_regressor<M: Mechanism>(m: &M, x: Vector3<f64>, w: Vector3<f64>, v: Vector3<f64>, a: Vector3<f64>) {
+        let pt = m.terms(&x, &w).unwrap();
+        let th: Vec<f64> = theta_nominal_f(m).iter().enumerate().map(|(k, t)| t * (1.0 + 0.1 * k as f64)).collect();
         let nt = th.len();
+        assert_eq!(nt, Mechanism::n_theta(m) + Mechanism::nc(m));
         let mut reg = vec![0.0; 3 * nt];
-        regressor_f(&m, &terms[..n], &jb, &w, &v, &a, &mut reg);
+        regressor_f(m, &pt, &w, &v, &a, &mut reg);
         let mut y = Vector3::zeros();
         for k in 0..nt {
             y += Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]) * th[k];
         }
-        let direct = dynamics_theta_f(&m, &terms[..n], &jb, &th, &w, &v, &a);
+        let direct = dynamics_theta_f(m, &pt, &th, &w, &v, &a);
         assert!((y - direct).norm() < 1e-10 * direct.norm());
         // the σ12 part alone is J_a[σ12]J_aᵀ v
+        let ni = Mechanism::n_theta(m);
         let mut th0 = vec![0.0; nt];
-        th0[m.n_theta()..].copy_from_slice(&th[m.n_theta()..]);
-        let with = dynamics_theta_f(&m, &terms[..n], &jb, &th0, &w, &v, &a) - m.dynamics_theta(&terms[..n], &th0[..m.n_theta()], &w, &v, &a);
-        let xv = ja_t(&terms[..n], &jb, &v);
-        let yy: Vec<f64> = (0..m.nc()).map(|k| th[m.n_theta() + k] * xv[k]).collect();
-        assert!((with - ja(&terms[..n], &jb, &yy)).norm() < 1e-10 * with.norm());
+        th0[ni..].copy_from_slice(&th[ni..]);
+        let with = dynamics_theta_f(m, &pt, &th0, &w, &v, &a) - Mechanism::dynamics_theta(m, &pt, &th0[..ni], &w, &v, &a);
+        let xv = m.ja_t(&pt, &v);
+        let yy: Vec<f64> = (0..Mechanism::nc(m)).map(|k| th[ni + k] * xv[k]).collect();
+        assert!((with - m.ja(&pt, &yy)).norm() < 1e-10 * with.norm());
+        // J_a's columns are J_a applied to unit cylinder forces
+        for k in 0..Mechanism::nc(m) {
+            let mut e = vec![0.0; Mechanism::nc(m)];
+            e[k] = 1.0;
+            assert!((m.ja_column(&pt, k) - m.ja(&pt, &e)).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn regressor_f_matches_the_dynamics() {
+        let (w, v, a) = (Vector3::new(0.1, 0.2, -0.1), Vector3::new(-0.05, 0.15, 0.3), Vector3::new(0.4, -1.0, 0.7));
+        check_regressor(&model(), Vector3::new(1.12, -0.45, -0.02), w, v, a);
+        let line = crate::control::line_model::LineModel::new(&crate::model::rig::RigConfig::default(), None).unwrap();
+        let z = |p: Vector3<f64>| Vector3::new(p[0], 0.0, 0.0);
+        check_regressor(&line, Vector3::new(0.03, 0.0, 0.0), z(w), z(v), z(a));
     }
 
     /// The observer error dynamics: with the plant's ż = ẋ − [|ẋ|/g] z and the

@@ -32,8 +32,8 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::control::mechanism::Mechanism;
 use crate::config::PlantConfig;
-use crate::control::dsc::{distribute, initial_estimates, phi_gains, FrictionLayout, MAX_THETA_F};
-use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, ja, ja_t, lever_arms, obj_gains, regressor_f, AbsForm, BristleModel};
+use crate::control::dsc::{initial_estimates, phi_gains, FrictionLayout, MAX_THETA_F};
+use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, obj_gains, regressor_f, AbsForm, BristleModel};
 use crate::control::lift::TimeLift;
 use crate::control::model::{internal_command, internal_target, positive_gains, ControllerModel, MAX_INT};
 use crate::control::regulating::InternalBasis;
@@ -305,7 +305,6 @@ impl FrictionTracking {
     /// F^d for any scalar: pose X, observer (X̂, Ẋ̂), the estimate block `est`
     /// (θ̂, φ̂, σ̂0, σ̂1, ẑ0, ẑ1 in layout order, offset by 6) and the reference.
     pub fn desired_force<T: RealField + Copy>(&self, x: &Vector3<T>, xh: &Vector3<T>, xdh: &Vector3<T>, est: &[T], rf: &[Vector3<T>; 3], int_cmd: &[T]) -> Result<[T; MAX_CYL]> {
-        let n = self.model.n();
         let lay = self.layout();
         let o = |k: usize| k - 6;
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
@@ -314,13 +313,11 @@ impl FrictionTracking {
         let xdr = rf[1] - l1.component_mul(&(xh - rf[0]));
         let xddr = rf[2] - l1.component_mul(&(xdh - rf[1]));
         let xdo = xdh - l2.component_mul(&(x - xh));
-        let terms = self.model.terms(x, &xdr)?;
-        let terms = &terms[..n];
-        let jbar = lever_arms(&self.model, terms);
+        let pt = Mechanism::terms(&self.model, x, &xdr)?;
         let th = &est[..lay.nt];
-        let td = dynamics_theta_f(&self.model, terms, &jbar, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&(xdo - xdr)) - cv(&self.kp).component_mul(&e);
-        let mut f = distribute(&self.model, self.cfg.internal_basis, terms, &jbar, &td, int_cmd);
-        let xr = ja_t(terms, &jbar, &xdr);
+        let td = dynamics_theta_f(&self.model, &pt, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&(xdo - xdr)) - cv(&self.kp).component_mul(&e);
+        let mut f = self.model.distribute(self.cfg.internal_basis, &pt, &td, int_cmd);
+        let xr = Mechanism::ja_t(&self.model, &pt, &xdr);
         for k in 0..lay.nc {
             let rr = self.bristle.ratio_form(xr[k], self.cfg.abs_form);
             f[k] += est[o(lay.s0()) + k] * est[o(lay.z0()) + k] - est[o(lay.s1()) + k] * rr * est[o(lay.z1()) + k];
@@ -347,9 +344,8 @@ impl FrictionTracking {
         let xdo = xdh - l2.component_mul(&xt);
         let s1 = xd - xdr;
         let s2 = xd - xdo;
-        let terms = self.model.terms(&x, &xd)?;
-        let terms = &terms[..n];
-        let jbar = lever_arms(&self.model, terms);
+        let pt = Mechanism::terms(&self.model, &x, &xd)?;
+        let terms = &pt.robots[..n];
         let mut f = [T::zero(); MAX_CYL];
         let mut ratio = [T::zero(); MAX_CYL];
         let mut ffc = [T::zero(); MAX_CYL];
@@ -364,8 +360,8 @@ impl FrictionTracking {
             fnet[k] = f[k] - ffc[k];
         }
         let mh = self.model.mass_matrix_theta(terms, &th[..self.model.n_theta()]);
-        let dg = dynamics_theta_f(&self.model, terms, &jbar, th, &xd, &xdo, &Vector3::zeros());
-        let rhs = ja(terms, &jbar, &fnet[..nc]) - dg + lp.component_mul(&xt) + kd.component_mul(&s1) + kd2.component_mul(&s2);
+        let dg = dynamics_theta_f(&self.model, &pt, th, &xd, &xdo, &Vector3::zeros());
+        let rhs = Mechanism::ja(&self.model, &pt, &fnet[..nc]) - dg + lp.component_mul(&xt) + kd.component_mul(&s1) + kd2.component_mul(&s2);
         let xddo = mh.cholesky().ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M\u{302} is not positive definite".into() })?.solve(&rhs);
         let xddh = xddo + l2.component_mul(&(xd - xdh));
         dxc[..3].copy_from_slice(xdh.as_slice());
@@ -373,17 +369,17 @@ impl FrictionTracking {
         // θ̂' (6.40)
         let mut reg1 = [T::zero(); 3 * MAX_THETA_F];
         let mut reg2 = [T::zero(); 3 * MAX_THETA_F];
-        regressor_f(&self.model, terms, &jbar, &xdr, &xdr, &xddr, &mut reg1[..3 * nt]);
-        regressor_f(&self.model, terms, &jbar, &xd, &xdo, &xddo, &mut reg2[..3 * nt]);
+        regressor_f(&self.model, &pt, &xdr, &xdr, &xddr, &mut reg1[..3 * nt]);
+        regressor_f(&self.model, &pt, &xd, &xdo, &xddo, &mut reg2[..3 * nt]);
         for k in 0..nt {
             let c1 = Vector3::new(reg1[3 * k], reg1[3 * k + 1], reg1[3 * k + 2]);
             let c2 = Vector3::new(reg2[3 * k], reg2[3 * k + 1], reg2[3 * k + 2]);
             dxc[lay.th + k] = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.g.gamma_theta[k]);
         }
         // friction estimates and observers (6.44)–(6.47)
-        let js1 = ja_t(terms, &jbar, &s1);
-        let js2 = ja_t(terms, &jbar, &s2);
-        let xr = ja_t(terms, &jbar, &xdr);
+        let js1 = Mechanism::ja_t(&self.model, &pt, &s1);
+        let js2 = Mechanism::ja_t(&self.model, &pt, &s2);
+        let xr = Mechanism::ja_t(&self.model, &pt, &xdr);
         for k in 0..nc {
             let rr = self.bristle.ratio(xr[k]);
             let (z0, z1) = (xc[lay.z0() + k], xc[lay.z1() + k]);
