@@ -442,7 +442,8 @@ def plot_rig_internal_force(res: SimResult, show: bool = False) -> Figure:
     fig, ax = _figure(show, 1, figsize=(10.0, 3.8))
     a = ax[0, 0]
     if "load_cell" in res:
-        a.plot(res.t, res["load_cell"], color="tab:gray", lw=0.6, alpha=0.8, label="load cell (measured)")
+        a.plot(res.t, -res["load_cell"], color="tab:gray", lw=0.6, alpha=0.8,
+               label="load cell, −F_c¹ (measured; F_int ≈ −F_c¹, (8.3))")
     a.plot(res.t, res["F_int"][:, 0], color="tab:blue", label="spring tension F_int (true)")
     target = (res.info.get("scenario") or {}).get("controller", {}).get("f_int_d")
     if target:

@@ -22,7 +22,8 @@ side, is used), ``u``, ``p_in``, ``p_out``, ``z``, ``x_piston``, ``F``, ``F_fr``
 squeezed), the controller states, and the loop's channels ``x_measured``,
 ``xdot_measured`` (workstation 1's encoder and filtered velocity),
 ``x_measured_ws2`` (the position workstation 2 receives, delayed), ``load_cell``
-(the noisy load-cell reading), ``p_s`` (the nominal supply the controllers use)
+(the noisy load-cell reading: the force of rod 1 on plate A, F_c¹ = m_AC Ẍ₁ − T, so that the
+controllers take F_int ≈ −F_c¹ (8.3)), ``p_s`` (the nominal supply the controllers use)
 and ``p_s_true`` (the plant's supply). The planar lifting forces and ground
 reaction have no meaning on the horizontal rig and are dropped.
 """
@@ -375,7 +376,8 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
     ``max_abs_error``/``rms_error``/``final_abs_error`` ({x, y, psi}, m — y and ψ are 0 on the line);
     ``internal_force_N`` ({min, max, mean, range, max_abs, steady} of the spring tension, steady =
     mean over the last 10 %), ``load_cell_N`` (the same of the load-cell reading),
-    ``steady_internal_force_N`` and ``max_abs_internal_force_N`` (scalars); ``peak_abs_u`` (V),
+    ``steady_internal_force_N`` and ``max_abs_internal_force_N`` (scalars); ``load_cell_N`` is of the raw
+    reading F_c¹ (≈ −F_int); ``peak_abs_u`` (V),
     ``saturation_time`` (s with any |u| ≥ u_max); ``p_min``/``p_max`` (chamber pressures, Pa),
     ``supply_pressure_Pa`` ({min, max, mean} of the true supply), ``supply_variation`` (its
     [min, max] relative to the nominal − 1); DSC runs: ``theta_hat_ratio_final``

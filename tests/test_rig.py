@@ -1,0 +1,244 @@
+"""The test rig of thesis Ch. 8 as a scenario kind (R16–R19): loading, running, metrics, files, errors.
+
+The rig runs fast (a 10 s run takes well under 0.1 s in the core), so the shipped scenarios
+run at full length; the property test uses short runs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from functools import lru_cache
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import cohydra
+from cohydra import ConfigError, Scenario, SimResult
+from cohydra.rig import RigConfig
+
+RIG = ("R16", "R17", "R17b", "R18", "R19")
+
+IDEAL = {
+    "rig.sensors.encoder_resolution": 0.0, "rig.sensors.velocity_cutoff_hz": 0.0,
+    "rig.sensors.pressure_noise": 0.0, "rig.sensors.load_cell_noise": 0.0, "rig.network_delay": 0,
+    "plant.hydraulics.valve_lag": False, "plant.object.rigid": True,
+    "plant.hydraulics.supply_droop": 0.0, "plant.hydraulics.supply_ripple": 0.0,
+}
+
+
+@lru_cache(maxsize=None)
+def _run(sid: str) -> SimResult:
+    return cohydra.run(sid, progress=False)
+
+
+def _emax(res: SimResult) -> float:
+    return res.metrics["error_after_start"]["max_position_error_mm"]
+
+
+# --------------------------------------------------------------------------- scenarios
+
+
+@pytest.mark.parametrize("sid", RIG)
+def test_rig_scenario_loads_round_trips_and_runs(sid: str) -> None:
+    sc = Scenario.load(sid)
+    assert sc.plant_kind == "rig" and isinstance(sc.plant_config, RigConfig)
+    assert sc.simulation["mode"] == "sampled" and sc.simulation["integrator"] == "rk4"
+    assert Scenario(sc.to_dict()) == sc and Scenario(tomllib.loads(sc.to_toml())) == sc
+    assert sc.controller_spec()["reference"]["type"] == "travel"
+    res = _run(sid)
+    assert res.is_rig and not res.info.get("stopped")
+    assert res.t[-1] == pytest.approx(10.0)
+    for ch in ("X", "e", "u", "F_int", "load_cell", "p_s", "p_s_true", "x_measured", "F_fc", "xdot_piston"):
+        assert ch in res and np.all(np.isfinite(res[ch])), ch
+    assert "lift" not in res  # vertical forces have no meaning on the horizontal rig
+    m = res.metrics
+    assert m["scenario"] == sid and m["expect"]
+    for key in ("error", "error_after_start", "segments", "internal_force_N", "peak_abs_u", "saturation_time",
+                "supply_pressure_Pa", "wall_time", "real_time_factor"):
+        assert key in m, key
+    json.dumps(m, allow_nan=False)
+    text = res.summary()
+    assert sid in text and "internal force" in text
+
+
+def test_shipped_rig_supply_varies_by_about_ten_percent() -> None:
+    # Fig. 8.9: the supply swings by about ±10 % around 8 MPa; droop 0.1 + ripple 0.08 gives
+    # ≈ −10.6 % … +7.7 % (the droop only lowers it). The controllers see the nominal value.
+    res = _run("R16")
+    lo, hi = res.metrics["supply_variation"]
+    assert -0.13 < lo < -0.08 and 0.06 < hi < 0.10
+    assert np.all(res["p_s"] == 8e6)
+
+
+# Recorded values (this model, default seed 0; max |e| for t > 0.5 s in mm, F_int min/max in N).
+# The bands are ±15 %: wide enough for harmless numerical changes (integrator details, the noise
+# generator's stream), narrow enough that a change in the plant, the sensors, the loop or the
+# controller on the rig (each moves these by far more, see test_ideal_rig_*) fails.
+RECORDED = {
+    "R16": (3.236, -655.7, 607.8),
+    "R17": (0.828, -132.5, 134.4),
+    "R17b": (2.728, -1370.8, 1266.2),
+    "R18": (3.620, -532.5, 602.3),
+    "R19": (0.471, -969.6, 82.6),
+}
+
+
+@pytest.mark.parametrize("sid", RIG)
+def test_rig_metrics_regression(sid: str) -> None:
+    emax, fmin, fmax = RECORDED[sid]
+    m = _run(sid).metrics
+    assert _emax(_run(sid)) == pytest.approx(emax, rel=0.15)
+    assert m["internal_force_N"]["min"] == pytest.approx(fmin, rel=0.15)
+    assert m["internal_force_N"]["max"] == pytest.approx(fmax, rel=0.15)
+
+
+def test_thesis_relations_between_the_rig_scenarios() -> None:
+    r16, r17, r17b, r18, r19 = (_run(s).metrics for s in RIG)
+    # R19: F_int^d = −444.8 N shifts the internal force (mean over the run) by at least −300 N
+    # (the thesis: ≈ −400 N); measured ≈ −447 N.
+    shift = r19["internal_force_N"]["mean"] - r16["internal_force_N"]["mean"]
+    assert shift < -300.0 and shift > -600.0
+    # R17b: without internal-force feedback the internal force swings more than with K_int 2.25.
+    assert r17b["internal_force_N"]["range"] > 1.5 * r16["internal_force_N"]["range"]
+    # R18: without adaptation the error is larger than with it (thesis: ≈ 3 mm vs < 1 mm).
+    assert r18["error_after_start"]["max_position_error_mm"] > r16["error_after_start"]["max_position_error_mm"]
+    assert r18["error"]["rms_position_error_mm"] > 2 * r16["error"]["rms_position_error_mm"]
+    # R18's estimates stay at their initial values (the adaptation is really off).
+    th = _run("R18")["theta_hat"]
+    assert np.allclose(th[-1], th[0], rtol=1e-9)
+    assert not np.allclose(_run("R16")["theta_hat"][-1], _run("R16")["theta_hat"][0], rtol=1e-3)
+    # P control (R17) has no controller states and no estimates figure.
+    assert "theta_hat" not in _run("R17") and "estimates" not in _run("R17").plot()
+    assert r17["peak_abs_u"] < 10.0
+
+
+def test_load_cell_reads_the_spring_force_with_noise() -> None:
+    res = _run("R16")
+    # the load cell reads the force of rod 1 on plate A, F_c¹ = m_AC Ẍ₁ − T, plus 2 N noise: its
+    # negative follows the spring tension T up to the plate's inertia (measured: std 54 N of a ±600 N swing)
+    diff = -res["load_cell"] - res["F_int"][:, 0]
+    assert 0.5 < np.std(diff) < 100.0
+    assert np.corrcoef(-res["load_cell"], res["F_int"][:, 0])[0, 1] > 0.8  # measured 0.89
+
+
+# --------------------------------------------------------------------------- reproducibility
+
+
+def test_same_seed_gives_bitwise_identical_results() -> None:
+    a = cohydra.run("R16", progress=False, duration=2.0)
+    b = cohydra.run("R16", progress=False, duration=2.0)
+    for ch in a.channels:
+        assert np.array_equal(a[ch], b[ch]), ch
+
+
+def test_different_seed_gives_different_results() -> None:
+    a = cohydra.run("R16", progress=False, duration=2.0)
+    b = cohydra.run(Scenario.load("R16").with_changes({"rig.sensors.seed": 7}), progress=False, duration=2.0)
+    assert not np.array_equal(a["load_cell"], b["load_cell"])
+    assert not np.array_equal(a["u"], b["u"])
+
+
+def test_ideal_rig_runs_and_gives_the_smallest_error() -> None:
+    sc = Scenario.load("R16").with_changes(IDEAL)
+    assert sc.plant_config["object"]["rigid"] is True and sc.rig["network_delay"] == 0
+    ideal = cohydra.run(sc, progress=False)
+    e_ideal = _emax(ideal)
+    assert e_ideal < 0.5  # measured 0.13 mm
+    for sid in RIG:
+        if sid != "R17":
+            assert e_ideal < 0.5 * _emax(_run(sid)), sid
+    # the velocity filter alone (everything else ideal) costs far more than the rest
+    filt = cohydra.run(sc.with_changes({"rig.sensors.velocity_cutoff_hz": 50.0}), progress=False)
+    assert _emax(filt) > 3 * e_ideal
+    assert ideal.metrics["internal_force_N"]["range"] < 0.1 * _run("R16").metrics["internal_force_N"]["range"]
+
+
+# --------------------------------------------------------------------------- changes, files, CLI
+
+
+def test_with_changes_reaches_rig_fields() -> None:
+    sc = Scenario.load("R16").with_changes({
+        "rig.network_delay": 3, "plant.hydraulics.valve_lag": False, "rig.sensors.seed": 5,
+        "plant.actuators[0].x0": 0.25, "controller.k_int": 1.0,
+    })
+    assert sc.rig["network_delay"] == 3 and sc.rig["sensors"]["seed"] == 5
+    assert sc.plant_config["hydraulics.valve_lag"] is False and sc.plant_config["actuators[0].x0"] == 0.25
+    assert sc.controller["k_int"] == 1.0
+    res = cohydra.run(sc, progress=False, duration=1.0, network_delay=2)
+    assert res.info["rig"]["network_delay"] == 2 and res.t[-1] == pytest.approx(1.0)
+
+
+def test_save_and_load_a_rig_result(tmp_path) -> None:
+    res = cohydra.run("R19", progress=False, duration=2.0)
+    out = res.save(tmp_path / "r19")
+    for name in ("channels.npz", "metrics.json", "run.json", "config.toml", "scenario.toml", "position.png",
+                 "internal_force.png", "valve_inputs.png", "pressures.png", "estimates.png", "friction.png"):
+        assert (out / name).is_file(), name
+    back = SimResult.load(out)
+    assert back.is_rig and isinstance(back.config, RigConfig) and back.config == res.config
+    assert np.array_equal(back["F_int"], res["F_int"]) and np.array_equal(back["F_fc_hat"], res["F_fc_hat"])
+    assert back.metrics["internal_force_N"] == pytest.approx(res.metrics["internal_force_N"])
+    assert back.scenario == res.scenario
+    again = cohydra.run(out / "scenario.toml", progress=False)
+    assert np.array_equal(again["u"], res["u"])
+
+
+def test_cli_runs_a_rig_scenario(tmp_path, capsys) -> None:
+    from cohydra.cli import main
+
+    assert main(["run", "R17", "--out", str(tmp_path / "r17"), "--duration", "1", "--no-progress"]) == 0
+    assert "R17" in capsys.readouterr().out and (tmp_path / "r17" / "metrics.json").is_file()
+    assert main(["scenarios"]) == 0
+    listing = capsys.readouterr().out
+    assert all(sid in listing for sid in RIG)
+    assert main(["run", "R16", "--mode", "continuous", "--out", str(tmp_path / "x")]) == 1
+    assert "simulation.mode" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("changes", "field"), [
+    ({"rig.network_delay": -1}, "rig.network_delay"),
+    ({"rig.network_delay": 65}, "rig.network_delay"),
+    ({"rig.sensors.pressure_noise": -1.0}, "rig.sensors.pressure_noise"),
+    ({"rig.sensors.bogus": 1.0}, "rig.sensors.bogus"),
+    ({"rig.bogus": 1}, "rig.bogus"),
+    ({"plant.actuators[0].direction": 0.5}, "plant.actuators[0].direction"),
+    ({"plant.hydraulics.bogus": 1.0}, "plant.hydraulics.bogus"),
+    ({"plant.bogus": 1.0}, "plant.bogus"),
+    ({"plant.object.mass_1": -3.0}, "plant.object.mass_1"),
+    ({"controller.w_theta_robot": [1.0, 1.0]}, "controller.w_theta_robot"),
+    ({"controller.bogus": 1.0}, "controller.bogus"),
+    ({"controller.type": "tracking"}, "controller.type"),
+    ({"reference.periods": 1.5}, "reference.periods"),
+    ({"simulation.mode": "continuous"}, "simulation.mode"),
+])
+def test_bad_rig_fields_are_config_errors_naming_the_field(changes: dict, field: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        Scenario.load("R16").with_changes(changes)
+    assert info.value.field == field, str(info.value)
+
+
+def test_rig_table_needs_a_rig_plant() -> None:
+    data = Scenario.load("R5").to_dict()
+    data["rig"] = {"network_delay": 1}
+    with pytest.raises(ConfigError) as info:
+        Scenario(data)
+    assert info.value.field == "rig"
+
+
+# --------------------------------------------------------------------------- property
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(min_value=0, max_value=2**32 - 1), delay=st.integers(min_value=0, max_value=3))
+def test_random_seeds_and_delays_stay_finite_and_bounded(seed: int, delay: int) -> None:
+    sc = Scenario.load("R16").with_changes({"rig.sensors.seed": seed, "rig.network_delay": delay,
+                                            "simulation.duration": 3.0})
+    res = cohydra.run(sc, progress=False)
+    assert not res.info.get("stopped")
+    for ch in ("X", "u", "F_int", "p_in", "p_out"):
+        assert np.all(np.isfinite(res[ch])), ch
+    assert math.isfinite(_emax(res)) and _emax(res) < 20.0
