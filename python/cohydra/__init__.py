@@ -12,6 +12,7 @@ Quick use::
     print(res.summary())
     res = cohydra.run("R1")          # a thesis scenario (see cohydra.list_scenarios())
     res.save("results/R1")
+    rig = cohydra.run("R16")         # the test rig of thesis Ch. 8 (plant.kind = "rig", cohydra.rig)
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from .montecarlo import Study, montecarlo, replay
 from .plant import Plant
 from .pycontrol import simulate_python
 from .result import SimResult
+from .rig import RigConfig
 from .scenario import Scenario, list_scenarios, load_scenario, run
 from .simulate import DEMO_GAIN, lift_target, simulate
 
@@ -48,6 +50,7 @@ __all__ = [
     "lift_target",
     "DEMO_GAIN",
     "SimResult",
+    "RigConfig",
     "run",
     "Scenario",
     "list_scenarios",

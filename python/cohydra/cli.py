@@ -5,7 +5,8 @@
 [--period S] [--no-progress] [--no-figures]`` runs a thesis scenario (a shipped id
 or a scenario TOML path), writes channels.npz, metrics.json, run.json,
 config.toml, scenario.toml and the figures into the output directory and prints
-a summary. ``cohydra scenarios`` lists the shipped scenarios with their titles.
+a summary; rig scenarios (R16–R19, the test rig of thesis Ch. 8) run the same way
+(sampled only). ``cohydra scenarios`` lists the shipped scenarios with their titles.
 
 ``cohydra demo`` runs the canonical benchmark (two mirrored Magnum-like arms
 carrying an 80 kg box) under the proportional baseline controller towards the
@@ -223,7 +224,8 @@ def _list_scenarios() -> int:
     for sid in list_scenarios():
         sc = Scenario.load(sid)
         sim = sc.simulation
-        print(f"{sid:<6} {sc.title}  [{sim['duration']:g} s, {sim['mode']}]")
+        kind = ", rig" if getattr(sc, "plant_kind", "planar") == "rig" else ""
+        print(f"{sid:<6} {sc.title}  [{sim['duration']:g} s, {sim['mode']}{kind}]")
     return 0
 
 
