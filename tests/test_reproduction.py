@@ -461,6 +461,34 @@ def test_ch4_without_friction_compensation_fails_on_the_r10_plant() -> None:
     assert res.metrics["max_abs_error"]["y"] > 0.005
 
 
+# --------------------------------------------------------------------------- R16–R19 (the rig, Ch. 8)
+
+
+def test_rig_period_metrics_cover_the_run() -> None:
+    from cohydra import _reproduce_ch8 as c8
+
+    res = cohydra.run("R16", progress=False)
+    p1, p2 = c8.period_metrics(res, 0), c8.period_metrics(res, 1)
+    e = np.abs(np.asarray(res["e"])[:, 0]) * 1e3
+    f = np.asarray(res["F_int"])[:, 0]
+    assert max(p1["max_e"], p2["max_e"]) == pytest.approx(float(e.max()), rel=1e-12)
+    assert min(p1["f_min"], p2["f_min"]) == pytest.approx(float(f.min()), rel=1e-12)
+    # the adaptation transient is in period 1: period 2 is within the thesis's 1 mm (measured 0.35 mm)
+    assert p2["max_e"] < 1.0 < p1["max_e"]
+
+
+def test_rig_network_delay_sweep_builds_internal_force() -> None:
+    # The sweep of the report, two points and one seed: the delayed object position builds the
+    # internal force (measured 29 N at 0 samples, 417 N at 2); each workstation on its own encoder
+    # does not (≈ 19 N). An order-of-magnitude effect, so a factor-5 bound.
+    from cohydra import _reproduce_ch8 as c8
+
+    rows = c8.sweep("network_delay", (0.0, 2.0), seeds=(0,))
+    local = c8.sweep("network_delay_local", (2.0,), seeds=(0,))
+    f0, f2, fl = rows[0]["runs"][0]["f2"], rows[1]["runs"][0]["f2"], local[0]["runs"][0]["f2"]
+    assert f2 > 5 * f0 and f2 > 5 * fl and fl < 60.0, (f0, f2, fl)
+
+
 # --------------------------------------------------------------------------- the report
 
 

@@ -242,3 +242,9 @@ def test_random_seeds_and_delays_stay_finite_and_bounded(seed: int, delay: int) 
     for ch in ("X", "u", "F_int", "p_in", "p_out"):
         assert np.all(np.isfinite(res[ch])), ch
     assert math.isfinite(_emax(res)) and _emax(res) < 20.0
+
+
+def test_montecarlo_on_a_rig_scenario_is_a_clear_error() -> None:
+    with pytest.raises(ConfigError) as err:
+        cohydra.montecarlo("R16", samples=2, vary={"rig.sensors.seed": {"choice": [0, 1]}}, progress=False)
+    assert err.value.field == "plant.kind"

@@ -1001,6 +1001,9 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
     from tqdm import tqdm
 
     sc = _apply_overrides(Scenario.load(scenario), overrides)
+    if getattr(sc, "plant_kind", "planar") == "rig":
+        raise ConfigError(f"Monte-Carlo studies run the planar benchmark; {sc.id} is a rig scenario (plant.kind = "
+                          "\"rig\"): vary it with Scenario.with_changes and cohydra.run for now", field="plant.kind")
     if seed is None:
         seed = int(np.random.SeedSequence().entropy) % (2**63)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

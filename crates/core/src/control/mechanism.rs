@@ -117,6 +117,7 @@ pub trait Mechanism: Clone + std::fmt::Debug + Send + Sync {
     /// Solve φ1 a_k(sgn U) U = rhs for U with the sign consistent (SPEC §4):
     /// sgn(U) = sgn(rhs), then divide by Â_cq for that sign. Returns (U, a_k);
     /// a_k also serves the φ̂ adaptation (saturation keeps the sign of U).
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn solve_valve<T: RealField + Copy>(&self, k: usize, rhs: T, phi1: T, x_piston: T, p_in: T, p_out: T, p_s: f64) -> (T, T) {
         let (a, _) = self.hydraulic_coefficients(k, x_piston, p_in, p_out, p_s, rhs);

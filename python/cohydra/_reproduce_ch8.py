@@ -1,0 +1,389 @@
+# ruff: noqa: ISC004  (the report is prose: long messages built from adjacent literals inside lists)
+"""The Ch. 8 part of the reproduction report (the test rig, R16–R19), called by :mod:`cohydra.reproduce`.
+
+Sections R16, R17, R17b, R18, R19; the side-by-side comparison of the thesis's experiments 2 and 3
+(proportional control 2000 V/m against DSC without force feedback); and what the thesis could not
+do on its hardware — sweeps over the valve time constant, the network delay and the encoder
+resolution, each over several noise seeds, showing where the DSC's tracking error and internal force
+degrade.
+
+Every rig scenario runs two periods of the 0.2 Hz travel (10 s). The first period carries the
+adaptation transient from the initial estimates (θ̂ 1.5×/0.5×, friction 1.5×, φ̂ 0.5×) and the first
+velocity reversals; the report gives both periods separately.
+
+Public helpers (also used by the tests): :func:`period_metrics`, :func:`sweep`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from . import plotting
+from . import reproduce as rp
+from .result import SimResult
+from .rig import default_rig_config
+from .scenario import load_scenario, run
+
+__all__ = ["SCENARIOS_CH8", "SWEEPS", "comparison_md", "period_metrics", "prepare", "sections", "sweep", "sweeps_md"]
+
+#: The Ch. 8 scenarios, in order.
+SCENARIOS_CH8: tuple[str, ...] = ("R16", "R17", "R17b", "R18", "R19")
+#: Period of the rig's reference (s).
+PERIOD = 5.0
+#: The sweeps: (key, label, unit, values, nominal, log axis). Valve: the spool time constant of
+#: actuator 1 (τ = rise time / 2.2; actuator 2's scales with it, 1.5/2 of it), 0 = ideal valves.
+SWEEPS: tuple[tuple[str, str, str, tuple[float, ...], float, bool], ...] = (
+    ("valve_tau", "spool time constant τ₁ (actuator 2: 0.75 τ₁)", "ms", (0.0, 0.25, 0.5, 0.909, 2.0, 4.0, 8.0), 0.909, False),
+    ("network_delay", "network delay", "samples of 1 ms", (0.0, 1.0, 2.0, 3.0, 5.0, 8.0), 1.0, False),
+    ("encoder", "encoder resolution", "mm", (0.0, 0.0095, 0.038, 0.15, 0.6, 2.4), 0.038, False),
+    ("velocity_cutoff", "velocity-filter cut-off (0: ideal velocity sensor)", "Hz", (0.0, 12.5, 25.0, 50.0, 100.0, 200.0, 400.0), 50.0, False),
+)
+#: Noise seeds of every sweep point.
+SEEDS: tuple[int, ...] = (0, 1, 2)
+
+g, cell = rp._g, rp._cell
+MATCHES, SAME, DIFFERS = rp.MATCHES, rp.SAME, rp.DIFFERS
+Item, Check, Section = rp.Item, rp.Check, rp.Section
+
+
+# =========================================================================== analysis helpers
+
+
+def period_metrics(res: SimResult, k: int) -> dict[str, float]:
+    """Metrics over period ``k`` (0-based) of the travel: max and RMS |e| (mm), internal force min /
+    max / mean / max |·| (N), peak |u| (V), saturated time (s)."""
+    t = np.asarray(res.t)
+    m = (t >= k * PERIOD) & ((t < (k + 1) * PERIOD) if k == 0 else (t <= (k + 1) * PERIOD + 1e-9))
+    e = np.abs(np.asarray(res["e"])[m, 0]) * 1e3
+    f = np.asarray(res["F_int"])[m, 0]
+    u = np.abs(np.asarray(res["u"])[m])
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    u_max = float(res.config["hydraulics"]["u_max"])
+    return {"max_e": float(e.max()), "rms_e": float(np.sqrt(np.mean(e**2))), "f_min": float(f.min()),
+            "f_max": float(f.max()), "f_mean": float(f.mean()), "f_abs": float(np.abs(f).max()),
+            "peak_u": float(u.max()), "sat": float(np.sum(np.any(u >= u_max - 1e-9, axis=1)) * dt)}
+
+
+def _rig_changes(key: str, value: float) -> dict[str, Any]:
+    if key == "valve_tau":
+        if value == 0.0:
+            return {"plant.hydraulics.valve_lag": False}
+        acts = default_rig_config()["actuators"]
+        acts = [dict(a) for a in acts]
+        acts[0]["rise_time"] = 2.2 * value * 1e-3
+        acts[1]["rise_time"] = 2.2 * 0.75 * value * 1e-3
+        return {"plant.hydraulics.valve_lag": True, "plant.actuators": acts}
+    if key == "network_delay":
+        return {"rig.network_delay": int(value)}
+    if key == "network_delay_local":
+        return {"rig.network_delay": int(value), "rig.object_position": "local"}
+    if key == "encoder":
+        return {"rig.sensors.encoder_resolution": value * 1e-3}
+    if key == "velocity_cutoff":
+        return {"rig.sensors.velocity_cutoff_hz": value}
+    raise KeyError(key)
+
+
+def sweep(key: str, values: Sequence[float], seeds: Sequence[int] = SEEDS, sid: str = "R16") -> list[dict[str, Any]]:
+    """R16 with one rig parameter swept, over noise seeds: per value the second-period max |e| (mm)
+    and max |F_int| (N) for every seed, and the first-period max |e|."""
+    base = load_scenario(sid)
+    rows = []
+    for v in values:
+        per_seed = []
+        for seed in seeds:
+            sc = base.with_changes({**_rig_changes(key, v), "rig.sensors.seed": int(seed)})
+            res = run(sc, progress=False)
+            p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
+            per_seed.append({"seed": seed, "e1": p1["max_e"], "e2": p2["max_e"], "rms2": p2["rms_e"], "f2": p2["f_abs"],
+                             "sat": p1["sat"] + p2["sat"], "stopped": bool(res.metrics.get("stopped"))})
+        rows.append({"value": v, "runs": per_seed})
+    return rows
+
+
+# =========================================================================== sections
+
+
+def _figures(ctx: Any, sec: Section, res: SimResult, names: Sequence[str], captions: dict[str, str]) -> None:
+    funcs = {"position": plotting.plot_rig_position, "internal_force": plotting.plot_rig_internal_force,
+             "valve_inputs": plotting.plot_rig_valve_inputs, "pressures": plotting.plot_rig_pressures,
+             "estimates": plotting.plot_rig_estimates, "friction": plotting.plot_rig_friction}
+    for name in names:
+        link = ctx.save(sec.sid, name, funcs[name](res)) if ctx.figures else f"figures/{sec.sid}/{name}.png"
+        sec.figures.append((link, captions.get(name, name.replace("_", " "))))
+
+
+def _periods_items(sec: Section, res: SimResult, e_thesis: str, e_ok: float, f_thesis: str, f_ok: float | None) -> None:
+    p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
+    sec.items.append(Item("max |e| (mm): period 1 / period 2", e_thesis, f"{g(p1['max_e'], 3)} / {g(p2['max_e'], 3)}",
+                          MATCHES if p2["max_e"] < e_ok else (SAME if p2["max_e"] < 2 * e_ok else DIFFERS)))
+    sec.items.append(Item("RMS |e| (mm): period 1 / period 2", "—", f"{g(p1['rms_e'], 3)} / {g(p2['rms_e'], 3)}", SAME))
+    agreement = SAME
+    if f_ok is not None:
+        agreement = MATCHES if p2["f_abs"] <= f_ok else (SAME if p2["f_abs"] <= 2 * f_ok else DIFFERS)
+    sec.items.append(Item("F_int (N): period 1 [min, max] / period 2 [min, max], mean", f_thesis,
+                          f"[{p1['f_min']:.0f}, {p1['f_max']:.0f}] / [{p2['f_min']:.0f}, {p2['f_max']:.0f}], "
+                          f"{p2['f_mean']:.0f}", agreement))
+    sec.items.append(Item("peak |u| (V), saturated (s): period 1 / period 2", "—",
+                          f"{p1['peak_u']:.2f}, {g(p1['sat'], 2)} / {p2['peak_u']:.2f}, {g(p2['sat'], 2)}", SAME))
+
+
+_CAPTIONS = {
+    "position": "desired and actual object position, position error (Figs 8.4–8.5)",
+    "internal_force": "internal force: the spring tension and the load-cell reading (Fig. 8.6)",
+    "valve_inputs": "control signals of both valves (Figs 8.7–8.8)",
+    "pressures": "true supply pressure (the controllers use the nominal 8 MPa) and actuator 1's chambers (Fig. 8.9)",
+    "estimates": "parameter estimates relative to nominal (Fig. 8.10)",
+    "friction": "friction of actuator 1: F_fc and its estimate F̂_fc (Figs 8.11–8.12)",
+}
+
+
+def _r16(ctx: Any) -> Section:
+    res = ctx.res("R16")
+    m = res.metrics
+    p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
+    sec = Section("R16", "rig, DSC, Table 8.1, F_int^d = 0", "error < 1 mm; F_int within ±200 N",
+                  f"period 2: {g(p2['max_e'], 3)} mm, F_int within ±{p2['f_abs']:.0f} N; period 1 (adaptation transient, "
+                  f"first reversals): {g(p1['max_e'], 3)} mm, ±{p1['f_abs']:.0f} N")
+    _periods_items(sec, res, "< 1", 1.0, "within ±200", 200.0)
+    var = m.get("supply_variation", [float("nan")] * 2)
+    sec.items.append(Item("supply pressure variation", "±10 % (Fig. 8.9)", f"{100 * var[0]:+.1f} % … {100 * var[1]:+.1f} %",
+                          MATCHES if max(abs(var[0]), abs(var[1])) <= 0.15 else SAME))
+    fe = m.get("friction_estimate")
+    if fe:
+        sec.items.append(Item("F̂_fc vs F_fc of actuator 1: correlation, relative RMS error", "follows (Fig. 8.12)",
+                              f"{fe['correlation'][0]:.3f}, {fe['relative_rms_error'][0]:.2f}",
+                              MATCHES if fe["correlation"][0] > 0.9 else SAME))
+    p2 = period_metrics(res, 1)
+    sec.checks.append(Check("period 2 tracking error below 1 mm", p2["max_e"] < 1.0, f"{g(p2['max_e'], 3)} mm"))
+    ideal = ctx.extra["ch8_ideal"]
+    pi1, pi2 = period_metrics(ideal, 0), period_metrics(ideal, 1)
+    sec.body += [f"The ideal rig (ideal sensors, no delay, ideal valves, rigid object, constant supply) under the same "
+                 f"controller: max |e| {g(pi1['max_e'], 3)} / {g(pi2['max_e'], 3)} mm, F_int within ±{pi2['f_abs']:.0f} N "
+                 "in period 2 — the non-idealities, not the controller, set the size of the rig's internal force; "
+                 "the sweeps below say which.", ""]
+    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "pressures", "estimates", "friction"], _CAPTIONS)
+    return sec
+
+
+_PLAIN = {k: v.split(" (Fig")[0] for k, v in _CAPTIONS.items()}
+
+
+def _r17(ctx: Any) -> Section:
+    res = ctx.res("R17")
+    p2 = period_metrics(res, 1)
+    sec = Section("R17", "rig, proportional control 2000 V/m per actuator (Experiment 2)",
+                  "error < 1 mm; much larger internal force than DSC",
+                  f"{g(p2['max_e'], 3)} mm, F_int within ±{p2['f_abs']:.0f} N (see the comparison)")
+    _periods_items(sec, res, "< 1", 1.0, "larger than DSC's (Fig. 8.13)", None)
+    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
+    return sec
+
+
+def _r17b(ctx: Any) -> Section:
+    res = ctx.res("R17b")
+    p, d = period_metrics(ctx.res("R17"), 1), period_metrics(res, 1)
+    sec = Section("R17b", "rig, DSC without force feedback, K_int = 0 (Experiment 3)",
+                  "error < 1 mm; much smaller internal force than P-control",
+                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N: larger than P-control's ±{p['f_abs']:.0f} N "
+                  "(the network delay; see the note)" if d["f_abs"] >= p["f_abs"] else
+                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N, below P-control's ±{p['f_abs']:.0f} N")
+    _periods_items(sec, res, "< 1", 1.0, "much smaller than P-control's (Fig. 8.15)", None)
+    smaller = d["f_abs"] < p["f_abs"]
+    sec.items.append(Item("max |F_int| period 2: DSC K_int 0 vs P 2000 V/m", "DSC much smaller",
+                          f"{d['f_abs']:.0f} N vs {p['f_abs']:.0f} N", MATCHES if smaller else DIFFERS))
+    if not smaller:
+        sec.notes.append("On this model the thesis's Experiment 3 result does not hold: DSC without force feedback fights "
+                         "through the stiff object harder than the uncoordinated P loops. The cause is the network: "
+                         "workstation 2 receives actuator 1's position one sample late, so the two halves of the "
+                         "controller disagree on X; with each workstation on its own encoder (`rig.object_position = "
+                         "\"local\"`) the same controller gives "
+                         f"{ctx.extra['ch8_R17b_local']['f_abs']:.0f} N and {g(ctx.extra['ch8_R17b_local']['max_e'], 3)} mm "
+                         "(see the network-delay sweep).")
+    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
+    return sec
+
+
+def _r18(ctx: Any) -> Section:
+    res = ctx.res("R18")
+    p2, r16 = period_metrics(res, 1), period_metrics(ctx.res("R16"), 1)
+    whole = max(period_metrics(res, 0)["max_e"], p2["max_e"])
+    sec = Section("R18", "rig, DSC without adaptation (Experiment 4)", "max error ≈ 3 mm; internal force about unchanged",
+                  f"max error {g(whole, 3)} mm in every period (R16: {g(r16['max_e'], 3)} mm in period 2)")
+    sec.items.append(Item("max |e| (mm), whole run", "≈ 3", g(whole, 3), MATCHES if 2.0 <= whole <= 4.0 else SAME))
+    _periods_items(sec, res, "≈ 3", 6.0, "not much changed (Fig. 8.18)", None)
+    sec.checks.append(Check("error larger than with adaptation (period 2)", p2["max_e"] > r16["max_e"],
+                            f"{g(p2['max_e'], 3)} mm vs R16's {g(r16['max_e'], 3)} mm"))
+    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "friction"], _PLAIN)
+    return sec
+
+
+def _r19(ctx: Any) -> Section:
+    res = ctx.res("R19")
+    p2, r16 = period_metrics(res, 1), period_metrics(ctx.res("R16"), 1)
+    shift = p2["f_mean"] - r16["f_mean"]
+    sec = Section("R19", "rig, DSC, F_int^d = −444.8 N (Experiment 5)", "F_int shifts ≈ −400 N; error unchanged",
+                  f"mean F_int shifts by {shift:.0f} N; period-2 error {g(p2['max_e'], 3)} mm (R16 {g(r16['max_e'], 3)} mm)")
+    sec.items.append(Item("shift of the mean internal force, period 2 (N)", "≈ −400", f"{shift:.0f}",
+                          MATCHES if -550 <= shift <= -300 else SAME))
+    sec.items.append(Item("max |e| period 2 (mm), R19 / R16", "unchanged", f"{g(p2['max_e'], 3)} / {g(r16['max_e'], 3)}",
+                          MATCHES if p2["max_e"] < 1.5 * r16["max_e"] + 0.1 else SAME))
+    _periods_items(sec, res, "< 1", 1.0, "around −444.8 (Fig. 8.23)", None)
+    sec.checks.append(Check("internal force shifted down by 300–550 N", -550 <= shift <= -300, f"{shift:.0f} N"))
+    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
+    return sec
+
+
+def prepare(ctx: Any) -> None:
+    """Extra runs of the Ch. 8 sections: the ideal rig, R17b with local positions, and the sweeps."""
+    ideal = load_scenario("R16").with_changes({
+        "rig.network_delay": 0, "rig.sensors.encoder_resolution": 0.0, "rig.sensors.velocity_cutoff_hz": 0.0,
+        "rig.sensors.pressure_noise": 0.0, "rig.sensors.load_cell_noise": 0.0, "plant.hydraulics.valve_lag": False,
+        "plant.hydraulics.supply_droop": 0.0, "plant.hydraulics.supply_ripple": 0.0, "plant.object.rigid": True})
+    ctx.extra["ch8_ideal"] = run(ideal, progress=False)
+    ctx.extra["ch8_R17b_local"] = period_metrics(
+        run(load_scenario("R17b").with_changes({"rig.object_position": "local"}), progress=False), 1)
+    t0 = time.perf_counter()
+    sweeps = {s[0]: sweep(s[0], s[3]) for s in SWEEPS}
+    sweeps["network_delay_local"] = sweep("network_delay_local", SWEEPS[1][3])
+    ctx.extra["ch8_sweeps"] = sweeps
+    ctx.extra["ch8_sweeps_wall"] = time.perf_counter() - t0
+
+
+def sections(ctx: Any) -> list[Section]:
+    """The R16–R19 sections."""
+    return [build(ctx) for build in (_r16, _r17, _r17b, _r18, _r19)]
+
+
+def comparison_md(ctx: Any) -> list[str]:
+    """Experiments 2 and 3 side by side (P-control against DSC without force feedback), with R16."""
+    lines = ["## Rig: proportional control against DSC (thesis Experiments 2 and 3)", "",
+             "Thesis Section 8.3: with the same reference, proportional control at 2000 V/m per actuator and the DSC "
+             "controller without force feedback (K_int = 0) both keep the error below 1 mm, and DSC gives a much "
+             "smaller internal force. Per period of the 0.2 Hz travel (period 1 includes the adaptation transient):",
+             "", "| run | max \\|e\\| (mm) p1 / p2 | RMS \\|e\\| (mm) p2 | F_int (N) p2 [min, max] | peak \\|u\\| (V) | "
+             "saturated (s) |", "|---|---|---|---|---|---|"]
+    rows = [("R17: P 2000 V/m", ctx.res("R17")), ("R17b: DSC, K_int 0", ctx.res("R17b")),
+            ("R16: DSC, K_int 2.25", ctx.res("R16"))]
+    for label, res in rows:
+        p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
+        lines.append(f"| {label} | {g(p1['max_e'], 3)} / {g(p2['max_e'], 3)} | {g(p2['rms_e'], 3)} | "
+                     f"[{p2['f_min']:.0f}, {p2['f_max']:.0f}] | {max(p1['peak_u'], p2['peak_u']):.2f} | "
+                     f"{g(p1['sat'] + p2['sat'], 2)} |")
+    loc = ctx.extra["ch8_R17b_local"]
+    lines += [f"| R17b with `object_position = \"local\"` | — / {g(loc['max_e'], 3)} | {g(loc['rms_e'], 3)} | "
+              f"[{loc['f_min']:.0f}, {loc['f_max']:.0f}] | {loc['peak_u']:.2f} | {g(loc['sat'], 2)} |", ""]
+    fig = Figure(figsize=(10.0, 6.0), layout="constrained")
+    ax = fig.subplots(2, 1, sharex=True)
+    for label, res in rows[:2]:
+        t = np.asarray(res.t)
+        ax[0].plot(t, np.asarray(res["e"])[:, 0] * 1e3, lw=0.8, label=label)
+        ax[1].plot(t, np.asarray(res["F_int"])[:, 0], lw=0.8, label=label)
+    ax[0].set_ylabel("position error (mm)")
+    ax[1].set_ylabel("internal force (N)")
+    ax[1].set_xlabel("t (s)")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(loc="upper right", fontsize=8)
+    fig.suptitle("Experiments 2 and 3: P-control 2000 V/m against DSC with K_int = 0")
+    link = ctx.save("R17", "comparison", fig)
+    lines += [f"![P-control against DSC without force feedback]({link})", "",
+              "*Position error and internal force of Experiment 2 (P-control) and Experiment 3 (DSC, K_int 0).*", ""]
+    return lines
+
+
+def _sweep_figure(key: str, label: str, unit: str, rows: list[dict[str, Any]], nominal: float,
+                  extra: list[dict[str, Any]] | None = None) -> Figure:
+    fig = Figure(figsize=(10.0, 5.5), layout="constrained")
+    ax = fig.subplots(2, 1, sharex=True)
+    sets = [("DSC, R16", rows, "C0")] + ([("DSC, each workstation on its own encoder", extra, "C1")] if extra else [])
+    for name, rr, color in sets:
+        x = np.array([r["value"] for r in rr])
+        for j, (field, a) in enumerate((("e2", ax[0]), ("f2", ax[1]))):
+            vals = np.array([[s[field] for s in r["runs"]] for r in rr])
+            a.plot(x, vals.mean(axis=1), "o-", color=color, label=name if j == 0 else None)
+            a.fill_between(x, vals.min(axis=1), vals.max(axis=1), color=color, alpha=0.2)
+    for a in ax:
+        a.axvline(nominal, color="k", lw=0.8, ls="--")
+        a.grid(True, alpha=0.3)
+    ax[0].axhline(1.0, color="r", lw=0.8, ls=":")
+    ax[1].axhline(200.0, color="r", lw=0.8, ls=":")
+    ax[0].set_ylabel("max |e|, period 2 (mm)")
+    ax[1].set_ylabel("max |F_int|, period 2 (N)")
+    ax[1].set_xlabel(f"{label} ({unit})")
+    ax[0].legend(loc="upper left", fontsize=8)
+    fig.suptitle(f"R16 with the {label} swept\nmean and min–max over {len(rows[0]['runs'])} noise seeds; "
+                 "dashed: the rig's value; dotted: the thesis's bounds (1 mm, 200 N)", fontsize=10)
+    return fig
+
+
+def sweeps_md(ctx: Any) -> list[str]:
+    """The three sweeps: tables and a figure each."""
+    sw = ctx.extra["ch8_sweeps"]
+    lines = ["## Rig: where the DSC degrades (valve time constant, network delay, encoder resolution, velocity filter)", "",
+             "What the thesis could not vary on its hardware (and the velocity filter, which it does not describe). R16 (DSC, Table 8.1, every other non-ideality at its "
+             f"default) with one parameter swept, {len(SEEDS)} noise seeds per point (seeds {', '.join(map(str, SEEDS))}); "
+             "max |e| and max |F_int| over the second period (after the adaptation transient), mean [min, max] over "
+             f"the seeds. {sum(len(v) for v in sw.values()) * len(SEEDS)} runs in {ctx.extra['ch8_sweeps_wall']:.1f} s.", ""]
+    for key, label, unit, _values, nominal, _log in SWEEPS:
+        rows = sw[key]
+        extra = sw.get("network_delay_local") if key == "network_delay" else None
+        cols = [f"{label} ({unit})", "max \\|e\\| p2 (mm)", "max \\|F_int\\| p2 (N)", "max \\|e\\| p1 (mm)", "saturated (s)"]
+        if extra:
+            cols += ["local encoders: max \\|e\\| p2 (mm)", "local: max \\|F_int\\| p2 (N)"]
+        lines += [f"### {label[0].upper() + label[1:]}", "", "| " + " | ".join(cols) + " |", "|---" * len(cols) + "|"]
+
+        def stat(r: dict[str, Any], f: str, d: int = 3) -> str:
+            v = [s[f] for s in r["runs"]]
+            return f"{g(float(np.mean(v)), d)} [{g(min(v), d)}, {g(max(v), d)}]"
+
+        for i, r in enumerate(rows):
+            mark = " (rig)" if abs(r["value"] - nominal) < 1e-12 else ""
+            row = (f"| {g(r['value'], 3)}{mark} | {stat(r, 'e2')} | {stat(r, 'f2', 3)} | {stat(r, 'e1')} | "
+                   f"{g(float(np.mean([s['sat'] for s in r['runs']])), 2)} |")
+            if extra:
+                row += f" {stat(extra[i], 'e2')} | {stat(extra[i], 'f2', 3)} |"
+            lines.append(row)
+        fig = _sweep_figure(key, label, unit, rows, nominal, extra)
+        link = ctx.save("R16", f"sweep_{key}", fig)
+        lines += ["", f"![R16: {label} swept]({link})", "", f"*R16 with the {label} swept.*", ""]
+    lines += _sweep_findings(sw)
+    return lines
+
+
+def _sweep_findings(sw: dict[str, list[dict[str, Any]]]) -> list[str]:
+    def mean(r: dict[str, Any], f: str) -> float:
+        return float(np.mean([s[f] for s in r["runs"]]))
+
+    def first_above(rows: list[dict[str, Any]], f: str, limit: float) -> str:
+        for r in rows:
+            if mean(r, f) > limit:
+                return g(r["value"], 3)
+        return "none in the range"
+
+    v, d, e, dl, vc = sw["valve_tau"], sw["network_delay"], sw["encoder"], sw["network_delay_local"], sw["velocity_cutoff"]
+    filters = [r for r in vc if r["value"] > 0]
+    best = min(filters, key=lambda r: mean(r, "e2"))
+    worst = max(filters, key=lambda r: mean(r, "e2"))
+    return ["**Findings.**", "",
+            f"- Network delay is what builds the internal force: at 0 samples max |F_int| is {mean(d[0], 'f2'):.0f} N, at one "
+            f"sample (the rig) {mean(d[1], 'f2'):.0f} N; the first delay above ±200 N: {first_above(d, 'f2', 200.0)} samples. "
+            "The delayed quantity is the object position workstation 2 receives from actuator 1's encoder; with each "
+            f"workstation on its own encoder the same delays give {mean(dl[1], 'f2'):.0f} N (1 sample) and "
+            f"{mean(dl[-1], 'f2'):.0f} N ({g(dl[-1]['value'], 3)} samples).",
+            f"- Valve lag: max |e| in period 2 goes from {g(mean(v[0], 'e2'), 3)} mm (ideal valves) to {g(mean(v[-1], 'e2'), 3)} mm "
+            f"at τ₁ = {g(v[-1]['value'], 3)} ms; first τ₁ with max |e| above 1 mm: {first_above(v, 'e2', 1.0)} ms.",
+            f"- Encoder resolution: up to {g(e[2]['value'], 3)} mm (the rig's) the error stays at "
+            f"{g(mean(e[2], 'e2'), 3)} mm; first resolution with max |e| above 1 mm: {first_above(e, 'e2', 1.0)} mm; "
+            f"at {g(e[-1]['value'], 3)} mm max |F_int| is {mean(e[-1], 'f2'):.0f} N.",
+            f"- Velocity filter: the cut-off trades the filter's lag against the encoder's quantization noise in the "
+            f"difference ({g(e[2]['value'], 3)} mm per 1 ms sample is {g(e[2]['value'], 3)} m/s). Ideal velocity sensor: "
+            f"max |e| {g(mean(vc[0], 'e2'), 3)} mm (period 2); among the filters the best is "
+            f"{g(best['value'], 3)} Hz ({g(mean(best, 'e2'), 3)} mm), the worst {g(worst['value'], 3)} Hz "
+            f"({g(mean(worst, 'e2'), 3)} mm, {mean(worst, 'f2'):.0f} N); the 50 Hz assumed here gives "
+            f"{g(mean(vc[3], 'e2'), 3)} mm. The thesis does not describe its filter.", ""]
