@@ -167,6 +167,15 @@ def _r16(ctx: Any) -> Section:
                  f"controller: max |e| {g(pi1['max_e'], 3)} / {g(pi2['max_e'], 3)} mm, F_int within ±{pi2['f_abs']:.0f} N "
                  "in period 2 — the non-idealities, not the controller, set the size of the rig's internal force; "
                  "the sweeps below say which.", ""]
+    gz = ctx.extra["ch8_R16_gz10"]
+    q1, q2 = period_metrics(gz, 0), period_metrics(gz, 1)
+    fz = gz.metrics.get("friction_estimate", {}).get("correlation", [float("nan")])[0]
+    f16 = (m.get("friction_estimate") or {}).get("correlation", [float("nan")])[0]
+    sec.body += ["The first period's bursts (at the start and at the first reversal) come from the bristle observers: "
+                 "Table 8.1's Γ_z0 = Γ_z1 = 1 make their correction Γ_z⁻¹J_aᵀs ten times that of Ch. 7 (Γ_z = 10), and "
+                 f"F̂_fc overshoots the friction by kN (correlation with F_fc {f16:.2f}). With Γ_z0 = Γ_z1 = 10 and everything "
+                 f"else as R16: max |e| {g(q1['max_e'], 3)} / {g(q2['max_e'], 3)} mm, F_int within ±{q1['f_abs']:.0f} / "
+                 f"±{q2['f_abs']:.0f} N (periods 1 / 2), correlation {fz:.2f}, saturated {g(q1['sat'] + q2['sat'], 2)} s.", ""]
     _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "pressures", "estimates", "friction"], _CAPTIONS)
     return sec
 
@@ -246,6 +255,8 @@ def prepare(ctx: Any) -> None:
         "rig.sensors.pressure_noise": 0.0, "rig.sensors.load_cell_noise": 0.0, "plant.hydraulics.valve_lag": False,
         "plant.hydraulics.supply_droop": 0.0, "plant.hydraulics.supply_ripple": 0.0, "plant.object.rigid": True})
     ctx.extra["ch8_ideal"] = run(ideal, progress=False)
+    ctx.extra["ch8_R16_gz10"] = run(load_scenario("R16").with_changes({"controller.gamma_z0": 10.0, "controller.gamma_z1": 10.0}),
+                                    progress=False)
     ctx.extra["ch8_R17b_local"] = period_metrics(
         run(load_scenario("R17b").with_changes({"rig.object_position": "local"}), progress=False), 1)
     t0 = time.perf_counter()
