@@ -174,6 +174,7 @@ pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], o
     }
     let mut tr = Trajectory::for_run(plant, controller, opts);
     tr.extra_names = RIG_CHANNELS.iter().map(|s| s.to_string()).collect();
+    tr.extra.reserve(RIG_CHANNELS.len() * (tr.t.capacity() + 1));
     let nc = 2;
     let ns = PlantModel::n_states(plant);
     let nxc = controller.n_states();
