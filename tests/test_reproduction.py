@@ -489,6 +489,17 @@ def test_rig_network_delay_sweep_builds_internal_force() -> None:
     assert f2 > 5 * f0 and f2 > 5 * fl and fl < 60.0, (f0, f2, fl)
 
 
+def test_planar_valve_lag_degrades_the_dsc_sinusoid() -> None:
+    # The thesis's first open problem: DSC on R15 with a spool lag the controller does not model.
+    # Measured 1 Hz amplitudes: 0.245 mm (ideal valve), 1.59 mm (τ = 2 ms).
+    from cohydra import _reproduce_ch8 as c8
+
+    st = c8.planar_valve_study(("R15",), (0.0, 2.0))["R15"]
+    a0, a2 = (r["segments"]["1 Hz"][1] for r in st)
+    assert a0 == pytest.approx(0.245, rel=0.15)
+    assert a2 > 4 * a0
+
+
 # --------------------------------------------------------------------------- the report
 
 

@@ -29,7 +29,8 @@ from .result import SimResult
 from .rig import default_rig_config
 from .scenario import load_scenario, run
 
-__all__ = ["SCENARIOS_CH8", "SWEEPS", "comparison_md", "period_metrics", "prepare", "sections", "sweep", "sweeps_md"]
+__all__ = ["PLANAR_VALVE_TAUS_MS", "SCENARIOS_CH8", "SWEEPS", "comparison_md", "period_metrics", "planar_valve_md",
+           "planar_valve_study", "prepare", "sections", "sweep", "sweeps_md"]
 
 #: The Ch. 8 scenarios, in order.
 SCENARIOS_CH8: tuple[str, ...] = ("R16", "R17", "R17b", "R18", "R19")
@@ -43,6 +44,8 @@ SWEEPS: tuple[tuple[str, str, str, tuple[float, ...], float, bool], ...] = (
     ("encoder", "encoder resolution", "mm", (0.0, 0.0095, 0.038, 0.15, 0.6, 2.4), 0.038, False),
     ("velocity_cutoff", "velocity-filter cut-off (0: ideal velocity sensor)", "Hz", (0.0, 12.5, 25.0, 50.0, 100.0, 200.0, 400.0), 50.0, False),
 )
+#: Spool time constants of the planar study (ms); 0.909 ms is the D765's 2 ms rise time / 2.2.
+PLANAR_VALVE_TAUS_MS: tuple[float, ...] = (0.0, 0.25, 0.5, 0.909, 2.0, 4.0)
 #: Noise seeds of every sweep point.
 SEEDS: tuple[int, ...] = (0, 1, 2)
 
@@ -104,6 +107,83 @@ def sweep(key: str, values: Sequence[float], seeds: Sequence[int] = SEEDS, sid: 
                              "sat": p1["sat"] + p2["sat"], "stopped": bool(res.metrics.get("stopped"))})
         rows.append({"value": v, "runs": per_seed})
     return rows
+
+
+def planar_valve_study(sids: Sequence[str] = ("R13", "R15"), taus_ms: Sequence[float] = PLANAR_VALVE_TAUS_MS
+                       ) -> dict[str, list[dict[str, Any]]]:
+    """The planar benchmark with the spool lag ``hydraulics.valve_tau``: per scenario and τ the
+    per-segment max / amplitude of the position error (mm), peak |u|, saturated time and whether it finished."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    for sid in sids:
+        sc = load_scenario(sid)
+        changes = dict(sc.to_dict()["plant"].get("changes", {}))
+        rows = []
+        for tau in taus_ms:
+            res = run(sc.with_changes({"plant.changes": {**changes, "hydraulics.valve_tau": tau * 1e-3}}), progress=False)
+            m = res.metrics
+            rows.append({"tau_ms": tau, "stopped": m.get("stopped"), "peak_u": m["peak_abs_u"], "sat": m["saturation_time"],
+                         "segments": {seg["label"]: (seg["max_position_error_mm"], seg.get("amplitude_position_error_mm"))
+                                      for seg in m["segments"]}})
+        out[sid] = rows
+    return out
+
+
+def planar_valve_md(ctx: Any) -> list[str]:
+    """Valve dynamics on the planar benchmark: table and figure."""
+    st = ctx.extra["ch8_planar_valve"]
+    lines = ["## Valve dynamics on the planar benchmark (the thesis's first open problem)", "",
+             "The thesis's controllers assume an ideal valve (x_sp = K_sp sat(u)) and name the neglected valve "
+             "dynamics first among the open problems (Ch. 9). R13 (DSC, ptp) and R15 (DSC, sinusoid) as shipped "
+             "(continuous mode) with the spool a first-order lag τ ẋ_sp = sat(u) − x_sp (`hydraulics.valve_tau`; the "
+             "controllers still assume the ideal valve). Position error ‖(e_x, e_y)‖ per segment, max (mm); for the "
+             "sinusoid's segments also the amplitude over the last full period.", ""]
+    for sid, rows in st.items():
+        labels = list(rows[0]["segments"])
+        head = ["τ (ms)"] + [f"{lab}: max" + (" / amplitude" if rows[0]["segments"][lab][1] is not None else "")
+                             for lab in labels] + ["peak \\|u\\| (V)", "saturated (s)", "finished?"]
+        lines += [f"**{sid}**", "", "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+        for r in rows:
+            cells = [g(r["tau_ms"], 3)]
+            for lab in labels:
+                mx, amp = r["segments"].get(lab, (float("nan"), None))
+                cells.append(g(mx, 3) + (f" / {g(amp, 3)}" if amp is not None else ""))
+            stop = r["stopped"]
+            cells += [f"{r['peak_u']:.2f}", g(r["sat"], 2), "yes" if not stop else f"no: {cell(stop['reason'])}"]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    fig = Figure(figsize=(10.0, 4.0), layout="constrained")
+    ax = fig.subplots(1, 1)
+    for sid, rows in st.items():
+        taus = [r["tau_ms"] for r in rows]
+        for lab in rows[0]["segments"]:
+            if lab == "start transient":
+                continue
+            ys = [r["segments"].get(lab, (np.nan, None)) for r in rows]
+            ys = [a if a is not None else m for m, a in ys]
+            ax.plot(taus, ys, "o-", label=f"{sid} {lab}")
+    ax.axvline(0.909, color="k", lw=0.8, ls="--")
+    ax.set_yscale("log")
+    ax.set_xlabel("spool time constant τ (ms)")
+    ax.set_ylabel("position error (mm): amplitude (sine) or max")
+    ax.grid(True, alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.suptitle("DSC on the planar benchmark with valve dynamics the controller does not model (dashed: 2 ms rise time)",
+                 fontsize=10)
+    link = ctx.save("R15", "valve_dynamics", fig)
+    r15 = {r["tau_ms"]: r for r in st.get("R15", [])}
+    lines += [f"![valve dynamics on the planar benchmark]({link})", "",
+              "*Error against the spool time constant, DSC on R13 and R15.*", ""]
+    if 0.0 in r15 and 2.0 in r15:
+        a0, a2 = r15[0.0]["segments"]["1 Hz"][1], r15[2.0]["segments"]["1 Hz"][1]
+        lines += [f"The 1 Hz amplitude of R15 grows from {g(a0, 3)} mm (ideal valve) to {g(a2, 3)} mm at τ = 2 ms "
+                  f"({a2 / a0:.1f}×)."]
+        small = min((r for r in st["R15"] if 0.0 < r["tau_ms"] < 2.0), key=lambda r: r["segments"]["1 Hz"][1], default=None)
+        if small is not None and small["segments"]["1 Hz"][1] < a0:
+            lines[-1] += (f" Not monotonic: a small lag reduces it (τ = {g(small['tau_ms'], 3)} ms: "
+                          f"{g(small['segments']['1 Hz'][1], 3)} mm), like the zero-order hold in the sampled-data study "
+                          "above (not explained here).")
+        lines += ["", "A controller that models the spool is the natural next step.", ""]
+    return lines
 
 
 # =========================================================================== sections
@@ -259,6 +339,7 @@ def prepare(ctx: Any) -> None:
                                     progress=False)
     ctx.extra["ch8_R17b_local"] = period_metrics(
         run(load_scenario("R17b").with_changes({"rig.object_position": "local"}), progress=False), 1)
+    ctx.extra["ch8_planar_valve"] = planar_valve_study()
     t0 = time.perf_counter()
     sweeps = {s[0]: sweep(s[0], s[3]) for s in SWEEPS}
     sweeps["network_delay_local"] = sweep("network_delay_local", SWEEPS[1][3])

@@ -1523,6 +1523,7 @@ def reproduce(out: str | Path = "docs", figures: bool = True, log: Callable[[str
     lines += _reproduce_ch67.sampled_md(ctx)
     lines += _reproduce_ch8.comparison_md(ctx)
     lines += _reproduce_ch8.sweeps_md(ctx)
+    lines += _reproduce_ch8.planar_valve_md(ctx)
     lines += _timing_md(ctx)
     path = out / "reproduction.md"
     path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
