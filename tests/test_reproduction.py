@@ -473,7 +473,8 @@ def test_rig_period_metrics_cover_the_run() -> None:
     f = np.asarray(res["F_int"])[:, 0]
     assert max(p1["max_e"], p2["max_e"]) == pytest.approx(float(e.max()), rel=1e-12)
     assert min(p1["f_min"], p2["f_min"]) == pytest.approx(float(f.min()), rel=1e-12)
-    # the adaptation transient is in period 1: period 2 is within the thesis's 1 mm (measured 0.35 mm)
+    # the adaptation transient is in period 1 (measured 3.86 mm): period 2 is within the thesis's 1 mm
+    # (measured 0.87 mm with Table 8.1's effective gains)
     assert p2["max_e"] < 1.0 < p1["max_e"]
 
 

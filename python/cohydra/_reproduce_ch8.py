@@ -247,6 +247,13 @@ def _r16(ctx: Any) -> Section:
                  f"controller: max |e| {g(pi1['max_e'], 3)} / {g(pi2['max_e'], 3)} mm, F_int within ±{pi2['f_abs']:.0f} N "
                  "in period 2 — the non-idealities, not the controller, set the size of the rig's internal force; "
                  "the sweeps below say which.", ""]
+    we = ctx.extra["ch8_R16_w_entry"]
+    w1, w2 = period_metrics(we, 0), period_metrics(we, 1)
+    sec.body += ["Table 8.1's w_θ = diag(1, 1e5) is read as the gains of (M, σ12): on the line the three mass columns "
+                 "of the regressor are equal (and the two σ12 columns), so only the sums adapt, with the sum of their "
+                 "weights, and the scenarios use 1/3 per mass and ½·1e5 per σ12. Read per entry instead (1 per mass, "
+                 "1e5 per σ12: 3× and 2× the effective gains) the adaptation is faster: max |e| "
+                 f"{g(w1['max_e'], 3)} / {g(w2['max_e'], 3)} mm, F_int within ±{w1['f_abs']:.0f} / ±{w2['f_abs']:.0f} N.", ""]
     gz = ctx.extra["ch8_R16_gz10"]
     q1, q2 = period_metrics(gz, 0), period_metrics(gz, 1)
     fz = gz.metrics.get("friction_estimate", {}).get("correlation", [float("nan")])[0]
@@ -335,6 +342,8 @@ def prepare(ctx: Any) -> None:
         "rig.sensors.pressure_noise": 0.0, "rig.sensors.load_cell_noise": 0.0, "plant.hydraulics.valve_lag": False,
         "plant.hydraulics.supply_droop": 0.0, "plant.hydraulics.supply_ripple": 0.0, "plant.object.rigid": True})
     ctx.extra["ch8_ideal"] = run(ideal, progress=False)
+    ctx.extra["ch8_R16_w_entry"] = run(load_scenario("R16").with_changes({
+        "controller.w_theta_robot": [1.0], "controller.w_theta_object": [1.0], "controller.w_theta_sigma12": [1e5]}), progress=False)
     ctx.extra["ch8_R16_gz10"] = run(load_scenario("R16").with_changes({"controller.gamma_z0": 10.0, "controller.gamma_z1": 10.0}),
                                     progress=False)
     ctx.extra["ch8_R17b_local"] = period_metrics(
@@ -452,6 +461,9 @@ def _sweep_findings(sw: dict[str, list[dict[str, Any]]]) -> list[str]:
     def mean(r: dict[str, Any], f: str) -> float:
         return float(np.mean([s[f] for s in r["runs"]]))
 
+    def nominal_row(rows: list[dict[str, Any]], value: float) -> dict[str, Any]:
+        return min(rows, key=lambda r: abs(r["value"] - value))
+
     def first_above(rows: list[dict[str, Any]], f: str, limit: float) -> str:
         for r in rows:
             if mean(r, f) > limit:
@@ -460,6 +472,8 @@ def _sweep_findings(sw: dict[str, list[dict[str, Any]]]) -> list[str]:
 
     v, d, e, dl, vc = sw["valve_tau"], sw["network_delay"], sw["encoder"], sw["network_delay_local"], sw["velocity_cutoff"]
     filters = [r for r in vc if r["value"] > 0]
+    calm = [mean(r, "e2") for r in v[:-2] + e[:3] + vc[:5] + d[:3]]
+    lo_e, hi_e = min(calm), max(calm)
     best = min(filters, key=lambda r: mean(r, "e2"))
     worst = max(filters, key=lambda r: mean(r, "e2"))
     return ["**Findings.**", "",
@@ -468,14 +482,22 @@ def _sweep_findings(sw: dict[str, list[dict[str, Any]]]) -> list[str]:
             "The delayed quantity is the object position workstation 2 receives from actuator 1's encoder; with each "
             f"workstation on its own encoder the same delays give {mean(dl[1], 'f2'):.0f} N (1 sample) and "
             f"{mean(dl[-1], 'f2'):.0f} N ({g(dl[-1]['value'], 3)} samples).",
-            f"- Valve lag: max |e| in period 2 goes from {g(mean(v[0], 'e2'), 3)} mm (ideal valves) to {g(mean(v[-1], 'e2'), 3)} mm "
-            f"at τ₁ = {g(v[-1]['value'], 3)} ms; first τ₁ with max |e| above 1 mm: {first_above(v, 'e2', 1.0)} ms.",
-            f"- Encoder resolution: up to {g(e[2]['value'], 3)} mm (the rig's) the error stays at "
-            f"{g(mean(e[2], 'e2'), 3)} mm; first resolution with max |e| above 1 mm: {first_above(e, 'e2', 1.0)} mm; "
-            f"at {g(e[-1]['value'], 3)} mm max |F_int| is {mean(e[-1], 'f2'):.0f} N.",
+            f"- Valve lag: max |e| in period 2 is {g(mean(v[0], 'e2'), 3)} mm with ideal valves and "
+            f"{g(mean(nominal_row(v, 0.909), 'e2'), 3)} mm at the rig's τ₁ = 0.909 ms; the first τ₁ where it exceeds twice "
+            f"the rig's value: {first_above(v, 'e2', 2 * mean(nominal_row(v, 0.909), 'e2'))} ms "
+            f"({g(mean(v[-1], 'e2'), 3)} mm, {mean(v[-1], 'f2'):.0f} N at {g(v[-1]['value'], 3)} ms).",
+            f"- Encoder resolution: at the rig's {g(e[2]['value'], 3)} mm max |e| is {g(mean(e[2], 'e2'), 3)} mm (ideal "
+            f"encoder {g(mean(e[0], 'e2'), 3)} mm); the first resolution where it exceeds twice the rig's value: "
+            f"{first_above(e, 'e2', 2 * mean(e[2], 'e2'))} mm; at {g(e[-1]['value'], 3)} mm max |F_int| is "
+            f"{mean(e[-1], 'f2'):.0f} N.",
             f"- Velocity filter: the cut-off trades the filter's lag against the encoder's quantization noise in the "
             f"difference ({g(e[2]['value'], 3)} mm per 1 ms sample is {g(e[2]['value'], 3)} m/s). Ideal velocity sensor: "
             f"max |e| {g(mean(vc[0], 'e2'), 3)} mm (period 2); among the filters the best is "
             f"{g(best['value'], 3)} Hz ({g(mean(best, 'e2'), 3)} mm), the worst {g(worst['value'], 3)} Hz "
             f"({g(mean(worst, 'e2'), 3)} mm, {mean(worst, 'f2'):.0f} N); the 50 Hz assumed here gives "
-            f"{g(mean(vc[3], 'e2'), 3)} mm. The thesis does not describe its filter.", ""]
+            f"{g(mean(vc[3], 'e2'), 3)} mm. The thesis does not describe its filter.",
+            f"- Resolution of these sweeps: below the degradation thresholds the period-2 error moves between "
+            f"{g(lo_e, 3)} and {g(hi_e, 3)} mm (means over the seeds) without a trend — with Table 8.1's adaptation gains "
+            "the estimates are still moving in the second period and small changes shift where the bursts fall — so "
+            "only the large effects (the network delay on the internal force; long valve lags; coarse encoders) are "
+            "resolved; the error differences of a few tenths of a millimetre are not.", ""]

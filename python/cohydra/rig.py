@@ -266,6 +266,20 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
 # --------------------------------------------------------------------------- running
 
 
+def check_reference_in_strokes(cfg: RigConfig, reference: Mapping[str, Any], duration: float) -> None:
+    """Raise :class:`ConfigError` (field ``reference``) if the reference would drive a piston out of its
+    stroke: piston k follows x_k⁰ + d_k X^d(t) (checked every millisecond over the run)."""
+    t = np.linspace(0.0, duration, max(2, int(round(duration * 1000.0)) + 1))
+    xd = np.asarray(core().reference_eval(json.dumps(dict(reference)), t)["x"])[:, 0]
+    for k, act in enumerate(cfg["actuators"]):
+        xp = float(act["x0"]) + float(act["direction"]) * xd
+        lo, hi = float(xp.min()), float(xp.max())
+        if lo < 0.0 or hi > float(act["stroke"]):
+            raise ConfigError(f"drives the piston of actuator {k + 1} to [{lo:.4f}, {hi:.4f}] m, outside its stroke "
+                              f"0 … {act['stroke']} m (x0 = {act['x0']} m, direction {act['direction']:+g})",
+                              field="reference")
+
+
 def run_rig(sc: Scenario, progress: bool = True) -> SimResult:
     """Run a rig scenario through ``_core.simulate_rig`` (at rest at the start, as the thesis's runs)."""
     from tqdm import tqdm
@@ -275,6 +289,7 @@ def run_rig(sc: Scenario, progress: bool = True) -> SimResult:
 
     cfg: RigConfig = sc.plant_config
     spec, opts, loop = sc.controller_spec(), sc.options(), sc.rig
+    check_reference_in_strokes(cfg, spec["reference"], float(opts["duration"]))
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id} (rig)", unit="%", leave=False)
     try:
         raw = core().simulate_rig(cfg.to_json(), json.dumps(spec), json.dumps(opts), json.dumps(loop),

@@ -186,7 +186,7 @@ fn rig_benches(c: &mut Criterion) {
     let reference = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 2.0 };
     let dc: DscConfig = serde_json::from_value(serde_json::json!({
         "reference": reference, "lambda": [100.0], "tau0": [0.005], "k_d": [200.0], "k_f": [100.0, 200.0], "gamma_f": [0.01],
-        "k_int": 2.25, "f_int_d": [0.0], "w_theta_robot": [1.0], "w_theta_object": [1.0], "w_theta_sigma12": [1e5],
+        "k_int": 2.25, "f_int_d": [0.0], "w_theta_robot": [1.0 / 3.0], "w_theta_object": [1.0 / 3.0], "w_theta_sigma12": [0.5e5],
         "w_phi": [8e-12, 2e6], "w_sigma0": [1e9], "w_sigma1": [1e4], "gamma_z0": [1.0], "gamma_z1": [1.0]
     }))
     .unwrap();

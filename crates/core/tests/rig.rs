@@ -21,11 +21,11 @@ fn travel() -> ReferenceConfig {
     ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 1.0 }
 }
 
-/// Table 8.1 of the thesis (w_θ = 1 for the masses, 1e5 for σ12).
+/// Table 8.1 of the thesis (w_θ diag(1, 1e5) for (M, σ12): 1/3 per mass, ½·1e5 per σ12, see `LineModel`).
 fn table_8_1(reference: ReferenceConfig) -> DscConfig {
     serde_json::from_value(serde_json::json!({
         "reference": reference, "lambda": [100.0], "tau0": [0.005], "k_d": [200.0], "k_f": [100.0, 200.0], "gamma_f": [0.01],
-        "k_int": 2.25, "f_int_d": [0.0], "w_theta_robot": [1.0], "w_theta_object": [1.0], "w_theta_sigma12": [1e5],
+        "k_int": 2.25, "f_int_d": [0.0], "w_theta_robot": [1.0 / 3.0], "w_theta_object": [1.0 / 3.0], "w_theta_sigma12": [0.5e5],
         "w_phi": [8e-12, 2e6], "w_sigma0": [1e9], "w_sigma1": [1e4], "gamma_z0": [1.0], "gamma_z1": [1.0]
     }))
     .unwrap()

@@ -5,7 +5,11 @@
 //! With directions d_i = ±1 the piston speeds are J_aᵀẊ = (d₁Ẋ, d₂Ẋ) and
 //! J_a y = d₁y₁ + d₂y₂. The object is rigid in the controller's model and the
 //! line is horizontal, so M = m_r1 + m_r2 + m_o, D = 0, G = 0, linear in
-//! θ = (m_r1, m_r2, m_o) (then σ12 per cylinder). An object force τ and an
+//! θ = (m_r1, m_r2, m_o) (then σ12 per cylinder). On the line the three mass
+//! columns of the regressor are equal, and so are the two σ12 columns: only
+//! the sums M̂ and Σσ̂12 are identifiable, adapted with the *sum* of their
+//! weights (w = 1/3 per mass and ½·10⁵ per σ12 give Table 8.1's diag(1, 10⁵)
+//! for (M, σ12)). An object force τ and an
 //! internal-force command f are shared as F_c,i = α_i τ + v_i f with
 //! v = (−1, +1) (f > 0 stretches the object), and the cylinder forces are
 //! d_i F_c,i. The internal force is measured by the load cell on actuator 1
@@ -40,12 +44,13 @@ pub struct LineTerms;
 
 impl LineModel {
     /// From a nominal rig configuration; the load shares default to the
-    /// plate masses (m_AC, m_B)/m_o, which makes the commanded internal force
-    /// the spring tension.
+    /// nominal body masses (m₁, m₂)/(m₁ + m₂) (rod + plates on each side),
+    /// which makes the commanded internal force the spring tension when the
+    /// masses are right (body 1: m₁Ẍ = α₁MẌ − f + T, so T = f exactly).
     pub fn new(nominal: &RigConfig, alpha: Option<[f64; 2]>) -> Result<Self> {
         let rig = RigPlant::new(nominal)?;
-        let m = rig.object_mass();
-        let alpha = alpha.unwrap_or([nominal.object.mass_1 / m, nominal.object.mass_2 / m]);
+        let m = rig.body_mass[0] + rig.body_mass[1];
+        let alpha = alpha.unwrap_or([rig.body_mass[0] / m, rig.body_mass[1] / m]);
         if !(alpha.iter().all(|a| a.is_finite() && *a >= 0.0) && (alpha[0] + alpha[1] - 1.0).abs() < 1e-9) {
             return Err(Error::config("controller.alpha", format!("load shares must be non-negative and sum to 1, got {alpha:?}")));
         }

@@ -276,6 +276,14 @@ impl RigConfig {
         if !o.f_int0.is_finite() {
             return Err(Error::config("object.f_int0", "must be finite"));
         }
+        if h.return_pressure >= 0.5 * h.supply_pressure {
+            return Err(Error::config("hydraulics.return_pressure", format!("must be below half the supply ({} Pa), got {}", 0.5 * h.supply_pressure, h.return_pressure)));
+        }
+        // the start state holds the preload with chamber pressures P_s/2 ± F/(2A) inside [P_e, P_s]
+        let f_max = self.actuators.iter().map(|a| a.area).fold(f64::INFINITY, f64::min) * (h.supply_pressure - 2.0 * h.return_pressure);
+        if o.f_int0.abs() >= f_max {
+            return Err(Error::config("object.f_int0", format!("|f_int0| must be below A (P_s − 2 P_e) = {f_max:.0} N, got {}", o.f_int0)));
+        }
         Ok(())
     }
 }
@@ -523,6 +531,14 @@ impl PlantModel for RigPlant {
         if let Some(k) = u.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite { what: "u".into(), index: k, name: format!("u[{k}]"), value: u[k] });
         }
+        let (pos, _) = self.bodies(x);
+        for k in 0..2 {
+            let xp = self.x0[k] + self.dir[k] * pos[k];
+            let stroke = self.config.actuators[k].stroke;
+            if !(0.0..=stroke).contains(&xp) {
+                return Err(Error::Simulation { t: f64::NAN, message: format!("the piston of actuator {} left its stroke: x = {xp:.4} m, stroke 0 … {stroke} m", k + 1) });
+            }
+        }
         Ok(())
     }
     fn derivative_at(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<()> {
@@ -759,6 +775,18 @@ mod tests {
         let mut cfg = RigConfig::default();
         cfg.actuators[1].direction = 0.5;
         assert!(matches!(RigPlant::new(&cfg), Err(Error::Config { field, .. }) if field == "actuators[1].direction"));
+        let mut cfg = RigConfig::default();
+        cfg.object.f_int0 = -6000.0; // more than A P_s = 5067 N: no start pressures inside [P_e, P_s] hold it
+        assert!(matches!(RigPlant::new(&cfg), Err(Error::Config { field, .. }) if field == "object.f_int0"));
+        let mut cfg = RigConfig::default();
+        cfg.hydraulics.return_pressure = 5e6;
+        assert!(matches!(RigPlant::new(&cfg), Err(Error::Config { field, .. }) if field == "hydraulics.return_pressure"));
+        // a piston beyond its stroke is refused, naming the actuator
+        let p = RigPlant::new(&RigConfig::default()).unwrap();
+        let mut x = p.initial_state();
+        x[1] = 0.17; // body 2 moves 0.17 m right: piston 2 (direction −1) at −0.01 m
+        let e = p.check_inputs(&x, &[0.0, 0.0]).unwrap_err().to_string();
+        assert!(e.contains("actuator 2") && e.contains("stroke"), "{e}");
         let e = RigConfig::from_json_str(r#"{"object": {"mass_1": 3.0, "mass_2": 1.5, "stiffness": 1.0, "damping": 0.0, "springs": 2}}"#).unwrap_err();
         assert!(e.to_string().contains("springs"));
     }

@@ -5,8 +5,11 @@
 //! difference), chamber pressures (noisy) and — workstation 1 — the load cell
 //! (noisy); the other side's readings arrive over the network after a delay
 //! of `network_delay` samples. The object position is actuator 1's encoder
-//! (Section 8.2.3), so workstation 2 sees it delayed (`object_position =
-//! "local"`: each workstation uses its own encoder instead). The supply pressure the
+//! (Section 8.2.3: the more accurate one), so workstation 2 sees it delayed
+//! (`object_position = "local"`: each workstation uses its own encoder
+//! instead). Section 8.2.1 says the opposite (workstation 2 has the object
+//! position and sends it to workstation 1); the thesis contradicts itself
+//! there, and this follows 8.2.3 and SPEC §5. The supply pressure the
 //! controllers use is the nominal one.
 //!
 //! With ideal sensors and no delay both workstations see the plant's ideal
@@ -190,19 +193,22 @@ pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], o
     let mut stepper = Stepper::new(opts.integrator, ns, opts.period);
     let forces = controller.needs_contact_forces();
     let m0 = plant.measure(0.0, &x, true, false)?;
-    let fill = |k: usize| Message { x: m0.x_piston[k], v: 0.0, p_in: x0[plant.p_in() + k], p_out: x0[plant.p_out() + k], load: m0.f_c.map_or(0.0, |f| f[0][0]) };
-    let mut sensors = Sensors {
-        cfg: rig.sensors,
-        rng: Rng::new(rig.sensors.seed),
-        filters: [FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, m0.x_piston[0]), FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, m0.x_piston[1])],
-        links: [DelayLine::new(rig.network_delay, fill(0)), DelayLine::new(rig.network_delay, fill(1))],
-    };
+    // before the first message the receivers hold the start reading (encoder and true velocity), and
+    // the velocity filters start at rest at the start encoder reading
+    let enc0 = |k: usize| plant.x0[k] + quantize(m0.x_piston[k] - plant.x0[k], rig.sensors.encoder_resolution);
+    let fill = |k: usize| Message { x: enc0(k), v: m0.xd_piston[k], p_in: x0[plant.p_in() + k], p_out: x0[plant.p_out() + k], load: m0.f_c.map_or(0.0, |f| f[0][0]) };
+    let mut filters = [FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, enc0(0)), FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, enc0(1))];
+    for k in 0..2 {
+        filters[k].v = m0.xd_piston[k];
+    }
+    let mut sensors = Sensors { cfg: rig.sensors, rng: Rng::new(rig.sensors.seed), filters, links: [DelayLine::new(rig.network_delay, fill(0))?, DelayLine::new(rig.network_delay, fill(1))?] };
     let report_every = (n_samples / 100).max(1);
     let mut extra = [0.0; RIG_CHANNELS.len()];
     let ps_i = plant.p_s();
     for k in 0..=n_samples {
         let t = k as f64 * opts.period;
         let step = (|| -> Result<()> {
+            PlantModel::check_inputs(plant, &x, &u).map_err(|e| sim_err(t, e))?;
             let m_true = plant.measure(t, &x, true, false).map_err(|e| sim_err(t, e))?;
             let (own, recv) = sensors.read(plant, t, &x, &m_true);
             let ms = [assemble(plant, t, 0, &own, &recv, forces, rig.object_position), assemble(plant, t, 1, &own, &recv, forces, rig.object_position)];

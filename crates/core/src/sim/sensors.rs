@@ -130,8 +130,11 @@ pub struct DelayLine {
 impl DelayLine {
     /// A delay of `d` samples (≤ [`MAX_DELAY`]), pre-filled with `fill` (what
     /// the receiver holds before the first message arrives).
-    pub fn new(d: usize, fill: Message) -> Self {
-        DelayLine { buf: [fill; MAX_DELAY + 1], head: 0, d: d.min(MAX_DELAY) }
+    pub fn new(d: usize, fill: Message) -> crate::error::Result<Self> {
+        if d > MAX_DELAY {
+            return Err(crate::error::Error::config("network_delay", format!("at most {MAX_DELAY} samples, got {d}")));
+        }
+        Ok(DelayLine { buf: [fill; MAX_DELAY + 1], head: 0, d })
     }
 
     /// Send the message of this sample, receive the one sent `d` samples ago.
@@ -250,7 +253,7 @@ mod tests {
     #[test]
     fn delay_line_delays_by_d_samples() {
         for d in [0usize, 1, 3] {
-            let mut line = DelayLine::new(d, Message::default());
+            let mut line = DelayLine::new(d, Message::default()).unwrap();
             for k in 0..10 {
                 let m = Message { x: k as f64, ..Default::default() };
                 let got = line.push(m);
@@ -258,5 +261,6 @@ mod tests {
                 assert_eq!(got.x, want, "d = {d}, k = {k}");
             }
         }
+        assert!(DelayLine::new(MAX_DELAY + 1, Message::default()).is_err());
     }
 }
