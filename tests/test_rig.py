@@ -248,10 +248,25 @@ def test_random_seeds_and_delays_stay_finite_and_bounded(seed: int, delay: int) 
     assert math.isfinite(_emax(res)) and _emax(res) < 20.0
 
 
-def test_montecarlo_on_a_rig_scenario_is_a_clear_error() -> None:
+def test_montecarlo_over_rig_scenarios() -> None:
+    # sensor seeds and plant fields of the rig vary through the batch (Rust, two-workstation loop);
+    # the seeds give different rows, the same study seed the same table, and replaying a sample
+    # reproduces its row (the batch metrics are those of the full run)
+    vary = {"rig.sensors.seed": {"dist": "choice", "values": [0, 1, 2, 3]}, "plant.object.stiffness": "±20%"}
+    sc = Scenario.load("R16").with_changes({"simulation.duration": 2.0, "reference.periods": 1.0,
+                                            "reference.frequency": 0.5})
+    study = cohydra.montecarlo(sc, samples=4, vary=vary, seed=11, progress=False, workers=2)
+    t = study.table
+    assert list(t["status"]) == ["ok"] * 4
+    again = cohydra.montecarlo(sc, samples=4, vary=vary, seed=11, progress=False, workers=1)
+    assert t.drop(columns=["wall_time", "real_time_factor"]).equals(again.table.drop(columns=["wall_time", "real_time_factor"]))
+    col = "error.max_position_error_mm"
+    assert t[col].nunique() > 1
+    res = cohydra.replay(study, 2)
+    assert res.metrics["error"]["max_position_error_mm"] == pytest.approx(float(t[col][2]), rel=1e-9)
     with pytest.raises(ConfigError) as err:
-        cohydra.montecarlo("R16", samples=2, vary={"rig.sensors.seed": {"choice": [0, 1]}}, progress=False)
-    assert err.value.field == "plant.kind"
+        cohydra.montecarlo("R15", samples=2, vary={"rig.network_delay": {"dist": "choice", "values": [0, 1]}}, progress=False)
+    assert err.value.field == "rig.network_delay"
 
 
 def test_a_reference_beyond_the_strokes_is_a_clear_error() -> None:

@@ -111,7 +111,7 @@ KEY_METRICS = (
     "peak_abs_u",
     "saturation_fraction",
 )
-_SECTIONS = ("plant", "controller", "reference", "simulation")
+_SECTIONS = ("plant", "controller", "reference", "simulation", "rig")
 _WALL_COLUMNS = ("wall_time", "real_time_factor")
 _MISSING = object()
 _FIELD_PATH = re.compile(r"^[A-Za-z_]\w*(?:\[(?:\d+|\*)\])*(?:\.[A-Za-z_]\w*(?:\[(?:\d+|\*)\])*)*$")
@@ -436,13 +436,17 @@ def _resolve(name: str, base: Scenario, dist: Dist | None) -> _Field:
         raise ConfigError(f"malformed field path {name!r}", field=name)
     tokens: list[Any] = [m.group(1) if m.group(1) else ("*" if m.group(2) == "*" else int(m.group(2)))
                          for m in _FIELD_TOKEN.finditer(rest)]
+    rig = getattr(base, "plant_kind", "planar") == "rig"
+    if section == "rig" and not rig:
+        raise ConfigError(f"{name!r}: rig.* fields exist only in rig scenarios (plant.kind = \"rig\")", field=name)
     if section == "plant":
-        if tokens[0] in ("config", "changes"):
+        if tokens[0] in ("config", "changes", "kind"):
             raise ConfigError("vary the plant through its configuration fields (plant.object.mass), "
-                              "not plant.config / plant.changes", field=name)
+                              "not plant.config / plant.changes / plant.kind", field=name)
         root: Any = base.plant_config.to_dict()
         found = _expand(root, tokens, [], name)
-        targets = [(f"plant.changes.{_fmt_tokens(p)}", nom) for p, nom in found]
+        # a rig scenario keeps its plant fields directly under [plant]
+        targets = [(f"plant.{_fmt_tokens(p)}" if rig else f"plant.changes.{_fmt_tokens(p)}", nom) for p, nom in found]
     else:
         root = base.to_dict()[section]
         if section == "controller" and tokens[0] == "type":
@@ -497,8 +501,11 @@ class _Spec:
         self._nominal_fixed = "nominal" in data["controller"] or any(
             t.startswith("controller.nominal") for f in fields for t, _ in f.targets)
         if not self._nominal_fixed:
-            data["controller"]["nominal"] = {"config": data["plant"]["config"],
-                                             "changes": copy.deepcopy(data["plant"]["changes"])}
+            if getattr(scenario, "plant_kind", "planar") == "rig":  # the rig table without its kind
+                data["controller"]["nominal"] = {k: copy.deepcopy(v) for k, v in data["plant"].items() if k != "kind"}
+            else:
+                data["controller"]["nominal"] = {"config": data["plant"]["config"],
+                                                 "changes": copy.deepcopy(data["plant"]["changes"])}
         self.base = Scenario(data, source=scenario.source, base_dir=scenario._base_dir)
 
     # -- samples
@@ -536,6 +543,9 @@ class _Spec:
         x0: Any = {"static": sc.reference_start(), "on_ground": False} \
             if sc.controller["type"] in tracking else "initial"
         extra = {"x0": x0, "segments": segs, "max_position_error": self.max_position_error}
+        if getattr(sc, "plant_kind", "planar") == "rig":
+            # the two-workstation loop with the sample's sensors and network, from the rig's rest state
+            extra.update({"x0": "initial", "rig": sc.rig})
         return (sc.plant_config.to_json(), json.dumps(sc.controller_spec()), json.dumps(sc.options()),
                 json.dumps(extra))
 
@@ -1000,10 +1010,10 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
     """
     from tqdm import tqdm
 
+    from .scenario import run as _run_sc
+
     sc = _apply_overrides(Scenario.load(scenario), overrides)
-    if getattr(sc, "plant_kind", "planar") == "rig":
-        raise ConfigError(f"Monte-Carlo studies run the planar benchmark; {sc.id} is a rig scenario (plant.kind = "
-                          "\"rig\"): vary it with Scenario.with_changes and cohydra.run for now", field="plant.kind")
+    rig = getattr(sc, "plant_kind", "planar") == "rig"
     if seed is None:
         seed = int(np.random.SeedSequence().entropy) % (2**63)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -1029,18 +1039,22 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
                 from distributed import get_client
 
                 client = get_client()
-            rows, raw, interrupted = _run_dask(spec, client, traces, chunk_size, on_progress)
+            rows, raw, interrupted = _run_dask(spec, client, traces and not rig, chunk_size, on_progress)
         else:
-            rows, raw, interrupted = _rows(spec, range(spec.samples), int(workers), traces, on_progress)
+            rows, raw, interrupted = _rows(spec, range(spec.samples), int(workers), traces and not rig, on_progress)
     finally:
         bar.close()
     wall = time.perf_counter() - start
     table = _table(rows, spec)
     kept = {i: _result_from(r, spec.scenario_for(i)) for i, r in raw.items()}
+    if rig and traces:  # rig traces: the samples re-run with every channel (the batch keeps metrics only)
+        kept = {int(i): _run_sc(spec.scenario_for(int(i)), progress=False) for i in table["index"]}
     study = Study(spec, table, kept, interrupted, wall, backend)
     if keep_worst and not interrupted and len(table):
         worst = [int(i) for i in study.worst(keep_worst, worst_by)["index"] if int(i) not in kept]
-        if worst:
+        if worst and rig:
+            study.traces.update({i: _run_sc(spec.scenario_for(i), progress=False) for i in worst})
+        elif worst:
             _, raw_w, _ = _rows(spec, worst, int(workers), True, None)
             study.traces.update({i: _result_from(r, spec.scenario_for(i)) for i, r in raw_w.items()})
     if interrupted:

@@ -219,3 +219,29 @@ fn delayed_object_position_drives_the_internal_force() {
     let local = range(cohydra_core::sim::ObjectPosition::Local);
     assert!(thesis > 100.0 && local < 50.0 && thesis > 4.0 * local, "actuator-1 position {thesis} N, local {local} N");
 }
+
+/// A Monte-Carlo sample of the rig: the streaming batch metrics of the two-workstation loop
+/// equal the recorded trajectory's (max |e|, internal-force extremes), and a trace kept by the
+/// batch has the rig's extra channels.
+#[test]
+fn batch_metrics_of_a_rig_run_equal_the_trajectory() {
+    use cohydra_core::sim::batch::{run_one_rig, RunMetrics, Status};
+    use std::sync::atomic::AtomicBool;
+    let cfg = RigConfig::default();
+    let rig = RigPlant::new(&cfg).unwrap();
+    let ctrl = Dsc::with_model(LineModel::new(&cfg, None).unwrap(), table_8_1(travel())).unwrap();
+    let opts = sampled(2.0, 1e-4);
+    let l = RigLoopConfig::default();
+    let tr = simulate_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, &mut |_| true).unwrap();
+    let (e, lo, hi) = metrics(&tr, 0.0);
+    let m = RunMetrics::new(&rig, &opts, &[], None).with_trace(&rig, &ctrl, &opts);
+    let out = run_one_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, m, &AtomicBool::new(false)).unwrap();
+    assert_eq!(out.status, Status::Ok);
+    let get = |k: &str| out.metrics.iter().find(|(n, _)| n == k).map(|(_, v)| *v).unwrap_or_else(|| panic!("no metric {k}"));
+    assert!((get("max_abs_error.x") - e).abs() <= 1e-12 * e, "{} vs {e}", get("max_abs_error.x"));
+    assert!((get("max_abs_internal_force.fx") - lo.abs().max(hi)).abs() <= 1e-9 * hi.abs().max(1.0));
+    let trace = out.trajectory.unwrap();
+    assert_eq!(trace.extra_names, tr.extra_names);
+    assert_eq!(trace.extra, tr.extra);
+    assert_eq!(trace.u, tr.u);
+}

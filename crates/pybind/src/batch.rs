@@ -11,7 +11,9 @@
 //! A job is four JSON documents: the plant configuration, the controller (as
 //! for `_core.simulate`, with its `nominal` configuration), the simulation
 //! options, and `{"x0": "initial" | {"static": [x, y, psi], "on_ground": bool},
-//! "segments": [[t0, t1, label], …], "max_position_error": m | null}`.
+//! "segments": [[t0, t1, label], …], "max_position_error": m | null}`; a rig sample adds
+//! `"rig": {sensors, network_delay, object_position}` to the extras, its plant is a rig
+//! configuration and it runs through the two-workstation loop (no traces: replay it instead).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -19,7 +21,9 @@ use std::sync::mpsc::{channel, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
-use cohydra_core::sim::batch::{run_one, run_stream, BatchControl, RunMetrics, RunOutcome};
+use cohydra_core::model::rig::{RigConfig, RigPlant};
+use cohydra_core::sim::batch::{run_one, run_one_rig, run_stream, BatchControl, RunMetrics, RunOutcome};
+use cohydra_core::sim::RigLoopConfig;
 use cohydra_core::{Plant, PlantConfig};
 use nalgebra::Vector3;
 use pyo3::exceptions::PyRuntimeError;
@@ -65,9 +69,47 @@ fn extra_segments(v: &Value) -> Result<Vec<(f64, f64, String)>, String> {
         .collect()
 }
 
+/// A rig sample (the extras carry `"rig": {sensors, network_delay, object_position}`): the rig plant,
+/// its controller and the two-workstation loop, from the rest state.
+fn run_rig_job(job: &Job, rig: &Value, traces: bool, cancel: &AtomicBool) -> Option<RunOutcome> {
+    let (plant_json, controller_json, options_json, extra_json) = job;
+    let setup = || -> Result<_, String> {
+        let cfg: RigConfig = serde_json::from_str(plant_json).map_err(|e| format!("plant: {e}"))?;
+        let plant = RigPlant::new(&cfg).map_err(|e| e.to_string())?;
+        let opts = parse_options(options_json).map_err(|e| e.to_string())?;
+        let ctrl = crate::rig::build(&cfg, controller_json).map_err(|e| e.to_string())?;
+        let loop_cfg: RigLoopConfig = serde_json::from_value(rig.clone()).map_err(|e| format!("rig: {e}"))?;
+        let extra: Value = serde_json::from_str(extra_json).map_err(|e| format!("sample extras: {e}"))?;
+        let segments = extra_segments(&extra)?;
+        let limit = extra.get("max_position_error").and_then(Value::as_f64);
+        let x0 = plant.initial_state();
+        Ok((plant, opts, ctrl, loop_cfg, x0, segments, limit))
+    };
+    let work = || match setup() {
+        Err(msg) => Some(RunOutcome::failed(msg)),
+        Ok((plant, opts, ctrl, loop_cfg, x0, segments, limit)) => {
+            let metrics = RunMetrics::new(&plant, &opts, &segments, limit);
+            let _ = traces; // traces of rig samples: replay the sample (cohydra.replay)
+            run_one_rig(&plant, ctrl.as_ref(), &x0, &opts, &loop_cfg, metrics, cancel)
+        }
+    };
+    match catch_unwind(AssertUnwindSafe(work)) {
+        Ok(out) => out,
+        Err(p) => {
+            let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+            Some(RunOutcome::failed(format!("internal error (panic): {msg}")))
+        }
+    }
+}
+
 /// Build and run one sample; every failure becomes a `failed` outcome naming its cause.
 fn run_job(job: &Job, traces: bool, cancel: &AtomicBool) -> Option<RunOutcome> {
     let (plant_json, controller_json, options_json, extra_json) = job;
+    if let Ok(extra) = serde_json::from_str::<Value>(extra_json) {
+        if let Some(rig) = extra.get("rig") {
+            return run_rig_job(job, rig, traces, cancel);
+        }
+    }
     let setup = || -> Result<_, String> {
         let cfg = PlantConfig::from_json_str(plant_json).map_err(|e| e.to_string())?;
         let plant = Plant::new(&cfg).map_err(|e| e.to_string())?;

@@ -29,7 +29,7 @@ fn rig_config(text: &str, prefix: &str) -> PyResult<RigConfig> {
     Ok(cfg)
 }
 
-fn build(plant_cfg: &RigConfig, text: &str) -> PyResult<Box<dyn Controller>> {
+pub(crate) fn build(plant_cfg: &RigConfig, text: &str) -> PyResult<Box<dyn Controller>> {
     let v: Value = serde_json::from_str(text).map_err(|e| config_err("controller", e.to_string()))?;
     let mut obj = v.as_object().cloned().ok_or_else(|| config_err("controller", "must be an object"))?;
     let kind = obj.remove("type").and_then(|t| t.as_str().map(str::to_string));

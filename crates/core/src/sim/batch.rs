@@ -411,6 +411,16 @@ impl Recorder for RunMetrics {
         }
         self.steps = steps;
     }
+    fn extra_names(&mut self, names: &[&str]) {
+        if let Some(tr) = self.trace.as_mut() {
+            tr.extra_names(names);
+        }
+    }
+    fn record_extra(&mut self, values: &[f64]) {
+        if let Some(tr) = self.trace.as_mut() {
+            tr.record_extra(values);
+        }
+    }
 }
 
 /// What one sample of a batch produced.
@@ -439,10 +449,27 @@ impl RunOutcome {
 
 /// Run one sample: the closed loop from `x0`, folded into `metrics`. Returns
 /// `None` if `cancel` was raised while it ran (the sample did not finish).
-pub fn run_one(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, mut metrics: RunMetrics, cancel: &AtomicBool) -> Option<RunOutcome> {
+pub fn run_one(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, metrics: RunMetrics, cancel: &AtomicBool) -> Option<RunOutcome> {
+    run_with(metrics, cancel, |progress, m| simulate_into(plant, controller, x0, opts, progress, m))
+}
+
+/// [`run_one`] on the test rig through its two-workstation loop ([`crate::sim::rig_loop`]).
+pub fn run_one_rig(
+    plant: &crate::model::rig::RigPlant,
+    controller: &dyn Controller,
+    x0: &[f64],
+    opts: &SimOptions,
+    rig: &crate::sim::rig_loop::RigLoopConfig,
+    metrics: RunMetrics,
+    cancel: &AtomicBool,
+) -> Option<RunOutcome> {
+    run_with(metrics, cancel, |progress, m| crate::sim::rig_loop::simulate_rig_into(plant, controller, x0, opts, rig, progress, m))
+}
+
+fn run_with(mut metrics: RunMetrics, cancel: &AtomicBool, sim: impl FnOnce(&mut dyn FnMut(f64) -> bool, &mut RunMetrics) -> Result<()>) -> Option<RunOutcome> {
     let start = Instant::now();
     let mut progress = |_f: f64| !cancel.load(Ordering::Relaxed);
-    let res = simulate_into(plant, controller, x0, opts, &mut progress, &mut metrics);
+    let res = sim(&mut progress, &mut metrics);
     let wall_time = start.elapsed().as_secs_f64();
     let (status, reason, stopped_at) = match res {
         Err(Error::Simulation { message, .. }) if message == "interrupted" && cancel.load(Ordering::Relaxed) => return None,

@@ -171,13 +171,28 @@ fn assemble(plant: &RigPlant, t: f64, w: usize, own: &[Message; 2], recv: &[Mess
 /// sampled (the rig models real computers).
 pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, rig: &RigLoopConfig, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
     opts.validate()?;
+    let mut tr = Trajectory::for_run(plant, controller, opts);
+    simulate_rig_into(plant, controller, x0, opts, rig, progress, &mut tr)?;
+    Ok(tr)
+}
+
+/// [`simulate_rig`], sending every recorded sample (and the rig's extra channels [`RIG_CHANNELS`])
+/// to `tr` (e.g. the streaming metrics of a Monte-Carlo batch).
+pub fn simulate_rig_into<R: Recorder + ?Sized>(
+    plant: &RigPlant,
+    controller: &dyn Controller,
+    x0: &[f64],
+    opts: &SimOptions,
+    rig: &RigLoopConfig,
+    progress: &mut dyn FnMut(f64) -> bool,
+    tr: &mut R,
+) -> Result<()> {
+    opts.validate()?;
     rig.validate()?;
     if opts.mode != Mode::Sampled {
         return Err(Error::config("simulation.mode", "the rig loop is sampled (its controllers run on real computers)"));
     }
-    let mut tr = Trajectory::for_run(plant, controller, opts);
-    tr.extra_names = RIG_CHANNELS.iter().map(|s| s.to_string()).collect();
-    tr.extra.reserve(RIG_CHANNELS.len() * (tr.t.capacity() + 1));
+    tr.extra_names(&RIG_CHANNELS);
     let nc = 2;
     let ns = PlantModel::n_states(plant);
     let nxc = controller.n_states();
@@ -228,7 +243,7 @@ pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], o
                 yrec[ns..].copy_from_slice(&xc[0]);
                 extra = [ms[0].pose[0], ms[0].vel[0], ms[1].pose[0], own[0].load, ms[0].p_s, x[ps_i]];
                 tr.record(plant, controller, t, &yrec, &u)?;
-                tr.extra.extend_from_slice(&extra);
+                tr.record_extra(&extra);
             }
             if k == n_samples {
                 return Ok(());
@@ -253,8 +268,8 @@ pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], o
         })();
         if let Err(e) = step {
             match e {
-                Error::Simulation { t, message } if !tr.is_empty() => {
-                    tr.stopped = Some((t, message));
+                Error::Simulation { t, message } if !tr.is_empty() && message != "interrupted" => {
+                    tr.stop(t, message);
                     break;
                 }
                 other => return Err(other),
@@ -267,5 +282,5 @@ pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], o
     let _ = extra;
     progress(1.0);
     tr.finish(stepper.steps(n_samples, opts.period));
-    Ok(tr)
+    Ok(())
 }

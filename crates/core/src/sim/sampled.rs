@@ -211,6 +211,10 @@ pub trait Recorder {
     fn stop(&mut self, t: f64, reason: String);
     /// The run is over; `steps` as in [`Trajectory::steps`].
     fn finish(&mut self, _steps: (usize, usize)) {}
+    /// Names of the extra channels a loop records with each sample (called once, before the first record).
+    fn extra_names(&mut self, _names: &[&str]) {}
+    /// The extra channels of the sample just recorded.
+    fn record_extra(&mut self, _values: &[f64]) {}
 }
 
 impl Recorder for Trajectory {
@@ -225,6 +229,13 @@ impl Recorder for Trajectory {
     }
     fn finish(&mut self, steps: (usize, usize)) {
         self.steps = steps;
+    }
+    fn extra_names(&mut self, names: &[&str]) {
+        self.extra_names = names.iter().map(|s| s.to_string()).collect();
+        self.extra.reserve(names.len() * (self.t.capacity() + 1));
+    }
+    fn record_extra(&mut self, values: &[f64]) {
+        self.extra.extend_from_slice(values);
     }
 }
 
