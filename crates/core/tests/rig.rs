@@ -189,7 +189,7 @@ fn stiff_spring_approaches_the_rigid_object() {
     println!("distance to rigid (error m, force N): {d1:?} {d2:?} {d3:?}");
     assert!(d3.0 < d2.0 && d2.0 < d1.0, "errors do not converge: {d1:?} {d2:?} {d3:?}");
     assert!(d3.1 < d1.1, "forces do not converge: {d1:?} {d3:?}");
-    // measured: 9.6e-7 m / 0.063 N at the rig's 602.54 N/mm, 3.2e-8 m / 0.0074 N at 100× stiffer
+    // measured: 1.1e-6 m / 0.061 N at the rig's 602.54 N/mm, 3.1e-8 m / 0.0075 N at 100× stiffer
     assert!(d3.0 < 1e-7 && d3.1 < 0.02, "{d3:?}");
 }
 
@@ -217,6 +217,7 @@ fn delayed_object_position_drives_the_internal_force() {
     };
     let thesis = range(cohydra_core::sim::ObjectPosition::Actuator1);
     let local = range(cohydra_core::sim::ObjectPosition::Local);
+    println!("max |F_int| in period 2: actuator-1 position {thesis:.1} N, local {local:.1} N");
     assert!(thesis > 100.0 && local < 50.0 && thesis > 4.0 * local, "actuator-1 position {thesis} N, local {local} N");
 }
 
