@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
 
-use crate::sim::{from_value, get_f64, parse_options, trajectory_dict_cols, Columns};
+use crate::sim::{from_value, get_f64, parse_options, run_detached, trajectory_dict_cols, Columns};
 use crate::{config_err, py_err};
 
 /// Parse a rig configuration; errors name `plant.<field>`.
@@ -96,31 +96,7 @@ fn simulate_rig<'py>(
         Some(a) => a.as_slice()?.to_vec(),
         None => plant.initial_state(),
     };
-    let mut interrupt: Option<PyErr> = None;
-    let (res, wall) = py.detach(|| {
-        let start = std::time::Instant::now();
-        let mut cb = |f: f64| {
-            Python::attach(|py| {
-                let r = match &progress {
-                    Some(cb) => cb.call1(py, (f,)).map(|_| ()),
-                    None => Ok(()),
-                }
-                .and_then(|_| py.check_signals());
-                match r {
-                    Ok(()) => true,
-                    Err(e) => {
-                        interrupt = Some(e);
-                        false
-                    }
-                }
-            })
-        };
-        let r = core_simulate_rig(&plant, ctrl.as_ref(), &x0, &opts, &rig, &mut cb);
-        (r, start.elapsed().as_secs_f64())
-    });
-    if let Some(e) = interrupt {
-        return Err(e);
-    }
+    let (res, wall) = run_detached(py, progress, |cb| core_simulate_rig(&plant, ctrl.as_ref(), &x0, &opts, &rig, cb))?;
     let tr = res.map_err(py_err)?;
     let (p_in, p_out) = plant.pressure_offsets();
     let vel = if plant.rigid() { 1 } else { 2 };

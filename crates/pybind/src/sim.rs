@@ -212,8 +212,10 @@ pub(crate) fn trajectory_dict_cols<'py>(py: Python<'py>, tr: Trajectory, wall: f
     Ok(d)
 }
 
-/// Run `ctrl` on the plant with the GIL released; progress and Ctrl-C may stop it.
-fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opts: SimOptions, progress: Option<Py<PyAny>>) -> PyResult<(Result<Trajectory, Error>, f64)> {
+/// Run `work` with the GIL released, handing it a progress callback that calls `progress(fraction)`
+/// (with the GIL held only for the call) and checks for Ctrl-C; returns the result and the wall time,
+/// or the Python error that stopped it.
+pub(crate) fn run_detached<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, work: impl FnOnce(&mut dyn FnMut(f64) -> bool) -> T + Send) -> PyResult<(T, f64)> {
     let mut interrupt: Option<PyErr> = None;
     let (res, wall) = py.detach(|| {
         let start = std::time::Instant::now();
@@ -233,13 +235,18 @@ fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opt
                 }
             })
         };
-        let r = core_simulate(p, ctrl, &x0, &opts, &mut cb);
+        let r = work(&mut cb);
         (r, start.elapsed().as_secs_f64())
     });
     if let Some(e) = interrupt {
         return Err(e);
     }
     Ok((res, wall))
+}
+
+/// Run `ctrl` on the plant with the GIL released; progress and Ctrl-C may stop it.
+fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opts: SimOptions, progress: Option<Py<PyAny>>) -> PyResult<(Result<Trajectory, Error>, f64)> {
+    run_detached(py, progress, |cb| core_simulate(p, ctrl, &x0, &opts, cb))
 }
 
 /// Run the closed loop with a built-in controller.
