@@ -210,9 +210,16 @@ impl Hydraulics {
     /// spool displacement K_sp x_sp); `x_sp` is used as given (not saturated).
     #[inline]
     pub fn valve_flows_at_spool<T: RealField + Copy>(&self, act: &Actuator, x_sp: T, p_in: T, p_out: T) -> (T, T) {
+        self.valve_flows_with_supply(act, x_sp, p_in, p_out, c::<T>(self.p_s))
+    }
+
+    /// [`Hydraulics::valve_flows_at_spool`] with the supply at `p_s` instead of the nominal
+    /// (a supply that varies in time, as on the rig).
+    #[inline]
+    pub fn valve_flows_with_supply<T: RealField + Copy>(&self, act: &Actuator, x_sp: T, p_in: T, p_out: T, p_s: T) -> (T, T) {
         let xsp = c::<T>(act.k_sp) * x_sp;
         let k = c::<T>(act.k_valve) * xsp;
-        let (ps, pe) = (c::<T>(self.p_s), c::<T>(self.p_e));
+        let (ps, pe) = (p_s, c::<T>(self.p_e));
         if xsp >= T::zero() {
             (k * self.orifice(ps - p_in), k * self.orifice(p_out - pe))
         } else {
@@ -263,6 +270,14 @@ impl Hydraulics {
     #[inline]
     pub fn pressure_rates_at_spool<T: RealField + Copy>(&self, act: &Actuator, x: T, xd: T, p_in: T, p_out: T, x_sp: T) -> (T, T) {
         let (qi, qo) = self.valve_flows_at_spool(act, x_sp, p_in, p_out);
+        self.chamber_rates(act, x, xd, p_in, p_out, qi, qo)
+    }
+
+    /// Chamber pressure rates (Pa/s) for the valve flows (q_I into the blind side, q_O out of
+    /// the rod side): (2.25)–(2.26) with relief and the cavitation floor.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn chamber_rates<T: RealField + Copy>(&self, act: &Actuator, x: T, xd: T, p_in: T, p_out: T, qi: T, qo: T) -> (T, T) {
         let (vi, vo) = act.volumes(x);
         let beta = c::<T>(act.beta);
         let net_in = qi - c::<T>(act.area_in) * xd - self.relief_flow(p_in);

@@ -482,6 +482,43 @@ impl RigPlant {
         h.supply_pressure * (1.0 + h.supply_ripple * (2.0 * std::f64::consts::PI * h.supply_ripple_hz * t).sin() - h.supply_droop * q / self.q_rated)
     }
 
+    /// What a controller of the rig reads: the object position and velocity, the pistons'
+    /// positions and speeds, the chamber pressures, the nominal supply, and — when `load` is
+    /// given — the load cell on actuator 1 with F_c² = −F_c¹ (8.3). The plant's ideal sensors
+    /// and the two workstations of [`crate::sim::rig_loop`] both assemble it here.
+    pub fn line_measurement(&self, t: f64, object: (f64, f64), pistons: ([f64; 2], [f64; 2]), pressures: ([f64; 2], [f64; 2]), load: Option<f64>) -> Measurement {
+        let mut m = Measurement {
+            t,
+            n: 2,
+            pose: Vector3::new(object.0, 0.0, 0.0),
+            vel: Vector3::new(object.1, 0.0, 0.0),
+            q: [Vector3::zeros(); MAX_ROBOTS],
+            qd: [Vector3::zeros(); MAX_ROBOTS],
+            x_piston: [0.0; MAX_CYL],
+            xd_piston: [0.0; MAX_CYL],
+            p_in: [0.0; MAX_CYL],
+            p_out: [0.0; MAX_CYL],
+            p_s: self.hydraulics.p_s,
+            f_c: None,
+            acc: None,
+        };
+        for k in 0..2 {
+            m.q[k][0] = pistons.0[k];
+            m.qd[k][0] = pistons.1[k];
+            m.x_piston[k] = pistons.0[k];
+            m.xd_piston[k] = pistons.1[k];
+            m.p_in[k] = pressures.0[k];
+            m.p_out[k] = pressures.1[k];
+        }
+        m.f_c = load.map(|f1| {
+            let mut f = [Vector3::zeros(); MAX_ROBOTS];
+            f[0][0] = f1;
+            f[1][0] = -f1;
+            f
+        });
+        m
+    }
+
     /// The effective spool inputs: the spool states with valve lag, else sat(u).
     fn spools(&self, x: &[f64], u: &[f64]) -> [f64; 2] {
         match self.spool() {
@@ -554,18 +591,18 @@ impl PlantModel for RigPlant {
             dx[3] = tm.acc[1];
         }
         let ps_i = self.p_s();
-        let mut h = self.hydraulics.clone();
-        h.p_s = x[ps_i];
+        let h = &self.hydraulics;
         let sp = self.spools(x, u);
         let mut q_supply = 0.0;
         for k in 0..2 {
             let act = &self.actuators[k];
             let (pi, po) = (x[self.p_in() + k], x[self.p_out() + k]);
-            let (dpi, dpo) = h.pressure_rates(act, tm.xp[k], tm.xdp[k], pi, po, sp[k]);
+            // the flows at the supply state p_s, once: into the chambers and out of the supply
+            let (qi, qo) = h.valve_flows_with_supply(act, sp[k], pi, po, x[ps_i]);
+            let (dpi, dpo) = h.chamber_rates(act, tm.xp[k], tm.xdp[k], pi, po, qi, qo);
             dx[self.p_in() + k] = dpi;
             dx[self.p_out() + k] = dpo;
             dx[self.z() + k] = tm.zd[k];
-            let (qi, qo) = h.valve_flows(act, sp[k], pi, po);
             q_supply += if sp[k] >= 0.0 { qi.max(0.0) } else { (-qo).max(0.0) };
         }
         if let Some(o) = self.spool() {
@@ -579,36 +616,8 @@ impl PlantModel for RigPlant {
     fn measure(&self, t: f64, x: &[f64], with_forces: bool, with_acc: bool) -> Result<Measurement> {
         let tm = self.terms(x);
         let (pos, vel) = self.bodies(x);
-        let mut m = Measurement {
-            t,
-            n: 2,
-            pose: Vector3::new(pos[0], 0.0, 0.0),
-            vel: Vector3::new(vel[0], 0.0, 0.0),
-            q: [Vector3::zeros(); MAX_ROBOTS],
-            qd: [Vector3::zeros(); MAX_ROBOTS],
-            x_piston: [0.0; MAX_CYL],
-            xd_piston: [0.0; MAX_CYL],
-            p_in: [0.0; MAX_CYL],
-            p_out: [0.0; MAX_CYL],
-            p_s: self.hydraulics.p_s,
-            f_c: None,
-            acc: None,
-        };
-        for k in 0..2 {
-            m.q[k][0] = tm.xp[k];
-            m.qd[k][0] = tm.xdp[k];
-            m.x_piston[k] = tm.xp[k];
-            m.xd_piston[k] = tm.xdp[k];
-            m.p_in[k] = x[self.p_in() + k];
-            m.p_out[k] = x[self.p_out() + k];
-        }
-        if with_forces {
-            // the load cell on actuator 1 only; F_c² = −F_c¹ (8.3)
-            let mut f = [Vector3::zeros(); MAX_ROBOTS];
-            f[0][0] = tm.f_c[0];
-            f[1][0] = -tm.f_c[0];
-            m.f_c = Some(f);
-        }
+        let pressures = ([x[self.p_in()], x[self.p_in() + 1]], [x[self.p_out()], x[self.p_out() + 1]]);
+        let mut m = self.line_measurement(t, (pos[0], vel[0]), (tm.xp, tm.xdp), pressures, with_forces.then_some(tm.f_c[0]));
         if with_acc {
             m.acc = Some(Vector3::new(tm.acc[0], 0.0, 0.0));
         }

@@ -20,7 +20,6 @@
 //! the noise generator) are explicit and owned by the loop; the run is
 //! reproducible from `sensors.seed`.
 
-use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Controller, Measurement};
@@ -29,7 +28,7 @@ use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
 use crate::sim::sampled::{rk4_xc, sim_err, Held, Mode, Recorder, SimOptions, Stepper, Trajectory, XcMethod};
 use crate::sim::sensors::{quantize, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
-use crate::{MAX_CYL, MAX_ROBOTS};
+use crate::MAX_CYL;
 
 fn d_delay() -> usize {
     1
@@ -134,36 +133,13 @@ fn assemble(plant: &RigPlant, t: f64, w: usize, own: &[Message; 2], recv: &[Mess
         ObjectPosition::Local => w,
     };
     let dj = plant.dir[j];
-    let mut m = Measurement {
+    plant.line_measurement(
         t,
-        n: 2,
-        pose: Vector3::new(dj * (msgs[j].x - plant.x0[j]), 0.0, 0.0),
-        vel: Vector3::new(dj * msgs[j].v, 0.0, 0.0),
-        q: [Vector3::zeros(); MAX_ROBOTS],
-        qd: [Vector3::zeros(); MAX_ROBOTS],
-        x_piston: [0.0; MAX_CYL],
-        xd_piston: [0.0; MAX_CYL],
-        p_in: [0.0; MAX_CYL],
-        p_out: [0.0; MAX_CYL],
-        p_s: plant.hydraulics.p_s,
-        f_c: None,
-        acc: None,
-    };
-    for k in 0..2 {
-        m.q[k][0] = msgs[k].x;
-        m.qd[k][0] = msgs[k].v;
-        m.x_piston[k] = msgs[k].x;
-        m.xd_piston[k] = msgs[k].v;
-        m.p_in[k] = msgs[k].p_in;
-        m.p_out[k] = msgs[k].p_out;
-    }
-    if forces {
-        let mut f = [Vector3::zeros(); MAX_ROBOTS];
-        f[0][0] = msgs[0].load;
-        f[1][0] = -msgs[0].load; // (8.3)
-        m.f_c = Some(f);
-    }
-    m
+        (dj * (msgs[j].x - plant.x0[j]), dj * msgs[j].v),
+        ([msgs[0].x, msgs[1].x], [msgs[0].v, msgs[1].v]),
+        ([msgs[0].p_in, msgs[1].p_in], [msgs[0].p_out, msgs[1].p_out]),
+        forces.then_some(msgs[0].load),
+    )
 }
 
 /// Run `controller` on the rig through the two-workstation loop from `x0`.
