@@ -215,7 +215,44 @@ def load_config(source: ConfigSource = "magnum") -> Config:
 # --------------------------------------------------------------------------- Config
 
 
-class Config:
+class _Dotted:
+    """Read access by dotted path to a normalized mapping ``self._data`` (copies out), shared by
+    :class:`Config` and the rig's :class:`cohydra.rig.RigConfig`."""
+
+    __slots__ = ()
+    _data: dict[str, Any]
+
+    def __getitem__(self, key: str) -> Any:
+        """Value at a top-level key or a dotted path (``"robots[0].alpha"``), copied."""
+        node: Any = self._data
+        for tok in parse_path(key) if isinstance(key, str) else [key]:
+            try:
+                node = node[tok]
+            except (KeyError, IndexError, TypeError):
+                raise KeyError(key) from None
+        return copy.deepcopy(node)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """Like :meth:`__getitem__`, with a default for a missing key."""
+        try:
+            return self[key]
+        except (KeyError, ConfigError):
+            return default
+
+    def __contains__(self, key: object) -> bool:
+        """Whether a top-level key or dotted path exists."""
+        return isinstance(key, str) and self.get(key, _MISSING) is not _MISSING
+
+    def to_dict(self) -> dict[str, Any]:
+        """A deep copy of the normalized configuration."""
+        return copy.deepcopy(self._data)
+
+    def to_json(self) -> str:
+        """The normalized configuration as JSON (what the Rust core reads)."""
+        return json.dumps(self._data)
+
+
+class Config(_Dotted):
     """A validated, normalized plant configuration.
 
     A Config is immutable in practice: :attr:`data`, :meth:`to_dict` and item
@@ -274,35 +311,6 @@ class Config:
     def n_cylinders(self) -> int:
         """Number of hydraulic cylinders (three per robot)."""
         return sum(len(r.get("actuators", ())) for r in self._data["robots"])
-
-    def __getitem__(self, key: str) -> Any:
-        """Value at a top-level key or a dotted path (``"robots[0].alpha"``), copied."""
-        node: Any = self._data
-        for tok in parse_path(key) if isinstance(key, str) else [key]:
-            try:
-                node = node[tok]
-            except (KeyError, IndexError, TypeError):
-                raise KeyError(key) from None
-        return copy.deepcopy(node)
-
-    def get(self, key: str, default: Any = None) -> Any:
-        """Like :meth:`__getitem__`, with a default for a missing key."""
-        try:
-            return self[key]
-        except (KeyError, ConfigError):
-            return default
-
-    def __contains__(self, key: object) -> bool:
-        """Whether a top-level key or dotted path exists."""
-        return isinstance(key, str) and self.get(key, _MISSING) is not _MISSING
-
-    def to_dict(self) -> dict[str, Any]:
-        """A deep copy of the normalized configuration."""
-        return copy.deepcopy(self._data)
-
-    def to_json(self) -> str:
-        """The normalized configuration as JSON (what the Rust core reads)."""
-        return json.dumps(self._data)
 
     # ------------------------------------------------------------------ editing
 

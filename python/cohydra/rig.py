@@ -30,7 +30,6 @@ reaction have no meaning on the horizontal rig and are dropped.
 
 from __future__ import annotations
 
-import copy
 import json
 import os
 from collections.abc import Mapping
@@ -41,7 +40,7 @@ import numpy as np
 
 from . import _toml
 from ._native import core
-from .config import format_path, parse_path
+from .config import _Dotted, format_path, parse_path
 from .errors import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -104,7 +103,7 @@ def _normalize(data: Mapping[str, Any], prefix: str = "plant") -> dict[str, Any]
     return json.loads(text)
 
 
-class RigConfig:
+class RigConfig(_Dotted):
     """A validated, normalized rig configuration (``[plant]`` of a rig scenario without ``kind``).
 
     Fields (SI units; defaults of SPEC §5): ``name``; ``hydraulics`` (supply_pressure,
@@ -141,32 +140,6 @@ class RigConfig:
     def n_robots(self) -> int:
         """Number of "robots" (one cylinder each: 2)."""
         return 2
-
-    def __getitem__(self, key: str) -> Any:
-        node: Any = self._data
-        for tok in parse_path(key):
-            try:
-                node = node[tok]
-            except (KeyError, IndexError, TypeError):
-                raise KeyError(key) from None
-        return copy.deepcopy(node)
-
-    def get(self, key: str, default: Any = None) -> Any:
-        try:
-            return self[key]
-        except (KeyError, ConfigError):
-            return default
-
-    def __contains__(self, key: object) -> bool:
-        return isinstance(key, str) and self.get(key, _MISSING) is not _MISSING
-
-    def to_dict(self) -> dict[str, Any]:
-        """A deep copy of the normalized configuration."""
-        return copy.deepcopy(self._data)
-
-    def to_json(self) -> str:
-        """JSON for ``_core.simulate_rig``."""
-        return json.dumps(self._data)
 
     def with_changes(self, changes: Mapping[str, Any]) -> RigConfig:
         """A new RigConfig with dotted paths changed (``"hydraulics.valve_lag"``, ``"actuators[0].x0"``)."""
@@ -210,9 +183,6 @@ class RigConfig:
         return (f"RigConfig(name={self.name!r}, supply={h['supply_pressure'] / 1e6:g} MPa, "
                 f"droop={h['supply_droop']:g}, ripple={h['supply_ripple']:g}, valve_lag={h['valve_lag']}, "
                 f"object={o['mass_1'] + o['mass_2']:g} kg, rigid={o['rigid']})")
-
-
-_MISSING = object()
 
 
 def load_rig_config(source: str | os.PathLike[str] | Mapping[str, Any]) -> RigConfig:
