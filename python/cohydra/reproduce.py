@@ -38,7 +38,6 @@ import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -53,6 +52,8 @@ from .linearize import linearize, Linearization
 from .plant import Plant
 from .result import SimResult
 from .scenario import Scenario, run
+from ._verdicts import (DIFFERS, EXPLAINED, MATCHES, NOT_COMPARED, SAME, UNEXPLAINED, Check, Item, Section, anchor,
+                        bound, compare, holds, row_class, rule_text, tally, worst)
 
 __all__ = [
     "SCENARIOS",
@@ -77,8 +78,8 @@ __all__ = [
 SCENARIOS: tuple[str, ...] = ("R1", "R1t", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R8b", "R9", "R9b",
                                "R10", "R11", "R12", "R13", "R14", "R15", "R16", "R17", "R17b", "R18", "R19")
 
-MATCHES, SAME, DIFFERS = "matches", "same size", "differs — see note"
-_RANK = {MATCHES: 0, SAME: 1, DIFFERS: 2}
+# The agreement rule and the row structure (one rule for every row; see cohydra._verdicts).
+_compare, _worst = compare, worst
 _DPI = 80
 _SAMPLED_RATES_HZ = (20000.0, 5000.0, 1000.0)
 _LIN_TIMEOUT_S = 60.0
@@ -385,20 +386,6 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|")
 
 
-def _compare(value: float, thesis: float, rel_match: float = 0.25) -> str:
-    """``matches`` within ``rel_match``, ``same size`` within a factor of 2, else ``differs``."""
-    if thesis == 0.0:
-        return MATCHES if abs(value) <= rel_match else DIFFERS
-    ratio = abs(value) / abs(thesis)
-    if abs(ratio - 1.0) <= rel_match:
-        return MATCHES
-    return SAME if 0.5 <= ratio <= 2.0 else DIFFERS
-
-
-def _worst(labels: Sequence[str]) -> str:
-    return max(labels, key=lambda s: _RANK[s]) if labels else MATCHES
-
-
 def _seg(res: SimResult, label: str) -> dict[str, Any]:
     for s in res.metrics["segments"]:
         if s["label"] == label:
@@ -437,47 +424,6 @@ def _pos_err_mm(res: SimResult) -> np.ndarray:
 
 
 # =========================================================================== report structure
-
-
-@dataclass
-class Item:
-    """One compared quantity: what the thesis reports, what cohydra gives, the agreement."""
-
-    quantity: str
-    thesis: str
-    cohydra: str
-    agreement: str
-
-
-@dataclass
-class Check:
-    """A pass/fail check computed from the runs."""
-
-    name: str
-    passed: bool
-    detail: str
-
-
-@dataclass
-class Section:
-    """The report of one scenario."""
-
-    sid: str
-    case: str
-    thesis: str
-    summary: str
-    items: list[Item] = field(default_factory=list)
-    checks: list[Check] = field(default_factory=list)
-    figures: list[tuple[str, str]] = field(default_factory=list)
-    body: list[str] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-
-    @property
-    def agreement(self) -> str:
-        labels = [i.agreement for i in self.items]
-        if any(not c.passed for c in self.checks):
-            labels.append(DIFFERS)
-        return _worst(labels)
 
 
 class _Context:
@@ -1352,10 +1298,7 @@ def _intro(ctx: _Context, sections: list[Section]) -> list[str]:
         "All three internal-force components are reported — the thesis plots only the horizontal one, and the "
         "internal moment is often far larger.",
         "",
-        "Agreement: **matches** = within 25 % of a number the thesis gives (exact where theory fixes it: ratios, "
-        "limits, identities) or the qualitative behaviour it reports; **same size** = within a factor of 2 "
-        "(SPEC §6: the geometry differs); **differs — see note** = otherwise, explained in the scenario's notes. "
-        "A scenario's row takes its worst item.",
+        rule_text(),
         "",
         f"Checks computed: {sum(len(s.checks) for s in sections)}, failed: {len(failed)}"
         + ("." if not failed else ": " + "; ".join(f"{sid}: {c.name} ({c.detail})" for sid, c in failed) + "."),
@@ -1367,9 +1310,23 @@ def _intro(ctx: _Context, sections: list[Section]) -> list[str]:
     ]
     for s in sections:
         lines.append(f"| [{s.sid}](#{s.sid.lower()}) | {_cell(s.case)} | {_cell(s.thesis)} | {_cell(s.summary)} | "
-                     f"{s.agreement} |")
-    lines.append("")
+                     f"{_row_verdict(s)} |")
+    counts = tally(sections)
+    unexplained = [s.sid for s in sections if row_class(s) == UNEXPLAINED]
+    lines += ["", f"Rows: {len(sections)} — **{counts[MATCHES]} match**, **{counts[SAME]} same size**, "
+              f"**{counts[EXPLAINED]} differ with a computed explanation**, **{counts[UNEXPLAINED]} unexplained**"
+              + (f" ({', '.join(unexplained)})." if unexplained else "."), ""]
     return lines
+
+
+def _row_verdict(sec: Section) -> str:
+    """The summary cell: the class, and for a *differs* row the links to the experiments that explain it."""
+    cls = row_class(sec)
+    if cls == EXPLAINED:
+        return "differs — explained by " + ", ".join(f"[{h}](#{anchor(h)})" for h in sec.explained_by)
+    if cls == UNEXPLAINED:
+        return "**unexplained**"
+    return cls
 
 
 def _section_md(sec: Section, sc: Scenario) -> list[str]:
@@ -1383,6 +1340,10 @@ def _section_md(sec: Section, sc: Scenario) -> list[str]:
         lines += ["Checks:", ""]
         lines += [f"- {'✅' if c.passed else '❌ **FAILED**'} {c.name}: {c.detail}" for c in sec.checks]
         lines.append("")
+    if sec.agreement == DIFFERS:
+        lines += ["Why it differs: " + (", ".join(f"[{h}](#{anchor(h)})" for h in sec.explained_by)
+                                        if sec.explained_by else "**unexplained** (no experiment in this report "
+                                        "isolates the cause)") + ".", ""]
     lines += sec.body
     for link, caption in sec.figures:
         lines += [f"![{sec.sid}: {caption}]({link})", "", f"*{caption}*", ""]
@@ -1476,6 +1437,37 @@ def _prepare(ctx: _Context) -> None:
     from . import _reproduce_ch8
 
     _reproduce_ch8.prepare(ctx)
+    for mod in _settle_modules():
+        t0 = time.perf_counter()
+        mod.prepare(ctx)
+        ctx.log(f"  {mod.__name__.rsplit('.', 1)[-1]}: {time.perf_counter() - t0:.1f} s")
+
+
+#: The report's experiments that settle the disagreements with the thesis (issue-by-issue studies), in order.
+SETTLE_MODULES: tuple[str, ...] = ("_settle_stability", "_settle_internal", "_settle_adaptation", "_settle_rig",
+                                   "_settle_conventions")
+
+
+def _settle_modules() -> list[Any]:
+    """The settle modules (each has ``prepare(ctx)``, ``md(ctx)`` and ``explains()``)."""
+    import importlib
+
+    return [importlib.import_module(f".{name}", __package__) for name in SETTLE_MODULES]
+
+
+def _headings(lines: Sequence[str]) -> set[str]:
+    return {anchor(line) for line in lines if line.startswith("## ") or line.startswith("### ")}
+
+
+def _attach_explanations(sections: Sequence[Section]) -> None:
+    """Record, for each scenario row, the settle sections that explain why it differs."""
+    by_sid = {s.sid: s for s in sections}
+    for mod in _settle_modules():
+        for sid, heading in mod.explains().items():
+            if sid not in by_sid:
+                raise KeyError(f"{mod.__name__}.explains() names an unknown scenario {sid!r}")
+            if heading not in by_sid[sid].explained_by:
+                by_sid[sid].explained_by.append(heading)
 
 
 def reproduce(out: str | Path = "docs", figures: bool = True, log: Callable[[str], None] | None = None) -> Path:
@@ -1514,16 +1506,23 @@ def reproduce(out: str | Path = "docs", figures: bool = True, log: Callable[[str
         sections += got
         log(f"analysed {', '.join(s.sid for s in got)}: {', '.join(s.agreement for s in got)} "
             f"({time.perf_counter() - t0:.1f} s)")
-    ctx.extra["total_wall"] = time.perf_counter() - t_start
-    lines = _intro(ctx, sections)
+    _attach_explanations(sections)
+    body: list[str] = []
     for sec in sections:
-        lines += _section_md(sec, ctx.res(sec.sid).scenario)
-    lines += _penalty_md(ctx)
-    lines += _reproduce_ch67.comparison_md(ctx)
-    lines += _reproduce_ch67.sampled_md(ctx)
-    lines += _reproduce_ch8.comparison_md(ctx)
-    lines += _reproduce_ch8.sweeps_md(ctx)
-    lines += _reproduce_ch8.planar_valve_md(ctx)
+        body += _section_md(sec, ctx.res(sec.sid).scenario)
+    body += _penalty_md(ctx)
+    body += _reproduce_ch67.comparison_md(ctx)
+    body += _reproduce_ch67.sampled_md(ctx)
+    body += _reproduce_ch8.comparison_md(ctx)
+    body += _reproduce_ch8.sweeps_md(ctx)
+    body += _reproduce_ch8.planar_valve_md(ctx)
+    for mod in _settle_modules():
+        body += mod.md(ctx)
+    missing = [(s.sid, h) for s in sections for h in s.explained_by if anchor(h) not in _headings(body)]
+    if missing:
+        raise RuntimeError(f"explanations name headings that the report does not have: {missing}")
+    ctx.extra["total_wall"] = time.perf_counter() - t_start
+    lines = _intro(ctx, sections) + body
     lines += _timing_md(ctx)
     path = out / "reproduction.md"
     path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
