@@ -922,15 +922,15 @@ def _r5(ctx: _Context) -> Section:
     sec.items += [
         Item("transient position error", "≈ 1 mm", f"{_g(trans, 3)} mm (max during the motion)", _compare(trans, 1.0)),
         Item("final error", "→ 0", f"{_g(final, 2)} mm at {m['duration']:g} s (hold max {_g(hold['max_position_error_mm'], 2)} mm)",
-             MATCHES if final < 0.01 else DIFFERS),
+             holds(final < 0.01)),
         Item("internal force (steady)", "≈ 40 N (horizontal)", _wrench(f_int), _compare(f_int[0], 40.0)),
         Item("F_int against (4.36): −V⁺(I − W†W)J⁻ᵀ(H_m q̈ + C_m q̇ + G_m)", "bounded error (4.37)",
-             f"{_vec(pred)} predicted, {_vec(res['F_int'][-1])} measured at the end", MATCHES),
+             f"{_vec(pred)} predicted, {_vec(res['F_int'][-1])} measured at the end",
+             holds(all(abs(pred[j] - res["F_int"][-1][j]) < 0.01 * abs(res["F_int"][-1][j]) for j in (0, 2)))),
         Item("peak |u|", "(SPEC §6: ≈ 95 % of the opening)", f"{m['peak_abs_u']:.2f} V = {peak:.1%} of u_max, "
-             f"saturated {m['saturation_time']:g} s", MATCHES if abs(peak - 0.95) < 0.05 else SAME),
+             f"saturated {m['saturation_time']:g} s", _compare(peak, 0.95)),
     ]
     sec.checks += [
-        Check("transient error below 2 mm (thesis ≈ 1 mm)", trans < 2.0, f"{_g(trans, 3)} mm"),
         Check("error → 0 (final < 0.01 mm)", final < 0.01, f"{_g(final, 2)} mm"),
         Check("lifting forces shared equally (ratio within 0.1 % of 1)", abs(m["lift_ratio"] - 1) < 1e-3,
               f"{m['lift_ratio']:.5f}"),
@@ -950,9 +950,10 @@ def _r5(ctx: _Context) -> Section:
         "fixed by the arm geometry at the end pose, which differs from the thesis's, so the agreement is partly "
         f"luck. The internal moment ({_g(f_int[2], 3)} N m) is far larger, as SPEC §6 warns (the thesis plots only "
         "the horizontal force). The transient error is "
-        f"{_g(1.0 / trans, 2)}× smaller than the thesis's ≈ 1 mm. We could not pin this on one cause: K_F, Γ_F, Γ_θ "
-        "and Γ_φ are not printed in Ch. 4 (the Ch. 6 values are used, SPEC §4) and the geometry differs; the error "
-        "is insensitive to K_F ("
+        f"{_g(1.0 / trans, 2)}× smaller than the thesis's ≈ 1 mm; K_F, Γ_F, Γ_θ and Γ_φ are not printed in Ch. 4 (the "
+        "Ch. 6 values are used, SPEC §4). The error follows Γ_θ: with Γ_θ "
+        f"{_g(ctx.extra['settle_tracking']['scale_1mm'], 2)}× the Ch. 6 values the run gives the thesis's 1 mm "
+        "(see the study below). The error is insensitive to K_F ("
         + ", ".join(f"K_F {kf:g}: {_g(v, 3)} mm" for kf, v in ctx.extra["R5_kf"].items())
         + f", against {_g(trans, 3)} mm with the Ch. 6 value {_g(float(np.atleast_1d(res.scenario.controller['k_f'])[0]), 3)}). "
         "The continuous-mode simulation also removes the sampling penalty, which is small here (see "
@@ -1444,8 +1445,8 @@ def _prepare(ctx: _Context) -> None:
 
 
 #: The report's experiments that settle the disagreements with the thesis (issue-by-issue studies), in order.
-SETTLE_MODULES: tuple[str, ...] = ("_settle_stability", "_settle_internal", "_settle_adaptation", "_settle_rig",
-                                   "_settle_conventions")
+SETTLE_MODULES: tuple[str, ...] = ("_settle_stability", "_settle_tracking", "_settle_internal",
+                                   "_settle_adaptation", "_settle_rig", "_settle_conventions")
 
 
 def _settle_modules() -> list[Any]:
