@@ -238,7 +238,7 @@ def _fake_result(n_t: int = 50) -> SimResult:
     xc[:, 3:15] = 0.5 * phi.ravel()
     xc[:, 15:] = 1.5 * theta
     X = np.tile([1.15, -0.55, 0.0], (n_t, 1))
-    channels = {"t": t, "X": X, "X_d": X + [0.0, 1e-3, 0.0], "e": np.tile([0.0, 1e-3, 0.0], (n_t, 1)),
+    channels = {"t": t, "X": X, "X_d": X + [0.0, 1e-3, 0.0], "e": np.tile([0.0, -1e-3, 0.0], (n_t, 1)),
                 "F_int": np.ones((n_t, 3)), "lift": np.tile([523.0, 261.5], (n_t, 1)), "u": np.zeros((n_t, 6)),
                 "xc": xc, "xc_names": names, "wall_time": 0.5, "stopped": (0.9, "model singular")}
     info = {"scenario": Scenario.load("R5").to_dict(), "controller": {"type": "tracking"}}

@@ -42,7 +42,7 @@ def test_channels_have_documented_shapes(short_run: SimResult, plant: Plant) -> 
     for name, shape in expected.items():
         assert name in res.channels, name
         assert res[name].shape == shape, name
-    np.testing.assert_allclose(res["e"], res["X_d"] - res["X"], atol=1e-12)
+    np.testing.assert_allclose(res["e"], res["X"] - res["X_d"], atol=1e-12)  # e = X − X^d (7.1)
     np.testing.assert_allclose(res["X_d"][0], lift_target(plant.config))
     assert res.wall_time is not None and res.wall_time >= 0.0
     with pytest.raises(KeyError, match="no channel"):

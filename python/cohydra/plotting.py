@@ -111,11 +111,12 @@ def _title(res: SimResult, what: str) -> str:
 
 
 def plot_position(res: SimResult, show: bool = False) -> Figure:
-    """Object pose (x, y in m; ψ in rad) with its reference, and the error (mm, mrad)."""
+    """Object pose (x, y in m; ψ in rad) with its reference, and the error e = X − X^d (mm, mrad), the
+    thesis's sign (7.1)."""
     fig, ax = _figure(show, 3, 2)
     t, X = res.t, res["X"]
     X_d = res["X_d"] if "X_d" in res else None
-    e = res["e"] if "e" in res else (X_d - X if X_d is not None else None)
+    e = res["e"] if "e" in res else (X - X_d if X_d is not None else None)
     labels = (("x_o", "m", "e_x", "mm", 1e3), ("y_o", "m", "e_y", "mm", 1e3), ("ψ_o", "rad", "e_ψ", "mrad", 1e3))
     for k, (name, unit, ename, eunit, scale) in enumerate(labels):
         ax[k, 0].plot(t, X[:, k], label=f"{name} (plant)")
@@ -126,7 +127,7 @@ def plot_position(res: SimResult, show: bool = False) -> Figure:
         ax[k, 0].legend(loc="best", fontsize="small")
         ax[k, 0].grid(True, alpha=0.3)
         if e is not None:
-            ax[k, 1].plot(t, e[:, k] * scale, color="tab:red", label=f"{ename} = reference − plant")
+            ax[k, 1].plot(t, e[:, k] * scale, color="tab:red", label=f"{ename} = X − X^d")
             ax[k, 1].legend(loc="best", fontsize="small")
             _min_span(ax[k, 1], e[:, k] * scale, 1e-3)
         ax[k, 1].set_ylabel(f"{ename} ({eunit})")
@@ -429,7 +430,7 @@ def plot_rig_position(res: SimResult, show: bool = False) -> Figure:
     if "x_measured" in res:
         ax[0, 0].plot(t, res["x_measured"], ":", lw=0.8, label="encoder (workstation 1)")
     _rig_axes(ax[0, 0], "object position (m)")
-    ax[1, 0].plot(t, res["e"][:, 0] * 1e3, color="tab:red", label="e = X^d − X")
+    ax[1, 0].plot(t, res["e"][:, 0] * 1e3, color="tab:red", label="e = X − X^d")
     _min_span(ax[1, 0], res["e"][:, 0] * 1e3, 1e-3)
     _rig_axes(ax[1, 0], "position error (mm)")
     ax[-1, 0].set_xlabel("time (s)")

@@ -7,7 +7,7 @@ Channels (``nt`` recorded samples, ``nc`` cylinders, ``n`` robots; SI units)::
     u (nt, nc)           valve inputs (V)
     X, Xdot (nt, 3)      object pose (m, m, rad) and velocity
     X_d (nt, 3)          reference pose
-    e (nt, 3)            tracking error X_d − X
+    e (nt, 3)            tracking error X − X_d (the thesis's sign, (7.1))
     p_in, p_out (nt, nc) chamber pressures (Pa)
     z (nt, nc)           LuGre bristle states (m)
     x_piston (nt, nc)    piston positions (m)

@@ -165,7 +165,8 @@ pub(crate) fn trajectory_dict_cols<'py>(py: Python<'py>, tr: Trajectory, wall: f
     let block = |off: usize, w: usize| -> Vec<f64> { (0..nt).flat_map(|r| tr.state[r * ns + off..r * ns + off + w].iter().copied()).collect() };
     let pick = |c: &[Option<usize>; 3]| -> Vec<f64> { (0..nt).flat_map(|r| c.map(|k| k.map_or(0.0, |k| tr.state[r * ns + k]))).collect() };
     let x: Vec<f64> = pick(&cols.pose);
-    let e: Vec<f64> = tr.x_d.iter().zip(&x).map(|(a, b)| a - b).collect();
+    // the thesis's error sign (7.1): e = X − X^d
+    let e: Vec<f64> = x.iter().zip(&tr.x_d).map(|(a, b)| a - b).collect();
     let lift: Vec<f64> = (0..nt).flat_map(|r| (0..n).map(move |i| (r, i))).map(|(r, i)| tr.f_c[r * 3 * n + 3 * i + 1]).collect();
     d.set_item("X", arr2(py, x, 3)?)?;
     d.set_item("Xdot", arr2(py, pick(&cols.vel), 3)?)?;

@@ -326,7 +326,7 @@ impl Recorder for RunMetrics {
         })?;
         let xd = controller.reference(t);
         let pose = plant.pose(x);
-        let e = [xd[0] - pose[0], xd[1] - pose[1], xd[2] - pose[2]];
+        let e = [pose[0] - xd[0], pose[1] - xd[1], pose[2] - xd[2]]; // e = X − X^d (7.1)
         if self.n == 0 {
             self.t_first = t;
         }
@@ -611,7 +611,7 @@ mod tests {
         let nt = tr.len();
         assert_eq!(get(m, "samples") as usize, nt);
         assert_eq!(tr.t[nt - 1], planned_end(&opts));
-        let e: Vec<[f64; 3]> = (0..nt).map(|r| [0, 1, 2].map(|j| tr.x_d[3 * r + j] - tr.state[r * tr.n_states + j])).collect();
+        let e: Vec<[f64; 3]> = (0..nt).map(|r| [0, 1, 2].map(|j| tr.state[r * tr.n_states + j] - tr.x_d[3 * r + j])).collect();
         let max_y = e.iter().map(|v| v[1].abs()).fold(0.0, f64::max);
         assert_eq!(get(m, "max_abs_error.y"), max_y);
         let pos: Vec<f64> = e.iter().map(|v| v[0].hypot(v[1]) * 1e3).collect();
