@@ -195,6 +195,9 @@ def _nominal(v: Any, f: str, ctx: dict[str, int]) -> dict[str, Any]:
 
 
 _JOINTS = lambda ctx: (1, 3 * ctx["n"])  # noqa: E731
+_bool: _Spec = lambda v, f, ctx: boolean(v, f)  # noqa: E731
+#: Robot adaptation gains (Γ_θ / w_θ): 8 values (every robot) or 8 n (robot by robot).
+_robot_gains: _Spec = lambda v, f, ctx: vector(v, f, (8, 8 * ctx["n"]), "pos")  # noqa: E731
 _CYLS = lambda ctx: (1, ctx["nc"])  # noqa: E731
 _OBJ = lambda ctx: (1, 3)  # noqa: E731
 
@@ -214,13 +217,14 @@ REGULATING: dict[str, tuple[_Spec, bool]] = {
     "g_e_hat0": (_gains(_JOINTS, "any"), False),
     "phi_hat0_scale": (_num("pos"), False),
     "adapt_on_applied_u": (lambda v, f, ctx: boolean(v, f), False),
+    "adapt": (_bool, False),
     "nominal": (_nominal, False),
 }
 TRACKING: dict[str, tuple[_Spec, bool]] = {
     **{k: (_gains(_OBJ, "pos"), True) for k in ("lambda1", "lambda2", "k_p", "l_p", "k_d", "k_d2")},
     "k_f": (_gains(_CYLS, "pos"), True),
     "gamma_f": (_gains(_CYLS, "pos"), True),
-    "gamma_theta_robot": (lambda v, f, ctx: vector(v, f, (8,), "pos"), False),
+    "gamma_theta_robot": (_robot_gains, False),
     "gamma_theta_object": (lambda v, f, ctx: vector(v, f, (2,), "pos"), False),
     "gamma_phi": (lambda v, f, ctx: vector(v, f, (2,), "pos"), False),
     "k_int": (_num("nonneg"), False),
@@ -229,8 +233,16 @@ TRACKING: dict[str, tuple[_Spec, bool]] = {
     "theta_hat0_scale_robot": (_num("pos"), False),
     "theta_hat0_scale_object": (_num("pos"), False),
     "phi_hat0_scale": (_num("pos"), False),
+    "adapt": (_bool, False),
+    "projection": (_bool, False),
+    "bound_lower_scale": (_num("pos"), False),
+    "bound_upper_scale": (_num("pos"), False),
+    **{f"{p}_{w}": (_gains(lambda ctx: (1, 2 * ctx["nc"], 8 * ctx["n"] + 2), "any"), False)
+       for p in ("theta", "phi") for w in ("lower", "upper")},
     "nominal": (_nominal, False),
 }
+
+
 def _abs_form(v: Any, f: str, ctx: dict[str, int]) -> dict[str, Any]:
     v = table(v, f)
     kind = string(v.get("type", "thesis"), f + ".type", ("thesis", "tanh"))
@@ -255,10 +267,11 @@ _FRICTION_COMMON: dict[str, tuple[_Spec, bool]] = {
     "theta_hat0_scale_object": (_num("pos"), False),
     "friction_hat0_scale": (_num("pos"), False),
     "phi_hat0_scale": (_num("pos"), False),
+    "adapt": (_bool, False),
     "nominal": (_nominal, False),
 }
 _CH6_ADAPT: dict[str, tuple[_Spec, bool]] = {
-    "gamma_theta_robot": (lambda v, f, ctx: vector(v, f, (8,), "pos"), False),
+    "gamma_theta_robot": (_robot_gains, False),
     "gamma_theta_object": (lambda v, f, ctx: vector(v, f, (2,), "pos"), False),
     "gamma_theta_sigma12": (_gains(_CYLS, "pos"), False),
     "gamma_phi": (_gains(_PHI, "pos"), False),
@@ -270,17 +283,21 @@ ACCEL_FEEDBACK: dict[str, tuple[_Spec, bool]] = {
     "coriolis": (_choice("measured", "reference"), False),
     "z_hat0": (_gains(_CYLS, "any"), False),
 }
+_BOUNDS = {f"{p}_{w}": (_gains(lambda ctx: (1, 2 * ctx["nc"], 8 * ctx["n"] + 2 + ctx["nc"], ctx["nc"]), "any"), False)
+           for p in ("theta", "phi", "sigma0", "sigma1") for w in ("lower", "upper")}
 FRICTION_TRACKING: dict[str, tuple[_Spec, bool]] = {
     **{k: (_gains(_OBJ, "pos"), False) for k in ("lambda1", "lambda2", "k_p", "l_p", "k_d", "k_d2")},
     **_CH6_ADAPT, **_FRICTION_COMMON,
     "abs_form": (_abs_form, False),
+    "projection": (_bool, False),
+    "bound_lower_scale": (_num("pos"), False),
+    "bound_upper_scale": (_num("pos"), False),
+    **_BOUNDS,
 }
-_BOUNDS = {f"{p}_{w}": (_gains(lambda ctx: (1, 2 * ctx["nc"], 8 * ctx["n"] + 2 + ctx["nc"], ctx["nc"]), "any"), False)
-           for p in ("theta", "phi", "sigma0", "sigma1") for w in ("lower", "upper")}
 DSC: dict[str, tuple[_Spec, bool]] = {
     **{k: (_gains(_OBJ, "pos"), False) for k in ("lambda", "k_d")},
     "tau0": (_gains(_CYLS, "pos"), False),
-    "w_theta_robot": (lambda v, f, ctx: vector(v, f, (8,), "pos"), False),
+    "w_theta_robot": (_robot_gains, False),
     "w_theta_object": (lambda v, f, ctx: vector(v, f, (2,), "pos"), False),
     "w_theta_sigma12": (_gains(_CYLS, "pos"), False),
     "w_phi": (_gains(_PHI, "pos"), False),
@@ -318,6 +335,7 @@ RIG_DSC: dict[str, tuple[_Spec, bool]] = {
     "w_theta_object": (lambda v, f, ctx: vector(v, f, (1,), "pos", scalar_ok=True), False),
     "w_phi": (_gains(lambda ctx: (2, 4), "pos"), False),
     "k_int": (_num("nonneg"), False),
+    "adapt": (_bool, False),
     "f_int_d": (lambda v, f, ctx: vector(v, f, (0, 1), scalar_ok=True), False),
     **{k: (_num("pos"), False) for k in ("theta_hat0_scale_robot", "theta_hat0_scale_object", "friction_hat0_scale",
                                          "phi_hat0_scale", "bound_lower_scale", "bound_upper_scale")},

@@ -29,18 +29,27 @@ Schema (SI units; unknown keys and bad values raise
     #   k_i (1/s; payload: 1 or 3 object-space values, general: 1 or 3n),
     #   k_i_late + k_i_switch_time (s) (K_I from that time on), k_int, gamma_phi (2 or 2 n_c),
     #   f_int_d ([] or 3 values), internal_basis = "thesis" | "full", g_hat0 (3),
-    #   g_e_hat0 (1 or 3n), phi_hat0_scale, adapt_on_applied_u
+    #   g_e_hat0 (1 or 3n), phi_hat0_scale, adapt_on_applied_u, adapt
     # tracking (Ch. 4, object space): lambda1, lambda2, k_p, l_p, k_d, k_d2 (1 or 3 values),
-    #   k_f, gamma_f (1 or n_c), gamma_theta_robot (8), gamma_theta_object (2),
-    #   gamma_phi (2), k_int, f_int_d, internal_basis, theta_hat0_scale_robot,
-    #   theta_hat0_scale_object, phi_hat0_scale
+    #   k_f, gamma_f (1 or n_c), gamma_theta_robot (8 = every robot, or 8n = robot by robot),
+    #   gamma_theta_object (2), gamma_phi (2), k_int, f_int_d, internal_basis,
+    #   theta_hat0_scale_robot, theta_hat0_scale_object, phi_hat0_scale,
+    #   projection = true|false (default false: the discontinuous projection (7.10) on θ̂, φ̂),
+    #   bound_lower_scale / bound_upper_scale (× nominal; default 0.1 / 10),
+    #   theta_lower/theta_upper, phi_lower/phi_upper (explicit bounds)
+    # every adaptive controller (regulating payload/general, tracking, accel_feedback,
+    #   friction_tracking, dsc, rig dsc): adapt = true|false (default true; false holds every
+    #   parameter estimate at its initial value exactly, state observers keep running;
+    #   *_hat0_scale = 1 then gives exact estimates when the nominal is the plant)
     # accel_feedback (6.1), friction_tracking (6.2), dsc (Ch. 7): every gain has the thesis's
     #   default (Sections 6.3 and 7.2); see the Rust docs of AccelFeedbackConfig,
     #   FrictionTrackingConfig and DscConfig for the field list (lambda, lambda1/2, k_p, l_p,
     #   k_d, k_d2, tau0, k_f, gamma_f, gamma_theta_* / w_theta_*, gamma_phi / w_phi,
     #   gamma_sigma0/1 / w_sigma0/1, gamma_z0/1, k_int, f_int_d, abs_form = {type = "tanh",
     #   eps, k_ds}, coriolis = "measured" | "reference", projection bounds *_lower/*_upper,
-    #   bound_lower_scale/bound_upper_scale, *_hat0_scale).
+    #   bound_lower_scale/bound_upper_scale, *_hat0_scale; friction_tracking also
+    #   projection = true|false (default false) with theta_/phi_/sigma0_/sigma1_lower/upper;
+    #   gamma_theta_robot / w_theta_robot take 8 or 8n values).
     # Scalars are wrapped into lists where the core takes a list.
     [controller.nominal]           # optional: the configuration the controller's model is
     config = "magnum"              # built from (default: the plant's own configuration)
@@ -96,7 +105,8 @@ such as ``plant.hydraulics.valve_lag`` or ``plant.actuators[0].x0`` work in
     type = "dsc"                   # or "proportional" (gain, V/m per actuator)
     # dsc: the DscConfig fields with the rig's θ = (m_rod1, m_rod2, m_o, σ12 ×2):
     #   w_theta_robot (1 value), w_theta_object (1), w_theta_sigma12 (1 or 2), w_phi (2 or 4),
-    #   per-cylinder gains (tau0, k_f, gamma_f, w_sigma0/1, gamma_z0/1) 1 or 2 values, f_int_d (1);
+    #   per-cylinder gains (tau0, k_f, gamma_f, w_sigma0/1, gamma_z0/1) 1 or 2 values, f_int_d (1),
+    #   adapt = true|false (default true: false holds every estimate at its initial value);
     # both: optional alpha = [a1, a2] (load shares; default the plate masses) and a
     #   [controller.nominal] rig table (default: the plant's own rig)
 

@@ -31,6 +31,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::control::mechanism::Mechanism;
+use crate::control::projection::{d_true, gated};
 use crate::config::PlantConfig;
 use crate::control::dsc::{initial_estimates, FrictionLayout, MAX_THETA_F};
 use crate::control::friction_comp::{dynamics_theta_f, obj_gains, regressor_f, BristleModel};
@@ -71,7 +72,7 @@ pub struct AccelFeedbackConfig {
     /// Γ_F per cylinder.
     #[serde(default = "d_gf")]
     pub gamma_f: Vec<f64>,
-    /// Γ_θ of each robot's 8 parameters.
+    /// Γ_θ of the robots' inertial parameters: 8 values (every robot) or 8 n (robot by robot).
     #[serde(default = "d_g_robot")]
     pub gamma_theta_robot: Vec<f64>,
     /// Γ_θ of the object's (m, I_o).
@@ -124,6 +125,11 @@ pub struct AccelFeedbackConfig {
     /// Initial observer states ẑ0(0) = ẑ1(0) (m; empty: 0).
     #[serde(default)]
     pub z_hat0: Vec<f64>,
+    /// Adaptation on (default `true`). With `adapt = false` every parameter
+    /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
+    /// (the update laws return zero); the bristle observers ẑ0, ẑ1 keep running.
+    #[serde(default = "d_true")]
+    pub adapt: bool,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
 }
@@ -264,7 +270,7 @@ impl AccelFeedback {
         regressor_f(&self.model, &pt, &w, &xdr, &xddr, &mut reg[..3 * nt]);
         for k in 0..nt {
             let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
-            dxc[lay.th + k] = -col.dot(&s) / c::<T>(self.g.gamma_theta[k]);
+            dxc[lay.th + k] = gated(self.cfg.adapt, None, k, xc[lay.th + k], -col.dot(&s) / c::<T>(self.g.gamma_theta[k]));
         }
         // friction estimates (6.15)–(6.16) and observers (6.17)–(6.18)
         let js = Mechanism::ja_t(&self.model, &pt, &s);
@@ -272,8 +278,9 @@ impl AccelFeedback {
             let (z0, z1) = (xc[lay.z0() + k], xc[lay.z1() + k]);
             let v = m.xd_piston[k];
             let rk = self.bristle.ratio(v);
-            dxc[lay.s0() + k] = -z0 * js[k] / c::<T>(self.g.g_s0[k]);
-            dxc[lay.s1() + k] = rk * z1 * js[k] / c::<T>(self.g.g_s1[k]);
+            let (i0, i1) = (lay.s0() + k, lay.s1() + k);
+            dxc[i0] = gated(self.cfg.adapt, None, i0, xc[i0], -z0 * js[k] / c::<T>(self.g.g_s0[k]));
+            dxc[i1] = gated(self.cfg.adapt, None, i1, xc[i1], rk * z1 * js[k] / c::<T>(self.g.g_s1[k]));
             dxc[lay.z0() + k] = v - rk * z0 - js[k] / c::<T>(self.g.gz0[k]);
             dxc[lay.z1() + k] = v - rk * z1 + rk * js[k] / c::<T>(self.g.gz1[k]);
         }
@@ -301,8 +308,8 @@ impl AccelFeedback {
             let feedback = js[k] / c::<T>(self.g.gamma_f[k]);
             let (uk, d1, d2) = self.model.valve_law(k, m, f_err, T::rate(fd[k]), feedback, (xc[p1], xc[p2]), self.g.k_f[k], self.g.gamma_f[k], rate_gain);
             u[k] = uk;
-            dxc[p1] = d1;
-            dxc[p2] = d2;
+            dxc[p1] = gated(self.cfg.adapt, None, p1, xc[p1], d1);
+            dxc[p2] = gated(self.cfg.adapt, None, p2, xc[p2], d2);
         }
         Ok(())
     }

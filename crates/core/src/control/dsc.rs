@@ -28,7 +28,7 @@ use crate::control::friction_tracking::ch6_defaults::{d_1_5, d_gz, d_half};
 use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, obj_gains, regressor_f, theta_nominal_f, BristleModel};
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command_m, internal_target_n, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
-use crate::control::projection::Bounds;
+use crate::control::projection::{gated, Bounds};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
@@ -103,8 +103,10 @@ pub struct DscConfig {
     /// Γ_F per cylinder (m/(N s)).
     #[serde(default = "d_gamma_f")]
     pub gamma_f: Vec<f64>,
-    /// w_θ of each robot's 8 parameters (the printed list has 15 robot
-    /// entries for 16 parameters: robot 1's 8 are used for every robot).
+    /// w_θ of the robots' inertial parameters: 8 values (the same for every
+    /// robot) or 8 n (robot 1's 8, then robot 2's, …). The printed list has
+    /// 15 robot entries for 16 parameters; the scenarios give robot 2 its
+    /// own printed entries where the list has them (see their notes).
     #[serde(default = "d_w_robot")]
     pub w_theta_robot: Vec<f64>,
     /// w_θ of the object's (m, I_o).
@@ -181,6 +183,13 @@ pub struct DscConfig {
     /// Upper σ1 bounds.
     #[serde(default)]
     pub sigma1_upper: Vec<f64>,
+    /// Adaptation on (default `true`). With `adapt = false` every parameter
+    /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
+    /// (the update laws return zero); the bristle observers ẑ0, ẑ1 and the
+    /// filter F^d keep running. With the `*_hat0_scale` fields at 1 the
+    /// estimates are then exactly the nominal values.
+    #[serde(default = "crate::control::projection::d_true")]
+    pub adapt: bool,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
 }
@@ -307,22 +316,19 @@ pub fn initial_estimates<M: Mechanism>(model: &M, scale_robot: f64, scale_object
     Ok((nominal, init))
 }
 
-/// Adaptation gains of θ (robots, object, σ12) from the per-robot, object and
-/// per-cylinder lists, checked against the mechanism's θ layout.
+/// Adaptation gains of θ (robots, object, σ12) from the robot list (one
+/// robot's values for every robot, or every robot's in turn), the object and
+/// the per-cylinder lists, checked against the mechanism's θ layout.
 #[allow(clippy::too_many_arguments)]
 pub fn per_robot_theta<M: Mechanism>(model: &M, field_robot: &str, robot: &[f64], field_object: &str, object: &[f64], field_s12: &str, s12: &[f64]) -> Result<Vec<f64>> {
     let (n, nc) = (model.n(), model.nc());
     let (nr, no) = (model.n_theta_robot(), model.n_theta_object());
-    if robot.len() != nr {
-        return Err(Error::config(field_robot, format!("needs {nr} values (one per inertial parameter of a robot), got {}", robot.len())));
-    }
-    positive_gains(field_robot, robot)?;
+    let mut v = crate::control::friction_comp::robot_gains(field_robot, robot, nr, n)?;
     if object.len() != no {
         return Err(Error::config(field_object, format!("needs {no} values (one per inertial parameter of the object), got {}", object.len())));
     }
     positive_gains(field_object, object)?;
     let s = cyl_gains(field_s12, s12, nc)?;
-    let mut v: Vec<f64> = (0..n).flat_map(|_| robot.iter().copied()).collect();
     v.extend_from_slice(object);
     v.extend_from_slice(&s[..nc]);
     Ok(v)
@@ -471,15 +477,16 @@ impl<M: Mechanism> Dsc<M> {
         for k in 0..nt {
             let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
             let y = -col.dot(&s) * c::<T>(self.w_theta[k]);
-            dxc[k] = self.bounds.proj(k, th[k], y);
+            dxc[k] = if self.cfg.adapt { self.bounds.proj(k, th[k], y) } else { T::zero() };
         }
         let fd0 = self.fd_offset();
         for k in 0..nc {
             let (s0, s1, z0, z1) = (xc[lay.s0() + k], xc[lay.s1() + k], xc[lay.z0() + k], xc[lay.z1() + k]);
             let (v, rk) = (m.xd_piston[k], ratio[k]);
             // friction estimates and observers
-            dxc[lay.s0() + k] = self.bounds.proj(lay.s0() + k, s0, -z0 * jas[k] * c::<T>(self.w_s0[k]));
-            dxc[lay.s1() + k] = self.bounds.proj(lay.s1() + k, s1, rk * z1 * jas[k] * c::<T>(self.w_s1[k]));
+            let b = Some(&self.bounds);
+            dxc[lay.s0() + k] = gated(self.cfg.adapt, b, lay.s0() + k, s0, -z0 * jas[k] * c::<T>(self.w_s0[k]));
+            dxc[lay.s1() + k] = gated(self.cfg.adapt, b, lay.s1() + k, s1, rk * z1 * jas[k] * c::<T>(self.w_s1[k]));
             dxc[lay.z0() + k] = v - rk * z0 - jas[k] / c::<T>(self.gz0[k]);
             dxc[lay.z1() + k] = v - rk * z1 + rk * jas[k] / c::<T>(self.gz1[k]);
             // the filter (7.6)
@@ -495,8 +502,8 @@ impl<M: Mechanism> Dsc<M> {
             let (uk, d1, d2) = self.model.valve_law(k, m, f_err, fd_rate, feedback, (phi1, phi2), self.k_f[k], self.gamma_f[k], (self.w_phi[2 * k], self.w_phi[2 * k + 1]));
             u[k] = uk;
             // φ̂' = Proj(w_φ ΦᵀΓ_F F̃)
-            dxc[p1] = self.bounds.proj(p1, phi1, d1);
-            dxc[p2] = self.bounds.proj(p2, phi2, d2);
+            dxc[p1] = gated(self.cfg.adapt, b, p1, phi1, d1);
+            dxc[p2] = gated(self.cfg.adapt, b, p2, phi2, d2);
         }
         Ok(())
     }

@@ -174,6 +174,18 @@ pub fn cyl_gains(field: &str, v: &[f64], nc: usize) -> Result<[f64; MAX_CYL]> {
     Ok(crate::control::model::cyl_array(&e))
 }
 
+/// Robot adaptation gains (Γ_θ or w_θ of the inertial parameters): `nr`
+/// values (the same for every robot) or `nr · n` (robot by robot, robot 1
+/// first), checked positive; returns the `nr · n` gains in θ order.
+pub fn robot_gains(field: &str, v: &[f64], nr: usize, n: usize) -> Result<Vec<f64>> {
+    crate::control::model::positive_gains(field, v)?;
+    match v.len() {
+        l if l == nr => Ok((0..n).flat_map(|_| v.iter().copied()).collect()),
+        l if l == nr * n => Ok(v.to_vec()),
+        l => Err(crate::error::Error::config(field, format!("needs {nr} values (every robot) or {} ({nr} per robot), got {l}", nr * n))),
+    }
+}
+
 /// Expand an object-space gain (1 or 3 values), checking positivity.
 pub fn obj_gains(field: &str, v: &[f64]) -> Result<Vector3<f64>> {
     let e = crate::control::model::expand(field, v, 3)?;

@@ -31,6 +31,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::control::mechanism::Mechanism;
+use crate::control::projection::{block_bounds, d_lower_scale, d_true, d_upper_scale, gated, Bounds};
 use crate::config::PlantConfig;
 use crate::control::dsc::{initial_estimates, phi_gains, FrictionLayout, MAX_THETA_F};
 use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, obj_gains, regressor_f, AbsForm, BristleModel};
@@ -122,7 +123,8 @@ pub struct FrictionTrackingConfig {
     /// Γ_F per cylinder.
     #[serde(default = "d_gf")]
     pub gamma_f: Vec<f64>,
-    /// Γ_θ of each robot's 8 parameters (robot 1's printed values for every robot).
+    /// Γ_θ of the robots' inertial parameters: 8 values (the same for every
+    /// robot) or 8 n (robot 1's 8, then robot 2's, …).
     #[serde(default = "d_g_robot")]
     pub gamma_theta_robot: Vec<f64>,
     /// Γ_θ of the object's (m, I_o).
@@ -172,6 +174,49 @@ pub struct FrictionTrackingConfig {
     /// φ̂(0) as a multiple of the nominal.
     #[serde(default = "d_half")]
     pub phi_hat0_scale: f64,
+    /// Adaptation on (default `true`). With `adapt = false` every parameter
+    /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
+    /// (the update laws return zero); the state observers keep running: the
+    /// acceleration observer (X̂, Ẋ̂) and the bristle observers ẑ0, ẑ1.
+    #[serde(default = "d_true")]
+    pub adapt: bool,
+    /// The discontinuous projection (7.10) on θ̂, φ̂, σ̂0, σ̂1 (Remark 6.2.2(i);
+    /// default `false`, the printed laws (6.40)–(6.45) without bounds). Bounds
+    /// as for DSC: `theta_lower`/`theta_upper` (θ with σ12 last),
+    /// `phi_lower`/`phi_upper`, `sigma0_lower`/`sigma0_upper`,
+    /// `sigma1_lower`/`sigma1_upper`, or `bound_lower_scale`/`bound_upper_scale` × nominal.
+    #[serde(default)]
+    pub projection: bool,
+    /// Default lower projection bound as a multiple of the nominal value (0.1).
+    #[serde(default = "d_lower_scale")]
+    pub bound_lower_scale: f64,
+    /// Default upper projection bound as a multiple of the nominal value (10).
+    #[serde(default = "d_upper_scale")]
+    pub bound_upper_scale: f64,
+    /// Explicit lower θ bounds (8n + 2 + n_c; empty: the scales; 1 value: every element).
+    #[serde(default)]
+    pub theta_lower: Vec<f64>,
+    /// Explicit upper θ bounds.
+    #[serde(default)]
+    pub theta_upper: Vec<f64>,
+    /// Explicit lower φ bounds (2 n_c, in φ order).
+    #[serde(default)]
+    pub phi_lower: Vec<f64>,
+    /// Explicit upper φ bounds.
+    #[serde(default)]
+    pub phi_upper: Vec<f64>,
+    /// Explicit lower σ0 bounds (N/m).
+    #[serde(default)]
+    pub sigma0_lower: Vec<f64>,
+    /// Explicit upper σ0 bounds (N/m).
+    #[serde(default)]
+    pub sigma0_upper: Vec<f64>,
+    /// Explicit lower σ1 bounds (N s/m).
+    #[serde(default)]
+    pub sigma1_lower: Vec<f64>,
+    /// Explicit upper σ1 bounds (N s/m).
+    #[serde(default)]
+    pub sigma1_upper: Vec<f64>,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
 }
@@ -200,16 +245,12 @@ impl FrictionGains {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(model: &ControllerModel, k_f: &[f64], gamma_f: &[f64], g_robot: &[f64], g_object: &[f64], g_s12: &[f64], g_phi: &[f64], g_s0: &[f64], g_s1: &[f64], gz0: &[f64], gz1: &[f64]) -> Result<Self> {
         let (n, nc) = (model.n(), model.nc());
-        if g_robot.len() != N_THETA_ARM {
-            return Err(Error::config("controller.gamma_theta_robot", "needs 8 values"));
-        }
-        positive_gains("controller.gamma_theta_robot", g_robot)?;
+        let mut gamma_theta = crate::control::friction_comp::robot_gains("controller.gamma_theta_robot", g_robot, N_THETA_ARM, n)?;
         if g_object.len() != 2 {
             return Err(Error::config("controller.gamma_theta_object", "needs 2 values"));
         }
         positive_gains("controller.gamma_theta_object", g_object)?;
         let s12 = cyl_gains("controller.gamma_theta_sigma12", g_s12, nc)?;
-        let mut gamma_theta: Vec<f64> = (0..n).flat_map(|_| g_robot.iter().copied()).collect();
         gamma_theta.extend_from_slice(g_object);
         gamma_theta.extend_from_slice(&s12[..nc]);
         Ok(FrictionGains {
@@ -245,6 +286,8 @@ pub struct FrictionTracking {
     g: FrictionGains,
     f_int_d: Vec<f64>,
     est0: Vec<f64>,
+    /// Projection bounds of [θ̂, φ̂, σ̂0, σ̂1] (with `projection = true`), in state order from offset 6.
+    pub bounds: Option<Bounds>,
 }
 
 impl FrictionTracking {
@@ -275,7 +318,23 @@ impl FrictionTracking {
             crate::control::model::nonneg_gains("controller.abs_form.k_ds", &[k_ds])?;
         }
         let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
-        let (_, est0) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
+        let (nominal_est, est0) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
+        let bounds = if cfg.projection {
+            let (ntf, nc) = (g.gamma_theta.len(), model.nc());
+            let (a, b, c2, d) = (ntf, ntf + 2 * nc, ntf + 3 * nc, ntf + 4 * nc);
+            Some(block_bounds(
+                &[
+                    ("controller.theta", &nominal_est[..a], &est0[..a], &cfg.theta_lower, &cfg.theta_upper),
+                    ("controller.phi", &nominal_est[a..b], &est0[a..b], &cfg.phi_lower, &cfg.phi_upper),
+                    ("controller.sigma0", &nominal_est[b..c2], &est0[b..c2], &cfg.sigma0_lower, &cfg.sigma0_upper),
+                    ("controller.sigma1", &nominal_est[c2..d], &est0[c2..d], &cfg.sigma1_lower, &cfg.sigma1_upper),
+                ],
+                cfg.bound_lower_scale,
+                cfg.bound_upper_scale,
+            )?)
+        } else {
+            None
+        };
         let k_ds = match cfg.abs_form {
             AbsForm::Tanh { k_ds, .. } => k_ds,
             AbsForm::Thesis => 0.0,
@@ -290,6 +349,7 @@ impl FrictionTracking {
             g,
             f_int_d,
             est0,
+            bounds,
             cfg,
             bristle,
             model,
@@ -374,7 +434,8 @@ impl FrictionTracking {
         for k in 0..nt {
             let c1 = Vector3::new(reg1[3 * k], reg1[3 * k + 1], reg1[3 * k + 2]);
             let c2 = Vector3::new(reg2[3 * k], reg2[3 * k + 1], reg2[3 * k + 2]);
-            dxc[lay.th + k] = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.g.gamma_theta[k]);
+            let rate = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.g.gamma_theta[k]);
+            dxc[lay.th + k] = gated(self.cfg.adapt, self.bounds.as_ref(), k, th[k], rate);
         }
         // friction estimates and observers (6.44)–(6.47)
         let js1 = Mechanism::ja_t(&self.model, &pt, &s1);
@@ -385,8 +446,9 @@ impl FrictionTracking {
             let (z0, z1) = (xc[lay.z0() + k], xc[lay.z1() + k]);
             let (v, rk) = (m.xd_piston[k], ratio[k]);
             let mix = rr * js1[k] + rk * js2[k];
-            dxc[lay.s0() + k] = -z0 * (js1[k] + js2[k]) / c::<T>(self.g.g_s0[k]);
-            dxc[lay.s1() + k] = z1 * mix / c::<T>(self.g.g_s1[k]);
+            let (i0, i1) = (lay.s0() + k, lay.s1() + k);
+            dxc[i0] = gated(self.cfg.adapt, self.bounds.as_ref(), i0 - 6, xc[i0], -z0 * (js1[k] + js2[k]) / c::<T>(self.g.g_s0[k]));
+            dxc[i1] = gated(self.cfg.adapt, self.bounds.as_ref(), i1 - 6, xc[i1], z1 * mix / c::<T>(self.g.g_s1[k]));
             dxc[lay.z0() + k] = v - rk * z0 - (js1[k] + js2[k]) / c::<T>(self.g.gz0[k]);
             dxc[lay.z1() + k] = v - rk * z1 + mix / c::<T>(self.g.gz1[k]);
         }
@@ -412,8 +474,8 @@ impl FrictionTracking {
             let feedback = js1[k] / c::<T>(self.g.gamma_f[k]);
             let (uk, d1, d2) = self.model.valve_law(k, m, f_err, T::rate(fd[k]), feedback, (xc[p1], xc[p2]), self.g.k_f[k], self.g.gamma_f[k], rate_gain);
             u[k] = uk;
-            dxc[p1] = d1;
-            dxc[p2] = d2;
+            dxc[p1] = gated(self.cfg.adapt, self.bounds.as_ref(), p1 - 6, xc[p1], d1);
+            dxc[p2] = gated(self.cfg.adapt, self.bounds.as_ref(), p2 - 6, xc[p2], d2);
         }
         Ok(())
     }
@@ -456,5 +518,12 @@ impl Controller for FrictionTracking {
 
     fn needs_contact_forces(&self) -> bool {
         self.cfg.k_int > 0.0
+    }
+
+    fn project_state(&self, xc: &mut [f64]) {
+        if let Some(b) = &self.bounds {
+            let nb = b.lo.len();
+            b.clamp(&mut xc[6..6 + nb]);
+        }
     }
 }

@@ -67,3 +67,54 @@ impl Bounds {
         }
     }
 }
+
+/// Default lower projection bound as a multiple of the nominal value (0.1; the
+/// thesis prints no bounds, so the DSC scenarios use [0.1, 10] × nominal).
+pub(crate) fn d_lower_scale() -> f64 {
+    0.1
+}
+
+/// Default upper projection bound as a multiple of the nominal value (10).
+pub(crate) fn d_upper_scale() -> f64 {
+    10.0
+}
+
+/// Serde default `true` (the `adapt` switch of the adaptive controllers).
+pub(crate) fn d_true() -> bool {
+    true
+}
+
+/// One block of estimates for [`block_bounds`]: the field prefix for errors
+/// (e.g. `controller.theta`), the nominal values, the initial estimates and
+/// the explicit lower/upper lists of the config (empty: scale × nominal).
+pub type BoundBlock<'a> = (&'a str, &'a [f64], &'a [f64], &'a [f64], &'a [f64]);
+
+/// Bounds of consecutive estimate blocks (in state order), each from its
+/// explicit lists or `scale_lo`/`scale_hi` × nominal; the scales are checked
+/// positive (errors name `controller.bound_lower_scale` / `_upper_scale`).
+pub fn block_bounds(blocks: &[BoundBlock<'_>], scale_lo: f64, scale_hi: f64) -> Result<Bounds> {
+    crate::control::model::positive_gains("controller.bound_lower_scale", &[scale_lo])?;
+    crate::control::model::positive_gains("controller.bound_upper_scale", &[scale_hi])?;
+    let mut lo = Vec::new();
+    let mut hi = Vec::new();
+    for (field, nominal, initial, lower, upper) in blocks {
+        let b = Bounds::new(field, nominal, lower, upper, scale_lo, scale_hi, initial)?;
+        lo.extend(b.lo);
+        hi.extend(b.hi);
+    }
+    Ok(Bounds { lo, hi })
+}
+
+/// The rate of an estimate as the adaptation law gives it: zero with
+/// adaptation off (`adapt = false`), Proj(rate) (7.10) with bounds, the
+/// unprojected rate otherwise. `k` indexes `bounds`.
+#[inline]
+pub fn gated<T: RealField + Copy>(adapt: bool, bounds: Option<&Bounds>, k: usize, value: T, rate: T) -> T {
+    if !adapt {
+        T::zero()
+    } else if let Some(b) = bounds {
+        b.proj(k, value, rate)
+    } else {
+        rate
+    }
+}

@@ -104,6 +104,12 @@ pub struct RegulatingConfig {
     /// Whether the valve-flow regressor uses the applied (saturated) U (default) or the commanded one.
     #[serde(default = "default_true_b")]
     pub adapt_on_applied_u: bool,
+    /// Adaptation on (default `true`). With `adapt = false` the estimates
+    /// (ĝ_o of `payload`, Ĝ_E and φ̂ of `general`) stay at their initial
+    /// values exactly (the update laws return zero, and Ḟ^d sees no estimate
+    /// rate). No effect on `full`, which estimates nothing.
+    #[serde(default = "default_true_b")]
+    pub adapt: bool,
 }
 
 fn default_gamma_phi() -> Vec<f64> {
@@ -138,6 +144,7 @@ impl RegulatingConfig {
             phi_hat0_scale: 1.0,
             targets: vec![(0.0, target)],
             adapt_on_applied_u: true,
+            adapt: true,
         }
     }
 }
@@ -281,6 +288,10 @@ impl Regulating {
     fn estimate_rates<T: RealField + Copy>(&self, m: &Measurement<T>, qd: &[Vector3<f64>; MAX_ROBOTS], out: &mut [T]) -> Result<()> {
         let n = self.model.n();
         let k_i = self.k_i_at(m.t);
+        if !self.cfg.adapt {
+            out.iter_mut().for_each(|v| *v = T::zero());
+            return Ok(());
+        }
         match self.cfg.variant {
             RegulatingVariant::Full => {}
             RegulatingVariant::Payload => {
@@ -349,7 +360,10 @@ impl Regulating {
             // sgn U = sgn rhs (SPEC §4); the same a_k serves the φ̂ adaptation
             let (uk, a) = self.model.solve_valve(k, rhs, phi1, m.x_piston[k], m.p_in[k], m.p_out[k], m.p_s);
             u[k] = uk;
-            if self.cfg.variant == RegulatingVariant::General {
+            if self.cfg.variant == RegulatingVariant::General && !self.cfg.adapt {
+                dxc[ne + 2 * k] = T::zero();
+                dxc[ne + 2 * k + 1] = T::zero();
+            } else if self.cfg.variant == RegulatingVariant::General {
                 let ua = if self.cfg.adapt_on_applied_u { self.model.plant.hydraulics.saturate(u[k]) } else { u[k] };
                 // d/dt φ̂ = Γ_φ⁻¹ Φᵀ Γ F̃ with Φ_k = (a_k U, −b_k ẋ)
                 dxc[ne + 2 * k] = a * ua * c::<T>(self.gamma[k] / self.gamma_phi[2 * k]) * f_err;

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::control::mechanism::Mechanism;
+use crate::control::projection::{block_bounds, d_lower_scale, d_true, d_upper_scale, gated, Bounds};
 use crate::config::PlantConfig;
 use crate::control::lift::TimeLift;
 use crate::control::model::{expand, internal_command, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_INT, MAX_THETA};
@@ -68,8 +69,8 @@ pub struct TrackingConfig {
     pub k_f: Vec<f64>,
     /// Γ_F per cylinder.
     pub gamma_f: Vec<f64>,
-    /// Γ_θ for each robot's 8 parameters (Ch. 6 values by default; the printed
-    /// list has 15 robot entries for 16 parameters, so robot 1's 8 are used for every robot).
+    /// Γ_θ of the robots' inertial parameters: 8 values (the same for every
+    /// robot; the Ch. 6 values by default) or 8 n (robot 1's 8, then robot 2's, …).
     #[serde(default = "d_gamma_robot")]
     pub gamma_theta_robot: Vec<f64>,
     /// Γ_θ for the object's (m, I_o).
@@ -96,6 +97,35 @@ pub struct TrackingConfig {
     /// φ̂(0) as a multiple of the nominal.
     #[serde(default = "d_half")]
     pub phi_hat0_scale: f64,
+    /// Adaptation on (default `true`). With `adapt = false` every parameter
+    /// estimate (θ̂, φ̂) stays at its initial value exactly (the update laws
+    /// return zero); the acceleration observer (X̂, Ẋ̂) keeps running.
+    #[serde(default = "d_true")]
+    pub adapt: bool,
+    /// The discontinuous projection (7.10) on θ̂ and φ̂ (Remark 6.2.2(i);
+    /// default `false`, the printed law (4.12)–(4.15) without bounds). The
+    /// bounds are set as for DSC: `theta_lower`/`theta_upper`,
+    /// `phi_lower`/`phi_upper`, or `bound_lower_scale`/`bound_upper_scale` × nominal.
+    #[serde(default)]
+    pub projection: bool,
+    /// Default lower projection bound as a multiple of the nominal value (0.1).
+    #[serde(default = "d_lower_scale")]
+    pub bound_lower_scale: f64,
+    /// Default upper projection bound as a multiple of the nominal value (10).
+    #[serde(default = "d_upper_scale")]
+    pub bound_upper_scale: f64,
+    /// Explicit lower θ bounds (8n + 2 in θ order; empty: the scales; 1 value: every element).
+    #[serde(default)]
+    pub theta_lower: Vec<f64>,
+    /// Explicit upper θ bounds.
+    #[serde(default)]
+    pub theta_upper: Vec<f64>,
+    /// Explicit lower φ bounds (2 n_c, in φ order).
+    #[serde(default)]
+    pub phi_lower: Vec<f64>,
+    /// Explicit upper φ bounds.
+    #[serde(default)]
+    pub phi_upper: Vec<f64>,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
 }
@@ -123,6 +153,14 @@ impl TrackingConfig {
             theta_hat0_scale_robot: d_robot_scale(),
             theta_hat0_scale_object: d_half(),
             phi_hat0_scale: d_half(),
+            adapt: true,
+            projection: false,
+            bound_lower_scale: d_lower_scale(),
+            bound_upper_scale: d_upper_scale(),
+            theta_lower: vec![],
+            theta_upper: vec![],
+            phi_lower: vec![],
+            phi_upper: vec![],
             reference,
         }
     }
@@ -150,6 +188,8 @@ pub struct Tracking {
     f_int_d: Vec<f64>,
     theta0: Vec<f64>,
     phi0: Vec<f64>,
+    /// Projection bounds of [θ̂, φ̂] (with `projection = true`).
+    pub bounds: Option<Bounds>,
 }
 
 fn vec3(field: &str, v: &[f64]) -> Result<Vector3<f64>> {
@@ -168,15 +208,11 @@ impl Tracking {
         positive_gains("controller.k_f", &k_f)?;
         let gamma_f = expand("controller.gamma_f", &cfg.gamma_f, nc)?;
         positive_gains("controller.gamma_f", &gamma_f)?;
-        if cfg.gamma_theta_robot.len() != N_THETA_ARM {
-            return Err(Error::config("controller.gamma_theta_robot", "needs 8 values"));
-        }
-        positive_gains("controller.gamma_theta_robot", &cfg.gamma_theta_robot)?;
+        let mut gamma_theta = crate::control::friction_comp::robot_gains("controller.gamma_theta_robot", &cfg.gamma_theta_robot, N_THETA_ARM, n)?;
         if cfg.gamma_theta_object.len() != 2 {
             return Err(Error::config("controller.gamma_theta_object", "needs 2 values"));
         }
         positive_gains("controller.gamma_theta_object", &cfg.gamma_theta_object)?;
-        let mut gamma_theta: Vec<f64> = (0..n).flat_map(|_| cfg.gamma_theta_robot.clone()).collect();
         gamma_theta.extend_from_slice(&cfg.gamma_theta_object);
         if cfg.gamma_phi.len() != 2 {
             return Err(Error::config("controller.gamma_phi", "needs 2 values (βKK_sp, β)"));
@@ -198,8 +234,23 @@ impl Tracking {
         for (k, v) in theta0.iter_mut().enumerate() {
             *v *= if k < N_THETA_ARM * n { cfg.theta_hat0_scale_robot } else { cfg.theta_hat0_scale_object };
         }
-        let phi0: Vec<f64> = model.phi_nominal().iter().map(|p| p * cfg.phi_hat0_scale).collect();
+        let phi_nominal = model.phi_nominal();
+        let phi0: Vec<f64> = phi_nominal.iter().map(|p| p * cfg.phi_hat0_scale).collect();
+        let bounds = if cfg.projection {
+            let th_nominal = model.theta_nominal();
+            Some(block_bounds(
+                &[
+                    ("controller.theta", &th_nominal, &theta0, &cfg.theta_lower, &cfg.theta_upper),
+                    ("controller.phi", &phi_nominal, &phi0, &cfg.phi_lower, &cfg.phi_upper),
+                ],
+                cfg.bound_lower_scale,
+                cfg.bound_upper_scale,
+            )?)
+        } else {
+            None
+        };
         Ok(Tracking {
+            bounds,
             l1: vec3("controller.lambda1", &cfg.lambda1)?,
             l2: vec3("controller.lambda2", &cfg.lambda2)?,
             kp: vec3("controller.k_p", &cfg.k_p)?,
@@ -311,7 +362,8 @@ impl Tracking {
         for k in 0..nt {
             let c1 = Vector3::new(reg1[3 * k], reg1[3 * k + 1], reg1[3 * k + 2]);
             let c2 = Vector3::new(reg2[3 * k], reg2[3 * k + 1], reg2[3 * k + 2]);
-            dxc[6 + k] = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.gamma_theta[k]);
+            let rate = -(c1.dot(&s1) + c2.dot(&s2)) / c::<T>(self.gamma_theta[k]);
+            dxc[6 + k] = gated(self.cfg.adapt, self.bounds.as_ref(), k, th[k], rate);
         }
         // F^d and Ḟ^d (lifted scalars along every time dependence; the measured F_int's rate is neglected)
         let cmd = internal_command(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, Some(&terms[..n]))?;
@@ -330,8 +382,9 @@ impl Tracking {
                 let rate_gain = (1.0 / self.gamma_phi[2 * k], 1.0 / self.gamma_phi[2 * k + 1]);
                 let (uk, d1, d2) = self.model.valve_law(k, m, f_err, T::rate(fd[k]), feedback, (phi[2 * k], phi[2 * k + 1]), self.k_f[k], self.gamma_f[k], rate_gain);
                 u[k] = uk;
-                dxc[6 + nt + 2 * k] = d1;
-                dxc[6 + nt + 2 * k + 1] = d2;
+                let b = self.bounds.as_ref();
+                dxc[6 + nt + 2 * k] = gated(self.cfg.adapt, b, nt + 2 * k, phi[2 * k], d1);
+                dxc[6 + nt + 2 * k + 1] = gated(self.cfg.adapt, b, nt + 2 * k + 1, phi[2 * k + 1], d2);
             }
         }
         Ok(())
@@ -377,5 +430,12 @@ impl Controller for Tracking {
 
     fn needs_contact_forces(&self) -> bool {
         self.cfg.k_int > 0.0
+    }
+
+    fn project_state(&self, xc: &mut [f64]) {
+        if let Some(b) = &self.bounds {
+            let nb = b.lo.len();
+            b.clamp(&mut xc[6..6 + nb]);
+        }
     }
 }
