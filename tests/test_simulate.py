@@ -76,7 +76,8 @@ def test_save_and_load(short_run: SimResult, tmp_path) -> None:
 
 def test_plot_returns_figures(short_run: SimResult) -> None:
     figs = short_run.plot()
-    assert set(figs) == {"position", "valve_inputs", "internal_force", "lifting_forces", "pressures"}
+    assert set(figs) == {"position", "valve_inputs", "internal_force", "lifting_forces", "pressures",
+                         "cylinder_pressures"}
     for fig in figs.values():
         assert fig.axes and all(ax.get_xlabel() or ax.get_ylabel() for ax in fig.axes)
 

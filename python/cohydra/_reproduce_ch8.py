@@ -192,7 +192,8 @@ def planar_valve_md(ctx: Any) -> list[str]:
 def _figures(ctx: Any, sec: Section, res: SimResult, names: Sequence[str], captions: dict[str, str]) -> None:
     funcs = {"position": plotting.plot_rig_position, "internal_force": plotting.plot_rig_internal_force,
              "valve_inputs": plotting.plot_rig_valve_inputs, "pressures": plotting.plot_rig_pressures,
-             "estimates": plotting.plot_rig_estimates, "friction": plotting.plot_rig_friction}
+             "estimates": plotting.plot_rig_estimates, "friction": plotting.plot_rig_friction,
+             "friction_states": plotting.plot_rig_friction_states}
     for name in names:
         link = ctx.save(sec.sid, name, funcs[name](res)) if ctx.figures else f"figures/{sec.sid}/{name}.png"
         sec.figures.append((link, captions.get(name, name.replace("_", " "))))
@@ -219,7 +220,8 @@ _CAPTIONS = {
     "valve_inputs": "control signals of both valves (Figs 8.7–8.8)",
     "pressures": "true supply pressure (the controllers use the nominal 8 MPa) and actuator 1's chambers (Fig. 8.9)",
     "estimates": "parameter estimates relative to nominal (Fig. 8.10)",
-    "friction": "friction of actuator 1: F_fc and its estimate F̂_fc (Figs 8.11–8.12)",
+    "friction_states": "friction-state estimates ẑ0, ẑ1 of actuator 1 against the plant's bristle state z (Fig. 8.11)",
+    "friction": "friction of actuator 1: F_fc and its estimate F̂_fc (Fig. 8.12)",
 }
 
 
@@ -263,7 +265,8 @@ def _r16(ctx: Any) -> Section:
                  f"F̂_fc overshoots the friction by kN (correlation with F_fc {f16:.2f}). With Γ_z0 = Γ_z1 = 10 and everything "
                  f"else as R16: max |e| {g(q1['max_e'], 3)} / {g(q2['max_e'], 3)} mm, F_int within ±{q1['f_abs']:.0f} / "
                  f"±{q2['f_abs']:.0f} N (periods 1 / 2), correlation {fz:.2f}, saturated {g(q1['sat'] + q2['sat'], 2)} s.", ""]
-    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "pressures", "estimates", "friction"], _CAPTIONS)
+    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "pressures", "estimates", "friction_states",
+                             "friction"], _CAPTIONS)
     return sec
 
 
@@ -315,7 +318,7 @@ def _r18(ctx: Any) -> Section:
     _periods_items(sec, res, "≈ 3", 6.0, "not much changed (Fig. 8.18)", None)
     sec.checks.append(Check("error larger than with adaptation (period 2)", p2["max_e"] > r16["max_e"],
                             f"{g(p2['max_e'], 3)} mm vs R16's {g(r16['max_e'], 3)} mm"))
-    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "friction"], _PLAIN)
+    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "friction_states", "friction"], _PLAIN)
     return sec
 
 

@@ -9,6 +9,8 @@ Each function takes a :class:`~cohydra.SimResult` and returns one figure:
 * :func:`plot_lifting_forces`: vertical contact force of each robot, the ground
   reaction and the payload's weight;
 * :func:`plot_pressures`: chamber pressures with the cavitation floor and the supply;
+* :func:`plot_cylinder_pressures`: both chambers of one cylinder (link 1 of robot 1 by default,
+  thesis Fig. 3.7);
 * :func:`plot_estimates`: the controller's parameter estimates: ĝ_o against the true
   weight, Ĝ_E, φ̂/φ and θ̂/θ (1 = the true value) and the observer error;
 * :func:`plot_friction`: actuator friction forces (LuGre runs);
@@ -17,7 +19,8 @@ Each function takes a :class:`~cohydra.SimResult` and returns one figure:
 
 The test rig (thesis Ch. 8, Figs 8.4–8.25) has its own set: :func:`plot_rig_position`,
 :func:`plot_rig_internal_force`, :func:`plot_rig_valve_inputs`, :func:`plot_rig_pressures`,
-:func:`plot_rig_estimates` and :func:`plot_rig_friction`; :func:`make_figures` picks it for rig results.
+:func:`plot_rig_estimates`, :func:`plot_rig_friction_states` (ẑ0, ẑ1) and :func:`plot_rig_friction`;
+:func:`make_figures` picks it for rig results.
 
 For scenario runs the figures carry the scenario's id and title, and the
 control signals show robot 1 only (as the thesis does) unless the load shares
@@ -47,6 +50,7 @@ __all__ = [
     "plot_internal_force",
     "plot_lifting_forces",
     "plot_pressures",
+    "plot_cylinder_pressures",
     "plot_estimates",
     "plot_friction",
     "plot_friction_estimate",
@@ -55,6 +59,7 @@ __all__ = [
     "plot_rig_valve_inputs",
     "plot_rig_pressures",
     "plot_rig_estimates",
+    "plot_rig_friction_states",
     "plot_rig_friction",
 ]
 
@@ -227,6 +232,27 @@ def plot_pressures(res: SimResult, show: bool = False) -> Figure:
         a.grid(True, alpha=0.3)
     ax[-1, 0].set_xlabel("time (s)")
     fig.suptitle(_title(res, "chamber pressures"))
+    return fig
+
+
+def plot_cylinder_pressures(res: SimResult, show: bool = False, cylinder: int = 0) -> Figure:
+    """Both chamber pressures (MPa) of one cylinder with P_s and p_cav; the default cylinder 0 is the link 1
+    actuator of robot 1, the one the thesis shows (Fig. 3.7)."""
+    fig, ax = _figure(show, 1, figsize=(10.0, 4.0))
+    a = ax[0, 0]
+    hyd = res.config["hydraulics"]
+    p_s, p_cav = float(hyd["supply_pressure"]), float(hyd["p_cav"])
+    robot, joint = divmod(cylinder, 3)
+    a.plot(res.t, res["p_in"][:, cylinder] * 1e-6, color="tab:blue", label="P_I (extending chamber)")
+    a.plot(res.t, res["p_out"][:, cylinder] * 1e-6, color="tab:orange", label="P_O (retracting chamber)")
+    a.axhline(p_s * 1e-6, color="k", ls=":", lw=1.0, label=f"supply P_s = {p_s * 1e-6:.3f} MPa")
+    a.axhline(p_cav * 1e-6, color="tab:red", ls=":", lw=1.0, label=f"cavitation floor {p_cav * 1e-6:.2f} MPa")
+    a.set_ylabel("pressure (MPa)")
+    a.set_xlabel("time (s)")
+    a.set_title(f"cylinder {cylinder}: link {joint + 1} actuator of robot {robot + 1} ({_robot_names(res)[robot]})")
+    a.legend(loc="best", fontsize="small")
+    a.grid(True, alpha=0.3)
+    fig.suptitle(_title(res, "chamber pressures of one actuator"))
     return fig
 
 
@@ -407,6 +433,7 @@ _FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], Callable[[SimResu
     "lifting_forces": (plot_lifting_forces, lambda r: "lift" in r),
     "estimates": (plot_estimates, _has_estimates),
     "pressures": (plot_pressures, lambda r: "p_in" in r and "p_out" in r),
+    "cylinder_pressures": (plot_cylinder_pressures, lambda r: "p_in" in r and "p_out" in r),
     "friction": (plot_friction, _lugre),
     "friction_estimate": (plot_friction_estimate, lambda r: "F_fc" in r and "F_fc_hat" in r and r["F_fc"].shape[1] > 1),
 }
@@ -529,12 +556,38 @@ def plot_rig_friction(res: SimResult, show: bool = False) -> Figure:
     return fig
 
 
+def plot_rig_friction_states(res: SimResult, show: bool = False, actuator: int = 0) -> Figure:
+    """Rig, DSC: the bristle-state observers ẑ0, ẑ1 of one actuator (default actuator 1) against the plant's
+    bristle state z (mm), and their errors (Figs 8.11 and 8.21)."""
+    fig, ax = _figure(show, 2, figsize=(10.0, 6.0))
+    t, k = res.t, actuator
+    z = np.asarray(res["z"])[:, k] * 1e3 if "z" in res else None
+    if z is not None:
+        ax[0, 0].plot(t, z, color="k", lw=1.0, label="z (plant)")
+    for name, style, color in (("z0_hat", "--", "tab:blue"), ("z1_hat", ":", "tab:red")):
+        if name in res:
+            est = np.asarray(res[name])[:, k] * 1e3
+            sym = "ẑ0" if name == "z0_hat" else "ẑ1"
+            ax[0, 0].plot(t, est, ls=style, color=color, label=f"{sym} (observer)")
+            if z is not None:
+                ax[1, 0].plot(t, est - z, color=color, lw=0.8, label=f"{sym} − z")
+    _rig_axes(ax[0, 0], f"actuator {k + 1} bristle state (mm)")
+    ax[1, 0].set_ylabel("observer error (mm)")
+    ax[1, 0].grid(True, alpha=0.3)
+    if ax[1, 0].get_legend_handles_labels()[0]:
+        ax[1, 0].legend(loc="best", fontsize="small")
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, f"friction-state estimates of actuator {k + 1}"))
+    return fig
+
+
 _RIG_FIGURES: dict[str, tuple[Callable[[SimResult, bool], Figure], Callable[[SimResult], bool]]] = {
     "position": (plot_rig_position, lambda r: "X" in r and "X_d" in r and "e" in r),
     "internal_force": (plot_rig_internal_force, lambda r: "F_int" in r),
     "valve_inputs": (plot_rig_valve_inputs, lambda r: "u" in r),
     "pressures": (plot_rig_pressures, lambda r: "p_in" in r and "p_out" in r),
     "estimates": (plot_rig_estimates, lambda r: any(k in r for k in ("theta_hat", "phi_hat", "sigma0_hat"))),
+    "friction_states": (plot_rig_friction_states, lambda r: "z0_hat" in r or "z1_hat" in r),
     "friction": (plot_rig_friction, lambda r: "F_fr" in r or "F_fc" in r),
 }
 
@@ -544,7 +597,8 @@ def make_figures(res: SimResult, show: bool = False) -> dict[str, Figure]:
 
     Rig results (thesis Ch. 8) get the rig's set: ``position``, ``internal_force`` (spring tension
     and load cell), ``valve_inputs`` (both valves), ``pressures`` (true and nominal supply, actuator 1's
-    chambers), ``estimates`` (DSC, relative to nominal) and ``friction`` (actuator 1, with F̂_fc).
+    chambers), ``estimates`` (DSC, relative to nominal), ``friction_states`` (DSC: ẑ0, ẑ1 against z)
+    and ``friction`` (actuator 1, with F̂_fc).
     """
     table = _RIG_FIGURES if getattr(res, "is_rig", False) else _FIGURES
     figures = {
