@@ -528,6 +528,9 @@ def _r1(ctx: _Context) -> Section:
                "lifting_forces": "lifting forces (Fig. 3.4)", "estimates": "payload estimate ĝ_o (Fig. 3.5)",
                "internal_force": "internal force, all three components (Fig. 3.6)",
                "valve_inputs": "valve inputs of robot 1 (Fig. 3.3)"})
+    link = (ctx.save("R1", "cylinder_pressures", plotting.plot_cylinder_pressures(res)) if ctx.figures
+            else "figures/R1/cylinder_pressures.png")
+    sec.figures.append((link, "chamber pressures of the link 1 actuator of robot 1 (Fig. 3.7)"))
     sec.notes.append(
         f"Gains are the retuned ones of SPEC §4 ({_gains(res.scenario)}, SI units); the thesis's "
         "printed gains are unstable on this geometry (R1t). With the retuned gains the thesis's result is "
@@ -1003,8 +1006,9 @@ def _r6(ctx: _Context) -> Section:
         Check("error after the transient below 0.4 mm (thesis < 0.2 mm)", later_max < 0.4, f"{_g(later_max, 3)} mm"),
         Check("F_int,x follows (4.36) within 2 N after the start transient", dev < 2.0, f"max deviation {_g(dev, 3)} N"),
     ]
-    _standard(ctx, sec, res, ("position", "internal_force", "estimates", "lifting_forces"),
+    _standard(ctx, sec, res, ("position", "valve_inputs", "internal_force", "estimates", "lifting_forces"),
               {"position": "sinusoid: position and error (thesis Figs 4.8–4.9)",
+               "valve_inputs": "control signals of robot 1 (Fig. 4.10)",
                "internal_force": "internal force (Fig. 4.11)", "estimates": "parameter estimates (Fig. 4.12)",
                "lifting_forces": "lifting forces (Fig. 4.13)"})
     sec.notes.append(
@@ -1059,8 +1063,11 @@ def _r7(ctx: _Context) -> Section:
     ax[-1].set_xlabel("time (s)")
     fig.suptitle("R7: ĝ_o = W J⁻ᵀ J̄ F_fr + g_o (thesis §5.1.2); the x and ψ components are zero by symmetry")
     sec.figures.append((ctx.save("R7", "friction_identity", fig), "ĝ_o − g_o against the friction wrench"))
-    _standard(ctx, sec, res, ("position", "estimates", "internal_force", "friction"),
-              {"position": "position and error (thesis Fig. 5.1)", "estimates": "payload estimate (Fig. 5.4)",
+    _standard(ctx, sec, res, ("position", "valve_inputs", "lifting_forces", "estimates", "internal_force", "friction"),
+              {"position": "position and error (thesis Fig. 5.1)",
+               "valve_inputs": "control signals of robot 1 (Fig. 5.2)",
+               "lifting_forces": "load sharing: the lifting forces of the two robots (Fig. 5.3)",
+               "estimates": "payload estimate (Fig. 5.4)",
                "internal_force": "internal force (Fig. 5.5)", "friction": "actuator friction forces"})
     sec.notes.append(
         f"Friction holds {_g(ident['friction_wrench'][1], 4)} N of the object's weight in the final rest state "
