@@ -306,6 +306,7 @@ DSC: dict[str, tuple[_Spec, bool]] = {
     "bound_upper_scale": (_num("pos"), False),
     **_BOUNDS,
     **_FRICTION_COMMON,
+    "estimates_hat0": (lambda v, f, ctx: vector(v, f, (8 * ctx["n"] + 2 + 5 * ctx["nc"],)), False),
 }
 PROPORTIONAL: dict[str, tuple[_Spec, bool]] = {"gain": (_num("pos"), True)}
 _CONTROLLERS = {"regulating": REGULATING, "tracking": TRACKING, "proportional": PROPORTIONAL,

@@ -49,7 +49,8 @@ Schema (SI units; unknown keys and bad values raise
     #   eps, k_ds}, coriolis = "measured" | "reference", projection bounds *_lower/*_upper,
     #   bound_lower_scale/bound_upper_scale, *_hat0_scale; friction_tracking also
     #   projection = true|false (default false) with theta_/phi_/sigma0_/sigma1_lower/upper;
-    #   gamma_theta_robot / w_theta_robot take 8 or 8n values).
+    #   gamma_theta_robot / w_theta_robot take 8 or 8n values; dsc also estimates_hat0: explicit
+    #   initial [θ̂, φ̂, σ̂0, σ̂1] in state order, 8n + 2 + 5 n_c values, default the scales).
     # Scalars are wrapped into lists where the core takes a list.
     [controller.nominal]           # optional: the configuration the controller's model is
     config = "magnum"              # built from (default: the plant's own configuration)

@@ -289,3 +289,27 @@ fn robot_gains_take_8_or_8n_values() {
         }
     }
 }
+
+/// `estimates_hat0` replaces the scaled initial estimates element by element: the
+/// scaled values given explicitly reproduce the run bit for bit, a changed element
+/// is used, and lengths and bounds are checked.
+#[test]
+fn dsc_explicit_initial_estimates() {
+    let cfg = common::chapter6_config();
+    let plant = Plant::new(&cfg).unwrap();
+    let dc = DscConfig::chapter7(common::ptp_reference());
+    let ctrl = Dsc::new(&cfg, dc.clone()).unwrap();
+    let nb = ctrl.bounds.lo.len();
+    let base = run(&plant, &ctrl, START, 0.1, Mode::Sampled);
+    let mut ex = dc.clone();
+    ex.estimates_hat0 = base.xc[..nb].to_vec();
+    let same = run(&plant, &Dsc::new(&cfg, ex.clone()).unwrap(), START, 0.1, Mode::Sampled);
+    assert_eq!(base.xc, same.xc);
+    ex.estimates_hat0[nb - 1] *= 2.0;
+    let other = run(&plant, &Dsc::new(&cfg, ex.clone()).unwrap(), START, 0.1, Mode::Sampled);
+    assert_eq!(other.xc[nb - 1], 2.0 * base.xc[nb - 1]);
+    ex.estimates_hat0[nb - 1] = 100.0 * ctrl.bounds.hi[nb - 1];
+    assert!(field(Dsc::new(&cfg, ex.clone()).unwrap_err()).starts_with("controller.sigma1_lower["));
+    ex.estimates_hat0.pop();
+    assert_eq!(field(Dsc::new(&cfg, ex).unwrap_err()), "controller.estimates_hat0");
+}

@@ -190,6 +190,12 @@ pub struct DscConfig {
     /// estimates are then exactly the nominal values.
     #[serde(default = "crate::control::projection::d_true")]
     pub adapt: bool,
+    /// Explicit initial estimates [θ̂ (robots, object, σ̂12), φ̂, σ̂0, σ̂1] in
+    /// state order (8n + 2 + 5 n_c values, e.g. the estimates an adaptive run
+    /// reached; each inside its projection bounds). Empty (default): the
+    /// `*_hat0_scale` fields × nominal.
+    #[serde(default)]
+    pub estimates_hat0: Vec<f64>,
     /// The reference trajectory.
     pub reference: ReferenceConfig,
 }
@@ -388,7 +394,16 @@ impl<M: Mechanism> Dsc<M> {
             return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
         }
         let f_int_d = internal_target_n(model.n_internal(cfg.internal_basis), &cfg.f_int_d)?;
-        let (nominal_est, init) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
+        let (nominal_est, mut init) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
+        if !cfg.estimates_hat0.is_empty() {
+            if cfg.estimates_hat0.len() != init.len() {
+                return Err(Error::config("controller.estimates_hat0", format!("needs {} values ([θ̂, φ̂, σ̂0, σ̂1] in state order), got {}", init.len(), cfg.estimates_hat0.len())));
+            }
+            if let Some(k) = cfg.estimates_hat0.iter().position(|v| !v.is_finite()) {
+                return Err(Error::config(format!("controller.estimates_hat0[{k}]"), "must be finite"));
+            }
+            init.copy_from_slice(&cfg.estimates_hat0);
+        }
         positive_gains("controller.bound_lower_scale", &[cfg.bound_lower_scale])?;
         positive_gains("controller.bound_upper_scale", &[cfg.bound_upper_scale])?;
         let ntf = w_theta.len();
