@@ -119,11 +119,15 @@ def _figure(out: dict[str, Any]) -> Figure:
     a.axhline(THESIS_TRANSIENT_MM, color="k", lw=0.8, label="thesis ≈ 1 mm")
     if math.isfinite(out["scale_1mm"]):
         a.axvline(out["scale_1mm"], color="tab:red", lw=0.8, ls="--", label=f"Γ_θ × {out['scale_1mm']:.2g}")
-    a.set_xlabel("scale of the adaptation gains (1 = the Ch. 6 values SPEC §4 uses)")
+    a.set_xlabel("scale of Γ (the laws adapt with Γ⁻¹: larger is slower; 1 = the Ch. 6 values SPEC §4 uses)")
     a.set_ylabel("R5 max error during the motion (mm)")
     a.legend(fontsize=8)
     a.grid(True, which="both", alpha=0.3)
     return fig
+
+
+def _label(verdict: str) -> str:
+    return verdict.replace(" — see note", "")
 
 
 def md(ctx: Any) -> list[str]:
@@ -151,24 +155,32 @@ def md(ctx: Any) -> list[str]:
     lo, hi = sw[0], sw[-1]
     spread_others = max(abs(v / shipped - 1.0) for v in others)
     lines.append(
-        f"What the error follows: the adaptation itself. Scaling Γ_θ moves the error from {g(lo['theta'], 2)} mm "
-        f"(×{lo['scale']:g}) to {g(hi['theta'], 3)} mm (×{hi['scale']:g}); scaling Γ_φ alone changes it by at most "
-        f"{max(abs(r['phi'] / shipped - 1.0) for r in sw):.0%}. Starting from exact estimates with the adaptation "
-        f"on still gives {g(exact, 3)} mm, while switching the adaptation off gives {g(off, 3)} mm with the shipped "
-        f"50 % initial errors and {g(off_exact, 3)} mm with exact estimates: the transient error is the "
-        "adaptation's own transient (the estimates move without persistent excitation during the motion), not the "
-        f"initial model error. K_F, Γ_F and the 1 kHz hold each change it by at most {spread_others:.0%}.")
+        "What the error follows: the adaptation rate. The laws (4.12)–(4.15) adapt with Γ_θ⁻¹ and Γ_φ⁻¹, so a "
+        f"smaller scale is faster adaptation. Scaling Γ_θ moves the error from {g(lo['theta'], 2)} mm "
+        f"(×{lo['scale']:g}, fast) to {g(hi['theta'], 3)} mm (×{hi['scale']:g}, slow); scaling Γ_φ alone changes it "
+        f"by at most {max(abs(r['phi'] / shipped - 1.0) for r in sw):.0%}. With the adaptation switched off the "
+        f"estimates' 50 % initial errors give {g(off, 3)} mm, and exact estimates without adaptation give "
+        f"{g(off_exact, 3)} mm (exact estimates with the adaptation on: {g(exact, 3)} mm): the transient error is "
+        "the model error that the adaptation has not yet removed while the object moves, so it is set by how fast "
+        f"the unprinted Γ_θ lets θ̂ move. K_F, Γ_F and the 1 kHz hold each change it by at most {spread_others:.0%}.")
     lines.append("")
     if math.isfinite(out["scale_1mm"]):
         r6 = out["r6"]
         lines.append(
             f"The thesis's ≈ {THESIS_TRANSIENT_MM:g} mm is reproduced with Γ_θ = {out['scale_1mm']:.2g} × the Ch. 6 "
-            "values (log bisection on the run). The thesis's R5 number is therefore consistent with Ch. 4 "
-            "adaptation gains a few times larger than Ch. 6's; with the gains unprinted, the 3× difference is a "
-            f"choice of SPEC §4, not a model error. R6 with the same Γ_θ scale: start transient "
+            "values (log bisection on the run), i.e. with a θ̂ adaptation that many times slower than Ch. 6's. The "
+            "thesis's R5 number is therefore consistent with slower Ch. 4 adaptation gains; with the gains "
+            f"unprinted, the difference is a choice of SPEC §4, not a model error. R6 with the same Γ_θ scale: start "
+            "transient "
             f"{g(r6['scaled']['start'], 3)} mm (shipped {g(r6['shipped']['start'], 3)} mm, thesis ≈ 3 mm), after "
             f"the transient {g(r6['scaled']['after'], 3)} mm (shipped {g(r6['shipped']['after'], 3)} mm, thesis "
-            "< 0.2 mm).")
+            f"< 0.2 mm: {_label(rp.bound(r6['scaled']['after'], 0.2))}, against the shipped run's "
+            f"{_label(rp.bound(r6['shipped']['after'], 0.2))}). "
+            + ("One Γ_θ therefore does not reproduce both chapters' numbers on this geometry: the slower adaptation "
+               "that gives R5's 1 mm makes R6's tracking after the transient worse than the thesis's bound. The "
+               "shipped Ch. 6 values stay; R5's row differs for a known, unprinted cause."
+               if r6["scaled"]["after"] > r6["shipped"]["after"] else
+               "The same scale also keeps R6 within the thesis's size."))
     else:
         lines.append("No Γ_θ scale between 1 and 10 reproduces the thesis's ≈ 1 mm: the difference stays unexplained.")
     lines.append("")
