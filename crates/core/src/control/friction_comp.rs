@@ -64,6 +64,21 @@ pub fn abs0<T: RealField + Copy>(x: T) -> T {
     }
 }
 
+/// tanh(x) that stays finite for every x: num_dual's tanh is sinh/cosh, which is ∞/∞ = NaN for
+/// |x| > ≈ 710 (ẋ_r/ε of (6.87) reaches that for ε = 1e-4 m/s at 0.071 m/s). Beyond |x| = 20,
+/// tanh(x) = ±1 in f64 and its derivative sech² x < 2e-17, so the clamp changes neither.
+#[inline]
+pub fn tanh_safe<T: RealField + Copy>(x: T) -> T {
+    let lim = c::<T>(20.0);
+    if x > lim {
+        lim.tanh()
+    } else if x < -lim {
+        -lim.tanh()
+    } else {
+        x.tanh()
+    }
+}
+
 /// What the controllers know of the bristle model: g(ẋ).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BristleModel {
@@ -94,7 +109,7 @@ impl BristleModel {
     pub fn ratio_form<T: RealField + Copy>(&self, v: T, form: AbsForm) -> T {
         match form {
             AbsForm::Thesis => self.ratio(v),
-            AbsForm::Tanh { eps, .. } => c::<T>(self.lugre.sigma0) * v * (v / c::<T>(eps)).tanh() / self.lugre.stribeck(v),
+            AbsForm::Tanh { eps, .. } => c::<T>(self.lugre.sigma0) * v * tanh_safe(v / c::<T>(eps)) / self.lugre.stribeck(v),
         }
     }
 }
@@ -302,5 +317,26 @@ mod tests {
         assert_eq!(abs0(Dual64::new(0.0, 1.0)).eps, 0.0);
         assert_eq!(abs0(Dual64::new(-2.0, 1.0)).eps, -1.0);
         assert_eq!(abs0(Dual64::new(2.0, 1.0)).eps, 1.0);
+    }
+
+    #[test]
+    fn tanh_form_stays_finite_far_beyond_eps() {
+        use num_dual::Dual64;
+        // num_dual's own tanh is NaN here (sinh/cosh overflow); the (6.87) ratio must not be
+        assert!(num_dual::DualNum::tanh(&Dual64::new(1000.0, 1.0)).re.is_nan());
+        let b = BristleModel::new(&model()).unwrap();
+        let form = AbsForm::Tanh { eps: 1e-4, k_ds: 0.0 };
+        for v in [-0.3, -0.071, -1e-5, 0.0, 1e-5, 0.071, 0.3] {
+            let r = b.ratio_form(Dual64::new(v, 1.0), form);
+            assert!(r.re.is_finite() && r.eps.is_finite(), "v = {v}: {r:?}");
+            // far beyond ε the tanh form equals |v|/g(v) with its derivative
+            if f64::abs(v) > 0.01 {
+                let t = b.ratio(Dual64::new(v, 1.0));
+                assert!((r.re - t.re).abs() <= 1e-12 * t.re.abs() && (r.eps - t.eps).abs() <= 1e-9 * t.eps.abs());
+            }
+        }
+        for x in [-25.0, -20.0, -3.0, 0.0, 3.0, 20.0, 25.0] {
+            assert!((tanh_safe(x) - f64::tanh(x)).abs() < 1e-15);
+        }
     }
 }
