@@ -82,7 +82,7 @@ RECORDED = {
     "R16": (3.858, -692.4, 732.3),
     "R17": (0.828, -132.5, 134.4),
     "R17b": (2.860, -1460.1, 1549.8),
-    "R18": (3.719, -558.5, 607.4),
+    "R18": (3.047, -1154.0, 1213.7),
     "R19": (1.510, -948.4, 95.2),
 }
 
@@ -104,13 +104,13 @@ def test_thesis_relations_between_the_rig_scenarios() -> None:
     assert shift < -300.0 and shift > -600.0
     # R17b: without internal-force feedback the internal force swings more than with K_int 2.25.
     assert r17b["internal_force_N"]["range"] > 1.5 * r16["internal_force_N"]["range"]
-    # R18: without adaptation the error is larger than with it once the adaptation transient (the
-    # first period, whose bursts reach 3.9 mm in R16) is over (thesis: ≈ 3 mm vs < 1 mm; measured
-    # 3.57 vs 0.87 mm in the second period).
+    # R18 (Experiment 4: R17b with adapt = false): without adaptation the error is larger than with
+    # it once the adaptation transient (the first period) is over (thesis: ≈ 3 mm vs < 1 mm; measured
+    # 2.93 mm vs R17b's 1.60 mm in the second period, RMS over the run 0.68 vs 0.48 mm).
     from cohydra._reproduce_ch8 import period_metrics
 
-    assert period_metrics(_run("R18"), 1)["max_e"] > 2 * period_metrics(_run("R16"), 1)["max_e"]
-    assert r18["error"]["rms_position_error_mm"] > 2 * r16["error"]["rms_position_error_mm"]
+    assert period_metrics(_run("R18"), 1)["max_e"] > 1.5 * period_metrics(_run("R17b"), 1)["max_e"]
+    assert r18["error"]["rms_position_error_mm"] > 1.2 * r17b["error"]["rms_position_error_mm"]
     # R18's estimates stay at their initial values (the adaptation is really off).
     th = _run("R18")["theta_hat"]
     assert np.allclose(th[-1], th[0], rtol=1e-9)

@@ -15,14 +15,12 @@ Public helpers (also used by the tests):
 
 from __future__ import annotations
 
-import itertools
 import time
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import ScalarFormatter
 
 from . import plotting
 from . import reproduce as rp
@@ -46,7 +44,6 @@ __all__ = [
 SCENARIOS_CH67: tuple[str, ...] = ("R10", "R11", "R12", "R13", "R14", "R15")
 #: Control rates of the sampled-data study (Hz).
 RATES_HZ: tuple[float, ...] = (1000.0, 2000.0, 5000.0, 10000.0, 20000.0)
-_XC_METHODS = ("euler", "rk4")
 _SINE_LABELS = ("0.2 Hz", "1 Hz")
 _FRICTION_CYLINDER = 1  # link 2 of robot 1, the cylinder of thesis Figs 6.7 and 7.7
 
@@ -120,45 +117,26 @@ def comparison_runs() -> list[tuple[str, str, SimResult]]:
 
 
 def _sampled(base: Scenario, rate: float, method: str) -> SimResult:
-    period = 1.0 / rate
-    sc = base.with_changes({"simulation.mode": "sampled", "simulation.period": period,
-                            "simulation.integrator": "dopri5", "simulation.h_max": period,
-                            "simulation.xc_method": method,
-                            "simulation.record_every": max(1, round(1e-3 / period))})
-    return run(sc, progress=False)
+    """``base`` sampled at ``rate`` (see :func:`cohydra._settle_adaptation._sampled`)."""
+    from . import _settle_adaptation as sa
+
+    return sa._sampled(base, rate, method)
 
 
 def _study_row(label: str, res: SimResult, wall: float) -> dict[str, Any]:
-    m = res.metrics
-    row: dict[str, Any] = {"label": label, "peak_abs_u": m["peak_abs_u"], "sat": m["saturation_time"],
-                           "wall": wall, "stopped": m.get("stopped"), "segments": {}}
-    for s in m["segments"]:
-        row["segments"][s["label"]] = {"max": s["max_position_error_mm"], "rms": s["rms_position_error_mm"],
-                                       "amp": s.get("amplitude_position_error_mm")}
-    return row
+    """Per-segment errors of one run (see :func:`cohydra._settle_adaptation._row`)."""
+    from . import _settle_adaptation as sa
+
+    return sa._row(label, res, wall)
 
 
-def sampled_study(sid: str = "R15", rates_hz: Sequence[float] = RATES_HZ,
-                  methods: Sequence[str] = _XC_METHODS) -> dict[str, Any]:
-    """Scenario ``sid`` in continuous mode and sampled (ZOH) at each rate with each ``xc_method``.
+def sampled_study(sid: str = "R15", rates_hz: Sequence[float] = RATES_HZ) -> dict[str, Any]:
+    """Scenario ``sid`` in continuous mode and sampled (ZOH) at each rate, (a) with ``adapt = false`` and
+    exact estimates and (b) adaptive as shipped, plus the frozen-estimate explanation runs
+    (:func:`cohydra._settle_adaptation.study`)."""
+    from . import _settle_adaptation as sa
 
-    Sampled runs integrate the plant with dopri5 (the scenario's tolerances) with h_max = period; every
-    run is recorded on a 1 ms grid so that the maxima are comparable. Returns ``{"continuous": row,
-    "sampled": {method: [row per rate]}, "rates": rates}``.
-    """
-    base = load_scenario(sid).with_changes({"simulation.record_every": 1})
-    t0 = time.perf_counter()
-    cont = run(base, progress=False)
-    out: dict[str, Any] = {"continuous": _study_row("continuous", cont, time.perf_counter() - t0),
-                           "sampled": {}, "rates": list(rates_hz)}
-    for method in methods:
-        rows = []
-        for rate in rates_hz:
-            t0 = time.perf_counter()
-            res = _sampled(base, rate, method)
-            rows.append(_study_row(f"{rate / 1e3:g} kHz", res, time.perf_counter() - t0))
-        out["sampled"][method] = rows
-    return out
+    return sa.study(sid, rates_hz)
 
 
 # =========================================================================== figures
@@ -186,32 +164,10 @@ def _figures(ctx: Any, sec: Section, res: SimResult, figs: str) -> None:
 
 
 def _sampled_figure(study: dict[str, Any]) -> Figure:
-    fig = Figure(figsize=(10.0, 4.6), layout="constrained")
-    axes = fig.subplots(1, 3, squeeze=False)[0]
-    rates = np.asarray(study["rates"]) / 1e3
-    panels = (("start transient", "max", "start transient\n(max over the first second)"),
-              ("0.2 Hz", "amp", "0.2 Hz segment\n(amplitude: max over the last period)"),
-              ("1 Hz", "amp", "1 Hz segment\n(amplitude: max over the last period)"))
-    styles = {"euler": ("tab:red", "o-", "sampled, forward-Euler controller states"),
-              "rk4": ("tab:blue", "s--", "sampled, RK4 controller states")}
-    for a, (label, key, title) in zip(axes, panels, strict=True):
-        for method, rows in study["sampled"].items():
-            color, style, name = styles.get(method, ("k", "x-", method))
-            a.loglog(rates, [r["segments"][label][key] for r in rows], style, color=color, label=name)
-        c = study["continuous"]["segments"][label][key]
-        a.axhline(c, color="k", lw=1.2, label="continuous mode")
-        vals = [c] + [r["segments"][label][key] for rows in study["sampled"].values() for r in rows]
-        a.set_ylim(min(vals) / 1.15, max(vals) * 1.15)
-        a.yaxis.set_major_formatter(ScalarFormatter())
-        a.yaxis.set_minor_formatter(ScalarFormatter())
-        a.tick_params(axis="y", which="minor", labelsize="x-small")
-        a.set_xlabel("control rate (kHz)")
-        a.set_title(title, fontsize="medium")
-        a.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel("position error ‖(e_x, e_y)‖ (mm)")
-    axes[1].legend(loc="lower right", fontsize="small")
-    fig.suptitle("R15 (DSC, sinusoid): error against control rate, zero-order hold")
-    return fig
+    """Error against control rate, both cases (:func:`cohydra._settle_adaptation.sampled_figure`)."""
+    from . import _settle_adaptation as sa
+
+    return sa.sampled_figure(study)
 
 
 # =========================================================================== sections
@@ -521,72 +477,8 @@ def comparison_md(ctx: Any) -> list[str]:
 
 
 def sampled_md(ctx: Any) -> list[str]:
-    """The R15 sampled-data study: table and figure."""
-    st = ctx.extra["ch67_study"]
-    cont = st["continuous"]
-    lines = ["## Sampled-data study: R15 under DSC", "",
-             "SPEC §4: the thesis's simulations were continuous-time. Here R15 runs with zero-order hold on U at "
-             f"{', '.join(f'{r / 1e3:g}' for r in st['rates'])} kHz, the plant integrated by dopri5 (rtol 1e-6) with "
-             "h_max = period, and the controller states advanced once per period either by forward Euler or by "
-             "RK4 sub-stepping with the measurement held (`xc_method`), against continuous mode (controller states "
-             "integrated with the plant). Every run is recorded on a 1 ms grid. Errors ‖(e_x, e_y)‖ in mm; "
-             "amplitude = max over the segment's last full period.", "",
-             "| loop | xc_method | start transient max | 0.2 Hz amplitude / max | 1 Hz amplitude / max | "
-             "peak \\|u\\| (V) | saturated (s) | wall (s) |", "|---|---|---|---|---|---|---|---|"]
+    """The R15 sampled-data study, with and without adaptation: table, figure, conclusion
+    (:func:`cohydra._settle_adaptation.study_md`)."""
+    from . import _settle_adaptation as sa
 
-    def cells(row: dict[str, Any]) -> str:
-        s = row["segments"]
-        out = [g(s["start transient"]["max"], 3)]
-        for lab in _SINE_LABELS:
-            out.append(f"{g(s[lab]['amp'], 3)} / {g(s[lab]['max'], 3)}")
-        stop = " (stopped)" if row["stopped"] else ""
-        return " | ".join(out) + f" | {row['peak_abs_u']:.2f} | {g(row['sat'], 2)} | {row['wall']:.2f}{stop}"
-
-    lines.append(f"| continuous | — | {cells(cont)} |")
-    for method, rows in st["sampled"].items():
-        for row in rows:
-            lines.append(f"| {row['label']} | {method} | {cells(row)} |")
-    lines.append("")
-    if ctx.figures:
-        link = ctx.save("R15", "sampled_rates", _sampled_figure(st))
-    else:
-        link = "figures/R15/sampled_rates.png"
-    lines += [f"![R15: error against control rate]({link})", "",
-              "*R15 error against control rate (log-log), forward-Euler and RK4 controller states; the black line "
-              "is continuous mode.*", ""]
-
-    rates = list(st["rates"])
-    lo, hi = min(rates), max(rates)
-
-    def val(method: str, rate: float, lab: str, key: str) -> float:
-        return st["sampled"][method][rates.index(rate)]["segments"][lab][key]
-
-    c = {lab: cont["segments"][lab] for lab in ("start transient", *_SINE_LABELS)}
-    mono = all(val(mm, a, "1 Hz", "amp") < val(mm, b, "1 Hz", "amp")
-               for mm in st["sampled"] for a, b in itertools.pairwise(rates))
-    dev = {r: abs(val("euler", r, "1 Hz", "amp") - c["1 Hz"]["amp"]) for r in rates}
-    meth = max(abs(val("euler", r, lab, "amp") / val("rk4", r, lab, "amp") - 1.0) for r in rates for lab in _SINE_LABELS)
-    meth_hi = max(abs(val("euler", r, lab, "amp") / val("rk4", r, lab, "amp") - 1.0) for r in rates if r >= 5000.0
-                  for lab in _SINE_LABELS)
-    lines += [
-        "What we find (measured, not predicted): the sampled loop does **not** pay the penalty SPEC §4 expects. "
-        f"SPEC §4 predicts ≈ 0.6 / 1.7 mm at 1 kHz with forward-Euler controller states against ≈ 0.07 / 0.16 mm in "
-        f"continuous mode. Here continuous mode gives periodic amplitudes of {g(c['0.2 Hz']['amp'], 2)} mm (0.2 Hz) "
-        f"and {g(c['1 Hz']['amp'], 2)} mm (1 Hz), dominated by the stick–slip spikes at the velocity reversals, and "
-        f"at {lo / 1e3:g} kHz (Euler) they are {g(val('euler', lo, '0.2 Hz', 'amp'), 2)} mm and "
-        f"{g(val('euler', lo, '1 Hz', 'amp'), 2)} mm: *smaller*. "
-        + ("The 1 Hz amplitude grows monotonically with the control rate towards the continuous-mode value "
-           if mono else "The 1 Hz amplitude approaches the continuous-mode value as the rate grows ")
-        + f"(its distance from it is {g(dev[hi], 2)} mm at {hi / 1e3:g} kHz and {g(dev[rates[-2]], 2)} mm at "
-        f"{rates[-2] / 1e3:g} kHz: first order in the period, as a zero-order hold is). What does get worse at low "
-        f"rates are the maxima: the start transient ({g(val('euler', lo, 'start transient', 'max'), 3)} against "
-        f"{g(c['start transient']['max'], 3)} mm) and the 0.2 Hz segment maximum "
-        f"({g(val('euler', lo, '0.2 Hz', 'max'), 3)} against {g(c['0.2 Hz']['max'], 3)} mm), both set by friction "
-        "breakaway. RK4 sub-stepping of the controller states changes little: Euler and RK4 amplitudes differ by "
-        f"at most {meth:.0%} (at most {meth_hi:.0%} from 5 kHz up), so what separates the sampled loop from the "
-        "continuous one is the zero-order hold on U and the held measurement, not the integration of the "
-        "controller states. We have not identified why the hold reduces the 1 Hz periodic error; the trend is "
-        "consistent over the five rates and both methods, and the continuous-mode run is the limit the sampled "
-        "runs converge to. The R5/R6 study above shows the same sign for the Ch. 4 controller (some sampled errors "
-        "smaller than continuous).", ""]
-    return lines
+    return sa.study_md(ctx, ctx.extra["ch67_study"])

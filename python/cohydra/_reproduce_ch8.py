@@ -309,15 +309,57 @@ def _r17b(ctx: Any) -> Section:
 
 
 def _r18(ctx: Any) -> Section:
-    res = ctx.res("R18")
-    p2, r16 = period_metrics(res, 1), period_metrics(ctx.res("R16"), 1)
-    whole = max(period_metrics(res, 0)["max_e"], p2["max_e"])
-    sec = Section("R18", "rig, DSC without adaptation (Experiment 4)", "max error ≈ 3 mm; internal force about unchanged",
-                  f"max error {g(whole, 3)} mm in every period (R16: {g(r16['max_e'], 3)} mm in period 2)")
-    sec.items.append(Item("max |e| (mm), whole run", "≈ 3", g(whole, 3), MATCHES if 2.0 <= whole <= 4.0 else SAME))
-    _periods_items(sec, res, "≈ 3", 6.0, "not much changed (Fig. 8.18)", None)
-    sec.checks.append(Check("error larger than with adaptation (period 2)", p2["max_e"] > r16["max_e"],
-                            f"{g(p2['max_e'], 3)} mm vs R16's {g(r16['max_e'], 3)} mm"))
+    """Experiment 4 (DSC, K_int 0, adaptation off) against Experiment 3 (R17b: the same with adaptation)."""
+    from . import _verdicts as vd
+    from ._settle_adaptation import r18_comparison, r18_figure
+
+    res, r17b = ctx.res("R18"), ctx.res("R17b")
+    cmp = r18_comparison(res, r17b)
+    per = cmp["periods"]
+    whole = max(p["R18"]["max_e"] for p in per)
+    sec = Section("R18", "rig, DSC without adaptation and without force feedback, K_int = 0 (Experiment 4)",
+                  "max error ≈ 3 mm, larger than with adaptation; internal force not significantly changed "
+                  "from Experiment 3",
+                  f"max error {g(whole, 3)} mm; max |F_int| per period "
+                  + " / ".join(f"{p['R18']['f_abs']:.0f}" for p in per) + " N against R17b's "
+                  + " / ".join(f"{p['R17b']['f_abs']:.0f}" for p in per) + " N")
+    sec.items.append(Item("max |e| (mm), whole run", "≈ 3", g(whole, 3), vd.compare(whole, 3.0)))
+    sec.items.append(Item("max |e| period 2 (mm): R18 / R17b (with adaptation)", "larger without adaptation",
+                          f"{g(per[1]['R18']['max_e'], 3)} / {g(per[1]['R17b']['max_e'], 3)}",
+                          vd.holds(per[1]["R18"]["max_e"] > per[1]["R17b"]["max_e"])))
+    for k, p in enumerate(per):
+        sec.items.append(Item(f"max |F_int| period {k + 1} (N): R18 / R17b", "not significantly changed",
+                              f"{p['R18']['f_abs']:.0f} / {p['R17b']['f_abs']:.0f} ({g(p['f_ratio'], 2)}×; "
+                              f"RMS {g(p['f_rms_ratio'], 2)}×)",
+                              vd.holds(p["f_unchanged"])))
+    sec.checks.append(Check("adapt = false: every parameter estimate stays at its initial value",
+                            cmp["estimate_change"] == 0.0, f"largest change {g(cmp['estimate_change'], 3)}"))
+    sec.checks.append(Check("R18 differs from R17b in controller.adapt only", cmp["differences"] == ["controller.adapt"],
+                            ", ".join(cmp["differences"]) or "none"))
+    rows = ["| period | scenario | max \\|e\\| (mm) | RMS e (mm) | F_int [min, max] (N) | RMS F_int (N) |",
+            "|---|---|---|---|---|---|"]
+    for k, p in enumerate(per):
+        for sid in ("R17b", "R18"):
+            q = p[sid]
+            rows.append(f"| {k + 1} | {sid} | {g(q['max_e'], 3)} | {g(q['rms_e'], 3)} | [{q['f_min']:.0f}, {q['f_max']:.0f}] "
+                        f"| {q['f_rms']:.0f} |")
+    sec.body += ["Thesis Fig. 8.18's caption: \"desired internal force set to zero, no force feedback, no adaptation\"; "
+                 "the thesis compares it with Experiment 3 (R17b, the same with adaptation): \"the internal force seems "
+                 "not to change significantly\". R18 is R17b with `adapt = false` (every estimate held at its initial "
+                 "value; the bristle observers and the filter F^d run). Per period of the travel:", "", *rows, "",
+                 "Verdict (max |F_int| within ±25 % of R17b's, the report's rule): "
+                 + "; ".join(f"period {k + 1}: {g(p['f_ratio'], 2)}× — "
+                             + ("not significantly changed" if p["f_unchanged"] else "**changed**")
+                             for k, p in enumerate(per)) + ". "
+                 + ("The thesis's statement holds." if all(p["f_unchanged"] for p in per) else
+                    "The thesis's statement holds only where both runs still carry their initial estimates "
+                    f"(period 1, {g(per[0]['f_ratio'], 2)}×); in period 2 the adaptive R17b's internal force has fallen "
+                    f"to {per[1]['R17b']['f_abs']:.0f} N while R18 keeps {per[1]['R18']['f_abs']:.0f} N: with adaptation "
+                    "the estimates are what lowers the internal force, and switching adaptation off (the one factor "
+                    "that differs) removes that."), ""]
+    link = ctx.save("R18", "vs_R17b", r18_figure(res, r17b)) if ctx.figures else "figures/R18/vs_R17b.png"
+    sec.figures.append((link, "position error and internal force: R18 (no adaptation) against R17b (adaptation), "
+                              "both K_int = 0"))
     _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "friction_states", "friction"], _PLAIN)
     return sec
 

@@ -1,0 +1,532 @@
+# ruff: noqa: ISC004  (the report is prose: long messages built from adjacent literals inside lists)
+"""R15 under DSC at several control rates, with and without adaptation, and what the adaptation does.
+
+The earlier sampled-data study compared adaptive runs only, so the control rate and the course of
+the (non-converging) estimates changed together. Here the rate sweep runs twice with the same
+integrator settings: (a) ``adapt = false`` with exact estimates (every ``*_hat0_scale`` at 1; the
+nominal is the plant, so the estimates are the plant's values) and (b) with adaptation on, as
+shipped. The explanation runs then freeze the estimates (``adapt = false``, ``estimates_hat0``) at
+the values each adaptive run reached, and at mixtures of those and the exact values, in continuous
+mode and at 1 kHz, so that the rate and the estimate values are switched one at a time.
+
+:func:`study` does the runs (called by ``_reproduce_ch67.sampled_study``); :func:`study_md` renders
+the sampled-data section (called by ``_reproduce_ch67.sampled_md``); the report interface
+:func:`prepare` / :func:`md` / :func:`explains` adds the section on what the adaptation does.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.ticker import ScalarFormatter
+
+from . import reproduce as rp
+from .result import SimResult
+from .scenario import Scenario, load_scenario, run
+
+__all__ = ["EXACT", "HEADING", "RATES_HZ", "estimate_blocks", "explain", "explains", "md", "prepare",
+           "r18_comparison", "r18_figure", "scenario_differences", "study", "study_md", "sweep"]
+
+#: Heading of the section on what the adaptation does.
+HEADING = "What the adaptation does to R15's periodic error"
+#: Heading of the sampled-data section (rendered by ``_reproduce_ch67.sampled_md``).
+STUDY_HEADING = "Sampled-data study: R15 under DSC, with and without adaptation"
+#: Control rates (Hz).
+RATES_HZ: tuple[float, ...] = (1000.0, 2000.0, 5000.0, 10000.0, 20000.0)
+#: Exact, non-adapting estimates: adaptation off, every initial estimate at its nominal (= the plant's) value.
+EXACT: dict[str, Any] = {"controller.adapt": False, "controller.theta_hat0_scale_robot": 1.0,
+                         "controller.theta_hat0_scale_object": 1.0, "controller.friction_hat0_scale": 1.0,
+                         "controller.phi_hat0_scale": 1.0}
+_LABELS = ("start transient", "0.2 Hz", "1 Hz")
+#: Relative distance from a bound within which an estimate counts as at the bound.
+_AT_BOUND = 1e-3
+#: The rate of the explanation runs (Hz).
+_EXPLAIN_RATE = 1000.0
+
+
+def _sampled(base: Scenario, rate: float, method: str = "euler") -> SimResult:
+    """``base`` sampled at ``rate`` (ZOH on U), plant by dopri5 with h_max = period, recorded every 1 ms."""
+    period = 1.0 / rate
+    sc = base.with_changes({"simulation.mode": "sampled", "simulation.period": period,
+                            "simulation.integrator": "dopri5", "simulation.h_max": period,
+                            "simulation.xc_method": method,
+                            "simulation.record_every": max(1, round(1e-3 / period))})
+    return run(sc, progress=False)
+
+
+def _row(label: str, res: SimResult, wall: float) -> dict[str, Any]:
+    """Per-segment max / RMS / amplitude (max over the last full period) of ‖(e_x, e_y)‖ (mm)."""
+    m = res.metrics
+    row: dict[str, Any] = {"label": label, "peak_abs_u": m["peak_abs_u"], "sat": m["saturation_time"],
+                           "wall": wall, "stopped": m.get("stopped"), "segments": {}}
+    for s in m["segments"]:
+        row["segments"][s["label"]] = {"max": s["max_position_error_mm"], "rms": s["rms_position_error_mm"],
+                                       "amp": s.get("amplitude_position_error_mm")}
+    return row
+
+
+def sweep(base: Scenario, rates_hz: Sequence[float] = RATES_HZ, methods: Sequence[str] = ("euler",),
+          keep: bool = False) -> dict[str, Any]:
+    """``base`` in continuous mode and sampled at each rate with each ``xc_method``.
+
+    Returns ``{"continuous": row, "sampled": {method: [row per rate]}, "rates": [...]}``; with
+    ``keep`` also ``"runs": {"continuous": res, rate: res}`` (first method) for the explanation.
+    """
+    t0 = time.perf_counter()
+    cont = run(base, progress=False)
+    out: dict[str, Any] = {"continuous": _row("continuous", cont, time.perf_counter() - t0),
+                           "sampled": {}, "rates": list(rates_hz)}
+    runs: dict[Any, SimResult] = {"continuous": cont}
+    for k, method in enumerate(methods):
+        rows = []
+        for rate in rates_hz:
+            t0 = time.perf_counter()
+            res = _sampled(base, rate, method)
+            rows.append(_row(f"{rate / 1e3:g} kHz", res, time.perf_counter() - t0))
+            if k == 0 and rate == _EXPLAIN_RATE:
+                runs[rate] = res
+        out["sampled"][method] = rows
+    if keep:
+        out["runs"] = runs
+    return out
+
+
+def estimate_blocks(names: Sequence[str]) -> list[tuple[int, str, str]]:
+    """(index, block, readable name) of every parameter estimate among the controller-state names.
+
+    Blocks: ``robot`` (θ̂ of the robots' inertial parameters), ``object`` (m_o, I_o), ``sigma12``,
+    ``phi``, ``sigma0``, ``sigma1``; cylinder k is robot k // 3, link k % 3 + 1. Observers (ẑ0,
+    ẑ1) and the filter F^d are not estimates and are left out.
+    """
+    n_s12 = sum(1 for s in names if s.startswith("sigma0_hat["))
+    n_theta = sum(1 for s in names if s.startswith("theta_hat["))
+    n_rob = n_theta - 2 - n_s12
+    out = []
+    for j, s in enumerate(names):
+        if s.startswith("theta_hat["):
+            k = int(s[10:-1])
+            if k < n_rob:
+                out.append((j, "robot", f"θ̂ robot {k // 8 + 1}[{k % 8}]"))
+            elif k < n_rob + 2:
+                out.append((j, "object", "m̂_o" if k == n_rob else "Î_o"))
+            else:
+                c = k - n_rob - 2
+                out.append((j, "sigma12", f"σ̂12 robot {c // 3 + 1} link {c % 3 + 1}"))
+        elif s.startswith("phi_hat["):
+            c, w = s[8:-1].split(",")
+            out.append((j, "phi", f"φ̂{int(w) + 1} cyl {c}"))
+        elif s.startswith(("sigma0_hat[", "sigma1_hat[")):
+            c = int(s.split("[")[1][:-1])
+            out.append((j, s[:6], f"σ̂{s[5]} robot {c // 3 + 1} link {c % 3 + 1}"))
+    return out
+
+
+def _short(name: str) -> str:
+    """``"σ̂12 robot 1 link 1"`` → ``"robot 1 link 1"``."""
+    return name.split(" ", 1)[1]
+
+
+def _at_time(res: SimResult, t: float, cols: Sequence[int]) -> np.ndarray:
+    i = min(int(np.searchsorted(res.t, t - 1e-9)), len(res.t) - 1)
+    return np.asarray(res["xc"][i, list(cols)], dtype=float)
+
+
+def _amp(res: SimResult) -> dict[str, float]:
+    return {s["label"]: (s.get("amplitude_position_error_mm") if s.get("amplitude_position_error_mm") is not None
+                         else s["max_position_error_mm"]) for s in res.metrics["segments"]}
+
+
+def explain(base: Scenario, exact_cont: SimResult, adaptive_runs: dict[Any, SimResult],
+            rate: float = _EXPLAIN_RATE) -> dict[str, Any]:
+    """Where the adaptive estimates go, and frozen-estimate runs in continuous mode and at ``rate``.
+
+    The nominal values are the exact run's initial estimates; the bounds are the scenario's
+    ``bound_lower_scale`` / ``bound_upper_scale`` × nominal. The estimates are frozen at
+    ``t_freeze`` = the start of the last 1 Hz period (the amplitude's window).
+    """
+    names = list(exact_cont.xc_names)
+    blocks = estimate_blocks(names)
+    cols = [j for j, _, _ in blocks]
+    nominal = np.asarray(exact_cont["xc"][0, cols], dtype=float)
+    ctrl = base.controller
+    lo_s, hi_s = float(ctrl.get("bound_lower_scale", 0.1)), float(ctrl.get("bound_upper_scale", 10.0))
+    ref = base.to_dict()["reference"]
+    t_end = float(exact_cont.t[-1])
+    t_freeze = t_end - 1.0 / float(ref["frequencies"][-1])
+    t_1hz = t_end - float(ref["periods"][-1]) / float(ref["frequencies"][-1])
+    drift: dict[str, Any] = {}
+    for key, res in adaptive_runs.items():
+        ratio = np.asarray(res["xc"][:, cols], dtype=float) / nominal
+        # at a bound: within 0.1 % of it (the projection holds an estimate exactly at the bound; a
+        # tolerance keeps an estimate that has just left it counted)
+        at_hi = np.isclose(ratio, hi_s, rtol=_AT_BOUND)
+        at_lo = np.isclose(ratio, lo_s, rtol=_AT_BOUND)
+        w = res.t >= t_1hz
+        drift[key] = {
+            "t": np.asarray(res.t)[::10], "ratio": ratio[::10],
+            "freeze": _at_time(res, t_freeze, cols),
+            "at_bound_end": [(blocks[i][2], "upper" if at_hi[-1, i] else "lower")
+                             for i in range(len(cols)) if at_hi[-1, i] or at_lo[-1, i]],
+            "frac_at_bound_1hz": (at_hi[w] | at_lo[w]).mean(axis=0),
+            "ratio_1hz_start": ratio[int(np.argmax(w))], "ratio_end": ratio[-1],
+            "first_bound_t": {blocks[i][2]: float(res.t[int(np.argmax(at_hi[:, i] | at_lo[:, i]))])
+                              for i in range(len(cols)) if (at_hi[:, i] | at_lo[:, i]).any()},
+        }
+    s12 = [i for i, (_, b, _) in enumerate(blocks) if b == "sigma12"]
+    f_cont, f_rate = drift["continuous"]["freeze"], drift[rate]["freeze"]
+    # the σ̂12 whose frozen value separates the two adaptive runs: at the upper bound in the sampled
+    # run's freeze and not in the continuous run's
+    diff12 = [i for i in s12 if np.isclose(f_rate[i] / nominal[i], hi_s, rtol=_AT_BOUND)
+              and not np.isclose(f_cont[i] / nominal[i], hi_s, rtol=_AT_BOUND)]
+    e_diff12 = nominal.copy()
+    e_diff12[diff12] = f_rate[diff12]
+    rate_no12 = f_rate.copy()
+    rate_no12[s12] = nominal[s12]
+    cases = [
+        ("exact", "exact (= case a)", nominal),
+        ("diff12", "exact, except σ̂12 of " + ", ".join(_short(blocks[i][2]) for i in diff12)
+         + f" at the {rate / 1e3:g} kHz run's value (upper bound)", e_diff12),
+        ("cont", f"frozen at the continuous adaptive run's values at t = {rp._g(t_freeze, 3)} s", f_cont),
+        ("rate", f"frozen at the {rate / 1e3:g} kHz adaptive run's values at t = {rp._g(t_freeze, 3)} s", f_rate),
+        ("rate_no12", f"the {rate / 1e3:g} kHz run's values with every σ̂12 exact", rate_no12),
+    ]
+    frozen = []
+    for key, label, est in cases:
+        sc = base.with_changes({"controller.adapt": False, "controller.estimates_hat0": [float(v) for v in est]})
+        rc = run(sc, progress=False) if key != "exact" else exact_cont
+        rs = _sampled(sc, rate)
+        frozen.append({"key": key, "label": label, "continuous": _amp(rc), "sampled": _amp(rs)})
+    return {"names": [b[2] for b in blocks], "blocks": [b[1] for b in blocks], "nominal": nominal,
+            "bounds": (lo_s, hi_s), "t_freeze": t_freeze, "t_1hz": t_1hz, "drift": drift, "frozen": frozen,
+            "rate": rate, "diff12": [blocks[i][2] for i in diff12],
+            "adaptive": {k: _amp(r) for k, r in adaptive_runs.items()}}
+
+
+def study(sid: str = "R15", rates_hz: Sequence[float] = RATES_HZ) -> dict[str, Any]:
+    """Both rate sweeps (forward-Euler controller states), RK4 controller states at 1 kHz for both
+    cases, and :func:`explain`."""
+    base = load_scenario(sid).with_changes({"simulation.record_every": 1})
+    exact_base = base.with_changes(EXACT)
+    out: dict[str, Any] = {"rates": list(rates_hz)}
+    out["exact"] = sweep(exact_base, rates_hz, keep=True)
+    out["adaptive"] = sweep(base, rates_hz, keep=True)
+    out["rk4"] = {case: _row("1 kHz", _sampled(b, _EXPLAIN_RATE, "rk4"), 0.0)
+                  for case, b in (("exact", exact_base), ("adaptive", base))}
+    out["explain"] = explain(base, out["exact"]["runs"]["continuous"], out["adaptive"]["runs"])
+    for case in ("exact", "adaptive"):
+        out[case].pop("runs")
+    return out
+
+
+# =========================================================================== rendering
+
+
+def _val(st: dict[str, Any], case: str, rate: float, lab: str, key: str = "amp") -> float:
+    return st[case]["sampled"]["euler"][st["rates"].index(rate)]["segments"][lab][key]
+
+
+def _cont(st: dict[str, Any], case: str, lab: str, key: str = "amp") -> float:
+    return st[case]["continuous"]["segments"][lab][key]
+
+
+def sampled_figure(st: dict[str, Any]) -> Figure:
+    """Error against control rate, both cases, continuous mode as horizontal lines."""
+    fig = Figure(figsize=(10.5, 4.6), layout="constrained")
+    axes = fig.subplots(1, 3, squeeze=False)[0]
+    rates = np.asarray(st["rates"]) / 1e3
+    panels = (("start transient", "max", "start transient\n(max over the first second)"),
+              ("0.2 Hz", "amp", "0.2 Hz segment\n(amplitude: max over the last period)"),
+              ("1 Hz", "amp", "1 Hz segment\n(amplitude: max over the last period)"))
+    styles = {"exact": ("tab:red", "o-", "adapt = false, exact estimates"),
+              "adaptive": ("tab:blue", "s-", "adaptation on (as shipped)")}
+    for a, (lab, key, title) in zip(axes, panels, strict=True):
+        vals = []
+        for case, (color, style, name) in styles.items():
+            ys = [_val(st, case, r, lab, key) for r in st["rates"]]
+            c = _cont(st, case, lab, key)
+            a.loglog(rates, ys, style, color=color, label=f"{name}, sampled")
+            a.axhline(c, color=color, lw=1.2, ls="--", label=f"{name}, continuous")
+            vals += ys + [c]
+        a.set_ylim(min(vals) / 1.2, max(vals) * 1.2)
+        a.yaxis.set_major_formatter(ScalarFormatter())
+        a.yaxis.set_minor_formatter(ScalarFormatter())
+        a.tick_params(axis="y", which="minor", labelsize="x-small")
+        a.set_xlabel("control rate (kHz)")
+        a.set_title(title, fontsize="medium")
+        a.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("position error ‖(e_x, e_y)‖ (mm)")
+    axes[2].legend(loc="upper right", fontsize="x-small")
+    fig.suptitle("R15 (DSC, sinusoid): error against control rate (zero-order hold), with and without adaptation")
+    return fig
+
+
+def study_md(ctx: Any, st: dict[str, Any]) -> list[str]:
+    """The sampled-data section: both sweeps, the figure and the conclusion."""
+    g = rp._g
+    rates = st["rates"]
+    lo, hi = min(rates), max(rates)
+    lines = [f"## {STUDY_HEADING}", "",
+             "SPEC §4: the thesis's simulations were continuous-time. R15 runs here with a zero-order hold on U at "
+             f"{', '.join(f'{r / 1e3:g}' for r in rates)} kHz (plant by dopri5, rtol 1e-6, h_max = period; controller "
+             "states advanced once per period by forward Euler) and in continuous mode, in two cases that differ in "
+             "one factor: **(a)** `adapt = false` with exact estimates (every `*_hat0_scale` = 1; the nominal is the "
+             "plant, so θ̂, φ̂, σ̂0, σ̂1 are the plant's values and stay there) and **(b)** adaptation on, as shipped "
+             "(θ̂ 1.5×/0.5×, φ̂ 0.5×, friction 1.5×, projection to [0.1, 10] × nominal). Every run is recorded on a "
+             "1 ms grid. Errors ‖(e_x, e_y)‖ in mm; amplitude = max over the segment's last full period.", "",
+             "| case | loop | start transient max | 0.2 Hz amplitude / max | 1 Hz amplitude / max | peak \\|u\\| (V) "
+             "| saturated (s) |", "|---|---|---|---|---|---|---|"]
+
+    def cells(row: dict[str, Any]) -> str:
+        s = row["segments"]
+        out = [g(s["start transient"]["max"], 3)]
+        out += [f"{g(s[lab]['amp'], 3)} / {g(s[lab]['max'], 3)}" for lab in _LABELS[1:]]
+        stop = " (stopped)" if row["stopped"] else ""
+        return " | ".join(out) + f" | {row['peak_abs_u']:.2f} | {g(row['sat'], 2)}{stop}"
+
+    for case, name in (("exact", "(a) adapt = false, exact"), ("adaptive", "(b) adaptive (shipped)")):
+        lines.append(f"| {name} | continuous | {cells(st[case]['continuous'])} |")
+        for row in st[case]["sampled"]["euler"]:
+            lines.append(f"| {name} | {row['label']} | {cells(row)} |")
+        lines.append(f"| {name} | 1 kHz, RK4 controller states | {cells(st['rk4'][case])} |")
+    lines.append("")
+    link = ctx.save("R15", "sampled_rates", sampled_figure(st)) if ctx.figures else "figures/R15/sampled_rates.png"
+    lines += [f"![R15: error against control rate, with and without adaptation]({link})", "",
+              "*R15 error against control rate (log-log): red, adaptation off with exact estimates; blue, adaptation "
+              "on; dashed, continuous mode of the same case.*", ""]
+    a_c, a_lo, a_hi = _cont(st, "exact", "1 Hz"), _val(st, "exact", lo, "1 Hz"), _val(st, "exact", hi, "1 Hz")
+    a_c2, a_lo2 = _cont(st, "exact", "0.2 Hz"), _val(st, "exact", lo, "0.2 Hz")
+    b_c, b_lo = _cont(st, "adaptive", "1 Hz"), _val(st, "adaptive", lo, "1 Hz")
+    b_c2, b_lo2 = _cont(st, "adaptive", "0.2 Hz"), _val(st, "adaptive", lo, "0.2 Hz")
+    mono_a = all(_val(st, "exact", x, "1 Hz") > _val(st, "exact", y, "1 Hz") > a_c for x, y in zip(rates, rates[1:]))
+    # SPEC §4: ≈ 0.07 / 0.16 mm continuous, ≈ 0.6 / 1.7 mm at 1 kHz (0.2 Hz / 1 Hz), forward Euler
+    spec = {"cont 0.2 Hz": (a_c2, 0.07), "cont 1 Hz": (a_c, 0.16), "1 kHz 0.2 Hz": (a_lo2, 0.6), "1 kHz 1 Hz": (a_lo, 1.7)}
+    spec_ok = all(abs(v / p - 1.0) <= 0.25 for v, p in spec.values())
+    rk = max(abs(st["rk4"][c]["segments"][lab]["amp"] / _val(st, c, lo, lab) - 1.0)
+             for c in ("exact", "adaptive") for lab in _LABELS[1:])
+    lines += [
+        f"**(a) The hold alone.** With exact, non-adapting estimates the zero-order hold makes the periodic error "
+        f"*larger*: at {lo / 1e3:g} kHz the 1 Hz amplitude is {g(a_lo, 3)} mm against {g(a_c, 3)} mm in continuous "
+        f"mode ({g(a_lo / a_c, 2)}×), the 0.2 Hz amplitude {g(a_lo2, 3)} against {g(a_c2, 3)} mm "
+        f"({g(a_lo2 / a_c2, 2)}×); "
+        + ("the sampled error falls monotonically towards the continuous value as the rate grows "
+           if mono_a else "the sampled error approaches the continuous value as the rate grows ")
+        + f"({g(a_hi, 3)} mm at {hi / 1e3:g} kHz). SPEC §4 predicted ≈ 0.07 / 0.16 mm continuous and ≈ 0.6 / 1.7 mm "
+        f"at 1 kHz (0.2 Hz / 1 Hz) for this case: measured {g(a_c2, 2)} / {g(a_c, 2)} and {g(a_lo2, 2)} / "
+        f"{g(a_lo, 2)} mm — " + ("the prediction **holds** (each within 25 %)." if spec_ok
+                                  else "the prediction does **not** hold within 25 %."),
+        "",
+        f"**(b) With adaptation** (as shipped) the order is reversed: {g(b_lo, 3)} mm at {lo / 1e3:g} kHz against "
+        f"{g(b_c, 3)} mm continuous at 1 Hz ({g(b_lo / b_c, 2)}×), {g(b_lo2, 3)} against {g(b_c2, 3)} mm at 0.2 Hz. "
+        "The next section separates the rate from the estimate values by switching them one at a time. RK4 sub-stepping of the controller states at 1 kHz changes the amplitudes by at most "
+        f"{rk:.0%} in either case, so what separates the sampled loop from the continuous one is the hold on U and "
+        "the held measurement, not the integration of the controller states.", ""]
+    return lines
+
+
+def _drift_figure(ex: dict[str, Any]) -> Figure:
+    fig = Figure(figsize=(10.5, 6.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True, squeeze=False)
+    lo_s, hi_s = ex["bounds"]
+    rate = ex["rate"]
+    for col, key in enumerate(("continuous", rate)):
+        d = ex["drift"][key]
+        for row, block in enumerate(("sigma12", "sigma1")):
+            a = axes[row][col]
+            k = 0
+            for i, b in enumerate(ex["blocks"]):
+                if b == block:
+                    a.semilogy(d["t"], d["ratio"][:, i], lw=1.2, color=f"C{k % 3}", ls="-" if k < 3 else "--",
+                               label=_short(ex["names"][i]))
+                    k += 1
+            for v in (lo_s, 1.0, hi_s):
+                a.axhline(v, color="k", lw=0.8, ls=":" if v == 1.0 else "--")
+            a.axvline(ex["t_1hz"], color="0.5", lw=0.8)
+            a.set_title(f"{'σ̂12' if block == 'sigma12' else 'σ̂1'}, "
+                        f"{'continuous' if key == 'continuous' else f'{rate / 1e3:g} kHz'}", fontsize="medium")
+            a.set_ylabel("estimate / true value")
+            a.grid(True, which="both", alpha=0.3)
+    for a in axes[1]:
+        a.set_xlabel("t (s)")
+    axes[0][1].legend(fontsize="x-small", loc="lower right")
+    fig.suptitle("R15 adaptive: friction estimates relative to the truth; dashed: projection bounds; "
+                 "grey: start of the 1 Hz segment")
+    return fig
+
+
+def md(ctx: Any) -> list[str]:
+    """The section on what the adaptation does to the periodic error."""
+    g = rp._g
+    st = ctx.extra["ch67_study"]
+    ex = st["explain"]
+    rate = ex["rate"]
+    lo_s, hi_s = ex["bounds"]
+    dc, dr = ex["drift"]["continuous"], ex["drift"][rate]
+    lines = [f"## {HEADING}", "",
+             "The DSC estimates of R15 do not converge (the thesis says so too); several run into the projection "
+             f"bounds [{g(lo_s, 2)}, {g(hi_s, 2)}] × truth. Estimates at a bound at the end of the run:", "",
+             "| loop | estimates at a bound at t_end |", "|---|---|",
+             "| continuous | " + (rp._cell(", ".join(f"{n} ({w})" for n, w in dc["at_bound_end"])) or "none") + " |",
+             f"| {rate / 1e3:g} kHz | " + (rp._cell(", ".join(f"{n} ({w})" for n, w in dr["at_bound_end"])) or "none")
+             + " |", ""]
+    s12 = [i for i, b in enumerate(ex["blocks"]) if b == "sigma12"]
+
+    def course(d: dict[str, Any], i: int) -> str:
+        return f"{g(d['ratio_1hz_start'][i], 2)}× → {g(d['ratio_end'][i], 2)}×"
+
+    flips = [_short(ex["names"][i]) for i in s12
+             if np.isclose(dc["ratio_1hz_start"][i], hi_s, rtol=_AT_BOUND)
+             and np.isclose(dc["ratio_end"][i], lo_s, rtol=_AT_BOUND)]
+    first = [t for n, t in dr["first_bound_t"].items() if n.startswith("σ̂12")]
+    lines += [
+        "How σ̂12 (the viscous coefficient σ1 + σ2 of each cylinder) moves over the 1 Hz segment "
+        f"(t = {g(ex['t_1hz'], 3)} s → end), continuous / {rate / 1e3:g} kHz: "
+        + "; ".join(f"{_short(ex['names'][i])}: {course(dc, i)} / {course(dr, i)}" for i in s12) + ". "
+        + (f"σ̂12 first reaches a bound at t = {g(min(first), 2)} s in the {rate / 1e3:g} kHz run. " if first else "")
+        + (f"In continuous mode σ̂12 of {', '.join(flips)} leaves the upper bound during the 1 Hz segment and swings "
+           f"down to the lower bound (the figure); at {rate / 1e3:g} kHz it stays at the upper bound. " if flips else "")
+        + "The two adaptive runs therefore meet the 1 Hz segment with different estimates.", ""]
+    link = ctx.save("R15", "adaptation_drift", _drift_figure(ex)) if ctx.figures else "figures/R15/adaptation_drift.png"
+    lines += [f"![R15: friction estimates against time]({link})", "",
+              "*σ̂12 and σ̂1 of the six cylinders relative to the truth, adaptive R15 in continuous mode and at "
+              f"{rate / 1e3:g} kHz.*", "",
+              "Frozen estimates (`adapt = false`, `estimates_hat0`), each in continuous mode and at "
+              f"{rate / 1e3:g} kHz; the adaptive runs for reference. Amplitudes (mm):", "",
+              f"| estimates | 0.2 Hz: continuous / {rate / 1e3:g} kHz | 1 Hz: continuous / {rate / 1e3:g} kHz "
+              "| hold effect at 1 Hz |", "|---|---|---|---|"]
+    ad = ex["adaptive"]
+    rows = [("adaptation on (shipped)", ad["continuous"], ad[rate])] + \
+        [(f["label"], f["continuous"], f["sampled"]) for f in ex["frozen"]]
+    for label, c, s in rows:
+        lines.append(f"| {rp._cell(label)} | {g(c['0.2 Hz'], 3)} / {g(s['0.2 Hz'], 3)} | {g(c['1 Hz'], 3)} / "
+                     f"{g(s['1 Hz'], 3)} | {g(s['1 Hz'] / c['1 Hz'], 2)}× |")
+    fz = {f["key"]: f for f in ex["frozen"]}
+    rep_c = abs(fz["cont"]["continuous"]["1 Hz"] / ad["continuous"]["1 Hz"] - 1.0)
+    rep_s = abs(fz["rate"]["sampled"]["1 Hz"] / ad[rate]["1 Hz"] - 1.0)
+    reproduces = max(rep_c, rep_s) <= 0.25
+    h_cont = fz["cont"]["sampled"]["1 Hz"] / fz["cont"]["continuous"]["1 Hz"]
+    h_rate = fz["rate"]["sampled"]["1 Hz"] / fz["rate"]["continuous"]["1 Hz"]
+    h_d12 = fz["diff12"]["sampled"]["1 Hz"] / fz["diff12"]["continuous"]["1 Hz"]
+    h_no12 = fz["rate_no12"]["sampled"]["1 Hz"] / fz["rate_no12"]["continuous"]["1 Hz"]
+    h_ex = fz["exact"]["sampled"]["1 Hz"] / fz["exact"]["continuous"]["1 Hz"]
+    lines += ["",
+              "What the two show: "
+              + (f"frozen at the values each adaptive run had at t = {g(ex['t_freeze'], 3)} s, the non-adapting loop "
+                 f"reproduces that run's 1 Hz error (continuous {g(fz['cont']['continuous']['1 Hz'], 3)} against "
+                 f"{g(ad['continuous']['1 Hz'], 3)} mm, {rate / 1e3:g} kHz {g(fz['rate']['sampled']['1 Hz'], 3)} against "
+                 f"{g(ad[rate]['1 Hz'], 3)} mm), so it is the estimate values, not the adaptation's own dynamics, "
+                 "that set the periodic error. " if reproduces else
+                 f"frozen at the values each adaptive run had at t = {g(ex['t_freeze'], 3)} s, the non-adapting loop "
+                 f"does not reproduce the adaptive errors within 25 % ({rep_c:.0%}, {rep_s:.0%}): the adaptation's "
+                 "own dynamics contribute. ")
+              + f"With the same frozen estimates the hold multiplies the 1 Hz error by {g(h_ex, 2)} (exact), "
+              f"{g(h_cont, 2)} (the continuous run's estimates) and {g(h_rate, 2)} (the {rate / 1e3:g} kHz run's). "
+              f"Setting only σ̂12 of {', '.join(_short(n) for n in ex['diff12']) or '—'} to the upper bound (the "
+              f"difference between the two runs' σ̂12) gives {g(h_d12, 2)}×, and the {rate / 1e3:g} kHz run's "
+              f"estimates with every σ̂12 exact {g(h_no12, 2)}×: "
+              + ("the hold reduces the error only for the particular combination of drifted estimates the "
+                 f"{rate / 1e3:g} kHz run reached (σ̂12 at its upper bound together with the other drifted estimates); "
+                 "neither part alone does it." if h_rate < 1.0 and h_d12 > 1.0 and h_no12 > 1.0 else
+                 "see the table for which part of the drift carries the reversal."),
+              "",
+              "**Conclusion.** "
+              + (f"The zero-order hold by itself makes DSC's periodic error larger, not smaller: with exact, "
+                 f"non-adapting estimates the 1 Hz amplitude at {rate / 1e3:g} kHz is {g(h_ex, 2)}× the continuous one, "
+                 "as SPEC §4 predicts. With adaptation the estimates do not converge, run into the projection bounds "
+                 "and drift differently in the two loops; the periodic error is set by the values they reach "
+                 + ("(frozen, they reproduce each run's error)" if reproduces else "(and by the adaptation's dynamics)")
+                 + f", and the hold's effect depends on those values ({g(h_cont, 2)}× with the continuous run's, "
+                 f"{g(h_rate, 2)}× with the {rate / 1e3:g} kHz run's). The smaller 1 kHz error of the shipped run is a "
+                 "property of the particular estimates that run drifted to, not of sampled control." if h_ex > 1.0 else
+                 f"Even with exact, non-adapting estimates the hold does not enlarge the 1 Hz error "
+                 f"({g(h_ex, 2)}×)."), ""]
+    return lines
+
+
+# =========================================================================== R18 against R17b
+
+#: Keys of a scenario that describe it rather than configure the run.
+_DESCRIPTIVE = ("id", "title", "chapter", "thesis_figures", "thesis_reports", "notes", "expect")
+
+
+def _flat(d: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(d, dict):
+        out: dict[str, Any] = {}
+        for k, v in d.items():
+            out.update(_flat(v, f"{prefix}{k}."))
+        return out
+    return {prefix[:-1]: d}
+
+
+def scenario_differences(a: Scenario, b: Scenario) -> list[str]:
+    """Dotted keys in which two scenarios' run configurations differ (descriptive fields ignored)."""
+    fa = {k: v for k, v in _flat(a.to_dict()).items() if k.split(".")[0] not in _DESCRIPTIVE}
+    fb = {k: v for k, v in _flat(b.to_dict()).items() if k.split(".")[0] not in _DESCRIPTIVE}
+    return sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
+
+
+def r18_comparison(r18: SimResult, r17b: SimResult) -> dict[str, Any]:
+    """R18 (no adaptation) against R17b (adaptation), both K_int = 0, period by period.
+
+    Per period: the rig metrics (``_reproduce_ch8.period_metrics``) plus the RMS internal force;
+    ``f_ratio`` = max |F_int| of R18 / R17b and ``f_unchanged`` = that ratio within the report's
+    ±25 % (:data:`cohydra._verdicts.REL_MATCH`). Also the largest change of any parameter estimate
+    in R18 (0 with ``adapt = false``) and the scenario keys in which the two differ.
+    """
+    from ._reproduce_ch8 import PERIOD, period_metrics
+    from ._verdicts import REL_MATCH
+
+    n = int(round(float(r18.t[-1]) / PERIOD))
+    per = []
+    for k in range(n):
+        row: dict[str, Any] = {}
+        for sid, res in (("R18", r18), ("R17b", r17b)):
+            q = period_metrics(res, k)
+            t = np.asarray(res.t)
+            m = (t >= k * PERIOD) & (t <= (k + 1) * PERIOD + 1e-9)
+            q["f_rms"] = float(np.sqrt(np.mean(np.asarray(res["F_int"])[m, 0] ** 2)))
+            row[sid] = q
+        row["f_ratio"] = row["R18"]["f_abs"] / row["R17b"]["f_abs"]
+        row["f_rms_ratio"] = row["R18"]["f_rms"] / row["R17b"]["f_rms"]
+        row["f_unchanged"] = abs(row["f_ratio"] - 1.0) <= REL_MATCH
+        per.append(row)
+    names = list(r18.xc_names)
+    est = [j for j, _, _ in estimate_blocks(names)]
+    xc = np.asarray(r18["xc"])[:, est]
+    return {"periods": per, "estimate_change": float(np.max(np.abs(xc - xc[0]))) if est else 0.0,
+            "differences": scenario_differences(r18.scenario, r17b.scenario)}
+
+
+def r18_figure(r18: SimResult, r17b: SimResult) -> Figure:
+    """Position error and internal force of R18 and R17b against time."""
+    fig = Figure(figsize=(10.0, 5.2), layout="constrained")
+    a, b = fig.subplots(2, 1, sharex=True)
+    for res, name, color in ((r17b, "R17b: DSC, K_int 0, adaptation", "tab:blue"),
+                             (r18, "R18: DSC, K_int 0, no adaptation", "tab:red")):
+        a.plot(res.t, np.asarray(res["e"])[:, 0] * 1e3, color=color, lw=0.8, label=name)
+        b.plot(res.t, np.asarray(res["F_int"])[:, 0], color=color, lw=0.8, label=name)
+    a.set_ylabel("e = X − X^d (mm)")
+    b.set_ylabel("F_int (N)")
+    b.set_xlabel("t (s)")
+    for ax in (a, b):
+        ax.grid(True, alpha=0.3)
+    a.legend(fontsize="small")
+    fig.suptitle("Rig Experiments 3 and 4: the same DSC with and without adaptation")
+    return fig
+
+
+def prepare(ctx: Any) -> None:
+    """The sampled-data study with the explanation runs (shared with ``_reproduce_ch67``)."""
+    if "ch67_study" not in ctx.extra:
+        t0 = time.perf_counter()
+        ctx.extra["ch67_study"] = study("R15")
+        ctx.extra["ch67_study_wall"] = time.perf_counter() - t0
+    ctx.extra["adaptation"] = ctx.extra["ch67_study"]["explain"]
+
+
+def explains() -> dict[str, str]:
+    """No report row's difference is explained here (R15's rows compare the shipped adaptive run)."""
+    return {}
