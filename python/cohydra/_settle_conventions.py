@@ -30,7 +30,8 @@ from .plant import Plant
 from .result import SimResult
 from .scenario import Scenario, load_scenario, run
 
-__all__ = ["AFTER_START", "EPS_GRID", "HEADING", "K_DS", "SIGNIFICANT", "explains", "friction_signal_runs", "gain_conditions",
+__all__ = ["AFTER_START", "EPS_GRID", "HEADING", "K_DS", "SIGNIFICANT", "explains", "friction_signal_runs",
+           "gain_conditions",
            "ja_sigma_max", "md", "prepare", "radius_lower_bound", "run_summary", "sign_check", "tanh_runs",
            "tanh_verdict"]
 
@@ -81,7 +82,8 @@ def _rel(a: float, b: float) -> float:
 
 def _u_stats(res: SimResult) -> dict[str, float]:
     u = np.abs(np.asarray(res["u"])[:, :3])
-    return {"peak_u": float(u.max()), "rms_u": float(np.sqrt(np.mean(u**2))), "sat": float(res.metrics["saturation_time"]),
+    return {"peak_u": float(u.max()), "rms_u": float(np.sqrt(np.mean(u**2))),
+            "sat": float(res.metrics["saturation_time"]),
             "final_mm": float(res.metrics["steady_state"]["position_error_mm"])}
 
 
@@ -275,7 +277,8 @@ def _signals_md(sig: dict[str, dict[str, Any]]) -> list[str]:
     lines += ["", f"At R1's gains friction makes the RMS control signal {'higher' if up1 else 'lower'} "
               f"({r1['friction']['rms_u']:.3g} V against {r1['none']['rms_u']:.3g} V) and the valves saturate "
               f"{r1['friction']['sat']:.3g} s against {r1['none']['sat']:.3g} s; at R7's retuned gains it makes them "
-              f"{'higher' if up7 else 'lower'} ({r7['friction']['rms_u']:.3g} V against {r7['none']['rms_u']:.3g} V; peak "
+              f"{'higher' if up7 else 'lower'} ({r7['friction']['rms_u']:.3g} V against {r7['none']['rms_u']:.3g} V; "
+              "peak "
               f"{r7['friction']['peak_u']:.3g} V against {r7['none']['peak_u']:.3g} V). "
               + ("The thesis's \"slightly higher\" therefore holds at fixed gains for one gain set and not the other: "
                  "it is a property of the gains, not of friction alone."
@@ -330,7 +333,8 @@ def _tanh_md(tanh: dict[str, dict[str, Any]]) -> list[str]:
 
 def _gains_md(gains: dict[str, dict[str, Any]]) -> list[str]:
     lines = ["### DSC gain conditions (7.41), (7.60)–(7.61) for the shipped gains", "",
-             "(7.41) asks η = min(K_d − σ̄(J_a)/2 − C1²/4ε1, K_FΓ_F − C2²/4ε2, Γ_F/τ0 − σ̄(J_a)/2 − C3²/4ε3) > 0. Since "
+             "(7.41) asks η = min(K_d − σ̄(J_a)/2 − C1²/4ε1, K_FΓ_F − C2²/4ε2, Γ_F/τ0 − σ̄(J_a)/2 − C3²/4ε3) > 0. "
+             "Since "
              "ε1, ε2, ε3 > 0 are free, it can be met exactly when K_d > σ̄(J_a)/2 (7.60), K_FΓ_F > 0 (7.61) and "
              "τ0 < 2Γ_F/σ̄(J_a) (the C3-free part of (7.44), the last term of (7.59)); what C1–C3 decide is the size "
              "of the set {‖r‖² < ε/η}, r = (s, F̃, F̃^d), outside which V̇₂ ≤ 0. σ̄(J_a) is taken over the run "
@@ -350,7 +354,8 @@ def _gains_md(gains: dict[str, dict[str, Any]]) -> list[str]:
         yn = lambda ok: "holds" if ok else "fails"  # noqa: E731
         lines.append(
             f"| {sid} | {g['k_d']:g} | {g['sigma_ja']:.3g} ({g['sigma_ja_min']:.3g}) | {yn(g['holds_760'])} "
-            f"({g['k_d']:g} > {g['sigma_ja'] / 2:.3g}) | {g['kf_gf']:.3g}: {yn(g['holds_761'])} | {yn(g['holds_tau0'])} "
+            f"({g['k_d']:g} > {g['sigma_ja'] / 2:.3g}) | {g['kf_gf']:.3g}: {yn(g['holds_761'])} | "
+            f"{yn(g['holds_tau0'])} "
             f"({g['tau0']:g} < {g['tau0_limit']:.3g} s) | {g['c3']:.3g} ({g['dt'] * 1e3:g} ms) | {g['eps3_min']:.3g} | "
             f"{_g(g['radius'])} | {g['max_s']:.3g}, {g['max_f_tilde']:.3g}, {g['max_fd_tilde']:.3g} |")
     ok = all(g["holds_760"] and g["holds_761"] and g["holds_tau0"] for g in gains.values())
@@ -358,7 +363,8 @@ def _gains_md(gains: dict[str, dict[str, Any]]) -> list[str]:
     over_s = {sid: g["radius"] / g["max_s"] for sid, g in gains.items()}
     over_f = {sid: g["radius"] / max(g["max_f_tilde"], g["max_fd_tilde"]) for sid, g in gains.items()}
     kd_margin = min(g["margin_760"] / g["k_d"] for g in gains.values())
-    lines += ["", f"(7.60), (7.61) and the τ0 condition {'hold for every shipped gain set' if ok else 'fail somewhere (see the table)'}"
+    verdict = "hold for every shipped gain set" if ok else "fail somewhere (see the table)"
+    lines += ["", f"(7.60), (7.61) and the τ0 condition {verdict}"
               f"; K_d exceeds σ̄(J_a)/2 by at least {kd_margin:.1%} of K_d. What they guarantee is weak: with C3 from "
               "the run, the thesis's set outside which V̇₂ ≤ 0 has a radius of at least "
               + ", ".join(f"{_g(r)} ({sid})" for sid, r in radius.items())
@@ -368,8 +374,11 @@ def _gains_md(gains: dict[str, dict[str, Any]]) -> list[str]:
               + ", ".join(f"{_g(over_f[sid])}×" for sid in gains)
               + " the larger measured force error; the second entry of η, K_FΓ_F, is "
               + ", ".join(f"{gains[sid]['kf_gf']:.3g}" for sid in gains)
-              + ", which keeps ε/η large. The runs track far better than (7.40) guarantees: the conditions are what "
-              "the proof needs, not a prediction of the error.", ""]
+              + ", which keeps ε/η large. "
+              + (f"In ‖s‖ the runs stay at least {_g(min(over_s.values()), 2)}× inside that radius, so (7.40) "
+                 "guarantees far less than the tracking achieves; "
+                 if min(over_s.values()) > 10.0 else "")
+              + "the conditions are what the proof needs, not a prediction of the error.", ""]
     return lines
 
 
