@@ -601,8 +601,8 @@ def _r1t(ctx: _Context) -> Section:
                      "neutral) are omitted.", "", *rows, "",
                      f"R1t has {n_kf} eigenvalues at −K_F = −{k_f:g} 1/s: the backstepping "
                      "law (3.25) cancels the modelled valve and chamber dynamics and makes the force errors F̃ decay "
-                     "at K_F, so the open-loop ≈ 43 Hz hydraulic resonance of the plant (SPEC §4) does not appear in "
-                     "this closed loop; the instability is slow ("
+                     "at K_F, so no hydraulic resonance appears in this closed loop (its fastest oscillatory mode is "
+                     f"{_fastest_hz(lin):.2f} Hz); the instability is slow ("
                      f"{abs(top['im']) / (2 * math.pi):.2f} Hz) and mechanical.", ""]
         fig = _spectrum_figure(lin, lin1)
         sec.figures.append((ctx.save("R1t", "spectrum", fig), "closed-loop eigenvalues at the lifted target, "
@@ -611,13 +611,30 @@ def _r1t(ctx: _Context) -> Section:
               {"position": "object position: lift-off, overshoot, drop back (limit cycle)",
                "valve_inputs": "valve inputs of robot 1: saturated much of the time",
                "estimates": "payload estimate ĝ_o oscillating around m g"})
+    k_damp = float(res.config["friction"]["k_damp"])
+    gam, k_f0 = (float(np.atleast_1d(sc.controller[k])[0]) for k in ("gamma", "k_f"))
+    st = ctx.extra.get("stability")
+    ki_txt = ""
+    if st is not None and st.get("shipped_k_damp") == k_damp:
+        from ._settle_stability import HEADING
+        ki_txt = (f" Payload integral action is stable only for K_I below {_g(st['k_i_limit_shipped'], 3)} 1/s at "
+                  f"these gains and this K_damp (printed: {float(np.atleast_1d(sc.controller['k_i'])[0]):g} 1/s); "
+                  f"the section \"{HEADING}\" sweeps K_damp and both unit readings of K_p.")
+    stab_txt = ("unstable" if not lin.stable else "stable") if lin is not None else "not linearized"
     sec.notes.append(
-        "The thesis prints these gains for Figs 3.2–3.7; on this plant they are unstable (SPEC §4). The only "
-        "damping is K_damp and Γ⁻¹J̄q̇ (Γ⁻¹/K_F = 2.5 N s/m per cylinder), and payload integral action is stable "
-        "only for K_I below ≈ 0.42 1/s at these gains. The thesis's geometry (actuator mounting, base positions, "
-        "object shape) is not given and is fixed by SPEC §2, so this is not a contradiction of the thesis's "
-        "figures, but its Lyapunov argument (3.45)–(3.46) does not hold in general. R1 is the retuned scenario.")
+        f"The thesis prints these gains for Figs 3.2–3.7; linearized at the lifted target of this plant they are "
+        f"{stab_txt}. The only damping is the viscous K_damp = {_g(k_damp, 3)} N s/m (a value the thesis does not "
+        f"print) and Γ⁻¹J̄q̇ (Γ⁻¹/K_F = {_g(1.0 / (gam * k_f0), 3)} N s/m per cylinder).{ki_txt} The thesis's "
+        "geometry (actuator mounting, base positions, object shape) is not given and is fixed by SPEC §2, so this "
+        "is not a contradiction of the thesis's figures, but its Lyapunov argument (3.45)–(3.46) does not hold in "
+        "general. R1 is the retuned scenario.")
     return sec
+
+
+def _fastest_hz(lin: Linearization) -> float:
+    """Frequency (Hz) of the fastest oscillatory non-zero mode of a linearization (0 if none)."""
+    ev = lin.eigenvalues[np.abs(lin.eigenvalues) > 1e-6]
+    return float(np.max(np.abs(ev.imag), initial=0.0)) / (2 * math.pi)
 
 
 def _spectrum_figure(lin_t: Linearization, lin_r: Linearization) -> Figure:
@@ -751,11 +768,21 @@ def _r4(ctx: _Context) -> Section:
     retuned = ctx.extra["R4_retuned_asym"]
     ext_end = float(np.linalg.norm(ge_end["external"]))
     ext_long = float(np.linalg.norm(ge_long["external"]))
+    k_p_thesis = float(np.atleast_1d(asym.scenario.controller["k_p"])[0])
+    st = ctx.extra.get("stability")
+    th_run = st["runs"]["R4 thesis long"] if st is not None else None
+    kpm = st["k_p_min"] if st is not None else None
+    km_run = st["runs"].get("R4 kp_min") if st is not None else None
+    from ._settle_stability import HEADING as heading
+    shift_mm = (float(asym.scenario.targets()[0][1][0]) - float(res.scenario.targets()[0][1][0])) * 1e3
+    shape = _mode_shape(lin) if lin is not None else None
+    mode_txt = ("unstable" if lin is not None and not lin.stable else "stable" if lin is not None else "not linearized") \
+        + (" (antisymmetric mode)" if shape is not None and not lin.stable and shape["antisymmetric"] else "")
     sec = Section("R4", f"3.3 (Ĝ_E, φ̂ estimated), gains {_gains(res.scenario, ('k_p', 'gamma', 'k_f', 'k_i', 'k_int'))}",
                   "F_int error ≈ 10 N; W J⁻ᵀ(Ĝ_E − (G_m + JᵀW†g_o)) → 0",
                   f"F_int = {_vec(f_int, 3)} at {m['duration']:g} s; |W J⁻ᵀ(Ĝ_E − …)| = {_g(ext_end, 2)} N "
                   f"({_g(ext_long, 2)} N at {ml['duration']:g} s); error {_g(final40, 2)} mm; "
-                  "thesis gains unstable (antisymmetric mode), retuned")
+                  f"thesis gains {mode_txt}, retuned")
     sec.items += [
         Item("internal force error (steady)", "≈ 10 N (horizontal, steady-state phase, §3.3.2)",
              f"{_wrench(f_int)} at {m['duration']:g} s; {_wrench(f_long)} at {ml['duration']:g} s",
@@ -796,21 +823,22 @@ def _r4(ctx: _Context) -> Section:
         f"{_vec(ge_long['internal_arms'], 3)} | {_vec(ge_long['internal'], 3)} |", "",
         f"Object-space stiffness at the lifted target with Ĝ_E at its equilibrium value "
         f"(`gravity_stiffness`): position feedback K_pos,xx = {_g(stab['K_pos'][0, 0], 3)} N/m "
-        f"(K_p = 12 N m/rad), geometric stiffness of the constant Ĝ_E K_geo,xx = {_g(stab['K_geo'][0, 0], 3)} N/m; "
+        f"(K_p = {_g(k_p_thesis, 3)} N m/rad), geometric stiffness of the constant Ĝ_E K_geo,xx = {_g(stab['K_geo'][0, 0], 3)} N/m; "
         f"eigenvalues of the symmetric part of K = K_pos + K_geo: {', '.join(_g(v, 3) for v in stab['eig'])}. "
         f"K is positive definite only for K_p > {_g(stab['k_p_min'], 3)} N m/rad.", "",
     ]
-    if lin is not None:
-        shape = _mode_shape(lin)
+    if lin is not None and shape is not None:
+        phi_s = float(asym.scenario.controller.get("phi_hat0_scale", 1.0))
         sec.body += [f"Linearized at the lifted equilibrium (`lifted_equilibrium`: Ĝ_E = J̄F of the static state, "
-                     f"φ̂ = φ/2): slowest modes {_modes_text(lin.slowest(3))}. The eigenvector of the unstable "
-                     f"real mode moves the object in {shape['moves']} (|v_y|/max(|v_x|, |v_ψ|) = "
-                     f"{shape['y_ratio']:.1e}) and is {'antisymmetric' if shape['antisymmetric'] else 'not antisymmetric'} "
-                     "between the mirrored robots (the pressures of cylinder k against k + 3; its largest SI entries are "
-                     f"{', '.join(shape['largest'])}).", ""]
+                     f"φ̂ = {phi_s:g} φ): slowest modes {_modes_text(lin.slowest(3))}. The eigenvector of the mode "
+                     f"with the largest real part ({'real' if shape['real'] else 'complex'}) moves the object in "
+                     f"{shape['moves']} (|v_y|/max(|v_x|, |v_ψ|) = {shape['y_ratio']:.1e}): it is "
+                     f"{'antisymmetric' if shape['antisymmetric'] else 'not antisymmetric'} under the mirror x → −x, "
+                     "ψ → −ψ of the two-robot plant, which leaves y unchanged.", ""]
     asym_txt = _run_outcome(asym)
     ret_txt = _run_outcome(retuned)
-    sec.body += [f"Mirror symmetry broken by moving the target 0.1 mm in x, thesis gains K_p 12, Γ 0.01, K_F 40: {asym_txt}. "
+    sec.body += [f"Mirror symmetry broken by moving the target {_g(shift_mm, 2)} mm in x, thesis gains "
+                 f"{_gains(asym.scenario, ('k_p', 'gamma', 'k_f'))}: {asym_txt}. "
                  f"With {_gains(retuned.scenario, ('k_p', 'gamma', 'k_f'))} (the shipped, retuned R4), the "
                  f"same asymmetric target: {ret_txt}.", ""]
     sec.checks.append(Check("symmetric R4 stays exactly symmetric (max |e_x| < 1 µm)",
@@ -829,40 +857,58 @@ def _r4(ctx: _Context) -> Section:
         "external part of the Ĝ_E error is driven to zero (through q̃ → 0, Fig. 3.18 — reproduced); its "
         "internal part V⁺(I − W†W)J⁻ᵀ(Ĝ_E − G_m) is invisible to the position loop and simply stays where the "
         f"integration left it. Here the object sits on the ground for {t_lift:.1f} s (Ĝ_E starts at 0 and has to "
-        "integrate up to the weight) and then approaches the target slowly, with a large joint error all the time: "
-        f"at lift-off the internal part is already {_g(ge_lift['internal'][0], 3)} N and it ends at "
+        "integrate up to the weight) and then approaches the target with a joint error that stays below 1 mm only "
+        f"from t ≈ {_g(_settle_time(res, 1.0), 3)} s on: at lift-off the internal part is already {_g(ge_lift['internal'][0], 3)} N and it ends at "
         f"{_g(ge_long['internal'][0], 3)} N, matching the measured F_int to the newton. Theory bounds this error "
         "but does not make it small; its size depends on the geometry (how the joint error projects onto internal "
         "wrenches) and on how long the lift takes, neither of which is given in the thesis. The thesis's 10 N is not "
-        "reproducible on this geometry with these gains.",
-        f"**The thesis gains are unstable here (SPEC §4: check every Ch. 3–5 scenario).** With a constant "
+        "reproducible on this geometry with these gains" + (
+            f", nor with the thesis's own gains: on the exactly symmetric target they give F_int,x = "
+            f"{_g(th_run['F_int'][0], 3)} N at {th_run['t_end']:g} s (error {_g(th_run['err_mm'], 2)} mm; section "
+            f"\"{heading}\")." if th_run is not None else "."),
+        f"**The thesis gains are {'unstable' if lin is not None and not lin.stable else 'not shown unstable'} here "
+        "(SPEC §4: check every Ch. 3–5 scenario).** With a constant "
         "joint-space gravity estimate, moving the object sideways keeps the joint torques fixed while the arms' "
         "Jacobians and gravity torques change: a geometric stiffness of "
-        f"{_g(stab['K_geo'][0, 0], 3)} N/m in x against only {_g(stab['K_pos'][0, 0], 3)} N/m from K_p = 12 N m/rad. "
-        "The loop has a real positive eigenvalue (a static divergence in x/ψ). A run with those gains converges only "
-        "while the mirrored plant, controller and reference stay exactly symmetric, so the antisymmetric mode "
-        f"is never excited; a 0.1 mm asymmetry of the target makes it diverge ({asym_txt}). R4 therefore ships "
-        f"retuned gains (SPEC §4: retune minimally only if unstable; K_p must exceed {_g(stab['k_p_min'], 3)} N m/rad): "
-        f"{_gains(retuned.scenario, ('k_p', 'gamma', 'k_f'))}, with which the asymmetric target {ret_txt}. "
+        f"{_g(stab['K_geo'][0, 0], 3)} N/m in x against only {_g(stab['K_pos'][0, 0], 3)} N/m from "
+        f"K_p = {_g(k_p_thesis, 3)} N m/rad. " + (
+            f"The loop has a real positive eigenvalue {lin.slowest(1)[0]['re']:+.3g} 1/s (a static divergence in "
+            f"{shape['moves']}). " if shape is not None and shape["real"] and not lin.stable else "")
+        + "A run with those gains converges only while the mirrored plant, controller and reference stay exactly "
+        "symmetric, so the antisymmetric mode is never excited" + (
+            f" (symmetric target: {'converged' if th_run['converged'] else 'not converged'}, error "
+            f"{_g(th_run['err_mm'], 2)} mm at {th_run['t_end']:g} s)" if th_run is not None else "")
+        + f"; a {_g(shift_mm, 2)} mm asymmetry of the target makes it diverge ({asym_txt}). R4 therefore ships retuned gains (SPEC §4: retune minimally only if unstable). "
+        f"The object-space stiffness K is positive definite only for K_p > {_g(stab['k_p_min'], 3)} N m/rad" + (
+            f"; the linearization with the thesis's Γ and K_F is stable only for K_p ≥ {_g(kpm['boundary'], 4)} N m/rad, "
+            f"and with K_p = {_g(kpm['grid_value'], 4)} N m/rad the lift "
+            + (f"converges (error {_g(km_run['err_mm'], 2)} mm)" if km_run["converged"] else
+               f"does not settle (error {_g(km_run['err_mm'], 2)} mm at {km_run['t_end']:g} s, valves saturated "
+               f"{km_run['saturated']:.0%} of the time)")
+            + ", so Γ and K_F are retuned as well" if km_run is not None else "")
+        + f": {_gains(retuned.scenario, ('k_p', 'gamma', 'k_f'))}, with which the asymmetric target {ret_txt}. "
         "All numbers above are for the retuned gains.",
     ]
     return sec
 
 
-def _mode_shape(lin: Linearization, k: int = 4) -> dict[str, Any]:
-    """Shape of the eigenvector of the eigenvalue with the largest real part (real part of it, scaled to 1)."""
+def _mode_shape(lin: Linearization) -> dict[str, Any]:
+    """Object motion in the eigenvector of the eigenvalue with the largest real part.
+
+    ``moves``: the object coordinates it moves; ``y_ratio`` = |v_y| / max(|v_x|, |v_ψ|); ``antisymmetric``:
+    the mode is odd under the plant's mirror x → −x, ψ → −ψ (y even), i.e. v_y vanishes against v_x, v_ψ
+    (ratio < 1e-6); ``real``: the eigenvalue is real. Only the object coordinates are compared.
+    """
     w, vecs = np.linalg.eig(lin.A)
     j = int(np.argmax(w.real))
-    v = vecs[:, j].real if abs(w[j].imag) < 1e-9 else np.abs(vecs[:, j])
-    v = v / np.max(np.abs(v))
-    comp = {n: float(v[lin.names.index(n)]) for n in ("x_o", "y_o", "psi_o")}
-    big = max(abs(comp["x_o"]), abs(comp["psi_o"]), 1e-300)
-    moves = [lab for n, lab in (("x_o", "x"), ("y_o", "y"), ("psi_o", "ψ")) if abs(comp[n]) > 1e-6 * np.max(np.abs(
-        [comp["x_o"], comp["y_o"], comp["psi_o"]]))]
-    pin = [lin.names.index(f"p_in[{c}]") for c in range(6)]
-    anti = bool(np.allclose(v[pin[:3]], -v[pin[3:]], atol=1e-6))
-    return {"moves": " and ".join(moves), "y_ratio": abs(comp["y_o"]) / big, "antisymmetric": anti,
-            "largest": [lin.names[i] for i in np.argsort(-np.abs(v))[:k]]}
+    real = abs(w[j].imag) < 1e-9
+    v = vecs[:, j].real if real else np.abs(vecs[:, j])
+    comp = {n: abs(float(v[lin.names.index(n)])) for n in ("x_o", "y_o", "psi_o")}
+    big = max(comp["x_o"], comp["psi_o"], 1e-300)
+    top = max(comp.values())
+    moves = [lab for n, lab in (("x_o", "x"), ("y_o", "y"), ("psi_o", "ψ")) if comp[n] > 1e-6 * top]
+    ratio = comp["y_o"] / big
+    return {"moves": " and ".join(moves), "y_ratio": ratio, "antisymmetric": bool(ratio < 1e-6), "real": real}
 
 
 def _run_outcome(res: SimResult) -> str:
@@ -1158,20 +1204,40 @@ def _r8(ctx: _Context) -> Section:
               {"internal_force": "internal force with K_int = 20 (Fig. 5.10)", "position": "position and error"})
     gb = gravity_error(resb, Plant(resb.config), friction=True)
     sec.notes.append(
-        f"**Internal force ≈ {_g(f[0] / 240.0, 2)}× the thesis's 240 N — same cause as R4.** Friction adds the "
-        f"J̄F_fr term of (5.7)–(5.8), but the bulk of the internal force is again the internal part of Ĝ_E that "
-        f"(3.56) builds up while the object waits on the ground and then creeps up (error {_g(final, 2)} mm at "
-        f"{m['duration']:g} s, {_g(float(_pos_err_mm(long)[-1]), 2)} mm at {ml['duration']:g} s): with "
-        "friction the lift is even slower than in R4, and the internal force keeps growing while it creeps "
-        f"({_g(f[0], 3)} N at {m['duration']:g} s, {_g(ml['steady_internal_force_N'][0], 3)} N at {ml['duration']:g} s). "
-        "(5.8) holds: F_int is the internal part of J⁻ᵀ(Ĝ_E − G_m − J̄F_fr). The error stays below 1 mm only "
-        f"from t ≈ {_g(_settle_time(long, 1.0), 3)} s on, not within the {m['duration']:g} s of the scenario.")
+        f"**Internal force ≈ {_g(f[0] / 240.0, 2)}× the thesis's 240 N — the mechanism of R4.** Friction adds the "
+        f"J̄F_fr term of (5.7)–(5.8), but most of the internal force is again the internal part of Ĝ_E that "
+        f"(3.56) builds up during the lift (the table above: {_g(ge['internal_G_E'][0], 3)} N from Ĝ_E, "
+        f"{_g(ge['internal_friction'][0], 3)} N from −J̄F_fr, {_g(ge['internal_arms'][0], 3)} N from −G_m at "
+        f"{m['duration']:g} s). The error stays below 1 mm from t ≈ {_g(_settle_time(res, 1.0), 3)} s on "
+        f"(R4: {_g(_settle_time(ctx.res('R4'), 1.0), 3)} s); F_int,x is {_g(f[0], 3)} N at {m['duration']:g} s and "
+        f"{_g(ml['steady_internal_force_N'][0], 3)} N at {ml['duration']:g} s. (5.8) holds: F_int is the internal "
+        "part of J⁻ᵀ(Ĝ_E − G_m − J̄F_fr)." + _thesis_gain_note(ctx, "R8"))
     secb.notes.append(
         f"(5.8) predicts F_int = (1 + K_int)⁻¹ × (the same Ĝ_E error): the measured reduction {ratio_x:.1f}× is "
         f"1 + K_int = {1 + k_int:g} to within {abs(ratio_x / (1 + k_int) - 1):.1%}, and the thesis's 240 N → 10 N is 24×. "
         f"The absolute value is {_g(fb[0] / 10.0, 2)}× the thesis's because R8's is (see R8). The internal part "
-        f"of the Ĝ_E error in R8b is {_vec(gb['internal'], 3)}, (1 + K_int) F_int = {_vec(np.asarray(fb) * (1 + k_int), 3)}.")
+        f"of the Ĝ_E error in R8b is {_vec(gb['internal'], 3)}, (1 + K_int) F_int = {_vec(np.asarray(fb) * (1 + k_int), 3)}."
+        + _thesis_gain_note(ctx, "R8b"))
     return sec, secb  # type: ignore[return-value]
+
+
+def _thesis_gain_note(ctx: _Context, sid: str) -> str:
+    """A sentence on ``sid`` run with the thesis's 3.3 gains (from the stability section), or ''."""
+    st = ctx.extra.get("stability")
+    if st is None or f"{sid} thesis long" not in st["runs"]:
+        return ""
+    from ._settle_stability import HEADING, SAME_REL, STABLE_TOL
+
+    r, sh = st["runs"][f"{sid} thesis long"], st["runs"][f"{sid} shipped"]
+    lin_ok = st["sweeps"][("3.3 LuGre", "N m/rad")][st["grid"].index(st["shipped_k_damp"])] <= STABLE_TOL
+    shifts_ok = all(v["converged"] for k, v in st["runs"].items() if k.startswith("R8 thesis shift"))
+    same = r["converged"] and abs(r["F_int"][0] - sh["F_int"][0]) <= SAME_REL * abs(sh["F_int"][0])
+    return (" With the thesis's own gains"
+            + (", which are stable on this LuGre plant (linearization at rest and shifted targets)" if lin_ok and shifts_ok else "")
+            + f" (section \"{HEADING}\"), the run {'converges' if r['converged'] else 'does not converge'} (error "
+            f"{_g(r['err_mm'], 2)} mm at {r['t_end']:g} s); F_int,x = {_g(r['F_int'][0], 3)} N against "
+            f"{_g(sh['F_int'][0], 3)} N shipped" + (f" (within {SAME_REL:.0%}): the retune is not the cause of the "
+                                                    "internal force." if same else "."))
 
 
 def _r9(ctx: _Context) -> tuple[Section, Section]:
