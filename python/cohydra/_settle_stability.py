@@ -63,6 +63,10 @@ R8_SHIFTS: tuple[float, ...] = (1e-4, 1e-2)
 CONVERGED_MM = 1.0
 #: Internal forces within this relative difference count as "the same" in the attribution.
 SAME_REL = 0.25
+#: The long runs (thesis gains, shifted R8 targets) last this many times the scenario's duration.
+LONG = 3
+#: k_i_limit searches K_I up to this (1/s).
+K_I_MAX = 1e3
 
 _g, _vec = rp._g, rp._vec
 
@@ -127,7 +131,7 @@ def damping_boundary(case: str, reading: str, grid: Sequence[float] = K_DAMP_GRI
     return out
 
 
-def k_i_limit(k_damp: float, reading: str = "N m/rad", hi_max: float = 1e3) -> float:
+def k_i_limit(k_damp: float, reading: str = "N m/rad", hi_max: float = K_I_MAX) -> float:
     """Largest stable K_I (1/s) of 3.2 with the thesis's K_p (in ``reading``), Γ and K_F at ``k_damp``.
 
     0 if the loop is unstable already for K_I → 0 (K_I = 1e-4 1/s); ``inf`` if stable up to
@@ -208,7 +212,7 @@ def prepare(ctx: Any) -> None:
         dur = float(ctx.res(sid).metrics["duration"])
         sh = ctx.res(sid)
         runs[f"{sid} shipped"] = _outcome(sh)
-        long = run(sid, progress=False, **thesis, duration=3 * dur)
+        long = run(sid, progress=False, **thesis, duration=LONG * dur)
         runs[f"{sid} thesis"] = _outcome(long, dur)
         runs[f"{sid} thesis long"] = _outcome(long)
         if kpm["grid_value"] is not None:
@@ -220,7 +224,7 @@ def prepare(ctx: Any) -> None:
     target = list(ctx.res("R8").scenario.targets()[0][1])
     for dx in R8_SHIFTS:
         runs[f"R8 thesis shift {dx:g}"] = _run("R8", thesis, reference__pose=[target[0] + dx, target[1], target[2]],
-                                               duration=3 * float(ctx.res("R8").metrics["duration"]))
+                                               duration=LONG * float(ctx.res("R8").metrics["duration"]))
     out["runs"] = runs
     out["durations"] = {sid: float(ctx.res(sid).metrics["duration"]) for sid in ("R4", "R8", "R8b")}
     ctx.extra["stability"] = out
@@ -341,7 +345,7 @@ def md(ctx: Any) -> list[str]:
               "| K_damp (N s/m) | " + " | ".join(f"K_p in {r}" for r in READINGS) + " |", "|---" * (len(READINGS) + 1) + "|"]
     for k, kd in enumerate(grid):
         lines.append(f"| {_g(kd, 3)} | " + " | ".join(
-            ("> 1000" if not np.isfinite(kil[r][k]) else _g(kil[r][k], 3)) for r in READINGS) + " |")
+            (f"> {K_I_MAX:g}" if not np.isfinite(kil[r][k]) else _g(kil[r][k], 3)) for r in READINGS) + " |")
     lines += ["", f"At the shipped K_damp = {_g(st['shipped_k_damp'], 3)} N s/m and K_p in N m/rad the limit is "
               f"K_I < {_g(st['k_i_limit_shipped'], 3)} 1/s, against the printed {g32['k_i']:g} 1/s.", ""]
     # verdict
@@ -383,7 +387,7 @@ def md(ctx: Any) -> list[str]:
                   f"{_g(kpm['grid_value'], 4)} N m/rad is run.", ""]
     lines += ["| run | gains | F_int at the end | position error | valves saturated | converged |",
               "|---|---|---|---|---|---|"]
-    labels = [("thesis", thesis_txt), ("thesis long", thesis_txt + " (3× duration)"),
+    labels = [("thesis", thesis_txt), ("thesis long", thesis_txt + f" ({LONG}× duration)"),
               ("kp_min", f"K_p {_g(kpm['grid_value'], 4)}, Γ {g33['gamma']:g}, K_F {g33['k_f']:g}"),
               ("kp_shipped", f"K_p {_g(st['shipped_k_p'], 4)}, Γ {g33['gamma']:g}, K_F {g33['k_f']:g}"),
               ("shipped", st["shipped_gains"] + " (shipped)")]
