@@ -28,8 +28,9 @@ from . import reproduce as rp
 from .result import SimResult
 from .scenario import Scenario, load_scenario, run
 
-__all__ = ["EXACT", "HEADING", "RATES_HZ", "estimate_blocks", "explain", "explains", "md", "prepare",
-           "r18_comparison", "r18_figure", "scenario_differences", "study", "study_md", "sweep"]
+__all__ = ["EXACT", "HEADING", "RATES_HZ", "ROBOT2_GAINS", "SPEC_PREDICTION", "STUDY_HEADING", "estimate_blocks",
+           "explain", "explains", "md", "prepare", "r18_comparison", "r18_figure", "robot2_md", "robot2_study",
+           "sampled_figure", "scenario_differences", "spec_prediction_holds", "study", "study_md", "sweep"]
 
 #: Heading of the section on what the adaptation does.
 HEADING = "What the adaptation does to R15's periodic error"
@@ -233,6 +234,20 @@ def _cont(st: dict[str, Any], case: str, lab: str, key: str = "amp") -> float:
     return st[case]["continuous"]["segments"][lab][key]
 
 
+#: SPEC §4's prediction for R15 with exact, non-adapting estimates (mm): amplitudes at (0.2 Hz, 1 Hz),
+#: continuous and 1 kHz with forward-Euler controller states.
+SPEC_PREDICTION: dict[str, tuple[float, float]] = {"continuous": (0.07, 0.16), "1 kHz": (0.6, 1.7)}
+
+
+def spec_prediction_holds(st: dict[str, Any]) -> bool:
+    """Whether case (a) gives SPEC §4's four amplitudes, each within the report's ±25 %."""
+    from ._verdicts import REL_MATCH
+
+    got = {"continuous": (_cont(st, "exact", "0.2 Hz"), _cont(st, "exact", "1 Hz")),
+           "1 kHz": (_val(st, "exact", 1000.0, "0.2 Hz"), _val(st, "exact", 1000.0, "1 Hz"))}
+    return all(abs(v / p - 1.0) <= REL_MATCH for k, ps in SPEC_PREDICTION.items() for v, p in zip(got[k], ps, strict=True))
+
+
 def sampled_figure(st: dict[str, Any]) -> Figure:
     """Error against control rate, both cases, continuous mode as horizontal lines."""
     fig = Figure(figsize=(10.5, 4.6), layout="constrained")
@@ -302,9 +317,7 @@ def study_md(ctx: Any, st: dict[str, Any]) -> list[str]:
     b_c, b_lo = _cont(st, "adaptive", "1 Hz"), _val(st, "adaptive", lo, "1 Hz")
     b_c2, b_lo2 = _cont(st, "adaptive", "0.2 Hz"), _val(st, "adaptive", lo, "0.2 Hz")
     mono_a = all(_val(st, "exact", x, "1 Hz") > _val(st, "exact", y, "1 Hz") > a_c for x, y in zip(rates, rates[1:]))
-    # SPEC §4: ≈ 0.07 / 0.16 mm continuous, ≈ 0.6 / 1.7 mm at 1 kHz (0.2 Hz / 1 Hz), forward Euler
-    spec = {"cont 0.2 Hz": (a_c2, 0.07), "cont 1 Hz": (a_c, 0.16), "1 kHz 0.2 Hz": (a_lo2, 0.6), "1 kHz 1 Hz": (a_lo, 1.7)}
-    spec_ok = all(abs(v / p - 1.0) <= 0.25 for v, p in spec.values())
+    spec_ok = spec_prediction_holds(st)
     rk = max(abs(st["rk4"][c]["segments"][lab]["amp"] / _val(st, c, lo, lab) - 1.0)
              for c in ("exact", "adaptive") for lab in _LABELS[1:])
     lines += [
@@ -434,8 +447,9 @@ def md(ctx: Any) -> list[str]:
               "",
               "**Conclusion.** "
               + (f"The zero-order hold by itself makes DSC's periodic error larger, not smaller: with exact, "
-                 f"non-adapting estimates the 1 Hz amplitude at {rate / 1e3:g} kHz is {g(h_ex, 2)}× the continuous one, "
-                 "as SPEC §4 predicts. With adaptation the estimates do not converge, run into the projection bounds "
+                 f"non-adapting estimates the 1 Hz amplitude at {rate / 1e3:g} kHz is {g(h_ex, 2)}× the continuous one"
+                 + (", as SPEC §4 predicts. " if spec_prediction_holds(st) else ". ")
+                 + "With adaptation the estimates do not converge, run into the projection bounds "
                  "and drift differently in the two loops; the periodic error is set by the values they reach "
                  + ("(frozen, they reproduce each run's error)" if reproduces else "(and by the adaptation's dynamics)")
                  + f", and the hold's effect depends on those values ({g(h_cont, 2)}× with the continuous run's, "
@@ -443,6 +457,8 @@ def md(ctx: Any) -> list[str]:
                  "property of the particular estimates that run drifted to, not of sampled control." if h_ex > 1.0 else
                  f"Even with exact, non-adapting estimates the hold does not enlarge the 1 Hz error "
                  f"({g(h_ex, 2)}×)."), ""]
+    if "adaptation_robot2" in ctx.extra:
+        lines += robot2_md(ctx.extra["adaptation_robot2"])
     return lines
 
 
@@ -518,6 +534,63 @@ def r18_figure(r18: SimResult, r17b: SimResult) -> Figure:
     return fig
 
 
+# =========================================================================== robot 2's w_θ entry
+
+#: Scenarios whose robot gains give robot 2 its own printed entries, and the field.
+ROBOT2_GAINS: dict[str, str] = {"R10": "gamma_theta_robot", "R11": "gamma_theta_robot", "R12": "gamma_theta_robot",
+                                "R13": "w_theta_robot", "R14": "w_theta_robot", "R15": "w_theta_robot"}
+
+
+def _summary(res: SimResult) -> dict[str, Any]:
+    m = res.metrics
+    return {"segments": {s["label"]: s["max_position_error_mm"] for s in m["segments"]},
+            "amp": {s["label"]: s["amplitude_position_error_mm"] for s in m["segments"]
+                    if s.get("amplitude_position_error_mm") is not None},
+            "f_int": list(m["steady_internal_force_N"]), "peak_u": m["peak_abs_u"]}
+
+
+def robot2_study(ctx: Any) -> dict[str, Any]:
+    """Each of :data:`ROBOT2_GAINS` as shipped (robot 2's own printed entries) against robot 1's
+    eight for both robots. Where the two robots' lists are equal the runs are identical by
+    construction (8 values mean the same 8 for every robot) and are not repeated."""
+    out: dict[str, Any] = {}
+    for sid, key in ROBOT2_GAINS.items():
+        gains = list(load_scenario(sid).controller[key])
+        r1, r2 = gains[:8], gains[8:16] if len(gains) == 16 else gains[:8]
+        row: dict[str, Any] = {"field": key, "robot1": r1, "robot2": r2, "same": r1 == r2}
+        if not row["same"]:
+            new = ctx.res(sid)
+            old = run(sid, progress=False, **{key: r1})
+            row["new"], row["old"] = _summary(new), _summary(old)
+            rel = [abs(row["new"]["segments"][k] / row["old"]["segments"][k] - 1.0) for k in row["old"]["segments"]]
+            rel += [abs(row["new"]["amp"][k] / row["old"]["amp"][k] - 1.0) for k in row["old"]["amp"]]
+            row["max_rel_error_change"] = max(rel)
+            row["max_f_int_change"] = max(abs(a - b) for a, b in zip(row["new"]["f_int"], row["old"]["f_int"], strict=True))
+        out[sid] = row
+    return out
+
+
+def robot2_md(r2: dict[str, Any]) -> list[str]:
+    """The subsection on robot 2's own printed entries."""
+    g = rp._g
+    lines = ["### Robot 2's own printed Γ_θ / w_θ entries (R10–R15)", "",
+             "The printed lists (Γ_θ of Section 6.3, w_θ of Section 7.2) have 8 robot-1 entries but 7 / 6 for robot 2. "
+             "Read right-aligned (a robot's last entries are the printed ones, so its distinct value falls on m2a2 "
+             "as robot 1's does), robot 2 has its own printed w_θ = 0.25 for m2a2 in Ch. 7 (robot 1: 0.2); the "
+             "unprinted entries take robot 1's values. The scenarios now give both robots' eight (16 values):", "",
+             "| scenario | field | robot 1 | robot 2 | change against robot 1's eight for both |", "|---|---|---|---|---|"]
+    for sid, row in r2.items():
+        if row["same"]:
+            change = "none: robot 2's printed entries equal robot 1's, the gains are identical"
+        else:
+            change = (f"position errors (max per segment, amplitudes) by at most {row['max_rel_error_change']:.2%}, "
+                      f"steady F_int components by at most {g(row['max_f_int_change'], 2)} (N, N m)")
+        lines.append(f"| {sid} | `{row['field']}` | {', '.join(g(v, 2) for v in row['robot1'])} | "
+                     f"{', '.join(g(v, 2) for v in row['robot2'])} | {change} |")
+    lines.append("")
+    return lines
+
+
 def prepare(ctx: Any) -> None:
     """The sampled-data study with the explanation runs (shared with ``_reproduce_ch67``)."""
     if "ch67_study" not in ctx.extra:
@@ -525,6 +598,7 @@ def prepare(ctx: Any) -> None:
         ctx.extra["ch67_study"] = study("R15")
         ctx.extra["ch67_study_wall"] = time.perf_counter() - t0
     ctx.extra["adaptation"] = ctx.extra["ch67_study"]["explain"]
+    ctx.extra["adaptation_robot2"] = robot2_study(ctx)
 
 
 def explains() -> dict[str, str]:
