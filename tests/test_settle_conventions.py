@@ -60,6 +60,16 @@ def test_added_figures_are_registered_and_labelled(r16) -> None:
     assert "friction_states" not in cohydra.run("R17", progress=False, duration=0.1).plot()  # P-control: no ẑ
 
 
+def test_rig_z1_error_follows_the_observer_gain(r16) -> None:
+    obs = conv.observer_study(r16, grid=(1.0, 10.0), duration=2.0)
+    lo, hi = obs[1.0], obs[10.0]
+    # Table 8.1's Γ_z1 = 1: ẑ1 strays far beyond the plant's bristle state (measured 192 mm against 5.5 mm over
+    # the full run); ×10 in Γ_z1 cuts the error by about that factor (measured 8.3× over the full run)
+    assert lo["z1_err"] > 10 * lo["max_z"]
+    assert hi["z1_err"] < lo["z1_err"] / 4
+    assert hi["max_ffc_hat"] < lo["max_ffc_hat"]
+
+
 def test_cylinder_pressures_show_the_requested_cylinder() -> None:
     res = cohydra.run("R1", progress=False, duration=0.2)
     fig = plotting.plot_cylinder_pressures(res, cylinder=4)

@@ -31,7 +31,7 @@ from .result import SimResult
 from .scenario import Scenario, load_scenario, run
 
 __all__ = ["AFTER_START", "EPS_GRID", "HEADING", "K_DS", "SIGNIFICANT", "explains", "friction_signal_runs",
-           "gain_conditions",
+           "gain_conditions", "observer_study", "GAMMA_Z1_GRID",
            "ja_sigma_max", "md", "prepare", "radius_lower_bound", "run_summary", "sign_check", "tanh_runs",
            "tanh_verdict"]
 
@@ -100,6 +100,38 @@ def friction_signal_runs(r7: SimResult | None = None) -> dict[str, dict[str, Any
         without = run(sc.with_changes({"plant.changes.friction.model": "none"}), progress=False)
         c = sc.to_dict()["controller"]
         out[label] = {"friction": _u_stats(with_f), "none": _u_stats(without), "k_p": c["k_p"], "k_i": c["k_i"]}
+    return out
+
+
+# =========================================================================== rig friction-state observers
+
+
+#: Γ_z1 values of the observer study on R16 (Table 8.1: 1).
+GAMMA_Z1_GRID: tuple[float, ...] = (1.0, 10.0, 100.0)
+
+
+def _observer_stats(res: SimResult) -> dict[str, float]:
+    z = np.asarray(res["z"])[:, 0]
+    return {"max_z": float(np.max(np.abs(z))),
+            "z0_err": float(np.max(np.abs(np.asarray(res["z0_hat"])[:, 0] - z))),
+            "z1_err": float(np.max(np.abs(np.asarray(res["z1_hat"])[:, 0] - z))),
+            "max_ffc_hat": float(np.max(np.abs(np.asarray(res["F_fc_hat"])[:, 0]))),
+            "max_ffc": float(np.max(np.abs(np.asarray(res["F_fc"])[:, 0]))),
+            "max_e": float(np.max(np.abs(np.asarray(res["e"])[:, 0])) * 1e3)}
+
+
+def observer_study(r16: SimResult | None = None, grid: Sequence[float] = GAMMA_Z1_GRID,
+                   duration: float | None = None) -> dict[float, dict[str, float]]:
+    """Actuator 1's bristle observers on R16 over Γ_z1 (one factor): max |z| (m), max |ẑ0 − z|, max |ẑ1 − z|
+    (m), max |F̂_fc| and max |F_fc| (N), max |e| (mm). By (7.24) ẑ1 is driven by (|ẋ|/g) Γ_z1⁻¹ J_aᵀ s, so
+    its error should scale with 1/Γ_z1. ``r16`` (the shipped run) is reused for Γ_z1 = 1; ``duration``
+    shortens the runs (tests)."""
+    extra = {} if duration is None else {"duration": duration}
+    out = {}
+    for g in grid:
+        res = r16 if (r16 is not None and g == 1.0) else run(
+            load_scenario("R16").with_changes({"controller.gamma_z1": [g]}), progress=False, **extra)
+        out[g] = _observer_stats(res)
     return out
 
 
@@ -240,6 +272,7 @@ def prepare(ctx: Any) -> None:
     out: dict[str, Any] = {}
     out["sign"] = {sid: sign_check(ctx.res(sid)) for sid in ("R13", "R16")}
     out["signals"] = friction_signal_runs(ctx.res("R7"))
+    out["observers"] = observer_study(ctx.res("R16"))
     out["tanh"] = {sid: tanh_runs(sid, ctx.res(sid)) for sid in _TANH_SIDS}
     gains = {}
     for sid in _DSC_SIDS:
@@ -284,6 +317,27 @@ def _signals_md(sig: dict[str, dict[str, Any]]) -> list[str]:
                  "it is a property of the gains, not of friction alone."
                  if up1 != up7 else
                  f"The thesis's \"slightly higher\" {'holds' if up1 else 'does not hold'} at both gain sets."), ""]
+    return lines
+
+
+def _observers_md(obs: dict[float, dict[str, float]]) -> list[str]:
+    lines = ["### Rig friction-state observers ẑ0, ẑ1 (Figs 8.11, 8.21)", "",
+             "The new `friction_states` figure of R16 shows ẑ1 far from the plant's bristle state z, while ẑ0's "
+             "error stays of the size of z itself. By (7.24) ẑ1's error is driven by (|ẋ|/g) Γ_z1⁻¹ J_aᵀ s: with "
+             "Table 8.1's Γ_z1 = 1 every m/s of s injects a metre-scale bristle error. Changing Γ_z1 alone on "
+             "R16:", "",
+             "| Γ_z1 | max \\|z\\| (mm) | max \\|ẑ0 − z\\| (mm) | max \\|ẑ1 − z\\| (mm) | max \\|F̂_fc\\| (N) | "
+             "max \\|F_fc\\| (N) | max \\|e\\| (mm) |", "|---|---|---|---|---|---|---|"]
+    for g, v in obs.items():
+        lines.append(f"| {g:g} | {v['max_z'] * 1e3:.3g} | {v['z0_err'] * 1e3:.3g} | {v['z1_err'] * 1e3:.3g} | "
+                     f"{v['max_ffc_hat']:.3g} | {v['max_ffc']:.3g} | {v['max_e']:.3g} |")
+    gs = sorted(obs)
+    ratio = obs[gs[0]]["z1_err"] / obs[gs[-1]]["z1_err"]
+    lines += ["", f"From Γ_z1 = {gs[0]:g} to {gs[-1]:g} (×{gs[-1] / gs[0]:g}) the ẑ1 error falls {ratio:.3g}× and the "
+              f"peak of F̂_fc from {obs[gs[0]]['max_ffc_hat']:.3g} N to {obs[gs[-1]]['max_ffc_hat']:.3g} N (the plant's "
+              f"|F_fc| stays below {max(v['max_ffc'] for v in obs.values()):.3g} N), with max |e| "
+              + " / ".join(f"{obs[g]['max_e']:.3g}" for g in gs)
+              + " mm: the small observer gain Γ_z1 sets ẑ1's excursion and most of F̂_fc's kN-scale peak.", ""]
     return lines
 
 
@@ -395,6 +449,7 @@ def md(ctx: Any) -> list[str]:
              "(Figs 5.2–5.3), and the rig's friction-state observers ẑ0, ẑ1 against the plant's bristle state z "
              "(Figs 8.11 and 8.21, `friction_states`, in R16 and R18).", ""]
     lines += _signals_md(x["signals"])
+    lines += _observers_md(x["observers"])
     lines += _tanh_md(x["tanh"])
     lines += _gains_md(x["gains"])
     return lines
