@@ -167,6 +167,29 @@ def k_p_min(case: str = "3.3", k_damp: float | None = None, grid: Sequence[float
     return {"grid_value": float(grid[first]), "boundary": boundary, "sweep": sweep, "grid": list(grid)}
 
 
+def stabilized_runs(st: dict[str, Any]) -> dict[tuple[str, str], dict[str, Any]]:
+    """Run the viscous cases (3.2 on R1t, 3.3 on R4) at the smallest grid K_damp that makes them stable.
+
+    For each (case, reading) with a stable interval: the run's outcome (:func:`_outcome`) plus
+    ``k_damp``, ``overshoot_mm`` (highest y above the target) and ``lift_mm`` (target y − start y).
+    """
+    out = {}
+    for case in ("3.2", "3.3"):
+        for reading in READINGS:
+            iv = stable_interval(st, case, reading)
+            if iv is None:
+                continue
+            kd = min(k for k, x in zip(st["grid"], st["sweeps"][(case, reading)]) if k >= iv[0] and x <= STABLE_TOL)
+            sc = thesis_scenario(case, reading, kd)
+            res = run(sc, progress=False)
+            y_t = float(sc.targets()[0][1][1])
+            o = _outcome(res)
+            o.update(k_damp=kd, overshoot_mm=(float(np.max(res["X"][:, 1])) - y_t) * 1e3,
+                     lift_mm=(y_t - float(res["X"][0, 1])) * 1e3)
+            out[(case, reading)] = o
+    return out
+
+
 def _outcome(res: SimResult, t: float | None = None) -> dict[str, Any]:
     """Internal force (all components), position error, max |e_x| and stop reason of a run, at its end
     or at the last record at or before ``t`` (s)."""
@@ -199,6 +222,7 @@ def prepare(ctx: Any) -> None:
             sweeps[(case, reading)] = [float(v) for v in vals]
             bounds[(case, reading)] = damping_boundary(case, reading, sweep=vals)
     out["sweeps"], out["bounds"] = sweeps, bounds
+    out["checks"] = stabilized_runs(out)
     out["k_i_limit"] = {r: [k_i_limit(kd, r) for kd in K_DAMP_GRID] for r in READINGS}
     shipped_kd = float(load_scenario("R1t").plant_config["friction"]["k_damp"])
     out["shipped_k_damp"] = shipped_kd
@@ -368,6 +392,18 @@ def md(ctx: Any) -> list[str]:
         + " On R8's LuGre plant the linearization at rest is "
         + ("stable for every σ2 and both readings" if lugre_ok else "unstable for some σ2")
         + " — a statement about the sticking (presliding) regime only; the shifted-target runs below test it.", ""]
+    if st["checks"]:
+        lines += ["Runs (continuous, as the scenarios) of the viscous cases at the smallest grid K_damp that makes "
+                  "them stable:", "",
+                  "| case | K_p reading | K_damp (N s/m) | final error | overshoot above the target (lift) | "
+                  "valves saturated | F_int at the end | converged |", "|---|---|---|---|---|---|---|---|"]
+        for (c, r), o in st["checks"].items():
+            end = f"stopped ({o['stopped']})" if o["stopped"] else f"{_g(o['err_mm'], 3)} mm at {_g(o['t_end'], 3)} s"
+            lines.append(f"| {CASES[c][2]} | {r} | {_g(o['k_damp'], 4)} | {end} | {_g(o['overshoot_mm'], 3)} mm "
+                         f"({_g(o['lift_mm'], 3)} mm) | {o['saturated']:.0%} | {_vec(o['F_int'], 3)} | "
+                         f"{'yes' if o['converged'] else 'no'} |")
+        lines += ["", "The thesis describes Fig. 3.2 only as \"the object was moved to the desired position\"; the "
+                  "table shows how the printed gains lift under these readings.", ""]
     # R4 / R8 runs
     runs = st["runs"]
     kpm = st["k_p_min"]
