@@ -130,3 +130,15 @@ def test_verdict_from_sweeps() -> None:
     assert v == {"N m/rad": None, "N m/deg": (600.0, 5000.0)}
     assert set(ss.explains()) == {"R1t", "R4", "R8", "R8b"}
     assert all(h == ss.HEADING for h in ss.explains().values())
+
+
+def test_the_stabilizing_reading_lifts_with_an_overshoot_larger_than_the_lift() -> None:
+    # 3.2 with K_p in N m/deg at K_damp 5000 N s/m (stable, max Re λ −0.672 1/s): the run converges
+    # (2.6e-9 mm at 30 s) but overshoots the target by 251 mm on a 201 mm lift, valves saturated 27 %.
+    sc = ss.thesis_scenario("3.2", "N m/deg", 5000.0)
+    res = cohydra.run(sc, progress=False)
+    out = ss._outcome(res)
+    y_t = float(sc.targets()[0][1][1])
+    overshoot = float(np.max(res["X"][:, 1])) - y_t
+    lift = y_t - float(res["X"][0, 1])
+    assert out["converged"] and overshoot > 0.5 * lift
