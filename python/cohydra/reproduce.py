@@ -601,8 +601,8 @@ def _r1t(ctx: _Context) -> Section:
                      "neutral) are omitted.", "", *rows, "",
                      f"R1t has {n_kf} eigenvalues at −K_F = −{k_f:g} 1/s: the backstepping "
                      "law (3.25) cancels the modelled valve and chamber dynamics and makes the force errors F̃ decay "
-                     "at K_F, so no hydraulic resonance appears in this closed loop (its fastest oscillatory mode is "
-                     f"{_fastest_hz(lin):.2f} Hz); the instability is slow ("
+                     "at K_F, so no hydraulic resonance appears in this closed loop (no mode oscillates faster than "
+                     f"{_fastest_hz(lin):.2f} Hz); the unstable mode is slow ("
                      f"{abs(top['im']) / (2 * math.pi):.2f} Hz) and mechanical.", ""]
         fig = _spectrum_figure(lin, lin1)
         sec.figures.append((ctx.save("R1t", "spectrum", fig), "closed-loop eigenvalues at the lifted target, "
