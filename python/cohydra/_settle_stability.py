@@ -354,7 +354,7 @@ def md(ctx: Any) -> list[str]:
         lines.append(f"| {_g(kd, 3)}{shipped} | " + " | ".join(cells) + " |")
     lines += ["", "Stability regions (crossings bisected on the linearization):", ""]
     for c, r in cols:
-        lines.append(f"- {CASES[c][2]}, K_p {_g(THESIS_GAINS['3.2' if c == '3.2' else '3.3']['k_p'] * READINGS[r], 4)} "
+        lines.append(f"- {CASES[c][2]}, K_p {THESIS_GAINS['3.2' if c == '3.2' else '3.3']['k_p'] * READINGS[r]:.4g} "
                      f"N m/rad ({r} reading): {_region(st, c, r)}.")
     link = ctx.save("stability", "damping", _figure(st))
     lines += ["", f"![stability of the thesis gains against K_damp, and the K_I limit of 3.2]({link})", "",
