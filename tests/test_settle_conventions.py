@@ -132,6 +132,16 @@ def test_planar_dsc_gains_meet_760_761_and_the_tau0_bound(r13_fine) -> None:
     assert g["radius"] > 1e3 * g["max_s"]
 
 
+def test_estimated_c1_c2_make_the_bound_vacuous(r13_fine) -> None:
+    g = conv.gain_conditions(r13_fine)
+    ad = g["adaptation"]
+    assert ad["bounds"] == (0.1, 10.0)
+    assert all(ad[k] > 0.0 for k in ("gamma_theta", "gamma_sigma0", "gamma_sigma1", "gamma_phi"))
+    # measured C1 5.5e5, C2 1.6e14 (φ_M carries the bulk modulus, 1.67e10): the radius grows from 1.4e3 to 1.6e15
+    assert g["c2"] > 1e6 * g["c1"] > 0.0
+    assert g["radius_c1c2"] > 1e9 * g["radius"]
+
+
 def test_rig_ja_is_the_direction_vector(r16) -> None:
     g = conv.gain_conditions(r16)
     assert g["sigma_ja"] == pytest.approx(math.sqrt(2.0), abs=1e-15)
@@ -153,3 +163,5 @@ def test_radius_matches_its_closed_form(margin: float, kf: float, a: float, c3: 
     k, b = min(margin, kf), c3 * c3 / 4.0
     closed = 4 * b / a**2 if k > a / 2 else b / ((a - k) * k)
     assert conv.radius_lower_bound(margin, kf, a, c3) == pytest.approx(math.sqrt(closed), rel=2e-3)
+    # C1, C2 > 0 only enlarge it
+    assert conv.radius_lower_bound(margin, kf, a, c3, c1=c3, c2=c3) > conv.radius_lower_bound(margin, kf, a, c3)

@@ -31,7 +31,8 @@ from .result import SimResult
 from .scenario import Scenario, load_scenario, run
 
 __all__ = ["AFTER_START", "EPS_GRID", "HEADING", "K_DS", "SIGNIFICANT", "explains", "friction_signal_runs",
-           "gain_conditions", "observer_study", "GAMMA_Z1_GRID",
+           "gain_conditions", "observer_study", "GAMMA_Z1_GRID", "GAMMA_SAMPLE_FRACTION",
+           "adaptation_constants",
            "ja_sigma_max", "md", "prepare", "radius_lower_bound", "run_summary", "sign_check", "tanh_runs",
            "tanh_verdict"]
 
@@ -45,6 +46,8 @@ EPS_GRID: tuple[float, ...] = (1e-4, 1e-3, 1e-2)
 K_DS = 100.0
 #: The measured ‖s‖, ‖F̃‖, ‖F̃^d‖ are taken after this time (s): F^d(0) = F̄(0) starts far from the plant's forces.
 AFTER_START = 1.0
+#: Samples enter the γ estimates only where ‖s‖ (or ‖F̃‖) is at least this fraction of its maximum (0/0 otherwise).
+GAMMA_SAMPLE_FRACTION = 0.1
 #: The metrics compared (key → label).
 METRICS: dict[str, str] = {"max_e": "max |e| (mm)", "rms_e": "RMS |e| (mm)", "max_fint": "max |F_int,x| (N)",
                            "peak_u": "peak |u| (V)"}
@@ -197,20 +200,72 @@ def ja_sigma_max(res: SimResult, stride: int = 10) -> tuple[float, float]:
     return max(vals), min(vals)
 
 
-def radius_lower_bound(margin_kd: float, kf_gf: float, a: float, c3: float) -> float:
+def radius_lower_bound(margin_kd: float, kf_gf: float, a: float, c3: float, c1: float = 0.0,
+                       c2: float = 0.0) -> float:
     """A lower bound on the radius √(ε/η) of the set outside which (7.40) gives V̇₂ ≤ 0.
 
-    η = min(K_d − σ̄/2 − C1²/4ε1, K_FΓ_F − C2²/4ε2, Γ_F/τ0 − σ̄/2 − C3²/4ε3), ε = ε1 + ε2 + ε3. With
-    C1 = C2 = 0 (their smallest possible value) and ε1, ε2 → 0 the ratio is ε3 / min(margin_kd, kf_gf,
-    a − C3²/4ε3), minimized over ε3 > C3²/(4a) on a fine log grid. NaN when a condition fails."""
-    if min(margin_kd, kf_gf, a) <= 0.0:
+    η = min(m₁ − C1²/4ε1, m₂ − C2²/4ε2, m₃ − C3²/4ε3) with m₁ = K_d − σ̄/2 (``margin_kd``), m₂ = K_FΓ_F
+    (``kf_gf``), m₃ = Γ_F/τ0 − σ̄/2 (``a``), and ε = ε1 + ε2 + ε3. For a target η < min mᵢ the smallest
+    admissible εᵢ is bᵢ/(mᵢ − η), bᵢ = Cᵢ²/4, so √(ε/η) ≥ √(min over η of Σ bᵢ/(mᵢ − η) / η), minimized on a
+    fine grid of η. C1, C2 default to 0, their smallest possible value. NaN when a condition fails."""
+    m = np.array([margin_kd, kf_gf, a], dtype=np.float64)
+    b = np.array([c1, c2, c3], dtype=np.float64) ** 2 / 4.0
+    if np.min(m) <= 0.0:
         return math.nan
-    b = c3 * c3 / 4.0
-    if b == 0.0:
+    if not np.any(b > 0.0):
         return 0.0
-    eps3 = (b / a) * np.geomspace(1.0 + 1e-9, 1e9, 20001)
-    eta = np.minimum(min(margin_kd, kf_gf), a - b / eps3)
-    return float(math.sqrt(np.min(eps3 / eta)))
+    eta = np.min(m) * np.concatenate([np.geomspace(1e-9, 0.5, 20001), 1.0 - np.geomspace(0.5, 1e-9, 20001)])
+    total = np.sum(b[:, None] / (m[:, None] - eta[None, :]), axis=0)
+    return float(math.sqrt(np.min(total / eta)))
+
+
+def _weights(w: Sequence[float], n: int) -> np.ndarray:
+    """A weight list broadcast to ``n`` entries (one value for all, or a pattern that tiles)."""
+    v = np.asarray(w, dtype=np.float64).ravel()
+    return np.resize(v, n) if n % v.size == 0 else np.full(n, v[0])
+
+
+def adaptation_constants(res: SimResult, s: np.ndarray, f_tilde: np.ndarray, late: np.ndarray) -> dict[str, float]:
+    """Lower estimates of C1 = max θ_Mγ_θ + max σ0_Mγ_σ0 + max σ1_Mγ_σ1 and C2 = max φ_Mγ_φ (7.38) from a
+    planar DSC run with ideal measurements (so the controller's s and F̃ are the recorded ones).
+
+    The update laws are μ̂' = Proj(w_μ Y_μ), so inside the bounds Y_μ = μ̂'/w_μ (numerical derivative of the
+    recorded estimate, entry by entry), and γ_μ ≥ ‖Y_μ‖/‖s‖ (θ, σ0, σ1; (7.19), (7.21)–(7.22)) or ‖Y_φ‖/‖F̃‖
+    ((7.29)). μ_M = ‖μ_U − μ_L‖ from the projection bounds (bound_lower_scale … bound_upper_scale × the
+    nominal). Samples with ‖s‖ or ‖F̃‖ below 10 % of its maximum after the start are left out (0/0); an
+    estimate held at its bound contributes 0: both keep these lower estimates."""
+    from ._metrics import true_friction, true_phi, true_theta
+
+    c = res.scenario.to_dict()["controller"]
+    nominal = res.scenario.nominal_config or res.config
+    lo, hi = float(c.get("bound_lower_scale", 0.1)), float(c.get("bound_upper_scale", 10.0))
+    span = hi - lo
+    t = np.asarray(res.t)
+    th = np.asarray(res["theta_hat"])
+    n_c = np.asarray(res["F_d"]).shape[1]
+    n_rob = th.shape[1] - 2 - n_c
+    w_th = np.concatenate([_weights(c["w_theta_robot"], n_rob), _weights(c["w_theta_object"], 2),
+                           _weights(c["w_theta_sigma12"], n_c)])
+    fr = true_friction(nominal)
+    spans = {"theta": span * float(np.linalg.norm(true_theta(nominal, sigma12=True))),
+             "sigma0": span * float(np.linalg.norm(fr["sigma0"])), "sigma1": span * float(np.linalg.norm(fr["sigma1"])),
+             "phi": span * float(np.linalg.norm(true_phi(nominal)))}
+    ns, nf = np.linalg.norm(s, axis=1), np.linalg.norm(f_tilde, axis=1)
+    use_s = late & (ns >= GAMMA_SAMPLE_FRACTION * np.max(ns[late]))
+    use_f = late & (nf >= GAMMA_SAMPLE_FRACTION * np.max(nf[late]))
+
+    def gamma(ch: str, w: np.ndarray, norm: np.ndarray, use: np.ndarray) -> float:
+        est = np.asarray(res[ch]).reshape(len(t), -1)
+        y = np.gradient(est, t, axis=0) / w[None, :]
+        return float(np.max(np.linalg.norm(y[use], axis=1) / norm[use]))
+
+    g_th = gamma("theta_hat", w_th, ns, use_s)
+    g_s0 = gamma("sigma0_hat", _weights(c["w_sigma0"], n_c), ns, use_s)
+    g_s1 = gamma("sigma1_hat", _weights(c["w_sigma1"], n_c), ns, use_s)
+    g_phi = gamma("phi_hat", _weights(c["w_phi"], 2 * n_c), nf, use_f)
+    return {"bounds": (lo, hi), "gamma_theta": g_th, "gamma_sigma0": g_s0, "gamma_sigma1": g_s1, "gamma_phi": g_phi, **{
+        f"{k}_M": v for k, v in spans.items()},
+        "c1": spans["theta"] * g_th + spans["sigma0"] * g_s0 + spans["sigma1"] * g_s1, "c2": spans["phi"] * g_phi}
 
 
 def _cyl(v: Sequence[float], n: int) -> np.ndarray:
@@ -244,10 +299,15 @@ def gain_conditions(res: SimResult) -> dict[str, Any]:
     edot = np.asarray(res["Xdot"]) - np.asarray(res["Xdot_d"])
     s = edot + lam * e
     if getattr(res, "is_rig", False):
-        s = s[:, :1]
+        s = s[:, :1]  # the line: only x moves
     f_tilde = np.asarray(res["F"])[:, :nc] - f_d
     late = t >= AFTER_START
+    rig = getattr(res, "is_rig", False)
+    ad = None if rig else adaptation_constants(res, s, f_tilde, late)
+    c1, c2 = (ad["c1"], ad["c2"]) if ad else (0.0, 0.0)
     return {
+        "adaptation": ad, "c1": c1 if ad else math.nan, "c2": c2 if ad else math.nan,
+        "radius_c1c2": radius_lower_bound(margin_kd, kf_gf, a, c3, c1, c2) if ad else math.nan,
         "k_d": k_d, "sigma_ja": s_max, "sigma_ja_min": s_min, "margin_760": margin_kd, "holds_760": margin_kd > 0.0,
         "kf_gf": kf_gf, "holds_761": kf_gf > 0.0,
         "tau0": float(np.max(tau0)), "tau0_limit": float(np.min(2.0 * g_f / s_max)),
@@ -334,7 +394,8 @@ def _observers_md(obs: dict[float, dict[str, float]]) -> list[str]:
     gs = sorted(obs)
     ratio = obs[gs[0]]["z1_err"] / obs[gs[-1]]["z1_err"]
     lines += ["", f"From Γ_z1 = {gs[0]:g} to {gs[-1]:g} (×{gs[-1] / gs[0]:g}) the ẑ1 error falls {ratio:.3g}× and the "
-              f"peak of F̂_fc from {obs[gs[0]]['max_ffc_hat']:.3g} N to {obs[gs[-1]]['max_ffc_hat']:.3g} N (the plant's "
+              f"peak of F̂_fc from {obs[gs[0]]['max_ffc_hat']:.3g} N to {obs[gs[-1]]['max_ffc_hat']:.3g} N "
+              "(the plant's "
               f"|F_fc| stays below {max(v['max_ffc'] for v in obs.values()):.3g} N), with max |e| "
               + " / ".join(f"{obs[g]['max_e']:.3g}" for g in gs)
               + " mm: the small observer gain Γ_z1 sets ẑ1's excursion and most of F̂_fc's kN-scale peak.", ""]
@@ -393,25 +454,34 @@ def _gains_md(gains: dict[str, dict[str, Any]]) -> list[str]:
              "τ0 < 2Γ_F/σ̄(J_a) (the C3-free part of (7.44), the last term of (7.59)); what C1–C3 decide is the size "
              "of the set {‖r‖² < ε/η}, r = (s, F̃, F̃^d), outside which V̇₂ ≤ 0. σ̄(J_a) is taken over the run "
              "(planar: J_aᵀ from the plant's piston speeds at Ẋ = e_k; rig: J_a = (d₁, d₂)). C1 and C2 are maxima "
-             "of γ_θ, γ_σ0, γ_σ1 and γ_φ over the level set {V₂ ≤ r_ε}: the thesis proves these functions exist "
-             "but gives neither them nor r_ε, so they cannot be evaluated and are set to their smallest possible "
-             "value 0 — which makes the radius below a lower bound. C3 = max γ_F ≥ max ‖Γ_F dF̄/dt‖ (7.35) is "
+             "of θ_Mγ_θ, σ0_Mγ_σ0, σ1_Mγ_σ1 and φ_Mγ_φ over the level set {V₂ ≤ r_ε}: the thesis proves the functions "
+             "γ exist but gives neither them nor r_ε, so they cannot be evaluated exactly. Lower estimates come from "
+             "the runs: the update laws are μ̂' = Proj(w_μY_μ), so Y_μ = μ̂'/w_μ from the recorded estimates, "
+             "γ_μ ≥ ‖Y_μ‖/‖s‖ (‖Y_φ‖/‖F̃‖ for φ) over the run after the start (samples with ‖s‖ or ‖F̃‖ above "
+             f"{GAMMA_SAMPLE_FRACTION:.0%} of its maximum), μ_M = ‖μ_U − μ_L‖ from the projection bounds "
+             + ", ".join(f"[{g['adaptation']['bounds'][0]:g}, {g['adaptation']['bounds'][1]:g}] × nominal ({sid})"
+                         for sid, g in gains.items() if g["adaptation"])
+             + ". On the rig the "
+             "controller's s and F̃ come from quantized, filtered and delayed measurements that are not recorded, "
+             "so C1 and C2 are not estimated there (set to 0, their smallest possible value). "
+             "C3 = max γ_F ≥ max ‖Γ_F dF̄/dt‖ (7.35) is "
              "estimated from the run: F̄ = F^d + τ0 Ḟ^d from the recorded filter state F^d ((7.6)), differentiated "
              "numerically at the recording interval (a lower estimate of a maximum; finer sampling of a run with "
              "friction kinks raises it). The conditions compare quantities of different units — Young's "
              "inequality sᵀJ_aF̃^d ≤ σ̄(J_a)(‖s‖² + ‖F̃^d‖²)/2 adds (m/s)² to N² — so they hold in SI units only.",
              "", "| scenario | K_d | σ̄(J_a) max (min) | (7.60) K_d > σ̄/2 | (7.61) min K_FΓ_F | τ0 < 2Γ_F/σ̄ | "
-             "C3 ≥ (run, dt) | ε3 needed > | √(ε/η) ≥ | measured max ‖s‖ (m/s), ‖F̃‖ (N), ‖F̃^d‖ (N), t ≥ "
-             f"{AFTER_START:g} s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "C1 ≥, C2 ≥ | C3 ≥ (run, dt) | ε3 needed > | √(ε/η) ≥ (C3 only) | √(ε/η) ≥ (C1–C3) | "
+             f"measured max ‖s‖ (m/s), ‖F̃‖ (N), ‖F̃^d‖ (N), t ≥ {AFTER_START:g} s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for sid, g in gains.items():
         yn = lambda ok: "holds" if ok else "fails"  # noqa: E731
         lines.append(
             f"| {sid} | {g['k_d']:g} | {g['sigma_ja']:.3g} ({g['sigma_ja_min']:.3g}) | {yn(g['holds_760'])} "
             f"({g['k_d']:g} > {g['sigma_ja'] / 2:.3g}) | {g['kf_gf']:.3g}: {yn(g['holds_761'])} | "
             f"{yn(g['holds_tau0'])} "
-            f"({g['tau0']:g} < {g['tau0_limit']:.3g} s) | {g['c3']:.3g} ({g['dt'] * 1e3:g} ms) | {g['eps3_min']:.3g} | "
-            f"{_g(g['radius'])} | {g['max_s']:.3g}, {g['max_f_tilde']:.3g}, {g['max_fd_tilde']:.3g} |")
+            f"({g['tau0']:g} < {g['tau0_limit']:.3g} s) | {_g(g['c1'])}, {_g(g['c2'])} | {g['c3']:.3g} "
+            f"({g['dt'] * 1e3:g} ms) | {g['eps3_min']:.3g} | {_g(g['radius'])} | {_g(g['radius_c1c2'])} | "
+            f"{g['max_s']:.3g}, {g['max_f_tilde']:.3g}, {g['max_fd_tilde']:.3g} |")
     ok = all(g["holds_760"] and g["holds_761"] and g["holds_tau0"] for g in gains.values())
     radius = {sid: g["radius"] for sid, g in gains.items()}
     over_s = {sid: g["radius"] / g["max_s"] for sid, g in gains.items()}
@@ -429,6 +499,12 @@ def _gains_md(gains: dict[str, dict[str, Any]]) -> list[str]:
               + " the larger measured force error; the second entry of η, K_FΓ_F, is "
               + ", ".join(f"{gains[sid]['kf_gf']:.3g}" for sid in gains)
               + ", which keeps ε/η large. "
+              + ("With the estimated C1 and C2 the radius grows to "
+                 + ", ".join(f"{_g(g['radius_c1c2'])} ({sid})" for sid, g in gains.items() if g["adaptation"])
+                 + ": C2 = φ_M·γ_φ carries φ's bulk-modulus scale (φ_M = "
+                 + ", ".join(f"{g['adaptation']['phi_M']:.3g}" for g in gains.values() if g["adaptation"])
+                 + "), so the guarantee says nothing about the size of the error. "
+                 if any(g["adaptation"] for g in gains.values()) else "")
               + (f"In ‖s‖ the runs stay at least {_g(min(over_s.values()), 2)}× inside that radius, so (7.40) "
                  "guarantees far less than the tracking achieves; "
                  if min(over_s.values()) > 10.0 else "")
