@@ -1123,6 +1123,17 @@ def _r7(ctx: _Context) -> Section:
         "much friction remains locked in depends on the approach, so only the identity (not the size) is "
         "comparable with the thesis, whose gains for this run are not printed ('the best performing gains'; "
         f"ours: {_gains(res.scenario, ('k_p', 'k_i'))}).")
+    sig = ctx.extra.get("conventions", {}).get("signals")
+    if sig:
+        r7g, r1g = sig["R7 gains"], sig["R1 gains"]
+        sec.notes.append(
+            "Control signals (Fig. 5.2, \"slightly higher\" than without friction): with the friction switched off "
+            f"at fixed gains the RMS |u| of robot 1 is {r1g['none']['rms_u']:.3g} V against {r1g['friction']['rms_u']:.3g} V "
+            f"with friction at R1's gains, and {r7g['none']['rms_u']:.3g} V against {r7g['friction']['rms_u']:.3g} V at "
+            "R7's (report section \"Conventions\"): "
+            + ("whether friction raises the signals depends on the gains."
+               if (r1g["friction"]["rms_u"] > r1g["none"]["rms_u"]) != (r7g["friction"]["rms_u"] > r7g["none"]["rms_u"])
+               else "the same direction at both gain sets."))
     return sec
 
 
