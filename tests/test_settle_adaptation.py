@@ -181,3 +181,13 @@ def test_robot2_gains_change_r13_to_r15_little_and_r10_to_r12_not_at_all() -> No
         # measured at most 0.07 % and 0.006 N: robot 2's own entry is a small change
         assert 0.0 < row["max_rel_error_change"] < 0.01
         assert row["max_f_int_change"] < 0.1
+
+
+def test_r18_frozen_at_r17b_final_estimates_removes_the_period2_difference() -> None:
+    """Measured: R18 as shipped 1214 N in period 2, frozen at R17b's final estimates 190 N, R17b 278 N."""
+    r17b, r18 = cohydra.run("R17b", progress=False), cohydra.run("R18", progress=False)
+    st = sa.r18_frozen_study(r17b, r18)
+    rows = {r["label"].split(":")[0].split(" (")[0]: r["periods"][-1]["f_abs"] for r in st["rows"]}
+    f17 = st["rows"][0]["periods"][-1]["f_abs"]
+    assert st["rows"][1]["periods"][-1]["f_abs"] > 2.0 * f17
+    assert st["rows"][-1]["periods"][-1]["f_abs"] <= 1.25 * f17, rows

@@ -311,7 +311,7 @@ def _r17b(ctx: Any) -> Section:
 def _r18(ctx: Any) -> Section:
     """Experiment 4 (DSC, K_int 0, adaptation off) against Experiment 3 (R17b: the same with adaptation)."""
     from . import _verdicts as vd
-    from ._settle_adaptation import r18_comparison, r18_figure
+    from ._settle_adaptation import R18_HEADING, r18_comparison, r18_figure
 
     res, r17b = ctx.res("R18"), ctx.res("R17b")
     cmp = r18_comparison(res, r17b)
@@ -354,9 +354,9 @@ def _r18(ctx: Any) -> Section:
                  + ("The thesis's statement holds." if all(p["f_unchanged"] for p in per) else
                     "The thesis's statement holds only where both runs still carry their initial estimates "
                     f"(period 1, {g(per[0]['f_ratio'], 2)}×); in period 2 the adaptive R17b's internal force has fallen "
-                    f"to {per[1]['R17b']['f_abs']:.0f} N while R18 keeps {per[1]['R18']['f_abs']:.0f} N: with adaptation "
-                    "the estimates are what lowers the internal force, and switching adaptation off (the one factor "
-                    "that differs) removes that."), ""]
+                    f"to {per[1]['R17b']['f_abs']:.0f} N while R18 keeps {per[1]['R18']['f_abs']:.0f} N. Adaptation is the "
+                    "one factor that differs; the section \"" + R18_HEADING + "\" shows that it acts through the "
+                    "estimate values it reaches, not through the adaptation running."), ""]
     link = ctx.save("R18", "vs_R17b", r18_figure(res, r17b)) if ctx.figures else "figures/R18/vs_R17b.png"
     sec.figures.append((link, "position error and internal force: R18 (no adaptation) against R17b (adaptation), "
                               "both K_int = 0"))

@@ -337,6 +337,8 @@ RIG_DSC: dict[str, tuple[_Spec, bool]] = {
     "w_phi": (_gains(lambda ctx: (2, 4), "pos"), False),
     "k_int": (_num("nonneg"), False),
     "adapt": (_bool, False),
+    # explicit initial [θ̂ (m_rod1, m_rod2, m_o, σ̂12 ×2), φ̂ (4), σ̂0 (2), σ̂1 (2)]
+    "estimates_hat0": (lambda v, f, ctx: vector(v, f, (13,)), False),
     "f_int_d": (lambda v, f, ctx: vector(v, f, (0, 1), scalar_ok=True), False),
     **{k: (_num("pos"), False) for k in ("theta_hat0_scale_robot", "theta_hat0_scale_object", "friction_hat0_scale",
                                          "phi_hat0_scale", "bound_lower_scale", "bound_upper_scale")},

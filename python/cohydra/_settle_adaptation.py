@@ -28,8 +28,8 @@ from . import reproduce as rp
 from .result import SimResult
 from .scenario import Scenario, load_scenario, run
 
-__all__ = ["EXACT", "HEADING", "RATES_HZ", "ROBOT2_GAINS", "SPEC_PREDICTION", "STUDY_HEADING", "estimate_blocks",
-           "explain", "explains", "md", "prepare", "r18_comparison", "r18_figure", "robot2_md", "robot2_study",
+__all__ = ["EXACT", "HEADING", "R18_HEADING", "RATES_HZ", "ROBOT2_GAINS", "SPEC_PREDICTION", "STUDY_HEADING", "estimate_blocks",
+           "explain", "explains", "md", "prepare", "r18_comparison", "r18_figure", "r18_frozen_study", "r18_md", "robot2_md", "robot2_study",
            "sampled_figure", "scenario_differences", "spec_prediction_holds", "study", "study_md", "sweep"]
 
 #: Heading of the section on what the adaptation does.
@@ -459,6 +459,8 @@ def md(ctx: Any) -> list[str]:
                  f"({g(h_ex, 2)}×)."), ""]
     if "adaptation_robot2" in ctx.extra:
         lines += robot2_md(ctx.extra["adaptation_robot2"])
+    if "adaptation_r18" in ctx.extra:
+        lines += r18_md(ctx.extra["adaptation_r18"])
     return lines
 
 
@@ -534,6 +536,64 @@ def r18_figure(r18: SimResult, r17b: SimResult) -> Figure:
     return fig
 
 
+#: Heading of the section on what sets R18's internal force.
+R18_HEADING = "Rig Experiment 4 without adaptation: the estimate values set its internal force"
+
+
+def r18_frozen_study(r17b: SimResult, r18: SimResult) -> dict[str, Any]:
+    """R18 (no adaptation) with its initial estimates replaced: exact (nominal) values, and frozen at
+    the values the adaptive R17b had at the end of each period. Per period max |e| and max |F_int|."""
+    from ._reproduce_ch8 import PERIOD, period_metrics
+
+    cols = [j for j, _, _ in estimate_blocks(r17b.xc_names)]
+    n = int(round(float(r18.t[-1]) / PERIOD))
+    cases: list[tuple[str, SimResult]] = [("R17b: adaptation on (Experiment 3)", r17b),
+                                          ("R18 as shipped: the default initial estimates", r18)]
+    base = load_scenario("R18")
+    cases.append(("R18 with exact estimates (every *_hat0_scale = 1)", run(base.with_changes(EXACT), progress=False)))
+    for k in range(1, n + 1):
+        est = [float(v) for v in _at_time(r17b, k * PERIOD, cols)]
+        cases.append((f"R18 frozen at R17b's estimates at t = {rp._g(k * PERIOD, 3)} s",
+                      run(base.with_changes({"controller.estimates_hat0": est}), progress=False)))
+    rows = [{"label": lab, "periods": [period_metrics(res, k) for k in range(n)]} for lab, res in cases]
+    return {"rows": rows, "n": n}
+
+
+def r18_md(st: dict[str, Any]) -> list[str]:
+    """The section on what sets R18's internal force."""
+    from ._verdicts import REL_MATCH
+
+    g = rp._g
+    n = st["n"]
+    rows = st["rows"]
+    head = " | ".join(f"period {k + 1}: max \\|e\\| (mm) / max \\|F_int\\| (N)" for k in range(n))
+    lines = [f"## {R18_HEADING}", "",
+             "R18 differs from R17b in `adapt` only, yet its internal force in period 2 is several times R17b's. "
+             "The experiment that switches the suspected cause off: R18 (no adaptation) started from other "
+             "estimates — the exact ones, and those the adaptive R17b had reached at the end of each period "
+             "(`estimates_hat0`).", "", f"| run | {head} |", "|---|" + "---|" * n]
+    for r in rows:
+        lines.append(f"| {rp._cell(r['label'])} | "
+                     + " | ".join(f"{g(p['max_e'], 3)} / {p['f_abs']:.0f}" for p in r["periods"]) + " |")
+    r17b, shipped, last = rows[0], rows[1], rows[-1]
+    f17, f18, ffz = (r["periods"][-1]["f_abs"] for r in (r17b, shipped, last))
+    removed = ffz <= (1.0 + REL_MATCH) * f17
+    lines += ["", f"In the last period R18 as shipped carries {f18:.0f} N against R17b's {f17:.0f} N; frozen at R17b's "
+              f"final estimates, the same non-adapting controller gives {ffz:.0f} N "
+              f"({g(last['periods'][-1]['max_e'], 3)} mm). "
+              + ("The period-2 difference between Experiments 3 and 4 is therefore the estimate values, not the "
+                 "adaptation running: R18 keeps its (unprinted, assumed) initial estimates. Started from the estimates "
+                 f"R17b ended with, Experiment 4's internal force is {g(ffz / f17, 2)}× Experiment 3's, no larger "
+                 f"(from the default initial estimates {g(f18 / f17, 2)}×): the thesis's \"the internal force seems "
+                 "not to change significantly\" fits a run started from adapted estimates, not one started from the "
+                 "initial ones; which estimates the thesis's Experiment 4 ran with is not printed. Estimates taken "
+                 f"earlier in the run ({rp._cell(rows[3]['label'][4:])}: {rows[3]['periods'][-1]['f_abs']:.0f} N in the "
+                 "last period) do not all do it: the values matter, not merely that they came from an adaptive run."
+                 if removed else
+                 "Freezing R17b's estimates does not remove the difference: the adaptation's own dynamics matter."), ""]
+    return lines
+
+
 # =========================================================================== robot 2's w_θ entry
 
 #: Scenarios whose robot gains give robot 2 its own printed entries, and the field.
@@ -599,8 +659,9 @@ def prepare(ctx: Any) -> None:
         ctx.extra["ch67_study_wall"] = time.perf_counter() - t0
     ctx.extra["adaptation"] = ctx.extra["ch67_study"]["explain"]
     ctx.extra["adaptation_robot2"] = robot2_study(ctx)
+    ctx.extra["adaptation_r18"] = r18_frozen_study(ctx.res("R17b"), ctx.res("R18"))
 
 
 def explains() -> dict[str, str]:
-    """No report row's difference is explained here (R15's rows compare the shipped adaptive run)."""
-    return {}
+    """R18's internal-force difference from the thesis is explained by :data:`R18_HEADING`'s experiment."""
+    return {"R18": R18_HEADING}
