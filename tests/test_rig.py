@@ -23,7 +23,7 @@ from cohydra.rig import RigConfig
 RIG = ("R16", "R17", "R17b", "R18", "R19")
 
 IDEAL = {
-    "rig.sensors.encoder_resolution": 0.0, "rig.sensors.velocity_cutoff_hz": 0.0,
+    "rig.sensors.encoder_resolution": 0.0, "rig.sensors.encoder_scale_error": [0.0, 0.0], "rig.sensors.velocity_cutoff_hz": 0.0,
     "rig.sensors.pressure_noise": 0.0, "rig.sensors.load_cell_noise": 0.0, "rig.network_delay": 0,
     "plant.hydraulics.valve_lag": False, "plant.object.rigid": True,
     "plant.hydraulics.supply_droop": 0.0, "plant.hydraulics.supply_ripple": 0.0,
@@ -74,16 +74,17 @@ def test_shipped_rig_supply_varies_by_about_ten_percent() -> None:
     assert np.all(res["p_s"] == 8e6)
 
 
-# Recorded values (this model, default seed 0; max |e| for t > 0.5 s in mm, F_int min/max in N).
+# Recorded values (this model, default seed 0; max |e| for t > 0.5 s in mm, F_int min/max in N;
+# with Section 8.1's encoder scale errors and X^d travelling with the object position).
 # The bands are ±15 %: wide enough for harmless numerical changes (integrator details, the noise
 # generator's stream), narrow enough that a change in the plant, the sensors, the loop or the
 # controller on the rig (each moves these by far more, see test_ideal_rig_*) fails.
 RECORDED = {
-    "R16": (3.858, -692.4, 732.3),
-    "R17": (0.828, -132.5, 134.4),
-    "R17b": (2.860, -1460.1, 1549.8),
+    "R16": (2.712, -630.0, 558.8),
+    "R17": (1.166, -103.5, 294.9),
+    "R17b": (2.636, -1174.4, 1016.2),
     "R18": (3.047, -1154.0, 1213.7),
-    "R19": (1.510, -948.4, 95.2),
+    "R19": (1.224, -1020.0, 100.1),
 }
 
 
@@ -123,10 +124,19 @@ def test_thesis_relations_between_the_rig_scenarios() -> None:
 def test_load_cell_reads_the_spring_force_with_noise() -> None:
     res = _run("R16")
     # the load cell reads the force of rod 1 on plate A, F_c¹ = m_AC Ẍ₁ − T, plus 2 N noise: its
-    # negative follows the spring tension T up to the plate's inertia (measured: std 54 N of a ±600 N swing)
+    # negative is the spring tension T up to the plate's inertia. The tension of R16 is now small (std
+    # 49 N), so the inertia term is checked directly: −F_c¹ − T against −m_AC Ẍ₁ (Ẍ₁ by a central
+    # difference of the 1 ms samples; measured correlation 0.996, residual std 7 N).
     diff = -res["load_cell"] - res["F_int"][:, 0]
     assert 0.5 < np.std(diff) < 100.0
-    assert np.corrcoef(-res["load_cell"], res["F_int"][:, 0])[0, 1] > 0.8  # measured 0.89
+    names, st, t = res.info["state_names"], np.asarray(res["state"]), np.asarray(res.t)
+    a1 = np.gradient(st[:, names.index("xdot_1")], t)
+    m_ac = res.config.to_dict()["object"]["mass_1"]
+    assert np.corrcoef(diff, -m_ac * a1)[0, 1] > 0.95
+    assert np.std(diff + m_ac * a1) < 15.0
+    # on average the inertia vanishes: R19's mean −F_c¹ is its mean tension (measured −444.56 vs −444.55 N)
+    r19 = _run("R19")
+    assert np.mean(-r19["load_cell"]) == pytest.approx(np.mean(r19["F_int"][:, 0]), abs=2.0)
 
 
 # --------------------------------------------------------------------------- reproducibility

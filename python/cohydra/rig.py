@@ -23,8 +23,9 @@ squeezed), the controller states, and the loop's channels ``x_measured``,
 ``xdot_measured`` (workstation 1's encoder and filtered velocity),
 ``x_measured_ws2`` (the position workstation 2 receives, delayed), ``load_cell``
 (the noisy load-cell reading: the force of rod 1 on plate A, F_c¹ = m_AC Ẍ₁ − T, so that the
-controllers take F_int ≈ −F_c¹ (8.3)), ``p_s`` (the nominal supply the controllers use)
-and ``p_s_true`` (the plant's supply). The planar lifting forces and ground
+controllers take F_int ≈ −F_c¹ (8.3)), ``p_s`` (the nominal supply the controllers use),
+``p_s_true`` (the plant's supply) and ``xdot_piston_ws1_1``, ``xdot_piston_ws1_2`` (the piston
+speeds workstation 1's controller uses). The planar lifting forces and ground
 reaction have no meaning on the horizontal rig and are dropped.
 """
 
@@ -52,10 +53,11 @@ __all__ = ["RigConfig", "RIG_LOOP_DEFAULTS", "check_rig_loop", "default_rig_conf
 
 #: Defaults of the ``[rig]`` table (thesis Section 8.1 where it says; noise levels assumed).
 RIG_LOOP_DEFAULTS: dict[str, Any] = {
-    "sensors": {"encoder_resolution": 3.8e-5, "velocity_cutoff_hz": 50.0, "pressure_noise": 2.0e4,
-                "load_cell_noise": 2.0, "seed": 0},
+    "sensors": {"encoder_resolution": 3.8e-5, "encoder_scale_error": [0.005, 0.002], "velocity_cutoff_hz": 50.0,
+                "pressure_noise": 2.0e4, "load_cell_noise": 2.0, "seed": 0},
     "network_delay": 1,
     "object_position": "actuator1",
+    "reference_source": "sender",
 }
 _MAX_DELAY = 64
 #: Samples after which the rig's errors are reported as ``error_after_start`` (s).
@@ -212,9 +214,14 @@ def is_rig_config_file(path: str | os.PathLike[str]) -> bool:
 
 def check_rig_loop(data: Any) -> dict[str, Any]:
     """The ``[rig]`` table: ``sensors`` (encoder_resolution m, velocity_cutoff_hz Hz, pressure_noise Pa,
-    load_cell_noise N, all ≥ 0 (0 = ideal); seed, an integer ≥ 0), ``network_delay`` (samples, 0–64) and
-    ``object_position`` (``"actuator1"``: both workstations use actuator 1's encoder, workstation 2 over the
-    network, Section 8.2.3; ``"local"``: each its own encoder)."""
+    load_cell_noise N, all ≥ 0 (0 = ideal); encoder_scale_error, the relative scale error of each actuator's
+    cable encoder (two numbers, |ε| < 0.5; the reading is (1 + ε_i)(x_i − x_i⁰), Section 8.1: about 0.5 % and
+    0.2 %); seed, an integer ≥ 0), ``network_delay`` (samples, 0–64) and ``object_position``
+    (``"actuator1"``: both workstations use actuator 1's encoder, workstation 2 over the network, Section 8.2.3;
+    ``"actuator2"``: both use actuator 2's, workstation 1 over the network, Section 8.2.1; ``"local"``: each its
+    own encoder) and ``reference_source`` (``"sender"``: the workstation that receives the object position
+    receives the desired trajectory with it, Section 8.2.1, so it evaluates X^d of that sample; ``"clock"``:
+    it evaluates X^d at its own clock, pairing a delayed position with the current X^d)."""
     from . import _scenario_schema as schema
 
     data = schema.table(data if data is not None else {}, "rig")
@@ -225,12 +232,22 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
     for key, default in RIG_LOOP_DEFAULTS["sensors"].items():
         value = sensors.get(key, default)
         field = f"rig.sensors.{key}"
-        out_s[key] = schema.integer(value, field, minimum=0) if key == "seed" else schema.number(value, field, "nonneg")
+        if key == "seed":
+            out_s[key] = schema.integer(value, field, minimum=0)
+        elif key == "encoder_scale_error":
+            eps = schema.vector(value, field, lengths=(2,))
+            for k, e in enumerate(eps):
+                if abs(e) >= 0.5:
+                    raise ConfigError(f"entry {k + 1} must satisfy |ε| < 0.5, got {e!r}", field=field)
+            out_s[key] = eps
+        else:
+            out_s[key] = schema.number(value, field, "nonneg")
     delay = schema.integer(data.get("network_delay", RIG_LOOP_DEFAULTS["network_delay"]), "rig.network_delay", minimum=0)
     if delay > _MAX_DELAY:
         raise ConfigError(f"at most {_MAX_DELAY} samples, got {delay}", field="rig.network_delay")
-    source = schema.string(data.get("object_position", "actuator1"), "rig.object_position", ("actuator1", "local"))
-    return {"sensors": out_s, "network_delay": delay, "object_position": source}
+    source = schema.string(data.get("object_position", "actuator1"), "rig.object_position", ("actuator1", "actuator2", "local"))
+    ref_source = schema.string(data.get("reference_source", "sender"), "rig.reference_source", ("sender", "clock"))
+    return {"sensors": out_s, "network_delay": delay, "object_position": source, "reference_source": ref_source}
 
 
 # --------------------------------------------------------------------------- running
@@ -309,7 +326,8 @@ def rig_channels(channels: Mapping[str, np.ndarray], cfg: RigConfig, nominal: Ri
                  state_names: list[str] | None) -> dict[str, np.ndarray]:
     """``xdot_piston`` (piston speeds d_i Ẋ_i, m/s), ``F_fc`` (the dry-friction part σ0 z − σ1 (|ẋ|/g) z of
     LuGre per cylinder, N) and, with the DSC's friction states, its estimate ``F_fc_hat``
-    = σ̂0 ẑ0 − σ̂1 (|ẋ|/g_nom) ẑ1 (6.11); empty when the state layout is not recognized."""
+    = σ̂0 ẑ0 − σ̂1 (|ẋ|/g_nom) ẑ1 (6.11), with ẋ the piston speeds workstation 1's controller used
+    (``xdot_piston_ws1_*``, when recorded); empty when the state layout is not recognized."""
     out: dict[str, np.ndarray] = {}
     state = channels.get("state")
     if state is None or np.ndim(state) != 2 or not state_names:
@@ -334,7 +352,14 @@ def rig_channels(channels: Mapping[str, np.ndarray], cfg: RigConfig, nominal: Ri
     out["F_fc"] = s0 * z - s1 * (np.abs(v) * s0 / _stribeck(fr, v)) * z
     if all(k in channels for k in ("sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat")):
         nfr = (nominal or cfg).to_dict()["friction"]
-        rate = np.abs(v) * float(nfr["sigma0"]) / _stribeck(nfr, v)
+        # the estimate with the piston speeds the controller used (workstation 1's measured ones) where
+        # recorded: with the true speeds a 50 Hz-filtered controller's F̂_fc is misreported many times over
+        # in the bursts (the true speed reaches 0.76 m/s where the filtered one is 0.1 m/s)
+        vm = v
+        if "xdot_piston_ws1_1" in channels and "xdot_piston_ws1_2" in channels:
+            vm = np.column_stack([np.asarray(channels["xdot_piston_ws1_1"], dtype=np.float64),
+                                  np.asarray(channels["xdot_piston_ws1_2"], dtype=np.float64)])
+        rate = np.abs(vm) * float(nfr["sigma0"]) / _stribeck(nfr, vm)
         est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
                - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
         if est.shape == z.shape:

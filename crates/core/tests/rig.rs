@@ -193,14 +193,18 @@ fn stiff_spring_approaches_the_rigid_object() {
     assert!(d3.0 < 1e-7 && d3.1 < 0.02, "{d3:?}");
 }
 
-/// The network delay on the object position drives the internal force: with
-/// the thesis's layout (workstation 2 receives actuator 1's encoder one
-/// sample late) the two halves disagree on X and squeeze the stiff object;
-/// with each workstation on its own encoder (`object_position = "local"`)
-/// the internal force is an order of magnitude smaller. Measured over the
-/// second period of the R16 setting: ±≈215 N against ±≈20 N.
+/// The network delay drives the internal force through the pairing of the
+/// delayed object position with the receiver's current X^d
+/// (`reference_source = "clock"`): the two workstations then disagree on the
+/// error by about Ẋ·T, and the σ̂0 adaptation of each integrates its own
+/// error into a different friction estimate. When X^d travels with the
+/// position (`"sender"`, Section 8.2.1) both see the same error one sample
+/// apart, and the internal force is several times smaller. Scale errors off.
+/// Measured over the second period of the R16 setting: ±≈200 N (clock)
+/// against ±≈50 N (sender); each workstation on its own encoder ±≈20 N.
 #[test]
 fn delayed_object_position_drives_the_internal_force() {
+    use cohydra_core::sim::{ObjectPosition, ReferenceSource};
     let mut cfg = RigConfig::default();
     cfg.hydraulics.supply_droop = 0.1;
     cfg.hydraulics.supply_ripple = 0.03;
@@ -208,17 +212,60 @@ fn delayed_object_position_drives_the_internal_force() {
     let reference = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 2.0 };
     let ctrl = Dsc::with_model(LineModel::new(&cfg, None).unwrap(), table_8_1(reference)).unwrap();
     let opts = sampled(10.0, 1e-4);
-    let range = |source: cohydra_core::sim::ObjectPosition| {
+    let range = |source: ObjectPosition, rs: ReferenceSource| {
         let mut l = RigLoopConfig::default();
+        l.sensors.encoder_scale_error = [0.0; 2];
         l.object_position = source;
+        l.reference_source = rs;
         let tr = simulate_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, &mut |_| true).unwrap();
         let f: Vec<f64> = (0..tr.len()).filter(|&r| tr.t[r] >= 5.0).map(|r| tr.f_int[3 * r]).collect();
         f.iter().fold(0.0f64, |m, v| m.max(v.abs()))
     };
-    let thesis = range(cohydra_core::sim::ObjectPosition::Actuator1);
-    let local = range(cohydra_core::sim::ObjectPosition::Local);
-    println!("max |F_int| in period 2: actuator-1 position {thesis:.1} N, local {local:.1} N");
-    assert!(thesis > 100.0 && local < 50.0 && thesis > 4.0 * local, "actuator-1 position {thesis} N, local {local} N");
+    let clock = range(ObjectPosition::Actuator1, ReferenceSource::Clock);
+    let sender = range(ObjectPosition::Actuator1, ReferenceSource::Sender);
+    let local = range(ObjectPosition::Local, ReferenceSource::Sender);
+    println!("max |F_int| in period 2: clock {clock:.1} N, sender {sender:.1} N, local {local:.1} N");
+    assert!(clock > 100.0 && clock > 2.5 * sender, "clock {clock} N, sender {sender} N");
+    assert!(local < sender, "local {local} N, sender {sender} N");
+}
+
+/// Encoder scale errors (Section 8.1) make the uncoordinated P-control fight:
+/// each actuator servoes its own encoder to X^d, so the pistons differ by
+/// (ε1 − ε2)/(1 + ε)·X^d and the stiff object turns that into an internal
+/// force k·(ε1 − ε2)·X^d. The valve integrates the position error, so the
+/// fight does not depend on the gain: at the far end of the 0.12 m travel
+/// the internal force is within 25 % of k (ε1 − ε2) X^d at 1000 and
+/// 4000 V/m (the rest is the velocity-error and flow-pressure coupling),
+/// and without scale errors it is several times smaller.
+#[test]
+fn encoder_scale_errors_make_p_control_fight_independently_of_the_gain() {
+    use cohydra_core::control::ProportionalTracking;
+    let mut cfg = RigConfig::default();
+    cfg.hydraulics.supply_ripple = 0.0;
+    let rig = RigPlant::new(&cfg).unwrap();
+    let reference = ReferenceConfig::Travel { start: [0.0; 3], axis: [1.0, 0.0, 0.0], travel: 0.12, frequency: 0.2, periods: 1.0 };
+    let opts = sampled(5.0, 1e-4);
+    let at_far_end = |gain: f64, eps: [f64; 2]| {
+        let ctrl = ProportionalTracking::new(LineModel::new(&cfg, None).unwrap(), gain, &reference).unwrap();
+        let mut l = RigLoopConfig::default();
+        l.sensors.encoder_scale_error = eps;
+        l.sensors.encoder_resolution = 0.0;
+        let tr = simulate_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, &mut |_| true).unwrap();
+        // mean over 2.4–2.6 s (X^d within 0.3 mm of 0.12 m)
+        let f: Vec<f64> = (0..tr.len()).filter(|&r| (tr.t[r] - 2.5).abs() <= 0.1).map(|r| tr.f_int[3 * r]).collect();
+        f.iter().sum::<f64>() / f.len() as f64
+    };
+    let k = cfg.object.stiffness;
+    let eps = [0.005, 0.002];
+    let predicted = k * (eps[0] - eps[1]) * 0.12;
+    let (f1, f4) = (at_far_end(1000.0, eps), at_far_end(4000.0, eps));
+    let f0 = at_far_end(2000.0, [0.0; 2]);
+    println!("F_int at the far end: {f1:.1} N (1000 V/m), {f4:.1} N (4000 V/m), predicted ±{predicted:.1} N; no scale error {f0:.1} N");
+    for f in [f1, f4] {
+        assert!((f.abs() - predicted).abs() < 0.25 * predicted, "{f} N vs ±{predicted} N");
+    }
+    assert!((f1 - f4).abs() < 0.15 * predicted, "gain-dependent: {f1} vs {f4}");
+    assert!(f0.abs() < 0.3 * predicted, "{f0}");
 }
 
 /// A Monte-Carlo sample of the rig: the streaming batch metrics of the two-workstation loop

@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 use serde_json::Value;
 
 use crate::sim::{from_value, get_f64, parse_options, run_detached, trajectory_dict_cols, Columns};
-use crate::{config_err, py_err};
+use crate::{arr2, config_err, py_err};
 
 /// Parse a rig configuration; errors name `plant.<field>`.
 fn rig_config(text: &str, prefix: &str) -> PyResult<RigConfig> {
@@ -106,6 +106,24 @@ fn simulate_rig<'py>(
     Ok(d)
 }
 
+/// The one-sample map of the two-workstation loop linearized at sample
+/// `k_star` (`cohydra_core::sim::rig_loop::loop_jacobian`): the Jacobian
+/// (n × n) of the loop state (plant, both controller states, filters, delay
+/// slots) by central differences with relative step `rel`.
+#[pyfunction]
+#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, k_star, rel=1e-6))]
+fn rig_loop_jacobian<'py>(py: Python<'py>, plant_json: &str, controller_json: &str, options_json: &str, rig_json: &str, k_star: usize, rel: f64) -> PyResult<Bound<'py, PyAny>> {
+    let cfg = rig_config(plant_json, "plant")?;
+    let plant = RigPlant::new(&cfg).map_err(py_err)?;
+    let ctrl = build(&cfg, controller_json)?;
+    let opts = parse_options(options_json)?;
+    let rv: Value = serde_json::from_str(rig_json).map_err(|e| config_err("rig", e.to_string()))?;
+    let rig: RigLoopConfig = from_value("rig", rv)?;
+    let x0 = plant.initial_state();
+    let (jac, n) = py.detach(|| cohydra_core::sim::rig_loop::loop_jacobian(&plant, ctrl.as_ref(), &x0, &opts, &rig, k_star, rel)).map_err(py_err)?;
+    arr2(py, jac, n)
+}
+
 /// The rig's rest state and its state names.
 #[pyfunction]
 fn rig_initial_state<'py>(py: Python<'py>, plant_json: &str) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<String>)> {
@@ -123,6 +141,7 @@ fn rig_config_normalized(plant_json: &str) -> PyResult<String> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_rig, m)?)?;
     m.add_function(wrap_pyfunction!(rig_initial_state, m)?)?;
+    m.add_function(wrap_pyfunction!(rig_loop_jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(rig_config_normalized, m)?)?;
     Ok(())
 }

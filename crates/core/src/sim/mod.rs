@@ -9,5 +9,5 @@ pub mod sensors;
 
 pub use integrator::{Dopri5, Rk4, System};
 pub use linearize::{linearize, Linearization};
-pub use rig_loop::{simulate_rig, ObjectPosition, RigLoopConfig};
+pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
 pub use sampled::{simulate, IntegratorKind, Mode, SimOptions, Trajectory, XcMethod};

@@ -4,12 +4,13 @@
 //! input. Each reads its own encoder (quantized), velocity (filtered
 //! difference), chamber pressures (noisy) and — workstation 1 — the load cell
 //! (noisy); the other side's readings arrive over the network after a delay
-//! of `network_delay` samples. The object position is actuator 1's encoder
-//! (Section 8.2.3: the more accurate one), so workstation 2 sees it delayed
-//! (`object_position = "local"`: each workstation uses its own encoder
-//! instead). Section 8.2.1 says the opposite (workstation 2 has the object
-//! position and sends it to workstation 1); the thesis contradicts itself
-//! there, and this follows 8.2.3 and SPEC §5. The supply pressure the
+//! of `network_delay` samples. By default the object position is actuator 1's
+//! encoder (Section 8.2.3: the more accurate one), so workstation 2 sees it
+//! delayed; `object_position = "actuator2"` is the literal reading of
+//! Section 8.2.1 (workstation 2 has the object position and sends it to
+//! workstation 1, which sees it delayed), and `"local"` gives each
+//! workstation its own encoder. Each encoder has a relative scale error
+//! (`sensors.encoder_scale_error`, Section 8.1). The supply pressure the
 //! controllers use is the nominal one.
 //!
 //! With ideal sensors and no delay both workstations see the plant's ideal
@@ -27,7 +28,7 @@ use crate::error::{Error, Result};
 use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
 use crate::sim::sampled::{rk4_xc, sim_err, Held, Mode, Recorder, SimOptions, Stepper, Trajectory, XcMethod};
-use crate::sim::sensors::{quantize, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
+use crate::sim::sensors::{encoder, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
 use crate::MAX_CYL;
 
 fn d_delay() -> usize {
@@ -47,6 +48,28 @@ pub struct RigLoopConfig {
     /// Where each workstation takes the object position from.
     #[serde(default)]
     pub object_position: ObjectPosition,
+    /// Where the workstation that receives the object position over the
+    /// network takes the desired trajectory from.
+    #[serde(default)]
+    pub reference_source: ReferenceSource,
+}
+
+/// The desired-trajectory source of the workstation that receives the object
+/// position over the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReferenceSource {
+    /// The desired trajectory travels with the object position (Section
+    /// 8.2.1: "desired and actual positions and velocities, and desired
+    /// accelerations" are sent in one message): the receiver evaluates X^d of
+    /// the sample whose position it holds, t − d·T, so both workstations see
+    /// the same error e, one of them `d` samples late.
+    #[default]
+    Sender,
+    /// Each workstation evaluates X^d at its own clock t: the receiver pairs a
+    /// position d samples old with the current X^d, an error offset of
+    /// about −Ẋ·d·T between the two workstations.
+    Clock,
 }
 
 /// The object-position source of the workstations.
@@ -60,18 +83,22 @@ pub enum ObjectPosition {
     /// Each workstation its own encoder (X = d_i(x_i − x_i⁰); the two differ
     /// by the spring deflection, but neither waits for the network).
     Local,
+    /// Actuator 2's encoder for both (Section 8.2.1: workstation 2 "has the
+    /// object position" and sends it to workstation 1, which receives it
+    /// over the network).
+    Actuator2,
 }
 
 impl Default for RigLoopConfig {
     fn default() -> Self {
-        RigLoopConfig { sensors: SensorConfig::default(), network_delay: 1, object_position: ObjectPosition::Actuator1 }
+        RigLoopConfig { sensors: SensorConfig::default(), network_delay: 1, object_position: ObjectPosition::Actuator1, reference_source: ReferenceSource::Sender }
     }
 }
 
 impl RigLoopConfig {
     /// Ideal sensors, no delay.
     pub fn ideal() -> Self {
-        RigLoopConfig { sensors: SensorConfig::ideal(), network_delay: 0, object_position: ObjectPosition::Actuator1 }
+        RigLoopConfig { sensors: SensorConfig::ideal(), network_delay: 0, object_position: ObjectPosition::Actuator1, reference_source: ReferenceSource::Sender }
     }
 
     /// Check the settings; errors name the field.
@@ -87,6 +114,11 @@ impl RigLoopConfig {
                 return Err(Error::config(f, format!("must be non-negative and finite, got {v}")));
             }
         }
+        for (k, e) in s.encoder_scale_error.iter().enumerate() {
+            if !(e.is_finite() && e.abs() < 0.5) {
+                return Err(Error::config("sensors.encoder_scale_error", format!("entry {} must be finite with |ε| < 0.5, got {e}", k + 1)));
+            }
+        }
         if self.network_delay > MAX_DELAY {
             return Err(Error::config("network_delay", format!("at most {MAX_DELAY} samples, got {}", self.network_delay)));
         }
@@ -95,9 +127,12 @@ impl RigLoopConfig {
 }
 
 /// Names of the extra channels the rig loop records.
-pub const RIG_CHANNELS: [&str; 6] = ["x_measured", "xdot_measured", "x_measured_ws2", "load_cell", "p_s", "p_s_true"];
+/// `xdot_piston_ws1_1`, `xdot_piston_ws1_2` are the piston speeds workstation 1's controller uses
+/// (its filtered difference, actuator 2's received over the network).
+pub const RIG_CHANNELS: [&str; 8] = ["x_measured", "xdot_measured", "x_measured_ws2", "load_cell", "p_s", "p_s_true", "xdot_piston_ws1_1", "xdot_piston_ws1_2"];
 
 /// The sensor and network state of the loop.
+#[derive(Clone)]
 struct Sensors {
     cfg: SensorConfig,
     rng: Rng,
@@ -112,7 +147,7 @@ impl Sensors {
         let _ = t;
         let mut own = [Message::default(); 2];
         for k in 0..2 {
-            let enc = plant.x0[k] + quantize(m_true.x_piston[k] - plant.x0[k], self.cfg.encoder_resolution);
+            let enc = encoder(m_true.x_piston[k], plant.x0[k], self.cfg.encoder_resolution, self.cfg.encoder_scale_error[k]);
             let v = if self.cfg.velocity_cutoff_hz > 0.0 { self.filters[k].step(enc) } else { m_true.xd_piston[k] };
             let (n1, n2) = (self.rng.normal(), self.rng.normal());
             own[k] = Message { x: enc, v, p_in: x[plant.p_in() + k] + self.cfg.pressure_noise * n1, p_out: x[plant.p_out() + k] + self.cfg.pressure_noise * n2, load: 0.0 };
@@ -131,6 +166,7 @@ fn assemble(plant: &RigPlant, t: f64, w: usize, own: &[Message; 2], recv: &[Mess
     let j = match source {
         ObjectPosition::Actuator1 => 0,
         ObjectPosition::Local => w,
+        ObjectPosition::Actuator2 => 1,
     };
     let dj = plant.dir[j];
     plant.line_measurement(
@@ -152,6 +188,134 @@ pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], o
     Ok(tr)
 }
 
+/// The whole state of the two-workstation loop at the start of a sample:
+/// the plant, both workstations' controller states, the velocity filters and
+/// the delay lines (and the noise generator), with scratch space, allocated
+/// once per run.
+#[derive(Clone)]
+struct LoopState {
+    x: Vec<f64>,
+    xc: [Vec<f64>; 2],
+    dxc: [Vec<f64>; 2],
+    st: Vec<Vec<f64>>,
+    u: [f64; 2],
+    sensors: Sensors,
+}
+
+impl LoopState {
+    /// The loop at rest at `x0` before its first sample.
+    fn new(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, rig: &RigLoopConfig) -> Result<Self> {
+        let nxc = controller.n_states();
+        let m0 = plant.measure(0.0, x0, true, false)?;
+        // before the first message the receivers hold the start reading (encoder and true velocity), and
+        // the velocity filters start at rest at the start encoder reading
+        let enc0 = |k: usize| encoder(m0.x_piston[k], plant.x0[k], rig.sensors.encoder_resolution, rig.sensors.encoder_scale_error[k]);
+        let fill = |k: usize| Message { x: enc0(k), v: m0.xd_piston[k], p_in: x0[plant.p_in() + k], p_out: x0[plant.p_out() + k], load: m0.f_c.map_or(0.0, |f| f[0][0]) };
+        let mut filters = [FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, enc0(0)), FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, enc0(1))];
+        for k in 0..2 {
+            filters[k].v = m0.xd_piston[k];
+        }
+        let sensors = Sensors { cfg: rig.sensors, rng: Rng::new(rig.sensors.seed), filters, links: [DelayLine::new(rig.network_delay, fill(0))?, DelayLine::new(rig.network_delay, fill(1))?] };
+        Ok(LoopState {
+            x: x0.to_vec(),
+            xc: [vec![0.0; nxc], vec![0.0; nxc]],
+            dxc: [vec![0.0; nxc], vec![0.0; nxc]],
+            st: if opts.xc_method == XcMethod::Rk4 { vec![vec![0.0; nxc]; 4] } else { Vec::new() },
+            u: [0.0; 2],
+            sensors,
+        })
+    }
+
+    /// Sample `k`: read the sensors, exchange the messages, run both
+    /// workstations (initializing their states at k = 0) and set the held
+    /// valve inputs. Returns the two workstations' measurements and the
+    /// workstations' own messages.
+    fn control(&mut self, plant: &RigPlant, controller: &dyn Controller, rig: &RigLoopConfig, opts: &SimOptions, k: usize) -> Result<([Measurement; 2], [Message; 2])> {
+        let t = k as f64 * opts.period;
+        // the clock each workstation evaluates the reference at: the receiver of the object position
+        // uses the sample its position comes from when the reference travels with it
+        let t_late = if k >= rig.network_delay { (k - rig.network_delay) as f64 * opts.period } else { 0.0 };
+        let t_ws = match (rig.reference_source, rig.object_position) {
+            (ReferenceSource::Sender, ObjectPosition::Actuator1) => [t, t_late],
+            (ReferenceSource::Sender, ObjectPosition::Actuator2) => [t_late, t],
+            _ => [t, t],
+        };
+        let forces = controller.needs_contact_forces();
+        PlantModel::check_inputs(plant, &self.x, &self.u).map_err(|e| sim_err(t, e))?;
+        let m_true = plant.measure(t, &self.x, true, false).map_err(|e| sim_err(t, e))?;
+        let (own, recv) = self.sensors.read(plant, t, &self.x, &m_true);
+        let ms = [assemble(plant, t_ws[0], 0, &own, &recv, forces, rig.object_position), assemble(plant, t_ws[1], 1, &own, &recv, forces, rig.object_position)];
+        let mut uw = [0.0; MAX_CYL];
+        for w in 0..2 {
+            if k == 0 {
+                controller.init_state(&ms[w], &mut self.xc[w])?;
+                controller.project_state(&mut self.xc[w]);
+            }
+            controller.update(&ms[w], &self.xc[w], &mut uw[..2], &mut self.dxc[w]).map_err(|e| sim_err(t, e))?;
+            if !uw[w].is_finite() {
+                return Err(Error::Simulation { t, message: format!("workstation {} returned a non-finite valve input", w + 1) });
+            }
+            self.u[w] = plant.saturate(uw[w]);
+        }
+        Ok((ms, own))
+    }
+
+    /// Advance both controller states and the plant over the sample period after [`LoopState::control`].
+    fn advance(&mut self, plant: &RigPlant, controller: &dyn Controller, opts: &SimOptions, stepper: &mut Stepper, t: f64, ms: &[Measurement; 2]) -> Result<()> {
+        for w in 0..2 {
+            match opts.xc_method {
+                XcMethod::Euler => {
+                    for (a, b) in self.xc[w].iter_mut().zip(&self.dxc[w]) {
+                        *a += opts.period * b;
+                    }
+                }
+                XcMethod::Rk4 => rk4_xc(controller, &ms[w], 2, t, opts.period, &mut self.xc[w], &self.dxc[w], &mut self.st)?,
+            }
+            controller.project_state(&mut self.xc[w]);
+        }
+        let sys = Held { plant, u: &self.u };
+        stepper.advance(&sys, t, t + opts.period, &mut self.x, true)?;
+        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Simulation { t: t + opts.period, message: format!("state {} became non-finite", PlantModel::state_names(plant)[i]) });
+        }
+        Ok(())
+    }
+
+    /// Length of [`LoopState::flat`].
+    fn n_flat(&self) -> usize {
+        self.x.len() + 2 * self.xc[0].len() + 4 + 2 * 5 * self.sensors.links[0].slots().len()
+    }
+
+    /// The loop state as one vector (plant, controller states of workstations 1 and 2, the filters'
+    /// last position and velocity, every slot of both delay lines), read (`set = false`) into `v`
+    /// or written from it.
+    fn flat(&mut self, v: &mut [f64], set: bool) {
+        let mut i = 0;
+        let mut io = |a: &mut f64| {
+            if set {
+                *a = v[i];
+            } else {
+                v[i] = *a;
+            }
+            i += 1;
+        };
+        self.x.iter_mut().for_each(&mut io);
+        self.xc[0].iter_mut().for_each(&mut io);
+        self.xc[1].iter_mut().for_each(&mut io);
+        for f in self.sensors.filters.iter_mut() {
+            io(&mut f.last);
+            io(&mut f.v);
+        }
+        for l in self.sensors.links.iter_mut() {
+            for m in l.slots_mut() {
+                for a in [&mut m.x, &mut m.v, &mut m.p_in, &mut m.p_out, &mut m.load] {
+                    io(a);
+                }
+            }
+        }
+    }
+}
+
 /// [`simulate_rig`], sending every recorded sample (and the rig's extra channels [`RIG_CHANNELS`])
 /// to `tr` (e.g. the streaming metrics of a Monte-Carlo batch).
 pub fn simulate_rig_into<R: Recorder + ?Sized>(
@@ -163,84 +327,31 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
     progress: &mut dyn FnMut(f64) -> bool,
     tr: &mut R,
 ) -> Result<()> {
-    opts.validate()?;
-    rig.validate()?;
-    if opts.mode != Mode::Sampled {
-        return Err(Error::config("simulation.mode", "the rig loop is sampled (its controllers run on real computers)"));
-    }
+    check(plant, x0, opts, rig)?;
     tr.extra_names(&RIG_CHANNELS);
-    let nc = 2;
     let ns = PlantModel::n_states(plant);
     let nxc = controller.n_states();
-    PlantModel::check_inputs(plant, x0, &[0.0; 2])?;
     let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
-    let mut x = x0.to_vec();
-    let mut xc = [vec![0.0; nxc], vec![0.0; nxc]];
-    let mut dxc = [vec![0.0; nxc], vec![0.0; nxc]];
+    let mut ls = LoopState::new(plant, controller, x0, opts, rig)?;
     let mut yrec = vec![0.0; ns + nxc];
-    let mut uw = [0.0; MAX_CYL];
-    let mut u = [0.0; 2];
-    let mut st: Vec<Vec<f64>> = if opts.xc_method == XcMethod::Rk4 { vec![vec![0.0; nxc]; 4] } else { Vec::new() };
     let mut stepper = Stepper::new(opts.integrator, ns, opts.period);
-    let forces = controller.needs_contact_forces();
-    let m0 = plant.measure(0.0, &x, true, false)?;
-    // before the first message the receivers hold the start reading (encoder and true velocity), and
-    // the velocity filters start at rest at the start encoder reading
-    let enc0 = |k: usize| plant.x0[k] + quantize(m0.x_piston[k] - plant.x0[k], rig.sensors.encoder_resolution);
-    let fill = |k: usize| Message { x: enc0(k), v: m0.xd_piston[k], p_in: x0[plant.p_in() + k], p_out: x0[plant.p_out() + k], load: m0.f_c.map_or(0.0, |f| f[0][0]) };
-    let mut filters = [FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, enc0(0)), FilteredDifference::new(rig.sensors.velocity_cutoff_hz, opts.period, enc0(1))];
-    for k in 0..2 {
-        filters[k].v = m0.xd_piston[k];
-    }
-    let mut sensors = Sensors { cfg: rig.sensors, rng: Rng::new(rig.sensors.seed), filters, links: [DelayLine::new(rig.network_delay, fill(0))?, DelayLine::new(rig.network_delay, fill(1))?] };
     let report_every = (n_samples / 100).max(1);
-    let mut extra = [0.0; RIG_CHANNELS.len()];
     let ps_i = plant.p_s();
     for k in 0..=n_samples {
         let t = k as f64 * opts.period;
         let step = (|| -> Result<()> {
-            PlantModel::check_inputs(plant, &x, &u).map_err(|e| sim_err(t, e))?;
-            let m_true = plant.measure(t, &x, true, false).map_err(|e| sim_err(t, e))?;
-            let (own, recv) = sensors.read(plant, t, &x, &m_true);
-            let ms = [assemble(plant, t, 0, &own, &recv, forces, rig.object_position), assemble(plant, t, 1, &own, &recv, forces, rig.object_position)];
-            for w in 0..2 {
-                if k == 0 {
-                    controller.init_state(&ms[w], &mut xc[w])?;
-                    controller.project_state(&mut xc[w]);
-                }
-                controller.update(&ms[w], &xc[w], &mut uw[..nc], &mut dxc[w]).map_err(|e| sim_err(t, e))?;
-                if !uw[w].is_finite() {
-                    return Err(Error::Simulation { t, message: format!("workstation {} returned a non-finite valve input", w + 1) });
-                }
-                u[w] = plant.saturate(uw[w]);
-            }
+            let (ms, own) = ls.control(plant, controller, rig, opts, k)?;
             if k % opts.record_every == 0 {
-                yrec[..ns].copy_from_slice(&x);
-                yrec[ns..].copy_from_slice(&xc[0]);
-                extra = [ms[0].pose[0], ms[0].vel[0], ms[1].pose[0], own[0].load, ms[0].p_s, x[ps_i]];
-                tr.record(plant, controller, t, &yrec, &u)?;
+                yrec[..ns].copy_from_slice(&ls.x);
+                yrec[ns..].copy_from_slice(&ls.xc[0]);
+                let extra = [ms[0].pose[0], ms[0].vel[0], ms[1].pose[0], own[0].load, ms[0].p_s, ls.x[ps_i], ms[0].xd_piston[0], ms[0].xd_piston[1]];
+                tr.record(plant, controller, t, &yrec, &ls.u)?;
                 tr.record_extra(&extra);
             }
             if k == n_samples {
                 return Ok(());
             }
-            for w in 0..2 {
-                match opts.xc_method {
-                    XcMethod::Euler => {
-                        for (a, b) in xc[w].iter_mut().zip(&dxc[w]) {
-                            *a += opts.period * b;
-                        }
-                    }
-                    XcMethod::Rk4 => rk4_xc(controller, &ms[w], nc, t, opts.period, &mut xc[w], &dxc[w], &mut st)?,
-                }
-                controller.project_state(&mut xc[w]);
-            }
-            let sys = Held { plant, u: &u };
-            stepper.advance(&sys, t, t + opts.period, &mut x, true)?;
-            if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-                return Err(Error::Simulation { t: t + opts.period, message: format!("state {} became non-finite", PlantModel::state_names(plant)[i]) });
-            }
-            Ok(())
+            ls.advance(plant, controller, opts, &mut stepper, t, &ms)
         })();
         if let Err(e) = step {
             match e {
@@ -255,8 +366,69 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
             return Err(Error::Simulation { t, message: "interrupted".into() });
         }
     }
-    let _ = extra;
     progress(1.0);
     tr.finish(stepper.steps(n_samples, opts.period));
     Ok(())
+}
+
+fn check(plant: &RigPlant, x0: &[f64], opts: &SimOptions, rig: &RigLoopConfig) -> Result<()> {
+    opts.validate()?;
+    rig.validate()?;
+    if opts.mode != Mode::Sampled {
+        return Err(Error::config("simulation.mode", "the rig loop is sampled (its controllers run on real computers)"));
+    }
+    PlantModel::check_inputs(plant, x0, &[0.0; 2])
+}
+
+/// The one-sample map of the whole loop, linearized at sample `k_star` of a
+/// run from `x0`: the loop runs to the start of sample `k_star`, then each
+/// component of its state (plant, both controller states, velocity filters,
+/// delay-line slots: `n` numbers) is perturbed by ±δ_i = ±(`rel` |s_i| + 1e-12)
+/// and the loop advanced by one sample; the central differences give the
+/// Jacobian J (n × n, row-major), whose eigenvalues z are the loop's local
+/// discrete-time modes (frequency arg z / 2πT, decay ln|z| / T). Sensor noise
+/// and quantization must be off (the map must be smooth); returns (J, n).
+/// Not on any per-step path (it clones the loop state 2n times).
+pub fn loop_jacobian(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, rig: &RigLoopConfig, k_star: usize, rel: f64) -> Result<(Vec<f64>, usize)> {
+    check(plant, x0, opts, rig)?;
+    let s = &rig.sensors;
+    if s.encoder_resolution != 0.0 || s.pressure_noise != 0.0 || s.load_cell_noise != 0.0 {
+        return Err(Error::config("rig.sensors", "the linearization needs encoder_resolution = pressure_noise = load_cell_noise = 0"));
+    }
+    if !(rel.is_finite() && rel > 0.0) {
+        return Err(Error::config("rel", format!("must be positive, got {rel}")));
+    }
+    let ns = PlantModel::n_states(plant);
+    let mut ls = LoopState::new(plant, controller, x0, opts, rig)?;
+    let mut stepper = Stepper::new(opts.integrator, ns, opts.period);
+    for k in 0..k_star {
+        let (ms, _) = ls.control(plant, controller, rig, opts, k)?;
+        ls.advance(plant, controller, opts, &mut stepper, k as f64 * opts.period, &ms)?;
+    }
+    let n = ls.n_flat();
+    let mut s0 = vec![0.0; n];
+    ls.flat(&mut s0, false);
+    let t = k_star as f64 * opts.period;
+    let mut step = |v: &[f64], out: &mut [f64]| -> Result<()> {
+        let mut l = ls.clone();
+        l.flat(&mut v.to_vec(), true);
+        let (ms, _) = l.control(plant, controller, rig, opts, k_star)?;
+        l.advance(plant, controller, opts, &mut stepper, t, &ms)?;
+        l.flat(out, false);
+        Ok(())
+    };
+    let mut jac = vec![0.0; n * n];
+    let (mut v, mut fp, mut fm) = (s0.clone(), vec![0.0; n], vec![0.0; n]);
+    for j in 0..n {
+        let d = rel * s0[j].abs() + 1e-12;
+        v[j] = s0[j] + d;
+        step(&v, &mut fp)?;
+        v[j] = s0[j] - d;
+        step(&v, &mut fm)?;
+        v[j] = s0[j];
+        for i in 0..n {
+            jac[i * n + j] = (fp[i] - fm[i]) / (2.0 * d);
+        }
+    }
+    Ok((jac, n))
 }

@@ -68,6 +68,15 @@ pub fn quantize(x: f64, res: f64) -> f64 {
     }
 }
 
+/// A cable encoder whose zero is at `zero` (m), with relative scale error
+/// `scale_error` (the cable drum's effective radius is off by that fraction,
+/// thesis Section 8.1) and resolution `res`: it reads
+/// zero + res · round((1 + scale_error)(x − zero)/res).
+#[inline]
+pub fn encoder(x: f64, zero: f64, res: f64, scale_error: f64) -> f64 {
+    zero + quantize((1.0 + scale_error) * (x - zero), res)
+}
+
 /// Velocity by filtered numerical differentiation: the backward difference
 /// through a first-order low-pass with cut-off f_c, discretized exactly for
 /// a held difference: v_k = a v_{k−1} + (1 − a)(x_k − x_{k−1})/T, a = e^{−2πf_c T}.
@@ -137,6 +146,17 @@ impl DelayLine {
         Ok(DelayLine { buf: [fill; MAX_DELAY + 1], head: 0, d })
     }
 
+    /// Every slot of the ring buffer (the d messages in flight and the slot
+    /// written next), e.g. to read or set the loop's state.
+    pub fn slots(&self) -> &[Message] {
+        &self.buf[..self.d + 1]
+    }
+
+    /// [`DelayLine::slots`], mutable.
+    pub fn slots_mut(&mut self) -> &mut [Message] {
+        &mut self.buf[..self.d + 1]
+    }
+
     /// Send the message of this sample, receive the one sent `d` samples ago.
     #[inline]
     pub fn push(&mut self, m: Message) -> Message {
@@ -156,6 +176,13 @@ pub struct SensorConfig {
     /// Encoder resolution (m); 0 = ideal. 0.038 mm (1024 counts/rev).
     #[serde(default = "d_res")]
     pub encoder_resolution: f64,
+    /// Relative scale error of each actuator's cable encoder (dimensionless;
+    /// the reading is (1 + ε_i)·(x_i − x_i⁰) from its zero). Section 8.1:
+    /// "relative errors of about 0.5 % and 0.2 %, for Actuators 1 and 2"
+    /// (a fixed calibration error per encoder; its sign is not printed).
+    /// Default (0.005, 0.002); (0, 0) = exact scale.
+    #[serde(default = "d_scale")]
+    pub encoder_scale_error: [f64; 2],
     /// Cut-off of the velocity filter (Hz); 0 = ideal velocity sensor.
     #[serde(default = "d_cutoff")]
     pub velocity_cutoff_hz: f64,
@@ -173,6 +200,9 @@ pub struct SensorConfig {
 fn d_res() -> f64 {
     0.038e-3
 }
+fn d_scale() -> [f64; 2] {
+    [0.005, 0.002]
+}
 fn d_cutoff() -> f64 {
     50.0
 }
@@ -185,14 +215,14 @@ fn d_fnoise() -> f64 {
 
 impl Default for SensorConfig {
     fn default() -> Self {
-        SensorConfig { encoder_resolution: d_res(), velocity_cutoff_hz: d_cutoff(), pressure_noise: d_pnoise(), load_cell_noise: d_fnoise(), seed: 0 }
+        SensorConfig { encoder_resolution: d_res(), encoder_scale_error: d_scale(), velocity_cutoff_hz: d_cutoff(), pressure_noise: d_pnoise(), load_cell_noise: d_fnoise(), seed: 0 }
     }
 }
 
 impl SensorConfig {
     /// Ideal sensors (no quantization, exact velocity, no noise).
     pub fn ideal() -> Self {
-        SensorConfig { encoder_resolution: 0.0, velocity_cutoff_hz: 0.0, pressure_noise: 0.0, load_cell_noise: 0.0, seed: 0 }
+        SensorConfig { encoder_resolution: 0.0, encoder_scale_error: [0.0; 2], velocity_cutoff_hz: 0.0, pressure_noise: 0.0, load_cell_noise: 0.0, seed: 0 }
     }
 }
 
@@ -232,6 +262,28 @@ mod tests {
             assert!(((q / res).round() - q / res).abs() < 1e-9);
         }
         assert_eq!(quantize(0.123, 0.0), 0.123);
+    }
+
+    /// The encoder reads (1 + ε)(x − zero) from its zero, quantized; ε = 0 and res = 0 is exact.
+    #[test]
+    fn encoder_scale_error_scales_the_travel_from_the_zero() {
+        let (zero, res) = (0.2, 0.038e-3);
+        assert_eq!(encoder(0.3, zero, 0.0, 0.0), 0.3);
+        assert_eq!(encoder(zero, zero, res, 0.005), zero);
+        for k in 0..200 {
+            let x = 0.1 + k as f64 * 1.1e-3;
+            let exact = zero + 1.005 * (x - zero);
+            assert!((encoder(x, zero, 0.0, 0.005) - exact).abs() < 1e-15);
+            assert!((encoder(x, zero, res, 0.005) - exact).abs() <= 0.5 * res + 1e-15);
+        }
+        // 0.12 m of travel reads 0.6 mm long with ε = +0.5 %, 0.6 mm short with −0.5 %
+        assert!((encoder(zero + 0.12, zero, 0.0, 0.005) - zero - 0.12 - 0.6e-3).abs() < 1e-12);
+        assert!((encoder(zero + 0.12, zero, 0.0, -0.005) - zero - 0.12 + 0.6e-3).abs() < 1e-12);
+        // defaults from Section 8.1; ideal sensors have none
+        assert_eq!(SensorConfig::default().encoder_scale_error, [0.005, 0.002]);
+        assert_eq!(SensorConfig::ideal().encoder_scale_error, [0.0, 0.0]);
+        let c: SensorConfig = serde_json::from_str(r#"{"encoder_scale_error": [-0.005, 0.002]}"#).unwrap();
+        assert_eq!(c.encoder_scale_error, [-0.005, 0.002]);
     }
 
     /// On a ramp the filtered difference settles to the slope; its step
