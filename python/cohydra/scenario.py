@@ -107,7 +107,8 @@ such as ``plant.hydraulics.valve_lag`` or ``plant.actuators[0].x0`` work in
     # dsc: the DscConfig fields with the rig's θ = (m_rod1, m_rod2, m_o, σ12 ×2):
     #   w_theta_robot (1 value), w_theta_object (1), w_theta_sigma12 (1 or 2), w_phi (2 or 4),
     #   per-cylinder gains (tau0, k_f, gamma_f, w_sigma0/1, gamma_z0/1) 1 or 2 values, f_int_d (1),
-    #   adapt = true|false (default true: false holds every estimate at its initial value);
+    #   adapt = true|false (default true: false holds every estimate at its initial value),
+    #   estimates_hat0 (13: explicit initial θ̂ (m_rod1, m_rod2, m_o, σ̂12 ×2), φ̂ (4), σ̂0, σ̂1 (2 each));
     # both: optional alpha = [a1, a2] (load shares; default the plate masses) and a
     #   [controller.nominal] rig table (default: the plant's own rig)
 

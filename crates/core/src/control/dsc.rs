@@ -11,7 +11,7 @@
 //! - adaptation with discontinuous projection (7.10): θ̂' = Proj(w_θ Y_θ),
 //!   Y_θ = −Θᵀ(X, Ẋ_r, Ẍ_r)s; σ̂0' = Proj(w_σ0 Y_σ0), Y_σ0 = −[ẑ0]J_aᵀs;
 //!   σ̂1' = Proj(w_σ1 Y_σ1), Y_σ1 = [|ẋ|/g][ẑ1]J_aᵀs; φ̂' = Proj(w_φ Y_φ),
-//!   Y_φ = ΦᵀΓ_F F̃ ((7.18)–(7.28));
+//!   Y_φ = ΦᵀΓ_F F̃ ((7.18)–(7.28)); `adapt = false` holds every estimate;
 //! - observers (7.11)–(7.12): ẑ0' = ẋ − [|ẋ|/g]ẑ0 − Γ_z0⁻¹J_aᵀs,
 //!   ẑ1' = ẋ − [|ẋ|/g]ẑ1 + [|ẋ|/g]Γ_z1⁻¹J_aᵀs.
 //!

@@ -15,7 +15,10 @@
 //! - τ^d (6.51) = Θ1θ̂ − K_d(s1 − s2) − K_p e (the printed σ12 is σ̂12: (6.51)
 //!   itself equates it to Θ1θ̂); F^d (6.50)/(6.85) = J̄⁻¹Jᵀ(W†τ^d + V(F_int^d +
 //!   K_int(F_int^d − F_int))) + F̂^r_fc, F̂^r_fc (6.52) = [σ̂0]ẑ0 − [σ̂1][r(ẋ_r)]ẑ1;
-//! - U (6.48) = Â_cq⁻¹(Â_ca + Ḟ^d − Γ_F⁻¹J_aᵀs1 − K_F F̃).
+//! - U (6.48) = Â_cq⁻¹(Â_ca + Ḟ^d − Γ_F⁻¹J_aᵀs1 − K_F F̃);
+//! - optionally (`projection = true`, Remark 6.2.2(i)) every estimate rate passes
+//!   through the discontinuous projection (7.10) with DSC-style bounds;
+//!   `adapt = false` holds every parameter estimate (the observers keep running).
 //!
 //! F^d depends on X, X̂, Ẋ̂, θ̂, σ̂, ẑ and the reference, never on Ẋ directly
 //! (s1 − s2 = Ẋ_o − Ẋ_r), so Ḟ^d needs no acceleration; it is exact (dual

@@ -8,7 +8,9 @@
 //!   holds no measured velocity, so Ḟ^d needs no acceleration, Remark 3);
 //! - F^d (4.38) = J̄⁻¹Jᵀ(W†T^d + V(F_int^d + K_int(F_int^d − F_int)));
 //! - U (4.8) = Â_cq⁻¹(Â_ca + Ḟ^d − Γ_F⁻¹ J̄ A s1 − K_F F̃);
-//! - θ̂' = −Γ_θ⁻¹[Θ1ᵀs1 + Θ2ᵀs2] (4.12)–(4.14), φ̂' = Γ_φ⁻¹ΦᵀΓ_F F̃ (4.15).
+//! - θ̂' = −Γ_θ⁻¹[Θ1ᵀs1 + Θ2ᵀs2] (4.12)–(4.14), φ̂' = Γ_φ⁻¹ΦᵀΓ_F F̃ (4.15);
+//!   optionally (`projection = true`, Remark 6.2.2(i)) through the discontinuous
+//!   projection (7.10) with DSC-style bounds; `adapt = false` sets both to zero.
 //!
 //! Controller state: [X̂ (3), Ẋ̂ (3), θ̂ (8n + 2), φ̂ (2 n_c)]. Ḟ^d is exact
 //! (dual numbers along Ẋ, the observer and estimate rates and the reference's
