@@ -307,15 +307,13 @@ def _r11(ctx: Any) -> Section:
     ]
     sec.checks.append(Check("peak |u| below R10's", lower, f"{r11['peak_abs_u']:.3f} V < {r10['peak_abs_u']:.3f} V"))
     f = r11["steady_internal_force_N"]
+    sec.items += _internal_items(ctx, "6.2", "R11")
     sec.notes.append(
-        f"The horizontal internal force is {g(f[0], 2)} N, {g(40.0 / f[0], 2)}× below the thesis's ≈ 40 N: the "
-        "force feedback divides the no-feedback internal force by 1 + K_int = 4 exactly (R10 → R11 ratio "
-        f"{ratio:.3f}, as (6.86) says), and the no-feedback value is fixed by the arm geometry at the end pose "
-        f"(R10: {g(r10['steady_internal_force_N'][0], 3)} N) and by the friction-estimate error, both of which "
-        "differ from the thesis's (its geometry is not given; SPEC §2 fixes ours). If the thesis's 40 N is "
-        "likewise a quarter of its no-feedback value, its arms' internal weight term was ≈ 4× ours. The internal "
-        f"moment ({g(f[2], 3)} N m) is again much larger than the horizontal force. Peak |u| is lower, as the "
-        "thesis reports, and the brief saturation of R10 disappears.")
+        f"The horizontal internal force is {g(f[0], 2)} N, {g(40.0 / f[0], 2)}× below the thesis's ≈ 40 N; the force "
+        "feedback divides the no-feedback internal force by 1 + K_int = 4 exactly (R10 → R11 ratio "
+        f"{ratio:.3f}, as (6.86) says). " + _internal_note(ctx, "6.2") + f" The internal moment ({g(f[2], 3)} N m) is "
+        "again much larger than the horizontal force. Peak |u| is lower, as the thesis reports, and the brief "
+        "saturation of R10 disappears.")
     return sec
 
 
@@ -344,16 +342,62 @@ def _r13(ctx: Any) -> Section:
     sec.items.append(Item("the same with K_int 0 (extra run)", "(not shown)", wrench(f0),
                           compare(f0[0], 40.0)))
     f = m["steady_internal_force_N"]
+    sec.items += _internal_items(ctx, "DSC", "R13")
     sec.notes.append(
         f"Near-zero steady error as reported. The horizontal internal force with K_int = 3 is {g(f[0], 2)} N, "
-        f"{g(40.0 / f[0], 2)}× below the thesis's 40 N; without force feedback DSC gives {g(f0[0], 3)} N — the "
-        "thesis's value — and (7.55) divides it by 1 + K_int = 4 (the identity check above holds to 1 %). Either "
-        "the thesis's internal weight term was ≈ 4× ours (its geometry differs and is not printed) or its 40 N "
-        "belongs to a run without effective force feedback (the text says K_int = 3); the text does not let us "
-        "tell which. As in R10, F̂_fc has the shape of F_fc but "
-        "σ̂0 of link 2 stays near its 1.5× start. σ̂1 of some cylinders ends at "
-        f"{g(m['sigma1_hat_ratio_range'][1], 2)}× the truth (the projection keeps it within 10×).")
+        f"{g(40.0 / f[0], 2)}× below the thesis's 40 N; without force feedback DSC gives {g(f0[0], 3)} N and (7.55) "
+        "divides it by 1 + K_int = 4 (the identity check above holds to 1 %). " + _internal_note(ctx, "DSC")
+        + " As in R10, F̂_fc has the shape of F_fc but σ̂0 of link 2 stays near its 1.5× start. σ̂1 of some "
+        f"cylinders ends at {g(m['sigma1_hat_ratio_range'][1], 2)}× the truth (the projection keeps it within 10×).")
     return sec
+
+
+def _heading_internal() -> str:
+    from ._settle_internal import HEADING_INTERNAL
+
+    return HEADING_INTERNAL
+
+
+def _anchor(heading: str) -> str:
+    from ._verdicts import anchor
+
+    return anchor(heading)
+
+
+def _internal_items(ctx: Any, ctrl: str, sid: str) -> list[Item]:
+    """Extra rows of R11/R13 from the internal-force section's runs (none if its runs were not made)."""
+    e = ctx.extra.get("internal")
+    if not e:
+        return []
+    from ._settle_internal import THESIS_F_INT_N, finished
+
+    low = next((r for r in e["region"][sid] if abs(r["scale"] - 0.5) < 1e-9), None)
+    ship = e["causes"][ctrl]["shipped"]
+    out = [Item("peak |F_int,x| during the motion (same run)", f"≈ {THESIS_F_INT_N:g} N (if the thesis's number is "
+                "the peak)", f"{g(ship['f_int_peak_x_motion'], 3)} N", compare(ship["f_int_peak_x_motion"], THESIS_F_INT_N))]
+    if low is not None and finished(low):
+        out.append(Item("steady F_int,x with σ̂(0) = 0.5 σ (extra run; the thesis's initial friction estimates are not "
+                        "printed)", f"≈ {THESIS_F_INT_N:g} N", f"{g(low['f_int_steady'][0], 3)} N",
+                        compare(low["f_int_steady"][0], THESIS_F_INT_N)))
+    return out
+
+
+def _internal_note(ctx: Any, ctrl: str) -> str:
+    """The sentence of the R11/R13/R14 notes that points to the internal-force section, with its numbers."""
+    link = f"[{_heading_internal()}](#{_anchor(_heading_internal())})"
+    e = ctx.extra.get("internal")
+    if not e or "parts" not in e["causes"][ctrl]["shipped"]:
+        return f"The causes are split by experiment in {link}."
+    p = e["causes"][ctrl]["shipped"]["parts"]
+    exact = e["causes"][ctrl]["exact"]["f_int_steady"][0]
+    return (f"{link} splits the steady value by experiment: the arms' weight gives {g(p['geometry'][0], 3)} N (every "
+            f"estimate exact and held: {g(exact, 3)} N; without feedback {g(exact * 4.0, 3)} N, which "
+            f"{compare(exact * 4.0, 40.0)} the thesis's R5 ≈ 40 N), the σ̂0 error "
+            f"of the 1.5× friction start {g(p['sigma0'][0], 3)} N, the bristle-state error {g(p['bristle'][0], 3)} N. "
+            "The geometry is not what separates us from the thesis (its arms' weight term matches the thesis's R5); "
+            "the friction-estimate error is, set by the initial estimates (of friction directly, of θ̂ through the "
+            "friction adaptation), and the rows above show two readings that give the thesis's magnitude "
+            "(friction estimates started at 0.5×, or the peak during the motion).")
 
 
 def _r14(ctx: Any) -> Section:
@@ -385,7 +429,8 @@ def _r14(ctx: Any) -> Section:
         "with α ≠ ½ the internal part V⁺(I − W†W) of the arms' weight and of the friction-estimate error "
         f"has a vertical component (the weight alone would give {g(-g_only[1], 3)} N with K_int = 3), which is the "
         "'extra term of (7.50)' the thesis names. The horizontal internal force differs from the thesis's ≈ 40 N "
-        "for the reason given under R13 (it is R13's, as the thesis says: 'did not change much').")
+        "for the reason given under R13 (it is R13's, as the thesis says: 'did not change much'; see "
+        f"[{_heading_internal()}](#{_anchor(_heading_internal())})).")
     return sec
 
 

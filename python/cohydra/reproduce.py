@@ -1320,6 +1320,7 @@ def _r9(ctx: _Context) -> tuple[Section, Section]:
             sec.checks.append(Check("K_int 3: smaller internal force than R9 at the same time (f_x and τ)",
                                     abs(f_same[0]) < abs(f_ref[0]) and abs(f_same[2]) < abs(f_ref[2]),
                                     f"{_vec(f_same)} vs {_vec(f_ref)}"))
+            sec.items += _r9b_projection_items(ctx)
         figs = ("position", "internal_force", "valve_inputs", "estimates", "pressures") if sid == "R9" else \
             ("position", "internal_force", "estimates", "valve_inputs")
         _standard(ctx, sec, res, figs,
@@ -1332,7 +1333,7 @@ def _r9(ctx: _Context) -> tuple[Section, Section]:
         sec.notes.append(
             f"The run ends early: at t = {_g(stop.get('t'), 3)} s the estimated inertia matrix M̂(θ̂) is no longer "
             f"positive definite, so the controller (4.8) is undefined and the core stops. The cause is parameter "
-            "drift: the Ch. 4 adaptation laws have no projection, and the unmodelled friction (≈ F_sl per "
+            "drift: the Ch. 4 adaptation laws as printed have no projection, and the unmodelled friction (≈ F_sl per "
             "cylinder once sliding) is a persistent disturbance the gradient laws try to explain with θ̂. The "
             f"object-mass estimate starts at 0.5 m_o, passes the true mass at t ≈ {_g(t_double, 2)} s and reaches "
             f"{ratio[8 * n]:.1f} m_o (friction against the upward motion looks like extra payload, as in R7); "
@@ -1346,10 +1347,58 @@ def _r9(ctx: _Context) -> tuple[Section, Section]:
                f"{_g(res['F_int'][int(np.argmin(np.abs(res.t - ref.t[-1])))][0], 3)} N against R9's "
                f"{_g(ref['F_int'][-1][0], 3)} N) and delays the stop to {_g(stop.get('t'), 3)} s, but the same "
                "drift ends the run before a steady state, so the thesis's 'large steady-state error' cannot be "
-               "observed. Whether the thesis's run had the same drift but a longer way to an indefinite M̂ (its "
-               "initial estimates and geometry differ) we cannot tell."))
+               "observed without a bound on the estimates."))
+        sec.notes.append(_r9_projection_note(ctx, sid))
         out.append(sec)
     return out[0], out[1]
+
+
+def _r9b_projection_items(ctx: _Context) -> list[Item]:
+    """R9b rows from the runs with the projection (7.10) (none if those runs were not made)."""
+    proj = (ctx.extra.get("internal") or {}).get("projection")
+    if not proj:
+        return []
+    from ._settle_internal import R9B_LONG_S, outcome, r9b_verdict
+
+    v = r9b_verdict(proj)
+    return [
+        Item("with the projection (7.10) (extra run): run and position error", "steady state with a large error",
+             f"{outcome(proj['R9b_proj'])}; error peaks at {_g(v['peak'], 3)} mm (t = {_g(v['t_peak'], 3)} s), "
+             f"{_g(v['final'], 2)} mm at 6 s, {_g(v['final_long'], 2)} mm at {_g(R9B_LONG_S, 3)} s",
+             MATCHES if v["r9b_finished"] and v["steady_large"] else DIFFERS),
+        Item("with the projection: max |F_int,x| up to R9's stop (R9 with the projection too)", "smaller than R9",
+             f"{_g(v['f9b'], 3)} N against {_g(v['f9'], 3)} N (R9 stops at {_g(v['t9'], 3)} s)",
+             MATCHES if v["smaller"] else DIFFERS),
+    ]
+
+
+def _r9_projection_note(ctx: _Context, sid: str) -> str:
+    """The R9/R9b note sentence on the projection (7.10), linking the section that runs it."""
+    from ._settle_internal import HEADING_ESTIMATES, outcome
+
+    link = f"[{HEADING_ESTIMATES}](#{anchor(HEADING_ESTIMATES)})"
+    proj = (ctx.extra.get("internal") or {}).get("projection")
+    if not proj:
+        return f"The runs with the projection (7.10) are in {link}."
+    r = proj[f"{sid}_proj"]
+    text = (f"With the discontinuous projection (7.10) on the Ch. 4 laws (`controller.projection = true`, bounds "
+            f"[0.1, 10] × nominal; {link}) {sid} {outcome(r)}")
+    if "max_error_mm" not in r:
+        return text + "."
+    if r.get("stopped"):
+        return text + f", the error reaching {_g(r['max_error_mm'], 3)} mm by then."
+    text += f", with a max error of {_g(r['max_error_mm'], 3)} mm and {_g(r['final_error_mm'], 2)} mm at the end."
+    if sid == "R9b":
+        from ._settle_internal import r9b_verdict
+
+        v = r9b_verdict(proj)
+        text += (" Against R9 with the projection, the internal force is "
+                 + ("smaller, as the thesis says" if v["smaller"] else "not smaller")
+                 + "; the thesis's 'large steady-state position error' "
+                 + ("is reproduced." if v["steady_large"] else
+                    f"is not: the error is a transient (peak {_g(v['peak'], 3)} mm) that converges "
+                    f"({_g(v['final_long'], 2)} mm at the end of a longer run)."))
+    return text
 
 
 # =========================================================================== report
