@@ -437,8 +437,10 @@ def test_r15_dsc_sinusoid(runs) -> None:
 
 def test_r15_sampled_1khz_penalty_is_small(runs) -> None:
     # SPEC §4 predicts ≈ 0.6 / 1.7 mm at 1 kHz ZOH with forward-Euler controller states (≈ 10× continuous);
-    # measured here 0.44 / 0.063 mm (0.2 Hz / 1 Hz amplitudes) against 0.63 / 0.245 mm continuous: the sampled
-    # loop is *better* (see the report). Bound: not above continuous mode; factor-2 band on the 1 kHz values.
+    # that is for exact, non-adapting estimates (tests/test_settle_adaptation.py checks it). With the shipped
+    # adaptation, measured here 0.44 / 0.063 mm (0.2 Hz / 1 Hz amplitudes) against 0.63 / 0.245 mm continuous: the
+    # estimates this run drifts to happen to give a smaller error than continuous mode's (report: 'What the
+    # adaptation does to R15's periodic error'). Bound: not above continuous mode; factor-2 band on the 1 kHz values.
     base = cohydra.load_scenario("R15").with_changes({"simulation.record_every": 1})
     cont = cohydra.run(base, progress=False)
     sc = base.with_changes({"simulation.mode": "sampled", "simulation.period": 1e-3, "simulation.h_max": 1e-3,

@@ -439,6 +439,9 @@ def _r15(ctx: Any) -> Section:
                 ("7.14", "7.15", "7.16", "7.18", "7.17", "–"), {"0.2 Hz": 1.0, "1 Hz": 0.2})
     res = ctx.res("R15")
     m = res.metrics
+    from . import _settle_adaptation as _ad
+
+    st = ctx.extra["ch67_study"]
     u = np.max(np.abs(res["u"]), axis=1)
     t_sat = res.t[u >= float(res.config["hydraulics"]["u_max"]) - 1e-9]
     sec.notes.append(
@@ -449,9 +452,12 @@ def _r15(ctx: Any) -> Section:
         f"{g(seg(res, '1 Hz')['amplitude_position_error_mm'], 2)} mm at 1 Hz "
         f"({compare(seg(res, '1 Hz')['amplitude_position_error_mm'], 0.2)} against ≈ 0.2 mm). The only saturated sample is at "
         f"t = {', '.join(g(t, 3) for t in t_sat[:3])} s, where the sinusoid ends at full speed and the reference "
-        "stops dead (a velocity step of 0.04π m/s; the thesis's figures end there). SPEC §4 quotes ≈ 0.07 mm / "
-        "0.16 mm for this scenario in continuous mode: that does not hold for the controller as implemented "
-        "(see the sampled-data study below, whose continuous row is this run). σ̂1 of some cylinders drifts up to "
+        "stops dead (a velocity step of 0.04π m/s; the thesis's figures end there). SPEC §4's ≈ 0.07 mm / 0.16 mm "
+        "(0.2 / 1 Hz, continuous mode) are for exact, non-adapting estimates: there the run gives "
+        f"{g(_ad._cont(st, 'exact', '0.2 Hz'), 2)} / {g(_ad._cont(st, 'exact', '1 Hz'), 2)} mm "
+        f"({'within' if _ad.spec_prediction_holds(st) else 'not within'} ±25 % of SPEC's four numbers, continuous and "
+        f"1 kHz; see '{_ad.STUDY_HEADING}'); with the adaptation on, as shipped, the estimates drift and set the "
+        f"periodic error (see '{_ad.HEADING}'). σ̂1 of some cylinders drifts up to "
         f"{g(m['sigma1_hat_ratio_range'][1], 3)}× the truth, i.e. to the projection bound (10×): the "
         "estimates do not converge, as the thesis says, and here they reach the bounds.")
     return sec
