@@ -121,6 +121,10 @@ def summarize(res: SimResult) -> dict[str, Any]:
         "segments": {lab: {"max": float(s["max_position_error_mm"]), "rms": float(s["rms_position_error_mm"]),
                            "amp": s.get("amplitude_position_error_mm")} for lab, s in segs.items()},
         "k_int": _k_int(res),
+        "p_min": float(m["p_min"]), "p_max": float(m["p_max"]),
+        "p_cav": float(res.config["hydraulics"]["p_cav"]), "p_relief": float(res.config["hydraulics"]["p_relief"]),
+        "u_end_saturated": int(np.sum(np.abs(res["u"][-1]) >= float(res.config["hydraulics"]["u_max"]) - 1e-9)),
+        "n_valves": int(np.asarray(res["u"]).shape[1]),
     }
     if "motion" in segs:
         s = segs["motion"]
@@ -302,6 +306,18 @@ def projection_runs(sids: Sequence[str] = PROJECTION_SIDS) -> dict[str, dict[str
     return dict(zip(tasks, guarded_runs(list(tasks.values())), strict=True))
 
 
+def stall_probe(reg: Mapping[str, Sequence[Mapping[str, Any]]], before: float = 0.1) -> dict[str, Any] | None:
+    """The first stalled run of the region study, rerun to ``before`` s ahead of where it stalled: its
+    pressure range and valves at the end (what the plant is doing when the step size collapses)."""
+    for sid, rows in reg.items():
+        for r in rows:
+            if "stalled" in r and r["stalled"] > before:
+                t = round(float(r["stalled"]) - before, 3)
+                got = guarded_run(sid, {"controller.friction_hat0_scale": r["scale"], "simulation.duration": t})
+                return {"sid": sid, "scale": r["scale"], "t": t, "row": got}
+    return None
+
+
 def pose_scan(sid: str = "R11", xs: Sequence[float] = (1.0, 1.15, 1.3),
               ys: Sequence[float] = tuple(np.linspace(-0.7, 0.1, 33))) -> dict[str, Any]:
     """The arms' weight's internal force −V⁺(I − W†W)J⁻ᵀG_m (no feedback, N, N, N m) at rest over object poses
@@ -325,8 +341,9 @@ def prepare(ctx: Any) -> None:
     import time
 
     t0 = time.perf_counter()
-    ctx.extra["internal"] = {"causes": cause_runs(), "region": region(), "theta_region": theta_region(),
-                             "projection": projection_runs(), "pose_scan": pose_scan()}
+    reg = region()
+    ctx.extra["internal"] = {"causes": cause_runs(), "region": reg, "theta_region": theta_region(),
+                             "projection": projection_runs(), "pose_scan": pose_scan(), "stall": stall_probe(reg)}
     ctx.extra["internal"]["wall"] = time.perf_counter() - t0
 
 
@@ -640,6 +657,17 @@ def r9b_verdict(proj: Mapping[str, Mapping[str, Any]], large_mm: float = 1.0) ->
             "large_mm": large_mm}
 
 
+def _stall_text(probe: Mapping[str, Any] | None) -> str:
+    if not probe or not finished(probe["row"]):
+        return ""
+    r = probe["row"]
+    return (f" ({probe['sid']} at σ̂(0)/σ = {probe['scale']:g}, rerun to "
+            f"{g(probe['t'], 3)} s, just before its stall: {r['u_end_saturated']} of {r['n_valves']} valves saturated "
+            f"at the end, max error {g(r['max_error_mm'], 3)} mm, chamber pressures "
+            f"{g(r['p_min'] / 1e6, 3)}–{g(r['p_max'] / 1e6, 3)} MPa over the run against the cavitation floor "
+            f"{g(r['p_cav'] / 1e6, 3)} MPa and the relief pressure {g(r['p_relief'] / 1e6, 3)} MPa)")
+
+
 def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
     reg, th, proj = e["region"], e["theta_region"], e["projection"]
     lines = [f"## {HEADING_ESTIMATES}", "",
@@ -649,9 +677,8 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
              "shipped), then the robots' θ̂(0)/θ at the shipped friction start, then the Ch. 4 and 6.2 laws with "
              "the projection (7.10). ✓ = finished (max ‖(e_x, e_y)‖ over the run, saturated time, steady F_int,x); "
              "✗ = did not. 'Integrator stalled' = the run made no progress for "
-             f"{g(RUN_TIMEOUT_S, 2)} s of wall time (a normal run takes well under 1 s) and was killed: the valves "
-             "are saturated and chamber pressures sit at the cavitation floor and the relief limit, where the "
-             "adaptive step size collapses.", "",
+             f"{g(RUN_TIMEOUT_S, 2)} s of wall time (a normal run takes well under 1 s) and was killed"
+             + _stall_text(e.get("stall")) + ".", "",
              "### Initial friction estimates: where 6.2 and DSC complete", "",
              "| σ̂(0)/σ | " + " | ".join(f"{sid} ({REGION_SIDS[sid][0]}, {REGION_SIDS[sid][1]})" for sid in reg) + " |",
              "|---|" + "---|" * len(reg)]
