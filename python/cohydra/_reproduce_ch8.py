@@ -287,23 +287,27 @@ def _r17(ctx: Any) -> Section:
 def _r17b(ctx: Any) -> Section:
     res = ctx.res("R17b")
     p, d = period_metrics(ctx.res("R17"), 1), period_metrics(res, 1)
+    # "much smaller" read as at most half of P-control's maximum
+    smaller = d["f_abs"] <= 0.5 * p["f_abs"]
     sec = Section("R17b", "rig, DSC without force feedback, K_int = 0 (Experiment 3)",
                   "error < 1 mm; much smaller internal force than P-control",
-                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N: larger than P-control's ±{p['f_abs']:.0f} N "
-                  "(the network delay; see the note)" if d["f_abs"] >= p["f_abs"] else
-                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N, below P-control's ±{p['f_abs']:.0f} N")
+                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N, below half of P-control's ±{p['f_abs']:.0f} N"
+                  if smaller else
+                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N against P-control's ±{p['f_abs']:.0f} N: not "
+                  "much smaller with Table 8.1's Γ_z = 1 (see the note)")
     _periods_items(sec, res, "< 1", 1.0, "much smaller than P-control's (Fig. 8.15)", None)
-    smaller = d["f_abs"] < p["f_abs"]
-    sec.items.append(Item("max |F_int| period 2: DSC K_int 0 vs P 2000 V/m", "DSC much smaller",
+    sec.items.append(Item("max |F_int| period 2: DSC K_int 0 vs P 2000 V/m", "DSC much smaller (≤ ½)",
                           f"{d['f_abs']:.0f} N vs {p['f_abs']:.0f} N", MATCHES if smaller else DIFFERS))
     if not smaller:
-        sec.notes.append("On this model the thesis's Experiment 3 result does not hold: DSC without force feedback fights "
-                         "through the stiff object harder than the uncoordinated P loops. The cause is the network: "
-                         "workstation 2 receives actuator 1's position one sample late, so the two halves of the "
-                         "controller disagree on X; with each workstation on its own encoder (`rig.object_position = "
-                         "\"local\"`) the same controller gives "
-                         f"{ctx.extra['ch8_R17b_local']['f_abs']:.0f} N and {g(ctx.extra['ch8_R17b_local']['max_e'], 3)} mm "
-                         "(see the network-delay sweep).")
+        gz = ctx.extra["ch8_R17b_gz10"]
+        loc = ctx.extra["ch8_R17b_local"]
+        sec.notes.append("With Table 8.1's bristle-observer gains Γ_z0 = Γ_z1 = 1 the DSC's internal force is set by the "
+                         "first-period bursts and the persistent oscillation of the loop mode those gains leave weakly damped; with "
+                         f"Ch. 7's Γ_z = 10 the same controller gives ±{gz['f_abs']:.0f} N and {g(gz['max_e'], 3)} mm, "
+                         f"below half of P-control's ±{p['f_abs']:.0f} N (each workstation on its own encoder: "
+                         f"±{loc['f_abs']:.0f} N). The kilonewton force of the earlier model came from pairing the delayed "
+                         "object position with the receiver's own X^d; see the section on the rig's encoder scale errors "
+                         "and the network delay's mechanism.")
     _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
     return sec
 
@@ -393,6 +397,8 @@ def prepare(ctx: Any) -> None:
                                     progress=False)
     ctx.extra["ch8_R17b_local"] = period_metrics(
         run(load_scenario("R17b").with_changes({"rig.object_position": "local"}), progress=False), 1)
+    ctx.extra["ch8_R17b_gz10"] = period_metrics(
+        run(load_scenario("R17b").with_changes({"controller.gamma_z0": 10.0, "controller.gamma_z1": 10.0}), progress=False), 1)
     ctx.extra["ch8_planar_valve"] = planar_valve_study()
     t0 = time.perf_counter()
     sweeps = {s[0]: sweep(s[0], s[3]) for s in SWEEPS}
@@ -524,9 +530,10 @@ def _sweep_findings(sw: dict[str, list[dict[str, Any]]]) -> list[str]:
     return ["**Findings.**", "",
             f"- Network delay is what builds the internal force: at 0 samples max |F_int| is {mean(d[0], 'f2'):.0f} N, at one "
             f"sample (the rig) {mean(d[1], 'f2'):.0f} N; the first delay above ±200 N: {first_above(d, 'f2', 200.0)} samples. "
-            "The delayed quantity is the object position workstation 2 receives from actuator 1's encoder; with each "
-            f"workstation on its own encoder the same delays give {mean(dl[1], 'f2'):.0f} N (1 sample) and "
-            f"{mean(dl[-1], 'f2'):.0f} N ({g(dl[-1]['value'], 3)} samples).",
+            "The delayed quantity is the object position (with its X^d) workstation 2 receives from actuator 1's encoder; "
+            f"with each workstation on its own encoder the same delays give {mean(dl[1], 'f2'):.0f} N (1 sample) and "
+            f"{mean(dl[-1], 'f2'):.0f} N ({g(dl[-1]['value'], 3)} samples). Why a delay acts through the adaptation, "
+            "and the pairing of the delayed position with X^d, are in the section on the network delay's mechanism.",
             f"- Valve lag: max |e| in period 2 is {g(mean(v[0], 'e2'), 3)} mm with ideal valves and "
             f"{g(mean(nominal_row(v, 0.909), 'e2'), 3)} mm at the rig's τ₁ = 0.909 ms; the first τ₁ where it exceeds twice "
             f"the rig's value: {first_above(v, 'e2', 2 * mean(nominal_row(v, 0.909), 'e2'))} ms "

@@ -55,6 +55,13 @@ SIDS = ("R16", "R17", "R17b", "R18", "R19")
 #: Linearization instants along the first stroke (s) and the band searched for the oscillatory mode (Hz).
 LIN_TIMES: tuple[float, ...] = tuple(float(v) for v in np.round(np.arange(0.1, 4.95, 0.2), 3))
 BAND = (3.0, 60.0)
+#: The band of the persistent line as the issue reports it (Hz), shaded in the spectrum figure.
+LINE_BAND = (14.0, 19.0)
+#: Band searched for the largest spectral line (Hz), moving-average window of the slow part (samples at 1 kHz),
+#: and the margin around the reversals excluded from the "sliding" linearization points (s).
+FFT_BAND = (3.0, 200.0)
+SLOW_WINDOW = 101
+REVERSAL_MARGIN = 0.4
 
 
 # =========================================================================== analysis helpers
@@ -68,7 +75,7 @@ def _pm(res: Any) -> dict[str, Any]:
     return {"p1": period_metrics(res, 0), "p2": period_metrics(res, 1)}
 
 
-def slow_fast(f: np.ndarray, n: int = 101) -> tuple[np.ndarray, np.ndarray]:
+def slow_fast(f: np.ndarray, n: int = SLOW_WINDOW) -> tuple[np.ndarray, np.ndarray]:
     """Split a 1 kHz signal into its 0.1 s moving average (slow part) and the rest (fast part)."""
     k = np.ones(n) / n
     slow = np.convolve(f, k, mode="same")
@@ -138,7 +145,7 @@ def sigma0_drift_estimate(sid: str = "R17b") -> dict[str, float]:
 def p_gain_sweep(gains: Sequence[float] = P_GAINS, eps_cases: Sequence[tuple[str, list[float]]] = EPS_CASES
                  ) -> list[dict[str, Any]]:
     """R17 (P-control) over the gain for each encoder scale-error case: second-period max |F_int| (N),
-    mean F_int at the far end of the travel (2.4–2.6 s, N) and max |e| (mm)."""
+    mean F_int at the far end of the travel in period 2 (7.4–7.6 s, N) and max |e| (mm)."""
     rows = []
     for label, eps in eps_cases:
         for g in gains:
@@ -169,7 +176,8 @@ def prepare(ctx: Any) -> None:
     runs = {lab: _run(sid, ch) for lab, (sid, ch) in exp.items()}
     out["exp"] = {lab: _pm(r) for lab, r in runs.items()}
     out["exp_traces"] = {lab: (np.asarray(runs[lab].t), np.asarray(runs[lab]["F_int"])[:, 0], np.asarray(runs[lab]["e"])[:, 0])
-                         for lab in ("P-control 2000 V/m (R17)", "DSC K_int 0 (R17b)", "DSC K_int 0, X^d at the receiver's clock")}
+                         for lab in ("P-control 2000 V/m (R17)", "DSC K_int 0 (R17b)", "DSC K_int 0, X^d at the receiver's clock",
+                                     "DSC K_int 0, Γ_z = 10")}
     out["pgain"] = p_gain_sweep()
     k_spring = float(load_scenario("R17").plant_config.to_dict()["object"]["stiffness"])
     out["k_spring"] = k_spring
@@ -202,9 +210,9 @@ def prepare(ctx: Any) -> None:
         t = np.asarray(r.t)
         m = t >= PERIOD
         e, f, u = np.asarray(r["e"])[m, 0], np.asarray(r["F_int"])[m, 0], np.asarray(r["u"])[m, 0]
-        fe, ae = fft_peak(t[m], e)
-        ff, af = fft_peak(t[m], f)
-        fu, au = fft_peak(t[m], u)
+        fe, ae = fft_peak(t[m], e, *FFT_BAND)
+        ff, af = fft_peak(t[m], f, *FFT_BAND)
+        fu, au = fft_peak(t[m], u, *FFT_BAND)
         spec[lab] = {"fe": fe, "ae": ae * 1e6, "ff": ff, "af": af, "fu": fu, "au": au, **_pm(r)}
         if lab in ("R16 (shipped)", "R16, Γ_z = 10", "R17 P-control"):
             traces[lab] = (_spectrum(t[m], e), _spectrum(t[m], f))
@@ -279,11 +287,11 @@ def _fig_spectrum(d: Mapping[str, Any]) -> Figure:
         ax[1].semilogy(ff, np.maximum(af, 1e-3), lw=0.8, label=lab)
     for a, lab in zip(ax, ("|e| line amplitude (µm)", "F_int line amplitude (N)"), strict=True):
         a.set_xlim(0, 60)
-        a.axvspan(14, 19, color="0.9", zorder=0)
+        a.axvspan(*LINE_BAND, color="0.9", zorder=0)
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    ax[1].set_xlabel("frequency (Hz), period 2 (grey: 14–19 Hz)")
+    ax[1].set_xlabel(f"frequency (Hz), period 2 (grey: {LINE_BAND[0]:g}–{LINE_BAND[1]:g} Hz)")
     return fig
 
 
@@ -368,7 +376,11 @@ def md(ctx: Any) -> list[str]:
     off = [r for r in rows if r["eps"] == [0.0, 0.0]]
     neg = [r for r in rows if r["eps"] == [-0.005, 0.002]]
     k = d["k_spring"]
-    pred_on, pred_neg = k * 0.003 * 0.12, k * -0.007 * 0.12
+    travel = float(load_scenario("R17").reference["travel"])
+    eps_on, eps_neg = EPS_CASES[1][1], EPS_CASES[2][1]
+    pred_on, pred_neg = k * (eps_on[0] - eps_on[1]) * travel, k * (eps_neg[0] - eps_neg[1]) * travel
+    g_nom = float(load_scenario("R17").controller_spec()["gain"])
+    g_lo, g_hi = P_GAINS[1], P_GAINS[-1]
     far = lambda rs, g: next(r["far"] for r in rs if r["gain"] == g)  # noqa: E731
     L += ["### Experiments 2 vs 3 with the encoder scale errors; the P gain", "",
           "| run | max \\|e\\| p2 (mm) | F_int p2 (N) |", "|---|---|---|"]
@@ -377,11 +389,11 @@ def md(ctx: Any) -> list[str]:
     L += ["",
           f"*Hypothesis confirmed for P-control:* with the scale errors each actuator servoes its own reading to X^d, "
           f"the pistons differ by (ε1 − ε2)·X^d and the {k / 1e3:.1f} N/mm object turns that into k(ε1 − ε2)X^d = "
-          f"{pred_on:.0f} N at the far end of the travel (ε = (+0.5, +0.2) %; {pred_neg:.0f} N with ε1 negative). "
-          f"The run gives {far(on, 2000.0):.0f} N and {far(neg, 2000.0):.0f} N there at 2000 V/m, and the far-end "
-          f"force is gain-independent as the thesis observed: {far(on, 1000.0):.0f} … {far(on, 4000.0):.0f} N from "
-          f"1000 to 4000 V/m (the valve integrates the position error, so the steady fight is set by the encoders, not "
-          f"the gain); without scale errors it is {far(off, 1000.0):.0f} … {far(off, 4000.0):.0f} N. The maximum over "
+          f"{pred_on:.0f} N at the far end of the travel ({EPS_CASES[1][0]}; {pred_neg:.0f} N with {EPS_CASES[2][0]}). "
+          f"The run gives {far(on, g_nom):.0f} N and {far(neg, g_nom):.0f} N there at {g_nom:.0f} V/m, and the far-end "
+          f"force is gain-independent as the thesis observed: {far(on, g_lo):.0f} … {far(on, g_hi):.0f} N from "
+          f"{g_lo:.0f} to {g_hi:.0f} V/m (the valve integrates the position error, so the steady fight is set by the "
+          f"encoders, not the gain); without scale errors it is {far(off, g_lo):.0f} … {far(off, g_hi):.0f} N. The maximum over "
           f"the period (which includes the velocity-error part that falls with the gain) goes from "
           f"{on[0]['f2']:.0f} N at {on[0]['gain']:.0f} V/m to {on[-1]['f2']:.0f} N at {on[-1]['gain']:.0f} V/m with the "
           f"scale errors, against {off[0]['f2']:.0f} → {off[-1]['f2']:.0f} N without. The DSC without force feedback "
@@ -389,11 +401,11 @@ def md(ctx: Any) -> list[str]:
           f"position stiffness K_d λ is far below the object's), but it is *not* much smaller than P-control with "
           f"Table 8.1's Γ_z = 1: {_f(q)} N against {_f(p)} N (without scale errors {_f(qz)} vs {_f(pz)} N). The "
           f"kilonewton force of the model before ({_f(qc)} N) is gone with X^d travelling with the position (next "
-          f"subsection); what remains is the first-period bursts and the 14–19 Hz line of Γ_z = 1 (below): with Ch. 7's "
+          f"subsection); what remains is the first-period bursts and the persistent line of Γ_z = 1 (below): with Ch. 7's "
           f"Γ_z = 10 the DSC gives {_f(qg)} N, {max(p['f_abs'], 1) / max(qg['f_abs'], 1):.0f}× smaller than P-control — "
           f"the thesis's ordering.", "",
           f"![P gain sweep: max |F_int| and the far-end F_int against the gain, scale errors on/off]({link['p_gain']})", "",
-          f"![Experiments 2 vs 3: P-control against DSC K_int 0 (shipped, and with X^d at the receiver's clock)]({link['exp2_vs_3']})", ""]
+          f"![Experiments 2 vs 3: P-control against DSC K_int 0 (shipped, with X^d at the receiver's clock, and with Γ_z = 10)]({link['exp2_vs_3']})", ""]
     # ---- the delay's mechanism
     de = d["drift_est"]
     dr = d["drift"]
@@ -406,7 +418,7 @@ def md(ctx: Any) -> list[str]:
           f"their F̂_fc = σ̂0 ẑ0 by w_σ0 λ T F_sl² D/σ0² = {de['per_stroke']:.0f} N per {de['travel']:.2f} m stroke "
           f"(w_σ0 = {de['w']:.0e}, λ = {de['lambda']:.0f}, T = {de['T'] * 1e3:.0f} ms, F_sl = {de['f_sl']:.0f} N, "
           f"σ0 = {de['sigma0']:.0e}), {de['after_3']:.0f} N after three strokes. Measured (R17b with Γ_z = 10 so that "
-          f"the 14–19 Hz line does not mask it; the slow part of F_int, 0.1 s mean, period 2): "
+          f"the persistent line does not mask it; the slow part of F_int, its {SLOW_WINDOW}-sample moving mean, period 2): "
           + ", ".join(f"{lab} ±{v:.0f} N" for lab, v in dr.items())
           + ". Switching off σ̂0's adaptation or the delay removes it, and so does pairing X^d with the position: "
           "the mechanism is an integrator fed by a constant-sign error offset, not the lag.", "",
@@ -431,13 +443,14 @@ def md(ctx: Any) -> list[str]:
           "\"sender\"`); the other paths stay options.", ""]
     # ---- the 14–19 Hz line
     sp, mo = d["spec"], d["modes"]
-    L += ["### The 14–19 Hz line: a weakly damped loop mode of the printed Γ_z = 1 (physics)", "",
-          "Largest spectral line of e, F_int and u₁ in period 2 (3–200 Hz, trend removed):", "",
+    L += [f"### The {LINE_BAND[0]:g}–{LINE_BAND[1]:g} Hz line: a weakly damped loop mode of the printed Γ_z = 1 (physics)", "",
+          f"Largest spectral line of e, F_int and u₁ in period 2 ({FFT_BAND[0]:g}–{FFT_BAND[1]:g} Hz, 9th-order trend "
+          "removed):", "",
           "| run | e: Hz | e: µm | F_int: Hz | F_int: N | u₁: Hz | u₁: V |", "|---|---|---|---|---|---|---|"]
     for lab, s in sp.items():
         L.append(f"| {lab} | {s['fe']:.1f} | {s['ae']:.0f} | {s['ff']:.1f} | {s['af']:.1f} | {s['fu']:.1f} | {s['au']:.2f} |")
     def split(rows: list[dict[str, float]]) -> tuple[list[dict[str, float]], list[dict[str, float]]]:
-        mid = [r for r in rows if 0.4 <= r["t"] % (PERIOD / 2) <= PERIOD / 2 - 0.4]
+        mid = [r for r in rows if REVERSAL_MARGIN <= r["t"] % (PERIOD / 2) <= PERIOD / 2 - REVERSAL_MARGIN]
         return mid, [r for r in rows if r not in mid]
 
     r16t, r16r = split(d["modes_t"]["R16 (shipped)"])
@@ -446,7 +459,7 @@ def md(ctx: Any) -> list[str]:
     L += ["", f"The whole loop ({d['n_plant']} plant states with spools and bristles, both workstations' "
           f"{d['n_xc']} controller states each, velocity filters, delay slots: {r16t[0]['n']} states) linearized by "
           "central differences of its one-sample map about the R16 "
-          "trajectory (noise and quantization off) gives, away from the reversals (at least 0.4 s from them), a mode "
+          f"trajectory (noise and quantization off) gives, away from the reversals (at least {REVERSAL_MARGIN:g} s from them), a mode "
           f"whose eigenvalue sits at |z| ≈ 1: with the delay {min(r['f'] for r in r16t):.1f}–{max(r['f'] for r in r16t):.1f} Hz, "
           f"|z| {min(r['abs_z'] for r in r16t):.4f}–{max(r['abs_z'] for r in r16t):.4f}; without it "
           f"{min(r['f'] for r in nd):.1f}–{max(r['f'] for r in nd):.1f} Hz, |z| {min(r['abs_z'] for r in nd):.4f}–"
@@ -483,7 +496,7 @@ def md(ctx: Any) -> list[str]:
           f"{fh['shipped']['v_true']:+.2f} m/s, measured {fh['shipped']['v_meas']:+.2f} m/s) against A·P_s = "
           f"{d['a_ps']:.0f} N and |F_fc| ≤ {fh['shipped']['ffc_max']:.0f} N; with Γ_z = 10 it peaks at "
           f"{fh['shipped, Γ_z = 10']['peak']:.0f} N. The estimates are not at their projection bounds "
-          f"([0.1, 10] × nominal): σ̂0 spans {fh['shipped']['s0_rel'][0]:.2f}–{fh['shipped']['s0_rel'][1]:.2f} × "
+          f"(the DSC defaults, a decade either side of nominal): σ̂0 spans {fh['shipped']['s0_rel'][0]:.2f}–{fh['shipped']['s0_rel'][1]:.2f} × "
           f"nominal and σ̂1 {fh['shipped']['s1_rel'][0]:.2f}–{fh['shipped']['s1_rel'][1]:.2f} × nominal over the run, "
           "and the observer laws are those of the friction_comp tests (error dynamics of (7.11)–(7.12)); no controller "
           "code was changed.", "",

@@ -293,3 +293,37 @@ fn batch_metrics_of_a_rig_run_equal_the_trajectory() {
     assert_eq!(trace.extra, tr.extra);
     assert_eq!(trace.u, tr.u);
 }
+
+/// The linearization of the loop's one-sample map: one row and column per
+/// loop state (plant, both controller states, the two filters' last reading
+/// and velocity, every delay slot), a derivative (two step sizes agree), and
+/// refused while the map is not smooth (noise, quantization).
+#[test]
+fn loop_jacobian_is_the_derivative_of_the_one_sample_map() {
+    use cohydra_core::sim::rig_loop::loop_jacobian;
+    let cfg = RigConfig::default();
+    let rig = RigPlant::new(&cfg).unwrap();
+    let ctrl = Dsc::with_model(LineModel::new(&cfg, None).unwrap(), table_8_1(travel())).unwrap();
+    let opts = sampled(2.0, 1e-4);
+    let mut l = RigLoopConfig::default();
+    assert!(loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 500, 1e-6).is_err());
+    l.sensors.encoder_resolution = 0.0;
+    l.sensors.pressure_noise = 0.0;
+    l.sensors.load_cell_noise = 0.0;
+    let ns = PlantModel::n_states(&rig);
+    for d in [0usize, 1, 3] {
+        l.network_delay = d;
+        let (_, n) = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 500, 1e-6).unwrap();
+        assert_eq!(n, ns + 2 * ctrl.n_states() + 4 + 2 * 5 * (d + 1));
+    }
+    l.network_delay = 1;
+    let (j1, n) = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 1250, 1e-6).unwrap();
+    let (j2, _) = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 1250, 1e-7).unwrap();
+    let big = j1.iter().fold(0.0f64, |m, v| m.max(v.abs())) * 1e-3;
+    let mut rel: Vec<f64> = j1.iter().zip(&j2).filter(|(a, _)| a.abs() > big).map(|(a, b)| (a - b).abs() / a.abs()).collect();
+    rel.sort_by(f64::total_cmp);
+    assert!(rel[rel.len() / 2] < 1e-4, "median relative difference {}", rel[rel.len() / 2]);
+    // the plant's position follows its velocity: ∂x₁(k+1)/∂ẋ₁(k) ≈ T for a free body (here within the loop)
+    let (ix, iv) = (0, 2);
+    assert!(j1[ix * n + iv] > 0.0 && j1[ix * n + iv] < 2e-3, "{}", j1[ix * n + iv]);
+}
