@@ -525,7 +525,7 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
              "history (the steady error, the friction states). All runs below are R11 (6.2) and R13 (DSC) with one "
              "change each; 'exact' = θ̂, φ̂, σ̂0, σ̂1, σ̂12 started at the truth with `adapt = false`.", "",
              "### The steady internal force part by part", "",
-             "| controller | case | measured F_int (f_x N, f_y N, τ N m) | arms' weight | σ̂0 error | bristle state | "
+             "| controller | case | measured F_int at the end (f_x N, f_y N, τ N m) | arms' weight | σ̂0 error | bristle state | "
              "residual |", "|---|---|---|---|---|---|---|"]
     worst_res = 0.0
     for ctrl in c:
@@ -539,9 +539,9 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
             lines.append(f"| {ctrl} | {label} | {_w(p['measured'])} | {_w(p['geometry'])} | {_w(p['sigma0'])} | "
                          f"{_w(p['bristle'])} | {_w(p['residual'], 2)} |")
     ex62, exd = c["6.2"]["exact"], c["DSC"]["exact"]
-    k0 = c["6.2"]["exact_k0"]["f_int_steady"][0] / ex62["f_int_steady"][0]
-    d_theta = [c[k]["exact_theta"]["f_int_steady"][0] - c[k]["exact"]["f_int_steady"][0] for k in c]
-    d_theta_ad = [c[k]["shipped"]["f_int_steady"][0] - c[k]["shipped_theta1"]["f_int_steady"][0] for k in c]
+    k0 = c["6.2"]["exact_k0"]["f_int_end"][0] / ex62["f_int_end"][0]
+    d_theta = [c[k]["exact_theta"]["f_int_end"][0] - c[k]["exact"]["f_int_end"][0] for k in c]
+    d_theta_ad = [c[k]["shipped"]["f_int_end"][0] - c[k]["shipped_theta1"]["f_int_end"][0] for k in c]
     p62 = s62["parts"]
     spans = []
     for sid, ctrl in (("R11", "6.2"), ("R13", "DSC")):
@@ -554,14 +554,15 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
     theta_span = "; ".join(spans) or "n/a"
     lines += ["", f"The three parts add up to the measured force in every run: the largest residual component is "
               f"{g(worst_res, 2)} (N or N m). What they show, one factor at a time:", "",
-              f"- **All estimates exact**: F_int = {_w(ex62['f_int_steady'])} (6.2) and {_w(exd['f_int_steady'])} (DSC) "
+              f"- **All estimates exact**: F_int = {_w(ex62['f_int_end'])} (6.2) and {_w(exd['f_int_end'])} (DSC) "
               f"— the arms' weight alone, {_w(ex62['parts']['geometry'])} ÷ (1 + 3); with K_int 0 it is "
-              f"{_w(c['6.2']['exact_k0']['f_int_steady'])}, {g(k0, 4)}× as much, and "
-              f"{g(abs(c['6.2']['exact_k0']['f_int_steady'][0]), 3)} N is the thesis's R5 value (≈ 40 N, at the same end "
-              "pose without feedback): the arms' weight term of the thesis's geometry and ours agree.",
-              f"- **K_int**: divides everything by 1 + K_int (shipped runs: {g(c['6.2']['shipped_k0']['f_int_steady'][0], 3)} → "
-              f"{g(s62['f_int_steady'][0], 3)} N for 6.2, {g(c['DSC']['shipped_k0']['f_int_steady'][0], 3)} → "
-              f"{g(sdsc['f_int_steady'][0], 3)} N for DSC).",
+              f"{_w(c['6.2']['exact_k0']['f_int_end'])}, {g(k0, 4)}× as much, and "
+              f"{g(abs(c['6.2']['exact_k0']['f_int_end'][0]), 3)} N "
+              f"{compare(c['6.2']['exact_k0']['f_int_end'][0], THESIS_F_INT_N)} the thesis's R5 value (≈ 40 N, at the "
+              "same end pose without feedback): the arms' weight term of the thesis's geometry and ours agree.",
+              f"- **K_int**: divides everything by 1 + K_int (shipped runs: {g(c['6.2']['shipped_k0']['f_int_end'][0], 3)} → "
+              f"{g(s62['f_int_end'][0], 3)} N for 6.2, {g(c['DSC']['shipped_k0']['f_int_end'][0], 3)} → "
+              f"{g(sdsc['f_int_end'][0], 3)} N for DSC).",
               f"- **θ̂, φ̂ (initial estimates, drift)**: no direct share. Held at the shipped start with exact friction "
               f"and no adaptation, F_int,x moves by {' / '.join(g(d, 2) for d in d_theta)} N (6.2 / DSC), all of it "
               "through the bristle part (the wrong model leaves a steady position error, and the bristle observer's "
@@ -571,12 +572,12 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
               f"{g(min(THETA_SCALES), 2)}–{g(max(THETA_SCALES), 2)} (next section) spans {theta_span} — "
               "in its σ̂0 part, not in the arms' weight part.",
               f"- **Friction estimates**: this is what moves the force. In the shipped R11 the σ̂0 error adds "
-              f"{g(p62['sigma0'][0], 3)} N to the arms' weight's {g(p62['geometry'][0], 3)} N (the start at 1.5× σ0, which "
-              "Γ_σ0 = 5e-10 keeps near 1.5× for link 2, is an over-compensation of the dry friction whose internal part "
-              f"has the opposite sign), so the two nearly cancel; held at 1.5× from an exact start: "
-              f"{g(c['6.2']['exact_fr15']['f_int_steady'][0], 3)} N, held at 0.5×: "
-              f"{g(c['6.2']['exact_fr05']['f_int_steady'][0], 3)} N (6.2); DSC {g(c['DSC']['exact_fr15']['f_int_steady'][0], 3)} "
-              f"and {g(c['DSC']['exact_fr05']['f_int_steady'][0], 3)} N.",
+              f"{g(p62['sigma0'][0], 3)} N to the arms' weight's {g(p62['geometry'][0], 3)} N (the 1.5× start over-compensates "
+              "the dry friction, σ̂0 adapts slowly, and the internal part of that error has the opposite sign), so the "
+              "two nearly cancel; held at 1.5× from an exact start: "
+              f"{g(c['6.2']['exact_fr15']['f_int_end'][0], 3)} N, held at 0.5×: "
+              f"{g(c['6.2']['exact_fr05']['f_int_end'][0], 3)} N (6.2); DSC {g(c['DSC']['exact_fr15']['f_int_end'][0], 3)} "
+              f"and {g(c['DSC']['exact_fr05']['f_int_end'][0], 3)} N.",
               f"- **End pose**: 0.15 m up instead of 0.3 m, the arms' weight term is "
               f"{g(c['6.2']['exact_pose']['parts']['geometry'][0], 3)} N (K_int 3) instead of {g(ex62['parts']['geometry'][0], 3)} N; "
               "the lower panel of the figure shows it over heights and three x positions.", ""]
