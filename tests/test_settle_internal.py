@@ -124,3 +124,21 @@ def test_explains_names_the_section_headings() -> None:
     ex = si.explains()
     assert ex["R11"] == ex["R13"] == si.HEADING_INTERNAL
     assert ex["R9b"] == si.HEADING_ESTIMATES
+
+
+def test_sections_render_from_a_reduced_study(tmp_path) -> None:
+    from types import SimpleNamespace
+
+    reg = si.region(sids=("R10", "R11", "R13"), scales=(0.5, 1.5))
+    e = {"causes": si.cause_runs(), "region": reg, "theta_region": si.theta_region(("R11", "R13"), (0.5, 1.5)),
+         "projection": si.projection_runs(("R9", "R9b", "R11"), low_scales=()), "pose_scan": si.pose_scan(
+             ys=(-0.5, -0.25, 0.0)), "stall": si.stall_probe(reg), "wall": 0.0}
+    ctx = SimpleNamespace(extra={"internal": e}, figures=False)
+    lines = si.md(ctx)
+    text = "\n".join(lines)
+    headings = [ln[3:] for ln in lines if ln.startswith("## ")]
+    assert headings == [si.HEADING_INTERNAL, si.HEADING_ESTIMATES]
+    assert set(si.explains().values()) <= set(headings)
+    assert "nan" not in text and "n/a" not in text.split("### Which reading")[1].split("###")[0]
+    # the 6.2 / DSC readings table has one row per reading
+    assert text.count("| steady, K_int") == 6

@@ -290,7 +290,8 @@ def theta_region(sids: Sequence[str] = THETA_SIDS, scales: Sequence[float] = THE
     return {sid: [{"scale": float(s), **next(rows)} for s in scales] for sid in sids}
 
 
-def projection_runs(sids: Sequence[str] = PROJECTION_SIDS) -> dict[str, dict[str, Any]]:
+def projection_runs(sids: Sequence[str] = PROJECTION_SIDS, low_scales: Sequence[float] = (0.5, 0.6, 0.7, 0.8)
+                    ) -> dict[str, dict[str, Any]]:
     """Each scenario without and with `controller.projection = true` (bounds: the default
     [0.1, 10] × nominal of every estimate, as DSC's), R9b with the projection also over
     :data:`R9B_LONG_S`, and R10 with the projection at the initial friction estimates where it
@@ -301,7 +302,7 @@ def projection_runs(sids: Sequence[str] = PROJECTION_SIDS) -> dict[str, dict[str
         tasks[sid] = (sid, None)
         tasks[f"{sid}_proj"] = (sid, proj)
     tasks["R9b_proj_long"] = ("R9b", {**proj, "simulation.duration": R9B_LONG_S})
-    for s in (0.5, 0.6, 0.7, 0.8):
+    for s in low_scales:
         tasks[f"R10_proj_fr{s:g}"] = ("R10", {**proj, "controller.friction_hat0_scale": s})
     return dict(zip(tasks, guarded_runs(list(tasks.values())), strict=True))
 
@@ -486,12 +487,12 @@ def _thesis_readings(e: Mapping[str, Any]) -> list[tuple[str, float, float]]:
     reg = e["region"]
 
     def at(sid: str, s: float) -> float:
-        row = next(r for r in reg[sid] if abs(r["scale"] - s) < 1e-9)
-        return row["f_int_steady"][0] if finished(row) else float("nan")
+        row = next((r for r in reg.get(sid, []) if abs(r["scale"] - s) < 1e-9), None)
+        return row["f_int_steady"][0] if row is not None and finished(row) else float("nan")
 
     def at_theta(sid: str, s: float) -> float:
-        row = next(r for r in e["theta_region"][sid] if abs(r["scale"] - s) < 1e-9)
-        return row["f_int_steady"][0] if finished(row) else float("nan")
+        row = next((r for r in e["theta_region"].get(sid, []) if abs(r["scale"] - s) < 1e-9), None)
+        return row["f_int_steady"][0] if row is not None and finished(row) else float("nan")
 
     f = np.asarray(e["pose_scan"]["f"])[:, :, 0]
     geo_max = float(np.nanmax(np.abs(f))) / 4.0
@@ -683,8 +684,8 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
              "### Initial friction estimates: where 6.2 and DSC complete", "",
              "| σ̂(0)/σ | " + " | ".join(f"{sid} ({REGION_SIDS[sid][0]}, {REGION_SIDS[sid][1]})" for sid in reg) + " |",
              "|---|" + "---|" * len(reg)]
-    for k, s in enumerate(FRICTION_SCALES):
-        lines.append(f"| {s:g} | " + " | ".join(_cell(reg[sid][k]) for sid in reg) + " |")
+    for k, row in enumerate(next(iter(reg.values()))):
+        lines.append(f"| {row['scale']:g} | " + " | ".join(_cell(reg[sid][k]) for sid in reg) + " |")
     if ctx.figures:
         link = ctx.save("R10", "friction_start_region", region_figure(reg, th, proj))
     else:
@@ -708,8 +709,8 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
         + ". The steady internal force is linear in the start (middle panel), which is the friction part of the "
         "previous section.", ""]
     lines += ["| θ̂(0)/θ (robots) | " + " | ".join(th) + " |", "|---|" + "---|" * len(th)]
-    for k, s in enumerate(THETA_SCALES):
-        lines.append(f"| {s:g} | " + " | ".join(_cell(th[sid][k]) for sid in th) + " |")
+    for k, row in enumerate(next(iter(th.values()))):
+        lines.append(f"| {row['scale']:g} | " + " | ".join(_cell(th[sid][k]) for sid in th) + " |")
     th_ok = all(finished(r) for rows in th.values() for r in rows)
     lines += ["", ("Every θ̂(0)/θ start completes for both controllers" if th_ok else
                    "Not every θ̂(0)/θ start completes (table)") + " at the shipped friction start.", ""]
@@ -724,19 +725,20 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
     for key, r in proj.items():
         lines.append(_proj_row(key.replace("_proj_long", f" + projection, {g(R9B_LONG_S, 3)} s")
                                .replace("_proj_fr", " + projection, σ̂(0)/σ = ").replace("_proj", " + projection"), r))
-    same = [sid for sid in ("R10", "R11", "R12") if finished(proj[sid]) and finished(proj[f"{sid}_proj"])
+    same = [sid for sid in ("R10", "R11", "R12") if sid in proj and finished(proj[sid]) and finished(proj[f"{sid}_proj"])
             and abs(proj[sid]["max_error_mm"] - proj[f"{sid}_proj"]["max_error_mm"]) < 1e-9]
     rescued = [k for k, r in proj.items() if k.startswith("R10_proj_fr") and finished(r)]
-    lines += ["", f"R10–R12 are unchanged by the projection ({', '.join(same) or 'none'} identical): no estimate reaches "
-              "a bound there. "
+    lines += ["", f"Identical with and without the projection: {', '.join(same) or 'none'} (there it never acts: no "
+              "estimate reaches a bound). "
               + (f"R9 still stops, at {g(v['t9'], 3)} s instead of {g(proj['R9']['t_end'], 3)} s: with every θ̂ element "
                  "inside its box M̂(θ̂) can still be indefinite (box bounds on the elements do not keep the combination "
                  "physically consistent), and the estimates end at the bounds. " if not v["r9_finished"] else
                  "R9 now finishes. ")
               + (f"R9b, which without it {outcome(proj['R9b'])}, now finishes. " if v["r9b_finished"]
                  else "R9b still stops. ")
-              + ("The projection does not rescue 6.2 on R10 with under-estimated friction (σ̂(0)/σ 0.5–0.8: "
-                 + "; ".join(outcome(proj[f'R10_proj_fr{s:g}']) for s in (0.5, 0.6, 0.7, 0.8)) + ")."
+              + ("The projection does not rescue 6.2 on R10 with under-estimated friction ("
+                 + "; ".join(f"σ̂(0)/σ = {k.split('fr')[1]}: {outcome(r)}" for k, r in proj.items()
+                             if k.startswith("R10_proj_fr")) + ")."
                  if not rescued else f"With the projection R10 completes at {', '.join(rescued)}."), "",
               f"**R9b against the thesis** ('smaller F_int, large steady position error'), both with the projection: "
               f"max |F_int,x| up to R9's stop ({g(v['t9'], 3)} s) is {g(v['f9b'], 3)} N for R9b against {g(v['f9'], 3)} N "
