@@ -475,21 +475,23 @@ def test_rig_period_metrics_cover_the_run() -> None:
     f = np.asarray(res["F_int"])[:, 0]
     assert max(p1["max_e"], p2["max_e"]) == pytest.approx(float(e.max()), rel=1e-12)
     assert min(p1["f_min"], p2["f_min"]) == pytest.approx(float(f.min()), rel=1e-12)
-    # the adaptation transient is in period 1 (measured 3.86 mm): period 2 is within the thesis's 1 mm
-    # (measured 0.87 mm with Table 8.1's effective gains)
-    assert p2["max_e"] < 1.0 < p1["max_e"]
+    # the adaptation transient and the bursts of Table 8.1's Γ_z = 1 are in period 1: period 2's error is
+    # well below it (measured 3.52 / 1.25 mm with Section 8.1's encoder scale errors; the rig section of the
+    # report explains why period 2 is not within the thesis's 1 mm)
+    assert p2["max_e"] < 0.5 * p1["max_e"] and p1["max_e"] > 1.0
 
 
 def test_rig_network_delay_sweep_builds_internal_force() -> None:
-    # The sweep of the report, two points and one seed: the delayed object position builds the
-    # internal force (measured 29 N at 0 samples, 417 N at 2); each workstation on its own encoder
-    # does not (≈ 19 N). An order-of-magnitude effect, so a factor-5 bound.
+    # The sweep of the report, two points and one seed: the delayed object position paired with the
+    # receiver's own X^d (reference_source = "clock") builds the internal force through the σ̂0
+    # adaptation (measured 23 N at 0 samples, 1417 N at 2); with X^d travelling with the position (the
+    # shipped "sender") the same delay gives 119 N. An order-of-magnitude effect, so a factor-5 bound.
     from cohydra import _reproduce_ch8 as c8
 
-    rows = c8.sweep("network_delay", (0.0, 2.0), seeds=(0,))
-    local = c8.sweep("network_delay_local", (2.0,), seeds=(0,))
-    f0, f2, fl = rows[0]["runs"][0]["f2"], rows[1]["runs"][0]["f2"], local[0]["runs"][0]["f2"]
-    assert f2 > 5 * f0 and f2 > 5 * fl and fl < 60.0, (f0, f2, fl)
+    clock = c8.sweep("network_delay_clock", (0.0, 2.0), seeds=(0,))
+    sender = c8.sweep("network_delay", (2.0,), seeds=(0,))
+    f0, f2, fs = clock[0]["runs"][0]["f2"], clock[1]["runs"][0]["f2"], sender[0]["runs"][0]["f2"]
+    assert f2 > 5 * f0 and f2 > 5 * fs, (f0, f2, fs)
 
 
 def test_planar_valve_lag_degrades_the_dsc_sinusoid() -> None:

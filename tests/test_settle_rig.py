@@ -175,3 +175,13 @@ def test_finer_encoder_no_longer_makes_r16_worse_and_bursts_come_from_gamma_z() 
     assert old_fine["f_abs"] > 5 * fine["f_abs"]  # the model before: 608 N against 45 N
     assert period_metrics(_run("R16"), 0)["sat"] > 0.02
     assert period_metrics(_run("R16", sr.GZ10), 0)["sat"] == 0.0
+
+
+def test_encoder_error_differs_from_the_true_error_by_the_scale_error() -> None:
+    # P-control servoes the scaled reading to X^d: the true position falls short by ≈ ε1·X^d (0.6 mm at the far
+    # end), so the true error exceeds the encoder's (measured 1.17 vs 0.85 mm); without scale errors they agree
+    # to the encoder resolution (0.038 mm)
+    on = _run("R17")
+    assert period_metrics(on, 1)["max_e"] > sr.measured_error(on, 1) + 0.2
+    off = _run("R17", sr.NO_SCALE)
+    assert abs(period_metrics(off, 1)["max_e"] - sr.measured_error(off, 1)) < 0.05

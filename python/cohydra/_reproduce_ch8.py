@@ -85,6 +85,8 @@ def _rig_changes(key: str, value: float) -> dict[str, Any]:
         return {"rig.network_delay": int(value)}
     if key == "network_delay_local":
         return {"rig.network_delay": int(value), "rig.object_position": "local"}
+    if key == "network_delay_clock":
+        return {"rig.network_delay": int(value), "rig.reference_source": "clock"}
     if key == "encoder":
         return {"rig.sensors.encoder_resolution": value * 1e-3}
     if key == "velocity_cutoff":
@@ -302,7 +304,8 @@ def _r17b(ctx: Any) -> Section:
         gz = ctx.extra["ch8_R17b_gz10"]
         loc = ctx.extra["ch8_R17b_local"]
         sec.notes.append("With Table 8.1's bristle-observer gains Γ_z0 = Γ_z1 = 1 the DSC's internal force is set by the "
-                         "first-period bursts and the persistent oscillation of the loop mode those gains leave weakly damped; with "
+                         "bursts at the velocity reversals and the persistent oscillation of the loop mode those gains leave weakly "
+                         "damped; with "
                          f"Ch. 7's Γ_z = 10 the same controller gives ±{gz['f_abs']:.0f} N and {g(gz['max_e'], 3)} mm, "
                          f"below half of P-control's ±{p['f_abs']:.0f} N (each workstation on its own encoder: "
                          f"±{loc['f_abs']:.0f} N). The kilonewton force of the earlier model came from pairing the delayed "
@@ -429,7 +432,10 @@ def comparison_md(ctx: Any) -> list[str]:
                      f"{g(p1['sat'] + p2['sat'], 2)} |")
     loc = ctx.extra["ch8_R17b_local"]
     lines += [f"| R17b with `object_position = \"local\"` | — / {g(loc['max_e'], 3)} | {g(loc['rms_e'], 3)} | "
-              f"[{loc['f_min']:.0f}, {loc['f_max']:.0f}] | {loc['peak_u']:.2f} | {g(loc['sat'], 2)} |", ""]
+              f"[{loc['f_min']:.0f}, {loc['f_max']:.0f}] | {loc['peak_u']:.2f} | {g(loc['sat'], 2)} |"]
+    gz = ctx.extra["ch8_R17b_gz10"]
+    lines += [f"| R17b with Ch. 7's Γ_z0 = Γ_z1 = 10 | — / {g(gz['max_e'], 3)} | {g(gz['rms_e'], 3)} | "
+              f"[{gz['f_min']:.0f}, {gz['f_max']:.0f}] | {gz['peak_u']:.2f} | {g(gz['sat'], 2)} |", ""]
     fig = Figure(figsize=(10.0, 6.0), layout="constrained")
     ax = fig.subplots(2, 1, sharex=True)
     for label, res in rows[:2]:

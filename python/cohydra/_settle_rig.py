@@ -34,7 +34,7 @@ from ._native import core
 from ._reproduce_ch8 import PERIOD, period_metrics
 from .scenario import load_scenario, run
 
-__all__ = ["HEADING", "OLD_MODEL", "explains", "fft_peak", "loop_modes", "md", "p_gain_sweep", "prepare",
+__all__ = ["HEADING", "OLD_MODEL", "explains", "fft_peak", "loop_modes", "md", "measured_error", "p_gain_sweep", "prepare",
            "sigma0_drift_estimate", "slow_fast"]
 
 HEADING = "Rig (Ch. 8): encoder scale errors, the network delay's mechanism and the artefacts"
@@ -71,8 +71,17 @@ def _run(sid: str, ch: Mapping[str, Any] | None = None) -> Any:
     return run(load_scenario(sid).with_changes(dict(ch or {})), progress=False)
 
 
+def measured_error(res: Any, k: int = 1) -> float:
+    """max |X_measured − X^d| (mm) over period ``k``: the error workstation 1's encoder shows (what the thesis could
+    plot), against the true error of ``period_metrics``."""
+    t = np.asarray(res.t)
+    m = (t >= k * PERIOD) & (t <= (k + 1) * PERIOD + 1e-9)
+    em = np.asarray(res["x_measured"]) - np.asarray(res["X_d"])[:, 0]
+    return float(np.abs(em[m]).max() * 1e3)
+
+
 def _pm(res: Any) -> dict[str, Any]:
-    return {"p1": period_metrics(res, 0), "p2": period_metrics(res, 1)}
+    return {"p1": period_metrics(res, 0), "p2": period_metrics(res, 1), "e2_meas": measured_error(res, 1)}
 
 
 def slow_fast(f: np.ndarray, n: int = SLOW_WINDOW) -> tuple[np.ndarray, np.ndarray]:
@@ -360,12 +369,15 @@ def md(ctx: Any) -> list[str]:
           "`\"local\"`.", ""]
     # ---- before/after
     L += ["### R16–R19 before and after", "",
-          "| scenario | step | max \\|e\\| p1 (mm) | max \\|e\\| p2 (mm) | F_int p2 (N) | mean F_int p2 (N) |",
-          "|---|---|---|---|---|---|"]
+          "| scenario | step | max \\|e\\| p1 (mm) | max \\|e\\| p2 (mm) | encoder's max \\|e\\| p2 (mm) | F_int p2 (N) "
+          "| mean F_int p2 (N) |", "|---|---|---|---|---|---|---|"]
     for sid, steps in d["steps"].items():
         for lab, m in steps.items():
-            L.append(f"| {sid} | {lab} | {m['p1']['max_e']:.2f} | {m['p2']['max_e']:.2f} | {_f(m['p2'])} | {m['p2']['f_mean']:.0f} |")
-    L.append("")
+            L.append(f"| {sid} | {lab} | {m['p1']['max_e']:.2f} | {m['p2']['max_e']:.2f} | {m['e2_meas']:.2f} | "
+                     f"{_f(m['p2'])} | {m['p2']['f_mean']:.0f} |")
+    L += ["", "e is the true error; the encoder's error is X_measured − X^d on workstation 1, what the thesis's figures "
+          "could show: with a scale error ε1 the servoed reading reaches X^d while the true position is short by "
+          "≈ ε1·X^d, so the two differ most where X^d is large and the error small (P-control, R19).", ""]
     # ---- experiments 2 vs 3 and the P gain
     ex = d["exp"]
     p, pz = ex["P-control 2000 V/m (R17)"]["p2"], ex["P-control, ε = 0"]["p2"]
@@ -401,7 +413,7 @@ def md(ctx: Any) -> list[str]:
           f"position stiffness K_d λ is far below the object's), but it is *not* much smaller than P-control with "
           f"Table 8.1's Γ_z = 1: {_f(q)} N against {_f(p)} N (without scale errors {_f(qz)} vs {_f(pz)} N). The "
           f"kilonewton force of the model before ({_f(qc)} N) is gone with X^d travelling with the position (next "
-          f"subsection); what remains is the first-period bursts and the persistent line of Γ_z = 1 (below): with Ch. 7's "
+          f"subsection); what remains is the bursts at the velocity reversals and the persistent line of Γ_z = 1 (below): with Ch. 7's "
           f"Γ_z = 10 the DSC gives {_f(qg)} N, {max(p['f_abs'], 1) / max(qg['f_abs'], 1):.0f}× smaller than P-control — "
           f"the thesis's ordering.", "",
           f"![P gain sweep: max |F_int| and the far-end F_int against the gain, scale errors on/off]({link['p_gain']})", "",
