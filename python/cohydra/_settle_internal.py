@@ -732,7 +732,11 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
               "estimate reaches a bound). "
               + (f"R9 still stops, at {g(v['t9'], 3)} s instead of {g(proj['R9']['t_end'], 3)} s: with every θ̂ element "
                  "inside its box M̂(θ̂) can still be indefinite (box bounds on the elements do not keep the combination "
-                 "physically consistent), and the estimates end at the bounds. " if not v["r9_finished"] else
+                 "physically consistent)"
+                 + (f"; θ̂/θ ends in [{g(proj['R9_proj']['theta_ratio'][0], 2)}, {g(proj['R9_proj']['theta_ratio'][1], 2)}], "
+                    + ("both bounds reached. " if proj["R9_proj"]["theta_ratio"][0] <= 0.1 + 1e-9
+                       and proj["R9_proj"]["theta_ratio"][1] >= 10.0 - 1e-9 else "inside the bounds. ")
+                    if "theta_ratio" in proj["R9_proj"] else ". ") if not v["r9_finished"] else
                  "R9 now finishes. ")
               + (f"R9b, which without it {outcome(proj['R9b'])}, now finishes. " if v["r9b_finished"]
                  else "R9b still stops. ")
