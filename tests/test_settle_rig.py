@@ -185,3 +185,17 @@ def test_encoder_error_differs_from_the_true_error_by_the_scale_error() -> None:
     assert period_metrics(on, 1)["max_e"] > sr.measured_error(on, 1) + 0.2
     off = _run("R17", sr.NO_SCALE)
     assert abs(period_metrics(off, 1)["max_e"] - sr.measured_error(off, 1)) < 0.05
+
+
+def test_the_line_is_a_cycle_of_gamma_z_1_without_noise() -> None:
+    # without noise and quantization the line stays with Γ_z = 1 (measured 18 Hz, 92 µm) and vanishes with
+    # Γ_z = 10 (6 µm, the trend residue)
+    def line(ch):
+        r = _run("R16", {**sr.SMOOTH, **ch})
+        t = np.asarray(r.t)
+        m = t >= 5.0
+        return sr.fft_peak(t[m], np.asarray(r["e"])[m, 0], *sr.FFT_BAND)
+    f1, a1 = line({})
+    f10, a10 = line(sr.GZ10)
+    assert 12.0 < f1 < 20.0 and a1 > 50e-6
+    assert a10 < 0.2 * a1

@@ -16,7 +16,8 @@ Three changes to the rig loop, each switched on and off one at a time here:
 
 The persistent 14–19 Hz line and the first-period bursts are physics of the printed Γ_z = 1: the
 loop linearized about the trajectory (:func:`loop_modes`, the one-sample map of the whole two-workstation
-loop by central differences) has a weakly damped mode there that Γ_z = 10 (Ch. 7) removes.
+loop by central differences) has a marginal mode in that band without the delay; with the delay the line
+is a large-amplitude cycle of the observers' bilinear terms; Γ_z = 10 (Ch. 7) removes it.
 
 ``prepare(ctx)`` does the runs and stores them in ``ctx.extra["rig"]``; ``md(ctx)`` writes the section.
 """
@@ -212,6 +213,7 @@ def prepare(ctx: Any) -> None:
     spec_cases = {"R16 (shipped)": ("R16", {}), "R16 before": ("R16", OLD_MODEL), "R16, Γ_z = 10": ("R16", GZ10),
                   "R16, velocity filter 500 Hz": ("R16", {"rig.sensors.velocity_cutoff_hz": 500.0}),
                   "R16, no delay": ("R16", {"rig.network_delay": 0}), "R16, no adaptation": ("R16", NO_ADAPT),
+                  "R16, no noise or quantization": ("R16", SMOOTH), "R16, Γ_z = 10, no noise or quantization": ("R16", {**GZ10, **SMOOTH}),
                   "R17b (shipped)": ("R17b", {}), "R17 P-control": ("R17", {})}
     spec, traces = {}, {}
     for lab, (sid, ch) in spec_cases.items():
@@ -226,6 +228,12 @@ def prepare(ctx: Any) -> None:
         if lab in ("R16 (shipped)", "R16, Γ_z = 10", "R17 P-control"):
             traces[lab] = (_spectrum(t[m], e), _spectrum(t[m], f))
     out["spec"], out["spec_traces"] = spec, traces
+    # the size of the cycle: piston-speed modulation at mid-stroke (6–7 s) of the smooth loop
+    r = _run("R16", SMOOTH)
+    t, v = np.asarray(r.t), np.abs(np.asarray(r["xdot_piston"])[:, 0])
+    w = (t > PERIOD + 1.0) & (t < PERIOD + 2.0)
+    slow, fast = slow_fast(v)
+    out["cycle"] = {"v_mean": float(slow[w].mean()), "v_fast_std": float(fast[w].std()), "v_min": float(v[w].min())}
     # 6. the linearized loop: along the first stroke, and the factors at mid-stroke
     out["modes_t"] = {lab: [loop_modes("R16", ch, tl) for tl in LIN_TIMES]
                       for lab, ch in {"R16 (shipped)": {}, "R16, Γ_z = 10": GZ10, "R16, no delay": {"rig.network_delay": 0}}.items()}
@@ -455,7 +463,7 @@ def md(ctx: Any) -> list[str]:
           "\"sender\"`); the other paths stay options.", ""]
     # ---- the 14–19 Hz line
     sp, mo = d["spec"], d["modes"]
-    L += [f"### The {LINE_BAND[0]:g}–{LINE_BAND[1]:g} Hz line: a weakly damped loop mode of the printed Γ_z = 1 (physics)", "",
+    L += [f"### The {LINE_BAND[0]:g}–{LINE_BAND[1]:g} Hz line: a limit cycle of the printed Γ_z = 1 (physics)", "",
           f"Largest spectral line of e, F_int and u₁ in period 2 ({FFT_BAND[0]:g}–{FFT_BAND[1]:g} Hz, 9th-order trend "
           "removed):", "",
           "| run | e: Hz | e: µm | F_int: Hz | F_int: N | u₁: Hz | u₁: V |", "|---|---|---|---|---|---|---|"]
@@ -482,12 +490,17 @@ def md(ctx: Any) -> list[str]:
           f"{max(r['abs_z'] for r in ndr):.4f} without it and {max(r['abs_z'] for r in gzr):.4f} with Γ_z = 10. "
           "At mid-stroke (t = 1.25 s): "
           + "; ".join(f"{lab} {m['f']:.1f} Hz, |z| {m['abs_z']:.4f}" for lab, m in mo.items())
-          + f". So the loop has a marginal mode all along the stroke — a persistent line is what it predicts — and "
-          f"raising Γ_z lowers its frequency in the linearization as in the simulation (the e line moves from "
-          f"{sp['R16 (shipped)']['fe']:.1f} to {sp['R16, Γ_z = 10']['fe']:.1f} Hz); the frozen-time frequency with "
-          "the delay lies below the simulated line, so the linearization does not predict its frequency (the loop is "
-          "time-varying and the line is a limit cycle held by the nonlinearity). The switch-offs decide: the line is "
-          f"absent under P-control ({sp['R17 P-control']['ae']:.0f} µm), it is there with or without the delay "
+          + f". Without the delay the small-signal mode is the line (marginal, in its band). With the delay the "
+          "small-signal mode is stable and slower, yet the simulated line persists even without noise and quantization "
+          f"({sp['R16, no noise or quantization']['fe']:.1f} Hz, {sp['R16, no noise or quantization']['ae']:.0f} µm): "
+          "it is a large-amplitude cycle, not a small-signal instability — at mid-stroke piston 1's speed swings by "
+          f"{d['cycle']['v_fast_std']:.3f} m/s (standard deviation) about {d['cycle']['v_mean']:.3f} m/s (minimum "
+          f"{d['cycle']['v_min']:.3f} m/s), so the rate |ẋ|/g in the observers' bilinear terms (|ẋ|/g)ẑ swings by "
+          f"{100 * d['cycle']['v_fast_std'] / d['cycle']['v_mean']:.0f} % of its operating value. The switch-offs decide: without noise or quantization and with Γ_z = 10 the line is gone "
+          f"({sp['R16, Γ_z = 10, no noise or quantization']['ae']:.0f} µm, {sp['R16, Γ_z = 10, no noise or quantization']['au']:.2f} V; "
+          f"with noise, Γ_z = 10 leaves a noise-driven {sp['R16, Γ_z = 10']['fe']:.1f} Hz component of "
+          f"{sp['R16, Γ_z = 10']['ae']:.0f} µm); it is absent under P-control ({sp['R17 P-control']['ae']:.0f} µm), "
+          "there with or without the delay "
           f"({sp['R16 (shipped)']['ae']:.0f} vs {sp['R16, no delay']['ae']:.0f} µm), a 500 Hz velocity filter "
           f"reduces it to {sp['R16, velocity filter 500 Hz']['ae']:.0f} µm, and Γ_z = 10 reduces its valve and force "
           f"content from {sp['R16 (shipped)']['au']:.2f} V / {sp['R16 (shipped)']['af']:.1f} N to "
