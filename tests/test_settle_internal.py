@@ -133,6 +133,10 @@ def test_sections_render_from_a_reduced_study(tmp_path) -> None:
     e = {"causes": si.cause_runs(), "region": reg, "theta_region": si.theta_region(("R11", "R13"), (0.5, 1.5)),
          "projection": si.projection_runs(("R9", "R9b", "R11"), low_scales=()), "pose_scan": si.pose_scan(
              ys=(-0.5, -0.25, 0.0)), "stall": si.stall_probe(reg), "wall": 0.0}
+    low = reg["R10"][0]  # σ̂(0)/σ = 0.5: 6.2 without feedback fails; rerun with RK4 if dopri5 stalled
+    assert not si.finished(low)
+    end = low.get("rk4", low)
+    assert end["stopped"] and "positive definite" in end["stopped"]["reason"]
     ctx = SimpleNamespace(extra={"internal": e}, figures=False)
     lines = si.md(ctx)
     text = "\n".join(lines)

@@ -226,7 +226,12 @@ def outcome(row: Mapping[str, Any]) -> str:
     if "error" in row:
         return f"error: {row['error']}"
     if "stalled" in row:
-        return f"integrator stalled after ≈ {g(row['stalled'], 2)} s"
+        text = f"integrator stalled after ≈ {g(row['stalled'], 2)} s"
+        rk = row.get("rk4")
+        if rk:
+            text += (f"; fixed-step RK4 ({g(RK4_DT * 1e6, 2)} µs): "
+                     + (f"no stop up to {g(rk['t_end'], 3)} s" if finished(rk) else outcome(rk)))
+        return text
     if row.get("stopped"):
         return f"stopped at {g(row['stopped']['t'], 3)} s ({row['stopped']['reason']})"
     return "finished"
@@ -280,7 +285,10 @@ def region(sids: Sequence[str] = tuple(REGION_SIDS), scales: Sequence[float] = F
            ) -> dict[str, list[dict[str, Any]]]:
     """Each scenario at each initial friction estimate σ̂(0)/σ (σ̂0, σ̂1, σ̂12 alike): {sid: [summary per scale]}."""
     rows = iter(guarded_runs([(sid, {"controller.friction_hat0_scale": float(s)}) for sid in sids for s in scales]))
-    return {sid: [{"scale": float(s), **next(rows)} for s in scales] for sid in sids}
+    out = {sid: [{"scale": float(s), "sid": sid, **next(rows)} for s in scales] for sid in sids}
+    resolve_stalls([r for v in out.values() for r in v], lambda r: r["sid"],
+                   lambda r: {"controller.friction_hat0_scale": r["scale"]})
+    return out
 
 
 def theta_region(sids: Sequence[str] = THETA_SIDS, scales: Sequence[float] = THETA_SCALES
@@ -304,7 +312,26 @@ def projection_runs(sids: Sequence[str] = PROJECTION_SIDS, low_scales: Sequence[
     tasks["R9b_proj_long"] = ("R9b", {**proj, "simulation.duration": R9B_LONG_S})
     for s in low_scales:
         tasks[f"R10_proj_fr{s:g}"] = ("R10", {**proj, "controller.friction_hat0_scale": s})
-    return dict(zip(tasks, guarded_runs(list(tasks.values())), strict=True))
+    out = dict(zip(tasks, guarded_runs(list(tasks.values())), strict=True))
+    for key, row in out.items():
+        row["task"] = tasks[key]
+    resolve_stalls(list(out.values()), lambda r: r["task"][0], lambda r: dict(r["task"][1] or {}))
+    return out
+
+
+#: Fixed step (s) of the RK4 reruns of stalled runs.
+RK4_DT = 2e-5
+
+
+def resolve_stalls(rows: Sequence[dict[str, Any]], sid_of: Any, changes_of: Any, extra_s: float = 1.0) -> None:
+    """Rerun every stalled row with fixed-step RK4 (:data:`RK4_DT`) up to ``extra_s`` past the stall, in place
+    (``row["rk4"]``): the outcome the adaptive integrator could not reach. ``sid_of(row)``, ``changes_of(row)``
+    give the row's scenario and changes."""
+    todo = [r for r in rows if "stalled" in r]
+    tasks = [(sid_of(r), {**changes_of(r), "simulation.integrator": "rk4", "simulation.dt": RK4_DT,
+                          "simulation.duration": round(float(r["stalled"]) + extra_s, 3)}) for r in todo]
+    for r, got in zip(todo, guarded_runs(tasks, timeout=12.0 * RUN_TIMEOUT_S), strict=True):
+        r["rk4"] = got
 
 
 def stall_probe(reg: Mapping[str, Sequence[Mapping[str, Any]]], before: float = 0.1) -> dict[str, Any] | None:
@@ -680,7 +707,8 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
              "the projection (7.10). ✓ = finished (max ‖(e_x, e_y)‖ over the run, saturated time, steady F_int,x); "
              "✗ = did not. 'Integrator stalled' = the run made no progress for "
              f"{g(RUN_TIMEOUT_S, 2)} s of wall time (a normal run takes well under 1 s) and was killed"
-             + _stall_text(e.get("stall")) + ".", "",
+             + _stall_text(e.get("stall")) + f"; each such run is rerun with fixed-step RK4 ({g(RK4_DT * 1e6, 2)} µs) "
+             "to a second past that point, which shows how it ends.", "",
              "### Initial friction estimates: where 6.2 and DSC complete", "",
              "| σ̂(0)/σ | " + " | ".join(f"{sid} ({REGION_SIDS[sid][0]}, {REGION_SIDS[sid][1]})" for sid in reg) + " |",
              "|---|" + "---|" * len(reg)]
@@ -694,6 +722,8 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
               "*Top: max position error against σ̂(0)/σ (× at the top: not finished; + : R10 with the projection; R10 and R11 coincide where both finish). "
               "Middle: steady F_int,x; grey: the thesis's ≈ 40 N ± 25 %. Bottom: max error against θ̂(0)/θ.*", ""]
     first = {sid: _first_ok(rows) for sid, rows in reg.items()}
+    failed = [r.get("rk4", r) for rows in reg.values() for r in rows if not finished(r)]
+    fail_md = bool(failed) and all(f.get("stopped") and "positive definite" in f["stopped"]["reason"] for f in failed)
     all_ok = [sid for sid, rows in reg.items() if all(finished(r) for r in rows)]
     best = {sid: min((r for r in rows if finished(r)), key=lambda r: r["max_error_mm"], default=None)
             for sid, rows in reg.items()}
@@ -702,7 +732,9 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
         + "; ".join(f"{sid} finishes from σ̂(0)/σ = {g(first[sid], 2)} up" for sid in reg
                     if sid not in all_ok and first[sid] is not None)
         + ". So 6.2 does not need the 1.5× start: only the ptp without force feedback (R10) fails, and only with "
-        "under-estimated friction; with K_int 3 (R11) and on the sinusoid (R12) it completes at every start. The "
+        "under-estimated friction"
+        + (" (each of those runs ends with M̂ indefinite: the adaptation drifts, as in R9)" if fail_md else "")
+        + "; with K_int 3 (R11) and on the sinusoid (R12) it completes at every start. The "
         "smallest errors are not at 1.5×: "
         + ", ".join(f"{sid} {g(best[sid]['max_error_mm'], 3)} mm at {best[sid]['scale']:g}×" for sid in reg
                     if best[sid] is not None)
