@@ -286,8 +286,25 @@ def _r10(ctx: Any) -> Section:
         f"arms' weight ({vec(-ctx.extra['ch67_gravity_internal']['R10'], 3)} alone) plus that of the dry-friction "
         "estimate error J̄(F_fc − F̂_fc), which flips the sign of the horizontal component. F̂_fc has the shape of F_fc "
         "(correlation above) but not its size: in pre-sliding ẑ0 follows z, so F̂_fc ≈ σ̂0 z, and σ̂0 of that cylinder "
-        "adapts little from its 1.5× start (Γ_σ0 = 5e-10 makes σ̂0 slow).")
+        "adapts little from its 1.5× start (Γ_σ0 = 5e-10 makes σ̂0 slow)." + _r10_region_note(ctx))
     return sec
+
+
+def _r10_region_note(ctx: Any) -> str:
+    """R10's sentence on the initial friction estimates it completes with (from the region study)."""
+    reg = (ctx.extra.get("internal") or {}).get("region", {}).get("R10")
+    if not reg:
+        return ""
+    from ._settle_internal import HEADING_ESTIMATES, finished
+
+    ok = [r["scale"] for r in reg if finished(r)]
+    best = min((r for r in reg if finished(r)), key=lambda r: r["max_error_mm"], default=None)
+    if not ok or best is None:
+        return ""
+    return (f" Over initial friction estimates σ̂(0)/σ = {g(min(r['scale'] for r in reg), 2)}–"
+            f"{g(max(r['scale'] for r in reg), 2)}, R10 completes from {g(min(ok), 2)}× up, with the smallest max error "
+            f"error at {g(best['scale'], 2)}× ({g(best['max_error_mm'], 3)} mm; "
+            f"[{HEADING_ESTIMATES}](#{_anchor(HEADING_ESTIMATES)})).")
 
 
 def _r11(ctx: Any) -> Section:
