@@ -404,8 +404,8 @@ def region_figure(reg: Mapping[str, Sequence[Mapping[str, Any]]], theta: Mapping
         ax[0].plot(pbad, [top / 1.8] * len(pbad), "+", color="tab:red", ms=11, mew=2,
                    label="R10 with the projection (7.10): also fails")
     ax[0].set_ylabel("max ‖(e_x, e_y)‖ (mm)")
-    ax[0].set_title(f"× at the top: the run did not finish (stopped, or the integrator stalled); "
-                    f"σ̂0(0), σ̂1(0), σ̂12(0) as a multiple of the truth", fontsize="medium")
+    ax[0].set_title("× at the top: the run did not finish (M̂ indefinite; see the table); "
+                    "σ̂0(0), σ̂1(0), σ̂12(0) as a multiple of the truth", fontsize="medium")
     ax[0].legend(fontsize="small", ncol=2)
     for s in (1.0, -1.0):
         ax[1].axhspan(s * THESIS_F_INT_N * 0.75, s * THESIS_F_INT_N * 1.25, color="0.85", zorder=0)
