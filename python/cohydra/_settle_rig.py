@@ -33,6 +33,7 @@ from matplotlib.figure import Figure
 
 from ._native import core
 from ._reproduce_ch8 import PERIOD, period_metrics
+from .rig import RIG_LOOP_DEFAULTS
 from .scenario import load_scenario, run
 
 __all__ = ["HEADING", "OLD_MODEL", "explains", "fft_peak", "loop_modes", "md", "measured_error", "p_gain_sweep", "prepare",
@@ -362,12 +363,13 @@ def _fig_exp23(d: Mapping[str, Any]) -> Figure:
 def md(ctx: Any) -> list[str]:
     """The section's Markdown."""
     d = ctx.extra["rig"]
+    eps0 = RIG_LOOP_DEFAULTS["sensors"]["encoder_scale_error"]
     link = {name: ctx.save("rig", name, fn(d)) for name, fn in
             (("spectrum", _fig_spectrum), ("modes", _fig_modes), ("p_gain", _fig_pgain), ("exp2_vs_3", _fig_exp23))}
     L = [f"## {HEADING}", ""]
     L += ["Three changes to the rig loop, each switched on alone here (all numbers: seed 0, period 2 unless said): "
           "`rig.sensors.encoder_scale_error` (relative scale error of each cable encoder, the reading is "
-          "(1 + ε_i)(x_i − x_i⁰); default (0.005, 0.002) from Section 8.1's \"about 0.5 % and 0.2 %\" — a fixed "
+          f"(1 + ε_i)(x_i − x_i⁰); default ({eps0[0]:g}, {eps0[1]:g}) from Section 8.1's \"about 0.5 % and 0.2 %\" — a fixed "
           "calibration error of each cable drum, so deterministic, not drawn per run; the thesis does not give the "
           "signs, both are reported), `rig.reference_source` (`\"sender\"`, the default: the workstation that "
           "receives the object position receives X^d with it and evaluates the error of that sample, as Section "
@@ -429,7 +431,8 @@ def md(ctx: Any) -> list[str]:
     # ---- the delay's mechanism
     de = d["drift_est"]
     dr = d["drift"]
-    L += ["### Why one sample of delay gave 1.5 kN: the σ̂0 adaptation integrates a pairing offset", "",
+    before17b = d["steps"]["R17b"]["before (ε = 0, X^d at the receiver's clock)"]["p2"]["f_abs"]
+    L += [f"### Why one sample of delay gave {before17b / 1e3:.1f} kN: the σ̂0 adaptation integrates a pairing offset", "",
           "Each workstation runs its own copy of the controller and adapts its own estimates. With X^d at the "
           "receiver's own clock, workstation 2 pairs a position one sample old with the current X^d, so its error "
           "is off by −Ẋ·T and its s = ė + λe by ≈ −λẊT. A lag alone through K_d gives K_d λ Ẋ T ≈ a newton; but the "
@@ -444,8 +447,9 @@ def md(ctx: Any) -> list[str]:
           "the mechanism is an integrator fed by a constant-sign error offset, not the lag.", "",
           "*Which path the rig had.* Section 8.2.3 takes actuator 1's encoder as the object position (\"better "
           "accuracy\"); 8.2.1 says Workstation 2 \"has the object position\" and sends desired and actual positions, "
-          "velocities and desired accelerations to Workstation 1 (8.1's round-trip errors, 0.5 % for actuator 1 and "
-          "0.2 % for actuator 2, would favour actuator 2, contradicting 8.2.3). What 8.2.1 does fix is that X^d "
+          f"velocities and desired accelerations to Workstation 1 (8.1's round-trip errors, {100 * eps0[0]:g} % for "
+          f"actuator 1 and {100 * eps0[1]:g} % for actuator 2, would favour actuator 2, contradicting 8.2.3). What 8.2.1 "
+          "does fix is that X^d "
           "travels with the position (`reference_source = \"sender\"`, now the default). For the sensor, the runs "
           "decide:", "",
           "| scenario | object position | max \\|e\\| p1 (mm) | max \\|e\\| p2 (mm) | F_int p2 (N) |", "|---|---|---|---|---|"]
