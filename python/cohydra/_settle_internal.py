@@ -620,7 +620,8 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
     lines += ["### Which reading of the thesis's 40 N the numbers fit", "",
               "| reading | 6.2 (N) | verdict | DSC (N) | verdict |", "|---|---|---|---|---|"]
     for lab, a, b in readings:
-        lines.append(f"| {lab} | {g(a, 3)} | {compare(a, THESIS_F_INT_N)} | {g(b, 3)} | {compare(b, THESIS_F_INT_N)} |")
+        lines.append(f"| {rp._cell(lab)} | {g(a, 3)} | {compare(a, THESIS_F_INT_N)} | {g(b, 3)} | "
+                     f"{compare(b, THESIS_F_INT_N)} |")
     fits = [lab for lab, a, b in readings if compare(a, THESIS_F_INT_N) == rp.MATCHES
             and compare(b, THESIS_F_INT_N) == rp.MATCHES]
     reg = e["region"]
