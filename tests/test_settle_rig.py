@@ -199,3 +199,12 @@ def test_the_line_is_a_cycle_of_gamma_z_1_without_noise() -> None:
     f10, a10 = line(sr.GZ10)
     assert 12.0 < f1 < 20.0 and a1 > 50e-6
     assert a10 < 0.2 * a1
+
+
+def test_dsc_does_not_fight_through_the_scale_errors() -> None:
+    # with Γ_z = 10 (no cycle masking it) the far-end force moves by a few newtons with the scale errors
+    # (measured 2.5 vs 6.3 N), against ≈ 210 N for P-control
+    on = sr.far_end_force(_run("R17b", sr.GZ10))
+    off = sr.far_end_force(_run("R17b", {**sr.GZ10, **sr.NO_SCALE}))
+    p_on = sr.far_end_force(_run("R17"))
+    assert abs(on - off) < 0.1 * abs(p_on)

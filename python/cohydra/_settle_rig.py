@@ -36,7 +36,7 @@ from ._reproduce_ch8 import PERIOD, period_metrics
 from .rig import RIG_LOOP_DEFAULTS
 from .scenario import load_scenario, run
 
-__all__ = ["HEADING", "OLD_MODEL", "explains", "fft_peak", "loop_modes", "md", "measured_error", "p_gain_sweep", "prepare",
+__all__ = ["HEADING", "OLD_MODEL", "explains", "far_end_force", "fft_peak", "loop_modes", "md", "measured_error", "p_gain_sweep", "prepare",
            "sigma0_drift_estimate", "slow_fast"]
 
 HEADING = "Rig (Ch. 8): encoder scale errors, the network delay's mechanism and the artefacts"
@@ -153,6 +153,12 @@ def sigma0_drift_estimate(sid: str = "R17b") -> dict[str, float]:
             "per_stroke": per_stroke, "after_3": 3.0 * per_stroke}
 
 
+def far_end_force(res: Any) -> float:
+    """Mean F_int (N) at the far end of the travel in period 2 (X^d within 0.3 mm of its maximum, 7.4–7.6 s)."""
+    t, f = np.asarray(res.t), np.asarray(res["F_int"])[:, 0]
+    return float(f[np.abs(t - 1.5 * PERIOD) <= 0.1].mean())
+
+
 def p_gain_sweep(gains: Sequence[float] = P_GAINS, eps_cases: Sequence[tuple[str, list[float]]] = EPS_CASES
                  ) -> list[dict[str, Any]]:
     """R17 (P-control) over the gain for each encoder scale-error case: second-period max |F_int| (N),
@@ -161,8 +167,7 @@ def p_gain_sweep(gains: Sequence[float] = P_GAINS, eps_cases: Sequence[tuple[str
     for label, eps in eps_cases:
         for g in gains:
             res = _run("R17", {"controller.gain": float(g), "rig.sensors.encoder_scale_error": list(eps)})
-            t, f = np.asarray(res.t), np.asarray(res["F_int"])[:, 0]
-            far = float(f[np.abs(t - 7.5) <= 0.1].mean())
+            far = far_end_force(res)
             p2 = period_metrics(res, 1)
             rows.append({"case": label, "eps": list(eps), "gain": float(g), "f2": p2["f_abs"], "far": far,
                          "e2": p2["max_e"]})
@@ -190,6 +195,7 @@ def prepare(ctx: Any) -> None:
                          for lab in ("P-control 2000 V/m (R17)", "DSC K_int 0 (R17b)", "DSC K_int 0, X^d at the receiver's clock",
                                      "DSC K_int 0, Γ_z = 10")}
     out["pgain"] = p_gain_sweep()
+    out["dsc_far"] = {lab: far_end_force(_run("R17b", {**GZ10, **ch})) for lab, ch in (("on", {}), ("off", NO_SCALE))}
     k_spring = float(load_scenario("R17").plant_config.to_dict()["object"]["stiffness"])
     out["k_spring"] = k_spring
     # 3. the object-position paths
@@ -419,8 +425,10 @@ def md(ctx: Any) -> list[str]:
           f"the period (which includes the velocity-error part that falls with the gain) goes from "
           f"{on[0]['f2']:.0f} N at {on[0]['gain']:.0f} V/m to {on[-1]['f2']:.0f} N at {on[-1]['gain']:.0f} V/m with the "
           f"scale errors, against {off[0]['f2']:.0f} → {off[-1]['f2']:.0f} N without. The DSC without force feedback "
-          f"does not fight through the scale errors in the same way (its object position is one encoder; its "
-          f"position stiffness K_d λ is far below the object's), but it is *not* much smaller than P-control with "
+          f"does not fight (its object position is one encoder; its position stiffness K_d λ is far below the "
+          f"object's): with Γ_z = 10, so that the cycle of the printed gains does not mask it, its far-end force is "
+          f"{d['dsc_far']['on']:.0f} N with the scale errors and {d['dsc_far']['off']:.0f} N without. It is *not* much "
+          f"smaller than P-control with "
           f"Table 8.1's Γ_z = 1: {_f(q)} N against {_f(p)} N (without scale errors {_f(qz)} vs {_f(pz)} N). The "
           f"kilonewton force of the model before ({_f(qc)} N) is gone with X^d travelling with the position (next "
           f"subsection); what remains is the bursts at the velocity reversals and the persistent line of Γ_z = 1 (below): with Ch. 7's "
