@@ -208,3 +208,14 @@ def test_dsc_does_not_fight_through_the_scale_errors() -> None:
     off = sr.far_end_force(_run("R17b", {**sr.GZ10, **sr.NO_SCALE}))
     p_on = sr.far_end_force(_run("R17"))
     assert abs(on - off) < 0.1 * abs(p_on)
+
+
+def test_linearization_predicts_the_p_control_line() -> None:
+    # where the answer is plain: P-control's lightly damped mode (measured 116.7 Hz, |z| 0.976) is its e line (115.2 Hz)
+    mode = sr.loop_modes("R17", {}, 1.25, band=(sr.BAND[1], sr.FFT_BAND[1]))
+    r = _run("R17")
+    t = np.asarray(r.t)
+    m = t >= 5.0
+    f_line, _ = sr.fft_peak(t[m], np.asarray(r["e"])[m, 0], *sr.FFT_BAND)
+    assert abs(mode["f"] - f_line) < 5.0 and mode["abs_z"] < 1.0
+    assert np.isnan(sr.loop_modes("R17", {}, 1.25)["f"])  # nothing oscillatory in 3–60 Hz under P-control

@@ -129,10 +129,13 @@ def loop_modes(sid: str, ch: Mapping[str, Any] | None = None, t_lin: float = 1.2
     f = np.abs(s.imag) / (2.0 * np.pi)
     zeta = -s.real / np.maximum(np.abs(s), 1e-12)
     sel = (f >= band[0]) & (f <= band[1])
-    i = int(np.argmax(np.where(sel, np.abs(z), -1.0)))
     moving = np.abs(z - 1.0) > 1e-6
-    return {"t": float(t_lin), "f": float(f[i]), "abs_z": float(abs(z[i])), "zeta": float(zeta[i]),
-            "max_abs_z": float(np.abs(z[moving]).max()), "n": int(jac.shape[0])}
+    out = {"t": float(t_lin), "f": float("nan"), "abs_z": float("nan"), "zeta": float("nan"),
+           "max_abs_z": float(np.abs(z[moving]).max()), "n": int(jac.shape[0])}
+    if np.any(sel):
+        i = int(np.argmax(np.where(sel, np.abs(z), -1.0)))
+        out.update(f=float(f[i]), abs_z=float(abs(z[i])), zeta=float(zeta[i]))
+    return out
 
 
 def sigma0_drift_estimate(sid: str = "R17b") -> dict[str, float]:
@@ -250,6 +253,8 @@ def prepare(ctx: Any) -> None:
                   "R16, X^d at the receiver's clock": ("R16", CLOCK), "R17b (shipped)": ("R17b", {}),
                   "R17 P-control": ("R17", {})}
     out["modes"] = {lab: loop_modes(sid, ch, 1.25) for lab, (sid, ch) in mode_cases.items()}
+    # the tool checked where the answer is known: P-control's lightly damped mode above the band against its line
+    out["p_mode"] = loop_modes("R17", {}, 1.25, band=(BAND[1], FFT_BAND[1]))
     # 7. artefacts of R16: F̂_fc, finer encoder, first-period bursts
     fh = {}
     for lab, ch in {"before": OLD_MODEL, "shipped": {}, "shipped, Γ_z = 10": GZ10}.items():
@@ -501,9 +506,12 @@ def md(ctx: Any) -> list[str]:
           f"σ̂0λ/Γ_z0), the largest |z| of the band's mode is {max(r['abs_z'] for r in r16r):.4f} with the delay, "
           f"{max(r['abs_z'] for r in ndr):.4f} without it and {max(r['abs_z'] for r in gzr):.4f} with Γ_z = 10. "
           "At mid-stroke (t = 1.25 s): "
-          + "; ".join(f"{lab} {m['f']:.1f} Hz, |z| {m['abs_z']:.4f}" for lab, m in mo.items())
-          + f". Without the delay the small-signal mode is the line (marginal, in its band). With the delay the "
-          "small-signal mode is stable and slower, yet the simulated line persists even without noise and quantization "
+          + "; ".join(f"{lab} {m['f']:.1f} Hz, |z| {m['abs_z']:.4f}" if np.isfinite(m["f"]) else
+                      f"{lab} none in the band (largest |z| {m['max_abs_z']:.4f})" for lab, m in mo.items())
+          + f". The tool reproduces a line where the answer is plain: P-control's least-damped mode above the band is "
+          f"at {d['p_mode']['f']:.1f} Hz (|z| {d['p_mode']['abs_z']:.4f}), its simulated e line at "
+          f"{sp['R17 P-control']['fe']:.1f} Hz. Without the delay the small-signal mode is the line (marginal, in its "
+          "band). With the delay the small-signal mode is slower and at most marginal, yet the simulated line persists even without noise and quantization "
           f"({sp['R16, no noise or quantization']['fe']:.1f} Hz, {sp['R16, no noise or quantization']['ae']:.0f} µm): "
           "it is a large-amplitude cycle, not a small-signal instability — at mid-stroke piston 1's speed swings by "
           f"{d['cycle']['v_fast_std']:.3f} m/s (standard deviation) about {d['cycle']['v_mean']:.3f} m/s (minimum "
