@@ -140,3 +140,23 @@ def test_defaults_are_rk4_at_a_tenth_of_the_period() -> None:
     assert res.info["options"]["integrator"] == "rk4"
     assert res.info["options"]["dt"] == pytest.approx(PERIOD / 10, rel=1e-15)
     assert res.stats["steps_accepted"] == round(0.1 / (PERIOD / 10))
+
+
+def test_dopri5_step_budget_stops_a_run_deterministically() -> None:
+    """`simulation.max_steps` (dopri5): the run stops with 'step limit' after that many steps, the same every time;
+    0 is no limit; a negative or fractional budget is a ConfigError naming the field."""
+    import cohydra
+    from cohydra.errors import ConfigError
+
+    sc = cohydra.load_scenario("R13").with_changes({"simulation.duration": 1.0})
+    free = cohydra.run(sc.with_changes({"simulation.max_steps": 0}), progress=False)
+    assert free.metrics.get("stopped") is None
+    limited = [cohydra.run(sc.with_changes({"simulation.max_steps": 200}), progress=False) for _ in range(2)]
+    for res in limited:
+        stop = res.metrics["stopped"]
+        assert "step limit (200)" in stop["reason"]
+    assert limited[0].metrics["stopped"]["t"] == limited[1].metrics["stopped"]["t"]
+    assert 0.0 < limited[0].metrics["stopped"]["t"] < 1.0
+    for bad in (-1, 2.5, "many"):
+        with pytest.raises(ConfigError, match="simulation.max_steps"):
+            cohydra.run(sc.with_changes({"simulation.max_steps": bad}), progress=False)

@@ -466,7 +466,8 @@ def check_reference(data: Any) -> dict[str, Any]:
 def check_simulation(data: Any) -> dict[str, Any]:
     """``[simulation]``: duration and solver settings, defaults filled in."""
     data = table(data, "simulation")
-    keys = ("duration", "mode", "period", "integrator", "dt", "rtol", "atol", "h_max", "record_every", "xc_method")
+    keys = ("duration", "mode", "period", "integrator", "dt", "rtol", "atol", "h_max", "max_steps", "record_every",
+            "xc_method")
     known_keys(data, keys, "simulation.")
     if "duration" not in data:
         raise ConfigError("is required", field="simulation.duration")
@@ -480,6 +481,8 @@ def check_simulation(data: Any) -> dict[str, Any]:
         if key in out:
             out[key] = number(out[key], f"simulation.{key}", "pos")
     out["record_every"] = integer(out["record_every"], "simulation.record_every")
+    if "max_steps" in out:  # dopri5: stop the run after this many steps (0: no limit)
+        out["max_steps"] = integer(out["max_steps"], "simulation.max_steps", minimum=0)
     if out["period"] > out["duration"]:
         raise ConfigError(f"the period {out['period']} s exceeds the duration {out['duration']} s",
                           field="simulation.period")

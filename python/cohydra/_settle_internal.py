@@ -13,15 +13,13 @@ Two sections of the reproduction report (called by :mod:`cohydra.reproduce`):
   Ch. 4 / 6.2 adaptation laws with the discontinuous projection (7.10) (`controller.projection = true`,
   :func:`projection_runs`).
 
-Every run goes through :func:`guarded_run`, a child process with a time limit: with under-estimated
-friction some runs end in a collapse of the integrator's step (pressures at the cavitation floor and the
-relief limit, the valves saturated), which would otherwise not return.
+Every run goes through :func:`guarded_run`, with a step budget (``simulation.max_steps``): with
+under-estimated friction some runs end in a collapse of the integrator's step (pressures at the cavitation
+floor and the relief limit, the valves saturated), which would otherwise crawl on for hours.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import sys
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -56,8 +54,9 @@ THESIS_F_INT_N = 40.0
 FRICTION_SCALES: tuple[float, ...] = tuple(round(0.5 + 0.1 * k, 2) for k in range(11))
 #: Initial robot-parameter estimates θ̂(0)/θ of the second region axis (friction at the shipped 1.5×).
 THETA_SCALES: tuple[float, ...] = (0.5, 0.75, 1.0, 1.25, 1.5)
-#: Wall-time limit of one guarded run (s); a normal run of these scenarios takes well under 1 s.
-RUN_TIMEOUT_S = 5.0
+#: Step budget of a study run (dopri5 steps per simulated second): a normal run of these scenarios takes
+#: about 1000 (h_max = 1 ms), so a run that reaches ten times that has a collapsed step size ("stalled").
+STEPS_PER_S = 10_000
 #: The report headings (the ``explains()`` targets).
 HEADING_INTERNAL = "Internal force with force feedback: what the steady value is made of (R11, R13)"
 HEADING_ESTIMATES = "Initial estimates and the projection (7.10) on the Ch. 4 and 6.2 laws (R9, R9b, R10–R15)"
@@ -146,74 +145,45 @@ def summarize(res: SimResult) -> dict[str, Any]:
 # =========================================================================== guarded runs
 
 
-def _child(conn: Any, data: dict[str, Any], progress: Any) -> None:
-    """Run the scenario ``data`` and send its :func:`summarize` (or the error) to ``conn``."""
-    import importlib
-
-    simulate = importlib.import_module(f"{__package__}.simulate")  # the module (the package exports a function)
-
-    def tracker(bar: Any) -> Any:
-        def update(fraction: float) -> None:
-            progress.value = float(fraction)
-        return update
-
-    simulate._progress_callback = tracker  # the run's progress into the shared value (this child only)
-    try:
-        conn.send(summarize(run(Scenario(data), progress=False)))
-    except Exception as exc:  # noqa: BLE001  # any failure is reported to the parent
-        conn.send({"error": f"{type(exc).__name__}: {exc}"})
-    finally:
-        conn.close()
+def _budgeted(sc: Scenario, steps_per_s: float) -> Scenario:
+    """``sc`` with the dopri5 step budget ``steps_per_s`` × duration (unless it sets its own)."""
+    sim = sc.to_dict()["simulation"]
+    if sim.get("integrator") != "dopri5" or "max_steps" in sim:
+        return sc
+    return sc.with_changes({"simulation.max_steps": int(steps_per_s * float(sim["duration"]))})
 
 
-def _start(mp: Any, sc: Scenario | str, changes: Mapping[str, Any] | None) -> tuple[Any, Any, Any, float]:
-    sc = load_scenario(sc) if isinstance(sc, str) else sc
-    if changes:
-        sc = sc.with_changes(dict(changes))
-    parent, child = mp.Pipe(duplex=False)
-    progress = mp.Value("d", 0.0)
-    proc = mp.Process(target=_child, args=(child, sc.to_dict(), progress))
-    proc.start()
-    child.close()
-    return proc, parent, progress, float(sc.to_dict()["simulation"]["duration"])
+def guarded_runs(tasks: Sequence[tuple[Scenario | str, Mapping[str, Any] | None]],
+                 steps_per_s: float = STEPS_PER_S) -> list[dict[str, Any]]:
+    """:func:`summarize` of each (scenario, dotted changes) task, in the order of ``tasks``.
 
-
-def guarded_runs(tasks: Sequence[tuple[Scenario | str, Mapping[str, Any] | None]], timeout: float = RUN_TIMEOUT_S,
-                 jobs: int = 2) -> list[dict[str, Any]]:
-    """:func:`summarize` of each (scenario, dotted changes) task, each run in a child process, ``jobs`` at a time.
-
-    A run that does not return within ``timeout`` s of wall time is killed and reported as
-    ``{"stalled": t}``, t the simulated time it had reached (the progress callback's last fraction ×
-    duration, 1 % resolution); an error as ``{"error": text}``. Results in the order of ``tasks``.
+    Each dopri5 run gets the step budget ``simulation.max_steps`` = ``steps_per_s`` × duration
+    (:data:`STEPS_PER_S`, ten times what a normal run takes): a run whose step size collapses stops
+    there, deterministically, and is reported as ``{"stalled": t}``, t the simulated time it reached;
+    an error as ``{"error": text}``.
     """
-    import time
-
-    mp = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    out: list[dict[str, Any] | None] = [None] * len(tasks)
-    pending = list(range(len(tasks)))
-    running: dict[int, tuple[Any, Any, Any, float, float]] = {}
-    while pending or running:
-        while pending and len(running) < max(1, jobs):
-            k = pending.pop(0)
-            running[k] = (*_start(mp, *tasks[k]), time.monotonic())
-        for k, (proc, conn, progress, duration, t0) in list(running.items()):
-            got = conn.recv() if conn.poll(0.002) else None
-            if got is None and time.monotonic() - t0 < timeout:
-                continue
-            if got is None:
-                proc.kill()
-                got = {"stalled": float(progress.value) * duration}
-            proc.join()
-            conn.close()
-            out[k] = got
-            del running[k]
-    return [o if o is not None else {"error": "no result"} for o in out]
+    out: list[dict[str, Any]] = []
+    for sc, changes in tasks:
+        sc = load_scenario(sc) if isinstance(sc, str) else sc
+        if changes:
+            sc = sc.with_changes(dict(changes))
+        try:
+            res = run(_budgeted(sc, steps_per_s), progress=False)
+        except Exception as exc:  # noqa: BLE001  # any failure is a row of the study
+            out.append({"error": f"{type(exc).__name__}: {exc}"})
+            continue
+        stopped = res.metrics.get("stopped")
+        if stopped and "step limit" in str(stopped.get("reason", "")):
+            out.append({"stalled": float(stopped["t"])})
+        else:
+            out.append(summarize(res))
+    return out
 
 
 def guarded_run(sc: Scenario | str, changes: Mapping[str, Any] | None = None,
-                timeout: float = RUN_TIMEOUT_S) -> dict[str, Any]:
+                steps_per_s: float = STEPS_PER_S) -> dict[str, Any]:
     """One :func:`guarded_runs` task."""
-    return guarded_runs([(sc, changes)], timeout=timeout, jobs=1)[0]
+    return guarded_runs([(sc, changes)], steps_per_s=steps_per_s)[0]
 
 
 def finished(row: Mapping[str, Any]) -> bool:
@@ -330,7 +300,7 @@ def resolve_stalls(rows: Sequence[dict[str, Any]], sid_of: Any, changes_of: Any,
     todo = [r for r in rows if "stalled" in r]
     tasks = [(sid_of(r), {**changes_of(r), "simulation.integrator": "rk4", "simulation.dt": RK4_DT,
                           "simulation.duration": round(float(r["stalled"]) + extra_s, 3)}) for r in todo]
-    for r, got in zip(todo, guarded_runs(tasks, timeout=12.0 * RUN_TIMEOUT_S), strict=True):
+    for r, got in zip(todo, guarded_runs(tasks), strict=True):
         r["rk4"] = got
 
 
@@ -706,8 +676,9 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
              f"scenario at σ̂(0)/σ = {', '.join(f'{s:g}' for s in FRICTION_SCALES)} (σ̂0, σ̂1, σ̂12 alike; θ̂, φ̂ as "
              "shipped), then the robots' θ̂(0)/θ at the shipped friction start, then the Ch. 4 and 6.2 laws with "
              "the projection (7.10). ✓ = finished (max ‖(e_x, e_y)‖ over the run, saturated time, steady F_int,x); "
-             "✗ = did not. 'Integrator stalled' = the run made no progress for "
-             f"{g(RUN_TIMEOUT_S, 2)} s of wall time (a normal run takes well under 1 s) and was killed"
+             "✗ = did not. 'Integrator stalled' = the adaptive integrator's step size collapsed: the run used up "
+             f"its budget of {STEPS_PER_S:,} steps per simulated second (a normal run takes about 1,000) and was "
+             "stopped there (`simulation.max_steps`)"
              + _stall_text(e.get("stall")) + f"; each such run is rerun with fixed-step RK4 ({g(RK4_DT * 1e6, 2)} µs) "
              "to a second past that point, which shows how it ends.", "",
              "### Initial friction estimates: where 6.2 and DSC complete", "",

@@ -67,7 +67,8 @@ Schema (SI units; unknown keys and bad values raise
     duration = 20.0                # s (required)
     mode = "continuous"            # "sampled" | "continuous" (default continuous, SPEC §4)
     period = 1e-3                  # controller period; in continuous mode the output grid (s)
-    integrator = "dopri5"          # "rk4" (step dt) | "dopri5" (rtol, atol, h_max); default dopri5
+    integrator = "dopri5"          # "rk4" (step dt) | "dopri5" (rtol, atol, h_max, max_steps); default dopri5
+    #                                max_steps: stop the run after that many dopri5 steps (default 0: no limit)
     rtol = 1e-6
     atol = 1e-8
     record_every = 10              # record every k-th period
@@ -456,7 +457,7 @@ class Scenario:
         """The options JSON document for ``_core.simulate``."""
         sim = self.simulation
         opts = {k: sim[k] for k in ("duration", "period", "integrator", "record_every")}
-        keys = ("dt",) if sim["integrator"] == "rk4" else ("rtol", "atol", "h_max")
+        keys = ("dt",) if sim["integrator"] == "rk4" else ("rtol", "atol", "h_max", "max_steps")
         opts.update({k: sim[k] for k in keys if k in sim})
         if sim["mode"] != "sampled":  # sampled is the core's default (and all an older core knows)
             opts["mode"] = sim["mode"]
@@ -495,7 +496,7 @@ def _override_path(key: str, scenario: Scenario) -> str:
     """Map a keyword of :func:`run` to a dotted scenario path."""
     if "__" in key:
         return key.replace("__", ".")
-    if key in ("integrator", "dt", "rtol", "atol", "h_max", "record_every"):
+    if key in ("integrator", "dt", "rtol", "atol", "h_max", "max_steps", "record_every"):
         return f"simulation.{key}"
     if scenario.plant_kind == "rig":
         if key in schema.RIG_CONTROLLERS[scenario.controller["type"]]:

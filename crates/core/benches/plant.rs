@@ -160,7 +160,7 @@ fn friction_controller_benches(c: &mut Criterion) {
     let x0 = p.static_state(&ctrl.reference.start(), &Vector3::zeros(), false).unwrap();
     let mut group = c.benchmark_group("R15 sampled 1 kHz (15 s simulated)");
     group.sample_size(10);
-    for (name, integrator) in [("dopri5 rtol 1e-5", IntegratorKind::Dopri5 { rtol: 1e-5, atol: 1e-7, h_max: 1e-3 }), ("rk4 dt 1 ms", IntegratorKind::Rk4 { dt: 1e-3 })] {
+    for (name, integrator) in [("dopri5 rtol 1e-5", IntegratorKind::Dopri5 { rtol: 1e-5, atol: 1e-7, h_max: 1e-3, max_steps: 0 }), ("rk4 dt 1 ms", IntegratorKind::Rk4 { dt: 1e-3 })] {
         let opts = SimOptions { duration: 15.0, period: 1e-3, integrator, record_every: 10, mode: Mode::Sampled, xc_method: XcMethod::Euler };
         group.bench_function(name, |b| b.iter(|| simulate(&p, &ctrl, &x0, &opts, &mut |_| true).unwrap()));
     }

@@ -31,7 +31,7 @@ pub(crate) fn get_f64(v: &Value, key: &str, default: Option<f64>) -> PyResult<f6
 
 pub(crate) fn parse_options(text: &str) -> PyResult<SimOptions> {
     let v: Value = serde_json::from_str(text).map_err(|e| config_err("options", e.to_string()))?;
-    let known = ["duration", "period", "integrator", "dt", "rtol", "atol", "h_max", "record_every", "mode", "xc_method"];
+    let known = ["duration", "period", "integrator", "dt", "rtol", "atol", "h_max", "max_steps", "record_every", "mode", "xc_method"];
     if let Some(obj) = v.as_object() {
         if let Some(k) = obj.keys().find(|k| !known.contains(&k.as_str())) {
             return Err(config_err(k, "unknown simulation option"));
@@ -45,6 +45,13 @@ pub(crate) fn parse_options(text: &str) -> PyResult<SimOptions> {
             rtol: get_f64(&v, "rtol", Some(1e-6))?,
             atol: get_f64(&v, "atol", Some(1e-8))?,
             h_max: get_f64(&v, "h_max", Some(period))?,
+            max_steps: {
+                let m = get_f64(&v, "max_steps", Some(0.0))?;
+                if !(m >= 0.0 && m.fract() == 0.0 && m <= 9.0e15) {
+                    return Err(config_err("max_steps", format!("must be a non-negative integer, got {m}")));
+                }
+                m as u64
+            },
         },
         other => return Err(config_err("integrator", format!("unknown integrator `{other}` (use \"rk4\" or \"dopri5\")"))),
     };

@@ -78,6 +78,8 @@ pub struct Dopri5 {
     pub n_accepted: usize,
     /// Rejected steps so far.
     pub n_rejected: usize,
+    /// Most steps (accepted + rejected) before [`Dopri5::integrate`] gives up; 0 = no limit.
+    pub max_steps: u64,
     k: [Vec<f64>; 7],
     y1: Vec<f64>,
     tmp: Vec<f64>,
@@ -129,6 +131,7 @@ impl Dopri5 {
             h: 0.0,
             n_accepted: 0,
             n_rejected: 0,
+            max_steps: 0,
             k: std::array::from_fn(|_| vec![0.0; n]),
             y1: vec![0.0; n],
             tmp: vec![0.0; n],
@@ -180,6 +183,9 @@ impl Dopri5 {
         }
         let mut last = false;
         while !last {
+            if self.max_steps > 0 && (self.n_accepted + self.n_rejected) as u64 >= self.max_steps {
+                return Err(Error::Simulation { t, message: format!("step limit ({}) reached in the adaptive integrator (step {:.3e} s)", self.max_steps, self.h) });
+            }
             let mut h = self.h.min(self.h_max);
             if t + h >= t1 - 1e-12 * t1.abs().max(1.0) {
                 h = t1 - t;
@@ -313,6 +319,22 @@ mod tests {
             assert!(e < 200.0 * tol, "tol {tol}: err {e}");
             assert!(d.n_accepted > 5);
         }
+    }
+
+    /// `max_steps` stops a run deterministically after that many steps; 0 is no limit.
+    #[test]
+    fn dopri5_step_limit_stops_the_run() {
+        let sys = Osc(2.0 * std::f64::consts::PI);
+        let mut dp = Dopri5::new(2, 1e-8, 1e-10, 1e-3);
+        dp.max_steps = 50;
+        let mut y = [1.0, 0.0];
+        let err = dp.integrate(&sys, 0.0, 1.0, &mut y).unwrap_err().to_string();
+        assert!(err.contains("step limit (50)"), "{err}");
+        assert_eq!((dp.n_accepted + dp.n_rejected) as u64, 50);
+        let mut free = Dopri5::new(2, 1e-8, 1e-10, 1e-3);
+        let mut y = [1.0, 0.0];
+        free.integrate(&sys, 0.0, 1.0, &mut y).unwrap();
+        assert!(free.n_accepted >= 1000, "h_max 1 ms over 1 s takes at least 1000 steps");
     }
 
     #[test]

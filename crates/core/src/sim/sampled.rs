@@ -37,6 +37,12 @@ pub enum IntegratorKind {
         atol: f64,
         /// Largest step (s).
         h_max: f64,
+        /// Most steps (accepted and rejected) over the whole run before the run stops with
+        /// "step limit reached"; 0 (the default) is no limit. A deterministic guard against a
+        /// run whose step size collapses without underflowing (e.g. just before an estimated
+        /// inertia turns indefinite), where the run would otherwise crawl for hours.
+        #[serde(default)]
+        max_steps: u64,
     },
 }
 
@@ -103,7 +109,7 @@ impl SimOptions {
         }
         match self.integrator {
             IntegratorKind::Rk4 { dt } => pos("dt", dt)?,
-            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
+            IntegratorKind::Dopri5 { rtol, atol, h_max, .. } => {
                 pos("rtol", rtol)?;
                 pos("atol", atol)?;
                 pos("h_max", h_max)?;
@@ -308,7 +314,11 @@ impl Stepper {
     pub(crate) fn new(kind: IntegratorKind, n: usize, period: f64) -> Self {
         match kind {
             IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(n), dt.min(period)),
-            IntegratorKind::Dopri5 { rtol, atol, h_max } => Stepper::Dopri5(Dopri5::new(n, rtol, atol, h_max.min(period))),
+            IntegratorKind::Dopri5 { rtol, atol, h_max, max_steps } => {
+                let mut dp = Dopri5::new(n, rtol, atol, h_max.min(period));
+                dp.max_steps = max_steps;
+                Stepper::Dopri5(dp)
+            }
         }
     }
 
