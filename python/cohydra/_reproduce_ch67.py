@@ -223,7 +223,7 @@ def _ptp(ctx: Any, sid: str, case: str, figs: str) -> Section:
         Item("peak |u|, saturation", "smooth, reasonable", f"{m['peak_abs_u']:.2f} V, saturated "
              f"{g(m['saturation_time'], 2)} s", MATCHES if m["saturation_time"] <= 0.05 else DIFFERS),
         Item("internal force (steady)", "≈ 40 N (horizontal)" if _k_int(res) > 0 else "≠ 0 (no number)",
-             wrench(f_int), compare(f_int[0], 40.0) if _k_int(res) > 0 else MATCHES),
+             wrench(f_int), compare(f_int[0], 40.0) if _k_int(res) > 0 else rp.holds(abs(f_int[0]) > 0.0)),
     ] + items
     sec.checks += checks + [Check("error at the end below 0.01 mm", final < 0.01, f"{g(final, 2)} mm")]
     _figures(ctx, sec, res, figs)
@@ -251,7 +251,7 @@ def _sine(ctx: Any, sid: str, case: str, figs: str, thesis_amp: dict[str, float]
                               f"≈ {g(th, 2)} mm" if th else "(not reported)",
                               f"{g(r['amplitude_position_error_mm'], 3)} mm ({g(r['max_position_error_mm'], 3)} / "
                               f"{g(r['rms_position_error_mm'], 3)} mm)",
-                              compare(r["amplitude_position_error_mm"], th) if th else MATCHES))
+                              compare(r["amplitude_position_error_mm"], th) if th else rp.NOT_COMPARED))
     sec.items += [
         Item("start transient (first second): max / RMS", "(not reported separately)",
              f"{g(start['max_position_error_mm'], 3)} / {g(start['rms_position_error_mm'], 3)} mm", MATCHES),

@@ -204,16 +204,18 @@ def _figures(ctx: Any, sec: Section, res: SimResult, names: Sequence[str], capti
 def _periods_items(sec: Section, res: SimResult, e_thesis: str, e_ok: float, f_thesis: str, f_ok: float | None) -> None:
     p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
     sec.items.append(Item("max |e| (mm): period 1 / period 2", e_thesis, f"{g(p1['max_e'], 3)} / {g(p2['max_e'], 3)}",
-                          MATCHES if p2["max_e"] < e_ok else (SAME if p2["max_e"] < 2 * e_ok else DIFFERS)))
-    sec.items.append(Item("RMS |e| (mm): period 1 / period 2", "—", f"{g(p1['rms_e'], 3)} / {g(p2['rms_e'], 3)}", SAME))
-    agreement = SAME
+                          rp.bound(p2["max_e"], e_ok)))
+    sec.items.append(Item("RMS |e| (mm): period 1 / period 2", "—", f"{g(p1['rms_e'], 3)} / {g(p2['rms_e'], 3)}",
+                          rp.NOT_COMPARED))
+    agreement = rp.NOT_COMPARED  # a qualitative thesis statement is judged by its own item
     if f_ok is not None:
-        agreement = MATCHES if p2["f_abs"] <= f_ok else (SAME if p2["f_abs"] <= 2 * f_ok else DIFFERS)
+        agreement = rp.bound(p2["f_abs"], f_ok)
     sec.items.append(Item("F_int (N): period 1 [min, max] / period 2 [min, max], mean", f_thesis,
                           f"[{p1['f_min']:.0f}, {p1['f_max']:.0f}] / [{p2['f_min']:.0f}, {p2['f_max']:.0f}], "
                           f"{p2['f_mean']:.0f}", agreement))
     sec.items.append(Item("peak |u| (V), saturated (s): period 1 / period 2", "—",
-                          f"{p1['peak_u']:.2f}, {g(p1['sat'], 2)} / {p2['peak_u']:.2f}, {g(p2['sat'], 2)}", SAME))
+                          f"{p1['peak_u']:.2f}, {g(p1['sat'], 2)} / {p2['peak_u']:.2f}, {g(p2['sat'], 2)}",
+                          rp.NOT_COMPARED))
 
 
 _CAPTIONS = {
@@ -237,12 +239,12 @@ def _r16(ctx: Any) -> Section:
     _periods_items(sec, res, "< 1", 1.0, "within ±200", 200.0)
     var = m.get("supply_variation", [float("nan")] * 2)
     sec.items.append(Item("supply pressure variation", "±10 % (Fig. 8.9)", f"{100 * var[0]:+.1f} % … {100 * var[1]:+.1f} %",
-                          MATCHES if max(abs(var[0]), abs(var[1])) <= 0.15 else SAME))
+                          rp.compare(max(abs(var[0]), abs(var[1])), 0.10)))
     fe = m.get("friction_estimate")
     if fe:
         sec.items.append(Item("F̂_fc vs F_fc of actuator 1: correlation, relative RMS error", "follows (Fig. 8.12)",
                               f"{fe['correlation'][0]:.3f}, {fe['relative_rms_error'][0]:.2f}",
-                              MATCHES if fe["correlation"][0] > 0.9 else SAME))
+                              rp.holds(fe["correlation"][0] > 0.9)))
     # the thesis's "< 1 mm" is an item of _periods_items (the bound rule), not a check: with Section 8.1's encoder
     # scale errors and Table 8.1's Γ_z = 1 period 2 is above it (the rig study explains why)
     ideal = ctx.extra["ch8_ideal"]
@@ -378,11 +380,10 @@ def _r19(ctx: Any) -> Section:
     sec = Section("R19", "rig, DSC, F_int^d = −444.8 N (Experiment 5)", "F_int shifts ≈ −400 N; error unchanged",
                   f"mean F_int shifts by {shift:.0f} N; period-2 error {g(p2['max_e'], 3)} mm (R16 {g(r16['max_e'], 3)} mm)")
     sec.items.append(Item("shift of the mean internal force, period 2 (N)", "≈ −400", f"{shift:.0f}",
-                          MATCHES if -550 <= shift <= -300 else SAME))
+                          rp.compare(shift, -400.0)))
     sec.items.append(Item("max |e| period 2 (mm), R19 / R16", "unchanged", f"{g(p2['max_e'], 3)} / {g(r16['max_e'], 3)}",
-                          MATCHES if p2["max_e"] < 1.5 * r16["max_e"] + 0.1 else SAME))
+                          rp.compare(p2["max_e"], r16["max_e"])))
     _periods_items(sec, res, "< 1", 1.0, "around −444.8 (Fig. 8.23)", None)
-    sec.checks.append(Check("internal force shifted down by 300–550 N", -550 <= shift <= -300, f"{shift:.0f} N"))
     _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
     return sec
 

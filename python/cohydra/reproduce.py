@@ -52,8 +52,8 @@ from .linearize import linearize, Linearization
 from .plant import Plant
 from .result import SimResult
 from .scenario import Scenario, run
-from ._verdicts import (DIFFERS, EXPLAINED, MATCHES, NOT_COMPARED, SAME, UNEXPLAINED, Check, Item, Section, anchor,
-                        bound, compare, holds, row_class, rule_text, tally, worst)
+from ._verdicts import (DIFFERS, EXPLAINED, MATCHES, NOT_COMPARED, REL_MATCH, SAME, UNEXPLAINED, Check, Item, Section,
+                        anchor, bound, compare, holds, row_class, rule_text, tally, worst)
 
 __all__ = [
     "SCENARIOS",
@@ -576,9 +576,9 @@ def _r1t(ctx: _Context) -> Section:
                                 _modes_text(lin.slowest(3))))
     else:
         sec.checks.append(Check("R1t linearization finished", False, "the core's linearize did not return"))
-    sec.checks.append(Check("limit cycle: overshoot within a factor of 2 of SPEC's 0.4 m", 0.2 <= overshoot <= 0.8,
-                            f"{overshoot:.3f} m"))
-    sec.checks.append(Check("valves saturated between 25 % and 75 % of the time (SPEC: ≈ half)", 0.25 <= sat <= 0.75,
+    sec.checks.append(Check(f"limit cycle: overshoot within ±{REL_MATCH:.0%} of SPEC's 0.4 m",
+                            compare(overshoot, 0.4) == MATCHES, f"{overshoot:.3f} m"))
+    sec.checks.append(Check(f"valves saturated about half the time (SPEC; ±{REL_MATCH:.0%})", compare(sat, 0.5) == MATCHES,
                             f"{sat:.1%}"))
     if lin is not None and lin1 is not None:
         rows = ["| scenario | gains | stable | slowest modes (1/s) | fastest non-zero eigenvalues (1/s) |",
@@ -1037,19 +1037,17 @@ def _r6(ctx: _Context) -> Section:
         Item("start transient (first second)", "≈ 3 mm", f"{_g(start['max_position_error_mm'], 3)} mm",
              _compare(start["max_position_error_mm"], 3.0)),
         Item("error after the transient", "< 0.2 mm", ", ".join(f"{s['label']}: {_g(s['max_position_error_mm'], 3)} mm"
-                                                                 for s in later), _compare(later_max, 0.2)),
+                                                                 for s in later), bound(later_max, 0.2)),
         Item("F_int,x offsets (mean per segment)", "20 N / 10 N", " / ".join(f"{_g(o, 3)} N" for _, o, _ in stats),
              _worst([_compare(stats[0][1], 20.0), _compare(stats[-1][1], 10.0)])),
         Item("F_int,x amplitudes (half peak-to-peak)", "10 N / 5 N", " / ".join(f"{_g(a, 3)} N" for _, _, a in stats),
              _worst([_compare(stats[0][2], 10.0), _compare(stats[-1][2], 5.0)])),
-        Item("internal moment (steady)", "(not reported)", f"{_g(m['steady_internal_force_N'][2], 3)} N m", MATCHES),
+        Item("internal moment (steady)", "(not reported)", f"{_g(m['steady_internal_force_N'][2], 3)} N m",
+             NOT_COMPARED),
         Item("F_int against (4.36) along the trajectory", "bounded error (4.37)",
-             f"max |F_int,x − (4.36)| = {_g(dev, 2)} N over t ≥ 1 s", MATCHES),
+             f"max |F_int,x − (4.36)| = {_g(dev, 2)} N over t ≥ 1 s", holds(dev < 2.0)),
     ]
     sec.checks += [
-        Check("start transient below 6 mm (thesis ≈ 3 mm)", start["max_position_error_mm"] < 6.0,
-              f"{_g(start['max_position_error_mm'], 3)} mm"),
-        Check("error after the transient below 0.4 mm (thesis < 0.2 mm)", later_max < 0.4, f"{_g(later_max, 3)} mm"),
         Check("F_int,x follows (4.36) within 2 N after the start transient", dev < 2.0, f"max deviation {_g(dev, 3)} N"),
     ]
     _standard(ctx, sec, res, ("position", "valve_inputs", "internal_force", "estimates", "lifting_forces"),
@@ -1059,15 +1057,28 @@ def _r6(ctx: _Context) -> Section:
                "lifting_forces": "lifting forces (Fig. 4.13)"})
     sec.notes.append(
         f"The start transient (the reference starts at 0.04π m/s, the plant at rest) matches; after it the error "
-        f"stays below {_g(later_max, 2)} mm, {_g(later_max / 0.2, 2)}× the thesis's bound — the same size. The "
-        "internal force follows (4.36) to within "
-        f"{_g(dev, 2)} N: it is the internal part of the arms' own H_m q̈ + C_m q̇ + G_m, not a controller error. "
-        "Its offsets are of the thesis's size, but the 0.2 Hz amplitude is larger, and that is geometry: the "
-        "internal part of the arms' weight alone changes along the stroke — "
-        + "; ".join(f"at ∓{a * 1e3:g} mm from the centre it is {_g(lo, 3)} N / {_g(hi, 3)} N" for a, lo, hi in quasi)
-        + " — so the large, slow segment sweeps it over a wide range. The arm geometry (mounting, bases, grasp) "
-        "is not given in the thesis and is fixed by SPEC §2.")
+        f"stays below {_g(later_max, 2)} mm, {_g(later_max / 0.2, 2)}× the thesis's bound — the same size.")
+    # the amplitude the arms' weight alone predicts: half the swing of its internal part between the segment's ends
+    pred = [abs(hi - lo) / 2.0 for _, lo, hi in quasi]
+    amp = [a for _, _, a in stats]
+    sec.body += [f"### {_R6_AMP_HEADING}", "",
+                 "The internal force follows (4.36) to within "
+                 f"{_g(dev, 2)} N: it is the internal part of the arms' own H_m q̈ + C_m q̇ + G_m, which T^d = W†(…) "
+                 "does not distribute, not a controller error. Its slow part is the arms' weight: the internal part "
+                 "of the arms' static weight alone (the object held still at the segment's extremes) is "
+                 + "; ".join(f"{_g(lo, 3)} N / {_g(hi, 3)} N at ∓{a * 1e3:g} mm from the centre" for a, lo, hi in quasi)
+                 + ", so it predicts F_int,x amplitudes of "
+                 + " / ".join(f"{_g(v, 3)} N" for v in pred)
+                 + " against the measured " + " / ".join(f"{_g(v, 3)} N" for v in amp)
+                 + " (0.2 Hz / 1 Hz; the rest is H_m q̈ + C_m q̇). The size of this swing is set by how the "
+                 "arms' weight projects onto internal wrenches along the stroke — the mounting, base positions and "
+                 "grasp of SPEC §2, which the thesis does not give — so the thesis's 10 N / 5 N belong to its own "
+                 "geometry.", ""]
+    sec.explained_by.append(_R6_AMP_HEADING)
     return sec
+
+
+_R6_AMP_HEADING = "R6: the internal-force amplitude is the arms' weight along the stroke"
 
 
 def _r7(ctx: _Context) -> Section:
@@ -1165,14 +1176,14 @@ def _r8(ctx: _Context) -> Section:
     secb.items += [
         Item("internal force error (steady)", "≈ 10 N", _wrench(fb), _compare(fb[0], 10.0)),
         Item("reduction by K_int = 20", "240 N → 10 N (24×)", f"{ratio_x:.1f}× (f_x), {ratio_t:.1f}× (τ); (5.8): "
-             f"1 + K_int = {1 + k_int:g}", MATCHES if abs(ratio_x / (1 + k_int) - 1) < 0.25 else SAME),
+             f"1 + K_int = {1 + k_int:g}", _compare(ratio_x, 24.0)),
         Item("position", "unchanged from R8", f"error {_g(finalb, 3)} mm at {mb['duration']:g} s "
              f"(R8: {_g(final, 3)} mm), {_g(float(_pos_err_mm(longb)[-1]), 3)} mm at {mlb['duration']:g} s",
              MATCHES if abs(finalb - final) < 0.25 * max(final, 1e-9) else DIFFERS),
     ]
     secb.checks += [
         Check("K_int = 20 reduces F_int at least 5×", ratio_x >= 5.0 and ratio_t >= 5.0, f"{ratio_x:.2f}×, {ratio_t:.2f}×"),
-        Check("reduction within 25 % of 1 + K_int ((5.8))", abs(ratio_x / (1 + k_int) - 1) < 0.25,
+        Check("reduction within 2 % of 1 + K_int ((5.8), exact at rest)", abs(ratio_x / (1 + k_int) - 1) < 0.02,
               f"{ratio_x:.2f} vs {1 + k_int:g}"),
     ]
     sec.checks += [
