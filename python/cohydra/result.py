@@ -43,7 +43,13 @@ Results of the test rig (thesis Ch. 8, ``plant.kind = "rig"``) have a
 :class:`cohydra.rig.RigConfig` as :attr:`SimResult.config`, use column 0 of the
 pose channels and of ``F_int`` (the spring tension), add the loop's channels
 ``x_measured``, ``xdot_measured``, ``x_measured_ws2``, ``load_cell``, ``p_s``,
-``p_s_true`` and have no lifting forces; see :mod:`cohydra.rig`.
+``p_s_true``, ``xdot_piston_ws1_1``, ``xdot_piston_ws1_2`` (the piston speeds
+workstation 1's controller uses, m/s; the rig's ``F_fc_hat`` is computed with them)
+and have no lifting forces; see :mod:`cohydra.rig`.
+
+A run that ends early (a failure inside the run, or the dopri5 step budget
+``simulation.max_steps``: reason "step limit (N) reached ...") keeps the
+channels up to that point and reports ``stopped`` ({t, reason}) in its metrics.
 """
 
 from __future__ import annotations

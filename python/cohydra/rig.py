@@ -20,13 +20,24 @@ Rig results carry the channels of a planar run where they make sense: ``X``,
 side, is used), ``u``, ``p_in``, ``p_out``, ``z``, ``x_piston``, ``F``, ``F_fr``,
 ``F_int`` (column 0 = the spring tension, the internal force; negative =
 squeezed), the controller states, and the loop's channels ``x_measured``,
-``xdot_measured`` (workstation 1's encoder and filtered velocity),
-``x_measured_ws2`` (the position workstation 2 receives, delayed), ``load_cell``
+``xdot_measured`` (the object position and velocity workstation 1 uses: with the default
+``rig.object_position = "actuator1"`` its own encoder and filtered velocity),
+``x_measured_ws2`` (the object position workstation 2 uses: with ``"actuator1"`` the one it
+receives, delayed), ``load_cell``
 (the noisy load-cell reading: the force of rod 1 on plate A, F_c¹ = m_AC Ẍ₁ − T, so that the
 controllers take F_int ≈ −F_c¹ (8.3)), ``p_s`` (the nominal supply the controllers use),
 ``p_s_true`` (the plant's supply) and ``xdot_piston_ws1_1``, ``xdot_piston_ws1_2`` (the piston
-speeds workstation 1's controller uses). The planar lifting forces and ground
+speeds workstation 1's controller uses: its own filtered difference and actuator 2's, received
+over the network; ``F_fc_hat`` is computed with them). The planar lifting forces and ground
 reaction have no meaning on the horizontal rig and are dropped.
+
+The ``[rig]`` table (:func:`check_rig_loop`, defaults :data:`RIG_LOOP_DEFAULTS`) sets the
+sensors (``sensors.encoder_scale_error``: the relative scale error of each encoder, default
+``[0.005, 0.002]`` from Section 8.1), the network delay, where the object position comes from
+(``object_position = "actuator1" | "actuator2" | "local"``) and where the receiving workstation
+takes X^d from (``reference_source = "sender" | "clock"``). The linearization of the loop's
+one-sample map (``_core.rig_loop_jacobian``, Rust ``sim::rig_loop::loop_jacobian``) is not part
+of this module's API.
 """
 
 from __future__ import annotations
@@ -216,12 +227,14 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
     """The ``[rig]`` table: ``sensors`` (encoder_resolution m, velocity_cutoff_hz Hz, pressure_noise Pa,
     load_cell_noise N, all ≥ 0 (0 = ideal); encoder_scale_error, the relative scale error of each actuator's
     cable encoder (two numbers, |ε| < 0.5; the reading is (1 + ε_i)(x_i − x_i⁰), Section 8.1: about 0.5 % and
-    0.2 %); seed, an integer ≥ 0), ``network_delay`` (samples, 0–64) and ``object_position``
-    (``"actuator1"``: both workstations use actuator 1's encoder, workstation 2 over the network, Section 8.2.3;
-    ``"actuator2"``: both use actuator 2's, workstation 1 over the network, Section 8.2.1; ``"local"``: each its
-    own encoder) and ``reference_source`` (``"sender"``: the workstation that receives the object position
+    0.2 %, the default ``[0.005, 0.002]``; ``[0, 0]`` is the exact scale); seed, an integer ≥ 0),
+    ``network_delay`` (samples, 0–64), ``object_position`` (``"actuator1"``, the default: both workstations
+    use actuator 1's encoder, workstation 2 over the network, Section 8.2.3; ``"actuator2"``: both use
+    actuator 2's, workstation 1 over the network, Section 8.2.1; ``"local"``: each its own encoder) and
+    ``reference_source`` (``"sender"``, the default: the workstation that receives the object position
     receives the desired trajectory with it, Section 8.2.1, so it evaluates X^d of that sample; ``"clock"``:
-    it evaluates X^d at its own clock, pairing a delayed position with the current X^d)."""
+    it evaluates X^d at its own clock, pairing a delayed position with the current X^d; no effect with
+    ``"local"``). Returns the table with every default filled in."""
     from . import _scenario_schema as schema
 
     data = schema.table(data if data is not None else {}, "rig")

@@ -22,7 +22,8 @@ Schema (SI units; unknown keys and bad values raise
                                    # dotted overrides, see Config.with_changes
 
     [controller]
-    type = "regulating"            # "proportional" | "regulating" | "tracking"
+    type = "regulating"            # "proportional" | "regulating" | "tracking" | "accel_feedback" |
+                                   # "friction_tracking" | "dsc"
     # proportional: gain (V/m)
     # regulating (Ch. 3, joint space): variant = "full" | "payload" | "general",
     #   k_p (N m/rad; 1 or 3n), gamma (m/N; 1 or n_c), k_f (1/s; 1 or n_c),
@@ -68,7 +69,9 @@ Schema (SI units; unknown keys and bad values raise
     mode = "continuous"            # "sampled" | "continuous" (default continuous, SPEC §4)
     period = 1e-3                  # controller period; in continuous mode the output grid (s)
     integrator = "dopri5"          # "rk4" (step dt) | "dopri5" (rtol, atol, h_max, max_steps); default dopri5
-    #                                max_steps: stop the run after that many dopri5 steps (default 0: no limit)
+    #                                max_steps: stop the run after that many dopri5 steps, accepted and
+    #                                rejected (default 0: no limit); the run keeps what it recorded and
+    #                                metrics["stopped"]["reason"] reads "step limit (N) reached ..."
     rtol = 1e-6
     atol = 1e-8
     record_every = 10              # record every k-th period
@@ -99,9 +102,17 @@ such as ``plant.hydraulics.valve_lag`` or ``plant.actuators[0].x0`` work in
 
     [rig]                          # the two-workstation loop (defaults shown)
     network_delay = 1              # samples (0–64)
-    object_position = "actuator1"  # or "local" (each workstation its own encoder)
+    object_position = "actuator1"  # both use actuator 1's encoder, workstation 2 receives it late
+                                   # (Section 8.2.3); "actuator2": actuator 2's, workstation 1
+                                   # receives it late (Section 8.2.1); "local": each its own encoder
+    reference_source = "sender"    # the receiver of the object position evaluates X^d of the sample
+                                   # the position comes from (X^d travels with it, Section 8.2.1);
+                                   # "clock": X^d at the receiver's own clock (no effect with "local")
     sensors = { encoder_resolution = 3.8e-5, velocity_cutoff_hz = 50.0, pressure_noise = 2.0e4,
-                load_cell_noise = 2.0, seed = 0 }   # 0 = ideal sensor
+                load_cell_noise = 2.0, seed = 0, encoder_scale_error = [0.005, 0.002] }
+                                   # 0 = ideal sensor; encoder_scale_error: the relative scale error
+                                   # ε_i of each encoder (Section 8.1), it reads (1 + ε_i)(x_i − x_i⁰);
+                                   # |ε_i| < 0.5, [0, 0] = exact scale
 
     [controller]
     type = "dsc"                   # or "proportional" (gain, V/m per actuator)
