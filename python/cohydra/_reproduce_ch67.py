@@ -49,6 +49,8 @@ _FRICTION_CYLINDER = 1  # link 2 of robot 1, the cylinder of thesis Figs 6.7 and
 
 g, vec, wrench, compare, worst, seg = rp._g, rp._vec, rp._wrench, rp._compare, rp._worst, rp._seg
 MATCHES, SAME, DIFFERS = rp.MATCHES, rp.SAME, rp.DIFFERS
+#: What "F̂_fc follows F_fc" means in the verdicts (the thesis's Figs 6.6, 7.7, 8.12 show the two curves together).
+FOLLOWS_CORRELATION = 0.9
 Item, Check, Section = rp.Item, rp.Check, rp.Section
 
 
@@ -182,10 +184,11 @@ def _common_items(res: SimResult, at_rest: bool = True) -> tuple[list[Item], lis
     meas = np.asarray(res["F_int"][-1])
     s0 = m["sigma0_hat_ratio_final"][c]
     items = [
-        Item("F̂_fc against F_fc, link 2 of robot 1", "follows it reasonably well",
+        Item(f"F̂_fc against F_fc, link 2 of robot 1 ('follows': correlation > {FOLLOWS_CORRELATION:g})",
+             "follows it reasonably well",
              f"correlation {fe['correlation'][c]:.4f}; rms error {g(fe['rms_error_N'][c], 3)} N of rms "
              f"{g(fe['rms_F_fc_N'][c], 3)} N ({fe['relative_rms_error'][c]:.0%}; σ̂0/σ0 = {s0:.2f} there)",
-             MATCHES if fe["correlation"][c] > 0.9 else DIFFERS),
+             rp.holds(fe["correlation"][c] > FOLLOWS_CORRELATION)),
         Item("estimates at the end (ratio to the truth)", "do not converge",
              f"θ̂/θ in [{g(m['theta_hat_ratio_range'][0], 2)}, {g(m['theta_hat_ratio_range'][1], 2)}], "
              f"σ̂0/σ0 in [{g(m['sigma0_hat_ratio_range'][0], 3)}, {g(m['sigma0_hat_ratio_range'][1], 3)}], "

@@ -24,6 +24,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from . import plotting
+from . import _reproduce_ch67 as _ch67
 from . import reproduce as rp
 from .result import SimResult
 from .rig import default_rig_config
@@ -242,9 +243,10 @@ def _r16(ctx: Any) -> Section:
                           rp.compare(max(abs(var[0]), abs(var[1])), 0.10)))
     fe = m.get("friction_estimate")
     if fe:
-        sec.items.append(Item("F̂_fc vs F_fc of actuator 1: correlation, relative RMS error", "follows (Fig. 8.12)",
+        sec.items.append(Item("F̂_fc vs F_fc of actuator 1: correlation, relative RMS error ('follows': correlation "
+                              f"> {_ch67.FOLLOWS_CORRELATION:g})", "follows (Fig. 8.12)",
                               f"{fe['correlation'][0]:.3f}, {fe['relative_rms_error'][0]:.2f}",
-                              rp.holds(fe["correlation"][0] > 0.9)))
+                              rp.holds(fe["correlation"][0] > _ch67.FOLLOWS_CORRELATION)))
     # the thesis's "< 1 mm" is an item of _periods_items (the bound rule), not a check: with Section 8.1's encoder
     # scale errors and Table 8.1's Γ_z = 1 period 2 is above it (the rig study explains why)
     ideal = ctx.extra["ch8_ideal"]
