@@ -21,8 +21,11 @@ def test_compare_bands() -> None:
     assert v.compare(0.5, 1.0) == v.SAME
     assert v.compare(2.01, 1.0) == v.DIFFERS
     assert v.compare(0.49, 1.0) == v.DIFFERS
-    # magnitudes: the thesis's sign conventions are not always stated
+    # magnitudes: the thesis's sign conventions are not always stated; signed where the thesis states the sign
     assert v.compare(-41.0, 40.0) == v.MATCHES
+    assert v.compare(-41.0, 40.0, signed=True) == v.DIFFERS
+    assert v.compare(400.0, -400.0, signed=True) == v.DIFFERS
+    assert v.compare(-420.0, -400.0, signed=True) == v.MATCHES
 
 
 def test_compare_refuses_a_looser_rule_but_takes_a_tighter_one() -> None:
@@ -56,7 +59,8 @@ def test_compare_is_symmetric_in_the_ratio_bands(a: float, b: float) -> None:
 
 def test_worst_ignores_items_without_a_thesis_number() -> None:
     assert v.worst([v.NOT_COMPARED, v.MATCHES]) == v.MATCHES
-    assert v.worst([v.NOT_COMPARED]) == v.MATCHES
+    assert v.worst([v.NOT_COMPARED]) == v.NOT_COMPARED
+    assert v.worst([]) == v.NOT_COMPARED
     assert v.worst([v.SAME, v.MATCHES, v.NOT_COMPARED]) == v.SAME
     assert v.worst([v.SAME, v.DIFFERS]) == v.DIFFERS
 
@@ -77,7 +81,7 @@ def test_tally_counts_every_row_once() -> None:
             v.Section("C", "", "", "", items=[v.Item("q", "", "", v.DIFFERS)], explained_by=["h"]),
             v.Section("D", "", "", "", items=[v.Item("q", "", "", v.DIFFERS)])]
     got = v.tally(rows)
-    assert got == {v.MATCHES: 1, v.SAME: 1, v.EXPLAINED: 1, v.UNEXPLAINED: 1}
+    assert got == {v.MATCHES: 1, v.SAME: 1, v.EXPLAINED: 1, v.UNEXPLAINED: 1, v.NOT_COMPARED: 0}
     assert sum(got.values()) == len(rows)
 
 

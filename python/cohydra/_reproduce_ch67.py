@@ -315,25 +315,29 @@ def _r11(ctx: Any) -> Section:
     r10, r11 = ctx.res("R10").metrics, ctx.res("R11").metrics
     ratio = r10["steady_internal_force_N"][0] / r11["steady_internal_force_N"][0]
     lower = r11["peak_abs_u"] < r10["peak_abs_u"]
+    k1 = 1.0 + _k_int(ctx.res("R11"))
     sec.items += [
         Item("peak |u| against R10", "lower than without force feedback",
              f"{r11['peak_abs_u']:.3f} V vs {r10['peak_abs_u']:.3f} V (R10); saturated {g(r11['saturation_time'], 2)} s vs "
              f"{g(r10['saturation_time'], 2)} s", MATCHES if lower else DIFFERS),
-        Item("F_int,x reduction R10 → R11", "(6.86): factor 1 + K_int = 4", f"{ratio:.4f}",
-             MATCHES if abs(ratio - 4.0) < 0.04 else DIFFERS),
+        Item("F_int,x reduction R10 → R11", f"(6.86): factor 1 + K_int = {k1:g}", f"{ratio:.4f}",
+             compare(ratio, k1, rel_match=0.01)),
         Item("tracking error against R10", "very similar",
              f"motion max {g(seg(ctx.res('R11'), 'motion')['max_position_error_mm'], 4)} mm vs "
-             f"{g(seg(ctx.res('R10'), 'motion')['max_position_error_mm'], 4)} mm", MATCHES),
+             f"{g(seg(ctx.res('R10'), 'motion')['max_position_error_mm'], 4)} mm",
+             compare(seg(ctx.res('R11'), 'motion')['max_position_error_mm'],
+                     seg(ctx.res('R10'), 'motion')['max_position_error_mm'])),
     ]
     sec.checks.append(Check("peak |u| below R10's", lower, f"{r11['peak_abs_u']:.3f} V < {r10['peak_abs_u']:.3f} V"))
     f = r11["steady_internal_force_N"]
     sec.items += _internal_items(ctx, "6.2", "R11")
     sec.notes.append(
         f"The horizontal internal force is {g(f[0], 2)} N, {g(40.0 / f[0], 2)}× below the thesis's ≈ 40 N; the force "
-        "feedback divides the no-feedback internal force by 1 + K_int = 4 exactly (R10 → R11 ratio "
+        f"feedback divides the no-feedback internal force by 1 + K_int = {k1:g} (R10 → R11 ratio "
         f"{ratio:.3f}, as (6.86) says). " + _internal_note(ctx, "6.2") + f" The internal moment ({g(f[2], 3)} N m) is "
-        "again much larger than the horizontal force. Peak |u| is lower, as the thesis reports, and the brief "
-        "saturation of R10 disappears.")
+        "again much larger than the horizontal force. Peak |u| is "
+        + ("lower, as the thesis reports" if lower else "not lower, against the thesis")
+        + f"; saturated {g(r11['saturation_time'], 2)} s against R10's {g(r10['saturation_time'], 2)} s.")
     return sec
 
 
@@ -410,9 +414,10 @@ def _internal_note(ctx: Any, ctrl: str) -> str:
         return f"The causes are split by experiment in {link}."
     p = e["causes"][ctrl]["shipped"]["parts"]
     exact = e["causes"][ctrl]["exact"]["f_int_steady"][0]
+    k1 = 1.0 + float(e["causes"][ctrl]["shipped"].get("k_int", 3.0))
     return (f"{link} splits the steady value by experiment: the arms' weight gives {g(p['geometry'][0], 3)} N (every "
-            f"estimate exact and held: {g(exact, 3)} N; without feedback {g(exact * 4.0, 3)} N, which "
-            f"{compare(exact * 4.0, 40.0)} the thesis's R5 ≈ 40 N), the σ̂0 error "
+            f"estimate exact and held: {g(exact, 3)} N; without feedback {g(exact * k1, 3)} N, which "
+            f"{compare(exact * k1, 40.0)} the thesis's R5 ≈ 40 N), the σ̂0 error "
             f"of the 1.5× friction start {g(p['sigma0'][0], 3)} N, the bristle-state error {g(p['bristle'][0], 3)} N. "
             "The geometry is not what separates us from the thesis (its arms' weight term matches the thesis's R5); "
             "the friction-estimate error is, set by the initial estimates (of friction directly, of θ̂ through the "

@@ -382,7 +382,7 @@ def _r19(ctx: Any) -> Section:
     sec = Section("R19", "rig, DSC, F_int^d = −444.8 N (Experiment 5)", "F_int shifts ≈ −400 N; error unchanged",
                   f"mean F_int shifts by {shift:.0f} N; period-2 error {g(p2['max_e'], 3)} mm (R16 {g(r16['max_e'], 3)} mm)")
     sec.items.append(Item("shift of the mean internal force, period 2 (N)", "≈ −400", f"{shift:.0f}",
-                          rp.compare(shift, -400.0)))
+                          rp.compare(shift, -400.0, signed=True)))
     sec.items.append(Item("max |e| period 2 (mm), R19 / R16", "unchanged", f"{g(p2['max_e'], 3)} / {g(r16['max_e'], 3)}",
                           rp.compare(p2["max_e"], r16["max_e"])))
     _periods_items(sec, res, "< 1", 1.0, "around −444.8 (Fig. 8.23)", None)

@@ -44,17 +44,21 @@ REL_MATCH = 0.25
 FACTOR_SAME = 2.0
 
 
-def compare(value: float, thesis: float, rel_match: float = REL_MATCH) -> str:
+def compare(value: float, thesis: float, rel_match: float = REL_MATCH, signed: bool = False) -> str:
     """Verdict of ``value`` against the thesis's ``≈ thesis``.
 
     ``rel_match`` may be tightened (a value theory fixes) but never loosened
-    beyond :data:`REL_MATCH`.
+    beyond :data:`REL_MATCH`. Magnitudes are compared (the thesis's sign
+    conventions are not always stated) unless ``signed``: then a value of the
+    other sign differs.
     """
     if rel_match > REL_MATCH:
         raise ValueError(f"rel_match {rel_match} is looser than the report's rule ({REL_MATCH})")
     if thesis == 0.0:
         return MATCHES if abs(value) <= rel_match else DIFFERS
-    ratio = abs(value) / abs(thesis)  # magnitudes: the thesis's sign conventions are not always stated
+    if signed and value * thesis < 0.0:
+        return DIFFERS
+    ratio = abs(value) / abs(thesis)
     if abs(ratio - 1.0) <= rel_match:
         return MATCHES
     return SAME if 1.0 / FACTOR_SAME <= ratio <= FACTOR_SAME else DIFFERS
@@ -73,9 +77,9 @@ def holds(ok: bool) -> str:
 
 
 def worst(labels: Iterable[str]) -> str:
-    """The worst verdict among ``labels`` (items without a verdict are ignored)."""
+    """The worst verdict among ``labels`` (items without a verdict are ignored; none left: :data:`NOT_COMPARED`)."""
     counted = [s for s in labels if _RANK[s] >= 0]
-    return max(counted, key=lambda s: _RANK[s]) if counted else MATCHES
+    return max(counted, key=lambda s: _RANK[s]) if counted else NOT_COMPARED
 
 
 def anchor(heading: str) -> str:
@@ -136,6 +140,7 @@ class Section:
 
     @property
     def agreement(self) -> str:
+        """The row's verdict: its worst item, *differs* if a check failed, :data:`NOT_COMPARED` if nothing counts."""
         labels = [i.agreement for i in self.items]
         if any(not c.passed for c in self.checks):
             labels.append(DIFFERS)
@@ -152,7 +157,7 @@ def row_class(sec: Section) -> str:
 
 def tally(sections: Sequence[Section]) -> dict[str, int]:
     """How many rows fall in each summary class."""
-    out = {MATCHES: 0, SAME: 0, EXPLAINED: 0, UNEXPLAINED: 0}
+    out = {MATCHES: 0, SAME: 0, EXPLAINED: 0, UNEXPLAINED: 0, NOT_COMPARED: 0}
     for s in sections:
         out[row_class(s)] += 1
     return out

@@ -551,6 +551,7 @@ def _r1t(ctx: _Context) -> Section:
     target_y = float(sc.targets()[0][1][1])
     y = res["X"][:, 1]
     overshoot = float(np.max(y) - target_y)
+    lift = abs(target_y - float(y[0]))  # the commanded lift (m)
     sat = _sat_fraction(res)
     low = y < float(res.config["ground"]["y_g"]) + 0.01  # within 1 cm of the ground
     touchdowns = int(np.sum(low[1:] & ~low[:-1]))
@@ -562,14 +563,14 @@ def _r1t(ctx: _Context) -> Section:
                   f"{touchdowns} touch-downs; linearized {_modes_text([top]) if top else 'n/a'}")
     sec.items += [
         Item("behaviour", "reaches the target", f"limit cycle; overshoot above the target {_g(overshoot, 3)} m "
-             f"(SPEC §4: ≈ 0.4 m); drops back onto the ground {touchdowns}×", DIFFERS),
+             f"(SPEC §4: ≈ 0.4 m); drops back onto the ground {touchdowns}×", holds(touchdowns == 0 and overshoot <= REL_MATCH * lift)),
         Item("valve saturation", "(not given; SPEC §4: about half the time)", f"{sat:.0%} of the {m['duration']:g} s",
-             MATCHES if 0.25 <= sat <= 0.75 else DIFFERS),
+             NOT_COMPARED),
     ]
     if top is not None:
         ok = abs(top["re"] - 0.82) < 0.01 and abs(abs(top["im"]) - 2.26) < 0.01
         sec.items.append(Item("linearized eigenvalues at the lifted target", "(not given; SPEC §4: ≈ +0.82 ± 2.26j 1/s)",
-                              f"{top['re']:+.4f} ± {abs(top['im']):.4f}j 1/s", MATCHES if ok else DIFFERS))
+                              f"{top['re']:+.4f} ± {abs(top['im']):.4f}j 1/s", NOT_COMPARED))
         sec.checks.append(Check("R1t linearization within 0.01 of SPEC's +0.82 ± 2.26j 1/s", ok,
                                 f"{top['re']:+.4f} ± {abs(top['im']):.4f}j"))
         sec.checks.append(Check("R1t is unstable at the lifted target (some Re λ > 0)", not lin.stable,
@@ -795,7 +796,8 @@ def _r4(ctx: _Context) -> Section:
     ]
     if lin is not None:
         sec.items.append(Item("stability at the lifted target, thesis gains", "(asserted by the proof)",
-                              f"linearized: {_modes_text(lin.slowest(2))} — unstable", DIFFERS))
+                              f"linearized: {_modes_text(lin.slowest(2))} — {'stable' if lin.stable else 'unstable'}",
+                              holds(lin.stable)))
     end_lin = ctx.extra.get("R4_end_lin")
     if end_lin is not None:
         sec.items.append(Item("stability at the end of the run, shipped (retuned) gains", "(asserted by the proof)",
@@ -977,7 +979,7 @@ def _r5(ctx: _Context) -> Section:
              f"{_vec(pred)} predicted, {_vec(res['F_int'][-1])} measured at the end",
              holds(all(abs(pred[j] - res["F_int"][-1][j]) < 0.01 * abs(res["F_int"][-1][j]) for j in (0, 2)))),
         Item("peak |u|", "(SPEC §6: ≈ 95 % of the opening)", f"{m['peak_abs_u']:.2f} V = {peak:.1%} of u_max, "
-             f"saturated {m['saturation_time']:g} s", _compare(peak, 0.95)),
+             f"saturated {m['saturation_time']:g} s", NOT_COMPARED),
     ]
     sec.checks += [
         Check("error → 0 (final < 0.01 mm)", final < 0.01, f"{_g(final, 2)} mm"),
@@ -1074,7 +1076,8 @@ def _r6(ctx: _Context) -> Section:
                  "arms' weight projects onto internal wrenches along the stroke — the mounting, base positions and "
                  "grasp of SPEC §2, which the thesis does not give — so the thesis's 10 N / 5 N belong to its own "
                  "geometry.", ""]
-    sec.explained_by.append(_R6_AMP_HEADING)
+    if any(i.agreement == DIFFERS and i.quantity.startswith("F_int,x amplitudes") for i in sec.items):
+        sec.explained_by.append(_R6_AMP_HEADING)  # the study explains the amplitude row, not any other
     return sec
 
 
@@ -1179,7 +1182,7 @@ def _r8(ctx: _Context) -> Section:
              f"1 + K_int = {1 + k_int:g}", _compare(ratio_x, 24.0)),
         Item("position", "unchanged from R8", f"error {_g(finalb, 3)} mm at {mb['duration']:g} s "
              f"(R8: {_g(final, 3)} mm), {_g(float(_pos_err_mm(longb)[-1]), 3)} mm at {mlb['duration']:g} s",
-             MATCHES if abs(finalb - final) < 0.25 * max(final, 1e-9) else DIFFERS),
+             _compare(finalb, final)),
     ]
     secb.checks += [
         Check("K_int = 20 reduces F_int at least 5×", ratio_x >= 5.0 and ratio_t >= 5.0, f"{ratio_x:.2f}×, {ratio_t:.2f}×"),
@@ -1460,7 +1463,8 @@ def _intro(ctx: _Context, sections: list[Section]) -> list[str]:
     unexplained = [s.sid for s in sections if row_class(s) == UNEXPLAINED]
     lines += ["", f"Rows: {len(sections)} — **{counts[MATCHES]} match**, **{counts[SAME]} same size**, "
               f"**{counts[EXPLAINED]} differ with a computed explanation**, **{counts[UNEXPLAINED]} unexplained**"
-              + (f" ({', '.join(unexplained)})." if unexplained else "."), ""]
+              + (f" ({', '.join(unexplained)})" if unexplained else "")
+              + (f", {counts[NOT_COMPARED]} without a thesis number" if counts[NOT_COMPARED] else "") + ".", ""]
     return lines
 
 

@@ -317,6 +317,14 @@ fn loop_jacobian_is_the_derivative_of_the_one_sample_map() {
         assert_eq!(n, ns + 2 * ctrl.n_states() + 4 + 2 * 5 * (d + 1));
     }
     l.network_delay = 1;
+    // sample 0 initializes the controller states (it would overwrite the perturbation); an adaptive integrator
+    // would carry its step size from one perturbed evaluation into the next
+    let e0 = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 0, 1e-6).unwrap_err().to_string();
+    assert!(e0.contains("k_star"), "{e0}");
+    let mut adaptive = opts;
+    adaptive.integrator = cohydra_core::sim::IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-4, max_steps: 0 };
+    let ed = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &adaptive, &l, 500, 1e-6).unwrap_err().to_string();
+    assert!(ed.contains("rk4"), "{ed}");
     let (j1, n) = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 1250, 1e-6).unwrap();
     let (j2, _) = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 1250, 1e-7).unwrap();
     let big = j1.iter().fold(0.0f64, |m, v| m.max(v.abs())) * 1e-3;

@@ -27,7 +27,7 @@ use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
-use crate::sim::sampled::{rk4_xc, sim_err, Held, Mode, Recorder, SimOptions, Stepper, Trajectory, XcMethod};
+use crate::sim::sampled::{rk4_xc, sim_err, Held, IntegratorKind, Mode, Recorder, SimOptions, Stepper, Trajectory, XcMethod};
 use crate::sim::sensors::{encoder, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
 use crate::MAX_CYL;
 
@@ -397,6 +397,15 @@ pub fn loop_jacobian(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], 
     }
     if !(rel.is_finite() && rel > 0.0) {
         return Err(Error::config("rel", format!("must be positive, got {rel}")));
+    }
+    // every perturbed evaluation must start from the same integrator state: a fixed-step method has none, an
+    // adaptive one would carry its step size (and step count) from one evaluation into the next
+    if !matches!(opts.integrator, IntegratorKind::Rk4 { .. }) {
+        return Err(Error::config("integrator", "the linearization needs the fixed-step rk4 integrator"));
+    }
+    // the first sample initializes the controller states, which would overwrite the perturbed ones
+    if k_star == 0 {
+        return Err(Error::config("k_star", "must be at least 1 (sample 0 initializes the controller states)"));
     }
     let ns = PlantModel::n_states(plant);
     let mut ls = LoopState::new(plant, controller, x0, opts, rig)?;
