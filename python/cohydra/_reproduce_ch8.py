@@ -358,7 +358,7 @@ def _r18(ctx: Any) -> Section:
                  "the thesis compares it with Experiment 3 (R17b, the same with adaptation): \"the internal force seems "
                  "not to change significantly\". R18 is R17b with `adapt = false` (every estimate held at its initial "
                  "value; the bristle observers and the filter F^d run). Per period of the travel:", "", *rows, "",
-                 "Verdict (max |F_int| within ±25 % of R17b's, the report's rule): "
+                 f"Verdict (max |F_int| within ±{rp.REL_MATCH:.0%} of R17b's, the report's rule): "
                  + "; ".join(f"period {k + 1}: {g(p['f_ratio'], 2)}× — "
                              + ("not significantly changed" if p["f_unchanged"] else "**changed**")
                              for k, p in enumerate(per)) + ". "

@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter
 
 from . import reproduce as rp
+from ._verdicts import REL_MATCH
 from .result import SimResult
 from .scenario import Scenario, load_scenario, run
 
@@ -241,8 +242,6 @@ SPEC_PREDICTION: dict[str, tuple[float, float]] = {"continuous": (0.07, 0.16), "
 
 def spec_prediction_holds(st: dict[str, Any]) -> bool:
     """Whether case (a) gives SPEC §4's four amplitudes, each within the report's ±25 %."""
-    from ._verdicts import REL_MATCH
-
     got = {"continuous": (_cont(st, "exact", "0.2 Hz"), _cont(st, "exact", "1 Hz")),
            "1 kHz": (_val(st, "exact", 1000.0, "0.2 Hz"), _val(st, "exact", 1000.0, "1 Hz"))}
     return all(abs(v / p - 1.0) <= REL_MATCH for k, ps in SPEC_PREDICTION.items() for v, p in zip(got[k], ps, strict=True))
@@ -329,8 +328,8 @@ def study_md(ctx: Any, st: dict[str, Any]) -> list[str]:
            if mono_a else "the sampled error approaches the continuous value as the rate grows ")
         + f"({g(a_hi, 3)} mm at {hi / 1e3:g} kHz). SPEC §4 predicted ≈ 0.07 / 0.16 mm continuous and ≈ 0.6 / 1.7 mm "
         f"at 1 kHz (0.2 Hz / 1 Hz) for this case: measured {g(a_c2, 2)} / {g(a_c, 2)} and {g(a_lo2, 2)} / "
-        f"{g(a_lo, 2)} mm — " + ("the prediction **holds** (each within 25 %)." if spec_ok
-                                  else "the prediction does **not** hold within 25 %."),
+        f"{g(a_lo, 2)} mm — " + (f"the prediction **holds** (each within {REL_MATCH:.0%})." if spec_ok
+                                  else f"the prediction does **not** hold within {REL_MATCH:.0%}."),
         "",
         f"**(b) With adaptation** (as shipped) the order is reversed: {g(b_lo, 3)} mm at {lo / 1e3:g} kHz against "
         f"{g(b_c, 3)} mm continuous at 1 Hz ({g(b_lo / b_c, 2)}×), {g(b_lo2, 3)} against {g(b_c2, 3)} mm at 0.2 Hz. "
@@ -419,7 +418,7 @@ def md(ctx: Any) -> list[str]:
     fz = {f["key"]: f for f in ex["frozen"]}
     rep_c = abs(fz["cont"]["continuous"]["1 Hz"] / ad["continuous"]["1 Hz"] - 1.0)
     rep_s = abs(fz["rate"]["sampled"]["1 Hz"] / ad[rate]["1 Hz"] - 1.0)
-    reproduces = max(rep_c, rep_s) <= 0.25
+    reproduces = max(rep_c, rep_s) <= REL_MATCH
     h_cont = fz["cont"]["sampled"]["1 Hz"] / fz["cont"]["continuous"]["1 Hz"]
     h_rate = fz["rate"]["sampled"]["1 Hz"] / fz["rate"]["continuous"]["1 Hz"]
     h_d12 = fz["diff12"]["sampled"]["1 Hz"] / fz["diff12"]["continuous"]["1 Hz"]
@@ -433,7 +432,8 @@ def md(ctx: Any) -> list[str]:
                  f"{g(ad[rate]['1 Hz'], 3)} mm), so it is the estimate values, not the adaptation's own dynamics, "
                  "that set the periodic error. " if reproduces else
                  f"frozen at the values each adaptive run had at t = {g(ex['t_freeze'], 3)} s, the non-adapting loop "
-                 f"does not reproduce the adaptive errors within 25 % ({rep_c:.0%}, {rep_s:.0%}): the adaptation's "
+                 f"does not reproduce the adaptive errors within {REL_MATCH:.0%} ({rep_c:.0%}, {rep_s:.0%}): the "
+                 "adaptation's "
                  "own dynamics contribute. ")
               + f"With the same frozen estimates the hold multiplies the 1 Hz error by {g(h_ex, 2)} (exact), "
               f"{g(h_cont, 2)} (the continuous run's estimates) and {g(h_rate, 2)} (the {rate / 1e3:g} kHz run's). "

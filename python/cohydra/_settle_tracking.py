@@ -179,7 +179,8 @@ def md(ctx: Any) -> list[str]:
             + ("One Γ_θ therefore does not reproduce both chapters' numbers on this geometry: the slower adaptation "
                "that gives R5's 1 mm makes R6's tracking after the transient worse than the thesis's bound. The "
                "shipped Ch. 6 values stay; R5's row differs for a known, unprinted cause."
-               if r6["scaled"]["after"] > r6["shipped"]["after"] else
+               if rp.bound(r6["scaled"]["after"], 0.2) != rp.MATCHES and r6["scaled"]["after"] > r6["shipped"]["after"]
+               else
                "The same scale also keeps R6 within the thesis's size."))
     else:
         lines.append("No Γ_θ scale between 1 and 10 reproduces the thesis's ≈ 1 mm: the difference stays unexplained.")
