@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cohydra
+from cohydra import _reproduce_ch3
 from cohydra import _settle_stability as ss
 from cohydra import reproduce as rp
 
@@ -108,7 +109,7 @@ def test_r8_thesis_gains_are_stable_with_lugre_friction() -> None:
 def test_r4_unstable_mode_is_antisymmetric() -> None:
     sc = ss.thesis_scenario("3.3")
     lin = rp.linearize_point(sc, rp.lifted_equilibrium(sc))
-    shape = rp._mode_shape(lin)
+    shape = _reproduce_ch3._mode_shape(lin)
     # Real eigenvalue +5.28 1/s moving x and ψ only (|v_y|/max(|v_x|, |v_ψ|) measured 2.7e-14).
     assert shape["real"] and shape["antisymmetric"] and shape["moves"] == "x and ψ"
 

@@ -194,7 +194,10 @@ def _common_items(res: SimResult, at_rest: bool = True) -> tuple[list[Item], lis
              f"σ̂0/σ0 in [{g(m['sigma0_hat_ratio_range'][0], 3)}, {g(m['sigma0_hat_ratio_range'][1], 3)}], "
              f"σ̂1/σ1 in [{g(m['sigma1_hat_ratio_range'][0], 3)}, {g(m['sigma1_hat_ratio_range'][1], 3)}], "
              f"σ̂12/σ12 in [{g(m['sigma12_hat_ratio_range'][0], 3)}, {g(m['sigma12_hat_ratio_range'][1], 3)}]",
-             MATCHES),
+             # "do not converge": some estimate ends more than 1 % away from the truth
+             rp.holds(any(abs(m[k][j] - 1.0) > 0.01 for k in ("theta_hat_ratio_range", "sigma0_hat_ratio_range",
+                                                               "sigma1_hat_ratio_range", "sigma12_hat_ratio_range")
+                          for j in (0, 1)))),
     ]
     tol = 0.01 * max(float(np.max(np.abs(meas))), 1.0)
     if not at_rest:
@@ -218,7 +221,7 @@ def _ptp(ctx: Any, sid: str, case: str, figs: str) -> Section:
     items, checks = _common_items(res)
     sec.items += [
         Item("tracking error during the motion (max / RMS)", "follows the path closely (no number)",
-             f"{g(motion['max_position_error_mm'], 3)} / {g(motion['rms_position_error_mm'], 3)} mm", MATCHES),
+             f"{g(motion['max_position_error_mm'], 3)} / {g(motion['rms_position_error_mm'], 3)} mm", rp.NOT_COMPARED),
         Item("error at the end (hold max)", "→ 0" if res.scenario.controller.get("type") != "dsc"
              else "near zero (bounded, arbitrarily small)",
              f"{g(final, 2)} mm at {m['duration']:g} s (hold max {g(hold['max_position_error_mm'], 3)} mm)",
@@ -257,7 +260,7 @@ def _sine(ctx: Any, sid: str, case: str, figs: str, thesis_amp: dict[str, float]
                               compare(r["amplitude_position_error_mm"], th) if th else rp.NOT_COMPARED))
     sec.items += [
         Item("start transient (first second): max / RMS", "(not reported separately)",
-             f"{g(start['max_position_error_mm'], 3)} / {g(start['rms_position_error_mm'], 3)} mm", MATCHES),
+             f"{g(start['max_position_error_mm'], 3)} / {g(start['rms_position_error_mm'], 3)} mm", rp.NOT_COMPARED),
         Item("saturation", "none", f"{g(sat_start, 2)} s in the start transient, {g(sat_after, 2)} s from 1 s to "
              f"the end of the sinusoid ({g(t_stop, 3)} s), {g(m['saturation_time'], 2)} s in the whole run "
              f"(peak |u| {m['peak_abs_u']:.2f} V)", MATCHES if sat_after == 0.0 else DIFFERS),
@@ -441,7 +444,9 @@ def _r14(ctx: Any) -> Section:
         Item("tracking error and F_int against R13", "do not change much",
              f"motion max {g(seg(res, 'motion')['max_position_error_mm'], 4)} vs "
              f"{g(seg(r13, 'motion')['max_position_error_mm'], 4)} mm; F_int,x {g(m['steady_internal_force_N'][0], 3)} vs "
-             f"{g(r13.metrics['steady_internal_force_N'][0], 3)} N", MATCHES),
+             f"{g(r13.metrics['steady_internal_force_N'][0], 3)} N",
+             rp.worst([compare(seg(res, 'motion')['max_position_error_mm'], seg(r13, 'motion')['max_position_error_mm']),
+                       compare(m['steady_internal_force_N'][0], r13.metrics['steady_internal_force_N'][0])])),
     ]
     ok = all(abs(a - b) < 0.5 for a, b in zip(lift, pred_lift, strict=True))
     sec.checks.append(Check("lifting forces = α_i m g ∓ F_int,y (W†(α) shares the weight, the vertical internal force "
