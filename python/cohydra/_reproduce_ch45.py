@@ -102,8 +102,9 @@ def _r6(ctx: _Context) -> Section:
                                                                  for s in later), bound(later_max, 0.2)),
         Item("F_int,x offsets (mean per segment)", "20 N / 10 N", " / ".join(f"{_g(o, 3)} N" for _, o, _ in stats),
              _worst([_compare(stats[0][1], 20.0), _compare(stats[-1][1], 10.0)])),
-        Item("F_int,x amplitudes (half peak-to-peak)", "10 N / 5 N", " / ".join(f"{_g(a, 3)} N" for _, _, a in stats),
-             _worst([_compare(stats[0][2], 10.0), _compare(stats[-1][2], 5.0)])),
+        (amplitude := Item("F_int,x amplitudes (half peak-to-peak)", "10 N / 5 N",
+                           " / ".join(f"{_g(a, 3)} N" for _, _, a in stats),
+                           _worst([_compare(stats[0][2], 10.0), _compare(stats[-1][2], 5.0)]))),
         Item("internal moment (steady)", "(not reported)", f"{_g(m['steady_internal_force_N'][2], 3)} N m",
              NOT_COMPARED),
         Item("F_int against (4.36) along the trajectory", "bounded error (4.37)",
@@ -136,7 +137,7 @@ def _r6(ctx: _Context) -> Section:
                  "arms' weight projects onto internal wrenches along the stroke — the mounting, base positions and "
                  "grasp of SPEC §2, which the thesis does not give — so the thesis's 10 N / 5 N belong to its own "
                  "geometry.", ""]
-    if any(i.agreement == DIFFERS and i.quantity.startswith("F_int,x amplitudes") for i in sec.items):
+    if amplitude.agreement == DIFFERS:
         sec.explained_by.append(_R6_AMP_HEADING)  # the study explains the amplitude row, not any other
     return sec
 

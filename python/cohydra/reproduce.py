@@ -749,7 +749,8 @@ def reproduce(out: str | Path = "docs", figures: bool = True, log: Callable[[str
     body += _reproduce_ch8.planar_valve_md(ctx)
     for mod in _settle_modules():
         body += mod.md(ctx)
-    missing = [(s.sid, h) for s in sections for h in s.explained_by if anchor(h) not in _headings(body)]
+    present = _headings(body)
+    missing = [(s.sid, h) for s in sections for h in s.explained_by if anchor(h) not in present]
     if missing:
         raise RuntimeError(f"explanations name headings that the report does not have: {missing}")
     ctx.extra["total_wall"] = time.perf_counter() - t_start

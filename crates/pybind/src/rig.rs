@@ -8,7 +8,7 @@ use cohydra_core::control::trajectory::ReferenceConfig;
 use cohydra_core::control::{Controller, ProportionalTracking};
 use cohydra_core::model::rig::{RigConfig, RigPlant};
 use cohydra_core::model::PlantModel;
-use cohydra_core::sim::{simulate_rig as core_simulate_rig, RigLoopConfig};
+use cohydra_core::sim::{simulate_rig as core_simulate_rig, RigLoopConfig, SimOptions};
 use cohydra_core::Error;
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -86,12 +86,7 @@ fn simulate_rig<'py>(
     x0: Option<PyReadonlyArray1<'py, f64>>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = rig_config(plant_json, "plant")?;
-    let plant = RigPlant::new(&cfg).map_err(py_err)?;
-    let ctrl = build(&cfg, controller_json)?;
-    let opts = parse_options(options_json)?;
-    let rv: Value = serde_json::from_str(rig_json).map_err(|e| config_err("rig", e.to_string()))?;
-    let rig: RigLoopConfig = from_value("rig", rv)?;
+    let (plant, ctrl, opts, rig) = rig_run(plant_json, controller_json, options_json, rig_json)?;
     let x0 = match x0 {
         Some(a) => a.as_slice()?.to_vec(),
         None => plant.initial_state(),
@@ -110,15 +105,21 @@ fn simulate_rig<'py>(
 /// `k_star` (`cohydra_core::sim::rig_loop::loop_jacobian`): the Jacobian
 /// (n × n) of the loop state (plant, both controller states, filters, delay
 /// slots) by central differences with relative step `rel`.
-#[pyfunction]
-#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, k_star, rel=1e-6))]
-fn rig_loop_jacobian<'py>(py: Python<'py>, plant_json: &str, controller_json: &str, options_json: &str, rig_json: &str, k_star: usize, rel: f64) -> PyResult<Bound<'py, PyAny>> {
+/// The plant, controller, options and loop settings of a rig run, from their JSON documents.
+fn rig_run(plant_json: &str, controller_json: &str, options_json: &str, rig_json: &str) -> PyResult<(RigPlant, Box<dyn Controller>, SimOptions, RigLoopConfig)> {
     let cfg = rig_config(plant_json, "plant")?;
     let plant = RigPlant::new(&cfg).map_err(py_err)?;
     let ctrl = build(&cfg, controller_json)?;
     let opts = parse_options(options_json)?;
     let rv: Value = serde_json::from_str(rig_json).map_err(|e| config_err("rig", e.to_string()))?;
     let rig: RigLoopConfig = from_value("rig", rv)?;
+    Ok((plant, ctrl, opts, rig))
+}
+
+#[pyfunction]
+#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, k_star, rel=1e-6))]
+fn rig_loop_jacobian<'py>(py: Python<'py>, plant_json: &str, controller_json: &str, options_json: &str, rig_json: &str, k_star: usize, rel: f64) -> PyResult<Bound<'py, PyAny>> {
+    let (plant, ctrl, opts, rig) = rig_run(plant_json, controller_json, options_json, rig_json)?;
     let x0 = plant.initial_state();
     let (jac, n) = py.detach(|| cohydra_core::sim::rig_loop::loop_jacobian(&plant, ctrl.as_ref(), &x0, &opts, &rig, k_star, rel)).map_err(py_err)?;
     arr2(py, jac, n)

@@ -28,7 +28,7 @@ use crate::control::friction_tracking::ch6_defaults::{d_1_5, d_gz, d_half};
 use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, obj_gains, regressor_f, theta_nominal_f, BristleModel};
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command_m, internal_target_n, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
-use crate::control::projection::{gated, Bounds};
+use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
@@ -404,22 +404,18 @@ impl<M: Mechanism> Dsc<M> {
             }
             init.copy_from_slice(&cfg.estimates_hat0);
         }
-        positive_gains("controller.bound_lower_scale", &[cfg.bound_lower_scale])?;
-        positive_gains("controller.bound_upper_scale", &[cfg.bound_upper_scale])?;
         let ntf = w_theta.len();
-        let mut lo = Vec::new();
-        let mut hi = Vec::new();
-        let blocks: [(&str, usize, usize, &[f64], &[f64]); 4] = [
-            ("controller.theta", 0, ntf, &cfg.theta_lower, &cfg.theta_upper),
-            ("controller.phi", ntf, ntf + 2 * nc, &cfg.phi_lower, &cfg.phi_upper),
-            ("controller.sigma0", ntf + 2 * nc, ntf + 3 * nc, &cfg.sigma0_lower, &cfg.sigma0_upper),
-            ("controller.sigma1", ntf + 3 * nc, ntf + 4 * nc, &cfg.sigma1_lower, &cfg.sigma1_upper),
-        ];
-        for (field, a, b, l, u) in blocks {
-            let bd = Bounds::new(field, &nominal_est[a..b], l, u, cfg.bound_lower_scale, cfg.bound_upper_scale, &init[a..b])?;
-            lo.extend(bd.lo);
-            hi.extend(bd.hi);
-        }
+        let (a, b, c2) = (ntf + 2 * nc, ntf + 3 * nc, ntf + 4 * nc);
+        let bounds = block_bounds(
+            &[
+                ("controller.theta", &nominal_est[..ntf], &init[..ntf], &cfg.theta_lower, &cfg.theta_upper),
+                ("controller.phi", &nominal_est[ntf..a], &init[ntf..a], &cfg.phi_lower, &cfg.phi_upper),
+                ("controller.sigma0", &nominal_est[a..b], &init[a..b], &cfg.sigma0_lower, &cfg.sigma0_upper),
+                ("controller.sigma1", &nominal_est[b..c2], &init[b..c2], &cfg.sigma1_lower, &cfg.sigma1_upper),
+            ],
+            cfg.bound_lower_scale,
+            cfg.bound_upper_scale,
+        )?;
         let mut x0 = init;
         x0.extend(std::iter::repeat_n(0.0, 3 * nc)); // ẑ0, ẑ1, F^d (set in init_state)
         Ok(Dsc {
@@ -436,7 +432,7 @@ impl<M: Mechanism> Dsc<M> {
             gz1: cyl_gains("controller.gamma_z1", &cfg.gamma_z1, nc)?,
             f_int_d,
             x0,
-            bounds: Bounds { lo, hi },
+            bounds,
             cfg,
             bristle,
             model,
