@@ -251,7 +251,7 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
             eps = schema.vector(value, field, lengths=(2,))
             for k, e in enumerate(eps):
                 if abs(e) >= 0.5:
-                    raise ConfigError(f"entry {k + 1} must satisfy |ε| < 0.5, got {e!r}", field=field)
+                    raise ConfigError(f"must satisfy |ε| < 0.5 (actuator {k + 1}), got {e!r}", field=f"{field}[{k}]")
             out_s[key] = eps
         else:
             out_s[key] = schema.number(value, field, "nonneg")
