@@ -94,7 +94,8 @@ from . import _scenario_schema as _schema
 from ._metrics import reference_segments
 from ._native import core
 from .errors import ConfigError
-from .result import SimResult, _json_safe
+from ._common import json_safe as _json_safe
+from .result import SimResult
 from .scenario import Scenario, ScenarioSource
 
 __all__ = [

@@ -33,7 +33,8 @@ from .config import ConfigSource
 from .errors import ConfigError
 from .plant import Plant
 from .result import SimResult
-from .simulate import INTEGRATORS, _positive, _progress_callback
+from ._common import progress_callback as _progress_callback
+from .simulate import INTEGRATORS, _positive
 
 __all__ = ["simulate_python"]
 

@@ -55,7 +55,6 @@ channels up to that point and reports ``stopped`` ({t, reason}) in its metrics.
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -63,6 +62,9 @@ from typing import Any
 
 import numpy as np
 
+from ._common import by_name as _by_name
+from ._common import fmt as _fmt
+from ._common import json_safe as _json_safe
 from .config import Config, load_config
 
 __all__ = ["SimResult", "compute_metrics"]
@@ -70,28 +72,6 @@ __all__ = ["SimResult", "compute_metrics"]
 _COMPONENTS = ("x", "y", "psi")
 _WRENCH = ("fx", "fy", "tau")
 _SAT_TOL = 1e-9
-
-
-def _json_safe(value: Any) -> Any:
-    """Convert NumPy values to plain Python and non-finite floats to ``None``."""
-    if isinstance(value, Mapping):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, np.ndarray):
-        return _json_safe(value.tolist())
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        out = float(value)
-        return out if math.isfinite(out) else None
-    return value
-
-
-def _by_name(names: tuple[str, ...], values: np.ndarray) -> dict[str, float]:
-    return {n: float(v) for n, v in zip(names, values, strict=True)}
 
 
 def compute_metrics(channels: Mapping[str, Any], config: Config, wall_time: float | None = None) -> dict[str, Any]:
@@ -514,8 +494,3 @@ def _stopped(value: Any) -> dict[str, Any]:
         except (TypeError, ValueError):
             pass
     return {"t": None, "reason": str(value)}
-
-
-def _fmt(value: float | None, scale: float = 1.0) -> str:
-    """Format a metric (``n/a`` for a missing value)."""
-    return "n/a" if value is None else f"{value * scale:.4g}"

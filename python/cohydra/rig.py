@@ -285,7 +285,7 @@ def run_rig(sc: Scenario, progress: bool = True) -> SimResult:
     from tqdm import tqdm
 
     from .result import SimResult
-    from .simulate import _progress_callback
+    from ._common import progress_callback as _progress_callback
 
     cfg: RigConfig = sc.plant_config
     spec, opts, loop = sc.controller_spec(), sc.options(), sc.rig
@@ -409,7 +409,8 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
     ``rms_error_N``, ``relative_rms_error``, ``correlation``); ``wall_time``, ``real_time_factor``.
     """
     from ._metrics import _tail, reference_segments
-    from .result import _by_name, _json_safe
+    from ._common import by_name as _by_name
+    from ._common import json_safe as _json_safe
 
     t = np.asarray(channels["t"], dtype=np.float64)
     out: dict[str, Any] = {"duration": float(t[-1] - t[0]) if t.size else 0.0, "samples": int(t.size)}
@@ -501,7 +502,7 @@ def _estimate_metrics(channels: Mapping[str, np.ndarray], nominal: RigConfig) ->
 
 def rig_summary(res: SimResult) -> str:
     """A short report of a rig run's metrics."""
-    from .result import _fmt
+    from ._common import fmt as _fmt
 
     m = res.metrics
     sc = res.info.get("scenario") or {}

@@ -560,7 +560,7 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
     plant = Plant(sc.plant_config)
     x0 = sc.initial_state(plant)
     spec, opts = sc.controller_spec(), sc.options()
-    from .simulate import _progress_callback
+    from ._common import progress_callback as _progress_callback
 
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id}", unit="%", leave=False)
     try:

@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from tqdm import tqdm
 
+from ._common import progress_callback as _progress_callback
 from ._native import core
 from .config import Config, ConfigSource
 from .errors import ConfigError
@@ -80,17 +80,6 @@ def _vector3(name: str, value: Any) -> list[float]:
         if not math.isfinite(v):
             raise ConfigError(f"must be finite, got {v}", field=f"{name}[{k}]")
     return [float(v) for v in arr]
-
-
-def _progress_callback(bar: Any) -> Callable[[float], None]:
-    """A callback for the core that moves a 0–100 % tqdm bar to ``fraction``."""
-
-    def update(fraction: float) -> None:
-        pct = int(round(100.0 * min(max(float(fraction), 0.0), 1.0)))
-        if pct > bar.n:
-            bar.update(pct - bar.n)
-
-    return update
 
 
 def simulate(

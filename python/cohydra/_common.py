@@ -1,0 +1,50 @@
+"""Small helpers shared by several modules of the package (a leaf: it imports nothing of cohydra)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+__all__ = ["by_name", "fmt", "json_safe", "progress_callback"]
+
+
+def json_safe(value: Any) -> Any:
+    """Convert NumPy values to plain Python and non-finite floats to ``None``."""
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        out = float(value)
+        return out if math.isfinite(out) else None
+    return value
+
+
+def by_name(names: tuple[str, ...], values: Any) -> dict[str, float]:
+    """``{name: float(value)}`` for equally long ``names`` and ``values``."""
+    return {n: float(v) for n, v in zip(names, values, strict=True)}
+
+
+def progress_callback(bar: Any) -> Callable[[float], None]:
+    """A callback for the core that moves a 0–100 % tqdm bar to ``fraction``."""
+
+    def update(fraction: float) -> None:
+        pct = int(round(100.0 * min(max(float(fraction), 0.0), 1.0)))
+        if pct > bar.n:
+            bar.update(pct - bar.n)
+
+    return update
+
+
+def fmt(value: float | None, scale: float = 1.0) -> str:
+    """Format a metric (``n/a`` for a missing value)."""
+    return "n/a" if value is None else f"{value * scale:.4g}"
