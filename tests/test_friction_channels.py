@@ -1,9 +1,9 @@
 """The dry-friction channels of a LuGre run (``xdot_piston``, ``F_fc``, ``F_fc_hat``) against the plant.
 
-``F_fc`` = σ0 z − σ1 (|ẋ|/g(ẋ)) z is computed in Python (``cohydra._metrics.friction_channels``) from
-the bristle states; the plant's friction force ``F_fr`` comes from the Rust core. With
-ż = ẋ − (|ẋ|/g) z the plant has F_fr = σ0 z + σ1 ż + σ2 ẋ = F_fc + (σ1 + σ2) ẋ, so the identity checks
-the Python Stribeck curve, g and the sign conventions against the core. The piston speed is checked
+``F_fc`` = σ0 z − σ1 (|ẋ|/g(ẋ)) z is recorded by the core (``LuGre::dry_part``) from the bristle
+states, next to the plant's friction force ``F_fr`` (``Friction::eval``). With ż = ẋ − (|ẋ|/g) z the
+plant has F_fr = σ0 z + σ1 ż + σ2 ẋ = F_fc + (σ1 + σ2) ẋ, so the identity checks the two routes, g
+and the sign conventions against each other. The piston speed is checked
 on its own (an independent route through the object Jacobians, and finite differences of the
 piston positions), so that the identity is not a tautology of one shared speed.
 """
@@ -14,7 +14,7 @@ import cohydra
 import numpy as np
 import pytest
 from cohydra import reproduce as rp
-from cohydra._metrics import friction_channels, stribeck, true_friction, true_theta
+from cohydra._metrics import stribeck, true_friction, true_theta
 
 
 @pytest.fixture(scope="module")
@@ -41,9 +41,10 @@ def test_identity_detects_a_wrong_friction_model(r13) -> None:
     s12 = true_friction(r13.config)["sigma12"][None, :]
     for change in ({"friction.f_sl": 1.1 * r13.config["friction"]["f_sl"]},
                    {"friction.sigma1": 1.1 * r13.config["friction"]["sigma1"]}):
-        wrong = r13.config.with_changes(change)
-        fc = friction_channels({"xdot_piston": v, "z": r13["z"]}, wrong)["F_fc"]
-        assert np.max(np.abs(fr - fc - s12 * v)) > 1.0
+        wrong = cohydra.Plant(r13.config.with_changes(change))
+        rows = range(0, len(r13), 7)
+        fc = np.array([wrong.outputs(r13["state"][k])["F_fc"] for k in rows])
+        assert np.max(np.abs(fr[rows] - fc - s12 * v[rows])) > 1.0
 
 
 def test_piston_speed_by_two_independent_routes() -> None:

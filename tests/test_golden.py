@@ -30,7 +30,8 @@ def _diff(expected: Any, actual: Any, path: str, out: list[str]) -> None:
             if key not in actual:
                 out.append(f"{path}.{key}: missing")
             elif key not in expected:
-                out.append(f"{path}.{key}: new (not in the golden file)")
+                if not path.endswith(".channels"):  # a new channel adds data; a new metric would be news
+                    out.append(f"{path}.{key}: new (not in the golden file)")
             else:
                 _diff(expected[key], actual[key], f"{path}.{key}", out)
     elif isinstance(expected, list) and isinstance(actual, list):
@@ -50,6 +51,7 @@ def test_diff_finds_a_change() -> None:
     """The comparison itself can fail: a relative change of 1e-8 and a missing key are reported."""
     out: list[str] = []
     _diff({"a": 1.0, "b": [2.0]}, {"a": 1.0 + 1e-8, "c": 1}, "", out)
+    _diff({"channels": {"x": 1.0}}, {"channels": {"x": 1.0, "y": 2.0}}, "", out)
     assert any(".a" in o for o in out) and any(".b: missing" in o for o in out) and any(".c: new" in o for o in out)
 
 

@@ -99,30 +99,23 @@ def stribeck(config: Config, v: np.ndarray) -> np.ndarray:
 
 def friction_channels(channels: Mapping[str, np.ndarray], config: Config, nominal: Config | None = None
                       ) -> dict[str, np.ndarray]:
-    """The dry-friction part of LuGre and the controllers' estimate of it, per cylinder (nt, n_c), N.
+    """The controllers' estimate of the dry-friction part of LuGre, per cylinder (nt, n_c), N.
 
-    ``F_fc`` = σ0 z − σ1 (|ẋ|/g(ẋ)) z (the plant's, from its bristle states ``z``) and ``F_fc_hat``
-    = σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11) from the controller states, with g(ẋ) = s(ẋ)/σ0 of the
-    plant and of the controller's ``nominal`` configuration (the controllers take g as known) and
-    ẋ = ``xdot_piston``. With ż = ẋ − (|ẋ|/g) z the plant's friction force is
-    F_fr = σ0 z + σ1 ż + σ2 ẋ = F_fc + (σ1 + σ2) ẋ. Empty unless the plant is LuGre and the
-    channels have ``xdot_piston`` and ``z``; ``F_fc_hat`` only with σ̂0, σ̂1, ẑ0, ẑ1.
+    ``F_fc_hat`` = σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11) from the controller states, with g(ẋ) = s(ẋ)/σ0
+    of the controller's ``nominal`` configuration (the controllers take g as known) and ẋ =
+    ``xdot_piston``. The plant's own ``F_fc`` = σ0 z − σ1 (|ẋ|/g(ẋ)) z, with
+    F_fr = σ0 z + σ1 ż + σ2 ẋ = F_fc + (σ1 + σ2) ẋ, is recorded by the core. Empty unless the plant
+    is LuGre and the channels have ``xdot_piston``, ``z``, σ̂0, σ̂1, ẑ0 and ẑ1.
     """
-    if config["friction"]["model"] != "lugre" or "xdot_piston" not in channels or "z" not in channels:
+    needed = ("xdot_piston", "z", "sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat")
+    if config["friction"]["model"] != "lugre" or not all(k in channels for k in needed):
         return {}
     v = np.asarray(channels["xdot_piston"], dtype=np.float64)
-    z = np.asarray(channels["z"], dtype=np.float64)
-    f = config["friction"]
-    s0, s1 = float(f["sigma0"]), float(f["sigma1"])
-    out = {"F_fc": s0 * z - s1 * (np.abs(v) * s0 / stribeck(config, v)) * z}
-    if all(k in channels for k in ("sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat")):
-        nom = nominal if nominal is not None and nominal["friction"]["model"] == "lugre" else config
-        rate = np.abs(v) * float(nom["friction"]["sigma0"]) / stribeck(nom, v)  # |ẋ|/g(ẋ), 1/s
-        est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
-               - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
-        if est.shape == z.shape:
-            out["F_fc_hat"] = est
-    return out
+    nom = nominal if nominal is not None and nominal["friction"]["model"] == "lugre" else config
+    rate = np.abs(v) * float(nom["friction"]["sigma0"]) / stribeck(nom, v)  # |ẋ|/g(ẋ), 1/s
+    est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
+           - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
+    return {"F_fc_hat": est} if est.shape == np.shape(channels["z"]) else {}
 
 
 # --------------------------------------------------------------------------- controller states

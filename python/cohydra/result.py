@@ -209,35 +209,22 @@ class SimResult:
         self._channels["Xddot_d"] = np.asarray(ev["a"])
 
     def _add_friction_channels(self) -> None:
-        """``xdot_piston`` and ``F_fc`` (and ``F_fc_hat`` for the Ch. 6–7 controllers) of a LuGre run."""
+        """``F_fc_hat`` of a run whose controller estimates LuGre friction (Ch. 6–7), from its states.
+
+        ``xdot_piston`` and ``F_fc`` come recorded from the core; only the controller's estimate is
+        formed here, from the recorded estimates and the nominal Stribeck curve.
+        """
         if self.is_rig:
             from .rig import rig_channels
 
-            try:
-                extra = rig_channels(self._channels, self.config, self._nominal_rig(), self.info.get("state_names"))
-            except Exception:  # noqa: BLE001 - a derived channel must never break loading a result
-                return
-            for key, value in extra.items():
-                self._channels.setdefault(key, value)
-            return
-        if self.config["friction"]["model"] != "lugre" or "state" not in self._channels:
-            return
-        state = np.asarray(self._channels["state"], dtype=np.float64)
-        if state.ndim != 2 or state.shape[0] == 0:
-            return
-        if "xdot_piston" not in self._channels:
-            from .plant import Plant
+            extra = rig_channels(self._channels, self.config, self._nominal_rig())
+        else:
+            from ._metrics import friction_channels
 
-            try:
-                plant = Plant(self.config)
-                self._channels["xdot_piston"] = np.array([plant.outputs(s)["xdot_piston"] for s in state])
-            except Exception:  # noqa: BLE001 - a derived channel must never break loading a result
-                return
-        from ._metrics import friction_channels
-
-        sc = self._scenario
-        nominal = getattr(sc, "nominal_config", None) if sc is not None else None
-        for key, value in friction_channels(self._channels, self.config, nominal).items():
+            sc = self._scenario
+            nominal = getattr(sc, "nominal_config", None) if sc is not None else None
+            extra = friction_channels(self._channels, self.config, nominal)
+        for key, value in extra.items():
             self._channels.setdefault(key, value)
 
     def _nominal_rig(self) -> Any:

@@ -335,49 +335,26 @@ def nominal_values(cfg: RigConfig) -> dict[str, np.ndarray]:
             "sigma0": np.full(2, float(fr["sigma0"])), "sigma1": np.full(2, float(fr["sigma1"]))}
 
 
-def rig_channels(channels: Mapping[str, np.ndarray], cfg: RigConfig, nominal: RigConfig | None,
-                 state_names: list[str] | None) -> dict[str, np.ndarray]:
-    """``xdot_piston`` (piston speeds d_i Ẋ_i, m/s), ``F_fc`` (the dry-friction part σ0 z − σ1 (|ẋ|/g) z of
-    LuGre per cylinder, N) and, with the DSC's friction states, its estimate ``F_fc_hat``
-    = σ̂0 ẑ0 − σ̂1 (|ẋ|/g_nom) ẑ1 (6.11), with ẋ the piston speeds workstation 1's controller used
-    (``xdot_piston_ws1_*``, when recorded); empty when the state layout is not recognized."""
-    out: dict[str, np.ndarray] = {}
-    state = channels.get("state")
-    if state is None or np.ndim(state) != 2 or not state_names:
-        return out
-    state = np.asarray(state, dtype=np.float64)
-    names = list(state_names)
-    d = cfg.to_dict()
-    dirs = np.array([a["direction"] for a in d["actuators"]], float)
-    if "xdot_1" in names and "xdot_2" in names:
-        vel = state[:, [names.index("xdot_1"), names.index("xdot_2")]]
-    elif "xdot" in names:
-        vel = np.repeat(state[:, [names.index("xdot")]], 2, axis=1)
-    else:
-        return out
-    v = vel * dirs
-    out["xdot_piston"] = v
-    if "z" not in channels:
-        return out
-    z = np.asarray(channels["z"], dtype=np.float64)
-    fr = d["friction"]
-    s0, s1 = float(fr["sigma0"]), float(fr["sigma1"])
-    out["F_fc"] = s0 * z - s1 * (np.abs(v) * s0 / _stribeck(fr, v)) * z
-    if all(k in channels for k in ("sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat")):
-        nfr = (nominal or cfg).to_dict()["friction"]
-        # the estimate with the piston speeds the controller used (workstation 1's measured ones) where
-        # recorded: with the true speeds a 50 Hz-filtered controller's F̂_fc is misreported many times over
-        # in the bursts (the true speed reaches 0.76 m/s where the filtered one is 0.1 m/s)
-        vm = v
-        if "xdot_piston_ws1_1" in channels and "xdot_piston_ws1_2" in channels:
-            vm = np.column_stack([np.asarray(channels["xdot_piston_ws1_1"], dtype=np.float64),
-                                  np.asarray(channels["xdot_piston_ws1_2"], dtype=np.float64)])
-        rate = np.abs(vm) * float(nfr["sigma0"]) / _stribeck(nfr, vm)
-        est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
-               - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
-        if est.shape == z.shape:
-            out["F_fc_hat"] = est
-    return out
+def rig_channels(channels: Mapping[str, np.ndarray], cfg: RigConfig, nominal: RigConfig | None
+                 ) -> dict[str, np.ndarray]:
+    """``F_fc_hat`` = σ̂0 ẑ0 − σ̂1 (|ẋ|/g_nom) ẑ1 (6.11), the DSC's estimate of the dry-friction part of
+    LuGre per cylinder (N), with ẋ the piston speeds workstation 1's controller used
+    (``xdot_piston_ws1_*``, when recorded; else ``xdot_piston``). ``xdot_piston`` and the plant's
+    ``F_fc`` are recorded by the core. Empty without the DSC's friction states."""
+    if not all(k in channels for k in ("sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat", "z", "xdot_piston")):
+        return {}
+    nfr = (nominal or cfg).to_dict()["friction"]
+    # the estimate with the piston speeds the controller used (workstation 1's measured ones) where
+    # recorded: with the true speeds a 50 Hz-filtered controller's F̂_fc is misreported many times over
+    # in the bursts (the true speed reaches 0.76 m/s where the filtered one is 0.1 m/s)
+    vm = np.asarray(channels["xdot_piston"], dtype=np.float64)
+    if "xdot_piston_ws1_1" in channels and "xdot_piston_ws1_2" in channels:
+        vm = np.column_stack([np.asarray(channels["xdot_piston_ws1_1"], dtype=np.float64),
+                              np.asarray(channels["xdot_piston_ws1_2"], dtype=np.float64)])
+    rate = np.abs(vm) * float(nfr["sigma0"]) / _stribeck(nfr, vm)
+    est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
+           - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
+    return {"F_fc_hat": est} if est.shape == np.shape(channels["z"]) else {}
 
 
 # --------------------------------------------------------------------------- metrics

@@ -144,9 +144,12 @@ impl RsPlant {
         d.set_item("F", arr1(py, o.force[..nc].to_vec()))?;
         d.set_item("F_fr", arr1(py, o.f_fr[..nc].to_vec()))?;
         d.set_item("u_sat", arr1(py, o.u_sat[..nc].to_vec()))?;
-        d.set_item("p_in", arr1(py, x[l.p_in()..l.p_in() + nc].to_vec()))?;
-        d.set_item("p_out", arr1(py, x[l.p_out()..l.p_out() + nc].to_vec()))?;
-        d.set_item("z", arr1(py, x[l.z()..l.z() + nc].to_vec()))?;
+        d.set_item("p_in", arr1(py, o.p_in[..nc].to_vec()))?;
+        d.set_item("p_out", arr1(py, o.p_out[..nc].to_vec()))?;
+        d.set_item("z", arr1(py, o.z[..nc].to_vec()))?;
+        if let Some(f_fc) = &o.f_fc {
+            d.set_item("F_fc", arr1(py, f_fc[..nc].to_vec()))?;
+        }
         d.set_item("Xddot", arr1(py, o.xdd.as_slice().to_vec()))?;
         d.set_item("F_int", arr1(py, o.f_int.as_slice().to_vec()))?;
         d.set_item("F_ext", arr1(py, o.f_ext.as_slice().to_vec()))?;

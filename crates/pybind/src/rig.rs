@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
 
-use crate::sim::{from_value, get_f64, parse_options, run_detached, trajectory_dict_cols, Columns};
+use crate::sim::{from_value, get_f64, parse_options, run_detached, trajectory_dict};
 use crate::{arr2, config_err, py_err};
 
 /// Parse a rig configuration; errors name `plant.<field>`.
@@ -93,10 +93,7 @@ fn simulate_rig<'py>(
     };
     let (res, wall) = run_detached(py, progress, |cb| core_simulate_rig(&plant, ctrl.as_ref(), &x0, &opts, &rig, cb))?;
     let tr = res.map_err(py_err)?;
-    let (p_in, p_out) = plant.pressure_offsets();
-    let vel = if plant.rigid() { 1 } else { 2 };
-    let cols = Columns { pose: [Some(0), None, None], vel: [Some(vel), None, None], p_in, p_out, z: plant.z() };
-    let d = trajectory_dict_cols(py, tr, wall, &cols)?;
+    let d = trajectory_dict(py, tr, wall)?;
     d.set_item("state_names", PlantModel::state_names(&plant))?;
     Ok(d)
 }

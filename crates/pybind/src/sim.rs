@@ -148,45 +148,16 @@ pub(crate) fn build_controller(plant: &Plant, text: &str) -> PyResult<Box<dyn Co
     }
 }
 
-/// Where a plant's state keeps the channels of the result dict: the state
-/// columns of X and Ẋ (None: identically zero, e.g. the rig's y and ψ) and
-/// the offsets of the pressure and bristle blocks.
-pub(crate) struct Columns {
-    pub pose: [Option<usize>; 3],
-    pub vel: [Option<usize>; 3],
-    pub p_in: usize,
-    pub p_out: usize,
-    pub z: usize,
-}
-
+/// The result dict of a run: every channel the core recorded, as NumPy arrays (nt rows), and the run's statistics.
 pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -> PyResult<Bound<'py, PyDict>> {
-    let nc = tr.n_cyl;
-    let cols = Columns { pose: [Some(0), Some(1), Some(2)], vel: [Some(3), Some(4), Some(5)], p_in: 6, p_out: 6 + nc, z: 6 + 2 * nc };
-    trajectory_dict_cols(py, tr, wall, &cols)
-}
-
-pub(crate) fn trajectory_dict_cols<'py>(py: Python<'py>, tr: Trajectory, wall: f64, cols: &Columns) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (ns, nc, n, nx) = (tr.n_states, tr.n_cyl, tr.n_robots, tr.n_xc);
     let nt = tr.len();
-    let block = |off: usize, w: usize| -> Vec<f64> { (0..nt).flat_map(|r| tr.state[r * ns + off..r * ns + off + w].iter().copied()).collect() };
-    let pick = |c: &[Option<usize>; 3]| -> Vec<f64> { (0..nt).flat_map(|r| c.map(|k| k.map_or(0.0, |k| tr.state[r * ns + k]))).collect() };
-    let x: Vec<f64> = pick(&cols.pose);
-    // the thesis's error sign (7.1): e = X − X^d
-    let e: Vec<f64> = x.iter().zip(&tr.x_d).map(|(a, b)| a - b).collect();
-    let lift: Vec<f64> = (0..nt).flat_map(|r| (0..n).map(move |i| (r, i))).map(|(r, i)| tr.f_c[r * 3 * n + 3 * i + 1]).collect();
-    d.set_item("X", arr2(py, x, 3)?)?;
-    d.set_item("Xdot", arr2(py, pick(&cols.vel), 3)?)?;
-    d.set_item("p_in", arr2(py, block(cols.p_in, nc), nc)?)?;
-    d.set_item("p_out", arr2(py, block(cols.p_out, nc), nc)?)?;
-    d.set_item("z", arr2(py, block(cols.z, nc), nc)?)?;
     let ne = tr.extra_names.len();
     for (j, name) in tr.extra_names.iter().enumerate() {
         let v: Vec<f64> = (0..nt).map(|r| tr.extra[r * ne + j]).collect();
         d.set_item(name.as_str(), arr1(py, v))?;
     }
-    d.set_item("e", arr2(py, e, 3)?)?;
-    d.set_item("lift", arr2(py, lift, n)?)?;
     d.set_item("steps_accepted", tr.steps.0)?;
     d.set_item("steps_rejected", tr.steps.1)?;
     d.set_item("wall_time", wall)?;
@@ -206,17 +177,32 @@ pub(crate) fn trajectory_dict_cols<'py>(py: Python<'py>, tr: Trajectory, wall: f
     } else {
         d.set_item("xc", PyArray1::<f64>::zeros(py, [nt * 0], false).reshape([nt, 0])?)?;
     }
-    d.set_item("t", arr1(py, tr.t))?;
-    d.set_item("state", arr2(py, tr.state, ns)?)?;
-    d.set_item("u", arr2(py, tr.u, nc)?)?;
-    d.set_item("X_d", arr2(py, tr.x_d, 3)?)?;
-    d.set_item("x_piston", arr2(py, tr.x_piston, nc)?)?;
-    d.set_item("F", arr2(py, tr.force, nc)?)?;
-    d.set_item("F_fr", arr2(py, tr.f_fr, nc)?)?;
+    if !tr.f_fc.is_empty() {
+        d.set_item("F_fc", arr2(py, tr.f_fc, nc)?)?;
+    }
+    for (name, data, width) in [
+        ("X", tr.pose, 3),
+        ("Xdot", tr.pose_rate, 3),
+        ("p_in", tr.p_in, nc),
+        ("p_out", tr.p_out, nc),
+        ("z", tr.z, nc),
+        ("e", tr.error, 3),
+        ("lift", tr.lift, n),
+        ("xdot_piston", tr.xdot_piston, nc),
+        ("state", tr.state, ns),
+        ("u", tr.u, nc),
+        ("X_d", tr.x_d, 3),
+        ("x_piston", tr.x_piston, nc),
+        ("F", tr.force, nc),
+        ("F_fr", tr.f_fr, nc),
+        ("F_int", tr.f_int, 3),
+        ("F_ext", tr.f_ext, 3),
+    ] {
+        d.set_item(name, arr2(py, data, width)?)?;
+    }
     d.set_item("F_c", arr3(py, tr.f_c, n, 3)?)?;
-    d.set_item("F_int", arr2(py, tr.f_int, 3)?)?;
-    d.set_item("F_ext", arr2(py, tr.f_ext, 3)?)?;
     d.set_item("F_ground", arr1(py, tr.f_ground))?;
+    d.set_item("t", arr1(py, tr.t))?;
     Ok(d)
 }
 

@@ -61,6 +61,13 @@ impl LuGre {
         v.signum() * self.stribeck(v) / self.sigma0
     }
 
+    /// Dry-friction part of the LuGre force, F_fc = σ0 z − σ1 (|ẋ|/g(ẋ)) z with g(ẋ) = s(ẋ)/σ0,
+    /// so that F_fr = σ0 z + σ1 ż + σ2 ẋ = F_fc + (σ1 + σ2) ẋ ((2.31)–(2.33) with (2.32) for ż).
+    #[inline]
+    pub fn dry_part(&self, v: f64, z: f64) -> f64 {
+        self.sigma0 * z - self.sigma1 * (v.abs() * self.sigma0 / self.stribeck(v)) * z
+    }
+
     /// The Barabanov–Ortega passivity condition σ2 ≥ σ1 (F_st − F_sl)/F_sl (SPEC §7 (d)).
     pub fn is_passive(&self) -> bool {
         self.sigma2 >= self.sigma1 * (self.f_st - self.f_sl) / self.f_sl
@@ -338,5 +345,16 @@ mod tests {
         assert!(supply_minus_storage_rate(&p, above, z).0 < 0.0);
         assert!(supply_minus_storage_rate(&p, 0.98 * bound, z).0 > 0.0);
         assert!(supply_minus_storage_rate(&CH5, above, z).0 > 0.0);
+    }
+
+    proptest! {
+        /// F_fr = F_fc + (σ1 + σ2) ẋ: the dry part and the full force agree at any speed and deflection.
+        #[test]
+        fn dry_part_plus_viscous_is_the_force(p in params(), v in -2.0f64..2.0, zf in -1.5f64..1.5) {
+            let z = zf * p.f_st / p.sigma0;
+            let (f_fr, _) = Friction::LuGre(p).eval(v, z);
+            let f = p.dry_part(v, z) + (p.sigma1 + p.sigma2) * v;
+            prop_assert!((f - f_fr).abs() <= 1e-9 * (1.0 + f_fr.abs() + p.sigma1 * v.abs() + p.sigma2 * v.abs()));
+        }
     }
 }

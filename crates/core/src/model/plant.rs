@@ -51,6 +51,19 @@ pub struct Outputs {
     pub qdd: [Vector3<f64>; MAX_ROBOTS],
     /// Contact wrench of each end-effector on the object (N, N, N m), world axes at the grasp.
     pub f_c: [Vector3<f64>; MAX_ROBOTS],
+    /// Object pose X (m, m, rad); the rig: the object's position in the first entry, zeros after.
+    pub pose: Vector3<f64>,
+    /// Object velocity Ẋ (m/s, m/s, rad/s), laid out as `pose`.
+    pub pose_rate: Vector3<f64>,
+    /// Blind-side chamber pressures P_I (Pa).
+    pub p_in: [f64; MAX_CYL],
+    /// Rod-side chamber pressures P_O (Pa).
+    pub p_out: [f64; MAX_CYL],
+    /// LuGre bristle states z (m); the state's z block, zero-rate for other friction models.
+    pub z: [f64; MAX_CYL],
+    /// Dry-friction part F_fc = σ0 z − σ1 (|ẋ|/g(ẋ)) z of a LuGre friction force (N)
+    /// ([`crate::model::friction::LuGre::dry_part`]); `None` for other friction models.
+    pub f_fc: Option<[f64; MAX_CYL]>,
     /// Piston positions (m).
     pub x_piston: [f64; MAX_CYL],
     /// Piston speeds (m/s).
@@ -367,6 +380,12 @@ impl Plant {
         let n = self.n_robots();
         let mut o = Outputs {
             n,
+            pose,
+            pose_rate: vel,
+            p_in: [0.0; MAX_CYL],
+            p_out: [0.0; MAX_CYL],
+            z: [0.0; MAX_CYL],
+            f_fc: None,
             q: [Vector3::zeros(); MAX_ROBOTS],
             qd: [Vector3::zeros(); MAX_ROBOTS],
             qdd: [Vector3::zeros(); MAX_ROBOTS],
@@ -411,6 +430,17 @@ impl Plant {
             r[i] = t.r;
             alpha[i] = rob.alpha;
             b[i] = rob.b;
+        }
+        let nc = self.n_cyl();
+        o.p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
+        o.p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
+        o.z[..nc].copy_from_slice(&x[l.z()..l.z() + nc]);
+        if let Friction::LuGre(p) = &self.friction {
+            let mut f_fc = [0.0; MAX_CYL];
+            for k in 0..nc {
+                f_fc[k] = p.dry_part(o.xd_piston[k], o.z[k]);
+            }
+            o.f_fc = Some(f_fc);
         }
         o.f_ext = grasp::external_wrench(&r[..n], &o.f_c[..n]);
         o.f_int = grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &o.f_c[..n]);

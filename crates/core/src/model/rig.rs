@@ -626,9 +626,15 @@ impl PlantModel for RigPlant {
     fn outputs_at(&self, x: &[f64], u: &[f64]) -> Result<Outputs> {
         PlantModel::check_inputs(self, x, u)?;
         let tm = self.terms(x);
-        let (_, vel) = self.bodies(x);
+        let (pos, vel) = self.bodies(x);
         let mut o = Outputs {
             n: 2,
+            pose: Vector3::new(pos[0], 0.0, 0.0),
+            pose_rate: Vector3::new(vel[0], 0.0, 0.0),
+            p_in: [0.0; MAX_CYL],
+            p_out: [0.0; MAX_CYL],
+            z: [0.0; MAX_CYL],
+            f_fc: Some([0.0; MAX_CYL]),
             q: [Vector3::zeros(); MAX_ROBOTS],
             qd: [Vector3::zeros(); MAX_ROBOTS],
             qdd: [Vector3::zeros(); MAX_ROBOTS],
@@ -657,6 +663,12 @@ impl PlantModel for RigPlant {
             o.f_fr[k] = tm.f_fr[k];
             o.u_sat[k] = self.hydraulics.saturate(u[k]);
             o.f_fr_object[0] += self.dir[k] * tm.f_fr[k];
+            o.p_in[k] = x[self.p_in() + k];
+            o.p_out[k] = x[self.p_out() + k];
+            o.z[k] = x[self.z() + k];
+            if let Some(f_fc) = o.f_fc.as_mut() {
+                f_fc[k] = self.lugre.dry_part(o.xd_piston[k], o.z[k]);
+            }
         }
         Ok(o)
     }

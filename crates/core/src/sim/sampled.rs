@@ -142,6 +142,24 @@ pub struct Trajectory {
     pub u: Vec<f64>,
     /// Reference pose X_d (n_t × 3).
     pub x_d: Vec<f64>,
+    /// Object pose X (n_t × 3) ([`Outputs::pose`](crate::model::Outputs::pose)).
+    pub pose: Vec<f64>,
+    /// Object velocity Ẋ (n_t × 3).
+    pub pose_rate: Vec<f64>,
+    /// Tracking error e = X − X^d (n_t × 3), the thesis's sign (7.1).
+    pub error: Vec<f64>,
+    /// Blind-side chamber pressures (n_t × n_cyl) (Pa).
+    pub p_in: Vec<f64>,
+    /// Rod-side chamber pressures (n_t × n_cyl) (Pa).
+    pub p_out: Vec<f64>,
+    /// LuGre bristle states (n_t × n_cyl) (m).
+    pub z: Vec<f64>,
+    /// Piston speeds ẋ (n_t × n_cyl) (m/s).
+    pub xdot_piston: Vec<f64>,
+    /// Dry-friction part of LuGre F_fc (n_t × n_cyl) (N); empty unless the plant has LuGre friction.
+    pub f_fc: Vec<f64>,
+    /// Vertical contact force of each robot on the object, the y entry of F_c (n_t × n_robots) (N).
+    pub lift: Vec<f64>,
     /// Piston positions (n_t × n_cyl) (m).
     pub x_piston: Vec<f64>,
     /// Actuator forces (n_t × n_cyl) (N).
@@ -190,6 +208,15 @@ impl Trajectory {
             (&mut tr.xc, nxc),
             (&mut tr.u, nc),
             (&mut tr.x_d, 3),
+            (&mut tr.pose, 3),
+            (&mut tr.pose_rate, 3),
+            (&mut tr.error, 3),
+            (&mut tr.p_in, nc),
+            (&mut tr.p_out, nc),
+            (&mut tr.z, nc),
+            (&mut tr.xdot_piston, nc),
+            (&mut tr.f_fc, nc),
+            (&mut tr.lift, n),
             (&mut tr.x_piston, nc),
             (&mut tr.force, nc),
             (&mut tr.f_fr, nc),
@@ -484,6 +511,17 @@ fn record(plant: &dyn PlantModel, controller: &dyn Controller, tr: &mut Trajecto
     tr.xc.extend_from_slice(&y[ns..]);
     tr.u.extend_from_slice(u);
     tr.x_d.extend_from_slice(xd.as_slice());
+    tr.pose.extend_from_slice(o.pose.as_slice());
+    tr.pose_rate.extend_from_slice(o.pose_rate.as_slice());
+    tr.error.extend((o.pose - xd).iter());
+    tr.p_in.extend_from_slice(&o.p_in[..nc]);
+    tr.p_out.extend_from_slice(&o.p_out[..nc]);
+    tr.z.extend_from_slice(&o.z[..nc]);
+    tr.xdot_piston.extend_from_slice(&o.xd_piston[..nc]);
+    if let Some(f_fc) = &o.f_fc {
+        tr.f_fc.extend_from_slice(&f_fc[..nc]);
+    }
+    tr.lift.extend(o.f_c[..n].iter().map(|f| f[1]));
     tr.x_piston.extend_from_slice(&o.x_piston[..nc]);
     tr.force.extend_from_slice(&o.force[..nc]);
     tr.f_fr.extend_from_slice(&o.f_fr[..nc]);
