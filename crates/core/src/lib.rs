@@ -9,6 +9,7 @@
 //! - [`model`]: kinematics, arm dynamics, object, grasp, hydraulics, friction,
 //!   contact, the closed chain and the assembled [`model::Plant`];
 //! - [`control`]: the controller interface and the controllers;
+//! - [`signal`]: the [`signal::Measurement`] a controller reads of a plant;
 //! - [`sim`]: integrators and the sampled-data loop.
 //!
 //! All per-step code is allocation-free and uses fixed-size nalgebra types;
@@ -20,6 +21,7 @@ pub mod config;
 pub mod control;
 pub mod error;
 pub mod model;
+pub mod signal;
 pub mod sim;
 
 pub use config::PlantConfig;

@@ -30,16 +30,16 @@ use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
-use crate::control::mechanism::Mechanism;
-use crate::control::projection::{d_true, gated};
 use crate::config::PlantConfig;
-use crate::control::dsc::{initial_estimates, FrictionLayout, MAX_THETA_F};
-use crate::control::friction_comp::{dynamics_theta_f, obj_gains, regressor_f, BristleModel};
-use crate::control::friction_tracking::ch6_defaults::*;
-use crate::control::friction_tracking::FrictionGains;
+use crate::control::defaults::*;
+use crate::control::friction_comp::{dynamics_theta_f, regressor_f, BristleModel};
+use crate::control::friction_state::{initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
+use crate::control::gains::{check_k_int, obj_gains};
+use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
-use crate::control::model::{internal_command, internal_target, ControllerModel, MAX_INT};
-use crate::control::regulating::InternalBasis;
+use crate::control::mechanism::Mechanism;
+use crate::control::model::{internal_command, ControllerModel};
+use crate::control::projection::gated;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
@@ -179,9 +179,7 @@ impl AccelFeedback {
             &cfg.gamma_z0,
             &cfg.gamma_z1,
         )?;
-        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
-            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
-        }
+        check_k_int(cfg.k_int)?;
         let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
         let (_, mut x0) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
         let z0 = match cfg.z_hat0.len() {

@@ -24,20 +24,18 @@ use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
-use crate::control::friction_tracking::ch6_defaults::{d_1_5, d_gz, d_half};
-use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, obj_gains, regressor_f, theta_nominal_f, BristleModel};
-use crate::control::mechanism::Mechanism;
-use crate::control::model::{internal_command_m, internal_target_n, internal_wrench, positive_gains, ControllerModel, MAX_THETA};
+use crate::control::defaults::{d_1_5, d_gz, d_half, d_lower_scale, d_true, d_upper_scale};
+use crate::control::friction_comp::{dynamics_theta_f, regressor_f, BristleModel};
+use crate::control::friction_state::{initial_estimates, per_robot_theta, FrictionLayout, MAX_THETA_F};
+use crate::control::gains::{check_k_int, cyl_gains, obj_gains, phi_gains};
+use crate::control::internal::{internal_target_n, InternalBasis};
+use crate::control::mechanism::{internal_command_m, Mechanism};
+use crate::control::model::ControllerModel;
 use crate::control::projection::{block_bounds, gated, Bounds};
-use crate::control::regulating::InternalBasis;
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
-use crate::model::grasp;
 use crate::MAX_CYL;
-
-/// Largest extended θ (robots, object, σ12 per cylinder).
-pub const MAX_THETA_F: usize = MAX_THETA + MAX_CYL;
 
 fn d_lambda() -> Vec<f64> {
     vec![200.0]
@@ -71,12 +69,6 @@ fn d_w_s0() -> Vec<f64> {
 }
 fn d_w_s1() -> Vec<f64> {
     vec![5e6]
-}
-fn d_lo() -> f64 {
-    0.1
-}
-fn d_hi() -> f64 {
-    10.0
 }
 fn d_k_int() -> f64 {
     3.0
@@ -154,10 +146,10 @@ pub struct DscConfig {
     #[serde(default = "d_half")]
     pub phi_hat0_scale: f64,
     /// Default lower projection bound as a multiple of the nominal value.
-    #[serde(default = "d_lo")]
+    #[serde(default = "d_lower_scale")]
     pub bound_lower_scale: f64,
     /// Default upper projection bound as a multiple of the nominal value.
-    #[serde(default = "d_hi")]
+    #[serde(default = "d_upper_scale")]
     pub bound_upper_scale: f64,
     /// Explicit bounds (empty: the scales above; 1 value: for every element).
     #[serde(default)]
@@ -188,7 +180,7 @@ pub struct DscConfig {
     /// (the update laws return zero); the bristle observers ẑ0, ẑ1 and the
     /// filter F^d keep running. With the `*_hat0_scale` fields at 1 the
     /// estimates are then exactly the nominal values.
-    #[serde(default = "crate::control::projection::d_true")]
+    #[serde(default = "d_true")]
     pub adapt: bool,
     /// Explicit initial estimates [θ̂ (robots, object, σ̂12), φ̂, σ̂0, σ̂1] in
     /// state order (8n + 2 + 5 n_c values, e.g. the estimates an adaptive run
@@ -235,138 +227,6 @@ pub struct Dsc<M: Mechanism = ControllerModel> {
     pub bounds: Bounds,
 }
 
-/// Offsets of the blocks of a friction controller state [θ̂, φ̂, σ̂0, σ̂1, ẑ0, ẑ1, …].
-#[derive(Debug, Clone, Copy)]
-pub struct FrictionLayout {
-    /// Start of θ̂.
-    pub th: usize,
-    /// n_θ (extended).
-    pub nt: usize,
-    /// Number of cylinders.
-    pub nc: usize,
-}
-
-impl FrictionLayout {
-    /// Start of φ̂.
-    pub fn phi(&self) -> usize {
-        self.th + self.nt
-    }
-    /// Start of σ̂0.
-    pub fn s0(&self) -> usize {
-        self.phi() + 2 * self.nc
-    }
-    /// Start of σ̂1.
-    pub fn s1(&self) -> usize {
-        self.s0() + self.nc
-    }
-    /// Start of ẑ0.
-    pub fn z0(&self) -> usize {
-        self.s1() + self.nc
-    }
-    /// Start of ẑ1.
-    pub fn z1(&self) -> usize {
-        self.z0() + self.nc
-    }
-    /// End of the block.
-    pub fn end(&self) -> usize {
-        self.z1() + self.nc
-    }
-    /// State names of the block.
-    pub fn names(&self) -> Vec<String> {
-        let mut v: Vec<String> = (0..self.nt).map(|k| format!("theta_hat[{k}]")).collect();
-        for k in 0..self.nc {
-            v.push(format!("phi_hat[{k},0]"));
-            v.push(format!("phi_hat[{k},1]"));
-        }
-        for name in ["sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat"] {
-            v.extend((0..self.nc).map(|k| format!("{name}[{k}]")));
-        }
-        v
-    }
-}
-
-/// Initial estimates [θ̂, φ̂, σ̂0, σ̂1] and the nominal values they scale.
-pub fn initial_estimates<M: Mechanism>(model: &M, scale_robot: f64, scale_object: f64, scale_friction: f64, scale_phi: f64) -> Result<(Vec<f64>, Vec<f64>)> {
-    for (f, v) in [
-        ("controller.theta_hat0_scale_robot", scale_robot),
-        ("controller.theta_hat0_scale_object", scale_object),
-        ("controller.friction_hat0_scale", scale_friction),
-        ("controller.phi_hat0_scale", scale_phi),
-    ] {
-        positive_gains(f, &[v])?;
-    }
-    let (n, nc) = (model.n(), model.nc());
-    let n_rob = n * model.n_theta_robot();
-    let bristle = BristleModel::new(model)?;
-    let mut nominal = theta_nominal_f(model);
-    let mut init: Vec<f64> = nominal
-        .iter()
-        .enumerate()
-        .map(|(k, v)| {
-            v * if k < n_rob {
-                scale_robot
-            } else if k < Mechanism::n_theta(model) {
-                scale_object
-            } else {
-                scale_friction
-            }
-        })
-        .collect();
-    let phi = Mechanism::phi_nominal(model);
-    init.extend(phi.iter().map(|p| p * scale_phi));
-    nominal.extend(phi);
-    for p in [bristle.lugre.sigma0, bristle.lugre.sigma1] {
-        nominal.extend(std::iter::repeat_n(p, nc));
-        init.extend(std::iter::repeat_n(p * scale_friction, nc));
-    }
-    Ok((nominal, init))
-}
-
-/// Adaptation gains of θ (robots, object, σ12) from the robot list (one
-/// robot's values for every robot, or every robot's in turn), the object and
-/// the per-cylinder lists, checked against the mechanism's θ layout.
-#[allow(clippy::too_many_arguments)]
-pub fn per_robot_theta<M: Mechanism>(model: &M, field_robot: &str, robot: &[f64], field_object: &str, object: &[f64], field_s12: &str, s12: &[f64]) -> Result<Vec<f64>> {
-    let (n, nc) = (model.n(), model.nc());
-    let (nr, no) = (model.n_theta_robot(), model.n_theta_object());
-    let mut v = crate::control::friction_comp::robot_gains(field_robot, robot, nr, n)?;
-    if object.len() != no {
-        return Err(Error::config(field_object, format!("needs {no} values (one per inertial parameter of the object), got {}", object.len())));
-    }
-    positive_gains(field_object, object)?;
-    let s = cyl_gains(field_s12, s12, nc)?;
-    v.extend_from_slice(object);
-    v.extend_from_slice(&s[..nc]);
-    Ok(v)
-}
-
-/// φ gains given for one cylinder's (βKK_sp, β) (2 values) or for all (2 n_c).
-pub fn phi_gains(field: &str, v: &[f64], nc: usize) -> Result<Vec<f64>> {
-    positive_gains(field, v)?;
-    match v.len() {
-        2 => Ok((0..nc).flat_map(|_| v.iter().copied()).collect()),
-        l if l == 2 * nc => Ok(v.to_vec()),
-        l => Err(Error::config(field, format!("needs 2 or {} values, got {l}", 2 * nc))),
-    }
-}
-
-/// J̄⁻¹Jᵀ(W†τ + V cmd) per cylinder: the actuator forces that produce the
-/// object wrench τ shared by α and the internal command (F^d without F̂_fc).
-pub fn distribute<T: RealField + Copy>(model: &ControllerModel, basis: InternalBasis, terms: &[crate::model::closed_chain::RobotTerms<T>], jbar: &[T; MAX_CYL], tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
-    let n = model.n();
-    let mut f = [T::zero(); MAX_CYL];
-    for (i, rob) in model.plant.robots.iter().enumerate() {
-        let t = &terms[i];
-        let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
-        let internal = internal_wrench(basis == InternalBasis::Full, rob.b, &t.r, cmd, i, n);
-        let ti = t.j.transpose() * (wd * tau + internal);
-        for j in 0..3 {
-            f[3 * i + j] = ti[j] / jbar[3 * i + j];
-        }
-    }
-    f
-}
-
 impl Dsc<ControllerModel> {
     /// Build from the nominal configuration of the planar chain and the settings; errors name the field.
     pub fn new(nominal: &PlantConfig, cfg: DscConfig) -> Result<Self> {
@@ -390,9 +250,7 @@ impl<M: Mechanism> Dsc<M> {
             &cfg.w_theta_sigma12,
         )?;
         let w_phi = phi_gains("controller.w_phi", &cfg.w_phi, nc)?;
-        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
-            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
-        }
+        check_k_int(cfg.k_int)?;
         let f_int_d = internal_target_n(model.n_internal(cfg.internal_basis), &cfg.f_int_d)?;
         let (nominal_est, mut init) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
         if !cfg.estimates_hat0.is_empty() {

@@ -27,12 +27,15 @@ use nalgebra::{RealField, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::c;
-use crate::control::model::ControllerModel;
-use crate::error::{Error, Result};
-use crate::model::closed_chain::RobotTerms;
 use crate::control::mechanism::Mechanism;
+use crate::error::{Error, Result};
 use crate::model::friction::LuGre;
 use crate::MAX_CYL;
+
+/// The gain checks the friction controllers use (defined in [`crate::control::gains`]; also here under their former path).
+pub use crate::control::gains::{cyl_gains, obj_gains, robot_gains};
+/// The planar chain's J_a maps (defined in [`crate::control::model`]; also here under their former path).
+pub use crate::control::model::{ja, ja_t, lever_arms};
 
 /// How |ẋ_r| enters F̂^r_fc of controller 6.2, where it must be differentiated.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -114,42 +117,6 @@ impl BristleModel {
     }
 }
 
-/// The piston lever arms J̄_k of every cylinder at the terms' pose.
-#[inline]
-pub fn lever_arms<T: RealField + Copy>(model: &ControllerModel, terms: &[RobotTerms<T>]) -> [T; MAX_CYL] {
-    let mut jbar = [T::zero(); MAX_CYL];
-    for i in 0..model.n() {
-        for j in 0..3 {
-            jbar[3 * i + j] = terms[i].jbar[j];
-        }
-    }
-    jbar
-}
-
-/// J_aᵀ v: the piston speeds for object velocity v.
-#[inline]
-pub fn ja_t<T: RealField + Copy>(terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], v: &Vector3<T>) -> [T; MAX_CYL] {
-    let mut out = [T::zero(); MAX_CYL];
-    for (i, t) in terms.iter().enumerate() {
-        let qv = t.a * v;
-        for j in 0..3 {
-            out[3 * i + j] = jbar[3 * i + j] * qv[j];
-        }
-    }
-    out
-}
-
-/// J_a y: the object-space generalized force of cylinder forces y.
-#[inline]
-pub fn ja<T: RealField + Copy>(terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], y: &[T]) -> Vector3<T> {
-    let mut out = Vector3::zeros();
-    for (i, t) in terms.iter().enumerate() {
-        let yi = Vector3::new(jbar[3 * i] * y[3 * i], jbar[3 * i + 1] * y[3 * i + 1], jbar[3 * i + 2] * y[3 * i + 2]);
-        out += t.a.transpose() * yi;
-    }
-    out
-}
-
 /// θ_nominal extended with σ12 = σ1 + σ2 of every cylinder (0 without LuGre).
 pub fn theta_nominal_f<M: Mechanism>(model: &M) -> Vec<f64> {
     let mut th = Mechanism::theta_nominal(model);
@@ -182,35 +149,10 @@ pub fn regressor_f<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Term
     }
 }
 
-/// Expand a per-cylinder gain (1 or n_c values) into a fixed array, checking positivity.
-pub fn cyl_gains(field: &str, v: &[f64], nc: usize) -> Result<[f64; MAX_CYL]> {
-    let e = crate::control::model::expand(field, v, nc)?;
-    crate::control::model::positive_gains(field, &e)?;
-    Ok(crate::control::model::cyl_array(&e))
-}
-
-/// Robot adaptation gains (Γ_θ or w_θ of the inertial parameters): `nr`
-/// values (the same for every robot) or `nr · n` (robot by robot, robot 1
-/// first), checked positive; returns the `nr · n` gains in θ order.
-pub fn robot_gains(field: &str, v: &[f64], nr: usize, n: usize) -> Result<Vec<f64>> {
-    crate::control::model::positive_gains(field, v)?;
-    match v.len() {
-        l if l == nr => Ok((0..n).flat_map(|_| v.iter().copied()).collect()),
-        l if l == nr * n => Ok(v.to_vec()),
-        l => Err(crate::error::Error::config(field, format!("needs {nr} values (every robot) or {} ({nr} per robot), got {l}", nr * n))),
-    }
-}
-
-/// Expand an object-space gain (1 or 3 values), checking positivity.
-pub fn obj_gains(field: &str, v: &[f64]) -> Result<Vector3<f64>> {
-    let e = crate::control::model::expand(field, v, 3)?;
-    crate::control::model::positive_gains(field, &e)?;
-    Ok(Vector3::new(e[0], e[1], e[2]))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::model::ControllerModel;
 
     fn model() -> ControllerModel {
         let mut cfg = crate::config::magnum();

@@ -33,69 +33,20 @@ use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
-use crate::control::mechanism::Mechanism;
-use crate::control::projection::{block_bounds, d_lower_scale, d_true, d_upper_scale, gated, Bounds};
 use crate::config::PlantConfig;
-use crate::control::dsc::{initial_estimates, phi_gains, FrictionLayout, MAX_THETA_F};
-use crate::control::friction_comp::{cyl_gains, dynamics_theta_f, obj_gains, regressor_f, AbsForm, BristleModel};
+use crate::control::defaults::*;
+use crate::control::friction_comp::{dynamics_theta_f, regressor_f, AbsForm, BristleModel};
+use crate::control::friction_state::{initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
+use crate::control::gains::{check_k_int, nonneg_gains, obj_gains, positive_gains};
+use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
-use crate::control::model::{internal_command, internal_target, positive_gains, ControllerModel, MAX_INT};
-use crate::control::regulating::InternalBasis;
+use crate::control::mechanism::Mechanism;
+use crate::control::model::{internal_command, ControllerModel};
+use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
-use crate::model::arm::N_THETA_ARM;
 use crate::MAX_CYL;
-
-/// The Section 6.3 values (shared by 6.1 and 6.2; DSC reuses the common ones).
-pub(crate) mod ch6_defaults {
-    pub(crate) fn d50() -> Vec<f64> {
-        vec![50.0]
-    }
-    pub(crate) fn d_kp() -> Vec<f64> {
-        vec![1000.0]
-    }
-    pub(crate) fn d_lp() -> Vec<f64> {
-        vec![300.0]
-    }
-    pub(crate) fn d700() -> Vec<f64> {
-        vec![700.0]
-    }
-    pub(crate) fn d_kf() -> Vec<f64> {
-        vec![200.0]
-    }
-    pub(crate) fn d_gf() -> Vec<f64> {
-        vec![0.05]
-    }
-    pub(crate) fn d_g_robot() -> Vec<f64> {
-        vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0]
-    }
-    pub(crate) fn d_g_object() -> Vec<f64> {
-        vec![0.02, 1.0]
-    }
-    pub(crate) fn d_g_s12() -> Vec<f64> {
-        vec![1e-4]
-    }
-    pub(crate) fn d_g_phi() -> Vec<f64> {
-        vec![4.2e8, 5e-7]
-    }
-    pub(crate) fn d_g_s0() -> Vec<f64> {
-        vec![5e-10]
-    }
-    pub(crate) fn d_g_s1() -> Vec<f64> {
-        vec![1e-5]
-    }
-    pub(crate) fn d_gz() -> Vec<f64> {
-        vec![10.0]
-    }
-    pub(crate) fn d_1_5() -> f64 {
-        1.5
-    }
-    pub(crate) fn d_half() -> f64 {
-        0.5
-    }
-}
-use ch6_defaults::*;
 
 /// Gains of the Ch. 6 friction-compensating tracking controllers (defaults:
 /// Section 6.3). Object-space gains take 1 or 3 values, per-cylinder 1 or n_c.
@@ -231,44 +182,6 @@ impl FrictionTrackingConfig {
     }
 }
 
-/// Gains as fixed-size arrays, validated.
-#[derive(Debug, Clone)]
-pub(crate) struct FrictionGains {
-    pub k_f: [f64; MAX_CYL],
-    pub gamma_f: [f64; MAX_CYL],
-    pub gamma_theta: Vec<f64>,
-    pub gamma_phi: Vec<f64>,
-    pub g_s0: [f64; MAX_CYL],
-    pub g_s1: [f64; MAX_CYL],
-    pub gz0: [f64; MAX_CYL],
-    pub gz1: [f64; MAX_CYL],
-}
-
-impl FrictionGains {
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn new(model: &ControllerModel, k_f: &[f64], gamma_f: &[f64], g_robot: &[f64], g_object: &[f64], g_s12: &[f64], g_phi: &[f64], g_s0: &[f64], g_s1: &[f64], gz0: &[f64], gz1: &[f64]) -> Result<Self> {
-        let (n, nc) = (model.n(), model.nc());
-        let mut gamma_theta = crate::control::friction_comp::robot_gains("controller.gamma_theta_robot", g_robot, N_THETA_ARM, n)?;
-        if g_object.len() != 2 {
-            return Err(Error::config("controller.gamma_theta_object", "needs 2 values"));
-        }
-        positive_gains("controller.gamma_theta_object", g_object)?;
-        let s12 = cyl_gains("controller.gamma_theta_sigma12", g_s12, nc)?;
-        gamma_theta.extend_from_slice(g_object);
-        gamma_theta.extend_from_slice(&s12[..nc]);
-        Ok(FrictionGains {
-            k_f: cyl_gains("controller.k_f", k_f, nc)?,
-            gamma_f: cyl_gains("controller.gamma_f", gamma_f, nc)?,
-            gamma_theta,
-            gamma_phi: phi_gains("controller.gamma_phi", g_phi, nc)?,
-            g_s0: cyl_gains("controller.gamma_sigma0", g_s0, nc)?,
-            g_s1: cyl_gains("controller.gamma_sigma1", g_s1, nc)?,
-            gz0: cyl_gains("controller.gamma_z0", gz0, nc)?,
-            gz1: cyl_gains("controller.gamma_z1", gz1, nc)?,
-        })
-    }
-}
-
 /// The Ch. 6.2 controller.
 #[derive(Debug, Clone)]
 pub struct FrictionTracking {
@@ -313,12 +226,10 @@ impl FrictionTracking {
             &cfg.gamma_z0,
             &cfg.gamma_z1,
         )?;
-        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
-            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
-        }
+        check_k_int(cfg.k_int)?;
         if let AbsForm::Tanh { eps, k_ds } = cfg.abs_form {
             positive_gains("controller.abs_form.eps", &[eps])?;
-            crate::control::model::nonneg_gains("controller.abs_form.k_ds", &[k_ds])?;
+            nonneg_gains("controller.abs_form.k_ds", &[k_ds])?;
         }
         let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
         let (nominal_est, est0) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;

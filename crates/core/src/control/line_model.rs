@@ -19,13 +19,13 @@
 use nalgebra::{RealField, Vector3};
 
 use crate::c;
+use crate::control::internal::InternalBasis;
 use crate::control::mechanism::Mechanism;
-use crate::control::regulating::InternalBasis;
-use crate::control::traits::Measurement;
 use crate::error::{Error, Result};
 use crate::model::friction::LuGre;
 use crate::model::hydraulics::{Actuator, Hydraulics};
 use crate::model::rig::{RigConfig, RigPlant};
+use crate::signal::Measurement;
 use crate::MAX_CYL;
 
 /// The single-axis mechanism.

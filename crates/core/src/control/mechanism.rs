@@ -16,11 +16,11 @@
 use nalgebra::{RealField, Vector3};
 
 use crate::c;
-use crate::control::regulating::InternalBasis;
-use crate::control::traits::Measurement;
+use crate::control::internal::{internal_command_from, InternalBasis, MAX_INT};
 use crate::error::Result;
 use crate::model::friction::LuGre;
 use crate::model::hydraulics::{Actuator, Hydraulics};
+use crate::signal::Measurement;
 use crate::MAX_CYL;
 
 /// The controller's model of a cooperative robots–object system.
@@ -152,4 +152,10 @@ pub trait Mechanism: Clone + std::fmt::Debug + Send + Sync {
         let ua = self.hydraulics().saturate(uk);
         (uk, a * ua * c::<T>(gamma_f * rate_gain.0) * f_err, -b * xdp * c::<T>(gamma_f * rate_gain.1) * f_err)
     }
+}
+
+/// The internal-force command F_int^d + K_int(F_int^d − F_int) for any
+/// mechanism (the DSC path); `terms` are at the measured pose.
+pub fn internal_command_m<M: Mechanism, T: RealField + Copy>(model: &M, basis: InternalBasis, k_int: f64, f_int_d: &[f64], m: &Measurement<T>, terms: &M::Terms<T>) -> Result<[T; MAX_INT]> {
+    internal_command_from(k_int, f_int_d, |meas| model.internal_measured(basis, m, terms, meas))
 }

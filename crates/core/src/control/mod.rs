@@ -1,9 +1,23 @@
-//! Controllers: the common interface and one file per controller family.
+//! Controllers: the common interface, the building blocks they share, and one
+//! leaf file per controller family (no controller uses another).
+//!
+//! Building blocks: [`traits`] (the interface), [`mechanism`] (what an
+//! object-space controller knows of robots and object) with its planar
+//! ([`model`]) and single-axis ([`line_model`]) forms, [`internal`]
+//! (internal-force coordinates), [`gains`] and [`defaults`] (configuration
+//! checks and serde defaults), [`projection`], [`friction_comp`] and
+//! [`friction_state`] (friction compensation), [`lift`] and [`trajectory`].
+//! Controllers: [`proportional`], [`regulating`] (Ch. 3), [`tracking`]
+//! (Ch. 4), [`accel_feedback`] (6.1), [`friction_tracking`] (6.2), [`dsc`] (Ch. 7).
 
 pub mod accel_feedback;
+pub mod defaults;
 pub mod dsc;
 pub mod friction_comp;
+pub mod friction_state;
 pub mod friction_tracking;
+pub mod gains;
+pub mod internal;
 pub mod lift;
 pub mod line_model;
 pub mod mechanism;
@@ -15,6 +29,7 @@ pub mod tracking;
 pub mod trajectory;
 pub mod traits;
 
+pub use crate::signal::Measurement;
 pub use mechanism::Mechanism;
 pub use proportional::{Proportional, ProportionalTracking};
-pub use traits::{Controller, Measurement};
+pub use traits::Controller;

@@ -18,22 +18,20 @@ use nalgebra::{Matrix3, RealField, Vector3};
 
 use crate::c;
 use crate::config::PlantConfig;
+use crate::control::internal::{internal_command_from, internal_wrench, InternalBasis, MAX_INT};
+use crate::control::mechanism::Mechanism;
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
 use crate::model::closed_chain::RobotTerms;
-use crate::model::hydraulics::{Actuator, Hydraulics};
-use crate::control::regulating::InternalBasis;
-use crate::control::traits::Measurement;
-use crate::model::Plant;
-use crate::control::mechanism::Mechanism;
-use crate::control::friction_comp::{ja, ja_t};
 use crate::model::friction::{Friction, LuGre};
+use crate::model::grasp;
+use crate::model::hydraulics::{Actuator, Hydraulics};
+use crate::model::Plant;
+use crate::signal::Measurement;
 use crate::{MAX_CYL, MAX_ROBOTS};
 
 /// Largest θ: 8 per robot plus the object's (m_o, I_o).
 pub const MAX_THETA: usize = N_THETA_ARM * MAX_ROBOTS + 2;
-/// Largest internal-force command (full basis, 3(n − 1)).
-pub const MAX_INT: usize = 3 * (MAX_ROBOTS - 1);
 
 /// The controller's model of the plant.
 #[derive(Debug, Clone)]
@@ -151,10 +149,10 @@ impl ControllerModel {
         let r: Vec<_> = (0..n).map(|i| terms[i].r).collect();
         let alpha: Vec<f64> = self.plant.robots.iter().map(|r| r.alpha).collect();
         Ok(if full {
-            crate::model::grasp::internal_wrenches_full(&r, &alpha, &f_c[..n]).iter().flat_map(|v| v.iter().copied()).collect()
+            grasp::internal_wrenches_full(&r, &alpha, &f_c[..n]).iter().flat_map(|v| v.iter().copied()).collect()
         } else {
             let b: Vec<f64> = self.plant.robots.iter().map(|r| r.b).collect();
-            crate::model::grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
+            grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
         })
     }
 }
@@ -169,11 +167,7 @@ pub fn internal_command<T: RealField + Copy>(
     m: &Measurement<T>,
     terms: Option<&[RobotTerms<T>]>,
 ) -> Result<[T; MAX_INT]> {
-    let mut cmd = [T::zero(); MAX_INT];
-    for (k, v) in f_int_d.iter().enumerate() {
-        cmd[k] = c::<T>(*v);
-    }
-    if k_int > 0.0 {
+    internal_command_from(k_int, f_int_d, |meas| {
         let f_c = m.f_c.ok_or_else(|| Error::config("controller.k_int", "internal-force feedback needs force sensing"))?;
         let n = model.n();
         let own;
@@ -184,13 +178,9 @@ pub fn internal_command<T: RealField + Copy>(
                 &own[..n]
             }
         };
-        let mut meas = [T::zero(); MAX_INT];
-        planar_internal_measured(model, basis, &f_c, terms, &mut meas);
-        for (k, cm) in cmd.iter_mut().enumerate().take(f_int_d.len()) {
-            *cm += c::<T>(k_int) * (c::<T>(f_int_d[k]) - meas[k]);
-        }
-    }
-    Ok(cmd)
+        planar_internal_measured(model, basis, &f_c, terms, meas);
+        Ok(())
+    })
 }
 
 /// Measured internal-force coordinates of the planar chain from contact wrenches `f_c` (thesis V or full basis).
@@ -199,108 +189,66 @@ fn planar_internal_measured<T: RealField + Copy>(model: &ControllerModel, basis:
     let r: [nalgebra::Vector2<T>; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { terms[i].r } else { nalgebra::Vector2::zeros() });
     let alpha: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].alpha } else { 0.0 });
     if basis == InternalBasis::Full {
-        for (k, w) in crate::model::grasp::internal_wrenches_full(&r[..n], &alpha[..n], &f_c[..n]).iter().enumerate() {
+        for (k, w) in grasp::internal_wrenches_full(&r[..n], &alpha[..n], &f_c[..n]).iter().enumerate() {
             meas[3 * k..3 * k + 3].copy_from_slice(w.as_slice());
         }
     } else {
         let b: [f64; MAX_ROBOTS] = std::array::from_fn(|i| if i < n { model.plant.robots[i].b } else { 0.0 });
-        meas[..3].copy_from_slice(crate::model::grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n]).as_slice());
+        meas[..3].copy_from_slice(grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n]).as_slice());
     }
 }
 
-/// The internal-force command F_int^d + K_int(F_int^d − F_int) for any
-/// mechanism (the DSC path); `terms` are at the measured pose.
-pub fn internal_command_m<M: Mechanism, T: RealField + Copy>(model: &M, basis: InternalBasis, k_int: f64, f_int_d: &[f64], m: &Measurement<T>, terms: &M::Terms<T>) -> Result<[T; MAX_INT]> {
-    let mut cmd = [T::zero(); MAX_INT];
-    for (k, v) in f_int_d.iter().enumerate() {
-        cmd[k] = c::<T>(*v);
-    }
-    if k_int > 0.0 {
-        let mut meas = [T::zero(); MAX_INT];
-        model.internal_measured(basis, m, terms, &mut meas)?;
-        for (k, cm) in cmd.iter_mut().enumerate().take(f_int_d.len()) {
-            *cm += c::<T>(k_int) * (c::<T>(f_int_d[k]) - meas[k]);
-        }
-    }
-    Ok(cmd)
-}
-
-/// The internal-force command of robot i as a wrench at its grasp (world
-/// axes): V_i·cmd for the thesis's basis, (W_i)⁻¹(cmd_{i−1} − cmd_i) for the
-/// full basis of consecutive-grasp wrenches (`grasp::internal_wrenches_full`).
+/// The piston lever arms J̄_k of every cylinder at the terms' pose.
 #[inline]
-pub fn internal_wrench<T: RealField + Copy>(full: bool, b: f64, r: &nalgebra::Vector2<T>, cmd: &[T], i: usize, n: usize) -> Vector3<T> {
-    if !full {
-        return crate::model::grasp::v_block(c::<T>(b), r) * Vector3::new(cmd[0], cmd[1], cmd[2]);
-    }
-    let y = |k: isize| -> Vector3<T> {
-        if k < 0 || k as usize >= n - 1 {
-            Vector3::zeros()
-        } else {
-            let k = k as usize;
-            Vector3::new(cmd[3 * k], cmd[3 * k + 1], cmd[3 * k + 2])
-        }
-    };
-    crate::model::grasp::w_inverse_block(r) * (y(i as isize - 1) - y(i as isize))
-}
-
-/// The desired internal force F_int^d for a basis (thesis: 3 values, full:
-/// 3(n − 1)); empty means zero. Errors name `controller.f_int_d`.
-pub fn internal_target(full: bool, f_int_d: &[f64], n: usize) -> Result<Vec<f64>> {
-    internal_target_n(if full { 3 * (n - 1) } else { 3 }, f_int_d)
-}
-
-/// [`internal_target`] for `n_int` internal-force components.
-pub fn internal_target_n(n_int: usize, f_int_d: &[f64]) -> Result<Vec<f64>> {
-    let v = if f_int_d.is_empty() { vec![0.0; n_int] } else { f_int_d.to_vec() };
-    if v.len() != n_int {
-        return Err(Error::config("controller.f_int_d", format!("needs {n_int} values for this internal-force basis")));
-    }
-    all_finite("controller.f_int_d", &v)?;
-    Ok(v)
-}
-
-fn all_finite(field: &str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(k) => Err(Error::config(format!("{field}[{k}]"), format!("must be finite, got {}", v[k]))),
-        None => Ok(()),
-    }
-}
-
-/// Validate a positive gain vector, naming the field.
-pub fn positive_gains(field: &str, v: &[f64]) -> Result<()> {
-    for (k, g) in v.iter().enumerate() {
-        if !(g.is_finite() && *g > 0.0) {
-            return Err(Error::config(format!("{field}[{k}]"), format!("must be positive and finite, got {g}")));
+pub fn lever_arms<T: RealField + Copy>(model: &ControllerModel, terms: &[RobotTerms<T>]) -> [T; MAX_CYL] {
+    let mut jbar = [T::zero(); MAX_CYL];
+    for i in 0..model.n() {
+        for j in 0..3 {
+            jbar[3 * i + j] = terms[i].jbar[j];
         }
     }
-    Ok(())
+    jbar
 }
 
-/// Validate a non-negative gain vector, naming the field.
-pub fn nonneg_gains(field: &str, v: &[f64]) -> Result<()> {
-    for (k, g) in v.iter().enumerate() {
-        if !(g.is_finite() && *g >= 0.0) {
-            return Err(Error::config(format!("{field}[{k}]"), format!("must be non-negative and finite, got {g}")));
+/// J_aᵀ v: the piston speeds for object velocity v.
+#[inline]
+pub fn ja_t<T: RealField + Copy>(terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], v: &Vector3<T>) -> [T; MAX_CYL] {
+    let mut out = [T::zero(); MAX_CYL];
+    for (i, t) in terms.iter().enumerate() {
+        let qv = t.a * v;
+        for j in 0..3 {
+            out[3 * i + j] = jbar[3 * i + j] * qv[j];
         }
     }
-    Ok(())
+    out
 }
 
-/// Expand a gain given as one value or as a full list to length `n`.
-pub fn expand(field: &str, v: &[f64], n: usize) -> Result<Vec<f64>> {
-    match v.len() {
-        1 => Ok(vec![v[0]; n]),
-        len if len == n => Ok(v.to_vec()),
-        len => Err(Error::config(field, format!("needs 1 or {n} values, got {len}"))),
+/// J_a y: the object-space generalized force of cylinder forces y.
+#[inline]
+pub fn ja<T: RealField + Copy>(terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], y: &[T]) -> Vector3<T> {
+    let mut out = Vector3::zeros();
+    for (i, t) in terms.iter().enumerate() {
+        let yi = Vector3::new(jbar[3 * i] * y[3 * i], jbar[3 * i + 1] * y[3 * i + 1], jbar[3 * i + 2] * y[3 * i + 2]);
+        out += t.a.transpose() * yi;
     }
+    out
 }
 
-/// Fixed-capacity copy of cylinder data.
-pub fn cyl_array(v: &[f64]) -> [f64; MAX_CYL] {
-    let mut a = [0.0; MAX_CYL];
-    a[..v.len()].copy_from_slice(v);
-    a
+/// J̄⁻¹Jᵀ(W†τ + V cmd) per cylinder: the actuator forces that produce the
+/// object wrench τ shared by α and the internal command (F^d without F̂_fc).
+pub fn distribute<T: RealField + Copy>(model: &ControllerModel, basis: InternalBasis, terms: &[RobotTerms<T>], jbar: &[T; MAX_CYL], tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
+    let n = model.n();
+    let mut f = [T::zero(); MAX_CYL];
+    for (i, rob) in model.plant.robots.iter().enumerate() {
+        let t = &terms[i];
+        let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
+        let internal = internal_wrench(basis == InternalBasis::Full, rob.b, &t.r, cmd, i, n);
+        let ti = t.j.transpose() * (wd * tau + internal);
+        for j in 0..3 {
+            f[3 * i + j] = ti[j] / jbar[3 * i + j];
+        }
+    }
+    f
 }
 
 /// The planar chain's kinematic terms at one (pose, velocity): every robot's
@@ -386,7 +334,7 @@ impl Mechanism for ControllerModel {
     }
     #[inline]
     fn distribute<T: RealField + Copy>(&self, basis: InternalBasis, t: &PlanarTerms<T>, tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
-        crate::control::dsc::distribute(self, basis, &t.robots[..self.n()], &t.jbar, tau, cmd)
+        distribute(self, basis, &t.robots[..self.n()], &t.jbar, tau, cmd)
     }
     fn n_internal(&self, basis: InternalBasis) -> usize {
         if basis == InternalBasis::Full {

@@ -12,6 +12,7 @@
 
 use nalgebra::RealField;
 
+use crate::control::gains::positive_gains;
 use crate::error::{Error, Result};
 
 /// Per-parameter bounds [μ_L, μ_U].
@@ -68,22 +69,6 @@ impl Bounds {
     }
 }
 
-/// Default lower projection bound as a multiple of the nominal value (0.1; the
-/// thesis prints no bounds, so the DSC scenarios use [0.1, 10] × nominal).
-pub(crate) fn d_lower_scale() -> f64 {
-    0.1
-}
-
-/// Default upper projection bound as a multiple of the nominal value (10).
-pub(crate) fn d_upper_scale() -> f64 {
-    10.0
-}
-
-/// Serde default `true` (the `adapt` switch of the adaptive controllers).
-pub(crate) fn d_true() -> bool {
-    true
-}
-
 /// One block of estimates for [`block_bounds`]: the field prefix for errors
 /// (e.g. `controller.theta`), the nominal values, the initial estimates and
 /// the explicit lower/upper lists of the config (empty: scale × nominal).
@@ -93,8 +78,8 @@ pub type BoundBlock<'a> = (&'a str, &'a [f64], &'a [f64], &'a [f64], &'a [f64]);
 /// explicit lists or `scale_lo`/`scale_hi` × nominal; the scales are checked
 /// positive (errors name `controller.bound_lower_scale` / `_upper_scale`).
 pub fn block_bounds(blocks: &[BoundBlock<'_>], scale_lo: f64, scale_hi: f64) -> Result<Bounds> {
-    crate::control::model::positive_gains("controller.bound_lower_scale", &[scale_lo])?;
-    crate::control::model::positive_gains("controller.bound_upper_scale", &[scale_hi])?;
+    positive_gains("controller.bound_lower_scale", &[scale_lo])?;
+    positive_gains("controller.bound_upper_scale", &[scale_hi])?;
     let mut lo = Vec::new();
     let mut hi = Vec::new();
     for (field, nominal, initial, lower, upper) in blocks {

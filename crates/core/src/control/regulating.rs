@@ -21,14 +21,20 @@ use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
-use crate::control::mechanism::Mechanism;
 use crate::config::PlantConfig;
+use crate::control::defaults::{d_g_phi, d_true};
+use crate::control::gains::{check_k_int, expand, nonneg_gains, positive_gains};
+use crate::control::internal::{internal_target, internal_wrench};
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, internal_command, internal_target, internal_wrench, nonneg_gains, positive_gains, ControllerModel};
+use crate::control::mechanism::Mechanism;
+use crate::control::model::{internal_command, ControllerModel};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::grasp;
 use crate::{MAX_CYL, MAX_ROBOTS};
+
+/// The internal-force basis (defined in [`crate::control::internal`]; also here under its former path).
+pub use crate::control::internal::InternalBasis;
 
 /// Which regulating controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,17 +46,6 @@ pub enum RegulatingVariant {
     Payload,
     /// 3.3: estimates Ĝ_E and φ̂, internal-force feedback.
     General,
-}
-
-/// Internal-force coordinates used for F_int^d and feedback.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum InternalBasis {
-    /// The thesis's V of (2.15) (3 components; spans null(W) only for n = 2).
-    #[default]
-    Thesis,
-    /// Wrenches between consecutive grasps (3(n − 1) components), see `grasp::internal_wrenches_full`.
-    Full,
 }
 
 fn zero_vec() -> Vec<f64> {
@@ -82,7 +77,7 @@ pub struct RegulatingConfig {
     #[serde(default)]
     pub k_int: f64,
     /// Γ_φ per cylinder for (βKK_sp, β): 2 values or 2 n_c (`general` only).
-    #[serde(default = "default_gamma_phi")]
+    #[serde(default = "d_g_phi")]
     pub gamma_phi: Vec<f64>,
     /// Desired internal force F_int^d (3, or 3(n − 1) for the full basis).
     #[serde(default)]
@@ -102,24 +97,18 @@ pub struct RegulatingConfig {
     /// Target poses: (start time s, pose (m, m, rad)), in time order; the first starts at 0.
     pub targets: Vec<(f64, [f64; 3])>,
     /// Whether the valve-flow regressor uses the applied (saturated) U (default) or the commanded one.
-    #[serde(default = "default_true_b")]
+    #[serde(default = "d_true")]
     pub adapt_on_applied_u: bool,
     /// Adaptation on (default `true`). With `adapt = false` the estimates
     /// (ĝ_o of `payload`, Ĝ_E and φ̂ of `general`) stay at their initial
     /// values exactly (the update laws return zero, and Ḟ^d sees no estimate
     /// rate). No effect on `full`, which estimates nothing.
-    #[serde(default = "default_true_b")]
+    #[serde(default = "d_true")]
     pub adapt: bool,
 }
 
-fn default_gamma_phi() -> Vec<f64> {
-    vec![4.2e8, 5e-7]
-}
 fn one_f() -> f64 {
     1.0
-}
-fn default_true_b() -> bool {
-    true
 }
 
 impl RegulatingConfig {
@@ -136,7 +125,7 @@ impl RegulatingConfig {
             k_i_late: None,
             k_i_switch_time: None,
             k_int: 0.0,
-            gamma_phi: default_gamma_phi(),
+            gamma_phi: d_g_phi(),
             f_int_d: vec![],
             internal_basis: InternalBasis::Thesis,
             g_hat0: [0.0; 3],
@@ -196,9 +185,7 @@ impl Regulating {
         } else {
             (vec![], vec![])
         };
-        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
-            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
-        }
+        check_k_int(cfg.k_int)?;
         let gamma_phi = expand("controller.gamma_phi", &cfg.gamma_phi, 2 * nc).or_else(|_| {
             if cfg.gamma_phi.len() == 2 {
                 Ok((0..nc).flat_map(|_| cfg.gamma_phi.clone()).collect())

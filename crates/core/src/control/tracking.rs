@@ -21,34 +21,19 @@ use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
-use crate::control::mechanism::Mechanism;
-use crate::control::projection::{block_bounds, d_lower_scale, d_true, d_upper_scale, gated, Bounds};
 use crate::config::PlantConfig;
+use crate::control::defaults::{d_1_5, d_g_object, d_g_phi, d_g_robot, d_half, d_lower_scale, d_true, d_upper_scale};
+use crate::control::gains::{check_k_int, expand, obj_gains, positive_gains, robot_gains};
+use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
-use crate::control::model::{expand, internal_command, internal_target, internal_wrench, positive_gains, ControllerModel, MAX_INT, MAX_THETA};
-use crate::control::regulating::InternalBasis;
+use crate::control::mechanism::Mechanism;
+use crate::control::model::{distribute, internal_command, lever_arms, ControllerModel, MAX_THETA};
+use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::trajectory::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
-use crate::model::grasp;
 use crate::MAX_CYL;
-
-fn d_gamma_robot() -> Vec<f64> {
-    vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 5.0, 1.0]
-}
-fn d_gamma_object() -> Vec<f64> {
-    vec![0.02, 1.0]
-}
-fn d_gamma_phi() -> Vec<f64> {
-    vec![4.2e8, 5e-7]
-}
-fn d_robot_scale() -> f64 {
-    1.5
-}
-fn d_half() -> f64 {
-    0.5
-}
 
 /// Gains and initial estimates of the tracking controller (SI; object-space
 /// gains apply to (x, y, ψ) with the same value unless three are given).
@@ -73,13 +58,13 @@ pub struct TrackingConfig {
     pub gamma_f: Vec<f64>,
     /// Γ_θ of the robots' inertial parameters: 8 values (the same for every
     /// robot; the Ch. 6 values by default) or 8 n (robot 1's 8, then robot 2's, …).
-    #[serde(default = "d_gamma_robot")]
+    #[serde(default = "d_g_robot")]
     pub gamma_theta_robot: Vec<f64>,
     /// Γ_θ for the object's (m, I_o).
-    #[serde(default = "d_gamma_object")]
+    #[serde(default = "d_g_object")]
     pub gamma_theta_object: Vec<f64>,
     /// Γ_φ for (βKK_sp, β) of every cylinder.
-    #[serde(default = "d_gamma_phi")]
+    #[serde(default = "d_g_phi")]
     pub gamma_phi: Vec<f64>,
     /// Internal-force feedback gain K_int.
     #[serde(default)]
@@ -91,7 +76,7 @@ pub struct TrackingConfig {
     #[serde(default)]
     pub internal_basis: InternalBasis,
     /// θ̂(0) of the robots as a multiple of the nominal.
-    #[serde(default = "d_robot_scale")]
+    #[serde(default = "d_1_5")]
     pub theta_hat0_scale_robot: f64,
     /// θ̂(0) of the object as a multiple of the nominal.
     #[serde(default = "d_half")]
@@ -146,13 +131,13 @@ impl TrackingConfig {
             k_d2: vec![700.0],
             k_f: vec![200.0],
             gamma_f: vec![0.05],
-            gamma_theta_robot: d_gamma_robot(),
-            gamma_theta_object: d_gamma_object(),
-            gamma_phi: d_gamma_phi(),
+            gamma_theta_robot: d_g_robot(),
+            gamma_theta_object: d_g_object(),
+            gamma_phi: d_g_phi(),
             k_int: 0.0,
             f_int_d: vec![],
             internal_basis: InternalBasis::Thesis,
-            theta_hat0_scale_robot: d_robot_scale(),
+            theta_hat0_scale_robot: d_1_5(),
             theta_hat0_scale_object: d_half(),
             phi_hat0_scale: d_half(),
             adapt: true,
@@ -194,12 +179,6 @@ pub struct Tracking {
     pub bounds: Option<Bounds>,
 }
 
-fn vec3(field: &str, v: &[f64]) -> Result<Vector3<f64>> {
-    let e = expand(field, v, 3)?;
-    positive_gains(field, &e)?;
-    Ok(Vector3::new(e[0], e[1], e[2]))
-}
-
 impl Tracking {
     /// Build from the nominal configuration and the settings; errors name the field.
     pub fn new(nominal: &PlantConfig, cfg: TrackingConfig) -> Result<Self> {
@@ -210,7 +189,7 @@ impl Tracking {
         positive_gains("controller.k_f", &k_f)?;
         let gamma_f = expand("controller.gamma_f", &cfg.gamma_f, nc)?;
         positive_gains("controller.gamma_f", &gamma_f)?;
-        let mut gamma_theta = crate::control::friction_comp::robot_gains("controller.gamma_theta_robot", &cfg.gamma_theta_robot, N_THETA_ARM, n)?;
+        let mut gamma_theta = robot_gains("controller.gamma_theta_robot", &cfg.gamma_theta_robot, N_THETA_ARM, n)?;
         if cfg.gamma_theta_object.len() != 2 {
             return Err(Error::config("controller.gamma_theta_object", "needs 2 values"));
         }
@@ -221,9 +200,7 @@ impl Tracking {
         }
         positive_gains("controller.gamma_phi", &cfg.gamma_phi)?;
         let gamma_phi: Vec<f64> = (0..nc).flat_map(|_| cfg.gamma_phi.clone()).collect();
-        if !(cfg.k_int.is_finite() && cfg.k_int >= 0.0) {
-            return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", cfg.k_int)));
-        }
+        check_k_int(cfg.k_int)?;
         let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
         for (f, v) in [
             ("controller.theta_hat0_scale_robot", cfg.theta_hat0_scale_robot),
@@ -253,12 +230,12 @@ impl Tracking {
         };
         Ok(Tracking {
             bounds,
-            l1: vec3("controller.lambda1", &cfg.lambda1)?,
-            l2: vec3("controller.lambda2", &cfg.lambda2)?,
-            kp: vec3("controller.k_p", &cfg.k_p)?,
-            lp: vec3("controller.l_p", &cfg.l_p)?,
-            kd: vec3("controller.k_d", &cfg.k_d)?,
-            kd2: vec3("controller.k_d2", &cfg.k_d2)?,
+            l1: obj_gains("controller.lambda1", &cfg.lambda1)?,
+            l2: obj_gains("controller.lambda2", &cfg.lambda2)?,
+            kp: obj_gains("controller.k_p", &cfg.k_p)?,
+            lp: obj_gains("controller.l_p", &cfg.l_p)?,
+            kd: obj_gains("controller.k_d", &cfg.k_d)?,
+            kd2: obj_gains("controller.k_d2", &cfg.k_d2)?,
             k_f,
             gamma_f,
             gamma_theta,
@@ -298,18 +275,8 @@ impl Tracking {
         let td = self.model.dynamics_theta(&terms[..n], th, &xdr, &xdr, &xddr)
             - cv(&self.kd).component_mul(&(xdo - xdr))
             - cv(&self.kp).component_mul(&e);
-        let mut f = [T::zero(); MAX_CYL];
-        for (i, rob) in self.model.plant.robots.iter().enumerate() {
-            let t = &terms[i];
-            let wd = grasp::w_dagger_block(c::<T>(rob.alpha), &t.r);
-            let internal = internal_wrench(self.cfg.internal_basis == InternalBasis::Full, rob.b, &t.r, int_cmd, i, n);
-            let ti = t.j.transpose() * (wd * td + internal);
-            for j in 0..3 {
-                let jbar = t.jbar[j];
-                f[3 * i + j] = ti[j] / jbar;
-            }
-        }
-        Ok(f)
+        let jbar = lever_arms(&self.model, &terms[..n]);
+        Ok(distribute(&self.model, self.cfg.internal_basis, &terms[..n], &jbar, &td, int_cmd))
     }
 }
 

@@ -11,100 +11,20 @@ use num_dual::Dual64;
 use crate::error::Result;
 use crate::model::plant_model::PlantModel;
 use crate::model::Plant;
-use crate::{MAX_CYL, MAX_ROBOTS};
-
-/// What a controller may measure (SPEC §4): positions, velocities, chamber and
-/// supply pressures, and contact forces where force sensing is on. Never the
-/// plant's true parameters, the bristle states, or accelerations. Generic over
-/// the scalar so that the closed loop can be linearized with dual numbers.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement<T: RealField + Copy = f64> {
-    /// Time (s).
-    pub t: f64,
-    /// Number of robots.
-    pub n: usize,
-    /// Object pose X (m, m, rad).
-    pub pose: Vector3<T>,
-    /// Object velocity Ẋ.
-    pub vel: Vector3<T>,
-    /// Joint angles per robot (rad).
-    pub q: [Vector3<T>; MAX_ROBOTS],
-    /// Joint rates per robot (rad/s).
-    pub qd: [Vector3<T>; MAX_ROBOTS],
-    /// Piston positions (m).
-    pub x_piston: [T; MAX_CYL],
-    /// Piston speeds (m/s).
-    pub xd_piston: [T; MAX_CYL],
-    /// Blind-side pressures (Pa).
-    pub p_in: [T; MAX_CYL],
-    /// Rod-side pressures (Pa).
-    pub p_out: [T; MAX_CYL],
-    /// Supply pressure (Pa).
-    pub p_s: f64,
-    /// Contact wrenches from force sensors (only when the controller asks for them).
-    pub f_c: Option<[Vector3<T>; MAX_ROBOTS]>,
-    /// Object acceleration Ẍ (only for the controller that is allowed to
-    /// measure it, 6.1 of the thesis; SPEC §4).
-    pub acc: Option<Vector3<T>>,
-}
+/// The measurement a controller reads (defined in [`crate::signal`]; also here under its former path).
+pub use crate::signal::Measurement;
 
 impl Measurement<f64> {
     /// What `controller` reads of any plant (contact forces, acceleration) at state `x` (unchecked).
     pub fn for_model<P: PlantModel + ?Sized>(plant: &P, t: f64, x: &[f64], controller: &dyn Controller) -> Result<Self> {
         plant.measure(t, x, controller.needs_contact_forces(), controller.needs_acceleration())
     }
-
-    /// Measure the plant at state `x` (no noise: the ideal sensors of Ch. 3–7).
-    pub fn from_plant(plant: &Plant, t: f64, x: &[f64], with_forces: bool) -> Result<Self> {
-        let nc = plant.n_cyl();
-        plant.check_inputs(x, &[0.0; MAX_CYL][..nc])?;
-        Self::from_plant_t(plant, t, x, with_forces)
-    }
 }
 
 impl<T: RealField + Copy> Measurement<T> {
-    /// Measure the plant at state `x`, any scalar (unchecked).
-    pub fn from_plant_t(plant: &Plant, t: f64, x: &[T], with_forces: bool) -> Result<Self> {
-        Self::measure_plant(plant, t, x, with_forces, false)
-    }
-
     /// Measure what `controller` reads (contact forces, acceleration) at state `x`, any scalar (unchecked).
     pub fn for_controller(plant: &Plant, t: f64, x: &[T], controller: &dyn Controller) -> Result<Self> {
         Self::measure_plant(plant, t, x, controller.needs_contact_forces(), controller.needs_acceleration())
-    }
-
-    /// The ideal sensors of the planar plant at state `x` (unchecked): the
-    /// dynamics (Ẍ, and F_c which needs Ẍ) only when asked for.
-    pub fn measure_plant(plant: &Plant, t: f64, x: &[T], with_forces: bool, with_acc: bool) -> Result<Self> {
-        let nc = plant.n_cyl();
-        let l = plant.layout;
-        let pose = Vector3::new(x[0], x[1], x[2]);
-        let vel = Vector3::new(x[3], x[4], x[5]);
-        // kinematics always; the dynamics (Ẍ, and F_c which needs Ẍ) only when asked for
-        let terms = plant.robot_terms(&pose, &vel)?;
-        let mut q = [Vector3::zeros(); MAX_ROBOTS];
-        let mut qd = [Vector3::zeros(); MAX_ROBOTS];
-        let mut x_piston = [T::zero(); MAX_CYL];
-        let mut xd_piston = [T::zero(); MAX_CYL];
-        for i in 0..plant.n_robots() {
-            q[i] = terms[i].q;
-            qd[i] = terms[i].qd;
-            for j in 0..3 {
-                x_piston[3 * i + j] = terms[i].xp[j];
-                xd_piston[3 * i + j] = terms[i].jbar[j] * terms[i].qd[j];
-            }
-        }
-        let (acc, f_c) = if with_forces || with_acc {
-            let (xdd, f_c) = plant.accel_and_contacts_from_terms(x, &terms)?;
-            (with_acc.then_some(xdd), with_forces.then_some(f_c))
-        } else {
-            (None, None)
-        };
-        let mut p_in = [T::zero(); MAX_CYL];
-        let mut p_out = [T::zero(); MAX_CYL];
-        p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
-        p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
-        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc })
     }
 }
 

@@ -477,8 +477,8 @@ impl Reference {
     }
 
     /// Time intervals (start, end, label) for reporting metrics per segment:
-    /// - `step`/`steps`: one per pose, `"step 1"`, `"step 2"`, …; the last ends
-    ///   at [`Reference::duration_hint`];
+    /// - `step`/`steps`: one per pose, `"step 1"`, `"step 2"`, …; the last lasts
+    ///   to the end of the run (∞ here);
     /// - `ptp`: `(t0, t0 + T, "motion")`, `(t0 + T, ∞, "hold")`, preceded by
     ///   `(0, t0, "rest")` when t0 > 0;
     /// - `sine`: `(0, 1, "start transient")` (the first [`START_TRANSIENT`]
@@ -487,12 +487,10 @@ impl Reference {
     ///   starting after the transient; a repeated label gets a suffix `" (2)"`, …).
     pub fn segments(&self) -> Vec<(f64, f64, String)> {
         match &self.kind {
-            Kind::Steps { times, .. } => {
-                let end = self.duration_hint();
-                (0..times.len())
-                    .map(|k| (times[k], times.get(k + 1).copied().unwrap_or(end), format!("step {}", k + 1)))
-                    .collect()
-            }
+            // the last step lasts to the end of the run (as the ptp hold)
+            Kind::Steps { times, .. } => (0..times.len())
+                .map(|k| (times[k], times.get(k + 1).copied().unwrap_or(f64::INFINITY), format!("step {}", k + 1)))
+                .collect(),
             Kind::Ptp(p) => {
                 let t1 = p.t0 + p.duration();
                 let mut out = Vec::with_capacity(3);

@@ -5,13 +5,15 @@
 //!
 //! A plant gives the derivative of its state under a held valve input, what an
 //! ideal sensor set measures, and its outputs (forces, internal force) for the
-//! recorders. Everything that evolves in time is in the state vector.
+//! recorders. Everything that evolves in time is in the state vector. The
+//! ideal sensors of the planar plant ([`Measurement::measure_plant`]) are here.
 
-use nalgebra::Vector3;
+use nalgebra::{RealField, Vector3};
 
-use crate::control::traits::Measurement;
 use crate::error::Result;
 use crate::model::plant::{Outputs, Plant};
+use crate::signal::Measurement;
+use crate::{MAX_CYL, MAX_ROBOTS};
 
 /// A plant for the closed loop.
 pub trait PlantModel: Send + Sync {
@@ -80,5 +82,55 @@ impl PlantModel for Plant {
     }
     fn pressure_offsets(&self) -> (usize, usize) {
         (self.layout.p_in(), self.layout.p_out())
+    }
+}
+
+impl Measurement<f64> {
+    /// Measure the plant at state `x` (no noise: the ideal sensors of Ch. 3–7).
+    pub fn from_plant(plant: &Plant, t: f64, x: &[f64], with_forces: bool) -> Result<Self> {
+        let nc = plant.n_cyl();
+        plant.check_inputs(x, &[0.0; MAX_CYL][..nc])?;
+        Self::from_plant_t(plant, t, x, with_forces)
+    }
+}
+
+impl<T: RealField + Copy> Measurement<T> {
+    /// Measure the plant at state `x`, any scalar (unchecked).
+    pub fn from_plant_t(plant: &Plant, t: f64, x: &[T], with_forces: bool) -> Result<Self> {
+        Self::measure_plant(plant, t, x, with_forces, false)
+    }
+
+    /// The ideal sensors of the planar plant at state `x` (unchecked): the
+    /// dynamics (Ẍ, and F_c which needs Ẍ) only when asked for.
+    pub fn measure_plant(plant: &Plant, t: f64, x: &[T], with_forces: bool, with_acc: bool) -> Result<Self> {
+        let nc = plant.n_cyl();
+        let l = plant.layout;
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let vel = Vector3::new(x[3], x[4], x[5]);
+        // kinematics always; the dynamics (Ẍ, and F_c which needs Ẍ) only when asked for
+        let terms = plant.robot_terms(&pose, &vel)?;
+        let mut q = [Vector3::zeros(); MAX_ROBOTS];
+        let mut qd = [Vector3::zeros(); MAX_ROBOTS];
+        let mut x_piston = [T::zero(); MAX_CYL];
+        let mut xd_piston = [T::zero(); MAX_CYL];
+        for i in 0..plant.n_robots() {
+            q[i] = terms[i].q;
+            qd[i] = terms[i].qd;
+            for j in 0..3 {
+                x_piston[3 * i + j] = terms[i].xp[j];
+                xd_piston[3 * i + j] = terms[i].jbar[j] * terms[i].qd[j];
+            }
+        }
+        let (acc, f_c) = if with_forces || with_acc {
+            let (xdd, f_c) = plant.accel_and_contacts_from_terms(x, &terms)?;
+            (with_acc.then_some(xdd), with_forces.then_some(f_c))
+        } else {
+            (None, None)
+        };
+        let mut p_in = [T::zero(); MAX_CYL];
+        let mut p_out = [T::zero(); MAX_CYL];
+        p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
+        p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
+        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc })
     }
 }
