@@ -10,7 +10,7 @@ import cohydra
 import numpy as np
 import pytest
 from cohydra import ConfigError, Plant, Scenario, SimResult, list_scenarios
-from cohydra._metrics import _fallback_segments, reference_segments, true_phi, true_theta
+from cohydra._metrics import reference_segments, true_phi, true_theta
 from cohydra.cli import main
 
 if sys.version_info >= (3, 11):
@@ -274,16 +274,12 @@ def test_segments() -> None:
     segs = reference_segments(Scenario.load("R3").reference, 70.0)
     assert [s[2] for s in segs] == [f"step {k}" for k in range(1, 8)] and segs[-1][:2] == (60.0, 70.0)
     ptp = Scenario.load("R5").reference
-    fall = _fallback_segments(ptp, 6.0)
+    # the ptp motion time of the C³ profile, computed here independently: cruise + 35/16 v/a ramp
+    fall = reference_segments(ptp, 6.0)
     assert [s[2] for s in fall] == ["motion", "hold"] and fall[0][1] == pytest.approx(2.0 + 35 * 0.15 / 16 / 0.6)
-    sine = _fallback_segments(Scenario.load("R6").reference, 16.0)
+    sine = reference_segments(Scenario.load("R6").reference, 16.0)
     assert [s[2] for s in sine] == ["start transient", "0.2 Hz", "1 Hz", "hold"]
     assert [s[:2] for s in sine[:3]] == [(0.0, 1.0), (1.0, 10.0), (10.0, 15.0)]
-    if hasattr(cohydra._native.core(), "reference_segments"):  # the core's rule agrees
-        for ref, end in ((ptp, 6.0), (Scenario.load("R6").reference, 16.0)):
-            core = reference_segments(ref, end)
-            assert [s[2] for s in core[:3]] == [s[2] for s in _fallback_segments(ref, end)[:3]]
-            np.testing.assert_allclose([s[:2] for s in core[:3]], [s[:2] for s in _fallback_segments(ref, end)[:3]])
 
 
 # --------------------------------------------------------------------------- runs

@@ -8,14 +8,13 @@ least its reference). All values are JSON-safe; units are in the key names
 from __future__ import annotations
 
 import json
-import math
 import re
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from ._native import core
+from ._native import pure
 from .config import Config
 
 __all__ = [
@@ -32,8 +31,6 @@ __all__ = [
 ]
 
 _XC_NAME = re.compile(r"^([A-Za-z_]\w*)\[(\d+)(?:,(\d+))?\]$")
-_SMOOTHSTEP_PEAK_SLOPE = 35.0 / 16.0
-_START_TRANSIENT = 1.0
 _HZ_LABEL = re.compile(r"^([0-9.]+) Hz")
 
 
@@ -156,58 +153,19 @@ def controller_channels(xc: np.ndarray, names: list[str], taken: set[str]) -> di
 # --------------------------------------------------------------------------- segments
 
 
-def _ptp_duration(ref: Mapping[str, Any]) -> float:
-    """Motion time of the core's C³ point-to-point profile (see trajectory.rs)."""
-    length = math.sqrt(sum(float(d) ** 2 for d in ref["delta"]))
-    v_max, a_max = float(ref["v_max"]), float(ref["a_max"])
-    v_c = min(v_max, math.sqrt(a_max * length / _SMOOTHSTEP_PEAK_SLOPE))
-    t_a = _SMOOTHSTEP_PEAK_SLOPE * v_c / a_max
-    return t_a + length / v_c
-
-
-def _fallback_segments(ref: Mapping[str, Any], t_end: float) -> list[tuple[float, float, str]]:
-    if ref["type"] == "ptp":
-        t0 = float(ref.get("t0", 0.0))
-        t1 = t0 + _ptp_duration(ref)
-        return ([(0.0, t0, "rest")] if t0 > 0 else []) + [(t0, t1, "motion"), (t1, t_end, "hold")]
-    ends = np.cumsum(np.asarray(ref["periods"], dtype=float) / np.asarray(ref["frequencies"], dtype=float))
-    starts = np.concatenate([[0.0], ends[:-1]])
-    transient = min(_START_TRANSIENT, float(ends[0]))
-    out = [(0.0, transient, "start transient")]
-    seen: dict[str, int] = {}
-    for s, e, f in zip(starts, ends, ref["frequencies"], strict=True):
-        base = f"{float(f):g} Hz"
-        seen[base] = seen.get(base, 0) + 1
-        label = base if seen[base] == 1 else f"{base} ({seen[base]})"
-        s = max(float(s), transient)
-        if e > s:
-            out.append((s, float(e), label))
-    if t_end > ends[-1]:
-        out.append((float(ends[-1]), t_end, "hold"))
-    return out
-
-
 def reference_segments(ref: Mapping[str, Any], t_end: float) -> list[tuple[float, float, str]]:
-    """Reporting intervals (t0, t1, label) of a reference over a run ending at ``t_end``.
+    """Reporting intervals (t0, t1, label) of a reference over a run ending at ``t_end``, from the core.
 
-    A single step is the whole run; steps are the step intervals (the last one up to
-    ``t_end``); ptp and sine use ``_core.reference_segments`` (or the same rule in Python).
+    A single step is the whole run; steps are the step intervals (the last one up to ``t_end``);
+    ptp: rest, motion, hold; sine: the start transient and one interval per frequency
+    (``Reference::segments`` in the core, the same intervals the Monte-Carlo metrics use).
     """
-    kind = ref.get("type")
-    if kind == "step":
-        raw = [(0.0, t_end, "step 1")]
-    elif kind == "steps":
-        times = [float(t) for t in ref["times"]]
-        raw = [(t, times[k + 1] if k + 1 < len(times) else t_end, f"step {k + 1}") for k, t in enumerate(times)]
-    else:
-        func = getattr(core(), "reference_segments", None)
-        raw = ([(float(a), float(b), str(c)) for a, b, c in func(json.dumps(dict(ref)), float(t_end))]
-               if func is not None else _fallback_segments(ref, t_end))
+    raw = pure("reference_segments", json.dumps(dict(ref)), float(t_end))
     out = []
     for a, b, label in raw:
-        a, b = max(a, 0.0), min(b, t_end)
+        a, b = max(float(a), 0.0), min(float(b), t_end)
         if b > a:
-            out.append((a, b, label))
+            out.append((a, b, str(label)))
     return out
 
 

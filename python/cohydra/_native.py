@@ -8,9 +8,11 @@ message instead of an obscure traceback.
 
 from __future__ import annotations
 
+import functools
 from types import ModuleType
+from typing import Any
 
-__all__ = ["core"]
+__all__ = ["core", "pure"]
 
 
 def core() -> ModuleType:
@@ -29,3 +31,16 @@ def core() -> ModuleType:
             "install the package with `pip install .` from the repository root"
         ) from exc
     return _core
+
+
+@functools.lru_cache(maxsize=512)
+def pure(name: str, *args: str | float) -> Any:
+    """``core().name(*args)`` for a pure function of text and numbers, computed once per argument tuple.
+
+    Validating the same configuration text or evaluating the segments of the same reference again
+    (a scenario, its nominal plant, an override, the metrics and the summary of one run) then does
+    not cross into the core again. Errors are not cached. Lists in the result come back as tuples,
+    so that no caller can change the cached value.
+    """
+    out = getattr(core(), name)(*args)
+    return tuple(tuple(v) if isinstance(v, list) else v for v in out) if isinstance(out, list) else out

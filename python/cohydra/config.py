@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, Union
 
 from . import _toml
-from ._native import core
+from ._native import pure
 from .errors import ConfigError, StateError
 
 if sys.version_info >= (3, 11):
@@ -127,7 +127,7 @@ def _validate(data: Mapping[str, Any], source: str | None = None) -> dict[str, A
         raise ConfigError(f"a configuration must be a mapping, got {type(data).__name__}")
     plain = _to_plain(data, [])
     try:
-        text = core().validate_config(json.dumps(plain, allow_nan=False))
+        text = pure("validate_config", json.dumps(plain, allow_nan=False))
     except StateError as err:
         # the only state the validation builds is the initial one: an
         # unreachable initial pose is a configuration error

@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _toml
-from ._native import core
+from ._native import core, pure
 from .config import _Dotted, format_path, parse_path
 from .errors import ConfigError
 
@@ -93,7 +93,7 @@ def _merge(base: Any, over: Any) -> Any:
 
 def default_rig_config() -> dict[str, Any]:
     """The core's default rig (SPEC §5) as nested dicts."""
-    return json.loads(core().rig_config_normalized("{}"))
+    return json.loads(pure("rig_config_normalized", "{}"))
 
 
 def _normalize(data: Mapping[str, Any], prefix: str = "plant") -> dict[str, Any]:
@@ -105,7 +105,7 @@ def _normalize(data: Mapping[str, Any], prefix: str = "plant") -> dict[str, Any]
     if isinstance(acts, list) and len(acts) != 2:
         raise ConfigError(f"the rig has 2 actuators, got {len(acts)}", field=f"{prefix}.actuators")
     try:
-        text = core().rig_config_normalized(json.dumps(merged, allow_nan=True))
+        text = pure("rig_config_normalized", json.dumps(merged, allow_nan=True))
     except ConfigError as err:
         field = err.field or prefix
         if prefix != "plant" and field.startswith("plant"):

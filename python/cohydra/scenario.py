@@ -155,7 +155,7 @@ from tqdm import tqdm
 
 from . import _scenario_schema as schema
 from . import _toml
-from ._native import core
+from ._native import core, pure
 from .config import Config, _read_toml, available_configs, load_config, parse_path
 from .errors import ConfigError
 from .plant import Plant
@@ -307,10 +307,8 @@ class Scenario:
         self._check_reference_in_core()
 
     def _check_reference_in_core(self) -> None:
-        """Let the core validate the reference too (timing limits), when it offers reference_segments."""
-        func = getattr(core(), "reference_segments", None)
-        if func is not None:
-            func(json.dumps(self._data["reference"]), float(self._data["simulation"]["duration"]))
+        """Let the core validate the reference too (timing limits)."""
+        pure("reference_segments", json.dumps(self._data["reference"]), float(self._data["simulation"]["duration"]))
 
     # ------------------------------------------------------------------ loading
 

@@ -1,0 +1,78 @@
+"""One run crosses into the core a small, fixed number of times, independent of its length.
+
+Every callable of the extension module ``cohydra._core`` (functions, class constructors and
+methods) is wrapped by a counter; two runs of the same scenario with very different numbers of
+recorded samples must make the same calls. A per-sample call (e.g. ``Plant.outputs`` for each
+recorded state) shows up as a count that grows with the run.
+"""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Iterator
+from typing import Any
+
+import cohydra
+import pytest
+from cohydra._native import core, pure
+
+#: The most calls a scenario run may make (configuration and scenario validation, reference
+#: segments and evaluation, initial state, the run itself).
+MAX_CALLS = 10
+
+
+@pytest.fixture()
+def counted(monkeypatch: pytest.MonkeyPatch) -> Iterator[collections.Counter[str]]:
+    mod = core()
+    counts: collections.Counter[str] = collections.Counter()
+
+    def wrap(name: str, func: Any) -> Any:
+        def counted_call(*args: Any, **kwargs: Any) -> Any:
+            counts[name] += 1
+            return func(*args, **kwargs)
+
+        return counted_call
+
+    for name in dir(mod):
+        obj = getattr(mod, name)
+        if name.startswith("__") or not callable(obj) or (isinstance(obj, type) and issubclass(obj, BaseException)):
+            continue
+        if isinstance(obj, type):
+            for meth in dir(obj):
+                if not meth.startswith("__") and callable(getattr(obj, meth, None)):
+                    monkeypatch.setattr(obj, meth, wrap(f"{name}.{meth}", getattr(obj, meth)))
+        monkeypatch.setattr(mod, name, wrap(name, obj))
+    yield counts
+
+
+def _calls(counts: collections.Counter[str], scenario: str, **overrides: Any) -> tuple[dict[str, int], int]:
+    pure.cache_clear()  # a fresh process: nothing validated yet
+    counts.clear()
+    res = cohydra.run(scenario, progress=False, **overrides)
+    _ = res.metrics, res.summary()
+    return dict(counts), len(res)
+
+
+def test_the_counter_sees_a_per_sample_call(counted: collections.Counter[str]) -> None:
+    """The counter can fail: calling Plant.outputs per recorded sample is counted once per sample."""
+    res = cohydra.run("R13", progress=False, duration=0.05)
+    counted.clear()
+    plant = cohydra.Plant(res.config)
+    for s in res["state"]:
+        plant.outputs(s)
+    assert sum(counted.values()) >= len(res)
+
+
+@pytest.mark.parametrize(("scenario", "short", "long"), [
+    ("R13", {"duration": 0.1}, {"duration": 0.6, "record_every": 1}),
+    ("R15", {"mode": "sampled", "duration": 0.2}, {"mode": "sampled", "duration": 1.5}),
+    ("R1", {"duration": 0.2}, {"duration": 2.0}),
+    ("R17", {"duration": 0.2}, {"duration": 1.0}),
+])
+def test_calls_do_not_grow_with_the_run(counted: collections.Counter[str], scenario: str,
+                                        short: dict[str, Any], long: dict[str, Any]) -> None:
+    few, n_few = _calls(counted, scenario, **short)
+    many, n_many = _calls(counted, scenario, **long)
+    assert n_many >= 4 * n_few  # the long run records many more samples …
+    assert few == many  # … with the same calls into the core
+    assert sum(many.values()) <= MAX_CALLS, many
