@@ -13,7 +13,7 @@ from __future__ import annotations
 import cohydra
 import numpy as np
 import pytest
-from cohydra import reproduce as rp
+from cohydra.report import analysis
 from cohydra._metrics import stribeck, true_friction, true_theta
 
 
@@ -54,7 +54,7 @@ def test_piston_speed_by_two_independent_routes() -> None:
     # (1) ẋ = J̄ q̇ with q̇_i = A_i Ẋ from the object Jacobians (not from the plant's piston-speed output)
     for k in range(0, len(res), 97):
         s = res["state"][k]
-        A = rp.object_jacobians(plant, s)
+        A = analysis.object_jacobians(plant, s)
         qdot = np.einsum("ijk,k->ij", A, res["Xdot"][k]).ravel()
         np.testing.assert_allclose(plant.outputs(s)["Jbar"] * qdot, v[k], rtol=1e-8, atol=1e-10)
     # (2) central differences of the recorded piston positions (1 ms grid): O(h²) ≈ 1e-5 m/s here

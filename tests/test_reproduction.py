@@ -22,9 +22,8 @@ from __future__ import annotations
 import cohydra
 import numpy as np
 import pytest
-from cohydra import _reproduce_ch67 as ch67
-from cohydra import reproduce as rp
 from cohydra._metrics import true_theta, weight
+from cohydra.report import analysis, ch67, driver
 
 
 @pytest.fixture(scope="module")
@@ -63,8 +62,8 @@ def test_object_jacobians_reproduce_the_plants_friction_wrench(runs) -> None:
     plant = cohydra.Plant(res.config)
     s = res["state"][-1]
     out = plant.outputs(s)
-    A = rp.object_jacobians(plant, s)
-    mine = rp.joint_to_object(A, (out["Jbar"] * out["F_fr"]).reshape(plant.n_robots, 3))
+    A = analysis.object_jacobians(plant, s)
+    mine = analysis.joint_to_object(A, (out["Jbar"] * out["F_fr"]).reshape(plant.n_robots, 3))
     np.testing.assert_allclose(mine, out["F_fr_object"], rtol=1e-9, atol=1e-6)
 
 
@@ -75,7 +74,7 @@ def test_internal_part_recovers_a_held_internal_force() -> None:
     s = plant.static_state(pose, f_int=f_int, on_ground=False)
     out = plant.outputs(s)
     torque = (out["Jbar"] * out["F"]).reshape(plant.n_robots, 3)
-    got = rp.internal_part(plant.config, pose, rp.object_jacobians(plant, s), torque - rp.arm_gravity(plant, out["q"]))
+    got = analysis.internal_part(plant.config, pose, analysis.object_jacobians(plant, s), torque - analysis.arm_gravity(plant, out["q"]))
     np.testing.assert_allclose(got, f_int, atol=1e-6)
     np.testing.assert_allclose(out["F_int"], f_int, atol=1e-6)
 
@@ -101,14 +100,14 @@ def test_r1_payload_identified_and_load_shared(runs) -> None:
 
 def test_r1_retuned_loop_is_stable_at_the_lifted_target() -> None:
     sc = cohydra.load_scenario("R1")
-    lin = rp.linearize_point(sc, rp.lifted_equilibrium(sc))
+    lin = analysis.linearize_point(sc, analysis.lifted_equilibrium(sc))
     assert lin is not None and lin.stable
 
 
 def test_r1t_linearization_matches_spec() -> None:
     # SPEC §4: the thesis gains linearized at the lifted target give ≈ +0.82 ± 2.26j 1/s (within 0.01).
     sc = cohydra.load_scenario("R1t")
-    lin = rp.linearize_point(sc, rp.lifted_equilibrium(sc))
+    lin = analysis.linearize_point(sc, analysis.lifted_equilibrium(sc))
     assert lin is not None
     top = lin.slowest(1)[0]
     assert top["re"] == pytest.approx(0.82, abs=0.01)
@@ -159,7 +158,7 @@ def test_r3_every_step_reached(runs) -> None:
 def test_r4_external_part_of_the_gravity_error_vanishes(runs) -> None:
     res = runs("R4", duration=80.0)
     plant = cohydra.Plant(res.config)
-    g = rp.gravity_error(res, plant)
+    g = analysis.gravity_error(res, plant)
     # (3.56) at equilibrium: q̃ = 0 ⇒ W J⁻ᵀ(Ĝ_E − (G_m + JᵀW†g_o)) = 0 (thesis Fig. 3.18); R4 converges slowly,
     # at 80 s it is 0.02 N (measured); 1 % of m g is the bound.
     assert np.linalg.norm(g["external"]) < 0.01 * weight(res.config)
@@ -183,7 +182,7 @@ def _r4_thesis_gains() -> cohydra.Scenario:
 
 def test_r4_thesis_gains_have_a_static_divergence() -> None:
     sc = _r4_thesis_gains()
-    stiff = rp.gravity_stiffness(sc)
+    stiff = analysis.gravity_stiffness(sc)
     # A constant Ĝ_E has a destabilizing geometric stiffness in x (measured −4310 N/m) that K_p = 12 N m/rad
     # (measured +435 N/m) cannot hold: sym(K) has a negative eigenvalue.
     assert stiff["K_geo"][0, 0] < -stiff["K_pos"][0, 0]
@@ -191,7 +190,7 @@ def test_r4_thesis_gains_have_a_static_divergence() -> None:
     # K_p needed for a positive-definite stiffness: measured 120 N m/rad (factor-2 band).
     assert _within_factor(stiff["k_p_min"], 120.0)
     # The linearization at the lifted equilibrium has a real positive eigenvalue (measured +5.28 1/s).
-    lin = rp.linearize_point(sc, rp.lifted_equilibrium(sc))
+    lin = analysis.linearize_point(sc, analysis.lifted_equilibrium(sc))
     assert lin is not None
     top = lin.slowest(1)[0]
     assert abs(top["im"]) < 1e-6 and _within_factor(top["re"], 5.28)
@@ -224,7 +223,7 @@ def test_r5_ptp(runs) -> None:
     # Thesis ≈ 40 N (measured 41.0 N): same-size band around 40 N.
     assert _within_factor(m["steady_internal_force_N"][0], 40.0)
     # (4.36): without force feedback F_int → −V⁺(I − W†W)J⁻ᵀ(H_m q̈ + C_m q̇ + G_m) (identity at zero error; 1 %).
-    pred = rp.arm_dynamics_internal(res, cohydra.Plant(res.config))
+    pred = analysis.arm_dynamics_internal(res, cohydra.Plant(res.config))
     np.testing.assert_allclose(pred[[0, 2]], res["F_int"][-1][[0, 2]], rtol=0.01)
     assert m["lift_ratio"] == pytest.approx(1.0, rel=1e-3)
 
@@ -245,7 +244,7 @@ def test_r6_sinusoid(runs) -> None:
     # (4.36) along the trajectory after the start transient: within 2 N (measured max deviation 1.0 N).
     plant = cohydra.Plant(res.config)
     ks = [k for k in range(0, len(res), 20) if res.t[k] >= 1.0]
-    dev = max(abs(rp.arm_dynamics_internal(res, plant, k)[0] - fx[k]) for k in ks)
+    dev = max(abs(analysis.arm_dynamics_internal(res, plant, k)[0] - fx[k]) for k in ks)
     assert dev < 2.0
 
 
@@ -262,7 +261,7 @@ def test_r5_sampled_1khz_penalty_is_small(runs) -> None:
 
 def test_r7_friction_over_estimate_identity(runs) -> None:
     res = runs("R7")
-    ident = rp.friction_identity(res, cohydra.Plant(res.config))
+    ident = analysis.friction_identity(res, cohydra.Plant(res.config))
     # Equilibrium of 3.2 with friction: ĝ_o − g_o = W J⁻ᵀ J̄ F_fr (thesis §5.1.2); relative 1e-2
     # (measured 3e-4 at 40 s: the run is still creeping).
     assert ident["rel"] < 1e-2
@@ -282,7 +281,7 @@ def test_r8_internal_force_and_identity(runs) -> None:
     assert _within_factor(f[0], 732.9)
     assert _within_factor(f[2], 315.1)
     # (5.8) at (near) rest: F_int = internal part of J⁻ᵀ(Ĝ_E − G_m − J̄F_fr) within 2 % (still creeping at 40 s).
-    g = rp.gravity_error(res, cohydra.Plant(res.config), friction=True)
+    g = analysis.gravity_error(res, cohydra.Plant(res.config), friction=True)
     np.testing.assert_allclose(g["internal"][[0, 2]], res["F_int"][-1][[0, 2]], rtol=0.02)
 
 
@@ -467,7 +466,7 @@ def test_ch4_without_friction_compensation_fails_on_the_r10_plant() -> None:
 
 
 def test_rig_period_metrics_cover_the_run() -> None:
-    from cohydra import _reproduce_ch8 as c8
+    from cohydra.report import ch8 as c8
 
     res = cohydra.run("R16", progress=False)
     p1, p2 = c8.period_metrics(res, 0), c8.period_metrics(res, 1)
@@ -486,7 +485,7 @@ def test_rig_network_delay_sweep_builds_internal_force() -> None:
     # receiver's own X^d (reference_source = "clock") builds the internal force through the σ̂0
     # adaptation (measured 23 N at 0 samples, 1417 N at 2); with X^d travelling with the position (the
     # shipped "sender") the same delay gives 119 N. An order-of-magnitude effect, so a factor-5 bound.
-    from cohydra import _reproduce_ch8 as c8
+    from cohydra.report import ch8 as c8
 
     clock = c8.sweep("network_delay_clock", (0.0, 2.0), seeds=(0,))
     sender = c8.sweep("network_delay", (2.0,), seeds=(0,))
@@ -497,7 +496,7 @@ def test_rig_network_delay_sweep_builds_internal_force() -> None:
 def test_planar_valve_lag_degrades_the_dsc_sinusoid() -> None:
     # The thesis's first open problem: DSC on R15 with a spool lag the controller does not model.
     # Measured 1 Hz amplitudes: 0.245 mm (ideal valve), 1.59 mm (τ = 2 ms).
-    from cohydra import _reproduce_ch8 as c8
+    from cohydra.report import ch8 as c8
 
     st = c8.planar_valve_study(("R15",), (0.0, 2.0))["R15"]
     a0, a2 = (r["segments"]["1 Hz"][1] for r in st)
@@ -517,8 +516,8 @@ def test_cli_has_reproduce() -> None:
 
 @pytest.mark.slow
 def test_reproduce_report_without_figures(tmp_path) -> None:
-    path = rp.reproduce(tmp_path, figures=False, log=lambda s: None)
+    path = driver.reproduce(tmp_path, figures=False, log=lambda s: None)
     text = path.read_text(encoding="utf-8")
     assert "failed: 0" in text
-    for sid in rp.SCENARIOS:
+    for sid in driver.SCENARIOS:
         assert f"## {sid}\n" in text

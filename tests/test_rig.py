@@ -108,7 +108,7 @@ def test_thesis_relations_between_the_rig_scenarios() -> None:
     # R18 (Experiment 4: R17b with adapt = false): without adaptation the error is larger than with
     # it once the adaptation transient (the first period) is over (thesis: ≈ 3 mm vs < 1 mm; measured
     # 2.93 mm vs R17b's 1.60 mm in the second period, RMS over the run 0.68 vs 0.48 mm).
-    from cohydra._reproduce_ch8 import period_metrics
+    from cohydra.report.analysis import period_metrics
 
     assert period_metrics(_run("R18"), 1)["max_e"] > 1.5 * period_metrics(_run("R17b"), 1)["max_e"]
     assert r18["error"]["rms_position_error_mm"] > 1.2 * r17b["error"]["rms_position_error_mm"]

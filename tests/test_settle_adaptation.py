@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cohydra
-from cohydra import _settle_adaptation as sa
+from cohydra.report import settle_adaptation as sa
 from cohydra._scenario_schema import check_controller
 from cohydra.errors import ConfigError
 from cohydra.result import SimResult
@@ -30,7 +30,7 @@ def _run(sid: str, key: str = "", exact: bool = False, frozen: tuple[float, ...]
     if frozen is not None:
         changes |= {"controller.adapt": False, "controller.estimates_hat0": list(frozen)}
     sc = load_scenario(sid).with_changes(changes)
-    return cohydra.run(sc, progress=False) if key != "1k" else sa._sampled(sc, 1000.0)
+    return cohydra.run(sc, progress=False) if key != "1k" else sa.sampled_run(sc, 1000.0)
 
 
 def _estimate_columns(res: SimResult) -> list[int]:

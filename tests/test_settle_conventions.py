@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cohydra
-from cohydra import _settle_conventions as conv
+from cohydra.report import settle_conventions as conv
 from cohydra import load_scenario, plotting
 
 

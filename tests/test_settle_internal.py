@@ -8,8 +8,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cohydra import _settle_internal as si
-from cohydra import reproduce as rp
+from cohydra.report import analysis, model
+from cohydra.report import settle_internal as si
 from cohydra.scenario import load_scenario, run
 
 EXACT = {k.split(".", 1)[1]: v for k, v in si.EXACT.items()}
@@ -41,10 +41,10 @@ def test_exact_estimates_leave_only_the_arms_weight(sid: str) -> None:
     # the arms' weight term of the end pose, computed statically: the thesis's R5 value (≈ 40 N) without feedback
     ref = load_scenario(sid).to_dict()["reference"]
     end = (np.asarray(ref["start"]) + np.asarray(ref["delta"])).tolist()
-    static = rp.static_arm_internal(load_scenario(sid).plant_config, end)
+    static = analysis.static_arm_internal(load_scenario(sid).plant_config, end)
     np.testing.assert_allclose(p0["geometry"], static, atol=1e-3)
-    assert rp._compare(static[0], si.THESIS_F_INT_N) == rp.MATCHES
-    assert rp._compare(p["measured"][0], si.THESIS_F_INT_N) == rp.DIFFERS
+    assert model.compare(static[0], si.THESIS_F_INT_N) == model.MATCHES
+    assert model.compare(p["measured"][0], si.THESIS_F_INT_N) == model.DIFFERS
 
 
 def test_theta_has_no_direct_share() -> None:
@@ -64,8 +64,8 @@ def test_under_estimated_friction_start_gives_the_thesis_40_newton(sid: str) -> 
     low = run(sid, progress=False, friction_hat0_scale=0.5).metrics
     shipped = run(sid, progress=False).metrics
     assert not low.get("stopped")
-    assert rp._compare(low["steady_internal_force_N"][0], si.THESIS_F_INT_N) == rp.MATCHES
-    assert rp._compare(shipped["steady_internal_force_N"][0], si.THESIS_F_INT_N) == rp.DIFFERS
+    assert model.compare(low["steady_internal_force_N"][0], si.THESIS_F_INT_N) == model.MATCHES
+    assert model.compare(shipped["steady_internal_force_N"][0], si.THESIS_F_INT_N) == model.DIFFERS
     assert low["steady_internal_force_N"][0] < 0.0 < shipped["steady_internal_force_N"][0]
 
 

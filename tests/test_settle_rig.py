@@ -11,9 +11,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import cohydra
-from cohydra import ConfigError, _settle_rig as sr
+from cohydra import ConfigError
+from cohydra.report import settle_rig as sr
 from cohydra._native import core
-from cohydra._reproduce_ch8 import period_metrics
+from cohydra.report.analysis import period_metrics
 from cohydra.rig import check_rig_loop
 from cohydra.scenario import load_scenario
 

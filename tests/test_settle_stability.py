@@ -15,9 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cohydra
-from cohydra import _reproduce_ch3
-from cohydra import _settle_stability as ss
-from cohydra import reproduce as rp
+from cohydra.report import analysis, ch3
+from cohydra.report import settle_stability as ss
 
 SHIPPED_K_DAMP = 200.0
 
@@ -75,7 +74,7 @@ def test_k_p_alone_stabilizes_33_only_far_above_the_stiffness_bound() -> None:
     out = ss.k_p_min("3.3", grid=(1000.0, 1500.0, 2000.0))
     assert out["grid_value"] == 1500.0
     assert 1000.0 < out["boundary"] < 1500.0
-    assert rp.gravity_stiffness(ss.thesis_scenario("3.3"))["k_p_min"] < 0.5 * out["boundary"]
+    assert analysis.gravity_stiffness(ss.thesis_scenario("3.3"))["k_p_min"] < 0.5 * out["boundary"]
 
 
 def test_k_p_only_retune_does_not_settle_the_lift() -> None:
@@ -108,8 +107,8 @@ def test_r8_thesis_gains_are_stable_with_lugre_friction() -> None:
 
 def test_r4_unstable_mode_is_antisymmetric() -> None:
     sc = ss.thesis_scenario("3.3")
-    lin = rp.linearize_point(sc, rp.lifted_equilibrium(sc))
-    shape = _reproduce_ch3._mode_shape(lin)
+    lin = analysis.linearize_point(sc, analysis.lifted_equilibrium(sc))
+    shape = ch3._mode_shape(lin)
     # Real eigenvalue +5.28 1/s moving x and ψ only (|v_y|/max(|v_x|, |v_ψ|) measured 2.7e-14).
     assert shape["real"] and shape["antisymmetric"] and shape["moves"] == "x and ψ"
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cohydra import _settle_tracking as st
+from cohydra.report import settle_tracking as st
 from cohydra.scenario import load_scenario
 
 
@@ -44,18 +44,18 @@ def test_r6_slow_internal_force_swing_is_the_arms_weight_along_the_stroke() -> N
     """R6's 0.2 Hz F_int,x amplitude (the row that differs from the thesis's 10 N) is predicted by the internal part of
     the arms' static weight at the segment's extremes (report: 'R6: the internal-force amplitude …')."""
     import cohydra
-    from cohydra import reproduce as rp
+    from cohydra.report import analysis
 
     res = cohydra.run("R6", progress=False)
-    seg = rp._seg(res, "0.2 Hz")
+    seg = analysis.find_segment(res, "0.2 Hz")
     mask = (res.t >= seg["t0"]) & (res.t < seg["t1"])
     fx = res["F_int"][mask, 0]
     measured = 0.5 * (np.max(fx) - np.min(fx))
     ref = res.scenario.reference
     center, a = np.asarray(ref["center"], float), float(ref["amplitudes"][0])
     axis = np.asarray(ref.get("axis", [0.0, 1.0, 0.0]), float)
-    lo = rp.static_arm_internal(res.config, center - a * axis)[0]
-    hi = rp.static_arm_internal(res.config, center + a * axis)[0]
+    lo = analysis.static_arm_internal(res.config, center - a * axis)[0]
+    hi = analysis.static_arm_internal(res.config, center + a * axis)[0]
     predicted = abs(hi - lo) / 2.0
     # measured 35.9 N against 35.3 N predicted: the slow swing is the weight, the rest the arms' H q̈ + C q̇
     assert predicted == pytest.approx(measured, rel=0.05)

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cohydra import _verdicts as v
-from cohydra import reproduce as rp
+from cohydra.report import driver
+from cohydra.report import model as v
 
 
 def test_compare_bands() -> None:
@@ -94,16 +94,16 @@ def test_anchor_follows_the_renderer_rule() -> None:
 
 def test_summary_cell_links_the_explanation_and_marks_the_rest() -> None:
     sec = v.Section("Rx", "", "", "", items=[v.Item("q", "", "", v.DIFFERS)])
-    assert rp._row_verdict(sec) == "**unexplained**"
+    assert driver._row_verdict(sec) == "**unexplained**"
     sec.explained_by.append("Internal force with force feedback")
-    assert rp._row_verdict(sec) == ("differs — explained by "
+    assert driver._row_verdict(sec) == ("differs — explained by "
                                     "[Internal force with force feedback](#internal-force-with-force-feedback)")
 
 
 def test_report_refuses_an_explanation_without_its_heading() -> None:
     body = ["## Present heading", "", "text"]
-    assert v.anchor("Present heading") in rp._headings(body)
-    assert v.anchor("Absent heading") not in rp._headings(body)
+    assert v.anchor("Present heading") in driver._headings(body)
+    assert v.anchor("Absent heading") not in driver._headings(body)
 
 
 def test_committed_report_classifies_every_row_and_links_existing_experiments() -> None:
@@ -114,10 +114,10 @@ def test_committed_report_classifies_every_row_and_links_existing_experiments() 
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "reproduction.md").read_text(encoding="utf-8")
     lines = text.splitlines()
-    anchors = rp._headings(lines)
+    anchors = driver._headings(lines)
     start = lines.index("## Summary")
     rows = [ln for ln in lines[start:] if ln.startswith("| [R")]
-    assert len(rows) == len(rp.SCENARIOS)
+    assert len(rows) == len(driver.SCENARIOS)
     counts = {"matches": 0, "same size": 0, "explained": 0, "unexplained": 0}
     for row in rows:
         verdict = row.rstrip(" |").rsplit(" | ", 1)[-1].strip()

@@ -159,7 +159,7 @@ def _run_scenario(args: argparse.Namespace) -> int:
 
 def _reproduce(args: argparse.Namespace) -> int:
     """Write the reproduction report."""
-    from .reproduce import reproduce
+    from .report import reproduce
 
     path = reproduce(args.out, figures=not args.no_figures, log=(lambda s: None) if args.quiet else None)
     print(f"report written to {path}")

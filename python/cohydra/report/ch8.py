@@ -1,5 +1,5 @@
 # ruff: noqa: ISC004  (the report is prose: long messages built from adjacent literals inside lists)
-"""The Ch. 8 part of the reproduction report (the test rig, R16–R19), called by :mod:`cohydra.reproduce`.
+"""The Ch. 8 part of the reproduction report (the test rig, R16–R19), called by :mod:`cohydra.report.driver`.
 
 Sections R16, R17, R17b, R18, R19; the side-by-side comparison of the thesis's experiments 2 and 3
 (proportional control 2000 V/m against DSC without force feedback); and what the thesis could not
@@ -23,20 +23,20 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from . import plotting
-from . import _reproduce_ch67 as _ch67
-from . import reproduce as rp
-from .result import SimResult
-from .rig import default_rig_config
-from .scenario import load_scenario, run
+from .. import plotting
+from ..result import SimResult
+from ..rig import default_rig_config
+from ..scenario import load_scenario, run
+from . import ch67 as _ch67
+from .analysis import period_metrics
+from .format import cell, num
+from .model import Check, DIFFERS, Item, MATCHES, NOT_COMPARED, REL_MATCH, Section, bound, compare, holds
 
 __all__ = ["PLANAR_VALVE_TAUS_MS", "SCENARIOS_CH8", "SWEEPS", "comparison_md", "period_metrics", "planar_valve_md",
            "planar_valve_study", "prepare", "sections", "sweep", "sweeps_md"]
 
 #: The Ch. 8 scenarios, in order.
 SCENARIOS_CH8: tuple[str, ...] = ("R16", "R17", "R17b", "R18", "R19")
-#: Period of the rig's reference (s).
-PERIOD = 5.0
 #: The sweeps: (key, label, unit, values, nominal, log axis). Valve: the spool time constant of
 #: actuator 1 (τ = rise time / 2.2; actuator 2's scales with it, 1.5/2 of it), 0 = ideal valves.
 SWEEPS: tuple[tuple[str, str, str, tuple[float, ...], float, bool], ...] = (
@@ -50,27 +50,11 @@ PLANAR_VALVE_TAUS_MS: tuple[float, ...] = (0.0, 0.25, 0.5, 0.909, 2.0, 4.0)
 #: Noise seeds of every sweep point.
 SEEDS: tuple[int, ...] = (0, 1, 2)
 
-g, cell = rp._g, rp._cell
-MATCHES, SAME, DIFFERS = rp.MATCHES, rp.SAME, rp.DIFFERS
-Item, Check, Section = rp.Item, rp.Check, rp.Section
 
 
 # =========================================================================== analysis helpers
 
 
-def period_metrics(res: SimResult, k: int) -> dict[str, float]:
-    """Metrics over period ``k`` (0-based) of the travel: max and RMS |e| (mm), internal force min /
-    max / mean / max |·| (N), peak |u| (V), saturated time (s)."""
-    t = np.asarray(res.t)
-    m = (t >= k * PERIOD) & ((t < (k + 1) * PERIOD) if k == 0 else (t <= (k + 1) * PERIOD + 1e-9))
-    e = np.abs(np.asarray(res["e"])[m, 0]) * 1e3
-    f = np.asarray(res["F_int"])[m, 0]
-    u = np.abs(np.asarray(res["u"])[m])
-    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
-    u_max = float(res.config["hydraulics"]["u_max"])
-    return {"max_e": float(e.max()), "rms_e": float(np.sqrt(np.mean(e**2))), "f_min": float(f.min()),
-            "f_max": float(f.max()), "f_mean": float(f.mean()), "f_abs": float(np.abs(f).max()),
-            "peak_u": float(u.max()), "sat": float(np.sum(np.any(u >= u_max - 1e-9, axis=1)) * dt)}
 
 
 def _rig_changes(key: str, value: float) -> dict[str, Any]:
@@ -146,12 +130,12 @@ def planar_valve_md(ctx: Any) -> list[str]:
                              for lab in labels] + ["peak \\|u\\| (V)", "saturated (s)", "finished?"]
         lines += [f"**{sid}**", "", "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
         for r in rows:
-            cells = [g(r["tau_ms"], 3)]
+            cells = [num(r["tau_ms"], 3)]
             for lab in labels:
                 mx, amp = r["segments"].get(lab, (float("nan"), None))
-                cells.append(g(mx, 3) + (f" / {g(amp, 3)}" if amp is not None else ""))
+                cells.append(num(mx, 3) + (f" / {num(amp, 3)}" if amp is not None else ""))
             stop = r["stopped"]
-            cells += [f"{r['peak_u']:.2f}", g(r["sat"], 2), "yes" if not stop else f"no: {cell(stop['reason'])}"]
+            cells += [f"{r['peak_u']:.2f}", num(r["sat"], 2), "yes" if not stop else f"no: {cell(stop['reason'])}"]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     fig = Figure(figsize=(10.0, 4.0), layout="constrained")
@@ -178,12 +162,12 @@ def planar_valve_md(ctx: Any) -> list[str]:
               "*Error against the spool time constant, DSC on R13 and R15.*", ""]
     if 0.0 in r15 and 2.0 in r15:
         a0, a2 = r15[0.0]["segments"]["1 Hz"][1], r15[2.0]["segments"]["1 Hz"][1]
-        lines += [f"The 1 Hz amplitude of R15 grows from {g(a0, 3)} mm (ideal valve) to {g(a2, 3)} mm at τ = 2 ms "
+        lines += [f"The 1 Hz amplitude of R15 grows from {num(a0, 3)} mm (ideal valve) to {num(a2, 3)} mm at τ = 2 ms "
                   f"({a2 / a0:.1f}×)."]
         small = min((r for r in st["R15"] if 0.0 < r["tau_ms"] < 2.0), key=lambda r: r["segments"]["1 Hz"][1], default=None)
         if small is not None and small["segments"]["1 Hz"][1] < a0:
-            lines[-1] += (f" Not monotonic: a small lag reduces it (τ = {g(small['tau_ms'], 3)} ms: "
-                          f"{g(small['segments']['1 Hz'][1], 3)} mm), like the zero-order hold in the sampled-data study "
+            lines[-1] += (f" Not monotonic: a small lag reduces it (τ = {num(small['tau_ms'], 3)} ms: "
+                          f"{num(small['segments']['1 Hz'][1], 3)} mm), like the zero-order hold in the sampled-data study "
                           "above (not explained here).")
         lines += ["", "A controller that models the spool is the natural next step.", ""]
     return lines
@@ -204,19 +188,19 @@ def _figures(ctx: Any, sec: Section, res: SimResult, names: Sequence[str], capti
 
 def _periods_items(sec: Section, res: SimResult, e_thesis: str, e_ok: float, f_thesis: str, f_ok: float | None) -> None:
     p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
-    sec.items.append(Item("max |e| (mm): period 1 / period 2", e_thesis, f"{g(p1['max_e'], 3)} / {g(p2['max_e'], 3)}",
-                          rp.bound(p2["max_e"], e_ok)))
-    sec.items.append(Item("RMS |e| (mm): period 1 / period 2", "—", f"{g(p1['rms_e'], 3)} / {g(p2['rms_e'], 3)}",
-                          rp.NOT_COMPARED))
-    agreement = rp.NOT_COMPARED  # a qualitative thesis statement is judged by its own item
+    sec.items.append(Item("max |e| (mm): period 1 / period 2", e_thesis, f"{num(p1['max_e'], 3)} / {num(p2['max_e'], 3)}",
+                          bound(p2["max_e"], e_ok)))
+    sec.items.append(Item("RMS |e| (mm): period 1 / period 2", "—", f"{num(p1['rms_e'], 3)} / {num(p2['rms_e'], 3)}",
+                          NOT_COMPARED))
+    agreement = NOT_COMPARED  # a qualitative thesis statement is judged by its own item
     if f_ok is not None:
-        agreement = rp.bound(p2["f_abs"], f_ok)
+        agreement = bound(p2["f_abs"], f_ok)
     sec.items.append(Item("F_int (N): period 1 [min, max] / period 2 [min, max], mean", f_thesis,
                           f"[{p1['f_min']:.0f}, {p1['f_max']:.0f}] / [{p2['f_min']:.0f}, {p2['f_max']:.0f}], "
                           f"{p2['f_mean']:.0f}", agreement))
     sec.items.append(Item("peak |u| (V), saturated (s): period 1 / period 2", "—",
-                          f"{p1['peak_u']:.2f}, {g(p1['sat'], 2)} / {p2['peak_u']:.2f}, {g(p2['sat'], 2)}",
-                          rp.NOT_COMPARED))
+                          f"{p1['peak_u']:.2f}, {num(p1['sat'], 2)} / {p2['peak_u']:.2f}, {num(p2['sat'], 2)}",
+                          NOT_COMPARED))
 
 
 _CAPTIONS = {
@@ -235,24 +219,24 @@ def _r16(ctx: Any) -> Section:
     m = res.metrics
     p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
     sec = Section("R16", "rig, DSC, Table 8.1, F_int^d = 0", "error < 1 mm; F_int within ±200 N",
-                  f"period 2: {g(p2['max_e'], 3)} mm, F_int within ±{p2['f_abs']:.0f} N; period 1 (adaptation transient, "
-                  f"first reversals): {g(p1['max_e'], 3)} mm, ±{p1['f_abs']:.0f} N")
+                  f"period 2: {num(p2['max_e'], 3)} mm, F_int within ±{p2['f_abs']:.0f} N; period 1 (adaptation transient, "
+                  f"first reversals): {num(p1['max_e'], 3)} mm, ±{p1['f_abs']:.0f} N")
     _periods_items(sec, res, "< 1", 1.0, "within ±200", 200.0)
     var = m.get("supply_variation", [float("nan")] * 2)
     sec.items.append(Item("supply pressure variation", "±10 % (Fig. 8.9)", f"{100 * var[0]:+.1f} % … {100 * var[1]:+.1f} %",
-                          rp.compare(max(abs(var[0]), abs(var[1])), 0.10)))
+                          compare(max(abs(var[0]), abs(var[1])), 0.10)))
     fe = m.get("friction_estimate")
     if fe:
         sec.items.append(Item("F̂_fc vs F_fc of actuator 1: correlation, relative RMS error ('follows': correlation "
                               f"> {_ch67.FOLLOWS_CORRELATION:g})", "follows (Fig. 8.12)",
                               f"{fe['correlation'][0]:.3f}, {fe['relative_rms_error'][0]:.2f}",
-                              rp.holds(fe["correlation"][0] > _ch67.FOLLOWS_CORRELATION)))
+                              holds(fe["correlation"][0] > _ch67.FOLLOWS_CORRELATION)))
     # the thesis's "< 1 mm" is an item of _periods_items (the bound rule), not a check: with Section 8.1's encoder
     # scale errors and Table 8.1's Γ_z = 1 period 2 is above it (the rig study explains why)
     ideal = ctx.extra["ch8_ideal"]
     pi1, pi2 = period_metrics(ideal, 0), period_metrics(ideal, 1)
     sec.body += [f"The ideal rig (ideal sensors, no delay, ideal valves, rigid object, constant supply) under the same "
-                 f"controller: max |e| {g(pi1['max_e'], 3)} / {g(pi2['max_e'], 3)} mm, F_int within ±{pi2['f_abs']:.0f} N "
+                 f"controller: max |e| {num(pi1['max_e'], 3)} / {num(pi2['max_e'], 3)} mm, F_int within ±{pi2['f_abs']:.0f} N "
                  "in period 2 — the non-idealities, not the controller, set the size of the rig's internal force; "
                  "the sweeps below say which.", ""]
     we = ctx.extra["ch8_R16_w_entry"]
@@ -261,7 +245,7 @@ def _r16(ctx: Any) -> Section:
                  "of the regressor are equal (and the two σ12 columns), so only the sums adapt, with the sum of their "
                  "weights, and the scenarios use 1/3 per mass and ½·1e5 per σ12. Read per entry instead (1 per mass, "
                  "1e5 per σ12: 3× and 2× the effective gains) the adaptation is faster: max |e| "
-                 f"{g(w1['max_e'], 3)} / {g(w2['max_e'], 3)} mm, F_int within ±{w1['f_abs']:.0f} / ±{w2['f_abs']:.0f} N.", ""]
+                 f"{num(w1['max_e'], 3)} / {num(w2['max_e'], 3)} mm, F_int within ±{w1['f_abs']:.0f} / ±{w2['f_abs']:.0f} N.", ""]
     gz = ctx.extra["ch8_R16_gz10"]
     q1, q2 = period_metrics(gz, 0), period_metrics(gz, 1)
     fz = gz.metrics.get("friction_estimate", {}).get("correlation", [float("nan")])[0]
@@ -269,8 +253,8 @@ def _r16(ctx: Any) -> Section:
     sec.body += ["The first period's bursts (at the start and at the first reversal) come from the bristle observers: "
                  "Table 8.1's Γ_z0 = Γ_z1 = 1 make their correction Γ_z⁻¹J_aᵀs ten times that of Ch. 7 (Γ_z = 10), and "
                  f"F̂_fc overshoots the friction by kN (correlation with F_fc {f16:.2f}). With Γ_z0 = Γ_z1 = 10 and everything "
-                 f"else as R16: max |e| {g(q1['max_e'], 3)} / {g(q2['max_e'], 3)} mm, F_int within ±{q1['f_abs']:.0f} / "
-                 f"±{q2['f_abs']:.0f} N (periods 1 / 2), correlation {fz:.2f}, saturated {g(q1['sat'] + q2['sat'], 2)} s.", ""]
+                 f"else as R16: max |e| {num(q1['max_e'], 3)} / {num(q2['max_e'], 3)} mm, F_int within ±{q1['f_abs']:.0f} / "
+                 f"±{q2['f_abs']:.0f} N (periods 1 / 2), correlation {fz:.2f}, saturated {num(q1['sat'] + q2['sat'], 2)} s.", ""]
     _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "pressures", "estimates", "friction_states",
                              "friction"], _CAPTIONS)
     return sec
@@ -284,7 +268,7 @@ def _r17(ctx: Any) -> Section:
     p2 = period_metrics(res, 1)
     sec = Section("R17", "rig, proportional control 2000 V/m per actuator (Experiment 2)",
                   "error < 1 mm; much larger internal force than DSC",
-                  f"{g(p2['max_e'], 3)} mm, F_int within ±{p2['f_abs']:.0f} N (see the comparison)")
+                  f"{num(p2['max_e'], 3)} mm, F_int within ±{p2['f_abs']:.0f} N (see the comparison)")
     _periods_items(sec, res, "< 1", 1.0, "larger than DSC's (Fig. 8.13)", None)
     _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
     return sec
@@ -297,9 +281,9 @@ def _r17b(ctx: Any) -> Section:
     smaller = d["f_abs"] <= 0.5 * p["f_abs"]
     sec = Section("R17b", "rig, DSC without force feedback, K_int = 0 (Experiment 3)",
                   "error < 1 mm; much smaller internal force than P-control",
-                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N, below half of P-control's ±{p['f_abs']:.0f} N"
+                  f"{num(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N, below half of P-control's ±{p['f_abs']:.0f} N"
                   if smaller else
-                  f"{g(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N against P-control's ±{p['f_abs']:.0f} N: not "
+                  f"{num(d['max_e'], 3)} mm, F_int within ±{d['f_abs']:.0f} N against P-control's ±{p['f_abs']:.0f} N: not "
                   "much smaller with Table 8.1's Γ_z = 1 (see the note)")
     _periods_items(sec, res, "< 1", 1.0, "much smaller than P-control's (Fig. 8.15)", None)
     sec.items.append(Item("max |F_int| period 2: DSC K_int 0 vs P 2000 V/m", "DSC much smaller (≤ ½)",
@@ -310,7 +294,7 @@ def _r17b(ctx: Any) -> Section:
         sec.notes.append("With Table 8.1's bristle-observer gains Γ_z0 = Γ_z1 = 1 the DSC's internal force is set by the "
                          "bursts at the velocity reversals and the persistent oscillation of the loop mode those gains leave weakly "
                          "damped; with "
-                         f"Ch. 7's Γ_z = 10 the same controller gives ±{gz['f_abs']:.0f} N and {g(gz['max_e'], 3)} mm, "
+                         f"Ch. 7's Γ_z = 10 the same controller gives ±{gz['f_abs']:.0f} N and {num(gz['max_e'], 3)} mm, "
                          f"below half of P-control's ±{p['f_abs']:.0f} N (each workstation on its own encoder: "
                          f"±{loc['f_abs']:.0f} N). The kilonewton force of the earlier model came from pairing the delayed "
                          "object position with the receiver's own X^d; see the section on the rig's encoder scale errors "
@@ -321,8 +305,8 @@ def _r17b(ctx: Any) -> Section:
 
 def _r18(ctx: Any) -> Section:
     """Experiment 4 (DSC, K_int 0, adaptation off) against Experiment 3 (R17b: the same with adaptation)."""
-    from . import _verdicts as vd
-    from ._settle_adaptation import R18_HEADING, r18_comparison, r18_figure
+    from . import model as vd
+    from .settle_adaptation import R18_HEADING, r18_comparison, r18_figure
 
     res, r17b = ctx.res("R18"), ctx.res("R17b")
     cmp = r18_comparison(res, r17b)
@@ -331,20 +315,20 @@ def _r18(ctx: Any) -> Section:
     sec = Section("R18", "rig, DSC without adaptation and without force feedback, K_int = 0 (Experiment 4)",
                   "max error ≈ 3 mm, larger than with adaptation; internal force not significantly changed "
                   "from Experiment 3",
-                  f"max error {g(whole, 3)} mm; max |F_int| per period "
+                  f"max error {num(whole, 3)} mm; max |F_int| per period "
                   + " / ".join(f"{p['R18']['f_abs']:.0f}" for p in per) + " N against R17b's "
                   + " / ".join(f"{p['R17b']['f_abs']:.0f}" for p in per) + " N")
-    sec.items.append(Item("max |e| (mm), whole run", "≈ 3", g(whole, 3), vd.compare(whole, 3.0)))
+    sec.items.append(Item("max |e| (mm), whole run", "≈ 3", num(whole, 3), vd.compare(whole, 3.0)))
     sec.items.append(Item("max |e| period 2 (mm): R18 / R17b (with adaptation)", "larger without adaptation",
-                          f"{g(per[1]['R18']['max_e'], 3)} / {g(per[1]['R17b']['max_e'], 3)}",
+                          f"{num(per[1]['R18']['max_e'], 3)} / {num(per[1]['R17b']['max_e'], 3)}",
                           vd.holds(per[1]["R18"]["max_e"] > per[1]["R17b"]["max_e"])))
     for k, p in enumerate(per):
         sec.items.append(Item(f"max |F_int| period {k + 1} (N): R18 / R17b", "not significantly changed",
-                              f"{p['R18']['f_abs']:.0f} / {p['R17b']['f_abs']:.0f} ({g(p['f_ratio'], 2)}×; "
-                              f"RMS {g(p['f_rms_ratio'], 2)}×)",
+                              f"{p['R18']['f_abs']:.0f} / {p['R17b']['f_abs']:.0f} ({num(p['f_ratio'], 2)}×; "
+                              f"RMS {num(p['f_rms_ratio'], 2)}×)",
                               vd.holds(p["f_unchanged"])))
     sec.checks.append(Check("adapt = false: every parameter estimate stays at its initial value",
-                            cmp["estimate_change"] == 0.0, f"largest change {g(cmp['estimate_change'], 3)}"))
+                            cmp["estimate_change"] == 0.0, f"largest change {num(cmp['estimate_change'], 3)}"))
     sec.checks.append(Check("R18 differs from R17b in controller.adapt only", cmp["differences"] == ["controller.adapt"],
                             ", ".join(cmp["differences"]) or "none"))
     rows = ["| period | scenario | max \\|e\\| (mm) | RMS e (mm) | F_int [min, max] (N) | RMS F_int (N) |",
@@ -352,19 +336,19 @@ def _r18(ctx: Any) -> Section:
     for k, p in enumerate(per):
         for sid in ("R17b", "R18"):
             q = p[sid]
-            rows.append(f"| {k + 1} | {sid} | {g(q['max_e'], 3)} | {g(q['rms_e'], 3)} | [{q['f_min']:.0f}, {q['f_max']:.0f}] "
+            rows.append(f"| {k + 1} | {sid} | {num(q['max_e'], 3)} | {num(q['rms_e'], 3)} | [{q['f_min']:.0f}, {q['f_max']:.0f}] "
                         f"| {q['f_rms']:.0f} |")
     sec.body += ["Thesis Fig. 8.18's caption: \"desired internal force set to zero, no force feedback, no adaptation\"; "
                  "the thesis compares it with Experiment 3 (R17b, the same with adaptation): \"the internal force seems "
                  "not to change significantly\". R18 is R17b with `adapt = false` (every estimate held at its initial "
                  "value; the bristle observers and the filter F^d run). Per period of the travel:", "", *rows, "",
-                 f"Verdict (max |F_int| within ±{rp.REL_MATCH:.0%} of R17b's, the report's rule): "
-                 + "; ".join(f"period {k + 1}: {g(p['f_ratio'], 2)}× — "
+                 f"Verdict (max |F_int| within ±{REL_MATCH:.0%} of R17b's, the report's rule): "
+                 + "; ".join(f"period {k + 1}: {num(p['f_ratio'], 2)}× — "
                              + ("not significantly changed" if p["f_unchanged"] else "**changed**")
                              for k, p in enumerate(per)) + ". "
                  + ("The thesis's statement holds." if all(p["f_unchanged"] for p in per) else
                     "The thesis's statement holds only where both runs still carry their initial estimates "
-                    f"(period 1, {g(per[0]['f_ratio'], 2)}×); in period 2 the adaptive R17b's internal force has fallen "
+                    f"(period 1, {num(per[0]['f_ratio'], 2)}×); in period 2 the adaptive R17b's internal force has fallen "
                     f"to {per[1]['R17b']['f_abs']:.0f} N while R18 keeps {per[1]['R18']['f_abs']:.0f} N. Adaptation is the "
                     "one factor that differs; the section \"" + R18_HEADING + "\" shows that it acts through the "
                     "estimate values it reaches, not through the adaptation running."), ""]
@@ -380,11 +364,11 @@ def _r19(ctx: Any) -> Section:
     p2, r16 = period_metrics(res, 1), period_metrics(ctx.res("R16"), 1)
     shift = p2["f_mean"] - r16["f_mean"]
     sec = Section("R19", "rig, DSC, F_int^d = −444.8 N (Experiment 5)", "F_int shifts ≈ −400 N; error unchanged",
-                  f"mean F_int shifts by {shift:.0f} N; period-2 error {g(p2['max_e'], 3)} mm (R16 {g(r16['max_e'], 3)} mm)")
+                  f"mean F_int shifts by {shift:.0f} N; period-2 error {num(p2['max_e'], 3)} mm (R16 {num(r16['max_e'], 3)} mm)")
     sec.items.append(Item("shift of the mean internal force, period 2 (N)", "≈ −400", f"{shift:.0f}",
-                          rp.compare(shift, -400.0, signed=True)))
-    sec.items.append(Item("max |e| period 2 (mm), R19 / R16", "unchanged", f"{g(p2['max_e'], 3)} / {g(r16['max_e'], 3)}",
-                          rp.compare(p2["max_e"], r16["max_e"])))
+                          compare(shift, -400.0, signed=True)))
+    sec.items.append(Item("max |e| period 2 (mm), R19 / R16", "unchanged", f"{num(p2['max_e'], 3)} / {num(r16['max_e'], 3)}",
+                          compare(p2["max_e"], r16["max_e"])))
     _periods_items(sec, res, "< 1", 1.0, "around −444.8 (Fig. 8.23)", None)
     _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
     return sec
@@ -431,15 +415,15 @@ def comparison_md(ctx: Any) -> list[str]:
             ("R16: DSC, K_int 2.25", ctx.res("R16"))]
     for label, res in rows:
         p1, p2 = period_metrics(res, 0), period_metrics(res, 1)
-        lines.append(f"| {label} | {g(p1['max_e'], 3)} / {g(p2['max_e'], 3)} | {g(p2['rms_e'], 3)} | "
+        lines.append(f"| {label} | {num(p1['max_e'], 3)} / {num(p2['max_e'], 3)} | {num(p2['rms_e'], 3)} | "
                      f"[{p2['f_min']:.0f}, {p2['f_max']:.0f}] | {max(p1['peak_u'], p2['peak_u']):.2f} | "
-                     f"{g(p1['sat'] + p2['sat'], 2)} |")
+                     f"{num(p1['sat'] + p2['sat'], 2)} |")
     loc = ctx.extra["ch8_R17b_local"]
-    lines += [f"| R17b with `object_position = \"local\"` | — / {g(loc['max_e'], 3)} | {g(loc['rms_e'], 3)} | "
-              f"[{loc['f_min']:.0f}, {loc['f_max']:.0f}] | {loc['peak_u']:.2f} | {g(loc['sat'], 2)} |"]
+    lines += [f"| R17b with `object_position = \"local\"` | — / {num(loc['max_e'], 3)} | {num(loc['rms_e'], 3)} | "
+              f"[{loc['f_min']:.0f}, {loc['f_max']:.0f}] | {loc['peak_u']:.2f} | {num(loc['sat'], 2)} |"]
     gz = ctx.extra["ch8_R17b_gz10"]
-    lines += [f"| R17b with Ch. 7's Γ_z0 = Γ_z1 = 10 | — / {g(gz['max_e'], 3)} | {g(gz['rms_e'], 3)} | "
-              f"[{gz['f_min']:.0f}, {gz['f_max']:.0f}] | {gz['peak_u']:.2f} | {g(gz['sat'], 2)} |", ""]
+    lines += [f"| R17b with Ch. 7's Γ_z0 = Γ_z1 = 10 | — / {num(gz['max_e'], 3)} | {num(gz['rms_e'], 3)} | "
+              f"[{gz['f_min']:.0f}, {gz['f_max']:.0f}] | {gz['peak_u']:.2f} | {num(gz['sat'], 2)} |", ""]
     fig = Figure(figsize=(10.0, 6.0), layout="constrained")
     ax = fig.subplots(2, 1, sharex=True)
     for label, res in rows[:2]:
@@ -502,12 +486,12 @@ def sweeps_md(ctx: Any) -> list[str]:
 
         def stat(r: dict[str, Any], f: str, d: int = 3) -> str:
             v = [s[f] for s in r["runs"]]
-            return f"{g(float(np.mean(v)), d)} [{g(min(v), d)}, {g(max(v), d)}]"
+            return f"{num(float(np.mean(v)), d)} [{num(min(v), d)}, {num(max(v), d)}]"
 
         for i, r in enumerate(rows):
             mark = " (rig)" if abs(r["value"] - nominal) < 1e-12 else ""
-            row = (f"| {g(r['value'], 3)}{mark} | {stat(r, 'e2')} | {stat(r, 'f2', 3)} | {stat(r, 'e1')} | "
-                   f"{g(float(np.mean([s['sat'] for s in r['runs']])), 2)} |")
+            row = (f"| {num(r['value'], 3)}{mark} | {stat(r, 'e2')} | {stat(r, 'f2', 3)} | {stat(r, 'e1')} | "
+                   f"{num(float(np.mean([s['sat'] for s in r['runs']])), 2)} |")
             if extra:
                 row += f" {stat(extra[i], 'e2')} | {stat(extra[i], 'f2', 3)} |"
             lines.append(row)
@@ -528,7 +512,7 @@ def _sweep_findings(sw: dict[str, list[dict[str, Any]]]) -> list[str]:
     def first_above(rows: list[dict[str, Any]], f: str, limit: float) -> str:
         for r in rows:
             if mean(r, f) > limit:
-                return g(r["value"], 3)
+                return num(r["value"], 3)
         return "none in the range"
 
     v, d, e, dl, vc = sw["valve_tau"], sw["network_delay"], sw["encoder"], sw["network_delay_local"], sw["velocity_cutoff"]
@@ -542,24 +526,24 @@ def _sweep_findings(sw: dict[str, list[dict[str, Any]]]) -> list[str]:
             f"sample (the rig) {mean(d[1], 'f2'):.0f} N; the first delay above ±200 N: {first_above(d, 'f2', 200.0)} samples. "
             "The delayed quantity is the object position (with its X^d) workstation 2 receives from actuator 1's encoder; "
             f"with each workstation on its own encoder the same delays give {mean(dl[1], 'f2'):.0f} N (1 sample) and "
-            f"{mean(dl[-1], 'f2'):.0f} N ({g(dl[-1]['value'], 3)} samples). Why a delay acts through the adaptation, "
+            f"{mean(dl[-1], 'f2'):.0f} N ({num(dl[-1]['value'], 3)} samples). Why a delay acts through the adaptation, "
             "and the pairing of the delayed position with X^d, are in the section on the network delay's mechanism.",
-            f"- Valve lag: max |e| in period 2 is {g(mean(v[0], 'e2'), 3)} mm with ideal valves and "
-            f"{g(mean(nominal_row(v, 0.909), 'e2'), 3)} mm at the rig's τ₁ = 0.909 ms; the first τ₁ where it exceeds twice "
+            f"- Valve lag: max |e| in period 2 is {num(mean(v[0], 'e2'), 3)} mm with ideal valves and "
+            f"{num(mean(nominal_row(v, 0.909), 'e2'), 3)} mm at the rig's τ₁ = 0.909 ms; the first τ₁ where it exceeds twice "
             f"the rig's value: {first_above(v, 'e2', 2 * mean(nominal_row(v, 0.909), 'e2'))} ms "
-            f"({g(mean(v[-1], 'e2'), 3)} mm, {mean(v[-1], 'f2'):.0f} N at {g(v[-1]['value'], 3)} ms).",
-            f"- Encoder resolution: at the rig's {g(e[2]['value'], 3)} mm max |e| is {g(mean(e[2], 'e2'), 3)} mm (ideal "
-            f"encoder {g(mean(e[0], 'e2'), 3)} mm); the first resolution where it exceeds twice the rig's value: "
-            f"{first_above(e, 'e2', 2 * mean(e[2], 'e2'))} mm; at {g(e[-1]['value'], 3)} mm max |F_int| is "
+            f"({num(mean(v[-1], 'e2'), 3)} mm, {mean(v[-1], 'f2'):.0f} N at {num(v[-1]['value'], 3)} ms).",
+            f"- Encoder resolution: at the rig's {num(e[2]['value'], 3)} mm max |e| is {num(mean(e[2], 'e2'), 3)} mm (ideal "
+            f"encoder {num(mean(e[0], 'e2'), 3)} mm); the first resolution where it exceeds twice the rig's value: "
+            f"{first_above(e, 'e2', 2 * mean(e[2], 'e2'))} mm; at {num(e[-1]['value'], 3)} mm max |F_int| is "
             f"{mean(e[-1], 'f2'):.0f} N.",
             f"- Velocity filter: the cut-off trades the filter's lag against the encoder's quantization noise in the "
-            f"difference ({g(e[2]['value'], 3)} mm per 1 ms sample is {g(e[2]['value'], 3)} m/s). Ideal velocity sensor: "
-            f"max |e| {g(mean(vc[0], 'e2'), 3)} mm (period 2); among the filters the best is "
-            f"{g(best['value'], 3)} Hz ({g(mean(best, 'e2'), 3)} mm), the worst {g(worst['value'], 3)} Hz "
-            f"({g(mean(worst, 'e2'), 3)} mm, {mean(worst, 'f2'):.0f} N); the 50 Hz assumed here gives "
-            f"{g(mean(vc[3], 'e2'), 3)} mm. The thesis does not describe its filter.",
+            f"difference ({num(e[2]['value'], 3)} mm per 1 ms sample is {num(e[2]['value'], 3)} m/s). Ideal velocity sensor: "
+            f"max |e| {num(mean(vc[0], 'e2'), 3)} mm (period 2); among the filters the best is "
+            f"{num(best['value'], 3)} Hz ({num(mean(best, 'e2'), 3)} mm), the worst {num(worst['value'], 3)} Hz "
+            f"({num(mean(worst, 'e2'), 3)} mm, {mean(worst, 'f2'):.0f} N); the 50 Hz assumed here gives "
+            f"{num(mean(vc[3], 'e2'), 3)} mm. The thesis does not describe its filter.",
             f"- Resolution of these sweeps: below the degradation thresholds the period-2 error moves between "
-            f"{g(lo_e, 3)} and {g(hi_e, 3)} mm (means over the seeds) without a trend — with Table 8.1's adaptation gains "
+            f"{num(lo_e, 3)} and {num(hi_e, 3)} mm (means over the seeds) without a trend — with Table 8.1's adaptation gains "
             "the estimates are still moving in the second period and small changes shift where the bursts fall — so "
             "only the large effects (the network delay on the internal force; long valve lags; coarse encoders) are "
             "resolved; the error differences of a few tenths of a millimetre are not.", ""]

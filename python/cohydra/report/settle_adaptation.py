@@ -9,8 +9,8 @@ shipped. The explanation runs then freeze the estimates (``adapt = false``, ``es
 the values each adaptive run reached, and at mixtures of those and the exact values, in continuous
 mode and at 1 kHz, so that the rate and the estimate values are switched one at a time.
 
-:func:`study` does the runs (called by ``_reproduce_ch67.sampled_study``); :func:`study_md` renders
-the sampled-data section (called by ``_reproduce_ch67.sampled_md``); the report interface
+:func:`study` does the runs (called by ``ch67.sampled_study``); :func:`study_md` renders
+the sampled-data section (called by ``ch67.sampled_md``); the report interface
 :func:`prepare` / :func:`md` / :func:`explains` adds the section on what the adaptation does.
 """
 
@@ -24,10 +24,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter
 
-from . import reproduce as rp
-from ._verdicts import REL_MATCH
-from .result import SimResult
-from .scenario import Scenario, load_scenario, run
+from ..result import SimResult
+from ..scenario import Scenario, load_scenario, run
+from .format import cell, num
+from .model import REL_MATCH
 
 __all__ = ["EXACT", "HEADING", "R18_HEADING", "RATES_HZ", "ROBOT2_GAINS", "SPEC_PREDICTION", "STUDY_HEADING", "estimate_blocks",
            "explain", "explains", "md", "prepare", "r18_comparison", "r18_figure", "r18_frozen_study", "r18_md", "robot2_md", "robot2_study",
@@ -35,7 +35,7 @@ __all__ = ["EXACT", "HEADING", "R18_HEADING", "RATES_HZ", "ROBOT2_GAINS", "SPEC_
 
 #: Heading of the section on what the adaptation does.
 HEADING = "What the adaptation does to R15's periodic error"
-#: Heading of the sampled-data section (rendered by ``_reproduce_ch67.sampled_md``).
+#: Heading of the sampled-data section (rendered by ``ch67.sampled_md``).
 STUDY_HEADING = "Sampled-data study: R15 under DSC, with and without adaptation"
 #: Control rates (Hz).
 RATES_HZ: tuple[float, ...] = (1000.0, 2000.0, 5000.0, 10000.0, 20000.0)
@@ -50,7 +50,7 @@ _AT_BOUND = 1e-3
 _EXPLAIN_RATE = 1000.0
 
 
-def _sampled(base: Scenario, rate: float, method: str = "euler") -> SimResult:
+def sampled_run(base: Scenario, rate: float, method: str = "euler") -> SimResult:
     """``base`` sampled at ``rate`` (ZOH on U), plant by dopri5 with h_max = period, recorded every 1 ms."""
     period = 1.0 / rate
     sc = base.with_changes({"simulation.mode": "sampled", "simulation.period": period,
@@ -60,7 +60,7 @@ def _sampled(base: Scenario, rate: float, method: str = "euler") -> SimResult:
     return run(sc, progress=False)
 
 
-def _row(label: str, res: SimResult, wall: float) -> dict[str, Any]:
+def study_row(label: str, res: SimResult, wall: float) -> dict[str, Any]:
     """Per-segment max / RMS / amplitude (max over the last full period) of ‖(e_x, e_y)‖ (mm)."""
     m = res.metrics
     row: dict[str, Any] = {"label": label, "peak_abs_u": m["peak_abs_u"], "sat": m["saturation_time"],
@@ -80,15 +80,15 @@ def sweep(base: Scenario, rates_hz: Sequence[float] = RATES_HZ, methods: Sequenc
     """
     t0 = time.perf_counter()
     cont = run(base, progress=False)
-    out: dict[str, Any] = {"continuous": _row("continuous", cont, time.perf_counter() - t0),
+    out: dict[str, Any] = {"continuous": study_row("continuous", cont, time.perf_counter() - t0),
                            "sampled": {}, "rates": list(rates_hz)}
     runs: dict[Any, SimResult] = {"continuous": cont}
     for k, method in enumerate(methods):
         rows = []
         for rate in rates_hz:
             t0 = time.perf_counter()
-            res = _sampled(base, rate, method)
-            rows.append(_row(f"{rate / 1e3:g} kHz", res, time.perf_counter() - t0))
+            res = sampled_run(base, rate, method)
+            rows.append(study_row(f"{rate / 1e3:g} kHz", res, time.perf_counter() - t0))
             if k == 0 and rate == _EXPLAIN_RATE:
                 runs[rate] = res
         out["sampled"][method] = rows
@@ -192,15 +192,15 @@ def explain(base: Scenario, exact_cont: SimResult, adaptive_runs: dict[Any, SimR
         ("exact", "exact (= case a)", nominal),
         ("diff12", "exact, except σ̂12 of " + ", ".join(_short(blocks[i][2]) for i in diff12)
          + f" at the {rate / 1e3:g} kHz run's value (upper bound)", e_diff12),
-        ("cont", f"frozen at the continuous adaptive run's values at t = {rp._g(t_freeze, 3)} s", f_cont),
-        ("rate", f"frozen at the {rate / 1e3:g} kHz adaptive run's values at t = {rp._g(t_freeze, 3)} s", f_rate),
+        ("cont", f"frozen at the continuous adaptive run's values at t = {num(t_freeze, 3)} s", f_cont),
+        ("rate", f"frozen at the {rate / 1e3:g} kHz adaptive run's values at t = {num(t_freeze, 3)} s", f_rate),
         ("rate_no12", f"the {rate / 1e3:g} kHz run's values with every σ̂12 exact", rate_no12),
     ]
     frozen = []
     for key, label, est in cases:
         sc = base.with_changes({"controller.adapt": False, "controller.estimates_hat0": [float(v) for v in est]})
         rc = run(sc, progress=False) if key != "exact" else exact_cont
-        rs = _sampled(sc, rate)
+        rs = sampled_run(sc, rate)
         frozen.append({"key": key, "label": label, "continuous": _amp(rc), "sampled": _amp(rs)})
     return {"names": [b[2] for b in blocks], "blocks": [b[1] for b in blocks], "nominal": nominal,
             "bounds": (lo_s, hi_s), "t_freeze": t_freeze, "t_1hz": t_1hz, "drift": drift, "frozen": frozen,
@@ -216,7 +216,7 @@ def study(sid: str = "R15", rates_hz: Sequence[float] = RATES_HZ) -> dict[str, A
     out: dict[str, Any] = {"rates": list(rates_hz)}
     out["exact"] = sweep(exact_base, rates_hz, keep=True)
     out["adaptive"] = sweep(base, rates_hz, keep=True)
-    out["rk4"] = {case: _row("1 kHz", _sampled(b, _EXPLAIN_RATE, "rk4"), 0.0)
+    out["rk4"] = {case: study_row("1 kHz", sampled_run(b, _EXPLAIN_RATE, "rk4"), 0.0)
                   for case, b in (("exact", exact_base), ("adaptive", base))}
     out["explain"] = explain(base, out["exact"]["runs"]["continuous"], out["adaptive"]["runs"])
     for case in ("exact", "adaptive"):
@@ -231,7 +231,8 @@ def _val(st: dict[str, Any], case: str, rate: float, lab: str, key: str = "amp")
     return st[case]["sampled"]["euler"][st["rates"].index(rate)]["segments"][lab][key]
 
 
-def _cont(st: dict[str, Any], case: str, lab: str, key: str = "amp") -> float:
+def continuous_error(st: dict[str, Any], case: str, lab: str, key: str = "amp") -> float:
+    """The continuous-mode run's error ``key`` (default: the amplitude) in segment ``lab`` of study case ``case``."""
     return st[case]["continuous"]["segments"][lab][key]
 
 
@@ -242,7 +243,7 @@ SPEC_PREDICTION: dict[str, tuple[float, float]] = {"continuous": (0.07, 0.16), "
 
 def spec_prediction_holds(st: dict[str, Any]) -> bool:
     """Whether case (a) gives SPEC §4's four amplitudes, each within the report's ±25 %."""
-    got = {"continuous": (_cont(st, "exact", "0.2 Hz"), _cont(st, "exact", "1 Hz")),
+    got = {"continuous": (continuous_error(st, "exact", "0.2 Hz"), continuous_error(st, "exact", "1 Hz")),
            "1 kHz": (_val(st, "exact", 1000.0, "0.2 Hz"), _val(st, "exact", 1000.0, "1 Hz"))}
     return all(abs(v / p - 1.0) <= REL_MATCH for k, ps in SPEC_PREDICTION.items() for v, p in zip(got[k], ps, strict=True))
 
@@ -261,7 +262,7 @@ def sampled_figure(st: dict[str, Any]) -> Figure:
         vals = []
         for case, (color, style, name) in styles.items():
             ys = [_val(st, case, r, lab, key) for r in st["rates"]]
-            c = _cont(st, case, lab, key)
+            c = continuous_error(st, case, lab, key)
             a.loglog(rates, ys, style, color=color, label=f"{name}, sampled")
             a.axhline(c, color=color, lw=1.2, ls="--", label=f"{name}, continuous")
             vals += ys + [c]
@@ -280,7 +281,6 @@ def sampled_figure(st: dict[str, Any]) -> Figure:
 
 def study_md(ctx: Any, st: dict[str, Any]) -> list[str]:
     """The sampled-data section: both sweeps, the figure and the conclusion."""
-    g = rp._g
     rates = st["rates"]
     lo, hi = min(rates), max(rates)
     lines = [f"## {STUDY_HEADING}", "",
@@ -296,10 +296,10 @@ def study_md(ctx: Any, st: dict[str, Any]) -> list[str]:
 
     def cells(row: dict[str, Any]) -> str:
         s = row["segments"]
-        out = [g(s["start transient"]["max"], 3)]
-        out += [f"{g(s[lab]['amp'], 3)} / {g(s[lab]['max'], 3)}" for lab in _LABELS[1:]]
+        out = [num(s["start transient"]["max"], 3)]
+        out += [f"{num(s[lab]['amp'], 3)} / {num(s[lab]['max'], 3)}" for lab in _LABELS[1:]]
         stop = " (stopped)" if row["stopped"] else ""
-        return " | ".join(out) + f" | {row['peak_abs_u']:.2f} | {g(row['sat'], 2)}{stop}"
+        return " | ".join(out) + f" | {row['peak_abs_u']:.2f} | {num(row['sat'], 2)}{stop}"
 
     for case, name in (("exact", "(a) adapt = false, exact"), ("adaptive", "(b) adaptive (shipped)")):
         lines.append(f"| {name} | continuous | {cells(st[case]['continuous'])} |")
@@ -311,28 +311,28 @@ def study_md(ctx: Any, st: dict[str, Any]) -> list[str]:
     lines += [f"![R15: error against control rate, with and without adaptation]({link})", "",
               "*R15 error against control rate (log-log): red, adaptation off with exact estimates; blue, adaptation "
               "on; dashed, continuous mode of the same case.*", ""]
-    a_c, a_lo, a_hi = _cont(st, "exact", "1 Hz"), _val(st, "exact", lo, "1 Hz"), _val(st, "exact", hi, "1 Hz")
-    a_c2, a_lo2 = _cont(st, "exact", "0.2 Hz"), _val(st, "exact", lo, "0.2 Hz")
-    b_c, b_lo = _cont(st, "adaptive", "1 Hz"), _val(st, "adaptive", lo, "1 Hz")
-    b_c2, b_lo2 = _cont(st, "adaptive", "0.2 Hz"), _val(st, "adaptive", lo, "0.2 Hz")
+    a_c, a_lo, a_hi = continuous_error(st, "exact", "1 Hz"), _val(st, "exact", lo, "1 Hz"), _val(st, "exact", hi, "1 Hz")
+    a_c2, a_lo2 = continuous_error(st, "exact", "0.2 Hz"), _val(st, "exact", lo, "0.2 Hz")
+    b_c, b_lo = continuous_error(st, "adaptive", "1 Hz"), _val(st, "adaptive", lo, "1 Hz")
+    b_c2, b_lo2 = continuous_error(st, "adaptive", "0.2 Hz"), _val(st, "adaptive", lo, "0.2 Hz")
     mono_a = all(_val(st, "exact", x, "1 Hz") > _val(st, "exact", y, "1 Hz") > a_c for x, y in zip(rates, rates[1:]))
     spec_ok = spec_prediction_holds(st)
     rk = max(abs(st["rk4"][c]["segments"][lab]["amp"] / _val(st, c, lo, lab) - 1.0)
              for c in ("exact", "adaptive") for lab in _LABELS[1:])
     lines += [
         f"**(a) The hold alone.** With exact, non-adapting estimates the zero-order hold makes the periodic error "
-        f"*larger*: at {lo / 1e3:g} kHz the 1 Hz amplitude is {g(a_lo, 3)} mm against {g(a_c, 3)} mm in continuous "
-        f"mode ({g(a_lo / a_c, 2)}×), the 0.2 Hz amplitude {g(a_lo2, 3)} against {g(a_c2, 3)} mm "
-        f"({g(a_lo2 / a_c2, 2)}×); "
+        f"*larger*: at {lo / 1e3:g} kHz the 1 Hz amplitude is {num(a_lo, 3)} mm against {num(a_c, 3)} mm in continuous "
+        f"mode ({num(a_lo / a_c, 2)}×), the 0.2 Hz amplitude {num(a_lo2, 3)} against {num(a_c2, 3)} mm "
+        f"({num(a_lo2 / a_c2, 2)}×); "
         + ("the sampled error falls monotonically towards the continuous value as the rate grows "
            if mono_a else "the sampled error approaches the continuous value as the rate grows ")
-        + f"({g(a_hi, 3)} mm at {hi / 1e3:g} kHz). SPEC §4 predicted ≈ 0.07 / 0.16 mm continuous and ≈ 0.6 / 1.7 mm "
-        f"at 1 kHz (0.2 Hz / 1 Hz) for this case: measured {g(a_c2, 2)} / {g(a_c, 2)} and {g(a_lo2, 2)} / "
-        f"{g(a_lo, 2)} mm — " + (f"the prediction **holds** (each within {REL_MATCH:.0%})." if spec_ok
+        + f"({num(a_hi, 3)} mm at {hi / 1e3:g} kHz). SPEC §4 predicted ≈ 0.07 / 0.16 mm continuous and ≈ 0.6 / 1.7 mm "
+        f"at 1 kHz (0.2 Hz / 1 Hz) for this case: measured {num(a_c2, 2)} / {num(a_c, 2)} and {num(a_lo2, 2)} / "
+        f"{num(a_lo, 2)} mm — " + (f"the prediction **holds** (each within {REL_MATCH:.0%})." if spec_ok
                                   else f"the prediction does **not** hold within {REL_MATCH:.0%}."),
         "",
-        f"**(b) With adaptation** (as shipped) the order is reversed: {g(b_lo, 3)} mm at {lo / 1e3:g} kHz against "
-        f"{g(b_c, 3)} mm continuous at 1 Hz ({g(b_lo / b_c, 2)}×), {g(b_lo2, 3)} against {g(b_c2, 3)} mm at 0.2 Hz. "
+        f"**(b) With adaptation** (as shipped) the order is reversed: {num(b_lo, 3)} mm at {lo / 1e3:g} kHz against "
+        f"{num(b_c, 3)} mm continuous at 1 Hz ({num(b_lo / b_c, 2)}×), {num(b_lo2, 3)} against {num(b_c2, 3)} mm at 0.2 Hz. "
         "The next section separates the rate from the estimate values by switching them one at a time. RK4 sub-stepping of the controller states at 1 kHz changes the amplitudes by at most "
         f"{rk:.0%} in either case, so what separates the sampled loop from the continuous one is the hold on U and "
         "the held measurement, not the integration of the controller states.", ""]
@@ -371,7 +371,6 @@ def _drift_figure(ex: dict[str, Any]) -> Figure:
 
 def md(ctx: Any) -> list[str]:
     """The section on what the adaptation does to the periodic error."""
-    g = rp._g
     st = ctx.extra["ch67_study"]
     ex = st["explain"]
     rate = ex["rate"]
@@ -379,15 +378,15 @@ def md(ctx: Any) -> list[str]:
     dc, dr = ex["drift"]["continuous"], ex["drift"][rate]
     lines = [f"## {HEADING}", "",
              "The DSC estimates of R15 do not converge (the thesis says so too); several run into the projection "
-             f"bounds [{g(lo_s, 2)}, {g(hi_s, 2)}] × truth. Estimates at a bound at the end of the run:", "",
+             f"bounds [{num(lo_s, 2)}, {num(hi_s, 2)}] × truth. Estimates at a bound at the end of the run:", "",
              "| loop | estimates at a bound at t_end |", "|---|---|",
-             "| continuous | " + (rp._cell(", ".join(f"{n} ({w})" for n, w in dc["at_bound_end"])) or "none") + " |",
-             f"| {rate / 1e3:g} kHz | " + (rp._cell(", ".join(f"{n} ({w})" for n, w in dr["at_bound_end"])) or "none")
+             "| continuous | " + (cell(", ".join(f"{n} ({w})" for n, w in dc["at_bound_end"])) or "none") + " |",
+             f"| {rate / 1e3:g} kHz | " + (cell(", ".join(f"{n} ({w})" for n, w in dr["at_bound_end"])) or "none")
              + " |", ""]
     s12 = [i for i, b in enumerate(ex["blocks"]) if b == "sigma12"]
 
     def course(d: dict[str, Any], i: int) -> str:
-        return f"{g(d['ratio_1hz_start'][i], 2)}× → {g(d['ratio_end'][i], 2)}×"
+        return f"{num(d['ratio_1hz_start'][i], 2)}× → {num(d['ratio_end'][i], 2)}×"
 
     flips = [_short(ex["names"][i]) for i in s12
              if np.isclose(dc["ratio_1hz_start"][i], hi_s, rtol=_AT_BOUND)
@@ -395,9 +394,9 @@ def md(ctx: Any) -> list[str]:
     first = [t for n, t in dr["first_bound_t"].items() if n.startswith("σ̂12")]
     lines += [
         "How σ̂12 (the viscous coefficient σ1 + σ2 of each cylinder) moves over the 1 Hz segment "
-        f"(t = {g(ex['t_1hz'], 3)} s → end), continuous / {rate / 1e3:g} kHz: "
+        f"(t = {num(ex['t_1hz'], 3)} s → end), continuous / {rate / 1e3:g} kHz: "
         + "; ".join(f"{_short(ex['names'][i])}: {course(dc, i)} / {course(dr, i)}" for i in s12) + ". "
-        + (f"σ̂12 first reaches a bound at t = {g(min(first), 2)} s in the {rate / 1e3:g} kHz run. " if first else "")
+        + (f"σ̂12 first reaches a bound at t = {num(min(first), 2)} s in the {rate / 1e3:g} kHz run. " if first else "")
         + (f"In continuous mode σ̂12 of {', '.join(flips)} leaves the upper bound during the 1 Hz segment and swings "
            f"down to the lower bound (the figure); at {rate / 1e3:g} kHz it stays at the upper bound. " if flips else "")
         + "The two adaptive runs therefore meet the 1 Hz segment with different estimates.", ""]
@@ -413,8 +412,8 @@ def md(ctx: Any) -> list[str]:
     rows = [("adaptation on (shipped)", ad["continuous"], ad[rate])] + \
         [(f["label"], f["continuous"], f["sampled"]) for f in ex["frozen"]]
     for label, c, s in rows:
-        lines.append(f"| {rp._cell(label)} | {g(c['0.2 Hz'], 3)} / {g(s['0.2 Hz'], 3)} | {g(c['1 Hz'], 3)} / "
-                     f"{g(s['1 Hz'], 3)} | {g(s['1 Hz'] / c['1 Hz'], 2)}× |")
+        lines.append(f"| {cell(label)} | {num(c['0.2 Hz'], 3)} / {num(s['0.2 Hz'], 3)} | {num(c['1 Hz'], 3)} / "
+                     f"{num(s['1 Hz'], 3)} | {num(s['1 Hz'] / c['1 Hz'], 2)}× |")
     fz = {f["key"]: f for f in ex["frozen"]}
     rep_c = abs(fz["cont"]["continuous"]["1 Hz"] / ad["continuous"]["1 Hz"] - 1.0)
     rep_s = abs(fz["rate"]["sampled"]["1 Hz"] / ad[rate]["1 Hz"] - 1.0)
@@ -426,20 +425,20 @@ def md(ctx: Any) -> list[str]:
     h_ex = fz["exact"]["sampled"]["1 Hz"] / fz["exact"]["continuous"]["1 Hz"]
     lines += ["",
               "What the two show: "
-              + (f"frozen at the values each adaptive run had at t = {g(ex['t_freeze'], 3)} s, the non-adapting loop "
-                 f"reproduces that run's 1 Hz error (continuous {g(fz['cont']['continuous']['1 Hz'], 3)} against "
-                 f"{g(ad['continuous']['1 Hz'], 3)} mm, {rate / 1e3:g} kHz {g(fz['rate']['sampled']['1 Hz'], 3)} against "
-                 f"{g(ad[rate]['1 Hz'], 3)} mm), so it is the estimate values, not the adaptation's own dynamics, "
+              + (f"frozen at the values each adaptive run had at t = {num(ex['t_freeze'], 3)} s, the non-adapting loop "
+                 f"reproduces that run's 1 Hz error (continuous {num(fz['cont']['continuous']['1 Hz'], 3)} against "
+                 f"{num(ad['continuous']['1 Hz'], 3)} mm, {rate / 1e3:g} kHz {num(fz['rate']['sampled']['1 Hz'], 3)} against "
+                 f"{num(ad[rate]['1 Hz'], 3)} mm), so it is the estimate values, not the adaptation's own dynamics, "
                  "that set the periodic error. " if reproduces else
-                 f"frozen at the values each adaptive run had at t = {g(ex['t_freeze'], 3)} s, the non-adapting loop "
+                 f"frozen at the values each adaptive run had at t = {num(ex['t_freeze'], 3)} s, the non-adapting loop "
                  f"does not reproduce the adaptive errors within {REL_MATCH:.0%} ({rep_c:.0%}, {rep_s:.0%}): the "
                  "adaptation's "
                  "own dynamics contribute. ")
-              + f"With the same frozen estimates the hold multiplies the 1 Hz error by {g(h_ex, 2)} (exact), "
-              f"{g(h_cont, 2)} (the continuous run's estimates) and {g(h_rate, 2)} (the {rate / 1e3:g} kHz run's). "
+              + f"With the same frozen estimates the hold multiplies the 1 Hz error by {num(h_ex, 2)} (exact), "
+              f"{num(h_cont, 2)} (the continuous run's estimates) and {num(h_rate, 2)} (the {rate / 1e3:g} kHz run's). "
               f"Setting only σ̂12 of {', '.join(_short(n) for n in ex['diff12']) or '—'} to the upper bound (the "
-              f"difference between the two runs' σ̂12) gives {g(h_d12, 2)}×, and the {rate / 1e3:g} kHz run's "
-              f"estimates with every σ̂12 exact {g(h_no12, 2)}×: "
+              f"difference between the two runs' σ̂12) gives {num(h_d12, 2)}×, and the {rate / 1e3:g} kHz run's "
+              f"estimates with every σ̂12 exact {num(h_no12, 2)}×: "
               + ("the hold reduces the error only for the particular combination of drifted estimates the "
                  f"{rate / 1e3:g} kHz run reached (σ̂12 at its upper bound together with the other drifted estimates); "
                  "neither part alone does it." if h_rate < 1.0 and h_d12 > 1.0 and h_no12 > 1.0 else
@@ -447,16 +446,16 @@ def md(ctx: Any) -> list[str]:
               "",
               "**Conclusion.** "
               + (f"The zero-order hold by itself makes DSC's periodic error larger, not smaller: with exact, "
-                 f"non-adapting estimates the 1 Hz amplitude at {rate / 1e3:g} kHz is {g(h_ex, 2)}× the continuous one"
+                 f"non-adapting estimates the 1 Hz amplitude at {rate / 1e3:g} kHz is {num(h_ex, 2)}× the continuous one"
                  + (", as SPEC §4 predicts. " if spec_prediction_holds(st) else ". ")
                  + "With adaptation the estimates do not converge, run into the projection bounds "
                  "and drift differently in the two loops; the periodic error is set by the values they reach "
                  + ("(frozen, they reproduce each run's error)" if reproduces else "(and by the adaptation's dynamics)")
-                 + f", and the hold's effect depends on those values ({g(h_cont, 2)}× with the continuous run's, "
-                 f"{g(h_rate, 2)}× with the {rate / 1e3:g} kHz run's). The smaller 1 kHz error of the shipped run is a "
+                 + f", and the hold's effect depends on those values ({num(h_cont, 2)}× with the continuous run's, "
+                 f"{num(h_rate, 2)}× with the {rate / 1e3:g} kHz run's). The smaller 1 kHz error of the shipped run is a "
                  "property of the particular estimates that run drifted to, not of sampled control." if h_ex > 1.0 else
                  f"Even with exact, non-adapting estimates the hold does not enlarge the 1 Hz error "
-                 f"({g(h_ex, 2)}×)."), ""]
+                 f"({num(h_ex, 2)}×)."), ""]
     if "adaptation_robot2" in ctx.extra:
         lines += robot2_md(ctx.extra["adaptation_robot2"])
     if "adaptation_r18" in ctx.extra:
@@ -489,13 +488,13 @@ def scenario_differences(a: Scenario, b: Scenario) -> list[str]:
 def r18_comparison(r18: SimResult, r17b: SimResult) -> dict[str, Any]:
     """R18 (no adaptation) against R17b (adaptation), both K_int = 0, period by period.
 
-    Per period: the rig metrics (``_reproduce_ch8.period_metrics``) plus the RMS internal force;
+    Per period: the rig metrics (``ch8.period_metrics``) plus the RMS internal force;
     ``f_ratio`` = max |F_int| of R18 / R17b and ``f_unchanged`` = that ratio within the report's
-    ±25 % (:data:`cohydra._verdicts.REL_MATCH`). Also the largest change of any parameter estimate
+    ±25 % (:data:`cohydra.report.model.REL_MATCH`). Also the largest change of any parameter estimate
     in R18 (0 with ``adapt = false``) and the scenario keys in which the two differ.
     """
-    from ._reproduce_ch8 import PERIOD, period_metrics
-    from ._verdicts import REL_MATCH
+    from .analysis import PERIOD, period_metrics
+    from .model import REL_MATCH
 
     n = int(round(float(r18.t[-1]) / PERIOD))
     per = []
@@ -543,7 +542,7 @@ R18_HEADING = "Rig Experiment 4 without adaptation: the estimate values set its 
 def r18_frozen_study(r17b: SimResult, r18: SimResult) -> dict[str, Any]:
     """R18 (no adaptation) with its initial estimates replaced: exact (nominal) values, and frozen at
     the values the adaptive R17b had at the end of each period. Per period max |e| and max |F_int|."""
-    from ._reproduce_ch8 import PERIOD, period_metrics
+    from .analysis import PERIOD, period_metrics
 
     cols = [j for j, _, _ in estimate_blocks(r17b.xc_names)]
     n = int(round(float(r18.t[-1]) / PERIOD))
@@ -553,7 +552,7 @@ def r18_frozen_study(r17b: SimResult, r18: SimResult) -> dict[str, Any]:
     cases.append(("R18 with exact estimates (every *_hat0_scale = 1)", run(base.with_changes(EXACT), progress=False)))
     for k in range(1, n + 1):
         est = [float(v) for v in _at_time(r17b, k * PERIOD, cols)]
-        cases.append((f"R18 frozen at R17b's estimates at t = {rp._g(k * PERIOD, 3)} s",
+        cases.append((f"R18 frozen at R17b's estimates at t = {num(k * PERIOD, 3)} s",
                       run(base.with_changes({"controller.estimates_hat0": est}), progress=False)))
     rows = [{"label": lab, "periods": [period_metrics(res, k) for k in range(n)]} for lab, res in cases]
     return {"rows": rows, "n": n}
@@ -561,9 +560,8 @@ def r18_frozen_study(r17b: SimResult, r18: SimResult) -> dict[str, Any]:
 
 def r18_md(st: dict[str, Any]) -> list[str]:
     """The section on what sets R18's internal force."""
-    from ._verdicts import REL_MATCH
+    from .model import REL_MATCH
 
-    g = rp._g
     n = st["n"]
     rows = st["rows"]
     head = " | ".join(f"period {k + 1}: max \\|e\\| (mm) / max \\|F_int\\| (N)" for k in range(n))
@@ -573,21 +571,21 @@ def r18_md(st: dict[str, Any]) -> list[str]:
              "estimates — the exact ones, and those the adaptive R17b had reached at the end of each period "
              "(`estimates_hat0`).", "", f"| run | {head} |", "|---|" + "---|" * n]
     for r in rows:
-        lines.append(f"| {rp._cell(r['label'])} | "
-                     + " | ".join(f"{g(p['max_e'], 3)} / {p['f_abs']:.0f}" for p in r["periods"]) + " |")
+        lines.append(f"| {cell(r['label'])} | "
+                     + " | ".join(f"{num(p['max_e'], 3)} / {p['f_abs']:.0f}" for p in r["periods"]) + " |")
     r17b, shipped, last = rows[0], rows[1], rows[-1]
     f17, f18, ffz = (r["periods"][-1]["f_abs"] for r in (r17b, shipped, last))
     removed = ffz <= (1.0 + REL_MATCH) * f17
     lines += ["", f"In the last period R18 as shipped carries {f18:.0f} N against R17b's {f17:.0f} N; frozen at R17b's "
               f"final estimates, the same non-adapting controller gives {ffz:.0f} N "
-              f"({g(last['periods'][-1]['max_e'], 3)} mm). "
+              f"({num(last['periods'][-1]['max_e'], 3)} mm). "
               + ("The period-2 difference between Experiments 3 and 4 is therefore the estimate values, not the "
                  "adaptation running: R18 keeps its (unprinted, assumed) initial estimates. Started from the estimates "
-                 f"R17b ended with, Experiment 4's internal force is {g(ffz / f17, 2)}× Experiment 3's, no larger "
-                 f"(from the default initial estimates {g(f18 / f17, 2)}×): the thesis's \"the internal force seems "
+                 f"R17b ended with, Experiment 4's internal force is {num(ffz / f17, 2)}× Experiment 3's, no larger "
+                 f"(from the default initial estimates {num(f18 / f17, 2)}×): the thesis's \"the internal force seems "
                  "not to change significantly\" fits a run started from adapted estimates, not one started from the "
                  "initial ones; which estimates the thesis's Experiment 4 ran with is not printed. Estimates taken "
-                 f"earlier in the run ({rp._cell(rows[3]['label'][4:])}: {rows[3]['periods'][-1]['f_abs']:.0f} N in the "
+                 f"earlier in the run ({cell(rows[3]['label'][4:])}: {rows[3]['periods'][-1]['f_abs']:.0f} N in the "
                  "last period) do not all do it: the values matter, not merely that they came from an adaptive run."
                  if removed else
                  "Freezing R17b's estimates does not remove the difference: the adaptation's own dynamics matter."), ""]
@@ -632,7 +630,6 @@ def robot2_study(ctx: Any) -> dict[str, Any]:
 
 def robot2_md(r2: dict[str, Any]) -> list[str]:
     """The subsection on robot 2's own printed entries."""
-    g = rp._g
     lines = ["### Robot 2's own printed Γ_θ / w_θ entries (R10–R15)", "",
              "The printed lists (Γ_θ of Section 6.3, w_θ of Section 7.2) have 8 robot-1 entries but 7 / 6 for robot 2. "
              "Read right-aligned (a robot's last entries are the printed ones, so its distinct value falls on m2a2 "
@@ -644,15 +641,15 @@ def robot2_md(r2: dict[str, Any]) -> list[str]:
             change = "none: robot 2's printed entries equal robot 1's, the gains are identical"
         else:
             change = (f"position errors (max per segment, amplitudes) by at most {row['max_rel_error_change']:.2%}, "
-                      f"steady F_int components by at most {g(row['max_f_int_change'], 2)} (N, N m)")
-        lines.append(f"| {sid} | `{row['field']}` | {', '.join(g(v, 2) for v in row['robot1'])} | "
-                     f"{', '.join(g(v, 2) for v in row['robot2'])} | {change} |")
+                      f"steady F_int components by at most {num(row['max_f_int_change'], 2)} (N, N m)")
+        lines.append(f"| {sid} | `{row['field']}` | {', '.join(num(v, 2) for v in row['robot1'])} | "
+                     f"{', '.join(num(v, 2) for v in row['robot2'])} | {change} |")
     lines.append("")
     return lines
 
 
 def prepare(ctx: Any) -> None:
-    """The sampled-data study with the explanation runs (shared with ``_reproduce_ch67``)."""
+    """The sampled-data study with the explanation runs (shared with ``ch67``)."""
     if "ch67_study" not in ctx.extra:
         t0 = time.perf_counter()
         ctx.extra["ch67_study"] = study("R15")

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from ._verdicts import REL_MATCH
-from .plant import Plant
-from .result import SimResult
-from .scenario import Scenario, load_scenario, run
+from ..plant import Plant
+from ..result import SimResult
+from ..scenario import Scenario, load_scenario, run
+from .model import REL_MATCH
 
 __all__ = ["AFTER_START", "EPS_GRID", "HEADING", "K_DS", "SIGNIFICANT", "explains", "friction_signal_runs",
            "gain_conditions", "observer_study", "GAMMA_Z1_GRID", "GAMMA_SAMPLE_FRACTION",
@@ -234,7 +234,7 @@ def adaptation_constants(res: SimResult, s: np.ndarray, f_tilde: np.ndarray, lat
     ((7.29)). μ_M = ‖μ_U − μ_L‖ from the projection bounds (bound_lower_scale … bound_upper_scale × the
     nominal). Samples with ‖s‖ or ‖F̃‖ below 10 % of its maximum after the start are left out (0/0); an
     estimate held at its bound contributes 0: both keep these lower estimates."""
-    from ._metrics import true_friction, true_phi, true_theta
+    from .._metrics import true_friction, true_phi, true_theta
 
     c = res.scenario.to_dict()["controller"]
     nominal = res.scenario.nominal_config or res.config

@@ -1,7 +1,7 @@
 # ruff: noqa: ISC004  (the report is prose: long messages built from adjacent literals inside lists)
 """Report part: the internal force under force feedback and the initial estimates of Ch. 4 / 6.2 / DSC.
 
-Two sections of the reproduction report (called by :mod:`cohydra.reproduce`):
+Two sections of the reproduction report (called by :mod:`cohydra.report.driver`):
 
 * **the internal force with force feedback** (R11, R13): the steady internal force at rest,
   (6.86)/(7.55), split into the internal part of the arms' weight (the geometry), of the σ̂0 error and
@@ -26,11 +26,13 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from . import reproduce as rp
-from ._metrics import true_theta
-from .plant import Plant
-from .result import SimResult
-from .scenario import Scenario, load_scenario, run
+from .._metrics import true_theta
+from ..plant import Plant
+from ..result import SimResult
+from ..scenario import Scenario, load_scenario, run
+from .analysis import arm_gravity, internal_part, object_jacobians, pos_err_mm, static_arm_internal
+from .format import cell, num, num0
+from .model import MATCHES, compare
 
 __all__ = [
     "FRICTION_SCALES",
@@ -61,7 +63,6 @@ STEPS_PER_S = 10_000
 HEADING_INTERNAL = "Internal force with force feedback: what the steady value is made of (R11, R13)"
 HEADING_ESTIMATES = "Initial estimates and the projection (7.10) on the Ch. 4 and 6.2 laws (R9, R9b, R10–R15)"
 
-g, vec, wrench, compare = rp._g, rp._vec, rp._wrench, rp._compare
 
 
 # =========================================================================== the steady internal force
@@ -84,19 +85,19 @@ def decompose(res: SimResult, k: int = -1) -> dict[str, np.ndarray]:
     plant = Plant(res.config)
     s = np.asarray(res["state"][k])
     out = plant.outputs(s)
-    A = rp.object_jacobians(plant, s)
+    A = object_jacobians(plant, s)
     n = plant.n_robots
     jbar = np.asarray(out["Jbar"], dtype=np.float64)
     pose = np.asarray(res["X"][k])
     scale = -1.0 / (1.0 + _k_int(res))
 
     def part(v: np.ndarray) -> np.ndarray:
-        return scale * rp.internal_part(res.config, pose, A, np.reshape(v, (n, 3)))
+        return scale * internal_part(res.config, pose, A, np.reshape(v, (n, 3)))
 
     sigma0 = float(res.config["friction"]["sigma0"])
     z, z0h, s0h = (np.asarray(res[c][k], dtype=np.float64) for c in ("z", "z0_hat", "sigma0_hat"))
     parts = {"measured": np.asarray(res["F_int"][k], dtype=np.float64),
-             "geometry": part(rp.arm_gravity(plant, out["q"])),
+             "geometry": part(arm_gravity(plant, out["q"])),
              "sigma0": part(jbar * (sigma0 - s0h) * z0h),
              "bristle": part(jbar * sigma0 * (z - z0h))}
     parts["predicted"] = parts["geometry"] + parts["sigma0"] + parts["bristle"]
@@ -109,7 +110,7 @@ def summarize(res: SimResult) -> dict[str, Any]:
     m = res.metrics
     segs = {s["label"]: s for s in m["segments"]}
     f_int = np.asarray(res["F_int"], dtype=np.float64)
-    e_mm = rp._pos_err_mm(res)
+    e_mm = pos_err_mm(res)
     out: dict[str, Any] = {
         "stopped": m.get("stopped"), "duration": float(m["duration"]), "t_end": float(res.t[-1]),
         "max_error_mm": float(m["error"]["max_position_error_mm"]), "final_error_mm": float(e_mm[-1]),
@@ -196,14 +197,14 @@ def outcome(row: Mapping[str, Any]) -> str:
     if "error" in row:
         return f"error: {row['error']}"
     if "stalled" in row:
-        text = f"integrator stalled after ≈ {g(row['stalled'], 2)} s"
+        text = f"integrator stalled after ≈ {num(row['stalled'], 2)} s"
         rk = row.get("rk4")
         if rk:
-            text += (f"; fixed-step RK4 ({g(RK4_DT * 1e6, 2)} µs): "
-                     + (f"no stop up to {g(rk['t_end'], 3)} s" if finished(rk) else outcome(rk)))
+            text += (f"; fixed-step RK4 ({num(RK4_DT * 1e6, 2)} µs): "
+                     + (f"no stop up to {num(rk['t_end'], 3)} s" if finished(rk) else outcome(rk)))
         return text
     if row.get("stopped"):
-        return f"stopped at {g(row['stopped']['t'], 3)} s ({row['stopped']['reason']})"
+        return f"stopped at {num(row['stopped']['t'], 3)} s ({row['stopped']['reason']})"
     return "finished"
 
 
@@ -325,13 +326,13 @@ def pose_scan(sid: str = "R11", xs: Sequence[float] = (1.0, 1.15, 1.3),
     for i, x in enumerate(xs):
         for j, y in enumerate(ys):
             try:
-                f[i, j] = rp.static_arm_internal(cfg, [float(x), float(y), 0.0])
+                f[i, j] = static_arm_internal(cfg, [float(x), float(y), 0.0])
             except Exception:  # noqa: BLE001  # an unreachable pose
                 continue
     ref = load_scenario(sid).to_dict()["reference"]
     end = np.asarray(ref["start"], dtype=np.float64) + np.asarray(ref["delta"], dtype=np.float64)
     return {"xs": list(xs), "ys": list(ys), "f": f, "end": end.tolist(),
-            "f_end": rp.static_arm_internal(cfg, end.tolist()).tolist()}
+            "f_end": static_arm_internal(cfg, end.tolist()).tolist()}
 
 
 def prepare(ctx: Any) -> None:
@@ -469,12 +470,12 @@ def projection_figure(proj: Mapping[str, Mapping[str, Any]]) -> Figure:
 
 
 def _w(v: Sequence[float] | None, digits: int = 3) -> str:
-    return "n/a" if v is None else "(" + ", ".join(rp._z(float(a), digits) for a in v) + ")"
+    return "n/a" if v is None else "(" + ", ".join(num0(float(a), digits) for a in v) + ")"
 
 
 def _cell(row: Mapping[str, Any]) -> str:
     if finished(row):
-        return f"✓ {g(row['max_error_mm'], 3)} mm, sat {g(row['saturation_s'], 2)} s, F_int,x {g(row['f_int_steady'][0], 3)} N"
+        return f"✓ {num(row['max_error_mm'], 3)} mm, sat {num(row['saturation_s'], 2)} s, F_int,x {num(row['f_int_steady'][0], 3)} N"
     return "✗ " + outcome(row)
 
 
@@ -514,7 +515,7 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
     lines = [f"## {HEADING_INTERNAL}", "",
              f"The thesis reports a horizontal internal force of ≈ {THESIS_F_INT_N:g} N three times: for R5 (Ch. 4, no "
              "force feedback, steady), for R11 (6.2, K_int 3: 'noticeably reduced to 40N') and for R13 (DSC, K_int 3). "
-             f"cohydra gives {g(s62['f_int_steady'][0], 3)} N (R11) and {g(sdsc['f_int_steady'][0], 3)} N (R13). At rest "
+             f"cohydra gives {num(s62['f_int_steady'][0], 3)} N (R11) and {num(sdsc['f_int_steady'][0], 3)} N (R13). At rest "
              "(6.86)/(7.55) say F_int = −(1 + K_int)⁻¹ V⁺(I − W†W) J⁻ᵀ (G_m + J̄ (F_fc − F̂_fc)), and with "
              "F_fc − F̂_fc = σ0 z − σ̂0 ẑ0 at ẋ = 0 that is the sum of three parts, each divided by 1 + K_int: the "
              "internal part of the arms' weight G_m (fixed by the geometry at the end pose), of the σ̂0 error "
@@ -547,37 +548,37 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
         if rows:
             fx = [r["f_int_steady"][0] for r in rows]
             sg = [r["parts"]["sigma0"][0] for r in rows]
-            spans.append(f"{g(min(fx), 3)} to {g(max(fx), 3)} N for {ctrl} ({sid}; σ̂0 part {g(min(sg), 3)} to "
-                         f"{g(max(sg), 3)} N)")
+            spans.append(f"{num(min(fx), 3)} to {num(max(fx), 3)} N for {ctrl} ({sid}; σ̂0 part {num(min(sg), 3)} to "
+                         f"{num(max(sg), 3)} N)")
     theta_span = "; ".join(spans) or "n/a"
     lines += ["", f"The three parts add up to the measured force in every run: the largest residual component is "
-              f"{g(worst_res, 2)} (N or N m). What they show, one factor at a time:", "",
+              f"{num(worst_res, 2)} (N or N m). What they show, one factor at a time:", "",
               f"- **All estimates exact**: F_int = {_w(ex62['f_int_end'])} (6.2) and {_w(exd['f_int_end'])} (DSC) "
               f"— the arms' weight alone, {_w(ex62['parts']['geometry'])} ÷ (1 + 3); with K_int 0 it is "
-              f"{_w(c['6.2']['exact_k0']['f_int_end'])}, {g(k0, 4)}× as much, and "
-              f"{g(abs(c['6.2']['exact_k0']['f_int_end'][0]), 3)} N "
+              f"{_w(c['6.2']['exact_k0']['f_int_end'])}, {num(k0, 4)}× as much, and "
+              f"{num(abs(c['6.2']['exact_k0']['f_int_end'][0]), 3)} N "
               f"{compare(c['6.2']['exact_k0']['f_int_end'][0], THESIS_F_INT_N)} the thesis's R5 value (≈ 40 N, at the "
               "same end pose without feedback): the arms' weight term of the thesis's geometry and ours agree.",
-              f"- **K_int**: divides everything by 1 + K_int (shipped runs: {g(c['6.2']['shipped_k0']['f_int_end'][0], 3)} → "
-              f"{g(s62['f_int_end'][0], 3)} N for 6.2, {g(c['DSC']['shipped_k0']['f_int_end'][0], 3)} → "
-              f"{g(sdsc['f_int_end'][0], 3)} N for DSC).",
+              f"- **K_int**: divides everything by 1 + K_int (shipped runs: {num(c['6.2']['shipped_k0']['f_int_end'][0], 3)} → "
+              f"{num(s62['f_int_end'][0], 3)} N for 6.2, {num(c['DSC']['shipped_k0']['f_int_end'][0], 3)} → "
+              f"{num(sdsc['f_int_end'][0], 3)} N for DSC).",
               f"- **θ̂, φ̂ (initial estimates, drift)**: no direct share. Held at the shipped start with exact friction "
-              f"and no adaptation, F_int,x moves by {' / '.join(g(d, 2) for d in d_theta)} N (6.2 / DSC), all of it "
+              f"and no adaptation, F_int,x moves by {' / '.join(num(d, 2) for d in d_theta)} N (6.2 / DSC), all of it "
               "through the bristle part (the wrong model leaves a steady position error, and the bristle observer's "
               "correction Γ_z⁻¹J_aᵀ(s1 + s2) moves ẑ0 away from z). With adaptation on, θ̂ acts through the friction "
               "adaptation, which s1 + s2 drives: starting θ̂, φ̂ exact instead of as shipped changes F_int,x by "
-              f"{' / '.join(g(d, 2) for d in d_theta_ad)} N, but the robots' θ̂(0)/θ over "
-              f"{g(min(THETA_SCALES), 2)}–{g(max(THETA_SCALES), 2)} (next section) spans {theta_span} — "
+              f"{' / '.join(num(d, 2) for d in d_theta_ad)} N, but the robots' θ̂(0)/θ over "
+              f"{num(min(THETA_SCALES), 2)}–{num(max(THETA_SCALES), 2)} (next section) spans {theta_span} — "
               "in its σ̂0 part, not in the arms' weight part.",
               f"- **Friction estimates**: this is what moves the force. In the shipped R11 the σ̂0 error adds "
-              f"{g(p62['sigma0'][0], 3)} N to the arms' weight's {g(p62['geometry'][0], 3)} N (the 1.5× start over-compensates "
+              f"{num(p62['sigma0'][0], 3)} N to the arms' weight's {num(p62['geometry'][0], 3)} N (the 1.5× start over-compensates "
               "the dry friction, σ̂0 adapts slowly, and the internal part of that error has the opposite sign), so the "
               "two nearly cancel; held at 1.5× from an exact start: "
-              f"{g(c['6.2']['exact_fr15']['f_int_end'][0], 3)} N, held at 0.5×: "
-              f"{g(c['6.2']['exact_fr05']['f_int_end'][0], 3)} N (6.2); DSC {g(c['DSC']['exact_fr15']['f_int_end'][0], 3)} "
-              f"and {g(c['DSC']['exact_fr05']['f_int_end'][0], 3)} N.",
+              f"{num(c['6.2']['exact_fr15']['f_int_end'][0], 3)} N, held at 0.5×: "
+              f"{num(c['6.2']['exact_fr05']['f_int_end'][0], 3)} N (6.2); DSC {num(c['DSC']['exact_fr15']['f_int_end'][0], 3)} "
+              f"and {num(c['DSC']['exact_fr05']['f_int_end'][0], 3)} N.",
               f"- **End pose**: 0.15 m up instead of 0.3 m, the arms' weight term is "
-              f"{g(c['6.2']['exact_pose']['parts']['geometry'][0], 3)} N (K_int 3) instead of {g(ex62['parts']['geometry'][0], 3)} N; "
+              f"{num(c['6.2']['exact_pose']['parts']['geometry'][0], 3)} N (K_int 3) instead of {num(ex62['parts']['geometry'][0], 3)} N; "
               "the lower panel of the figure shows it over heights and three x positions.", ""]
     if ctx.figures:
         link = ctx.save("R11", "internal_causes", causes_figure(c, e["pose_scan"]))
@@ -590,22 +591,22 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
     lines += ["### Which reading of the thesis's 40 N the numbers fit", "",
               "| reading | 6.2 (N) | verdict | DSC (N) | verdict |", "|---|---|---|---|---|"]
     for lab, a, b in readings:
-        lines.append(f"| {rp._cell(lab)} | {g(a, 3)} | {compare(a, THESIS_F_INT_N)} | {g(b, 3)} | "
+        lines.append(f"| {cell(lab)} | {num(a, 3)} | {compare(a, THESIS_F_INT_N)} | {num(b, 3)} | "
                      f"{compare(b, THESIS_F_INT_N)} |")
-    fits = [lab for lab, a, b in readings if compare(a, THESIS_F_INT_N) == rp.MATCHES
-            and compare(b, THESIS_F_INT_N) == rp.MATCHES]
+    fits = [lab for lab, a, b in readings if compare(a, THESIS_F_INT_N) == MATCHES
+            and compare(b, THESIS_F_INT_N) == MATCHES]
     reg = e["region"]
     ok = {sid: [r["scale"] for r in reg[sid] if finished(r)
-                and compare(r["f_int_steady"][0], THESIS_F_INT_N) == rp.MATCHES] for sid in ("R11", "R13")}
+                and compare(r["f_int_steady"][0], THESIS_F_INT_N) == MATCHES] for sid in ("R11", "R13")}
     r10_low = [r["scale"] for r in reg["R10"] if not finished(r)]
     geo_max = readings[2][1]
     lines += ["", f"Readings that match the thesis's ≈ {THESIS_F_INT_N:g} N (within 25 %) for both controllers: "
               + "; ".join(f"*{f}*" for f in fits) + ". " +
               f"The geometry is not the cause: at the end pose the arms' weight alone gives "
-              f"{g(abs(readings[1][1]), 3)} N with K_int 3, no pose scanned gives more than {g(geo_max, 3)} N, and the "
+              f"{num(abs(readings[1][1]), 3)} N with K_int 3, no pose scanned gives more than {num(geo_max, 3)} N, and the "
               "thesis's own R5 fixes its term at this pose at ≈ 40 N without feedback, as ours. θ̂ has no direct share, "
-              f"but through the friction adaptation a start at 0.5× (robots) gives {g(readings[5][1], 3)} N (6.2, "
-              f"{compare(readings[5][1], THESIS_F_INT_N)}) and {g(readings[5][2], 3)} N (DSC, "
+              f"but through the friction adaptation a start at 0.5× (robots) gives {num(readings[5][1], 3)} N (6.2, "
+              f"{compare(readings[5][1], THESIS_F_INT_N)}) and {num(readings[5][2], 3)} N (DSC, "
               f"{compare(readings[5][2], THESIS_F_INT_N)}). With K_int = 3 and a steady value, as the thesis states, the 40 N needs a "
               "friction-estimate error of the other sign than the shipped 1.5× start: of the σ̂(0)/σ grid (next "
               f"section), {', '.join(f'{s:g}' for s in ok['R11']) or 'none'} give a match for 6.2 (R11) and "
@@ -613,9 +614,9 @@ def _internal_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
               "the thesis's 'at least 50 % off' of Ch. 4 would have them at 0.5×. The thesis does not print these "
               "initial estimates, so this is the reading its numbers are consistent with, not a proof; it "
               "has a cost here: started that low, 6.2 without feedback (R10) does not complete "
-              f"(σ̂(0)/σ ≤ {g(max(r10_low), 2) if r10_low else 'n/a'} fails), while the thesis shows R10. The 'great "
+              f"(σ̂(0)/σ ≤ {num(max(r10_low), 2) if r10_low else 'n/a'} fails), while the thesis shows R10. The 'great "
               "improvement' from R10 to R11 in the thesis's words fits the motion peak too (R10 → R11 peak "
-              f"{g(c['6.2']['shipped_k0']['f_int_peak_x_motion'], 3)} → {g(s62['f_int_peak_x_motion'], 3)} N).", ""]
+              f"{num(c['6.2']['shipped_k0']['f_int_peak_x_motion'], 3)} → {num(s62['f_int_peak_x_motion'], 3)} N).", ""]
     return lines
 
 
@@ -633,9 +634,9 @@ def _proj_row(key: str, r: Mapping[str, Any]) -> str:
     if "error" in r or "stalled" in r:
         return f"| {key} | {outcome(r)} | | | | | | |"
     th = r.get("theta_ratio")
-    return (f"| {key} | {outcome(r)} | {g(r['max_error_mm'], 3)} | {g(r['final_error_mm'], 2)} | "
-            f"{_w(r['f_int_end'])} | {g(r['f_int_peak_x'], 3)} | {g(r['saturation_s'], 2)} | "
-            f"{'n/a' if th is None else f'[{g(th[0], 2)}, {g(th[1], 2)}]'} |")
+    return (f"| {key} | {outcome(r)} | {num(r['max_error_mm'], 3)} | {num(r['final_error_mm'], 2)} | "
+            f"{_w(r['f_int_end'])} | {num(r['f_int_peak_x'], 3)} | {num(r['saturation_s'], 2)} | "
+            f"{'n/a' if th is None else f'[{num(th[0], 2)}, {num(th[1], 2)}]'} |")
 
 
 def r9b_verdict(proj: Mapping[str, Mapping[str, Any]], large_mm: float = 1.0) -> dict[str, Any]:
@@ -662,10 +663,10 @@ def _stall_text(probe: Mapping[str, Any] | None) -> str:
         return ""
     r = probe["row"]
     return (f" ({probe['sid']} at σ̂(0)/σ = {probe['scale']:g}, rerun to "
-            f"{g(probe['t'], 3)} s, just before its stall: {r['u_end_saturated']} of {r['n_valves']} valves saturated "
-            f"at the end, max error {g(r['max_error_mm'], 3)} mm, chamber pressures "
-            f"{g(r['p_min'] / 1e6, 3)}–{g(r['p_max'] / 1e6, 3)} MPa over the run against the cavitation floor "
-            f"{g(r['p_cav'] / 1e6, 3)} MPa and the relief pressure {g(r['p_relief'] / 1e6, 3)} MPa)")
+            f"{num(probe['t'], 3)} s, just before its stall: {r['u_end_saturated']} of {r['n_valves']} valves saturated "
+            f"at the end, max error {num(r['max_error_mm'], 3)} mm, chamber pressures "
+            f"{num(r['p_min'] / 1e6, 3)}–{num(r['p_max'] / 1e6, 3)} MPa over the run against the cavitation floor "
+            f"{num(r['p_cav'] / 1e6, 3)} MPa and the relief pressure {num(r['p_relief'] / 1e6, 3)} MPa)")
 
 
 def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
@@ -679,7 +680,7 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
              "✗ = did not. 'Integrator stalled' = the adaptive integrator's step size collapsed: the run used up "
              f"its budget of {STEPS_PER_S:,} steps per simulated second (a normal run takes about 1,000) and was "
              "stopped there (`simulation.max_steps`)"
-             + _stall_text(e.get("stall")) + f"; each such run is rerun with fixed-step RK4 ({g(RK4_DT * 1e6, 2)} µs) "
+             + _stall_text(e.get("stall")) + f"; each such run is rerun with fixed-step RK4 ({num(RK4_DT * 1e6, 2)} µs) "
              "to a second past that point, which shows how it ends.", "",
              "### Initial friction estimates: where 6.2 and DSC complete", "",
              "| σ̂(0)/σ | " + " | ".join(f"{sid} ({REGION_SIDS[sid][0]}, {REGION_SIDS[sid][1]})" for sid in reg) + " |",
@@ -701,14 +702,14 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
             for sid, rows in reg.items()}
     lines += [
         f"Finished over the whole range: {', '.join(all_ok) or 'none'}. "
-        + "; ".join(f"{sid} finishes from σ̂(0)/σ = {g(first[sid], 2)} up" for sid in reg
+        + "; ".join(f"{sid} finishes from σ̂(0)/σ = {num(first[sid], 2)} up" for sid in reg
                     if sid not in all_ok and first[sid] is not None)
         + ". So 6.2 does not need the 1.5× start: only the ptp without force feedback (R10) fails, and only with "
         "under-estimated friction"
         + (" (each of those runs ends with M̂ indefinite: the adaptation drifts, as in R9)" if fail_md else "")
         + "; with K_int 3 (R11) and on the sinusoid (R12) it completes at every start. The "
         "smallest errors are not at 1.5×: "
-        + ", ".join(f"{sid} {g(best[sid]['max_error_mm'], 3)} mm at {best[sid]['scale']:g}×" for sid in reg
+        + ", ".join(f"{sid} {num(best[sid]['max_error_mm'], 3)} mm at {best[sid]['scale']:g}×" for sid in reg
                     if best[sid] is not None)
         + ". The steady internal force is linear in the start (middle panel), which is the friction part of the "
         "previous section.", ""]
@@ -727,17 +728,17 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
               "| run | outcome | max error (mm) | error at the end (mm) | F_int at the end (f_x N, f_y N, τ N m) | "
               "max \\|F_int,x\\| (N) | saturated (s) | θ̂/θ at the end |", "|---|---|---|---|---|---|---|---|"]
     for key, r in proj.items():
-        lines.append(_proj_row(key.replace("_proj_long", f" + projection, {g(R9B_LONG_S, 3)} s")
+        lines.append(_proj_row(key.replace("_proj_long", f" + projection, {num(R9B_LONG_S, 3)} s")
                                .replace("_proj_fr", " + projection, σ̂(0)/σ = ").replace("_proj", " + projection"), r))
     same = [sid for sid in ("R10", "R11", "R12") if sid in proj and finished(proj[sid]) and finished(proj[f"{sid}_proj"])
             and abs(proj[sid]["max_error_mm"] - proj[f"{sid}_proj"]["max_error_mm"]) < 1e-9]
     rescued = [k for k, r in proj.items() if k.startswith("R10_proj_fr") and finished(r)]
     lines += ["", f"Identical with and without the projection: {', '.join(same) or 'none'} (there it never acts: no "
               "estimate reaches a bound). "
-              + (f"R9 still stops, at {g(v['t9'], 3)} s instead of {g(proj['R9']['t_end'], 3)} s: with every θ̂ element "
+              + (f"R9 still stops, at {num(v['t9'], 3)} s instead of {num(proj['R9']['t_end'], 3)} s: with every θ̂ element "
                  "inside its box M̂(θ̂) can still be indefinite (box bounds on the elements do not keep the combination "
                  "physically consistent)"
-                 + (f"; θ̂/θ ends in [{g(proj['R9_proj']['theta_ratio'][0], 2)}, {g(proj['R9_proj']['theta_ratio'][1], 2)}], "
+                 + (f"; θ̂/θ ends in [{num(proj['R9_proj']['theta_ratio'][0], 2)}, {num(proj['R9_proj']['theta_ratio'][1], 2)}], "
                     + ("both bounds reached. " if proj["R9_proj"]["theta_ratio"][0] <= 0.1 + 1e-9
                        and proj["R9_proj"]["theta_ratio"][1] >= 10.0 - 1e-9 else "inside the bounds. ")
                     if "theta_ratio" in proj["R9_proj"] else ". ") if not v["r9_finished"] else
@@ -749,12 +750,12 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
                              if k.startswith("R10_proj_fr")) + ")."
                  if not rescued else f"With the projection R10 completes at {', '.join(rescued)}."), "",
               f"**R9b against the thesis** ('smaller F_int, large steady position error'), both with the projection: "
-              f"max |F_int,x| up to R9's stop ({g(v['t9'], 3)} s) is {g(v['f9b'], 3)} N for R9b against {g(v['f9'], 3)} N "
+              f"max |F_int,x| up to R9's stop ({num(v['t9'], 3)} s) is {num(v['f9b'], 3)} N for R9b against {num(v['f9'], 3)} N "
               f"for R9 — {'smaller, as the thesis says' if v['smaller'] else 'not smaller'}. The position error of R9b "
-              f"peaks at {g(v['peak'], 3)} mm (t = {g(v['t_peak'], 3)} s) and is {g(v['final'], 2)} mm at 6 s and "
-              f"{g(v['final_long'], 2)} mm at {g(R9B_LONG_S, 3)} s: "
+              f"peaks at {num(v['peak'], 3)} mm (t = {num(v['t_peak'], 3)} s) and is {num(v['final'], 2)} mm at 6 s and "
+              f"{num(v['final_long'], 2)} mm at {num(R9B_LONG_S, 3)} s: "
               + ("a large steady error, as the thesis says." if v["steady_large"] else
-                 f"a large transient, not a steady error (criterion: above {g(v['large_mm'], 2)} mm at both ends). The "
+                 f"a large transient, not a steady error (criterion: above {num(v['large_mm'], 2)} mm at both ends). The "
                  "thesis's 'large steady-state position error' is not reproduced: with the projection the error "
                  "converges after the transient."), ""]
     if ctx.figures:
@@ -763,7 +764,7 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
         link = "figures/R9b/projection.png"
     lines += [f"![R9 and R9b with the projection]({link})", "",
               "*R9 (K_int 0) and R9b (K_int 3) without (solid) and with (dashed) the projection (7.10): position "
-              "error (log, floored at 1e-6 mm) and F_int,x.*", "", f"(The runs of these two sections took {g(e['wall'], 3)} s.)", ""]
+              "error (log, floored at 1e-6 mm) and F_int,x.*", "", f"(The runs of these two sections took {num(e['wall'], 3)} s.)", ""]
     return lines
 
 

@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from ._native import core
-from ._reproduce_ch8 import PERIOD, period_metrics
-from .rig import RIG_LOOP_DEFAULTS
-from .scenario import load_scenario, run
+from .._native import core
+from ..rig import RIG_LOOP_DEFAULTS
+from ..scenario import load_scenario, run
+from .analysis import PERIOD, period_metrics
 
 __all__ = ["HEADING", "OLD_MODEL", "explains", "far_end_force", "fft_peak", "loop_modes", "md", "measured_error", "p_gain_sweep", "prepare",
            "sigma0_drift_estimate", "slow_fast"]

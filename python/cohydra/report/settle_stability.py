@@ -24,9 +24,10 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from . import reproduce as rp
-from .result import SimResult
-from .scenario import Scenario, load_scenario, run
+from ..result import SimResult
+from ..scenario import Scenario, load_scenario, run
+from .analysis import lifted_equilibrium, linearize_point, pos_err_mm
+from .format import gains_text, num, vec
 
 __all__ = ["CASES", "HEADING", "K_DAMP_GRID", "READINGS", "THESIS_GAINS", "damping_boundary", "damping_sweep",
            "explains", "k_i_limit", "k_p_min", "max_real", "md", "prepare", "thesis_scenario"]
@@ -68,7 +69,6 @@ LONG = 3
 #: k_i_limit searches K_I up to this (1/s).
 K_I_MAX = 1e3
 
-_g, _vec = rp._g, rp._vec
 
 
 # =========================================================================== analysis
@@ -94,7 +94,7 @@ def thesis_scenario(case: str, reading: str = "N m/rad", k_damp: float | None = 
 
 def max_real(sc: Scenario) -> float:
     """Largest real part (1/s) of the non-zero eigenvalues of the closed loop at the lifted target."""
-    lin = rp.linearize_point(sc, rp.lifted_equilibrium(sc))
+    lin = linearize_point(sc, lifted_equilibrium(sc))
     if lin is None:
         raise RuntimeError(f"{sc.id}: the core's linearize did not return")
     ev = lin.eigenvalues[np.abs(lin.eigenvalues) > ZERO_TOL]
@@ -195,7 +195,7 @@ def _outcome(res: SimResult, t: float | None = None) -> dict[str, Any]:
     or at the last record at or before ``t`` (s)."""
     m = res.metrics
     k = len(res) - 1 if t is None else int(np.searchsorted(res.t, t + 1e-9)) - 1
-    err = float(rp._pos_err_mm(res)[k])
+    err = float(pos_err_mm(res)[k])
     stopped = m["stopped"]["reason"] if m.get("stopped") and float(m["stopped"]["t"]) <= float(res.t[k]) + 1e-9 else None
     u = np.abs(np.asarray(res["u"][: k + 1]))
     sat = float(np.mean(np.any(u >= float(res.config["hydraulics"]["u_max"]) - 1e-9, axis=1)))
@@ -244,7 +244,7 @@ def prepare(ctx: Any) -> None:
         shipped_kp = float(np.atleast_1d(sh.scenario.controller["k_p"])[0])
         runs[f"{sid} kp_shipped"] = _run(sid, {**thesis, "k_p": shipped_kp})
     out["shipped_k_p"] = float(np.atleast_1d(ctx.res("R4").scenario.controller["k_p"])[0])
-    out["shipped_gains"] = rp._gains(ctx.res("R4").scenario, ("k_p", "gamma", "k_f"))
+    out["shipped_gains"] = gains_text(ctx.res("R4").scenario, ("k_p", "gamma", "k_f"))
     target = list(ctx.res("R8").scenario.targets()[0][1])
     for dx in R8_SHIFTS:
         runs[f"R8 thesis shift {dx:g}"] = _run("R8", thesis, reference__pose=[target[0] + dx, target[1], target[2]],
@@ -282,10 +282,10 @@ def _region(st: dict[str, Any], case: str, reading: str) -> str:
     grid = st["grid"]
     iv = stable_interval(st, case, reading)
     if iv is None:
-        return f"unstable on the whole range {_g(grid[0], 3)}–{_g(grid[-1], 3)} N s/m"
+        return f"unstable on the whole range {num(grid[0], 3)}–{num(grid[-1], 3)} N s/m"
     if iv == (grid[0], grid[-1]):
         return "stable on the whole range"
-    return f"stable for K_damp ≥ {_g(iv[0], 4)} N s/m" if iv[1] == grid[-1] else f"stable for K_damp ≤ {_g(iv[1], 4)} N s/m"
+    return f"stable for K_damp ≥ {num(iv[0], 4)} N s/m" if iv[1] == grid[-1] else f"stable for K_damp ≤ {num(iv[1], 4)} N s/m"
 
 
 def _figure(st: dict[str, Any]) -> Figure:
@@ -320,8 +320,8 @@ def _figure(st: dict[str, Any]) -> Figure:
 
 def _run_cells(r: dict[str, Any]) -> str:
     f = r["F_int"]
-    end = f"stopped ({r['stopped']})" if r["stopped"] else f"{_g(r['err_mm'], 3)} mm"
-    return (f"{_vec(f, 3)} | {end} at {_g(r['t_end'], 3)} s | {r['saturated']:.0%} | "
+    end = f"stopped ({r['stopped']})" if r["stopped"] else f"{num(r['err_mm'], 3)} mm"
+    return (f"{vec(f, 3)} | {end} at {num(r['t_end'], 3)} s | {r['saturated']:.0%} | "
             f"{'yes' if r['converged'] else 'no'}")
 
 
@@ -336,7 +336,7 @@ def md(ctx: Any) -> list[str]:
              f"The thesis prints K_p = {g32['k_p']:g} (3.2) and {g33['k_p']:g} (3.3) in \"Nm\" with no angle unit, and "
              "never prints the cylinders' viscous coefficient K_damp of (3.6). Two readings of K_p: N m/rad (as "
              "shipped; the only one that makes ½ q̃ᵀK_p q̃ in (3.41) an energy) and N m per degree (the thesis gives "
-             f"the joint ranges of Table 3.1 in degrees), i.e. K_p × {_g(fac, 4)} N m/rad. Γ (\"mN⁻¹\" = m/N, "
+             f"the joint ranges of Table 3.1 in degrees), i.e. K_p × {num(fac, 4)} N m/rad. Γ (\"mN⁻¹\" = m/N, "
              "½ F̃ᵀΓF̃ is an energy), K_F and K_I (1/s) have no second reading. Every value below is the largest "
              "real part of the non-zero eigenvalues of the closed loop linearized at the lifted target "
              "(`lifted_equilibrium`, `linearize_point`), with the thesis gains; > 0 is unstable. R8's LuGre plant "
@@ -351,7 +351,7 @@ def md(ctx: Any) -> list[str]:
             x = st["sweeps"][(c, r)][k]
             cells.append(f"**{x:+.3g}**" if x > STABLE_TOL else f"{x:+.3g}")
         shipped = " (shipped)" if kd == st["shipped_k_damp"] else ""
-        lines.append(f"| {_g(kd, 3)}{shipped} | " + " | ".join(cells) + " |")
+        lines.append(f"| {num(kd, 3)}{shipped} | " + " | ".join(cells) + " |")
     lines += ["", "Stability regions (crossings bisected on the linearization):", ""]
     for c, r in cols:
         lines.append(f"- {CASES[c][2]}, K_p {THESIS_GAINS['3.2' if c == '3.2' else '3.3']['k_p'] * READINGS[r]:.4g} "
@@ -368,26 +368,26 @@ def md(ctx: Any) -> list[str]:
               f"K_I → 0; the thesis uses K_I = {g32['k_i']:g} 1/s):", "",
               "| K_damp (N s/m) | " + " | ".join(f"K_p in {r}" for r in READINGS) + " |", "|---" * (len(READINGS) + 1) + "|"]
     for k, kd in enumerate(grid):
-        lines.append(f"| {_g(kd, 3)} | " + " | ".join(
-            (f"> {K_I_MAX:g}" if not np.isfinite(kil[r][k]) else _g(kil[r][k], 3)) for r in READINGS) + " |")
-    lines += ["", f"At the shipped K_damp = {_g(st['shipped_k_damp'], 3)} N s/m and K_p in N m/rad the limit is "
-              f"K_I < {_g(st['k_i_limit_shipped'], 3)} 1/s, against the printed {g32['k_i']:g} 1/s.", ""]
+        lines.append(f"| {num(kd, 3)} | " + " | ".join(
+            (f"> {K_I_MAX:g}" if not np.isfinite(kil[r][k]) else num(kil[r][k], 3)) for r in READINGS) + " |")
+    lines += ["", f"At the shipped K_damp = {num(st['shipped_k_damp'], 3)} N s/m and K_p in N m/rad the limit is "
+              f"K_I < {num(st['k_i_limit_shipped'], 3)} 1/s, against the printed {g32['k_i']:g} 1/s.", ""]
     # verdict
     lines += ["### Verdict", ""]
     for r in READINGS:
         iv = v[r]
         lines.append(f"- K_p in {r}: the printed 3.2 and 3.3 gains are both stable "
-                     + (f"for {_g(iv[0], 4)} ≤ K_damp ≤ {_g(iv[1], 4)} N s/m." if iv is not None
-                        else f"for no K_damp in {_g(grid[0], 3)}–{_g(grid[-1], 3)} N s/m."))
+                     + (f"for {num(iv[0], 4)} ≤ K_damp ≤ {num(iv[1], 4)} N s/m." if iv is not None
+                        else f"for no K_damp in {num(grid[0], 3)}–{num(grid[-1], 3)} N s/m."))
     k_ship = grid.index(st["shipped_k_damp"])
     ship = [c for c in ("3.2", "3.3") if st["sweeps"][(c, "N m/rad")][k_ship] <= STABLE_TOL]
     ok = {r: iv for r, iv in v.items() if iv is not None}
     lugre_ok = all(x <= STABLE_TOL for r in READINGS for x in st["sweeps"][("3.3 LuGre", r)])
     lines += ["", ("**A reading exists that makes the printed gains stable**, but only " + "; ".join(
-        f"with K_p in {r} and K_damp ≥ {_g(iv[0], 4)} N s/m ({iv[0] / st['shipped_k_damp']:.1f}× the shipped "
-        f"{_g(st['shipped_k_damp'], 3)} N s/m)" for r, iv in ok.items()) + "." if ok else
+        f"with K_p in {r} and K_damp ≥ {num(iv[0], 4)} N s/m ({iv[0] / st['shipped_k_damp']:.1f}× the shipped "
+        f"{num(st['shipped_k_damp'], 3)} N s/m)" for r, iv in ok.items()) + "." if ok else
         "**No reading in the range makes both printed gain sets stable.**")
-        + f" At the shipped reading (N m/rad, K_damp {_g(st['shipped_k_damp'], 3)} N s/m) "
+        + f" At the shipped reading (N m/rad, K_damp {num(st['shipped_k_damp'], 3)} N s/m) "
         + (f"only {', '.join(ship)} is stable." if ship else "neither is stable.")
         + " On R8's LuGre plant the linearization at rest is "
         + ("stable for every σ2 and both readings" if lugre_ok else "unstable for some σ2")
@@ -398,9 +398,9 @@ def md(ctx: Any) -> list[str]:
                   "| case | K_p reading | K_damp (N s/m) | final error | overshoot above the target (lift) | "
                   "valves saturated | F_int at the end | converged |", "|---|---|---|---|---|---|---|---|"]
         for (c, r), o in st["checks"].items():
-            end = f"stopped ({o['stopped']})" if o["stopped"] else f"{_g(o['err_mm'], 3)} mm at {_g(o['t_end'], 3)} s"
-            lines.append(f"| {CASES[c][2]} | {r} | {_g(o['k_damp'], 4)} | {end} | {_g(o['overshoot_mm'], 3)} mm "
-                         f"({_g(o['lift_mm'], 3)} mm) | {o['saturated']:.0%} | {_vec(o['F_int'], 3)} | "
+            end = f"stopped ({o['stopped']})" if o["stopped"] else f"{num(o['err_mm'], 3)} mm at {num(o['t_end'], 3)} s"
+            lines.append(f"| {CASES[c][2]} | {r} | {num(o['k_damp'], 4)} | {end} | {num(o['overshoot_mm'], 3)} mm "
+                         f"({num(o['lift_mm'], 3)} mm) | {o['saturated']:.0%} | {vec(o['F_int'], 3)} | "
                          f"{'yes' if o['converged'] else 'no'} |")
         lines += ["", "The thesis describes Fig. 3.2 only as \"the object was moved to the desired position\"; the "
                   "table shows how the printed gains lift under these readings.", ""]
@@ -414,18 +414,18 @@ def md(ctx: Any) -> list[str]:
               f"K_p and the thesis Γ, K_F (one factor at a time), and the shipped runs ({st['shipped_gains']}). "
               f"\"converged\": no stop and position error < {CONVERGED_MM:g} mm at the end.", ""]
     if kpm["grid_value"] is None:
-        lines += [f"No K_p of the grid {', '.join(_g(k, 3) for k in kpm['grid'])} N m/rad stabilizes R4's plant "
+        lines += [f"No K_p of the grid {', '.join(num(k, 3) for k in kpm['grid'])} N m/rad stabilizes R4's plant "
                   "with the thesis Γ, K_F, K_I.", ""]
     else:
-        lines += [f"K_p-only retune: max Re λ over K_p = {', '.join(_g(k, 3) for k in kpm['grid'])} N m/rad is "
+        lines += [f"K_p-only retune: max Re λ over K_p = {', '.join(num(k, 3) for k in kpm['grid'])} N m/rad is "
                   f"{', '.join(f'{x:+.3g}' for x in kpm['sweep'])} 1/s; the boundary is K_p = "
-                  f"{_g(kpm['boundary'], 4)} N m/rad (bisection), the smallest stable grid value "
-                  f"{_g(kpm['grid_value'], 4)} N m/rad is run.", ""]
+                  f"{num(kpm['boundary'], 4)} N m/rad (bisection), the smallest stable grid value "
+                  f"{num(kpm['grid_value'], 4)} N m/rad is run.", ""]
     lines += ["| run | gains | F_int at the end | position error | valves saturated | converged |",
               "|---|---|---|---|---|---|"]
     labels = [("thesis", thesis_txt), ("thesis long", thesis_txt + f" ({LONG}× duration)"),
-              ("kp_min", f"K_p {_g(kpm['grid_value'], 4)}, Γ {g33['gamma']:g}, K_F {g33['k_f']:g}"),
-              ("kp_shipped", f"K_p {_g(st['shipped_k_p'], 4)}, Γ {g33['gamma']:g}, K_F {g33['k_f']:g}"),
+              ("kp_min", f"K_p {num(kpm['grid_value'], 4)}, Γ {g33['gamma']:g}, K_F {g33['k_f']:g}"),
+              ("kp_shipped", f"K_p {num(st['shipped_k_p'], 4)}, Γ {g33['gamma']:g}, K_F {g33['k_f']:g}"),
               ("shipped", st["shipped_gains"] + " (shipped)")]
     for sid in ("R4", "R8", "R8b"):
         for key, lab in labels:
@@ -434,7 +434,7 @@ def md(ctx: Any) -> list[str]:
                 lines.append(f"| {sid} | {lab} | {_run_cells(r)} |")
     for dx in R8_SHIFTS:
         r = runs[f"R8 thesis shift {dx:g}"]
-        lines.append(f"| R8, target +{_g(dx * 1e3, 3)} mm in x | {thesis_txt} | {_run_cells(r)} |")
+        lines.append(f"| R8, target +{num(dx * 1e3, 3)} mm in x | {thesis_txt} | {_run_cells(r)} |")
     lines.append("")
     lines += _attribution(st)
     return lines
@@ -448,30 +448,30 @@ def _attribution(st: dict[str, Any]) -> list[str]:
     for sid in ("R4", "R8", "R8b"):
         sh, th, thl = runs[f"{sid} shipped"], runs[f"{sid} thesis"], runs[f"{sid} thesis long"]
         rel = abs(thl["F_int"][0] - sh["F_int"][0]) / max(abs(sh["F_int"][0]), 1e-12)
-        parts = [f"{sid}: the thesis gains give F_int,x = {_g(th['F_int'][0], 3)} N at {_g(th['t_end'], 3)} s "
-                 f"(error {_g(th['err_mm'], 3)} mm) and {_g(thl['F_int'][0], 3)} N at {_g(thl['t_end'], 3)} s "
-                 f"(error {_g(thl['err_mm'], 3)} mm), against {_g(sh['F_int'][0], 3)} N shipped ({rel:.0%} apart)"]
+        parts = [f"{sid}: the thesis gains give F_int,x = {num(th['F_int'][0], 3)} N at {num(th['t_end'], 3)} s "
+                 f"(error {num(th['err_mm'], 3)} mm) and {num(thl['F_int'][0], 3)} N at {num(thl['t_end'], 3)} s "
+                 f"(error {num(thl['err_mm'], 3)} mm), against {num(sh['F_int'][0], 3)} N shipped ({rel:.0%} apart)"]
         km = runs.get(f"{sid} kp_min")
         if km is not None:
-            parts.append(f"the K_p-only retune (K_p {_g(kpm['grid_value'], 4)}) gives {_g(km['F_int'][0], 3)} N, "
+            parts.append(f"the K_p-only retune (K_p {num(kpm['grid_value'], 4)}) gives {num(km['F_int'][0], 3)} N, "
                          + ("converged" if km["converged"] else
-                            f"not converged (error {_g(km['err_mm'], 3)} mm, valves saturated {km['saturated']:.0%} "
+                            f"not converged (error {num(km['err_mm'], 3)} mm, valves saturated {km['saturated']:.0%} "
                             "of the time)"))
         ks = runs[f"{sid} kp_shipped"]
-        parts.append(f"K_p {_g(st['shipped_k_p'], 4)} with the thesis Γ, K_F gives "
+        parts.append(f"K_p {num(st['shipped_k_p'], 4)} with the thesis Γ, K_F gives "
                      + (f"a stop ({ks['stopped']})" if ks["stopped"] else
-                        f"{_g(ks['F_int'][0], 3)} N ({'converged' if ks['converged'] else 'not converged'})"))
+                        f"{num(ks['F_int'][0], 3)} N ({'converged' if ks['converged'] else 'not converged'})"))
         out.append("- " + "; ".join(parts) + ".")
     km4 = runs.get("R4 kp_min")
     if km4 is not None and not km4["converged"]:
-        out += ["", f"A K_p-only retune does not work: K_p ≥ {_g(kpm['boundary'], 4)} N m/rad makes the "
+        out += ["", f"A K_p-only retune does not work: K_p ≥ {num(kpm['boundary'], 4)} N m/rad makes the "
                 "linearization at the target stable, but with Γ⁻¹/K_F of the thesis the lift saturates the valves "
                 "and the run does not settle, so the retune also needs Γ and K_F (the shipped "
                 f"{st['shipped_gains']}); its internal force cannot be compared."]
     pairs = [(sid, runs[f"{sid} shipped"], runs[f"{sid} thesis long"]) for sid in ("R4", "R8", "R8b")]
     same = all(t["converged"] and abs(t["F_int"][0] - s_["F_int"][0]) <= SAME_REL * abs(s_["F_int"][0])
                for _, s_, t in pairs)
-    txt = ", ".join(f"{_g(t['F_int'][0], 3)} vs {_g(s_['F_int'][0], 3)} N for {sid}" for sid, s_, t in pairs)
+    txt = ", ".join(f"{num(t['F_int'][0], 3)} vs {num(s_['F_int'][0], 3)} N for {sid}" for sid, s_, t in pairs)
     out += ["", (f"**The shipped internal force is not caused by the retune**: with the thesis's own gains on the "
                  f"exactly symmetric target, F_int,x converges to within {SAME_REL:.0%} of the retuned runs' ({txt})."
                  if same else f"**The retune changes the internal force by more than {SAME_REL:.0%}, or the thesis "
@@ -482,10 +482,10 @@ def _attribution(st: dict[str, Any]) -> list[str]:
     if r8_lin <= STABLE_TOL and all(r["converged"] for r in shifted):
         out += ["", f"R8/R8b were retuned like R4, but with LuGre friction the thesis gains are stable: the "
                 f"linearization at rest has max Re λ = {r8_lin:+.3g} 1/s, and the targets shifted by "
-                f"{', '.join(f'{_g(dx * 1e3, 3)} mm' for dx in R8_SHIFTS)} in x converge (errors "
-                f"{', '.join(_g(r['err_mm'], 3) + ' mm' for r in shifted)} at {_g(shifted[0]['t_end'], 3)} s). By "
+                f"{', '.join(f'{num(dx * 1e3, 3)} mm' for dx in R8_SHIFTS)} in x converge (errors "
+                f"{', '.join(num(r['err_mm'], 3) + ' mm' for r in shifted)} at {num(shifted[0]['t_end'], 3)} s). By "
                 "SPEC §4's rule R8 needs no retune; the retune only speeds the lift up (thesis gains: error "
-                f"{_g(runs['R8 thesis']['err_mm'], 3)} mm at {_g(runs['R8 thesis']['t_end'], 3)} s)."]
+                f"{num(runs['R8 thesis']['err_mm'], 3)} mm at {num(runs['R8 thesis']['t_end'], 3)} s)."]
     out.append("")
     return out
 

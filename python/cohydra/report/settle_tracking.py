@@ -19,8 +19,11 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from . import reproduce as rp
-from .scenario import Scenario, load_scenario, run
+from ..scenario import Scenario, load_scenario, run
+from .analysis import find_segment
+from .figures import new_figure
+from .format import num
+from .model import MATCHES, bound
 
 __all__ = ["GAMMA_SCALES", "THESIS_TRANSIENT_MM", "explains", "md", "motion_error", "prepare", "scale_gammas"]
 
@@ -44,7 +47,7 @@ def scale_gammas(sc: Scenario, s_theta: float = 1.0, s_phi: float = 1.0) -> Scen
 def motion_error(sc: Scenario) -> dict[str, Any]:
     """Max position error during R5's motion (mm), peak |u| and whether the run finished."""
     res = run(sc, progress=False)
-    seg = rp._seg(res, "motion")
+    seg = find_segment(res, "motion")
     return {"max_mm": float(seg["max_position_error_mm"]), "peak_u": float(res.metrics["peak_abs_u"]),
             "stopped": res.metrics.get("stopped") is not None}
 
@@ -110,7 +113,7 @@ def prepare(ctx: Any) -> None:
 
 
 def _figure(out: dict[str, Any]) -> Figure:
-    fig, ax = rp._figure(1, 3.2)
+    fig, ax = new_figure(1, 3.2)
     a = ax[0]
     s = [r["scale"] for r in out["sweep"]]
     a.loglog(s, [r["both"] for r in out["sweep"]], "o-", label="Γ_θ and Γ_φ scaled")
@@ -133,17 +136,16 @@ def _label(verdict: str) -> str:
 def md(ctx: Any) -> list[str]:
     """The section: the one-factor table, the sweep figure and the conclusion."""
     out = ctx.extra["settle_tracking"]
-    g = rp._g
     lines = [f"## {_HEADING}", "",
              "R5 (Ch. 4 tracking with the acceleration observer, ptp 0.3 m) with one factor changed per run. The "
              "Ch. 4 adaptation gains Γ_θ, Γ_φ and the force-loop gains K_F, Γ_F are not printed (SPEC §4: the Ch. 6 "
              "values are used). Max position error during the motion, mm:", "",
              "| R5 with | max error (mm) | peak \\|u\\| (V) | finished |", "|---|---|---|---|"]
     for r in out["factors"]:
-        lines.append(f"| {r['label']} | {g(r['max_mm'], 3)} | {r['peak_u']:.2f} | {'no' if r['stopped'] else 'yes'} |")
+        lines.append(f"| {r['label']} | {num(r['max_mm'], 3)} | {r['peak_u']:.2f} | {'no' if r['stopped'] else 'yes'} |")
     lines += ["", "| scale of the adaptation gains | Γ_θ and Γ_φ | Γ_θ only | Γ_φ only |", "|---|---|---|---|"]
     for r in out["sweep"]:
-        lines.append(f"| {r['scale']:g} | {g(r['both'], 3)} | {g(r['theta'], 3)} | {g(r['phi'], 3)} |")
+        lines.append(f"| {r['scale']:g} | {num(r['both'], 3)} | {num(r['theta'], 3)} | {num(r['phi'], 3)} |")
     link = ctx.save("R5", "adaptation_gain", _figure(out))
     lines += ["", f"![R5 transient error against the adaptation gains]({link})", "",
               "*R5: max error during the motion against the scale of the unprinted adaptation gains.*", ""]
@@ -156,11 +158,11 @@ def md(ctx: Any) -> list[str]:
     spread_others = max(abs(v / shipped - 1.0) for v in others)
     lines.append(
         "What the error follows: the adaptation rate. The laws (4.12)–(4.15) adapt with Γ_θ⁻¹ and Γ_φ⁻¹, so a "
-        f"smaller scale is faster adaptation. Scaling Γ_θ moves the error from {g(lo['theta'], 2)} mm "
-        f"(×{lo['scale']:g}, fast) to {g(hi['theta'], 3)} mm (×{hi['scale']:g}, slow); scaling Γ_φ alone changes it "
+        f"smaller scale is faster adaptation. Scaling Γ_θ moves the error from {num(lo['theta'], 2)} mm "
+        f"(×{lo['scale']:g}, fast) to {num(hi['theta'], 3)} mm (×{hi['scale']:g}, slow); scaling Γ_φ alone changes it "
         f"by at most {max(abs(r['phi'] / shipped - 1.0) for r in sw):.0%}. With the adaptation switched off the "
-        f"estimates' 50 % initial errors give {g(off, 3)} mm, and exact estimates without adaptation give "
-        f"{g(off_exact, 3)} mm (exact estimates with the adaptation on: {g(exact, 3)} mm): the transient error is "
+        f"estimates' 50 % initial errors give {num(off, 3)} mm, and exact estimates without adaptation give "
+        f"{num(off_exact, 3)} mm (exact estimates with the adaptation on: {num(exact, 3)} mm): the transient error is "
         "the model error that the adaptation has not yet removed while the object moves, so it is set by how fast "
         f"the unprinted Γ_θ lets θ̂ move. K_F, Γ_F and the 1 kHz hold each change it by at most {spread_others:.0%}.")
     lines.append("")
@@ -172,14 +174,14 @@ def md(ctx: Any) -> list[str]:
             "thesis's R5 number is therefore consistent with slower Ch. 4 adaptation gains; with the gains "
             f"unprinted, the difference is a choice of SPEC §4, not a model error. R6 with the same Γ_θ scale: start "
             "transient "
-            f"{g(r6['scaled']['start'], 3)} mm (shipped {g(r6['shipped']['start'], 3)} mm, thesis ≈ 3 mm), after "
-            f"the transient {g(r6['scaled']['after'], 3)} mm (shipped {g(r6['shipped']['after'], 3)} mm, thesis "
-            f"< 0.2 mm: {_label(rp.bound(r6['scaled']['after'], 0.2))}, against the shipped run's "
-            f"{_label(rp.bound(r6['shipped']['after'], 0.2))}). "
+            f"{num(r6['scaled']['start'], 3)} mm (shipped {num(r6['shipped']['start'], 3)} mm, thesis ≈ 3 mm), after "
+            f"the transient {num(r6['scaled']['after'], 3)} mm (shipped {num(r6['shipped']['after'], 3)} mm, thesis "
+            f"< 0.2 mm: {_label(bound(r6['scaled']['after'], 0.2))}, against the shipped run's "
+            f"{_label(bound(r6['shipped']['after'], 0.2))}). "
             + ("One Γ_θ therefore does not reproduce both chapters' numbers on this geometry: the slower adaptation "
                "that gives R5's 1 mm makes R6's tracking after the transient worse than the thesis's bound. The "
                "shipped Ch. 6 values stay; R5's row differs for a known, unprinted cause."
-               if rp.bound(r6["scaled"]["after"], 0.2) != rp.MATCHES and r6["scaled"]["after"] > r6["shipped"]["after"]
+               if bound(r6["scaled"]["after"], 0.2) != MATCHES and r6["scaled"]["after"] > r6["shipped"]["after"]
                else
                "The same scale also keeps R6 within the thesis's size."))
     else:
