@@ -56,7 +56,7 @@ def _peak_rss(scenario: str, samples: int, duration: float, traces: bool) -> tup
 
 def main() -> None:
     import cohydra
-    from cohydra.montecarlo import _build_spec
+    from cohydra.montecarlo.spec import build_spec
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default="R5", help="scenario id (default R5; R13 once it exists)")
@@ -74,7 +74,7 @@ def main() -> None:
     print(f"scenario {sc.id}, {duration:g} s simulated per run, {args.samples} samples, {cores} cores")
     print(f"varied: {VARY}")
 
-    spec = _build_spec(sc.with_changes({"simulation.duration": duration}), VARY, None, 1, args.samples, None)
+    spec = build_spec(sc.with_changes({"simulation.duration": duration}), VARY, None, 1, args.samples, None)
     t0 = time.perf_counter()
     for i in range(args.samples):
         spec.job(spec.scenario_for(i))

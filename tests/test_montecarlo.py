@@ -285,3 +285,22 @@ def test_cli_montecarlo_bad_vary_is_a_clean_error(tmp_path, capsys):
     assert main(["montecarlo", "R5", "--samples", "2", "--vary", "plant.object.mass",
                  "--out", str(tmp_path), "--no-progress"]) == 1
     assert "FIELD=DIST" in capsys.readouterr().err
+
+
+def test_cohydra_montecarlo_is_the_function_though_a_package_has_its_name():
+    # the package cohydra.montecarlo and the function cohydra.montecarlo share a name: after `import cohydra`,
+    # and after importing any of the package's modules (first or later), cohydra.montecarlo is the function
+    import subprocess
+    import sys
+
+    code = ("import cohydra.montecarlo.study, cohydra.montecarlo.backends\n"
+            "import cohydra\n"
+            "assert callable(cohydra.montecarlo) and cohydra.montecarlo.__name__ == 'montecarlo', cohydra.montecarlo\n"
+            "import cohydra.montecarlo.distributions, cohydra.montecarlo.run\n"
+            "assert callable(cohydra.montecarlo), cohydra.montecarlo\n"
+            "from cohydra.montecarlo import montecarlo, Study\n"
+            "assert montecarlo is cohydra.montecarlo and Study is cohydra.Study\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    import cohydra.montecarlo.spec  # noqa: F401  (in this process too)
+
+    assert callable(cohydra.montecarlo) and cohydra.montecarlo is sys.modules["cohydra.montecarlo"].montecarlo

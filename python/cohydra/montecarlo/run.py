@@ -1,0 +1,224 @@
+"""Monte-Carlo studies: many seeded closed-loop runs of one scenario, in parallel.
+
+``cohydra.montecarlo(scenario, samples=..., vary={...}, seed=..., workers=...)``
+draws the varied fields of every sample, runs all samples in the Rust core on
+a thread pool (the GIL released), folds each run into scalar metrics while it
+runs (no trajectory is kept unless asked for) and returns a :class:`Study`
+whose :attr:`Study.table` is a pandas DataFrame with one row per sample.
+
+What varies (``vary``: field → distribution)
+-------------------------------------------
+Fields are dotted paths below the scenario (see :mod:`cohydra.scenario`):
+
+* ``plant.<config field>``: the plant configuration, e.g. ``plant.object.mass``,
+  ``plant.friction.k_damp``, ``plant.robots[0].alpha``; ``[*]`` stands for every
+  index (``plant.robots[*].actuators[*].bulk_modulus``: one draw for all);
+* ``controller.<field>`` (``controller.k_d``), ``reference.<field>``,
+  ``simulation.<field>`` (``simulation.duration``).
+
+The controller's model stays the scenario's *nominal* (unvaried) configuration:
+a varied plant is the "true" plant that the controller does not know, which is
+what a robustness study is about. (Fields below ``controller.nominal`` can be
+varied explicitly.)
+
+Distributions (objects, strings, tuples or dicts)::
+
+    uniform(40, 120)            "uniform(40, 120)"      ("uniform", 40, 120)
+    normal(80, 10)              "normal(80, 10)"        {"dist": "normal", "mean": 80, "std": 10}
+    loguniform(1e2, 1e4)        "loguniform(1e2, 1e4)"
+    choice(300, 700, 900)       "choice(300, 700, 900)"
+    scale(uniform(0.7, 1.3))    "scale:uniform(0.7, 1.3)"   "±30%"   "scale(0.7, 1.3)"
+
+A ``scale`` form multiplies the field's nominal value (every element of a
+list, every index of a ``[*]`` path) by the drawn factor: ``"±30%"`` is
+``scale(uniform(0.7, 1.3))``. An explicit table of cases (``cases=``: a
+DataFrame, a list of dicts or a dict of lists, columns = fields) gives fixed
+values per sample instead of (or besides) random draws.
+
+Seeds and replay
+----------------
+Sample ``i`` has its own seed, derived from (study seed, i) by NumPy's
+``SeedSequence``; its draws come from a generator started at that seed, in the
+order of ``vary``. The table, and any single run, can therefore be reproduced:
+:func:`replay` (``cohydra.replay(study, i)``) re-runs sample ``i`` with every
+channel. The table does not depend on the number of workers or the backend
+(except the wall-time columns).
+
+Table
+-----
+``index``, ``seed``, one column per varied field (the drawn value; for a
+``scale`` form, the factor, in a column ``scale:<field>``), ``status``
+(``ok``; ``stopped``: the run ended early, e.g. a non-finite state or a
+singular model; ``diverged``: the position error passed ``max_position_error``;
+``failed``: the sample could not run, e.g. an invalid drawn value), ``reason``,
+``stopped_at`` (s), and the metrics, named like the flattened
+:attr:`SimResult.metrics <cohydra.SimResult.metrics>`: ``max_abs_error.{x,y,psi}``,
+``rms_error.*``, ``final_abs_error.*`` (m, rad); ``error.max_position_error_mm``,
+``error.rms_position_error_mm``, ``error.max_angle_error_mrad``,
+``error.rms_angle_error_mrad``; ``steady_state.position_error_mm``,
+``steady_state.angle_error_mrad``, ``steady_state.max_position_error_mm`` (last
+10 % of the run); ``segments.<label>.{max,rms}_position_error_mm``,
+``…{max,rms}_angle_error_mrad``, ``….steady_position_error_mm`` per reference
+segment; ``steady_internal_force.{fx,fy,tau}`` and ``max_abs_internal_force.*``
+(N, N m); ``final_lift.<i>``, ``steady_lift.<i>`` (N), ``lift_ratio``;
+``peak_abs_u`` (V), ``saturation_time`` (s), ``saturation_fraction``; ``p_min``,
+``p_max`` (Pa); ``steps_accepted``, ``steps_rejected``; ``wall_time`` (s),
+``real_time_factor``. For a run that ended early the metrics cover what was
+recorded; steady-state values of windows that did not finish are NaN.
+
+Progress, interruption, backends
+--------------------------------
+A tqdm bar shows the finished samples and an ETA. Ctrl-C stops the study
+cleanly: running samples are interrupted, finished rows are kept
+(:attr:`Study.interrupted`). ``backend="dask"`` (or ``client=`` a
+``distributed.Client``) sends chunks of sample indices to Dask workers, each of
+which prepares its samples and runs the same Rust batch on its own threads.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..result import SimResult
+from ..scenario import Scenario, ScenarioSource
+from .backends import result_from, run_dask, run_embedded
+from .spec import build_spec
+from .study import Study, table_from_rows
+
+__all__ = ["montecarlo", "replay"]
+
+
+def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mapping[str, Any] | None = None, *,
+               cases: Any = None, seed: int | None = None, workers: int = 0, backend: str = "embedded",
+               client: Any = None, chunk_size: int | None = None, traces: bool = False,
+               keep_worst: int = 0, worst_by: str = "error.max_position_error_mm",
+               max_position_error: float | None = None, progress: bool = True, **overrides: Any) -> Study:
+    """Run a Monte-Carlo study of a scenario.
+
+    Parameters
+    ----------
+    scenario:
+        A shipped id (``"R5"``), a scenario TOML path, a mapping or a :class:`~cohydra.Scenario`.
+    samples:
+        Number of samples (default: the number of ``cases``).
+    vary:
+        ``{field: distribution}`` (module docstring): e.g. ``{"plant.object.mass": "uniform(40, 120)",
+        "plant.robots[*].actuators[*].bulk_modulus": "±30%", "controller.k_d": normal(700, 50)}``.
+    cases:
+        Explicit values per sample (DataFrame, list of dicts or dict of lists; columns = fields).
+    seed:
+        Study seed (default: fresh entropy, recorded in :attr:`Study.seed`).
+    workers:
+        Threads of the embedded backend (0: one per core).
+    backend, client:
+        ``"embedded"`` (the in-process Rust thread pool) or ``"dask"``; passing a
+        ``distributed.Client`` selects Dask. ``backend="dask"`` without a client uses
+        ``distributed.get_client()`` (an existing client).
+    chunk_size:
+        Samples per Dask task (default: about four tasks per worker).
+    traces:
+        Keep every sample's full trajectory (:attr:`Study.traces`); memory grows with run length.
+    keep_worst, worst_by:
+        After the study, re-run the ``keep_worst`` samples with the largest ``worst_by`` with traces.
+    max_position_error:
+        Stop a run as ``diverged`` once its position error exceeds this (m).
+    progress:
+        Show a tqdm progress bar with an ETA.
+    **overrides:
+        Scenario overrides applied before the study, as for :func:`cohydra.run`
+        (``duration=2.0``, ``mode="sampled"``, ``k_d=800``, ``plant__changes__object__mass=90``).
+
+    Returns
+    -------
+    Study
+        With :attr:`Study.table` (pandas DataFrame); ``Study.save(dir)`` writes Parquet, JSON and the figure.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid scenario, an unknown field, a bad distribution or a value that is invalid
+        at a distribution's bounds, naming the field. A sample that fails at run time never raises:
+        it is a row with its status and reason.
+    """
+    from tqdm import tqdm
+
+    from ..scenario import run as _run_sc
+
+    sc = _apply_overrides(Scenario.load(scenario), overrides)
+    rig = getattr(sc, "plant_kind", "planar") == "rig"
+    if seed is None:
+        seed = int(np.random.SeedSequence().entropy) % (2**63)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"must be a non-negative integer, got {seed!r}", field="seed")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 0:
+        raise ConfigError(f"must be a non-negative integer (0: one per core), got {workers!r}", field="workers")
+    if isinstance(keep_worst, bool) or not isinstance(keep_worst, (int, np.integer)) or keep_worst < 0:
+        raise ConfigError(f"must be a non-negative integer, got {keep_worst!r}", field="keep_worst")
+    if client is not None:
+        backend = "dask"
+    if backend not in ("embedded", "dask"):
+        raise ConfigError(f"unknown backend {backend!r} (embedded, dask)", field="backend")
+    spec = build_spec(sc, vary or {}, cases, int(seed), samples, max_position_error)
+    bar = tqdm(total=spec.samples, disable=not progress, unit="run", desc=f"montecarlo {sc.id}", smoothing=0.1)
+
+    def on_progress(done: int) -> None:
+        bar.update(max(0, min(done, bar.total) - bar.n))
+
+    start = time.perf_counter()
+    try:
+        if backend == "dask":
+            if client is None:
+                from distributed import get_client
+
+                client = get_client()
+            rows, raw, interrupted = run_dask(spec, client, traces and not rig, chunk_size, on_progress)
+        else:
+            rows, raw, interrupted = run_embedded(spec, range(spec.samples), int(workers), traces and not rig, on_progress)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - start
+    table = table_from_rows(rows, spec)
+    kept = {i: result_from(r, spec.scenario_for(i)) for i, r in raw.items()}
+    if rig and traces:  # rig traces: the samples re-run with every channel (the batch keeps metrics only)
+        kept = {int(i): _run_sc(spec.scenario_for(int(i)), progress=False) for i in table["index"]}
+    study = Study(spec, table, kept, interrupted, wall, backend)
+    if keep_worst and not interrupted and len(table):
+        worst = [int(i) for i in study.worst(keep_worst, worst_by)["index"] if int(i) not in kept]
+        if worst and rig:
+            study.traces.update({i: _run_sc(spec.scenario_for(i), progress=False) for i in worst})
+        elif worst:
+            _, raw_w, _ = run_embedded(spec, worst, int(workers), True, None)
+            study.traces.update({i: result_from(r, spec.scenario_for(i)) for i, r in raw_w.items()})
+    if interrupted:
+        import warnings
+
+        warnings.warn(f"montecarlo interrupted: {len(table)} of {spec.samples} samples finished", stacklevel=2)
+    return study
+
+
+def _apply_overrides(sc: Scenario, overrides: Mapping[str, Any]) -> Scenario:
+    if not overrides:
+        return sc
+    from ..scenario import _override_path
+
+    changes = {}
+    for k, v in overrides.items():
+        changes[f"simulation.{k}" if k in ("mode", "period", "duration") else _override_path(k, sc)] = v
+    return sc.with_changes(changes)
+
+
+def replay(study: Study, index: int, progress: bool = False) -> SimResult:
+    """Re-run sample ``index`` of ``study`` and return its full :class:`~cohydra.SimResult`.
+
+    The sample's scenario is rebuilt from the study seed and the index, so the run is the one
+    whose metrics are in ``study.table`` (the controller's model is the nominal configuration).
+    Raises :class:`~cohydra.SimulationError` if that run cannot start, like :func:`cohydra.run`.
+    """
+    if not isinstance(study, Study):
+        raise ConfigError(f"replay needs a Study, got {type(study).__name__}", field="study")
+    return study.replay(index, progress=progress)

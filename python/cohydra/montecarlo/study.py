@@ -1,0 +1,237 @@
+"""A finished Monte-Carlo study (:class:`Study`): the table, summary, figure, save/load and replays."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._common import json_safe
+from ..errors import ConfigError
+from ..result import SimResult
+from ..scenario import Scenario
+from .spec import Spec
+
+__all__ = ["KEY_METRICS", "Study", "table_from_rows"]
+
+#: Metrics shown by default in :meth:`Study.plot` and :meth:`Study.summary`.
+KEY_METRICS = (
+    "error.max_position_error_mm",
+    "error.rms_position_error_mm",
+    "steady_state.position_error_mm",
+    "steady_internal_force.tau",
+    "peak_abs_u",
+    "saturation_fraction",
+)
+
+
+def table_from_rows(rows: Mapping[int, Mapping[str, Any]], spec: Spec) -> Any:
+    import pandas as pd
+
+    front = ["index", "seed"] + [f.column for f in spec.fields] + ["status", "reason", "stopped_at"]
+    if not rows:
+        return pd.DataFrame(columns=front)
+    df = pd.DataFrame.from_records([rows[i] for i in sorted(rows)])
+    metric_cols: list[str] = []
+    for r in (rows[i] for i in sorted(rows)):
+        for k in r:
+            if k not in front and k not in metric_cols:
+                metric_cols.append(k)
+    df = df.reindex(columns=front + metric_cols)
+    df["index"] = df["index"].astype("int64")
+    df["seed"] = df["seed"].astype("uint64")
+    df["stopped_at"] = df["stopped_at"].astype("float64")
+    df["reason"] = df["reason"].astype("object").where(df["reason"].notna(), None)
+    return df.reset_index(drop=True)
+
+
+
+
+class Study:
+    """A finished (or interrupted) Monte-Carlo study.
+
+    Attributes
+    ----------
+    table:
+        pandas DataFrame, one row per finished sample (see the module docstring for the columns).
+    traces:
+        ``{index: SimResult}`` for the samples whose full trajectories were kept.
+    scenario:
+        The base (unvaried) :class:`~cohydra.Scenario`.
+    seed, samples:
+        The study seed and the number of samples asked for.
+    interrupted:
+        Whether Ctrl-C stopped it (the table then holds the samples that finished).
+    """
+
+    def __init__(self, spec: Spec, table: Any, traces: Mapping[int, SimResult] | None = None,
+                 interrupted: bool = False, wall_time: float | None = None, backend: str = "embedded") -> None:
+        self._spec = spec
+        self.table = table
+        self.traces: dict[int, SimResult] = dict(traces or {})
+        self.interrupted = bool(interrupted)
+        self.wall_time = wall_time
+        self.backend = backend
+
+    @property
+    def scenario(self) -> Scenario:
+        """The base (unvaried) scenario."""
+        return self._spec.scenario
+
+    @property
+    def seed(self) -> int:
+        """The study seed."""
+        return self._spec.seed
+
+    @property
+    def samples(self) -> int:
+        """Number of samples asked for."""
+        return self._spec.samples
+
+    @property
+    def vary(self) -> dict[str, str]:
+        """The varied fields and their distributions (as strings; ``"cases"`` for table columns)."""
+        return {f.name: (str(f.dist) if f.dist is not None else "cases") for f in self._spec.fields}
+
+    @property
+    def parameters(self) -> list[str]:
+        """The table's parameter columns."""
+        return [f.column for f in self._spec.fields]
+
+    def scenario_for(self, index: int) -> Scenario:
+        """The scenario of sample ``index`` (varied fields applied, the controller's model nominal)."""
+        self._check_index(index)
+        return self._spec.scenario_for(index)
+
+    def replay(self, index: int, progress: bool = False) -> SimResult:
+        """Re-run sample ``index`` with every channel (see :func:`replay`)."""
+        from ..scenario import run
+
+        return run(self.scenario_for(index), progress=progress)
+
+    def _check_index(self, index: int) -> None:
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < self.samples:
+            raise ConfigError(f"must be a sample index in [0, {self.samples})", field="index")
+
+    def worst(self, k: int = 5, by: str = "error.max_position_error_mm") -> Any:
+        """The ``k`` rows with the largest ``by`` (NaN last)."""
+        if by not in self.table.columns:
+            raise ConfigError(f"no column {by!r} in the table", field="by")
+        return self.table.sort_values(by, ascending=False, na_position="last").head(k)
+
+    def ok(self) -> Any:
+        """The rows whose run completed."""
+        return self.table[self.table["status"] == "ok"]
+
+    def summary(self, metrics: Sequence[str] = KEY_METRICS) -> dict[str, Any]:
+        """JSON-safe summary: counts per status, and quantiles of ``metrics`` over the completed runs."""
+        t = self.table
+        ok = self.ok()
+        out: dict[str, Any] = {
+            "scenario": self.scenario.id, "samples": self.samples, "finished": int(len(t)),
+            "interrupted": self.interrupted, "seed": self.seed, "vary": self.vary, "backend": self.backend,
+            "status": {str(k): int(v) for k, v in t["status"].value_counts().items()} if len(t) else {},
+            "wall_time": self.wall_time,
+            "runs_per_second": (len(t) / self.wall_time) if self.wall_time else None,
+            "metrics": {},
+        }
+        reasons = t.loc[t["status"] != "ok", "reason"].dropna()
+        out["reasons"] = {str(k): int(v) for k, v in reasons.value_counts().head(10).items()}
+        for m in metrics:
+            if m not in t.columns:
+                continue
+            v = ok[m].to_numpy(dtype=float)
+            v = v[np.isfinite(v)]
+            if v.size == 0:
+                continue
+            q = np.quantile(v, [0.0, 0.05, 0.5, 0.95, 1.0])
+            out["metrics"][m] = {"mean": float(np.mean(v)), "std": float(np.std(v)), "min": float(q[0]),
+                                 "p05": float(q[1]), "median": float(q[2]), "p95": float(q[3]), "max": float(q[4])}
+        return json_safe(out)
+
+    def plot(self, metrics: Sequence[str] = KEY_METRICS, scatter: Sequence[str] | None = None) -> Any:
+        """Summary figure: histograms of ``metrics``, and ``scatter`` metrics against each varied parameter."""
+        import matplotlib.pyplot as plt
+
+        t = self.table
+        ok = self.ok()
+        metrics = [m for m in metrics if m in t.columns]
+        scatter = list(scatter) if scatter is not None else metrics[:3]
+        params = [p for p in self.parameters if p in t.columns and _is_numeric_col(t[p])]
+        ncols = max(len(metrics), len(params), 1)
+        nrows = 1 + (len(scatter) if params else 0)
+        fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 2.7 * nrows), squeeze=False)
+        for ax in axes.ravel():
+            ax.set_visible(False)
+        for j, m in enumerate(metrics):
+            ax = axes[0, j]
+            ax.set_visible(True)
+            v = ok[m].to_numpy(dtype=float)
+            v = v[np.isfinite(v)]
+            if v.size:
+                ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)) + 1)), color="tab:blue", alpha=0.8)
+            ax.set_xlabel(m, fontsize=8)
+            ax.set_ylabel("runs", fontsize=8)
+            ax.tick_params(labelsize=7)
+        bad = t[t["status"] != "ok"]
+        for i, m in enumerate(scatter if params else []):
+            for j, p in enumerate(params):
+                ax = axes[1 + i, j]
+                ax.set_visible(True)
+                ax.scatter(ok[p], ok[m], s=6, alpha=0.6, color="tab:blue", label="ok")
+                if len(bad) and m in bad:
+                    ymax = np.nanmax(ok[m].to_numpy(dtype=float)) if len(ok) else 1.0
+                    ax.scatter(bad[p], np.full(len(bad), ymax), s=12, marker="x", color="tab:red",
+                               label="not ok (at top)")
+                ax.set_xlabel(p, fontsize=8)
+                ax.set_ylabel(m, fontsize=8)
+                ax.tick_params(labelsize=7)
+        counts = ", ".join(f"{k} {v}" for k, v in (t["status"].value_counts().items() if len(t) else []))
+        fig.suptitle(f"Monte-Carlo study of {self.scenario.id}: {len(t)} samples ({counts})", fontsize=10)
+        fig.tight_layout()
+        return fig
+
+    def save(self, directory: str | os.PathLike[str], figure: bool = True) -> Path:
+        """Write ``table.parquet``, ``study.json`` (what :meth:`load` and replays need), ``summary.json``,
+        the figure ``summary.png`` and the traces kept (``traces/<index>/``); return the directory."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        self.table.to_parquet(out / "table.parquet", index=False)
+        meta = {"spec": self._spec.to_dict(), "interrupted": self.interrupted, "wall_time": self.wall_time,
+                "backend": self.backend, "traces": sorted(int(i) for i in self.traces)}
+        (out / "study.json").write_text(json.dumps(json_safe(meta), indent=1), encoding="utf-8")
+        (out / "summary.json").write_text(json.dumps(self.summary(), indent=1), encoding="utf-8")
+        if figure and len(self.table):
+            import matplotlib.pyplot as plt
+
+            fig = self.plot()
+            fig.savefig(out / "summary.png", dpi=110)
+            plt.close(fig)
+        for i, res in self.traces.items():
+            res.save(out / "traces" / str(i), figures=False)
+        return out
+
+    @classmethod
+    def load(cls, directory: str | os.PathLike[str]) -> Study:
+        """Read a study written by :meth:`save` (table and spec; traces are not reloaded)."""
+        import pandas as pd
+
+        d = Path(directory)
+        meta = json.loads((d / "study.json").read_text(encoding="utf-8"))
+        spec = Spec.from_dict(meta["spec"])
+        return cls(spec, pd.read_parquet(d / "table.parquet"), interrupted=meta.get("interrupted", False),
+                   wall_time=meta.get("wall_time"), backend=meta.get("backend", "embedded"))
+
+    def __repr__(self) -> str:
+        return (f"Study(scenario={self.scenario.id!r}, samples={self.samples}, finished={len(self.table)}, "
+                f"seed={self.seed}, vary={self.vary})")
+
+
+def _is_numeric_col(col: Any) -> bool:
+    import pandas as pd
+
+    return bool(pd.api.types.is_numeric_dtype(col)) and not pd.api.types.is_bool_dtype(col)
