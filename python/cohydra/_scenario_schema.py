@@ -14,6 +14,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from .errors import ConfigError
+from .rig_config import MAX_DELAY, RIG_LOOP_DEFAULTS, RigConfig
 
 __all__ = ["TOP_KEYS", "CONTROLLER_TYPES", "REFERENCE_TYPES", "SIMULATION_DEFAULTS",
            "PLANT_KINDS", "RIG_CONTROLLER_TYPES", "RIG_SIMULATION_DEFAULTS",
@@ -314,8 +315,6 @@ _CONTROLLERS = {"regulating": REGULATING, "tracking": TRACKING, "proportional": 
 
 
 def _rig_nominal(v: Any, f: str, ctx: dict[str, int]) -> dict[str, Any]:
-    from .rig import RigConfig
-
     v = dict(table(v, f))
     v.pop("kind", None)
     return RigConfig(v, field=f).to_dict()
@@ -506,3 +505,41 @@ def _plain(value: Any, field: str) -> Any:
 def check_expect(data: Any) -> dict[str, Any]:
     """``[expect]``: free-form numbers and strings that the thesis reports."""
     return _plain(table(data if data is not None else {}, "expect"), "expect")
+
+
+def check_rig_loop(data: Any) -> dict[str, Any]:
+    """The ``[rig]`` table: ``sensors`` (encoder_resolution m, velocity_cutoff_hz Hz, pressure_noise Pa,
+    load_cell_noise N, all ≥ 0 (0 = ideal); encoder_scale_error, the relative scale error of each actuator's
+    cable encoder (two numbers, |ε| < 0.5; the reading is (1 + ε_i)(x_i − x_i⁰), Section 8.1: about 0.5 % and
+    0.2 %, the default ``[0.005, 0.002]``; ``[0, 0]`` is the exact scale); seed, an integer ≥ 0),
+    ``network_delay`` (samples, 0–64), ``object_position`` (``"actuator1"``, the default: both workstations
+    use actuator 1's encoder, workstation 2 over the network, Section 8.2.3; ``"actuator2"``: both use
+    actuator 2's, workstation 1 over the network, Section 8.2.1; ``"local"``: each its own encoder) and
+    ``reference_source`` (``"sender"``, the default: the workstation that receives the object position
+    receives the desired trajectory with it, Section 8.2.1, so it evaluates X^d of that sample; ``"clock"``:
+    it evaluates X^d at its own clock, pairing a delayed position with the current X^d; no effect with
+    ``"local"``). Returns the table with every default filled in."""
+    data = table(data if data is not None else {}, "rig")
+    known_keys(data, RIG_LOOP_DEFAULTS, "rig.")
+    sensors = table(data.get("sensors", {}), "rig.sensors")
+    known_keys(sensors, RIG_LOOP_DEFAULTS["sensors"], "rig.sensors.")
+    out_s: dict[str, Any] = {}
+    for key, default in RIG_LOOP_DEFAULTS["sensors"].items():
+        value = sensors.get(key, default)
+        field = f"rig.sensors.{key}"
+        if key == "seed":
+            out_s[key] = integer(value, field, minimum=0)
+        elif key == "encoder_scale_error":
+            eps = vector(value, field, lengths=(2,))
+            for k, e in enumerate(eps):
+                if abs(e) >= 0.5:
+                    raise ConfigError(f"must satisfy |ε| < 0.5 (actuator {k + 1}), got {e!r}", field=f"{field}[{k}]")
+            out_s[key] = eps
+        else:
+            out_s[key] = number(value, field, "nonneg")
+    delay = integer(data.get("network_delay", RIG_LOOP_DEFAULTS["network_delay"]), "rig.network_delay", minimum=0)
+    if delay > MAX_DELAY:
+        raise ConfigError(f"at most {MAX_DELAY} samples, got {delay}", field="rig.network_delay")
+    source = string(data.get("object_position", "actuator1"), "rig.object_position", ("actuator1", "actuator2", "local"))
+    ref_source = string(data.get("reference_source", "sender"), "rig.reference_source", ("sender", "clock"))
+    return {"sensors": out_s, "network_delay": delay, "object_position": source, "reference_source": ref_source}

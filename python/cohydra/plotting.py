@@ -517,7 +517,7 @@ def plot_rig_pressures(res: SimResult, show: bool = False) -> Figure:
 
 def plot_rig_estimates(res: SimResult, show: bool = False) -> Figure:
     """Rig, DSC: parameter estimates relative to their nominal values (1 = nominal) (Fig. 8.11)."""
-    from .rig import nominal_values
+    from .rig_config import nominal_values
 
     nominal = res._nominal_rig() or res.config
     nom = nominal_values(nominal)

@@ -179,7 +179,7 @@ class SimResult:
     def scenario(self) -> Any:
         """The :class:`~cohydra.Scenario` this run came from, or ``None``."""
         if self._scenario is None and isinstance(self.info.get("scenario"), Mapping):
-            from .scenario import Scenario
+            from .scenario_spec import Scenario
 
             self._scenario = Scenario(self.info["scenario"])
         return self._scenario
@@ -215,7 +215,7 @@ class SimResult:
         formed here, from the recorded estimates and the nominal Stribeck curve.
         """
         if self.is_rig:
-            from .rig import rig_channels
+            from .rig_metrics import rig_channels
 
             extra = rig_channels(self._channels, self.config, self._nominal_rig())
         else:
@@ -233,7 +233,7 @@ class SimResult:
         nom = sc.get("controller", {}).get("nominal") if isinstance(sc, Mapping) else None
         if not isinstance(nom, Mapping):
             return None
-        from .rig import RigConfig
+        from .rig_config import RigConfig
 
         return RigConfig(nom)
 
@@ -289,7 +289,7 @@ class SimResult:
         ended early; ``scenario`` and ``expect`` (what the thesis reports) for scenario runs.
         """
         if self._metrics is None and self.is_rig:
-            from .rig import rig_metrics
+            from .rig_metrics import rig_metrics
 
             metrics = rig_metrics(self._channels, self.config, self.reference, self.wall_time, self._nominal_rig())
             metrics.update(_json_safe(self.stats))
@@ -367,7 +367,7 @@ class SimResult:
             channels = {k: npz[k] for k in npz.files}
         info_path = src / "run.json"
         info = json.loads(info_path.read_text(encoding="utf-8")) if info_path.exists() else {}
-        from .rig import is_rig_config_file, load_rig_config
+        from .rig_config import is_rig_config_file, load_rig_config
 
         cfg_path = src / "config.toml"
         if info.get("plant_kind") == "rig" or is_rig_config_file(cfg_path):
@@ -377,7 +377,7 @@ class SimResult:
     def summary(self) -> str:
         """A short human-readable report of the run's metrics."""
         if self.is_rig:
-            from .rig import rig_summary
+            from .rig_metrics import rig_summary
 
             return rig_summary(self)
         m = self.metrics

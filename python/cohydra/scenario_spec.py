@@ -1,0 +1,381 @@
+"""The :class:`Scenario` data model: loading, validation and overrides of a scenario table.
+
+The TOML layout is documented in :mod:`cohydra.scenario`, which also holds :func:`cohydra.run`;
+this module holds what a result needs to know about its scenario, without the runner.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import re
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any, Union
+
+import numpy as np
+
+from . import _scenario_schema as schema
+from . import _toml
+from ._native import pure
+from .config import Config, _read_toml, available_configs, load_config, parse_path
+from .errors import ConfigError
+from .plant import Plant
+
+__all__ = ["Scenario", "ScenarioSource", "list_scenarios", "load_scenario"]
+
+ScenarioSource = Union[str, "os.PathLike[str]", Mapping[str, Any], "Scenario"]
+_ID = re.compile(r"^[A-Za-z0-9_-]+$")
+_SHIPPED_DIR = "scenarios"
+
+
+def _natural(name: str) -> list[Any]:
+    return [int(tok) if tok.isdigit() else tok for tok in re.split(r"(\d+)", name)]
+
+
+def list_scenarios() -> list[str]:
+    """Ids of the shipped scenarios (``R1``, ``R1t``, ``R2``, …), in natural order."""
+    folder = resources.files("cohydra").joinpath(_SHIPPED_DIR)
+    if not folder.is_dir():
+        return []
+    return sorted((p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")), key=_natural)
+
+
+def _config_from(spec: Mapping[str, Any], base_dir: Path | None, field: str) -> Config:
+    """Load ``spec["config"]`` (name or path) and apply ``spec["changes"]``; errors name ``field``."""
+    src = spec["config"]
+    if base_dir is not None and src not in available_configs() and not Path(src).is_absolute():
+        candidate = base_dir / src
+        if candidate.is_file():
+            src = str(candidate)
+    try:
+        cfg = load_config(src)
+    except ConfigError as err:
+        raise ConfigError(err.message, field=f"{field}.config") from None
+    if not spec["changes"]:
+        return cfg
+    try:
+        return cfg.with_changes(spec["changes"])
+    except ConfigError as err:
+        sub = f"{field}.changes" + (f".{err.field}" if err.field else "")
+        raise ConfigError(err.message, field=sub) from None
+
+
+def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    """Set (or, for ``None``, remove) a dotted path in nested dicts/lists."""
+    for prefix in ("plant.changes.", "controller.nominal.changes."):
+        if path.startswith(prefix):  # the rest is one key of a `changes` table (it has dots itself)
+            node = data
+            for key in prefix.strip(".").split("."):
+                node = node.setdefault(key, {})
+            key = path[len(prefix):]
+            if value is None:
+                node.pop(key, None)
+            else:
+                node[key] = value
+            return
+    tokens = parse_path(path)
+    node: Any = data
+    for tok, nxt in zip(tokens[:-1], tokens[1:], strict=True):
+        if isinstance(tok, int):
+            if not isinstance(node, list) or not 0 <= tok < len(node):
+                raise ConfigError("index out of range", field=path)
+            node = node[tok]
+        else:
+            if not isinstance(node, dict):
+                raise ConfigError("is not a table", field=path)
+            if node.get(tok) is None:
+                node[tok] = [] if isinstance(nxt, int) else {}
+            node = node[tok]
+    last = tokens[-1]
+    if isinstance(last, int):
+        if not isinstance(node, list) or not 0 <= last < len(node):
+            raise ConfigError("index out of range", field=path)
+        node[last] = value
+    elif not isinstance(node, dict):
+        raise ConfigError("is not a table", field=path)
+    elif value is None:
+        node.pop(last, None)
+    else:
+        node[last] = value
+
+
+class Scenario:
+    """A validated scenario: plant, controller, reference, solver settings and expectations.
+
+    Parameters
+    ----------
+    data:
+        A mapping shaped like the TOML document (see the module docstring).
+    source:
+        Where it came from (shipped id or file path), for messages.
+    base_dir:
+        Folder against which a relative ``plant.config`` path is resolved.
+    """
+
+    def __init__(self, data: Mapping[str, Any], source: str | None = None, base_dir: Path | None = None) -> None:
+        top = schema.check_top(data)
+        self._source = source
+        self._base_dir = base_dir
+        if schema.plant_kind(top.get("plant")) == "rig":
+            self._init_rig(top)
+            return
+        if "rig" in top:
+            raise ConfigError('the [rig] table belongs to a rig scenario (plant.kind = "rig")', field="rig")
+        plant = schema.check_plant(top.get("plant"))
+        self._config = _config_from(plant, base_dir, "plant")
+        n, nc = self._config.n_robots, self._config.n_cylinders
+        controller = schema.check_controller(top["controller"], n, nc)
+        self._nominal = _config_from(controller["nominal"], base_dir, "controller.nominal") \
+            if "nominal" in controller else None
+        reference = schema.check_reference(top["reference"])
+        kind, rtype = controller["type"], reference["type"]
+        allowed = {"proportional": ("step",), "regulating": ("step", "steps")}.get(kind, schema.REFERENCE_TYPES)
+        if rtype not in allowed:
+            raise ConfigError(f"a {kind} controller takes a reference of type {' or '.join(allowed)}, "
+                              f"got {rtype!r}", field="reference.type")
+        self._data: dict[str, Any] = {
+            **{k: top[k] for k in ("id", "title", "chapter", "thesis_figures", "thesis_reports", "notes") if k in top},
+            "plant": plant, "controller": controller, "reference": reference,
+            "simulation": schema.check_simulation(top["simulation"]),
+            "expect": schema.check_expect(top.get("expect")),
+        }
+        self._check_reference_in_core()
+
+    def _init_rig(self, top: dict[str, Any]) -> None:
+        """A rig scenario (``plant.kind = "rig"``, thesis Ch. 8; see :mod:`cohydra.rig`)."""
+        from .rig_config import RigConfig
+
+        raw = schema.table(top["plant"], "plant")
+        fields = {k: v for k, v in raw.items() if k != "kind"}
+        known_keys = ("name", "hydraulics", "actuators", "friction", "object")
+        schema.known_keys(fields, known_keys, "plant.")
+        self._config = RigConfig(fields)
+        controller = schema.check_rig_controller(top["controller"])
+        self._nominal = RigConfig(controller["nominal"], field="controller.nominal") if "nominal" in controller else None
+        reference = schema.check_reference(top["reference"])
+        if reference["type"] in ("step", "steps"):
+            raise ConfigError("the rig's controllers track a moving reference (travel, sine or ptp)",
+                              field="reference.type")
+        self._data = {
+            **{k: top[k] for k in ("id", "title", "chapter", "thesis_figures", "thesis_reports", "notes") if k in top},
+            "plant": {"kind": "rig", **self._config.to_dict()},
+            "rig": schema.check_rig_loop(top.get("rig")),
+            "controller": controller, "reference": reference,
+            "simulation": schema.check_rig_simulation(top["simulation"]),
+            "expect": schema.check_expect(top.get("expect")),
+        }
+        self._check_reference_in_core()
+
+    def _check_reference_in_core(self) -> None:
+        """Let the core validate the reference too (timing limits)."""
+        pure("reference_segments", json.dumps(self._data["reference"]), float(self._data["simulation"]["duration"]))
+
+    # ------------------------------------------------------------------ loading
+
+    @classmethod
+    def load(cls, source: ScenarioSource) -> Scenario:
+        """A shipped id (``"R1"``), a TOML path, a mapping or a Scenario (returned unchanged)."""
+        if isinstance(source, Scenario):
+            return source
+        if isinstance(source, Mapping):
+            return cls(source)
+        if not isinstance(source, (str, os.PathLike)):
+            raise ConfigError(f"cannot load a scenario from a {type(source).__name__}")
+        text = os.fspath(source)
+        if _ID.match(text) and text in list_scenarios():
+            res = resources.files("cohydra").joinpath(_SHIPPED_DIR, f"{text}.toml")
+            return cls(_read_toml(res.read_text(encoding="utf-8"), f"{text}.toml"), source=text)
+        path = Path(text)
+        if not path.is_file():
+            raise ConfigError(f"no scenario file {text!r}, and no shipped scenario of that name "
+                              f"(shipped: {', '.join(list_scenarios())})")
+        try:
+            raw = _read_toml(path.read_text(encoding="utf-8"), str(path))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"cannot read {path}: {exc}") from None
+        return cls(raw, source=str(path), base_dir=path.parent)
+
+    # ------------------------------------------------------------------ access
+
+    @property
+    def id(self) -> str:
+        """Scenario id (``"R1"``)."""
+        return self._data["id"]
+
+    @property
+    def title(self) -> str:
+        """One-line title."""
+        return self._data["title"]
+
+    @property
+    def chapter(self) -> int | None:
+        """Thesis chapter, if given."""
+        return self._data.get("chapter")
+
+    @property
+    def source(self) -> str | None:
+        """Shipped id or file path it was loaded from."""
+        return self._source
+
+    @property
+    def controller(self) -> dict[str, Any]:
+        """The validated ``[controller]`` table (a copy)."""
+        return copy.deepcopy(self._data["controller"])
+
+    @property
+    def reference(self) -> dict[str, Any]:
+        """The validated ``[reference]`` table (a copy)."""
+        return copy.deepcopy(self._data["reference"])
+
+    @property
+    def simulation(self) -> dict[str, Any]:
+        """The ``[simulation]`` table with defaults filled in (a copy)."""
+        return copy.deepcopy(self._data["simulation"])
+
+    @property
+    def expect(self) -> dict[str, Any]:
+        """The ``[expect]`` table (a copy)."""
+        return copy.deepcopy(self._data["expect"])
+
+    @property
+    def plant_kind(self) -> str:
+        """``"planar"`` (the benchmark of Ch. 2–7) or ``"rig"`` (the test rig of Ch. 8)."""
+        return "rig" if self._data["plant"].get("kind") == "rig" else "planar"
+
+    @property
+    def rig(self) -> dict[str, Any] | None:
+        """The validated ``[rig]`` table (sensors, network_delay) of a rig scenario, else ``None``."""
+        return copy.deepcopy(self._data["rig"]) if "rig" in self._data else None
+
+    @property
+    def plant_config(self) -> Any:
+        """The plant configuration: a :class:`~cohydra.Config` (``plant.config`` with ``plant.changes``
+        applied), or for a rig scenario a :class:`cohydra.rig.RigConfig`."""
+        return self._config
+
+    @property
+    def nominal_config(self) -> Any:
+        """The controller's nominal configuration, or ``None`` (= the plant's)."""
+        return self._nominal
+
+    def to_dict(self) -> dict[str, Any]:
+        """The validated scenario as nested dicts (defaults filled in); ``Scenario(d)`` rebuilds it."""
+        return copy.deepcopy(self._data)
+
+    def with_changes(self, changes: Mapping[str, Any]) -> Scenario:
+        """A new validated Scenario with dotted paths changed.
+
+        ``{"controller.k_i": 0.5, "simulation.duration": 5.0, "plant.changes.object.mass": 90.0}``;
+        below ``plant.changes.`` (and ``controller.nominal.changes.``) the rest of the path is one
+        key of that table. A value of ``None`` removes the key (its default applies).
+        """
+        data = self.to_dict()
+        for path, value in changes.items():
+            _set_path(data, path, copy.deepcopy(value))
+        return Scenario(data, source=self._source, base_dir=self._base_dir)
+
+    def to_toml(self) -> str:
+        """The validated scenario as TOML text."""
+        return _toml.dumps(self._data, f"cohydra scenario {self.id} (validated, defaults filled in).")
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`to_toml` to ``path``; return it."""
+        target = Path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(self.to_toml(), encoding="utf-8")
+        return target
+
+    # ------------------------------------------------------------------ what the core reads
+
+    def reference_start(self) -> list[float]:
+        """The reference's start pose X^d(0) (m, m, rad)."""
+        ref = self._data["reference"]
+        return list({"step": lambda: ref["pose"], "steps": lambda: ref["poses"][0],
+                     "ptp": lambda: ref["start"], "sine": lambda: ref["center"],
+                     "travel": lambda: ref["start"]}[ref["type"]]())
+
+    def targets(self) -> list[list[Any]]:
+        """Step/steps reference as the regulating controllers' ``targets``: ``[[t_start, pose], …]``."""
+        ref = self._data["reference"]
+        if ref["type"] == "step":
+            return [[0.0, list(ref["pose"])]]
+        if ref["type"] == "steps":
+            return [[float(t), list(p)] for t, p in zip(ref["times"], ref["poses"], strict=True)]
+        raise ConfigError(f"a {ref['type']!r} reference has no step targets", field="reference.type")
+
+    def controller_spec(self) -> dict[str, Any]:
+        """The controller JSON document for ``_core.simulate``."""
+        spec = {k: v for k, v in self.controller.items() if k != "nominal"}
+        kind = spec["type"]
+        if self.plant_kind == "rig":
+            spec["reference"] = self.reference
+            if self._nominal is not None:
+                spec["nominal"] = self._nominal.to_dict()
+            return spec
+        if kind == "regulating":
+            spec["targets"] = self.targets()
+        elif kind in schema.TRACKING_TYPES:
+            spec["reference"] = self.reference
+        else:
+            spec["target"] = list(self._data["reference"]["pose"])
+        if self._nominal is not None:
+            spec["nominal"] = self._nominal.to_dict()
+        return spec
+
+    def options(self) -> dict[str, Any]:
+        """The options JSON document for ``_core.simulate``."""
+        sim = self.simulation
+        opts = {k: sim[k] for k in ("duration", "period", "integrator", "record_every")}
+        keys = ("dt",) if sim["integrator"] == "rk4" else ("rtol", "atol", "h_max", "max_steps")
+        opts.update({k: sim[k] for k in keys if k in sim})
+        if sim["mode"] != "sampled":  # sampled is the core's default (and all an older core knows)
+            opts["mode"] = sim["mode"]
+        if sim.get("xc_method", "euler") != "euler":
+            opts["xc_method"] = sim["xc_method"]
+        return opts
+
+    def initial_state(self, plant: Plant) -> np.ndarray:
+        """x0: the configured initial state (regulating/proportional) or rest at the reference start (tracking)."""
+        if self._data["controller"]["type"] in schema.TRACKING_TYPES:
+            return plant.static_state(self.reference_start(), on_ground=False)
+        return plant.initial_state()
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return self._data == other._data
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        ctrl = self._data["controller"]
+        kind = ctrl["type"] + (f"/{ctrl['variant']}" if "variant" in ctrl else "")
+        if self.plant_kind == "rig":
+            kind += ", plant=rig"
+        return (f"Scenario(id={self.id!r}, controller={kind}, reference={self._data['reference']['type']}, "
+                f"duration={self._data['simulation']['duration']:g} s, mode={self._data['simulation']['mode']})")
+
+
+def load_scenario(source: ScenarioSource) -> Scenario:
+    """Same as :meth:`Scenario.load`."""
+    return Scenario.load(source)
+
+
+def _override_path(key: str, scenario: Scenario) -> str:
+    """Map a keyword of :func:`run` to a dotted scenario path."""
+    if "__" in key:
+        return key.replace("__", ".")
+    if key in ("integrator", "dt", "rtol", "atol", "h_max", "max_steps", "record_every"):
+        return f"simulation.{key}"
+    if scenario.plant_kind == "rig":
+        if key in schema.RIG_CONTROLLERS[scenario.controller["type"]]:
+            return f"controller.{key}"
+        if key in ("network_delay", "sensors"):
+            return f"rig.{key}"
+    elif key in schema._CONTROLLERS[scenario.controller["type"]]:
+        return f"controller.{key}"
+    raise ConfigError(f"unknown override {key!r}: use a simulation or controller field, "
+                      "or a dotted path with `__` (e.g. plant__changes__object__mass)", field=key)
