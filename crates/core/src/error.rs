@@ -63,6 +63,13 @@ pub enum Error {
         /// The value found.
         value: f64,
     },
+    /// The run was stopped from outside (the progress callback asked for it: Ctrl-C, a cancelled
+    /// batch) at simulated time `t`; nothing is wrong with the model.
+    #[error("interrupted at t = {t:.6} s")]
+    Interrupted {
+        /// Simulated time when the loop noticed the request (s).
+        t: f64,
+    },
     /// A simulation could not continue.
     #[error("simulation failed at t = {t:.6} s: {message}")]
     Simulation {

@@ -472,7 +472,7 @@ fn run_with(mut metrics: RunMetrics, cancel: &AtomicBool, sim: impl FnOnce(&mut 
     let res = sim(&mut progress, &mut metrics);
     let wall_time = start.elapsed().as_secs_f64();
     let (status, reason, stopped_at) = match res {
-        Err(Error::Simulation { message, .. }) if message == "interrupted" && cancel.load(Ordering::Relaxed) => return None,
+        Err(Error::Interrupted { .. }) if cancel.load(Ordering::Relaxed) => return None,
         Err(e) if metrics.is_empty() => (Status::Failed, Some(e.to_string()), None),
         Err(e) => {
             let t = match &e {

@@ -355,7 +355,7 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
         })();
         if let Err(e) = step {
             match e {
-                Error::Simulation { t, message } if !tr.is_empty() && message != "interrupted" => {
+                Error::Simulation { t, message } if !tr.is_empty() => {
                     tr.stop(t, message);
                     break;
                 }
@@ -363,7 +363,7 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
             }
         }
         if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
-            return Err(Error::Simulation { t, message: "interrupted".into() });
+            return Err(Error::Interrupted { t });
         }
     }
     progress(1.0);

@@ -371,7 +371,7 @@ impl Stepper {
 
 /// Run `controller` on `plant` from state `x0`. `progress(fraction)` is
 /// called about a hundred times; returning `false` stops the run with
-/// [`Error::Simulation`] ("interrupted").
+/// [`Error::Interrupted`].
 pub fn simulate(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
     opts.validate()?;
     let mut tr = Trajectory::for_run(plant, controller, opts);
@@ -409,7 +409,7 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
     // a failure inside the run ends it early, keeping what was recorded
     let stop = |tr: &mut R, e: Error| -> Result<()> {
         match e {
-            Error::Simulation { t, message } if !tr.is_empty() && message != "interrupted" => {
+            Error::Simulation { t, message } if !tr.is_empty() => {
                 tr.stop(t, message);
                 Ok(())
             }
@@ -458,7 +458,7 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
             break;
         }
         if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
-            return Err(Error::Simulation { t: t1, message: "interrupted".into() });
+            return Err(Error::Interrupted { t: t1 });
         }
     }
     progress(1.0);
