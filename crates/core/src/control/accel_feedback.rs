@@ -40,7 +40,7 @@ use crate::control::lift::TimeLift;
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command, ControllerModel};
 use crate::control::projection::gated;
-use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::MAX_CYL;

@@ -32,7 +32,7 @@ use crate::control::internal::{internal_target_n, InternalBasis};
 use crate::control::mechanism::{internal_command_m, Mechanism};
 use crate::control::model::ControllerModel;
 use crate::control::projection::{block_bounds, gated, Bounds};
-use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::MAX_CYL;

@@ -43,7 +43,7 @@ use crate::control::lift::TimeLift;
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command, ControllerModel};
 use crate::control::projection::{block_bounds, gated, Bounds};
-use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::MAX_CYL;

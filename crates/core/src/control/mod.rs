@@ -6,7 +6,7 @@
 //! ([`model`]) and single-axis ([`line_model`]) forms, [`internal`]
 //! (internal-force coordinates), [`gains`] and [`defaults`] (configuration
 //! checks and serde defaults), [`projection`], [`friction_comp`] and
-//! [`friction_state`] (friction compensation), [`lift`] and [`trajectory`].
+//! [`friction_state`] (friction compensation), [`lift`] and [`reference`].
 //! Controllers: [`proportional`], [`regulating`] (Ch. 3), [`tracking`]
 //! (Ch. 4), [`accel_feedback`] (6.1), [`friction_tracking`] (6.2), [`dsc`] (Ch. 7).
 
@@ -24,10 +24,13 @@ pub mod mechanism;
 pub mod model;
 pub mod projection;
 pub mod proportional;
+pub mod reference;
 pub mod regulating;
 pub mod tracking;
-pub mod trajectory;
 pub mod traits;
+
+/// The references under their former path `control::trajectory`.
+pub use reference as trajectory;
 
 pub use crate::signal::Measurement;
 pub use mechanism::Mechanism;

@@ -12,7 +12,7 @@ use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::Plant;
 use crate::control::mechanism::Mechanism;
-use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::reference::{Reference, ReferenceConfig};
 use crate::MAX_CYL;
 
 /// Proportional piston-position controller.

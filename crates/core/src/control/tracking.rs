@@ -29,7 +29,7 @@ use crate::control::lift::TimeLift;
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{distribute, internal_command, lever_arms, ControllerModel, MAX_THETA};
 use crate::control::projection::{block_bounds, gated, Bounds};
-use crate::control::trajectory::{Reference, ReferenceConfig};
+use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;

@@ -1,0 +1,76 @@
+//! The serde description of a reference trajectory: the same field names are
+//! used in scenario TOML files, with `type = "step" | "steps" | "ptp" | "sine" | "travel"`.
+
+use serde::{Deserialize, Serialize};
+
+/// Serde description of a reference trajectory (the same field names are used
+/// in scenario TOML files; `type` selects the variant).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ReferenceConfig {
+    /// Hold a pose (regulation): X^d(t) = pose.
+    Step {
+        /// The pose to hold (m, m, rad).
+        pose: [f64; 3],
+    },
+    /// Piecewise-constant poses: `poses[k]` from `times[k]` on.
+    Steps {
+        /// Switching times (s): `times[0] = 0`, strictly increasing.
+        times: Vec<f64>,
+        /// The poses (m, m, rad), one per entry of `times`.
+        poses: Vec<[f64; 3]>,
+    },
+    /// C³ point-to-point motion along the straight segment from `start` to
+    /// `start + delta`: the speed along the path rises from 0 to a cruise
+    /// speed with a 7th-order-smoothstep ramp, cruises, and falls back to 0
+    /// with the mirror-image ramp (see [`Reference`] for the timing).
+    Ptp {
+        /// Start pose (m, m, rad), held before `t0`.
+        start: [f64; 3],
+        /// Displacement (m, m, rad); must be non-zero.
+        delta: [f64; 3],
+        /// Peak speed along the path (m/s); reached only if the path is long enough.
+        v_max: f64,
+        /// Peak acceleration along the path (m/s²).
+        a_max: f64,
+        /// Time at which the motion starts (s, ≥ 0).
+        #[serde(default)]
+        t0: f64,
+    },
+    /// Sequence of sinusoidal segments about `center` along `axis`: segment k
+    /// is X^d = center + axis·A_k sin(2π f_k (t − t_k)), starting at its own
+    /// phase 0 (at the centre) at t_k and lasting `periods[k]` whole periods.
+    /// Positions (at the centre) and accelerations (zero) always join; the
+    /// velocities join when A_k f_k is the same for all segments (SPEC §6:
+    /// 2π·0.1·0.2 = 2π·0.02·1 = 0.04π m/s); the jerks jump. At t = 0 the
+    /// reference starts at the centre with velocity axis·2π A_0 f_0 (a plant at
+    /// rest sees a start transient); after the last segment the centre is held.
+    Sine {
+        /// Centre pose (m, m, rad).
+        center: [f64; 3],
+        /// Direction of the oscillation in (x, y, ψ) space; normalized when built.
+        axis: [f64; 3],
+        /// Amplitude of each segment (m, ≥ 0).
+        amplitudes: Vec<f64>,
+        /// Frequency of each segment (Hz, > 0).
+        frequencies: Vec<f64>,
+        /// Duration of each segment in periods (a positive whole number).
+        periods: Vec<f64>,
+    },
+    /// Back-and-forth travel from rest (the rig reference of thesis Section
+    /// 8.3): X^d(t) = start + axis · (travel/2)(1 − cos 2πf t) for
+    /// 0 ≤ t ≤ periods/f, then the start pose is held. Starts and ends at rest
+    /// (the acceleration jumps to (travel/2)(2πf)² at t = 0).
+    Travel {
+        /// Start pose (m, m, rad).
+        start: [f64; 3],
+        /// Direction of the travel in (x, y, ψ) space; normalized when built.
+        axis: [f64; 3],
+        /// Travel distance, the peak-to-peak amplitude (m, ≥ 0).
+        travel: f64,
+        /// Frequency (Hz, > 0).
+        frequency: f64,
+        /// Duration in periods (a positive whole number).
+        periods: f64,
+    },
+}
