@@ -130,7 +130,6 @@ impl RsPlant {
         let (x, u) = (x.as_slice()?, u.as_slice()?);
         let o = self.inner.outputs(x, u).map_err(py_err)?;
         let (n, nc) = (o.n, self.inner.n_cyl());
-        let l = self.inner.layout;
         let d = PyDict::new(py);
         let per_robot = |v: &[Vector3<f64>]| -> Vec<f64> { v[..n].iter().flat_map(|q| q.iter().copied()).collect() };
         d.set_item("q", arr2(py, per_robot(&o.q), 3)?)?;

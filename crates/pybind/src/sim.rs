@@ -11,7 +11,8 @@ use cohydra_core::control::regulating::{Regulating, RegulatingConfig};
 use cohydra_core::control::tracking::{Tracking, TrackingConfig};
 use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
 use cohydra_core::control::{Controller, Measurement, Proportional};
-use cohydra_core::sim::{simulate as core_simulate, IntegratorKind, Mode, SimOptions, Trajectory, XcMethod};
+use cohydra_core::config::SimulationTable;
+use cohydra_core::sim::{simulate as core_simulate, SimOptions, Trajectory};
 use cohydra_core::{Error, Plant, PlantConfig};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
@@ -31,47 +32,8 @@ pub(crate) fn get_f64(v: &Value, key: &str, default: Option<f64>) -> PyResult<f6
 
 pub(crate) fn parse_options(text: &str) -> PyResult<SimOptions> {
     let v: Value = serde_json::from_str(text).map_err(|e| config_err("options", e.to_string()))?;
-    let known = ["duration", "period", "integrator", "dt", "rtol", "atol", "h_max", "max_steps", "record_every", "mode", "xc_method"];
-    if let Some(obj) = v.as_object() {
-        if let Some(k) = obj.keys().find(|k| !known.contains(&k.as_str())) {
-            return Err(config_err(k, "unknown simulation option"));
-        }
-    }
-    let duration = get_f64(&v, "duration", None)?;
-    let period = get_f64(&v, "period", Some(1e-3))?;
-    let integrator = match v.get("integrator").and_then(Value::as_str).unwrap_or("rk4") {
-        "rk4" => IntegratorKind::Rk4 { dt: get_f64(&v, "dt", Some(period / 10.0))? },
-        "dopri5" => IntegratorKind::Dopri5 {
-            rtol: get_f64(&v, "rtol", Some(1e-6))?,
-            atol: get_f64(&v, "atol", Some(1e-8))?,
-            h_max: get_f64(&v, "h_max", Some(period))?,
-            max_steps: {
-                let m = get_f64(&v, "max_steps", Some(0.0))?;
-                if !(m >= 0.0 && m.fract() == 0.0 && m <= 9.0e15) {
-                    return Err(config_err("max_steps", format!("must be a non-negative integer, got {m}")));
-                }
-                m as u64
-            },
-        },
-        other => return Err(config_err("integrator", format!("unknown integrator `{other}` (use \"rk4\" or \"dopri5\")"))),
-    };
-    let record_every = get_f64(&v, "record_every", Some(1.0))?;
-    if !(record_every >= 1.0 && record_every.fract() == 0.0) {
-        return Err(config_err("record_every", "must be a positive integer"));
-    }
-    let mode = match v.get("mode").and_then(Value::as_str).unwrap_or("sampled") {
-        "sampled" => Mode::Sampled,
-        "continuous" => Mode::Continuous,
-        other => return Err(config_err("mode", format!("unknown mode `{other}` (use \"sampled\" or \"continuous\")"))),
-    };
-    let xc_method = match v.get("xc_method").and_then(Value::as_str).unwrap_or("euler") {
-        "euler" => XcMethod::Euler,
-        "rk4" => XcMethod::Rk4,
-        other => return Err(config_err("xc_method", format!("unknown controller-state update `{other}` (use \"euler\" or \"rk4\")"))),
-    };
-    let o = SimOptions { duration, period, integrator, record_every: record_every as usize, mode, xc_method };
-    o.validate().map_err(py_err)?;
-    Ok(o)
+    let table: SimulationTable = from_value("", v)?;
+    table.to_options().map_err(py_err)
 }
 
 /// Deserialize a JSON object into a core settings struct, naming bad fields `controller.<path>`.
@@ -86,6 +48,7 @@ pub(crate) fn from_value<T: DeserializeOwned>(prefix: &str, v: Value) -> PyResul
             (".", None) => prefix.to_string(),
             (p, _) => format!("{prefix}.{p}"),
         };
+        let field = field.trim_start_matches('.').to_string();
         config_err(&field, msg)
     })
 }

@@ -30,7 +30,8 @@ use rayon::prelude::*;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::model::PlantModel;
-use crate::sim::sampled::{simulate_into, Recorder, SimOptions, Trajectory};
+use crate::config::SimOptions;
+use crate::sim::sampled::{simulate_into, Recorder, Trajectory};
 
 /// Fraction of a window taken as its steady state (as in the Python metrics).
 const TAIL_FRACTION: f64 = 0.1;
@@ -577,7 +578,8 @@ mod tests {
     use crate::config::magnum;
     use crate::model::Plant;
     use crate::control::Proportional;
-    use crate::sim::sampled::{simulate, IntegratorKind, Mode};
+    use crate::config::{IntegratorKind, Mode};
+    use crate::sim::sampled::simulate;
     use nalgebra::Vector3;
 
     fn setup(duration: f64, gain: f64) -> (Plant, Proportional, Vec<f64>, SimOptions) {

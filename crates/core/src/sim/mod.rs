@@ -10,4 +10,5 @@ pub mod sensors;
 pub use integrator::{Dopri5, Rk4, System};
 pub use linearize::{linearize, Linearization};
 pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
-pub use sampled::{simulate, IntegratorKind, Mode, SimOptions, Trajectory, XcMethod};
+pub use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
+pub use sampled::{simulate, Trajectory};

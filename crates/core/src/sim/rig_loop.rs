@@ -27,7 +27,8 @@ use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
-use crate::sim::sampled::{rk4_xc, sim_err, Held, IntegratorKind, Mode, Recorder, SimOptions, Stepper, Trajectory, XcMethod};
+use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
+use crate::sim::sampled::{rk4_xc, sim_err, Held, Recorder, Stepper, Trajectory};
 use crate::sim::sensors::{encoder, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
 use crate::MAX_CYL;
 

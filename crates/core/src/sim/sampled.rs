@@ -12,112 +12,13 @@
 //! state, the (saturated) input, the reference and the plant outputs.
 
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
+use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::PlantModel;
 use crate::sim::integrator::{Dopri5, Rk4, System};
 use crate::MAX_CYL;
-
-/// Which integrator advances the plant between samples.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "integrator", rename_all = "lowercase", deny_unknown_fields)]
-pub enum IntegratorKind {
-    /// Fixed-step RK4 with step `dt` (s), rounded down to divide the period.
-    Rk4 {
-        /// Step (s).
-        dt: f64,
-    },
-    /// Adaptive Dormand–Prince 5(4).
-    Dopri5 {
-        /// Relative tolerance.
-        rtol: f64,
-        /// Absolute tolerance.
-        atol: f64,
-        /// Largest step (s).
-        h_max: f64,
-        /// Most steps (accepted and rejected) over the whole run before the run stops with
-        /// "step limit reached"; 0 (the default) is no limit. A deterministic guard against a
-        /// run whose step size collapses without underflowing (e.g. just before an estimated
-        /// inertia turns indefinite), where the run would otherwise crawl for hours.
-        #[serde(default)]
-        max_steps: u64,
-    },
-}
-
-/// Sampled-data or continuous closed loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    /// Zero-order hold at the controller period, forward-Euler controller states.
-    #[default]
-    Sampled,
-    /// Controller states integrated with the plant, inputs evaluated continuously.
-    Continuous,
-}
-
-/// How a sampled-data controller advances its states over one period, with
-/// the sampled measurement held (a digital controller can do either).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum XcMethod {
-    /// x_c ← x_c + T f(m_k, x_c).
-    #[default]
-    Euler,
-    /// One classical RK4 step of ẋ_c = f(m_k, x_c) over the period (for a
-    /// linear filter such as the DSC's (7.6) this is its exact update to
-    /// O((T/τ0)⁵)).
-    Rk4,
-}
-
-/// Options of a simulation run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimOptions {
-    /// Simulated time (s).
-    pub duration: f64,
-    /// Controller period (s).
-    pub period: f64,
-    /// Integrator.
-    #[serde(flatten)]
-    pub integrator: IntegratorKind,
-    /// Record every k-th sample.
-    pub record_every: usize,
-    /// Sampled or continuous.
-    #[serde(default)]
-    pub mode: Mode,
-    /// Controller-state update in sampled mode.
-    #[serde(default)]
-    pub xc_method: XcMethod,
-}
-
-impl SimOptions {
-    /// Check the options; errors name the field.
-    pub fn validate(&self) -> Result<()> {
-        let pos = |f: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(f, format!("must be positive and finite, got {v}")))
-            }
-        };
-        pos("duration", self.duration)?;
-        pos("period", self.period)?;
-        if self.record_every == 0 {
-            return Err(Error::config("record_every", "must be at least 1"));
-        }
-        match self.integrator {
-            IntegratorKind::Rk4 { dt } => pos("dt", dt)?,
-            IntegratorKind::Dopri5 { rtol, atol, h_max, .. } => {
-                pos("rtol", rtol)?;
-                pos("atol", atol)?;
-                pos("h_max", h_max)?;
-            }
-        }
-        Ok(())
-    }
-}
 
 /// Recorded channels, row-major (one row per recorded sample).
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -525,7 +525,7 @@ impl Validator {
 }
 
 /// The canonical benchmark of SPEC §2 (two mirrored Magnum-like arms).
-pub const MAGNUM_TOML: &str = include_str!("../../../python/cohydra/data/magnum.toml");
+pub const MAGNUM_TOML: &str = include_str!("../../../../python/cohydra/data/magnum.toml");
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,221 @@
+//! Simulation options: what a run integrates, how and for how long.
+//!
+//! [`SimOptions`] is what the loops take; [`SimulationTable`] is the flat
+//! `[simulation]` table of a scenario (and the options document of the
+//! bindings), with the defaults below, converted by [`SimulationTable::to_options`].
+//! The one place these options are checked is [`SimOptions::validate`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Which integrator advances the plant between samples.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "integrator", rename_all = "lowercase", deny_unknown_fields)]
+pub enum IntegratorKind {
+    /// Fixed-step RK4 with step `dt` (s), rounded down to divide the period.
+    Rk4 {
+        /// Step (s).
+        dt: f64,
+    },
+    /// Adaptive Dormand–Prince 5(4).
+    Dopri5 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+        /// Largest step (s).
+        h_max: f64,
+        /// Most steps (accepted and rejected) over the whole run before the run stops with
+        /// "step limit reached"; 0 (the default) is no limit. A deterministic guard against a
+        /// run whose step size collapses without underflowing (e.g. just before an estimated
+        /// inertia turns indefinite), where the run would otherwise crawl for hours.
+        #[serde(default)]
+        max_steps: u64,
+    },
+}
+
+/// Sampled-data or continuous closed loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Zero-order hold at the controller period, forward-Euler controller states.
+    #[default]
+    Sampled,
+    /// Controller states integrated with the plant, inputs evaluated continuously.
+    Continuous,
+}
+
+/// How a sampled-data controller advances its states over one period, with
+/// the sampled measurement held (a digital controller can do either).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum XcMethod {
+    /// x_c ← x_c + T f(m_k, x_c).
+    #[default]
+    Euler,
+    /// One classical RK4 step of ẋ_c = f(m_k, x_c) over the period (for a
+    /// linear filter such as the DSC's (7.6) this is its exact update to
+    /// O((T/τ0)⁵)).
+    Rk4,
+}
+
+/// Options of a simulation run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimOptions {
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Controller period (s).
+    pub period: f64,
+    /// Integrator.
+    #[serde(flatten)]
+    pub integrator: IntegratorKind,
+    /// Record every k-th sample.
+    pub record_every: usize,
+    /// Sampled or continuous.
+    #[serde(default)]
+    pub mode: Mode,
+    /// Controller-state update in sampled mode.
+    #[serde(default)]
+    pub xc_method: XcMethod,
+}
+
+impl SimOptions {
+    /// Check the options; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(f, format!("must be positive and finite, got {v}")))
+            }
+        };
+        pos("duration", self.duration)?;
+        pos("period", self.period)?;
+        if self.record_every == 0 {
+            return Err(Error::config("record_every", "must be at least 1"));
+        }
+        match self.integrator {
+            IntegratorKind::Rk4 { dt } => pos("dt", dt)?,
+            IntegratorKind::Dopri5 { rtol, atol, h_max, .. } => {
+                pos("rtol", rtol)?;
+                pos("atol", atol)?;
+                pos("h_max", h_max)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Name of an integrator in a [`SimulationTable`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IntegratorName {
+    /// Fixed-step RK4 ([`IntegratorKind::Rk4`]).
+    #[default]
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) ([`IntegratorKind::Dopri5`]).
+    Dopri5,
+}
+
+fn d_period() -> f64 {
+    1e-3
+}
+fn d_rtol() -> f64 {
+    1e-6
+}
+fn d_atol() -> f64 {
+    1e-8
+}
+fn d_record_every() -> usize {
+    1
+}
+
+/// The flat `[simulation]` table: every option by name, with defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationTable {
+    /// Simulated time (s); required.
+    pub duration: f64,
+    /// Controller period (s); default 1 ms.
+    #[serde(default = "d_period")]
+    pub period: f64,
+    /// `"rk4"` (default) or `"dopri5"`.
+    #[serde(default)]
+    pub integrator: IntegratorName,
+    /// RK4 step (s); default a tenth of the period.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// dopri5 relative tolerance; default 1e-6.
+    #[serde(default = "d_rtol")]
+    pub rtol: f64,
+    /// dopri5 absolute tolerance; default 1e-8.
+    #[serde(default = "d_atol")]
+    pub atol: f64,
+    /// dopri5 largest step (s); default the period.
+    #[serde(default)]
+    pub h_max: Option<f64>,
+    /// dopri5 step budget over the run (0, the default: no limit).
+    #[serde(default)]
+    pub max_steps: u64,
+    /// Record every k-th sample; default 1.
+    #[serde(default = "d_record_every")]
+    pub record_every: usize,
+    /// `"sampled"` (default) or `"continuous"`.
+    #[serde(default)]
+    pub mode: Mode,
+    /// `"euler"` (default) or `"rk4"`.
+    #[serde(default)]
+    pub xc_method: XcMethod,
+}
+
+impl SimulationTable {
+    /// The options of a run, checked ([`SimOptions::validate`]).
+    pub fn to_options(&self) -> Result<SimOptions> {
+        let integrator = match self.integrator {
+            IntegratorName::Rk4 => IntegratorKind::Rk4 { dt: self.dt.unwrap_or(self.period / 10.0) },
+            IntegratorName::Dopri5 => IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period), max_steps: self.max_steps },
+        };
+        let o = SimOptions { duration: self.duration, period: self.period, integrator, record_every: self.record_every, mode: self.mode, xc_method: self.xc_method };
+        o.validate()?;
+        Ok(o)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(json: &str) -> SimulationTable {
+        serde_json::from_str(json).unwrap()
+    }
+
+    #[test]
+    fn defaults_fill_a_minimal_table() {
+        let o = table(r#"{"duration": 2.0}"#).to_options().unwrap();
+        assert_eq!(o.period, 1e-3);
+        assert_eq!(o.integrator, IntegratorKind::Rk4 { dt: 1e-4 });
+        assert_eq!((o.record_every, o.mode, o.xc_method), (1, Mode::Sampled, XcMethod::Euler));
+        let d = table(r#"{"duration": 2.0, "integrator": "dopri5", "period": 0.002}"#).to_options().unwrap();
+        assert_eq!(d.integrator, IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 0.002, max_steps: 0 });
+    }
+
+    #[test]
+    fn bad_tables_name_the_field() {
+        assert!(serde_json::from_str::<SimulationTable>(r#"{"duration": 1.0, "bogus": 1}"#).is_err());
+        assert!(serde_json::from_str::<SimulationTable>(r#"{"duration": 1.0, "integrator": "euler"}"#).is_err());
+        for (json, field) in [
+            (r#"{"duration": -1.0}"#, "duration"),
+            (r#"{"duration": 1.0, "period": 0.0}"#, "period"),
+            (r#"{"duration": 1.0, "dt": 0.0}"#, "dt"),
+            (r#"{"duration": 1.0, "record_every": 0}"#, "record_every"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "rtol": -1e-6}"#, "rtol"),
+        ] {
+            match table(json).to_options() {
+                Err(Error::Config { field: f, .. }) => assert_eq!(f, field, "{json}"),
+                other => panic!("{json}: {other:?}"),
+            }
+        }
+    }
+}
