@@ -26,14 +26,13 @@
 //! Controller state: [θ̂ (8n + 2 + n_c), φ̂ (2n_c), σ̂0, σ̂1, ẑ0, ẑ1 (n_c each)].
 
 use nalgebra::{RealField, Vector3};
-use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::defaults::*;
 use crate::control::friction_comp::{dynamics_theta_f, regressor_f, BristleModel};
-use crate::control::friction_state::{initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
+use crate::control::friction_state::{friction_gains, initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
 use crate::control::gains::{check_k_int, obj_gains};
 use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
@@ -41,7 +40,7 @@ use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command, ControllerModel};
 use crate::control::projection::gated;
 use crate::control::reference::{Reference, ReferenceConfig};
-use crate::control::traits::{Controller, Measurement};
+use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::MAX_CYL;
 
@@ -141,6 +140,9 @@ impl AccelFeedbackConfig {
     }
 }
 
+/// Γ_θ, Γ_φ, Γ_σ0, Γ_σ1, Γ_z0, Γ_z1, Γ_F, K_F (per parameter or cylinder) and K_d of controller 6.1.
+pub type LyapunovGains = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vector3<f64>);
+
 /// Controller 6.1.
 #[derive(Debug, Clone)]
 pub struct AccelFeedback {
@@ -166,19 +168,7 @@ impl AccelFeedback {
         let bristle = BristleModel::new(&model)?;
         let (n, nc) = (model.n(), model.nc());
         let reference = Reference::new(&cfg.reference)?;
-        let g = FrictionGains::new(
-            &model,
-            &cfg.k_f,
-            &cfg.gamma_f,
-            &cfg.gamma_theta_robot,
-            &cfg.gamma_theta_object,
-            &cfg.gamma_theta_sigma12,
-            &cfg.gamma_phi,
-            &cfg.gamma_sigma0,
-            &cfg.gamma_sigma1,
-            &cfg.gamma_z0,
-            &cfg.gamma_z1,
-        )?;
+        let g = friction_gains!(&model, cfg)?;
         check_k_int(cfg.k_int)?;
         let f_int_d = internal_target(cfg.internal_basis == InternalBasis::Full, &cfg.f_int_d, n)?;
         let (_, mut x0) = initial_estimates(&model, cfg.theta_hat0_scale_robot, cfg.theta_hat0_scale_object, cfg.friction_hat0_scale, cfg.phi_hat0_scale)?;
@@ -212,7 +202,7 @@ impl AccelFeedback {
     }
 
     /// Γ_θ, Γ_φ, Γ_σ0, Γ_σ1, Γ_z0, Γ_z1, Γ_F, K_F and K_d as used (for the Lyapunov function).
-    pub fn gains(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vector3<f64>) {
+    pub fn gains(&self) -> LyapunovGains {
         let nc = self.model.nc();
         let g = &self.g;
         (g.gamma_theta.clone(), g.gamma_phi.clone(), g.g_s0[..nc].to_vec(), g.g_s1[..nc].to_vec(), g.gz0[..nc].to_vec(), g.gz1[..nc].to_vec(), g.gamma_f[..nc].to_vec(), g.k_f[..nc].to_vec(), self.kd)
@@ -327,21 +317,7 @@ impl Controller for AccelFeedback {
         Ok(())
     }
 
-    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
-
-    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
-
-    fn reference(&self, t: f64) -> Vector3<f64> {
-        self.reference.eval(t).x
-    }
-
-    fn needs_contact_forces(&self) -> bool {
-        self.cfg.k_int > 0.0
-    }
+    controller_methods! { update: update_t; follows_reference; }
 
     fn needs_acceleration(&self) -> bool {
         true

@@ -19,7 +19,6 @@
 //! ẑ0 (n_c), ẑ1 (n_c), F^d (n_c)]. θ order: SPEC §4 with σ12 last.
 
 use nalgebra::{RealField, Vector3};
-use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
@@ -33,7 +32,7 @@ use crate::control::mechanism::{internal_command_m, Mechanism};
 use crate::control::model::ControllerModel;
 use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::reference::{Reference, ReferenceConfig};
-use crate::control::traits::{Controller, Measurement};
+use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::MAX_CYL;
 
@@ -400,21 +399,7 @@ impl<M: Mechanism + 'static> Controller for Dsc<M> {
         Ok(())
     }
 
-    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc, false)
-    }
-
-    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc, false)
-    }
-
-    fn reference(&self, t: f64) -> Vector3<f64> {
-        self.reference.eval(t).x
-    }
-
-    fn needs_contact_forces(&self) -> bool {
-        self.cfg.k_int > 0.0
-    }
+    controller_methods! { update: update_t(false); follows_reference; }
 
     fn project_state(&self, xc: &mut [f64]) {
         let nb = self.bounds.lo.len();

@@ -155,3 +155,26 @@ impl FrictionGains {
         })
     }
 }
+
+/// [`FrictionGains::new`] from a controller configuration with the Section 6.3
+/// gain fields (`k_f`, `gamma_f`, `gamma_theta_robot`, `gamma_theta_object`,
+/// `gamma_theta_sigma12`, `gamma_phi`, `gamma_sigma0`, `gamma_sigma1`,
+/// `gamma_z0`, `gamma_z1`), as the configs of 6.1 and 6.2 have them.
+macro_rules! friction_gains {
+    ($model:expr, $cfg:expr) => {
+        $crate::control::friction_state::FrictionGains::new(
+            $model,
+            &$cfg.k_f,
+            &$cfg.gamma_f,
+            &$cfg.gamma_theta_robot,
+            &$cfg.gamma_theta_object,
+            &$cfg.gamma_theta_sigma12,
+            &$cfg.gamma_phi,
+            &$cfg.gamma_sigma0,
+            &$cfg.gamma_sigma1,
+            &$cfg.gamma_z0,
+            &$cfg.gamma_z1,
+        )
+    };
+}
+pub(crate) use friction_gains;

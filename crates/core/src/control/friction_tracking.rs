@@ -3,8 +3,8 @@
 //!
 //! With e = X − X^d, X̃ = X − X̂, Ẋ_r = Ẋ^d − λ1(X̂ − X^d), Ẋ_o = Ẋ̂ − λ2X̃,
 //! s1 = Ẋ − Ẋ_r, s2 = Ẋ − Ẋ_o, ẋ_r = J_aᵀẊ_r (6.37) and r(v) = |v|/g(v):
-//! - observer (6.38): M̂Ẍ_o = J_a(F − F̂_fc) − D̂(X, Ẋ)Ẋ_o − J_a[σ̂12]J_aᵀẊ_o − Ĝ
-//!   + L_pX̃ + K_d s1 + K'_d s2, F̂_fc (6.39) = [σ̂0]ẑ0 − [σ̂1][r(ẋ)]ẑ1. The printed
+//! - observer (6.38): M̂Ẍ_o = J_a(F − F̂_fc) − D̂(X, Ẋ)Ẋ_o − J_a[σ̂12]J_aᵀẊ_o
+//!   − Ĝ + L_pX̃ + K_d s1 + K'_d s2, F̂_fc (6.39) = [σ̂0]ẑ0 − [σ̂1][r(ẋ)]ẑ1. The printed
 //!   (6.38) omits the σ̂12 term, but (6.61) (the s2 dynamics with Θ2θ̃ of (6.42))
 //!   only follows with it, so it is included;
 //! - θ̂' (6.40) = −Γ_θ⁻¹[Θ1ᵀs1 + Θ2ᵀs2] with Θ1 = Θ_f(X, Ẋ_r, Ẋ_r, Ẍ_r) (6.41),
@@ -29,14 +29,13 @@
 //! Controller state: [X̂ (3), Ẋ̂ (3), θ̂ (8n + 2 + n_c), φ̂ (2n_c), σ̂0, σ̂1, ẑ0, ẑ1 (n_c each)].
 
 use nalgebra::{RealField, Vector3};
-use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::defaults::*;
 use crate::control::friction_comp::{dynamics_theta_f, regressor_f, AbsForm, BristleModel};
-use crate::control::friction_state::{initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
+use crate::control::friction_state::{friction_gains, initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
 use crate::control::gains::{check_k_int, nonneg_gains, obj_gains, positive_gains};
 use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
@@ -44,7 +43,7 @@ use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command, ControllerModel};
 use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::reference::{Reference, ReferenceConfig};
-use crate::control::traits::{Controller, Measurement};
+use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::MAX_CYL;
 
@@ -213,19 +212,7 @@ impl FrictionTracking {
         let bristle = BristleModel::new(&model)?;
         let n = model.n();
         let reference = Reference::new(&cfg.reference)?;
-        let g = FrictionGains::new(
-            &model,
-            &cfg.k_f,
-            &cfg.gamma_f,
-            &cfg.gamma_theta_robot,
-            &cfg.gamma_theta_object,
-            &cfg.gamma_theta_sigma12,
-            &cfg.gamma_phi,
-            &cfg.gamma_sigma0,
-            &cfg.gamma_sigma1,
-            &cfg.gamma_z0,
-            &cfg.gamma_z1,
-        )?;
+        let g = friction_gains!(&model, cfg)?;
         check_k_int(cfg.k_int)?;
         if let AbsForm::Tanh { eps, k_ds } = cfg.abs_form {
             positive_gains("controller.abs_form.eps", &[eps])?;
@@ -418,26 +405,5 @@ impl Controller for FrictionTracking {
         Ok(())
     }
 
-    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
-
-    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
-
-    fn reference(&self, t: f64) -> Vector3<f64> {
-        self.reference.eval(t).x
-    }
-
-    fn needs_contact_forces(&self) -> bool {
-        self.cfg.k_int > 0.0
-    }
-
-    fn project_state(&self, xc: &mut [f64]) {
-        if let Some(b) = &self.bounds {
-            let nb = b.lo.len();
-            b.clamp(&mut xc[6..6 + nb]);
-        }
-    }
+    controller_methods! { update: update_t; follows_reference; clamps_from: 6; }
 }

@@ -95,8 +95,8 @@ impl Mechanism for LineModel {
     }
     fn piston_positions(&self, pose: &Vector3<f64>) -> Result<[f64; MAX_CYL]> {
         let mut out = [0.0; MAX_CYL];
-        for k in 0..2 {
-            out[k] = self.rig.x0[k] + self.rig.dir[k] * pose[0];
+        for (k, o) in out.iter_mut().enumerate().take(2) {
+            *o = self.rig.x0[k] + self.rig.dir[k] * pose[0];
         }
         Ok(out)
     }
@@ -135,8 +135,8 @@ impl Mechanism for LineModel {
     fn distribute<T: RealField + Copy>(&self, _basis: InternalBasis, _t: &LineTerms, tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
         let mut f = [T::zero(); MAX_CYL];
         let v = [-1.0, 1.0];
-        for k in 0..2 {
-            f[k] = (c::<T>(self.alpha[k]) * tau[0] + c::<T>(v[k]) * cmd[0]) * c::<T>(self.rig.dir[k]);
+        for (k, fk) in f.iter_mut().enumerate().take(2) {
+            *fk = (c::<T>(self.alpha[k]) * tau[0] + c::<T>(v[k]) * cmd[0]) * c::<T>(self.rig.dir[k]);
         }
         f
     }

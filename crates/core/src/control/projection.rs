@@ -103,3 +103,13 @@ pub fn gated<T: RealField + Copy>(adapt: bool, bounds: Option<&Bounds>, k: usize
         rate
     }
 }
+
+/// Clamp the estimates that start at `xc[0]` into `bounds` (one per bound;
+/// nothing without bounds), after an integration step.
+#[inline]
+pub fn clamp_block(bounds: Option<&Bounds>, xc: &mut [f64]) {
+    if let Some(b) = bounds {
+        let nb = b.lo.len();
+        b.clamp(&mut xc[..nb]);
+    }
+}

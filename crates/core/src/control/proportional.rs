@@ -42,15 +42,15 @@ impl Proportional {
 
 impl Controller for Proportional {
     fn update(&self, m: &Measurement, _xc: &[f64], u: &mut [f64], _dxc: &mut [f64]) -> Result<()> {
-        for k in 0..self.n_cyl {
-            u[k] = self.gain * (self.x_d[k] - m.x_piston[k]);
+        for (k, uk) in u.iter_mut().enumerate().take(self.n_cyl) {
+            *uk = self.gain * (self.x_d[k] - m.x_piston[k]);
         }
         Ok(())
     }
 
     fn update_dual(&self, m: &Measurement<num_dual::Dual64>, _xc: &[num_dual::Dual64], u: &mut [num_dual::Dual64], _dxc: &mut [num_dual::Dual64]) -> Result<()> {
-        for k in 0..self.n_cyl {
-            u[k] = (num_dual::Dual64::from(self.x_d[k]) - m.x_piston[k]) * self.gain;
+        for (k, uk) in u.iter_mut().enumerate().take(self.n_cyl) {
+            *uk = (num_dual::Dual64::from(self.x_d[k]) - m.x_piston[k]) * self.gain;
         }
         Ok(())
     }
@@ -88,8 +88,8 @@ impl<M: Mechanism> ProportionalTracking<M> {
 impl<M: Mechanism + 'static> Controller for ProportionalTracking<M> {
     fn update(&self, m: &Measurement, _xc: &[f64], u: &mut [f64], _dxc: &mut [f64]) -> Result<()> {
         let xd = self.model.piston_positions(&self.reference.eval(m.t).x)?;
-        for k in 0..self.model.nc() {
-            u[k] = self.gain * (xd[k] - m.x_piston[k]);
+        for (k, uk) in u.iter_mut().enumerate().take(self.model.nc()) {
+            *uk = self.gain * (xd[k] - m.x_piston[k]);
         }
         Ok(())
     }

@@ -17,7 +17,6 @@
 //! The sign of U is resolved consistently ([`ControllerModel::solve_valve`]).
 
 use nalgebra::{RealField, Vector3};
-use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
@@ -28,7 +27,7 @@ use crate::control::internal::{internal_target, internal_wrench};
 use crate::control::lift::TimeLift;
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command, ControllerModel};
-use crate::control::traits::{Controller, Measurement};
+use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::grasp;
 use crate::{MAX_CYL, MAX_ROBOTS};
@@ -293,10 +292,10 @@ impl Regulating {
                 }
             }
             RegulatingVariant::General => {
-                for i in 0..n {
-                    for j in 0..3 {
+                for (i, (q_i, qd_i)) in m.q.iter().zip(qd).enumerate().take(n) {
+                    for (j, (q, q_d)) in q_i.iter().zip(qd_i.iter()).enumerate() {
                         let k = 3 * i + j;
-                        out[k] = -c::<T>(k_i[k] * self.k_p[k]) * (m.q[i][j] - c::<T>(qd[i][j]));
+                        out[k] = -c::<T>(k_i[k] * self.k_p[k]) * (*q - c::<T>(*q_d));
                     }
                 }
             }
@@ -397,13 +396,7 @@ impl Controller for Regulating {
         Ok(())
     }
 
-    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
-
-    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
+    controller_methods! { update: update_t; }
 
     fn reference(&self, t: f64) -> Vector3<f64> {
         Vector3::from(self.cfg.targets[self.target(t)].1)

@@ -17,7 +17,6 @@
 //! derivatives). θ order: SPEC §4 (see `control::model`).
 
 use nalgebra::{RealField, Vector3};
-use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::c;
@@ -30,7 +29,7 @@ use crate::control::mechanism::Mechanism;
 use crate::control::model::{distribute, internal_command, lever_arms, ControllerModel, MAX_THETA};
 use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::reference::{Reference, ReferenceConfig};
-use crate::control::traits::{Controller, Measurement};
+use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
 use crate::MAX_CYL;
@@ -342,8 +341,8 @@ impl Tracking {
         let rf = [lift(&rx, &rv), lift(&rv, &ra), lift(&ra, &rj)];
         let fd = self.desired_force(&lift(&x, &xd), &lift(&xh, &xdh), &lift(&xdh, &xddh), &thd, &rf, &int_cmd)?;
         // U (4.8) and φ̂' (4.15)
-        for i in 0..n {
-            let as1 = terms[i].a * s1;
+        for (i, t) in terms.iter().enumerate().take(n) {
+            let as1 = t.a * s1;
             for j in 0..3 {
                 let k = 3 * i + j;
                 let f_err = f[k] - T::value(fd[k]);
@@ -385,26 +384,5 @@ impl Controller for Tracking {
         Ok(())
     }
 
-    fn update(&self, m: &Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
-
-    fn update_dual(&self, m: &Measurement<Dual64>, xc: &[Dual64], u: &mut [Dual64], dxc: &mut [Dual64]) -> Result<()> {
-        self.update_t(m, xc, u, dxc)
-    }
-
-    fn reference(&self, t: f64) -> Vector3<f64> {
-        self.reference.eval(t).x
-    }
-
-    fn needs_contact_forces(&self) -> bool {
-        self.cfg.k_int > 0.0
-    }
-
-    fn project_state(&self, xc: &mut [f64]) {
-        if let Some(b) = &self.bounds {
-            let nb = b.lo.len();
-            b.clamp(&mut xc[6..6 + nb]);
-        }
-    }
+    controller_methods! { update: update_t; follows_reference; clamps_from: 6; }
 }

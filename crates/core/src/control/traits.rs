@@ -72,3 +72,53 @@ pub trait Controller: Send + Sync {
     /// overshoot of a finite step). Default: nothing to do.
     fn project_state(&self, _xc: &mut [f64]) {}
 }
+
+/// Writes [`Controller`] methods that several controllers share, inside their
+/// `impl Controller` (each entry ends with `;`):
+/// - `update: law` (or `update: law(extra, …)`): `update` and `update_dual`
+///   both call the one generic law `self.law(m, xc, u, dxc, extra, …)` (f64 to
+///   run, `Dual64` to linearize);
+/// - `follows_reference`: the error channels compare with `self.reference`,
+///   and contact forces are read when the internal-force feedback is on
+///   (`self.cfg.k_int > 0`);
+/// - `clamps_from: offset`: `project_state` clamps the estimates from
+///   `xc[offset]` on into `self.bounds` (an `Option<Bounds>`; nothing without).
+macro_rules! controller_methods {
+    () => {};
+    (update: $law:ident $(($($extra:expr),*))?; $($rest:tt)*) => {
+        fn update(&self, m: &$crate::signal::Measurement, xc: &[f64], u: &mut [f64], dxc: &mut [f64]) -> $crate::error::Result<()> {
+            self.$law(m, xc, u, dxc $($(, $extra)*)?)
+        }
+
+        fn update_dual(
+            &self,
+            m: &$crate::signal::Measurement<num_dual::Dual64>,
+            xc: &[num_dual::Dual64],
+            u: &mut [num_dual::Dual64],
+            dxc: &mut [num_dual::Dual64],
+        ) -> $crate::error::Result<()> {
+            self.$law(m, xc, u, dxc $($(, $extra)*)?)
+        }
+
+        $crate::control::traits::controller_methods!($($rest)*);
+    };
+    (follows_reference; $($rest:tt)*) => {
+        fn reference(&self, t: f64) -> nalgebra::Vector3<f64> {
+            self.reference.eval(t).x
+        }
+
+        fn needs_contact_forces(&self) -> bool {
+            self.cfg.k_int > 0.0
+        }
+
+        $crate::control::traits::controller_methods!($($rest)*);
+    };
+    (clamps_from: $offset:expr; $($rest:tt)*) => {
+        fn project_state(&self, xc: &mut [f64]) {
+            $crate::control::projection::clamp_block(self.bounds.as_ref(), &mut xc[$offset..]);
+        }
+
+        $crate::control::traits::controller_methods!($($rest)*);
+    };
+}
+pub(crate) use controller_methods;
