@@ -1,5 +1,5 @@
 """The adaptation switch, the R15 sampled-data study with and without adaptation, R18 against R17b,
-and robot 2's own printed adaptation gains (``cohydra._settle_adaptation``)."""
+and robot 2's own printed adaptation gains (``cohydra.report.settle_adaptation``)."""
 
 from __future__ import annotations
 

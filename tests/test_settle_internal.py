@@ -1,5 +1,5 @@
 """Regression tests of the internal-force decomposition, the initial-estimate region and the projection runs
-(python/cohydra/_settle_internal.py; report sections on R11/R13 and R9b)."""
+(python/cohydra/report/settle_internal.py; report sections on R11/R13 and R9b)."""
 
 from __future__ import annotations
 

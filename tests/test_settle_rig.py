@@ -1,4 +1,4 @@
-"""Regression tests of the rig study (cohydra._settle_rig): encoder scale errors, the pairing of the
+"""Regression tests of the rig study (cohydra.report.settle_rig): encoder scale errors, the pairing of the
 delayed object position with X^d, the linearized loop, and the F̂_fc channel."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Stability of the thesis's printed Ch. 3 gains over the unprinted K_damp and both readings of K_p.
 
-Regression tests of cohydra._settle_stability: the linearization at the lifted target over K_damp,
+Regression tests of cohydra.report.settle_stability: the linearization at the lifted target over K_damp,
 the K_I limit of 3.2, the K_p-only retune of 3.3, and the R4/R8 runs with the thesis gains.
 Measured values are in the comments; bands are stated where they are used.
 """

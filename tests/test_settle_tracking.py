@@ -1,4 +1,4 @@
-"""R5's transient error against the unprinted Ch. 4 adaptation gains (cohydra._settle_tracking)."""
+"""R5's transient error against the unprinted Ch. 4 adaptation gains (cohydra.report.settle_tracking)."""
 
 from __future__ import annotations
 

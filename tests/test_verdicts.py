@@ -1,4 +1,4 @@
-"""The reproduction report's agreement rule (cohydra._verdicts) and its summary (cohydra.reproduce)."""
+"""The reproduction report's agreement rule (cohydra.report.model) and its summary (cohydra.report.driver)."""
 
 from __future__ import annotations
 

@@ -98,6 +98,7 @@ def _dask_chunk(spec_json: str, indices: list[int], traces: bool) -> tuple[list[
 
 def run_dask(spec: Spec, client: Any, traces: bool, chunk_size: int | None,
               on_progress: Callable[[int], None] | None) -> tuple[dict[int, dict[str, Any]], dict[int, Any], bool]:
+    """Rows (by index), raw traces and whether Ctrl-C stopped it: the study's samples in chunks on a Dask ``client``."""
     from distributed import as_completed
 
     n = spec.samples

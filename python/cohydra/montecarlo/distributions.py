@@ -66,16 +66,19 @@ class Dist:
 
 
 def plain(v: Any) -> Any:
+    """A NumPy scalar as the plain Python number it holds (anything else unchanged)."""
     if isinstance(v, np.generic):
         return v.item()
     return v
 
 
 def fmt_value(v: Any) -> str:
+    """A drawn value as text (strings quoted, floats ``%g``)."""
     return json.dumps(v) if isinstance(v, str) else f"{v:g}" if isinstance(v, float) else str(v)
 
 
 def as_number(v: Any, what: str, field: str) -> float:
+    """``v`` as a float if it is a finite number, else a ConfigError naming ``field`` (``what``: the parameter)."""
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(float(v)):
         raise ConfigError(f"{what} must be a finite number, got {v!r}", field=field)
     return float(v)

@@ -62,6 +62,7 @@ class Field:
 
     @property
     def column(self) -> str:
+        """The table column of this field (``scale:<name>`` for a scale form)."""
         return f"scale:{self.name}" if self.dist is not None and self.dist.relative else self.name
 
     def changes(self, value: Any) -> dict[str, Any]:

@@ -102,6 +102,7 @@ class Spec:
     # -- (de)serialization: what a Dask worker, a replay or Study.load needs
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-safe form: what a Dask worker, a replay or ``Study.load`` needs."""
         return {
             "scenario": self.scenario.to_dict(),
             "base_dir": None if self.scenario._base_dir is None else str(self.scenario._base_dir),
@@ -115,6 +116,7 @@ class Spec:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Spec:
+        """The spec of :meth:`to_dict`'s output."""
         base_dir = None if d.get("base_dir") is None else Path(d["base_dir"])
         sc = Scenario(d["scenario"], source=d.get("source"), base_dir=base_dir)
         return build_spec(sc, d.get("vary") or {}, d.get("cases"), int(d["seed"]), int(d["samples"]),
@@ -145,6 +147,7 @@ def _normalize_cases(cases: Any) -> list[dict[str, Any]]:
 
 def build_spec(sc: Scenario, vary: Mapping[str, Any], cases: Any, seed: int, samples: int | None,
                 max_position_error: float | None) -> Spec:
+    """Validate a study's arguments into its :class:`Spec` (errors name the field)."""
     if not isinstance(vary, Mapping):
         raise ConfigError("`vary` must map field names to distributions", field="vary")
     fields: list[Field] = []

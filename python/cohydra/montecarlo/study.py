@@ -30,6 +30,7 @@ KEY_METRICS = (
 
 
 def table_from_rows(rows: Mapping[int, Mapping[str, Any]], spec: Spec) -> Any:
+    """The study table (DataFrame) of rows by sample index, columns in a fixed order."""
     import pandas as pd
 
     front = ["index", "seed"] + [f.column for f in spec.fields] + ["status", "reason", "stopped_at"]

@@ -22,7 +22,7 @@ from ..plant import Plant
 from ..result import SimResult
 from .analysis import gravity_error, object_jacobians, pos_err_mm, sat_fraction, settle_time
 from .context import Context
-from .figures import new_figure, standard_figures
+from .figures import add_figure, new_figure, standard_figures
 from .format import gains_text, num, vec, wrench
 from .model import Check, DIFFERS, Item, MATCHES, NOT_COMPARED, REL_MATCH, Section, compare, holds, worst
 
@@ -60,13 +60,12 @@ def _r1(ctx: Context) -> Section:
         Item("final position error", "0", f"{num(final_mm, 2)} mm", MATCHES),
     ]
     standard_figures(ctx, sec, res, ("position", "lifting_forces", "estimates", "internal_force", "valve_inputs"),
-              {"position": "object position and error (thesis Fig. 3.2)",
-               "lifting_forces": "lifting forces (Fig. 3.4)", "estimates": "payload estimate ĝ_o (Fig. 3.5)",
-               "internal_force": "internal force, all three components (Fig. 3.6)",
-               "valve_inputs": "valve inputs of robot 1 (Fig. 3.3)"})
-    link = (ctx.save("R1", "cylinder_pressures", plotting.plot_cylinder_pressures(res)) if ctx.figures
-            else "figures/R1/cylinder_pressures.png")
-    sec.figures.append((link, "chamber pressures of the link 1 actuator of robot 1 (Fig. 3.7)"))
+                     {"position": "object position and error (thesis Fig. 3.2)",
+                      "lifting_forces": "lifting forces (Fig. 3.4)", "estimates": "payload estimate ĝ_o (Fig. 3.5)",
+                      "internal_force": "internal force, all three components (Fig. 3.6)",
+                      "valve_inputs": "valve inputs of robot 1 (Fig. 3.3)"})
+    add_figure(ctx, sec, "cylinder_pressures", lambda: plotting.plot_cylinder_pressures(res),
+               "chamber pressures of the link 1 actuator of robot 1 (Fig. 3.7)")
     sec.notes.append(
         f"Gains are the retuned ones of SPEC §4 ({gains_text(res.scenario)}, SI units); the thesis's "
         "printed gains are unstable on this geometry (R1t). With the retuned gains the thesis's result is "
@@ -150,9 +149,9 @@ def _r1t(ctx: Context) -> Section:
         sec.figures.append((ctx.save("R1t", "spectrum", fig), "closed-loop eigenvalues at the lifted target, "
                             "thesis gains (R1t) against the retuned gains (R1)"))
     standard_figures(ctx, sec, res, ("position", "valve_inputs", "estimates"),
-              {"position": "object position: lift-off, overshoot, drop back (limit cycle)",
-               "valve_inputs": "valve inputs of robot 1: saturated much of the time",
-               "estimates": "payload estimate ĝ_o oscillating around m g"})
+                     {"position": "object position: lift-off, overshoot, drop back (limit cycle)",
+                      "valve_inputs": "valve inputs of robot 1: saturated much of the time",
+                      "estimates": "payload estimate ĝ_o oscillating around m g"})
     k_damp = float(res.config["friction"]["k_damp"])
     gam, k_f0 = (float(np.atleast_1d(sc.controller[k])[0]) for k in ("gamma", "k_f"))
     st = ctx.extra.get("stability")
@@ -221,9 +220,9 @@ def _r2(ctx: Context) -> Section:
         Check("ĝ_o,y / (m g) within 1 %", abs(m["g_hat_over_weight"] - 1) < 0.01, f"{m['g_hat_over_weight']:.5f}"),
     ]
     standard_figures(ctx, sec, res, ("lifting_forces", "position", "valve_inputs", "internal_force"),
-              {"lifting_forces": "uneven lifting forces (thesis Fig. 3.12)", "position": "position and error (Fig. 3.8)",
-               "valve_inputs": "valve inputs of both robots (Figs 3.10–3.11)",
-               "internal_force": "internal force (Fig. 3.9)"})
+                     {"lifting_forces": "uneven lifting forces (thesis Fig. 3.12)", "position": "position and error (Fig. 3.8)",
+                      "valve_inputs": "valve inputs of both robots (Figs 3.10–3.11)",
+                      "internal_force": "internal force (Fig. 3.9)"})
     sec.notes.append("The thesis's 523 N + 261 N = 784 N is the payload's weight; the load distribution "
                      "W†(α) fixes the ratio exactly, and cohydra reproduces both numbers.")
     return sec
@@ -268,9 +267,9 @@ def _r3(ctx: Context) -> Section:
     sec.body += ["Errors per step (position error ‖(e_x, e_y)‖; 'at the end' = mean over the last 10 % of the step):",
                  "", *rows, ""]
     standard_figures(ctx, sec, res, ("position", "estimates", "internal_force"),
-              {"position": "step series: position and error (thesis Fig. 3.13)",
-               "estimates": "payload estimate over the series",
-               "internal_force": "internal force over the series"})
+                     {"position": "step series: position and error (thesis Fig. 3.13)",
+                      "estimates": "payload estimate over the series",
+                      "internal_force": "internal force over the series"})
     k_late = float(np.atleast_1d(res.scenario.controller.get("k_i_late", res.scenario.controller["k_i"]))[0])
     note = (f"Every step is reached, but with K_I = {k_late:g} 1/s the steps 3–7 end {num(min(ends[2:]), 2)}–"
             f"{num(max(ends[2:]), 2)} mm short of the target after 10 s: each step transient knocks ĝ_o off by a "
@@ -392,9 +391,9 @@ def _r4(ctx: Context) -> Section:
                         "top: W J⁻ᵀ(Ĝ_E − (G_m + JᵀW†g_o)) (thesis Fig. 3.18); bottom: F_int,x and τ_int against "
                         "the internal part of J⁻ᵀ(Ĝ_E − G_m)"))
     standard_figures(ctx, sec, res, ("position", "internal_force", "estimates", "valve_inputs"),
-              {"position": "position and error (thesis Fig. 3.14): the object rests on the ground until Ĝ_E "
+                     {"position": "position and error (thesis Fig. 3.14): the object rests on the ground until Ĝ_E "
                            "carries the weight", "internal_force": "internal force (Fig. 3.16)",
-               "estimates": "Ĝ_E and φ̂/φ (Fig. 3.17)", "valve_inputs": "valve inputs of robot 1 (Fig. 3.15)"})
+                      "estimates": "Ĝ_E and φ̂/φ (Fig. 3.17)", "valve_inputs": "valve inputs of robot 1 (Fig. 3.15)"})
     sec.notes += [
         f"**Internal force {num(abs(f_int[0]) / 10.0, 2)}× the thesis's 10 N.** (3.56) integrates d/dt Ĝ_E = −K_I K_p q̃ joint by joint. Only the "
         "external part of the Ĝ_E error is driven to zero (through q̃ → 0, Fig. 3.18 — reproduced); its "

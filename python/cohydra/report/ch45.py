@@ -11,6 +11,7 @@ import numpy as np
 
 from .._metrics import true_theta, weight
 from ..plant import Plant
+from ..result import SimResult
 from .analysis import (arm_dynamics_internal, find_segment, friction_identity, gravity_error, pos_err_mm,
                        sat_fraction, settle_time, static_arm_internal)
 from .ch3 import gravity_figure
@@ -57,11 +58,8 @@ def _r5(ctx: Context) -> Section:
               all(abs(pred[j] - res["F_int"][-1][j]) < 0.01 * abs(res["F_int"][-1][j]) for j in (0, 2)),
               f"{vec(pred, 4)} vs {vec(res['F_int'][-1], 4)}"),
     ]
-    standard_figures(ctx, sec, res, ("position", "valve_inputs", "internal_force", "estimates", "lifting_forces"),
-              {"position": "ptp: position and error (thesis Figs 4.2–4.3)",
-               "valve_inputs": "valve inputs of robot 1 (Fig. 4.4): near the limit at the peak velocity",
-               "internal_force": "internal force (Fig. 4.5)", "estimates": "parameter estimates (Fig. 4.6)",
-               "lifting_forces": "lifting forces (Fig. 4.7)"})
+    _tracking_figures(ctx, sec, res, "ptp: position and error (thesis Figs 4.2–4.3)",
+                      "valve inputs of robot 1 (Fig. 4.4): near the limit at the peak velocity", ("4.5", "4.6", "4.7"))
     sec.notes.append(
         f"The steady internal force is exactly what (4.36) predicts for this controller without force feedback: "
         "the internal part of the arms' own weight (and, while moving, of H_m q̈ + C_m q̇), which T^d = W†(…) does "
@@ -121,11 +119,8 @@ def _r6(ctx: Context) -> Section:
     sec.checks += [
         Check("F_int,x follows (4.36) within 2 N after the start transient", dev < 2.0, f"max deviation {num(dev, 3)} N"),
     ]
-    standard_figures(ctx, sec, res, ("position", "valve_inputs", "internal_force", "estimates", "lifting_forces"),
-              {"position": "sinusoid: position and error (thesis Figs 4.8–4.9)",
-               "valve_inputs": "control signals of robot 1 (Fig. 4.10)",
-               "internal_force": "internal force (Fig. 4.11)", "estimates": "parameter estimates (Fig. 4.12)",
-               "lifting_forces": "lifting forces (Fig. 4.13)"})
+    _tracking_figures(ctx, sec, res, "sinusoid: position and error (thesis Figs 4.8–4.9)",
+                      "control signals of robot 1 (Fig. 4.10)", ("4.11", "4.12", "4.13"))
     sec.notes.append(
         f"The start transient (the reference starts at 0.04π m/s, the plant at rest) matches; after it the error "
         f"stays below {num(later_max, 2)} mm, {num(later_max / 0.2, 2)}× the thesis's bound — the same size.")
@@ -148,6 +143,16 @@ def _r6(ctx: Context) -> Section:
     if amplitude.agreement == DIFFERS:
         sec.explained_by.append(_R6_AMP_HEADING)  # the study explains the amplitude row, not any other
     return sec
+
+
+def _tracking_figures(ctx: Context, sec: Section, res: SimResult, position: str, valve_inputs: str,
+                      figs: tuple[str, str, str]) -> None:
+    """The Ch. 4 tracking runs' figures: position and valve inputs captioned as given, then internal force,
+    parameter estimates and lifting forces with their thesis figure numbers ``figs``."""
+    internal, estimates, lifting = figs
+    standard_figures(ctx, sec, res, ("position", "valve_inputs", "internal_force", "estimates", "lifting_forces"),
+                     {"position": position, "valve_inputs": valve_inputs, "internal_force": f"internal force (Fig. {internal})",
+                      "estimates": f"parameter estimates (Fig. {estimates})", "lifting_forces": f"lifting forces (Fig. {lifting})"})
 
 
 def _r7(ctx: Context) -> Section:
@@ -190,11 +195,11 @@ def _r7(ctx: Context) -> Section:
     fig.suptitle("R7: ĝ_o = W J⁻ᵀ J̄ F_fr + g_o (thesis §5.1.2); the x and ψ components are zero by symmetry")
     sec.figures.append((ctx.save("R7", "friction_identity", fig), "ĝ_o − g_o against the friction wrench"))
     standard_figures(ctx, sec, res, ("position", "valve_inputs", "lifting_forces", "estimates", "internal_force", "friction"),
-              {"position": "position and error (thesis Fig. 5.1)",
-               "valve_inputs": "control signals of robot 1 (Fig. 5.2)",
-               "lifting_forces": "load sharing: the lifting forces of the two robots (Fig. 5.3)",
-               "estimates": "payload estimate (Fig. 5.4)",
-               "internal_force": "internal force (Fig. 5.5)", "friction": "actuator friction forces"})
+                     {"position": "position and error (thesis Fig. 5.1)",
+                      "valve_inputs": "control signals of robot 1 (Fig. 5.2)",
+                      "lifting_forces": "load sharing: the lifting forces of the two robots (Fig. 5.3)",
+                      "estimates": "payload estimate (Fig. 5.4)",
+                      "internal_force": "internal force (Fig. 5.5)", "friction": "actuator friction forces"})
     sec.notes.append(
         f"Friction holds {num(ident['friction_wrench'][1], 4)} N of the object's weight in the final rest state "
         f"(stiction: each cylinder stops with up to F_st = {res.config['friction']['f_st']:g} N of friction), so the "
@@ -277,8 +282,8 @@ def _r8(ctx: Context) -> Section:
     sec.figures.append((ctx.save("R8", "gravity_error", fig), "top: W J⁻ᵀ(Ĝ_E − (G_m + J̄F_fr + JᵀW†g_o)) "
                         "(thesis Fig. 5.9); bottom: F_int against the internal part"))
     standard_figures(ctx, sec, res, ("position", "internal_force", "valve_inputs"),
-              {"position": "position and error (thesis Fig. 5.6)", "internal_force": "internal force (Fig. 5.8)",
-               "valve_inputs": "valve inputs of robot 1 (Fig. 5.7)"})
+                     {"position": "position and error (thesis Fig. 5.6)", "internal_force": "internal force (Fig. 5.8)",
+                      "valve_inputs": "valve inputs of robot 1 (Fig. 5.7)"})
     # R8b: internal force of both runs in one figure
     fig, ax = new_figure(2)
     for row, (k, unit) in enumerate(((0, "N"), (2, "N m"))):
@@ -292,7 +297,7 @@ def _r8(ctx: Context) -> Section:
     secb.figures.append((ctx.save("R8b", "internal_force_compare", fig), "internal force, K_int = 0 against K_int = 20 "
                          "(thesis Fig. 5.10)"))
     standard_figures(ctx, secb, resb, ("internal_force", "position"),
-              {"internal_force": "internal force with K_int = 20 (Fig. 5.10)", "position": "position and error"})
+                     {"internal_force": "internal force with K_int = 20 (Fig. 5.10)", "position": "position and error"})
     gb = gravity_error(resb, Plant(resb.config), friction=True)
     sec.notes.append(
         f"**Internal force ≈ {num(f[0] / 240.0, 2)}× the thesis's 240 N — the mechanism of R4.** Friction adds the "
@@ -409,10 +414,10 @@ def _r9(ctx: Context) -> tuple[Section, Section]:
         figs = ("position", "internal_force", "valve_inputs", "estimates", "pressures") if sid == "R9" else \
             ("position", "internal_force", "estimates", "valve_inputs")
         standard_figures(ctx, sec, res, figs,
-                  {"position": "position and error (thesis Figs 5.11, 5.14)",
-                   "internal_force": "internal force (Figs 5.12, 5.13)", "valve_inputs": "valve inputs of robot 1",
-                   "estimates": "parameter estimates: θ̂ drifts (object mass, link inertias)",
-                   "pressures": "chamber pressures at the supply, relief and cavitation limits"})
+                         {"position": "position and error (thesis Figs 5.11, 5.14)",
+                          "internal_force": "internal force (Figs 5.12, 5.13)", "valve_inputs": "valve inputs of robot 1",
+                          "estimates": "parameter estimates: θ̂ drifts (object mass, link inertias)",
+                          "pressures": "chamber pressures at the supply, relief and cavitation limits"})
         mo = th[:, 8 * n] / truth[8 * n]
         t_double = float(res.t[int(np.argmax(mo >= 1.0))]) if np.any(mo >= 1.0) else float("nan")
         sec.notes.append(

@@ -27,7 +27,8 @@ from ..plant import Plant
 from ..result import SimResult
 from ..scenario import load_scenario, run
 from .analysis import arm_gravity, find_segment, internal_part, object_jacobians, pos_err_mm
-from .format import cell, num, num0, vec, wrench
+from .figures import add_figure
+from .format import cell, num, num0, table_section, vec, wrench
 from .model import Check, DIFFERS, Item, MATCHES, NOT_COMPARED, Section, compare, holds, worst
 
 __all__ = [
@@ -146,8 +147,7 @@ def _figures(ctx: Any, sec: Section, res: SimResult, figs: str) -> None:
     for name, (make, caption) in makers.items():
         if "–" in caption and "Fig. –" in caption:
             caption = caption.replace(" (Fig. –)", "")
-        link = ctx.save(sec.sid, name, make()) if ctx.figures else f"figures/{sec.sid}/{name}.png"
-        sec.figures.append((link, caption))
+        add_figure(ctx, sec, name, make, caption)
 
 
 # =========================================================================== sections
@@ -501,14 +501,15 @@ def sections(ctx: Any) -> list[Section]:
 def comparison_md(ctx: Any) -> list[str]:
     """The Ch. 4 / 6.2 / DSC comparison on the F_st 2200 N / F_sl 1500 N plant."""
     rows = ctx.extra["ch67_comparison"]
-    lines = ["## Friction compensation: Ch. 4 against 6.2 and DSC on the same plant", "",
-             "The thesis's argument for Ch. 6–7: on the plant of R10–R15 (LuGre, F_st 2200 N, F_sl 1500 N, "
-             "ẋ_s 0.002 m/s, σ0 2e5 N/m, σ1 400 N s/m, σ2 200 N s/m), the Ch. 4 tracking controller without "
-             "friction compensation (R5's gains for the ptp, R6's for the sinusoid, K_int 0 and 3) against the "
-             "friction-compensating controllers with their shipped gains. Max / RMS position error ‖(e_x, e_y)‖ per "
-             "segment (mm) over what was simulated; steady F_int = mean over the last 10 % of what was simulated.", "",
-             "| controller | case | finished? | error per segment: max / RMS (mm) | steady F_int (f_x N, f_y N, τ N m) "
-             "| peak \\|u\\| (V) | saturated (s) |", "|---|---|---|---|---|---|---|"]
+    lines = table_section(
+        "Friction compensation: Ch. 4 against 6.2 and DSC on the same plant",
+        "The thesis's argument for Ch. 6–7: on the plant of R10–R15 (LuGre, F_st 2200 N, F_sl 1500 N, "
+        "ẋ_s 0.002 m/s, σ0 2e5 N/m, σ1 400 N s/m, σ2 200 N s/m), the Ch. 4 tracking controller without "
+        "friction compensation (R5's gains for the ptp, R6's for the sinusoid, K_int 0 and 3) against the "
+        "friction-compensating controllers with their shipped gains. Max / RMS position error ‖(e_x, e_y)‖ per "
+        "segment (mm) over what was simulated; steady F_int = mean over the last 10 % of what was simulated.",
+        ("controller", "case", "finished?", "error per segment: max / RMS (mm)", "steady F_int (f_x N, f_y N, τ N m)",
+         "peak \\|u\\| (V)", "saturated (s)"), level=2)
     for ctrl, case, res in rows:
         m = res.metrics
         stop = m.get("stopped")

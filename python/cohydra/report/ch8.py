@@ -23,13 +23,13 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import plotting
 from ..result import SimResult
 from ..rig import default_rig_config
 from ..scenario import load_scenario, run
 from . import ch67 as _ch67
 from .analysis import period_metrics
-from .format import cell, num
+from .figures import RIG_PLOTS, add_figure, standard_figures
+from .format import cell, num, section_head, table_head
 from .model import Check, DIFFERS, Item, MATCHES, NOT_COMPARED, REL_MATCH, Section, bound, compare, holds
 
 __all__ = ["PLANAR_VALVE_TAUS_MS", "SCENARIOS_CH8", "SWEEPS", "comparison_md", "period_metrics", "planar_valve_md",
@@ -115,20 +115,25 @@ def planar_valve_study(sids: Sequence[str] = ("R13", "R15"), taus_ms: Sequence[f
     return out
 
 
+#: What the planar valve study runs (the paragraph under its heading).
+_PLANAR_VALVE_INTRO = ("The thesis's controllers assume an ideal valve (x_sp = K_sp sat(u)) and name the neglected "
+                       "valve dynamics first among the open problems (Ch. 9). R13 (DSC, ptp) and R15 (DSC, sinusoid) "
+                       "as shipped (continuous mode) with the spool a first-order lag τ ẋ_sp = sat(u) − x_sp "
+                       "(`hydraulics.valve_tau`; the controllers still assume the ideal valve). Position error "
+                       "‖(e_x, e_y)‖ per segment, max (mm); for the sinusoid's segments also the amplitude over the "
+                       "last full period.")
+
+
 def planar_valve_md(ctx: Any) -> list[str]:
     """Valve dynamics on the planar benchmark: table and figure."""
     st = ctx.extra["ch8_planar_valve"]
-    lines = ["## Valve dynamics on the planar benchmark (the thesis's first open problem)", "",
-             "The thesis's controllers assume an ideal valve (x_sp = K_sp sat(u)) and name the neglected valve "
-             "dynamics first among the open problems (Ch. 9). R13 (DSC, ptp) and R15 (DSC, sinusoid) as shipped "
-             "(continuous mode) with the spool a first-order lag τ ẋ_sp = sat(u) − x_sp (`hydraulics.valve_tau`; the "
-             "controllers still assume the ideal valve). Position error ‖(e_x, e_y)‖ per segment, max (mm); for the "
-             "sinusoid's segments also the amplitude over the last full period.", ""]
+    lines = section_head("Valve dynamics on the planar benchmark (the thesis's first open problem)",
+                         _PLANAR_VALVE_INTRO, level=2)
     for sid, rows in st.items():
         labels = list(rows[0]["segments"])
         head = ["τ (ms)"] + [f"{lab}: max" + (" / amplitude" if rows[0]["segments"][lab][1] is not None else "")
                              for lab in labels] + ["peak \\|u\\| (V)", "saturated (s)", "finished?"]
-        lines += [f"**{sid}**", "", "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+        lines += [f"**{sid}**", "", *table_head(head)]
         for r in rows:
             cells = [num(r["tau_ms"], 3)]
             for lab in labels:
@@ -174,16 +179,6 @@ def planar_valve_md(ctx: Any) -> list[str]:
 
 
 # =========================================================================== sections
-
-
-def _figures(ctx: Any, sec: Section, res: SimResult, names: Sequence[str], captions: dict[str, str]) -> None:
-    funcs = {"position": plotting.plot_rig_position, "internal_force": plotting.plot_rig_internal_force,
-             "valve_inputs": plotting.plot_rig_valve_inputs, "pressures": plotting.plot_rig_pressures,
-             "estimates": plotting.plot_rig_estimates, "friction": plotting.plot_rig_friction,
-             "friction_states": plotting.plot_rig_friction_states}
-    for name in names:
-        link = ctx.save(sec.sid, name, funcs[name](res)) if ctx.figures else f"figures/{sec.sid}/{name}.png"
-        sec.figures.append((link, captions.get(name, name.replace("_", " "))))
 
 
 def _periods_items(sec: Section, res: SimResult, e_thesis: str, e_ok: float, f_thesis: str, f_ok: float | None) -> None:
@@ -255,8 +250,8 @@ def _r16(ctx: Any) -> Section:
                  f"F̂_fc overshoots the friction by kN (correlation with F_fc {f16:.2f}). With Γ_z0 = Γ_z1 = 10 and everything "
                  f"else as R16: max |e| {num(q1['max_e'], 3)} / {num(q2['max_e'], 3)} mm, F_int within ±{q1['f_abs']:.0f} / "
                  f"±{q2['f_abs']:.0f} N (periods 1 / 2), correlation {fz:.2f}, saturated {num(q1['sat'] + q2['sat'], 2)} s.", ""]
-    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "pressures", "estimates", "friction_states",
-                             "friction"], _CAPTIONS)
+    standard_figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "pressures", "estimates",
+                                     "friction_states", "friction"], _CAPTIONS, RIG_PLOTS)
     return sec
 
 
@@ -270,7 +265,7 @@ def _r17(ctx: Any) -> Section:
                   "error < 1 mm; much larger internal force than DSC",
                   f"{num(p2['max_e'], 3)} mm, F_int within ±{p2['f_abs']:.0f} N (see the comparison)")
     _periods_items(sec, res, "< 1", 1.0, "larger than DSC's (Fig. 8.13)", None)
-    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
+    standard_figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN, RIG_PLOTS)
     return sec
 
 
@@ -299,7 +294,7 @@ def _r17b(ctx: Any) -> Section:
                          f"±{loc['f_abs']:.0f} N). The kilonewton force of the earlier model came from pairing the delayed "
                          "object position with the receiver's own X^d; see the section on the rig's encoder scale errors "
                          "and the network delay's mechanism.")
-    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
+    standard_figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN, RIG_PLOTS)
     return sec
 
 
@@ -352,10 +347,10 @@ def _r18(ctx: Any) -> Section:
                     f"to {per[1]['R17b']['f_abs']:.0f} N while R18 keeps {per[1]['R18']['f_abs']:.0f} N. Adaptation is the "
                     "one factor that differs; the section \"" + R18_HEADING + "\" shows that it acts through the "
                     "estimate values it reaches, not through the adaptation running."), ""]
-    link = ctx.save("R18", "vs_R17b", r18_figure(res, r17b)) if ctx.figures else "figures/R18/vs_R17b.png"
-    sec.figures.append((link, "position error and internal force: R18 (no adaptation) against R17b (adaptation), "
-                              "both K_int = 0"))
-    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "friction_states", "friction"], _PLAIN)
+    add_figure(ctx, sec, "vs_R17b", lambda: r18_figure(res, r17b),
+               "position error and internal force: R18 (no adaptation) against R17b (adaptation), both K_int = 0")
+    standard_figures(ctx, sec, res, ["position", "internal_force", "valve_inputs", "friction_states", "friction"],
+                     _PLAIN, RIG_PLOTS)
     return sec
 
 
@@ -370,7 +365,7 @@ def _r19(ctx: Any) -> Section:
     sec.items.append(Item("max |e| period 2 (mm), R19 / R16", "unchanged", f"{num(p2['max_e'], 3)} / {num(r16['max_e'], 3)}",
                           compare(p2["max_e"], r16["max_e"])))
     _periods_items(sec, res, "< 1", 1.0, "around −444.8 (Fig. 8.23)", None)
-    _figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN)
+    standard_figures(ctx, sec, res, ["position", "internal_force", "valve_inputs"], _PLAIN, RIG_PLOTS)
     return sec
 
 

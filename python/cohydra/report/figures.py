@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -17,7 +17,7 @@ from .model import Section
 if TYPE_CHECKING:
     from .context import Context
 
-__all__ = ["new_figure", "standard_figures", "write_png"]
+__all__ = ["PLANAR_PLOTS", "RIG_PLOTS", "add_figure", "figure_link", "new_figure", "standard_figures", "write_png"]
 
 _DPI = 80
 
@@ -37,19 +37,37 @@ def write_png(fig: Figure, path: Path) -> None:
             path, format="PNG", optimize=True)
 
 
-def new_figure(nrows: int, height: float = 2.4) -> tuple[Figure, np.ndarray]:
-    """A figure of ``nrows`` stacked axes sharing the time axis (``height`` inches each)."""
+def new_figure(nrows: int, height: float = 2.4, sharex: bool = True) -> tuple[Figure, np.ndarray]:
+    """A figure of ``nrows`` stacked axes (``height`` inches each), sharing the time axis unless not ``sharex``."""
     fig = Figure(figsize=(10.0, height * nrows + 1.0), layout="constrained")
-    return fig, np.asarray(fig.subplots(nrows, 1, sharex=True, squeeze=False))[:, 0]
+    return fig, np.asarray(fig.subplots(nrows, 1, sharex=sharex, squeeze=False))[:, 0]
 
 
-def standard_figures(ctx: Context, sec: Section, res: SimResult, names: Sequence[str], captions: dict[str, str]) -> None:
-    """Draw the standard plots ``names`` of ``res`` into the report and list them in ``sec.figures`` with ``captions``."""
-    funcs = {"position": plotting.plot_position, "valve_inputs": plotting.plot_valve_inputs,
-             "internal_force": plotting.plot_internal_force, "lifting_forces": plotting.plot_lifting_forces,
-             "estimates": plotting.plot_estimates, "pressures": plotting.plot_pressures,
-             "friction": plotting.plot_friction}
+#: The standard plots of a planar run and of a rig run: report name → :mod:`cohydra.plotting` function.
+PLANAR_PLOTS: dict[str, str] = {"position": "plot_position", "valve_inputs": "plot_valve_inputs",
+                                "internal_force": "plot_internal_force", "lifting_forces": "plot_lifting_forces",
+                                "estimates": "plot_estimates", "pressures": "plot_pressures",
+                                "friction": "plot_friction"}
+RIG_PLOTS: dict[str, str] = {"position": "plot_rig_position", "internal_force": "plot_rig_internal_force",
+                             "valve_inputs": "plot_rig_valve_inputs", "pressures": "plot_rig_pressures",
+                             "estimates": "plot_rig_estimates", "friction": "plot_rig_friction",
+                             "friction_states": "plot_rig_friction_states"}
+
+
+def figure_link(ctx: Context, sid: str, name: str, make: Callable[[], Figure]) -> str:
+    """The link to ``figures/<sid>/<name>.png``; ``make()`` draws it there only when the report draws figures."""
+    return ctx.save(sid, name, make()) if ctx.figures else f"figures/{sid}/{name}.png"
+
+
+def add_figure(ctx: Context, sec: Section, name: str, make: Callable[[], Figure], caption: str) -> None:
+    """List the figure ``name`` of section ``sec`` with ``caption`` (drawn by ``make()``, see :func:`figure_link`)."""
+    sec.figures.append((figure_link(ctx, sec.sid, name, make), caption))
+
+
+def standard_figures(ctx: Context, sec: Section, res: SimResult, names: Sequence[str], captions: dict[str, str],
+                     plots: Mapping[str, str] = PLANAR_PLOTS) -> None:
+    """Draw the standard plots ``names`` of ``res`` (``plots``: :data:`PLANAR_PLOTS` or :data:`RIG_PLOTS`) into the
+    report and list them in ``sec.figures`` with ``captions`` (default: the name)."""
     for name in names:
-        link = ctx.save(sec.sid, name, funcs[name](res)) if ctx.figures else f"figures/{sec.sid}/{name}.png"
-        sec.figures.append((link, captions.get(name, name.replace("_", " "))))
-
+        add_figure(ctx, sec, name, lambda: getattr(plotting, plots[name])(res),
+                   captions.get(name, name.replace("_", " ")))

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..scenario import Scenario
 
-__all__ = ["cell", "gains_text", "num", "num0", "vec", "wrench"]
+__all__ = ["cell", "gains_text", "num", "num0", "section_head", "table_head", "table_section", "vec", "wrench"]
 
 
 def num(x: float | None, digits: int = 3) -> str:
@@ -56,3 +56,17 @@ def gains_text(sc: Scenario, keys: Sequence[str] = ("k_p", "gamma", "k_f", "k_i"
         out.append(f"{names[k]} {f'{v[0]:g}' if np.all(v == v[0]) else [float(x) for x in v]}")
     return ", ".join(out)
 
+
+def section_head(heading: str, text: str, level: int = 3) -> list[str]:
+    """A Markdown heading of ``level`` and the paragraph ``text`` (report lines, each block followed by a blank)."""
+    return ["#" * level + " " + heading, "", text, ""]
+
+
+def table_head(columns: Sequence[str]) -> list[str]:
+    """The head of a Markdown table of ``columns`` (cells as given, already escaped) and its separator."""
+    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+
+
+def table_section(heading: str, text: str, columns: Sequence[str], level: int = 3) -> list[str]:
+    """:func:`section_head` followed by :func:`table_head`."""
+    return section_head(heading, text, level) + table_head(columns)

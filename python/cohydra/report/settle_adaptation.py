@@ -26,6 +26,7 @@ from matplotlib.ticker import ScalarFormatter
 
 from ..result import SimResult
 from ..scenario import Scenario, load_scenario, run
+from .figures import figure_link
 from .format import cell, num
 from .model import REL_MATCH
 
@@ -307,7 +308,7 @@ def study_md(ctx: Any, st: dict[str, Any]) -> list[str]:
             lines.append(f"| {name} | {row['label']} | {cells(row)} |")
         lines.append(f"| {name} | 1 kHz, RK4 controller states | {cells(st['rk4'][case])} |")
     lines.append("")
-    link = ctx.save("R15", "sampled_rates", sampled_figure(st)) if ctx.figures else "figures/R15/sampled_rates.png"
+    link = figure_link(ctx, "R15", "sampled_rates", lambda: sampled_figure(st))
     lines += [f"![R15: error against control rate, with and without adaptation]({link})", "",
               "*R15 error against control rate (log-log): red, adaptation off with exact estimates; blue, adaptation "
               "on; dashed, continuous mode of the same case.*", ""]
@@ -400,7 +401,7 @@ def md(ctx: Any) -> list[str]:
         + (f"In continuous mode σ̂12 of {', '.join(flips)} leaves the upper bound during the 1 Hz segment and swings "
            f"down to the lower bound (the figure); at {rate / 1e3:g} kHz it stays at the upper bound. " if flips else "")
         + "The two adaptive runs therefore meet the 1 Hz segment with different estimates.", ""]
-    link = ctx.save("R15", "adaptation_drift", _drift_figure(ex)) if ctx.figures else "figures/R15/adaptation_drift.png"
+    link = figure_link(ctx, "R15", "adaptation_drift", lambda: _drift_figure(ex))
     lines += [f"![R15: friction estimates against time]({link})", "",
               "*σ̂12 and σ̂1 of the six cylinders relative to the truth, adaptive R15 in continuous mode and at "
               f"{rate / 1e3:g} kHz.*", "",

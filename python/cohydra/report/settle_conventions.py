@@ -28,6 +28,7 @@ import numpy as np
 from ..plant import Plant
 from ..result import SimResult
 from ..scenario import Scenario, load_scenario, run
+from .format import table_section
 from .model import REL_MATCH
 
 __all__ = ["AFTER_START", "EPS_GRID", "HEADING", "K_DS", "SIGNIFICANT", "explains", "friction_signal_runs",
@@ -83,6 +84,14 @@ def _rel(a: float, b: float) -> float:
 # =========================================================================== R7: control signals with friction
 
 
+#: What the control-signal comparison runs (the paragraph before its table).
+_SIGNALS_INTRO = ("The thesis: with friction the control signals are \"slightly higher than the control signals when "
+                  "there is no actuator friction (see Figure 3.3), which is expected\" — a comparison across two runs "
+                  "whose gains differ (\"the best performing gains\", unprinted). Here the friction alone is switched "
+                  "off (`plant.changes.friction.model = \"none\"`) at fixed gains, R7's and R1's, over R7's duration; "
+                  "robot 1's three cylinders.")
+
+
 def _u_stats(res: SimResult) -> dict[str, float]:
     u = np.abs(np.asarray(res["u"])[:, :3])
     return {"peak_u": float(u.max()), "rms_u": float(np.sqrt(np.mean(u**2))),
@@ -111,6 +120,11 @@ def friction_signal_runs(r7: SimResult | None = None) -> dict[str, dict[str, Any
 
 #: Γ_z1 values of the observer study on R16 (Table 8.1: 1).
 GAMMA_Z1_GRID: tuple[float, ...] = (1.0, 10.0, 100.0)
+#: What the observer study shows and why (the paragraph before its table).
+_OBSERVERS_INTRO = ("The new `friction_states` figure of R16 shows ẑ1 far from the plant's bristle state z, while ẑ0's "
+                    "error stays of the size of z itself. By (7.24) ẑ1's error is driven by (|ẋ|/g) Γ_z1⁻¹ J_aᵀ s: "
+                    "with Table 8.1's Γ_z1 = 1 every m/s of s injects a metre-scale bristle error. Changing Γ_z1 "
+                    "alone on R16:")
 
 
 def _observer_stats(res: SimResult) -> dict[str, float]:
@@ -351,14 +365,9 @@ def _g(x: float, digits: int = 3) -> str:
 
 
 def _signals_md(sig: dict[str, dict[str, Any]]) -> list[str]:
-    lines = ["### R7: control signals with and without friction (Figs 5.2 and 3.3)", "",
-             "The thesis: with friction the control signals are \"slightly higher than the control signals when there "
-             "is no actuator friction (see Figure 3.3), which is expected\" — a comparison across two runs whose "
-             "gains differ (\"the best performing gains\", unprinted). Here the friction alone is switched off "
-             "(`plant.changes.friction.model = \"none\"`) at fixed gains, R7's and R1's, over R7's duration; robot 1's "
-             "three cylinders.", "",
-             "| gains | friction | peak \\|u\\| (V) | RMS \\|u\\| (V) | saturated (s) | final error (mm) |",
-             "|---|---|---|---|---|---|"]
+    lines = table_section(
+        "R7: control signals with and without friction (Figs 5.2 and 3.3)", _SIGNALS_INTRO,
+        ("gains", "friction", "peak \\|u\\| (V)", "RMS \\|u\\| (V)", "saturated (s)", "final error (mm)"))
     for label, row in sig.items():
         for key, name in (("friction", "LuGre (R7)"), ("none", "none")):
             v = row[key]
@@ -381,13 +390,10 @@ def _signals_md(sig: dict[str, dict[str, Any]]) -> list[str]:
 
 
 def _observers_md(obs: dict[float, dict[str, float]]) -> list[str]:
-    lines = ["### Rig friction-state observers ẑ0, ẑ1 (Figs 8.11, 8.21)", "",
-             "The new `friction_states` figure of R16 shows ẑ1 far from the plant's bristle state z, while ẑ0's "
-             "error stays of the size of z itself. By (7.24) ẑ1's error is driven by (|ẋ|/g) Γ_z1⁻¹ J_aᵀ s: with "
-             "Table 8.1's Γ_z1 = 1 every m/s of s injects a metre-scale bristle error. Changing Γ_z1 alone on "
-             "R16:", "",
-             "| Γ_z1 | max \\|z\\| (mm) | max \\|ẑ0 − z\\| (mm) | max \\|ẑ1 − z\\| (mm) | max \\|F̂_fc\\| (N) | "
-             "max \\|F_fc\\| (N) | max \\|e\\| (mm) |", "|---|---|---|---|---|---|---|"]
+    lines = table_section(
+        "Rig friction-state observers ẑ0, ẑ1 (Figs 8.11, 8.21)", _OBSERVERS_INTRO,
+        ("Γ_z1", "max \\|z\\| (mm)", "max \\|ẑ0 − z\\| (mm)", "max \\|ẑ1 − z\\| (mm)", "max \\|F̂_fc\\| (N)",
+         "max \\|F_fc\\| (N)", "max \\|e\\| (mm)"))
     for g, v in obs.items():
         lines.append(f"| {g:g} | {v['max_z'] * 1e3:.3g} | {v['z0_err'] * 1e3:.3g} | {v['z1_err'] * 1e3:.3g} | "
                      f"{v['max_ffc_hat']:.3g} | {v['max_ffc']:.3g} | {v['max_e']:.3g} |")
@@ -403,19 +409,19 @@ def _observers_md(obs: dict[float, dict[str, float]]) -> list[str]:
 
 
 def _tanh_md(tanh: dict[str, dict[str, Any]]) -> list[str]:
-    lines = ["### The tanh form (6.87) against the thesis form (§6.3)", "",
-             "§6.3: simulations with |ẋ_r| replaced by ẋ_r tanh(ẋ_r/ε) in the friction compensation of F^d showed "
-             "\"no significant differences\". ε and K_ds are not printed. One factor at a time: (a) the tanh form "
-             "with K_ds = 0 against the shipped thesis form, for ε "
-             + ", ".join(f"{e:g}" for e in EPS_GRID)
-             + " m/s (a decade either side of half the Stribeck velocity ẋ_s = 0.002 m/s); (b) the complete (6.87) "
-             f"variant, tanh with ε = 1e-3 m/s and K_d → K_d + K_ds (K_ds = {K_DS:g} N s/m), against the thesis form "
-             f"with the same K_d + K_ds, so that again only |ẋ_r| differs. A difference is *significant* when a "
-             f"metric's relative difference exceeds {SIGNIFICANT:.0%} (the report's matching tolerance) or a run "
-             "stops early.", "",
-             "| scenario | variant | max \\|e\\| (mm) | RMS \\|e\\| (mm) | max \\|F_int,x\\| (N) | peak \\|u\\| (V) | "
-             "largest relative difference | significant |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = table_section(
+        "The tanh form (6.87) against the thesis form (§6.3)",
+        "§6.3: simulations with |ẋ_r| replaced by ẋ_r tanh(ẋ_r/ε) in the friction compensation of F^d showed "
+        "\"no significant differences\". ε and K_ds are not printed. One factor at a time: (a) the tanh form "
+        "with K_ds = 0 against the shipped thesis form, for ε "
+        + ", ".join(f"{e:g}" for e in EPS_GRID)
+        + " m/s (a decade either side of half the Stribeck velocity ẋ_s = 0.002 m/s); (b) the complete (6.87) "
+        f"variant, tanh with ε = 1e-3 m/s and K_d → K_d + K_ds (K_ds = {K_DS:g} N s/m), against the thesis form "
+        f"with the same K_d + K_ds, so that again only |ẋ_r| differs. A difference is *significant* when a "
+        f"metric's relative difference exceeds {SIGNIFICANT:.0%} (the report's matching tolerance) or a run "
+        "stops early.",
+        ("scenario", "variant", "max \\|e\\| (mm)", "RMS \\|e\\| (mm)", "max \\|F_int,x\\| (N)", "peak \\|u\\| (V)",
+         "largest relative difference", "significant"))
     verdicts = []
     for sid, t in tanh.items():
         rows = [("thesis form", t["thesis"], None)]

@@ -35,6 +35,7 @@ from .._native import core
 from ..rig import RIG_LOOP_DEFAULTS
 from ..scenario import load_scenario, run
 from .analysis import PERIOD, period_metrics
+from .figures import new_figure
 
 __all__ = ["HEADING", "OLD_MODEL", "explains", "far_end_force", "fft_peak", "loop_modes", "md", "measured_error", "p_gain_sweep", "prepare",
            "sigma0_drift_estimate", "slow_fast"]
@@ -304,70 +305,63 @@ def _f(m: Mapping[str, float]) -> str:
     return f"[{m['f_min']:.0f}, {m['f_max']:.0f}]"
 
 
-def _figure(nrows: int, height: float = 2.6) -> tuple[Figure, np.ndarray]:
-    fig = Figure(figsize=(10.0, height * nrows + 1.0), layout="constrained")
-    return fig, np.asarray(fig.subplots(nrows, 1, squeeze=False))[:, 0]
+def _figure() -> tuple[Figure, np.ndarray]:
+    """Two stacked axes (own x axes)."""
+    return new_figure(2, height=2.6, sharex=False)
 
 
-def _fig_spectrum(d: Mapping[str, Any]) -> Figure:
-    fig, ax = _figure(2)
-    for lab, ((fe, ae), (ff, af)) in d["spec_traces"].items():
-        ax[0].semilogy(fe, np.maximum(ae * 1e6, 1e-3), lw=0.8, label=lab)
-        ax[1].semilogy(ff, np.maximum(af, 1e-3), lw=0.8, label=lab)
-    for a, lab in zip(ax, ("|e| line amplitude (µm)", "F_int line amplitude (N)"), strict=True):
-        a.set_xlim(0, 60)
-        a.axvspan(*LINE_BAND, color="0.9", zorder=0)
+def _finish(ax: np.ndarray, ylabels: Sequence[str], xlabel: str) -> None:
+    """Label the stacked axes (the x label on the lowest), with a grid and a legend on each."""
+    for a, lab in zip(ax, ylabels, strict=True):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    ax[1].set_xlabel(f"frequency (Hz), period 2 (grey: {LINE_BAND[0]:g}–{LINE_BAND[1]:g} Hz)")
+    ax[-1].set_xlabel(xlabel)
+
+
+def _fig_spectrum(d: Mapping[str, Any]) -> Figure:
+    fig, ax = _figure()
+    for lab, ((fe, ae), (ff, af)) in d["spec_traces"].items():
+        ax[0].semilogy(fe, np.maximum(ae * 1e6, 1e-3), lw=0.8, label=lab)
+        ax[1].semilogy(ff, np.maximum(af, 1e-3), lw=0.8, label=lab)
+    for a in ax:
+        a.set_xlim(0, 60)
+        a.axvspan(*LINE_BAND, color="0.9", zorder=0)
+    _finish(ax, ("|e| line amplitude (µm)", "F_int line amplitude (N)"),
+            f"frequency (Hz), period 2 (grey: {LINE_BAND[0]:g}–{LINE_BAND[1]:g} Hz)")
     return fig
 
 
 def _fig_modes(d: Mapping[str, Any]) -> Figure:
-    fig, ax = _figure(2)
+    fig, ax = _figure()
     for lab, rows in d["modes_t"].items():
         t = [r["t"] for r in rows]
         ax[0].plot(t, [r["f"] for r in rows], "o-", ms=3, label=lab)
         ax[1].plot(t, [r["abs_z"] for r in rows], "o-", ms=3, label=lab)
     ax[1].axhline(1.0, color="k", lw=0.8)
-    ax[0].set_ylabel("frequency of the least-\ndamped mode 3–60 Hz (Hz)")
-    ax[1].set_ylabel("|z| of that mode\n(> 1: unstable)")
-    ax[1].set_xlabel("linearization instant t (s); reversals at 0, 2.5, 5 s")
-    for a in ax:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
+    _finish(ax, ("frequency of the least-\ndamped mode 3–60 Hz (Hz)", "|z| of that mode\n(> 1: unstable)"),
+            "linearization instant t (s); reversals at 0, 2.5, 5 s")
     return fig
 
 
 def _fig_pgain(d: Mapping[str, Any]) -> Figure:
-    fig, ax = _figure(2)
+    fig, ax = _figure()
     for label, _ in EPS_CASES:
         rows = [r for r in d["pgain"] if r["case"] == label]
         ax[0].plot([r["gain"] for r in rows], [r["f2"] for r in rows], "o-", label=f"P-control, {label}")
         ax[1].plot([r["gain"] for r in rows], [r["far"] for r in rows], "o-", label=f"P-control, {label}")
     dsc = d["exp"]["DSC K_int 0 (R17b)"]["p2"]["f_abs"]
     ax[0].axhline(dsc, color="k", ls="--", label="DSC K_int 0 (R17b)")
-    ax[0].set_ylabel("max |F_int|, period 2 (N)")
-    ax[1].set_ylabel("F_int at the far end\n(7.4–7.6 s, N)")
-    ax[1].set_xlabel("proportional gain (V/m)")
-    for a in ax:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
+    _finish(ax, ("max |F_int|, period 2 (N)", "F_int at the far end\n(7.4–7.6 s, N)"), "proportional gain (V/m)")
     return fig
 
 
 def _fig_exp23(d: Mapping[str, Any]) -> Figure:
-    fig, ax = _figure(2)
+    fig, ax = _figure()
     for lab, (t, f, e) in d["exp_traces"].items():
         ax[0].plot(t, e * 1e3, lw=0.6, label=lab)
         ax[1].plot(t, f, lw=0.6, label=lab)
-    ax[0].set_ylabel("e (mm)")
-    ax[1].set_ylabel("F_int (N)")
-    ax[1].set_xlabel("t (s)")
-    for a in ax:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
+    _finish(ax, ("e (mm)", "F_int (N)"), "t (s)")
     return fig
 
 
