@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 import cohydra
 from cohydra.report import settle_adaptation as sa
+from cohydra.report import settle_adaptation_runs as sar
 from cohydra._scenario_schema import check_controller
 from cohydra.errors import ConfigError
 from cohydra.result import SimResult
@@ -26,15 +27,15 @@ def _run(sid: str, key: str = "", exact: bool = False, frozen: tuple[float, ...]
     estimates frozen at ``frozen``."""
     changes: dict[str, object] = {"simulation.record_every": 1}
     if exact:
-        changes |= sa.EXACT
+        changes |= sar.EXACT
     if frozen is not None:
         changes |= {"controller.adapt": False, "controller.estimates_hat0": list(frozen)}
     sc = load_scenario(sid).with_changes(changes)
-    return cohydra.run(sc, progress=False) if key != "1k" else sa.sampled_run(sc, 1000.0)
+    return cohydra.run(sc, progress=False) if key != "1k" else sar.sampled_run(sc, 1000.0)
 
 
 def _estimate_columns(res: SimResult) -> list[int]:
-    return [j for j, _, _ in sa.estimate_blocks(res.xc_names)]
+    return [j for j, _, _ in sar.estimate_blocks(res.xc_names)]
 
 
 # --------------------------------------------------------------------------- the switch
@@ -78,9 +79,9 @@ def test_adapt_false_holds_every_estimate_while_the_observers_run() -> None:
 def test_unit_scales_give_the_plant_values_exactly() -> None:
     """With every *_hat0_scale at 1 and the plant as the nominal, θ̂ is the plant's θ (Rust tests
     check every block); here the object's (m, I_o) against the plant configuration."""
-    res = cohydra.run(load_scenario("R15").with_changes(sa.EXACT), progress=False, duration=0.2)
+    res = cohydra.run(load_scenario("R15").with_changes(sar.EXACT), progress=False, duration=0.2)
     names = res.xc_names
-    obj = [j for j, b, _ in sa.estimate_blocks(names) if b == "object"]
+    obj = [j for j, b, _ in sar.estimate_blocks(names) if b == "object"]
     cfg = res.config
     assert list(res["xc"][-1, obj]) == [cfg["object"]["mass"], cfg["object"]["inertia"]]
 
@@ -93,7 +94,7 @@ def test_estimate_blocks_classify_names(names: list[str]) -> None:
     # 2 robots, 6 cylinders: 16 + 2 + 6 θ entries and 6 σ̂0 (which tell the number of cylinders)
     full = [f"theta_hat[{k}]" for k in range(24)] + [f"sigma0_hat[{k}]" for k in range(6)]
     full += [s for s in names if s not in full]
-    blocks = {full[j]: (b, n) for j, b, n in sa.estimate_blocks(full)}
+    blocks = {full[j]: (b, n) for j, b, n in sar.estimate_blocks(full)}
     for s in names:
         if s.startswith(("z0_hat", "F_d", "X_hat")):
             assert s not in blocks
@@ -111,7 +112,7 @@ def test_hold_alone_enlarges_the_periodic_error_as_spec_predicts() -> None:
     """(a) adapt = false, exact estimates: the 1 kHz hold makes the 1 Hz amplitude ≈ 11× the
     continuous one (measured 1.71 vs 0.155 mm; SPEC §4: ≈ 1.7 vs ≈ 0.16 mm), 0.2 Hz 0.578 vs 0.074."""
     cont, held = _run("R15", "", exact=True), _run("R15", "1k", exact=True)
-    ac, ah = sa._amp(cont), sa._amp(held)
+    ac, ah = sar._amp(cont), sar._amp(held)
     assert ah["1 Hz"] > 5.0 * ac["1 Hz"]
     # SPEC §4's numbers, within the report's ±25 %
     for value, spec in ((ac["0.2 Hz"], 0.07), (ac["1 Hz"], 0.16), (ah["0.2 Hz"], 0.6), (ah["1 Hz"], 1.7)):
@@ -124,22 +125,22 @@ def test_adaptive_runs_reverse_the_order_and_frozen_estimates_reproduce_them() -
     (0.251 / 0.070 mm), and with the 1 kHz run's estimates the hold reduces the error, with the
     continuous run's it enlarges it (the sign of the hold's effect follows the estimates)."""
     cont, held = _run("R15"), _run("R15", "1k")
-    assert sa._amp(held)["1 Hz"] < 0.5 * sa._amp(cont)["1 Hz"]
+    assert sar._amp(held)["1 Hz"] < 0.5 * sar._amp(cont)["1 Hz"]
     cols = _estimate_columns(cont)
     hold_effect = {}
     for name, res in (("cont", cont), ("1k", held)):
-        est = tuple(float(v) for v in sa._at_time(res, 14.0, cols))
+        est = tuple(float(v) for v in sar.at_time(res, 14.0, cols))
         fc, fs = _run("R15", "", frozen=est), _run("R15", "1k", frozen=est)
         own = fc if name == "cont" else fs
-        assert sa._amp(own)["1 Hz"] == pytest.approx(sa._amp(res)["1 Hz"], rel=0.25)
-        hold_effect[name] = sa._amp(fs)["1 Hz"] / sa._amp(fc)["1 Hz"]
+        assert sar._amp(own)["1 Hz"] == pytest.approx(sar._amp(res)["1 Hz"], rel=0.25)
+        hold_effect[name] = sar._amp(fs)["1 Hz"] / sar._amp(fc)["1 Hz"]
     assert hold_effect["cont"] > 1.0 > hold_effect["1k"]
 
 
 def test_adaptive_sigma12_reaches_the_projection_bound() -> None:
     res = _run("R15", "1k")
-    exact = cohydra.run(load_scenario("R15").with_changes(sa.EXACT), progress=False, duration=0.01)
-    blocks = sa.estimate_blocks(res.xc_names)
+    exact = cohydra.run(load_scenario("R15").with_changes(sar.EXACT), progress=False, duration=0.01)
+    blocks = sar.estimate_blocks(res.xc_names)
     s12 = [j for j, b, _ in blocks if b == "sigma12"]
     nominal = exact["xc"][0, s12]
     ratio = res["xc"][-1, s12] / nominal

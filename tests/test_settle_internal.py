@@ -10,13 +10,14 @@ from hypothesis import strategies as st
 
 from cohydra.report import analysis, model
 from cohydra.report import settle_internal as si
+from cohydra.report import settle_internal_runs as sir
 from cohydra.scenario import load_scenario, run
 
-EXACT = {k.split(".", 1)[1]: v for k, v in si.EXACT.items()}
+EXACT = {k.split(".", 1)[1]: v for k, v in sir.EXACT.items()}
 
 
 def _parts(sid: str, **kw: object) -> dict[str, np.ndarray]:
-    return si.decompose(run(sid, progress=False, **kw))
+    return sir.decompose(run(sid, progress=False, **kw))
 
 
 @pytest.mark.parametrize("sid", ["R11", "R13"])
@@ -43,8 +44,8 @@ def test_exact_estimates_leave_only_the_arms_weight(sid: str) -> None:
     end = (np.asarray(ref["start"]) + np.asarray(ref["delta"])).tolist()
     static = analysis.static_arm_internal(load_scenario(sid).plant_config, end)
     np.testing.assert_allclose(p0["geometry"], static, atol=1e-3)
-    assert model.compare(static[0], si.THESIS_F_INT_N) == model.MATCHES
-    assert model.compare(p["measured"][0], si.THESIS_F_INT_N) == model.DIFFERS
+    assert model.compare(static[0], sir.THESIS_F_INT_N) == model.MATCHES
+    assert model.compare(p["measured"][0], sir.THESIS_F_INT_N) == model.DIFFERS
 
 
 def test_theta_has_no_direct_share() -> None:
@@ -64,8 +65,8 @@ def test_under_estimated_friction_start_gives_the_thesis_40_newton(sid: str) -> 
     low = run(sid, progress=False, friction_hat0_scale=0.5).metrics
     shipped = run(sid, progress=False).metrics
     assert not low.get("stopped")
-    assert model.compare(low["steady_internal_force_N"][0], si.THESIS_F_INT_N) == model.MATCHES
-    assert model.compare(shipped["steady_internal_force_N"][0], si.THESIS_F_INT_N) == model.DIFFERS
+    assert model.compare(low["steady_internal_force_N"][0], sir.THESIS_F_INT_N) == model.MATCHES
+    assert model.compare(shipped["steady_internal_force_N"][0], sir.THESIS_F_INT_N) == model.DIFFERS
     assert low["steady_internal_force_N"][0] < 0.0 < shipped["steady_internal_force_N"][0]
 
 
@@ -74,7 +75,7 @@ def test_under_estimated_friction_start_gives_the_thesis_40_newton(sid: str) -> 
 def test_dsc_completes_and_decomposes_at_any_friction_start(scale: float) -> None:
     res = run("R13", progress=False, friction_hat0_scale=scale)
     assert not res.metrics.get("stopped")
-    p = si.decompose(res)
+    p = sir.decompose(res)
     assert np.max(np.abs(p["residual"])) < 0.05
     # linear in the start between the grid's ends (−32.2 N at 0.5, 9.9 N at 1.5 measured): monotone bracket
     assert -40.0 < p["measured"][0] < 15.0
@@ -91,13 +92,13 @@ def test_six_two_needs_no_one_and_a_half_start() -> None:
 
 
 def test_projection_on_r9_and_r9b() -> None:
-    r9 = si.summarize(run("R9", progress=False, projection=True))
-    r9b = si.summarize(run("R9b", progress=False, projection=True))
-    long = si.summarize(run("R9b", progress=False, projection=True, duration=si.R9B_LONG_S))
+    r9 = sir.summarize(run("R9", progress=False, projection=True))
+    r9b = sir.summarize(run("R9b", progress=False, projection=True))
+    long = sir.summarize(run("R9b", progress=False, projection=True, duration=sir.R9B_LONG_S))
     plain = run("R9", progress=False).metrics["stopped"]["t"]
     assert r9["stopped"] and "positive definite" in r9["stopped"]["reason"]
     assert r9["t_end"] > plain  # the projection delays R9's stop
-    assert si.finished(r9b) and si.finished(long)
+    assert sir.finished(r9b) and sir.finished(long)
     v = si.r9b_verdict({"R9_proj": r9, "R9b_proj": r9b, "R9b_proj_long": long})
     assert v["smaller"] and v["f9b"] < 0.2 * v["f9"]
     assert not v["steady_large"]  # the thesis's 'large steady-state error' is not reproduced
@@ -112,12 +113,12 @@ def test_projection_does_not_touch_r11() -> None:
 
 
 def test_guarded_run_matches_a_direct_run() -> None:
-    got = si.guarded_run("R13", {"simulation.duration": 1.0})
-    direct = si.summarize(run("R13", progress=False, duration=1.0))
-    assert si.finished(got)
+    got = sir.guarded_run("R13", {"simulation.duration": 1.0})
+    direct = sir.summarize(run("R13", progress=False, duration=1.0))
+    assert sir.finished(got)
     assert got["max_error_mm"] == direct["max_error_mm"]
     assert got["f_int_end"] == direct["f_int_end"]
-    assert si.outcome({"stalled": 1.6}).startswith("integrator stalled")
+    assert sir.outcome({"stalled": 1.6}).startswith("integrator stalled")
 
 
 def test_explains_names_the_section_headings() -> None:
@@ -134,7 +135,7 @@ def test_sections_render_from_a_reduced_study(tmp_path) -> None:
          "projection": si.projection_runs(("R9", "R9b", "R11"), low_scales=()), "pose_scan": si.pose_scan(
              ys=(-0.5, -0.25, 0.0)), "stall": si.stall_probe(reg), "wall": 0.0}
     low = reg["R10"][0]  # σ̂(0)/σ = 0.5: 6.2 without feedback fails; rerun with RK4 if dopri5 stalled
-    assert not si.finished(low)
+    assert not sir.finished(low)
     end = low.get("rk4", low)
     assert end["stopped"] and "positive definite" in end["stopped"]["reason"]
     ctx = SimpleNamespace(extra={"internal": e}, figures=False)

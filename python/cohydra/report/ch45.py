@@ -448,7 +448,8 @@ def _r9b_projection_items(ctx: Context) -> list[Item]:
     proj = (ctx.extra.get("internal") or {}).get("projection")
     if not proj:
         return []
-    from .settle_internal import R9B_LONG_S, outcome, r9b_verdict
+    from .settle_internal import r9b_verdict
+    from .settle_internal_runs import R9B_LONG_S, outcome
 
     v = r9b_verdict(proj)
     return [
@@ -464,7 +465,8 @@ def _r9b_projection_items(ctx: Context) -> list[Item]:
 
 def _r9_projection_note(ctx: Context, sid: str) -> str:
     """The R9/R9b note sentence on the projection (7.10), linking the section that runs it."""
-    from .settle_internal import HEADING_ESTIMATES, outcome
+    from .settle_internal import HEADING_ESTIMATES
+    from .settle_internal_runs import outcome
 
     link = f"[{HEADING_ESTIMATES}](#{anchor(HEADING_ESTIMATES)})"
     proj = (ctx.extra.get("internal") or {}).get("projection")

@@ -122,9 +122,9 @@ def sampled_study(sid: str = "R15", rates_hz: Sequence[float] = RATES_HZ) -> dic
     """Scenario ``sid`` in continuous mode and sampled (ZOH) at each rate, (a) with ``adapt = false`` and
     exact estimates and (b) adaptive as shipped, plus the frozen-estimate explanation runs
     (:func:`cohydra.report.settle_adaptation.study`)."""
-    from . import settle_adaptation as sa
+    from .settle_adaptation_runs import study
 
-    return sa.study(sid, rates_hz)
+    return study(sid, rates_hz)
 
 
 # =========================================================================== figures
@@ -279,7 +279,8 @@ def _r10_region_note(ctx: Any) -> str:
     reg = (ctx.extra.get("internal") or {}).get("region", {}).get("R10")
     if not reg:
         return ""
-    from .settle_internal import HEADING_ESTIMATES, finished
+    from .settle_internal import HEADING_ESTIMATES
+    from .settle_internal_runs import finished
 
     ok = [r["scale"] for r in reg if finished(r)]
     best = min((r for r in reg if finished(r)), key=lambda r: r["max_error_mm"], default=None)
@@ -374,7 +375,7 @@ def _internal_items(ctx: Any, ctrl: str, sid: str) -> list[Item]:
     e = ctx.extra.get("internal")
     if not e:
         return []
-    from .settle_internal import THESIS_F_INT_N, finished
+    from .settle_internal_runs import THESIS_F_INT_N, finished
 
     low = next((r for r in e["region"][sid] if abs(r["scale"] - 0.5) < 1e-9), None)
     ship = e["causes"][ctrl]["shipped"]
