@@ -33,6 +33,7 @@ use crate::config::PlantConfig;
 use crate::control::defaults::*;
 use crate::control::friction_comp::{dynamics_theta_f, regressor_f, BristleModel};
 use crate::control::friction_state::{friction_gains, initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
+use crate::control::fields::controller_config;
 use crate::control::gains::{check_k_int, obj_gains};
 use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
@@ -55,82 +56,34 @@ pub enum CoriolisForm {
     Reference,
 }
 
-/// Gains of controller 6.1 (defaults: the Section 6.3 values where they apply).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AccelFeedbackConfig {
-    /// λ (1/s).
-    #[serde(default = "d50")]
-    pub lambda: Vec<f64>,
-    /// K_d.
-    #[serde(default = "d700")]
-    pub k_d: Vec<f64>,
-    /// K_F per cylinder (1/s).
-    #[serde(default = "d_kf")]
-    pub k_f: Vec<f64>,
-    /// Γ_F per cylinder.
-    #[serde(default = "d_gf")]
-    pub gamma_f: Vec<f64>,
-    /// Γ_θ of the robots' inertial parameters: 8 values (every robot) or 8 n (robot by robot).
-    #[serde(default = "d_g_robot")]
-    pub gamma_theta_robot: Vec<f64>,
-    /// Γ_θ of the object's (m, I_o).
-    #[serde(default = "d_g_object")]
-    pub gamma_theta_object: Vec<f64>,
-    /// Γ_θ of σ12.
-    #[serde(default = "d_g_s12")]
-    pub gamma_theta_sigma12: Vec<f64>,
-    /// Γ_φ of (βKK_sp, β).
-    #[serde(default = "d_g_phi")]
-    pub gamma_phi: Vec<f64>,
-    /// Γ_σ0 per cylinder.
-    #[serde(default = "d_g_s0")]
-    pub gamma_sigma0: Vec<f64>,
-    /// Γ_σ1 per cylinder.
-    #[serde(default = "d_g_s1")]
-    pub gamma_sigma1: Vec<f64>,
-    /// Γ_z0 per cylinder.
-    #[serde(default = "d_gz")]
-    pub gamma_z0: Vec<f64>,
-    /// Γ_z1 per cylinder.
-    #[serde(default = "d_gz")]
-    pub gamma_z1: Vec<f64>,
-    /// D̂'s velocity argument in τ^d.
-    #[serde(default)]
-    pub coriolis: CoriolisForm,
-    /// Internal-force feedback gain K_int.
-    #[serde(default)]
-    pub k_int: f64,
-    /// Desired internal force.
-    #[serde(default)]
-    pub f_int_d: Vec<f64>,
-    /// Internal-force basis.
-    #[serde(default)]
-    pub internal_basis: InternalBasis,
-    /// θ̂(0) of the robots as a multiple of the nominal.
-    #[serde(default = "d_1_5")]
-    pub theta_hat0_scale_robot: f64,
-    /// θ̂(0) of the object as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub theta_hat0_scale_object: f64,
-    /// σ̂12(0), σ̂0(0), σ̂1(0) as multiples of the nominal (over-estimated by
-    /// default: with the ptp at ≈ 95 % valve opening, under-compensated
-    /// friction saturates the valves; see the scenario notes).
-    #[serde(default = "d_1_5")]
-    pub friction_hat0_scale: f64,
-    /// φ̂(0) as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub phi_hat0_scale: f64,
-    /// Initial observer states ẑ0(0) = ẑ1(0) (m; empty: 0).
-    #[serde(default)]
-    pub z_hat0: Vec<f64>,
-    /// Adaptation on (default `true`). With `adapt = false` every parameter
-    /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
-    /// (the update laws return zero); the bristle observers ẑ0, ẑ1 keep running.
-    #[serde(default = "d_true")]
-    pub adapt: bool,
-    /// The reference trajectory.
-    pub reference: ReferenceConfig,
+controller_config! {
+    /// Gains of controller 6.1 (defaults: the Section 6.3 values where they apply).
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct AccelFeedbackConfig {
+        /// λ (1/s).
+        #[serde(default = "d50")]
+        pub lambda: Vec<f64>,
+        /// K_d.
+        #[serde(default = "d700")]
+        pub k_d: Vec<f64>,
+        @friction_gains,
+        /// D̂'s velocity argument in τ^d.
+        #[serde(default)]
+        pub coriolis: CoriolisForm,
+        @internal_force(serde(default)),
+        @friction_scales,
+        /// Initial observer states ẑ0(0) = ẑ1(0) (m; empty: 0).
+        #[serde(default)]
+        pub z_hat0: Vec<f64>,
+        /// Adaptation on (default `true`). With `adapt = false` every parameter
+        /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
+        /// (the update laws return zero); the bristle observers ẑ0, ẑ1 keep running.
+        #[serde(default = "d_true")]
+        pub adapt: bool,
+        /// The reference trajectory.
+        pub reference: ReferenceConfig,
+    }
 }
 
 impl AccelFeedbackConfig {

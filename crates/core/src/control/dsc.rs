@@ -26,6 +26,7 @@ use crate::config::PlantConfig;
 use crate::control::defaults::{d_1_5, d_gz, d_half, d_lower_scale, d_true, d_upper_scale};
 use crate::control::friction_comp::{dynamics_theta_f, regressor_f, BristleModel};
 use crate::control::friction_state::{initial_estimates, per_robot_theta, FrictionLayout, MAX_THETA_F};
+use crate::control::fields::controller_config;
 use crate::control::gains::{check_k_int, cyl_gains, obj_gains, phi_gains};
 use crate::control::internal::{internal_target_n, InternalBasis};
 use crate::control::mechanism::{internal_command_m, Mechanism};
@@ -73,122 +74,70 @@ fn d_k_int() -> f64 {
     3.0
 }
 
-/// Gains, initial estimates and projection bounds of the DSC controller
-/// (defaults: the Ch. 7 values of Section 7.2). Object-space gains take 1 or
-/// 3 values, per-cylinder gains 1 or n_c.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DscConfig {
-    /// λ (1/s).
-    #[serde(default = "d_lambda")]
-    pub lambda: Vec<f64>,
-    /// Filter time constant τ0 per cylinder (s).
-    #[serde(default = "d_tau0")]
-    pub tau0: Vec<f64>,
-    /// K_d (N s/m, N m s/rad).
-    #[serde(default = "d_kd")]
-    pub k_d: Vec<f64>,
-    /// K_F per cylinder (1/s).
-    #[serde(default = "d_kf")]
-    pub k_f: Vec<f64>,
-    /// Γ_F per cylinder (m/(N s)).
-    #[serde(default = "d_gamma_f")]
-    pub gamma_f: Vec<f64>,
-    /// w_θ of the robots' inertial parameters: 8 values (the same for every
-    /// robot) or 8 n (robot 1's 8, then robot 2's, …). The printed list has
-    /// 15 robot entries for 16 parameters; the scenarios give robot 2 its
-    /// own printed entries where the list has them (see their notes).
-    #[serde(default = "d_w_robot")]
-    pub w_theta_robot: Vec<f64>,
-    /// w_θ of the object's (m, I_o).
-    #[serde(default = "d_w_object")]
-    pub w_theta_object: Vec<f64>,
-    /// w_θ of σ12 (1 or n_c values).
-    #[serde(default = "d_w_s12")]
-    pub w_theta_sigma12: Vec<f64>,
-    /// w_φ of (βKK_sp, β).
-    #[serde(default = "d_w_phi")]
-    pub w_phi: Vec<f64>,
-    /// w_σ0 per cylinder.
-    #[serde(default = "d_w_s0")]
-    pub w_sigma0: Vec<f64>,
-    /// w_σ1 per cylinder.
-    #[serde(default = "d_w_s1")]
-    pub w_sigma1: Vec<f64>,
-    /// Γ_z0 per cylinder (s⁻¹ m ... as printed).
-    #[serde(default = "d_gz")]
-    pub gamma_z0: Vec<f64>,
-    /// Γ_z1 per cylinder.
-    #[serde(default = "d_gz")]
-    pub gamma_z1: Vec<f64>,
-    /// Internal-force feedback gain K_int.
-    #[serde(default = "d_k_int")]
-    pub k_int: f64,
-    /// Desired internal force.
-    #[serde(default)]
-    pub f_int_d: Vec<f64>,
-    /// Internal-force basis.
-    #[serde(default)]
-    pub internal_basis: InternalBasis,
-    /// θ̂(0) of the robots as a multiple of the nominal.
-    #[serde(default = "d_1_5")]
-    pub theta_hat0_scale_robot: f64,
-    /// θ̂(0) of the object as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub theta_hat0_scale_object: f64,
-    /// σ̂12(0), σ̂0(0), σ̂1(0) as multiples of the nominal (over-estimated by
-    /// default: with the ptp at ≈ 95 % valve opening, under-compensated
-    /// friction saturates the valves; see the scenario notes).
-    #[serde(default = "d_1_5")]
-    pub friction_hat0_scale: f64,
-    /// φ̂(0) as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub phi_hat0_scale: f64,
-    /// Default lower projection bound as a multiple of the nominal value.
-    #[serde(default = "d_lower_scale")]
-    pub bound_lower_scale: f64,
-    /// Default upper projection bound as a multiple of the nominal value.
-    #[serde(default = "d_upper_scale")]
-    pub bound_upper_scale: f64,
-    /// Explicit bounds (empty: the scales above; 1 value: for every element).
-    #[serde(default)]
-    pub theta_lower: Vec<f64>,
-    /// Upper θ bounds.
-    #[serde(default)]
-    pub theta_upper: Vec<f64>,
-    /// Lower φ bounds (2 n_c, in φ order).
-    #[serde(default)]
-    pub phi_lower: Vec<f64>,
-    /// Upper φ bounds.
-    #[serde(default)]
-    pub phi_upper: Vec<f64>,
-    /// Lower σ0 bounds.
-    #[serde(default)]
-    pub sigma0_lower: Vec<f64>,
-    /// Upper σ0 bounds.
-    #[serde(default)]
-    pub sigma0_upper: Vec<f64>,
-    /// Lower σ1 bounds.
-    #[serde(default)]
-    pub sigma1_lower: Vec<f64>,
-    /// Upper σ1 bounds.
-    #[serde(default)]
-    pub sigma1_upper: Vec<f64>,
-    /// Adaptation on (default `true`). With `adapt = false` every parameter
-    /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
-    /// (the update laws return zero); the bristle observers ẑ0, ẑ1 and the
-    /// filter F^d keep running. With the `*_hat0_scale` fields at 1 the
-    /// estimates are then exactly the nominal values.
-    #[serde(default = "d_true")]
-    pub adapt: bool,
-    /// Explicit initial estimates [θ̂ (robots, object, σ̂12), φ̂, σ̂0, σ̂1] in
-    /// state order (8n + 2 + 5 n_c values, e.g. the estimates an adaptive run
-    /// reached; each inside its projection bounds). Empty (default): the
-    /// `*_hat0_scale` fields × nominal.
-    #[serde(default)]
-    pub estimates_hat0: Vec<f64>,
-    /// The reference trajectory.
-    pub reference: ReferenceConfig,
+controller_config! {
+    /// Gains, initial estimates and projection bounds of the DSC controller
+    /// (defaults: the Ch. 7 values of Section 7.2). Object-space gains take 1 or
+    /// 3 values, per-cylinder gains 1 or n_c.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct DscConfig {
+        /// λ (1/s).
+        #[serde(default = "d_lambda")]
+        pub lambda: Vec<f64>,
+        /// Filter time constant τ0 per cylinder (s).
+        #[serde(default = "d_tau0")]
+        pub tau0: Vec<f64>,
+        /// K_d (N s/m, N m s/rad).
+        #[serde(default = "d_kd")]
+        pub k_d: Vec<f64>,
+        /// K_F per cylinder (1/s).
+        #[serde(default = "d_kf")]
+        pub k_f: Vec<f64>,
+        /// Γ_F per cylinder (m/(N s)).
+        #[serde(default = "d_gamma_f")]
+        pub gamma_f: Vec<f64>,
+        /// w_θ of the robots' inertial parameters: 8 values (the same for every
+        /// robot) or 8 n (robot 1's 8, then robot 2's, …). The printed list has
+        /// 15 robot entries for 16 parameters; the scenarios give robot 2 its
+        /// own printed entries where the list has them (see their notes).
+        #[serde(default = "d_w_robot")]
+        pub w_theta_robot: Vec<f64>,
+        /// w_θ of the object's (m, I_o).
+        #[serde(default = "d_w_object")]
+        pub w_theta_object: Vec<f64>,
+        /// w_θ of σ12 (1 or n_c values).
+        #[serde(default = "d_w_s12")]
+        pub w_theta_sigma12: Vec<f64>,
+        /// w_φ of (βKK_sp, β).
+        #[serde(default = "d_w_phi")]
+        pub w_phi: Vec<f64>,
+        /// w_σ0 per cylinder.
+        #[serde(default = "d_w_s0")]
+        pub w_sigma0: Vec<f64>,
+        /// w_σ1 per cylinder.
+        #[serde(default = "d_w_s1")]
+        pub w_sigma1: Vec<f64>,
+        @observer_gains,
+        @internal_force(serde(default = "d_k_int")),
+        @friction_scales,
+        @bounds,
+        @sigma_bounds,
+        /// Adaptation on (default `true`). With `adapt = false` every parameter
+        /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
+        /// (the update laws return zero); the bristle observers ẑ0, ẑ1 and the
+        /// filter F^d keep running. With the `*_hat0_scale` fields at 1 the
+        /// estimates are then exactly the nominal values.
+        #[serde(default = "d_true")]
+        pub adapt: bool,
+        /// Explicit initial estimates [θ̂ (robots, object, σ̂12), φ̂, σ̂0, σ̂1] in
+        /// state order (8n + 2 + 5 n_c values, e.g. the estimates an adaptive run
+        /// reached; each inside its projection bounds). Empty (default): the
+        /// `*_hat0_scale` fields × nominal.
+        #[serde(default)]
+        pub estimates_hat0: Vec<f64>,
+        /// The reference trajectory.
+        pub reference: ReferenceConfig,
+    }
 }
 
 impl DscConfig {

@@ -36,6 +36,7 @@ use crate::config::PlantConfig;
 use crate::control::defaults::*;
 use crate::control::friction_comp::{dynamics_theta_f, regressor_f, AbsForm, BristleModel};
 use crate::control::friction_state::{friction_gains, initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
+use crate::control::fields::controller_config;
 use crate::control::gains::{check_k_int, nonneg_gains, obj_gains, positive_gains};
 use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
@@ -47,131 +48,54 @@ use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::MAX_CYL;
 
-/// Gains of the Ch. 6 friction-compensating tracking controllers (defaults:
-/// Section 6.3). Object-space gains take 1 or 3 values, per-cylinder 1 or n_c.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FrictionTrackingConfig {
-    /// λ1 (1/s).
-    #[serde(default = "d50")]
-    pub lambda1: Vec<f64>,
-    /// λ2 (1/s).
-    #[serde(default = "d50")]
-    pub lambda2: Vec<f64>,
-    /// K_p.
-    #[serde(default = "d_kp")]
-    pub k_p: Vec<f64>,
-    /// L_p.
-    #[serde(default = "d_lp")]
-    pub l_p: Vec<f64>,
-    /// K_d.
-    #[serde(default = "d700")]
-    pub k_d: Vec<f64>,
-    /// K'_d.
-    #[serde(default = "d700")]
-    pub k_d2: Vec<f64>,
-    /// K_F per cylinder (1/s).
-    #[serde(default = "d_kf")]
-    pub k_f: Vec<f64>,
-    /// Γ_F per cylinder.
-    #[serde(default = "d_gf")]
-    pub gamma_f: Vec<f64>,
-    /// Γ_θ of the robots' inertial parameters: 8 values (the same for every
-    /// robot) or 8 n (robot 1's 8, then robot 2's, …).
-    #[serde(default = "d_g_robot")]
-    pub gamma_theta_robot: Vec<f64>,
-    /// Γ_θ of the object's (m, I_o).
-    #[serde(default = "d_g_object")]
-    pub gamma_theta_object: Vec<f64>,
-    /// Γ_θ of σ12 (1 or n_c values).
-    #[serde(default = "d_g_s12")]
-    pub gamma_theta_sigma12: Vec<f64>,
-    /// Γ_φ of (βKK_sp, β) (2 or 2 n_c values).
-    #[serde(default = "d_g_phi")]
-    pub gamma_phi: Vec<f64>,
-    /// Γ_σ0 per cylinder.
-    #[serde(default = "d_g_s0")]
-    pub gamma_sigma0: Vec<f64>,
-    /// Γ_σ1 per cylinder.
-    #[serde(default = "d_g_s1")]
-    pub gamma_sigma1: Vec<f64>,
-    /// Γ_z0 per cylinder.
-    #[serde(default = "d_gz")]
-    pub gamma_z0: Vec<f64>,
-    /// Γ_z1 per cylinder.
-    #[serde(default = "d_gz")]
-    pub gamma_z1: Vec<f64>,
-    /// |ẋ_r| in F̂^r_fc: the thesis's form or the tanh smoothing (6.87).
-    #[serde(default)]
-    pub abs_form: AbsForm,
-    /// Internal-force feedback gain K_int.
-    #[serde(default)]
-    pub k_int: f64,
-    /// Desired internal force.
-    #[serde(default)]
-    pub f_int_d: Vec<f64>,
-    /// Internal-force basis.
-    #[serde(default)]
-    pub internal_basis: InternalBasis,
-    /// θ̂(0) of the robots as a multiple of the nominal.
-    #[serde(default = "d_1_5")]
-    pub theta_hat0_scale_robot: f64,
-    /// θ̂(0) of the object as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub theta_hat0_scale_object: f64,
-    /// σ̂12(0), σ̂0(0), σ̂1(0) as multiples of the nominal (over-estimated by
-    /// default: with the ptp at ≈ 95 % valve opening, under-compensated
-    /// friction saturates the valves; see the scenario notes).
-    #[serde(default = "d_1_5")]
-    pub friction_hat0_scale: f64,
-    /// φ̂(0) as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub phi_hat0_scale: f64,
-    /// Adaptation on (default `true`). With `adapt = false` every parameter
-    /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
-    /// (the update laws return zero); the state observers keep running: the
-    /// acceleration observer (X̂, Ẋ̂) and the bristle observers ẑ0, ẑ1.
-    #[serde(default = "d_true")]
-    pub adapt: bool,
-    /// The discontinuous projection (7.10) on θ̂, φ̂, σ̂0, σ̂1 (Remark 6.2.2(i);
-    /// default `false`, the printed laws (6.40)–(6.45) without bounds). Bounds
-    /// as for DSC: `theta_lower`/`theta_upper` (θ with σ12 last),
-    /// `phi_lower`/`phi_upper`, `sigma0_lower`/`sigma0_upper`,
-    /// `sigma1_lower`/`sigma1_upper`, or `bound_lower_scale`/`bound_upper_scale` × nominal.
-    #[serde(default)]
-    pub projection: bool,
-    /// Default lower projection bound as a multiple of the nominal value (0.1).
-    #[serde(default = "d_lower_scale")]
-    pub bound_lower_scale: f64,
-    /// Default upper projection bound as a multiple of the nominal value (10).
-    #[serde(default = "d_upper_scale")]
-    pub bound_upper_scale: f64,
-    /// Explicit lower θ bounds (8n + 2 + n_c; empty: the scales; 1 value: every element).
-    #[serde(default)]
-    pub theta_lower: Vec<f64>,
-    /// Explicit upper θ bounds.
-    #[serde(default)]
-    pub theta_upper: Vec<f64>,
-    /// Explicit lower φ bounds (2 n_c, in φ order).
-    #[serde(default)]
-    pub phi_lower: Vec<f64>,
-    /// Explicit upper φ bounds.
-    #[serde(default)]
-    pub phi_upper: Vec<f64>,
-    /// Explicit lower σ0 bounds (N/m).
-    #[serde(default)]
-    pub sigma0_lower: Vec<f64>,
-    /// Explicit upper σ0 bounds (N/m).
-    #[serde(default)]
-    pub sigma0_upper: Vec<f64>,
-    /// Explicit lower σ1 bounds (N s/m).
-    #[serde(default)]
-    pub sigma1_lower: Vec<f64>,
-    /// Explicit upper σ1 bounds (N s/m).
-    #[serde(default)]
-    pub sigma1_upper: Vec<f64>,
-    /// The reference trajectory.
-    pub reference: ReferenceConfig,
+controller_config! {
+    /// Gains of the Ch. 6 friction-compensating tracking controllers (defaults:
+    /// Section 6.3). Object-space gains take 1 or 3 values, per-cylinder 1 or n_c.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct FrictionTrackingConfig {
+        /// λ1 (1/s).
+        #[serde(default = "d50")]
+        pub lambda1: Vec<f64>,
+        /// λ2 (1/s).
+        #[serde(default = "d50")]
+        pub lambda2: Vec<f64>,
+        /// K_p.
+        #[serde(default = "d_kp")]
+        pub k_p: Vec<f64>,
+        /// L_p.
+        #[serde(default = "d_lp")]
+        pub l_p: Vec<f64>,
+        /// K_d.
+        #[serde(default = "d700")]
+        pub k_d: Vec<f64>,
+        /// K'_d.
+        #[serde(default = "d700")]
+        pub k_d2: Vec<f64>,
+        @friction_gains,
+        /// |ẋ_r| in F̂^r_fc: the thesis's form or the tanh smoothing (6.87).
+        #[serde(default)]
+        pub abs_form: AbsForm,
+        @internal_force(serde(default)),
+        @friction_scales,
+        /// Adaptation on (default `true`). With `adapt = false` every parameter
+        /// estimate (θ̂ with σ̂12, φ̂, σ̂0, σ̂1) stays at its initial value exactly
+        /// (the update laws return zero); the state observers keep running: the
+        /// acceleration observer (X̂, Ẋ̂) and the bristle observers ẑ0, ẑ1.
+        #[serde(default = "d_true")]
+        pub adapt: bool,
+        /// The discontinuous projection (7.10) on θ̂, φ̂, σ̂0, σ̂1 (Remark 6.2.2(i);
+        /// default `false`, the printed laws (6.40)–(6.45) without bounds). Bounds
+        /// as for DSC: `theta_lower`/`theta_upper` (θ with σ12 last),
+        /// `phi_lower`/`phi_upper`, `sigma0_lower`/`sigma0_upper`,
+        /// `sigma1_lower`/`sigma1_upper`, or `bound_lower_scale`/`bound_upper_scale` × nominal.
+        #[serde(default)]
+        pub projection: bool,
+        @bounds,
+        @sigma_bounds,
+        /// The reference trajectory.
+        pub reference: ReferenceConfig,
+    }
 }
 
 impl FrictionTrackingConfig {

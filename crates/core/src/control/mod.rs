@@ -4,8 +4,8 @@
 //! Building blocks: [`traits`] (the interface), [`mechanism`] (what an
 //! object-space controller knows of robots and object) with its planar
 //! ([`model`]) and single-axis ([`line_model`]) forms, [`internal`]
-//! (internal-force coordinates), [`gains`] and [`defaults`] (configuration
-//! checks and serde defaults), [`projection`], [`friction_comp`] and
+//! (internal-force coordinates), [`gains`], [`defaults`] and [`fields`] (configuration
+//! checks, serde defaults, shared field groups), [`projection`], [`friction_comp`] and
 //! [`friction_state`] (friction compensation), [`lift`] and [`reference`].
 //! Controllers: [`proportional`], [`regulating`] (Ch. 3), [`tracking`]
 //! (Ch. 4), [`accel_feedback`] (6.1), [`friction_tracking`] (6.2), [`dsc`] (Ch. 7).
@@ -13,6 +13,7 @@
 pub mod accel_feedback;
 pub mod defaults;
 pub mod dsc;
+pub mod fields;
 pub mod friction_comp;
 pub mod friction_state;
 pub mod friction_tracking;

@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::defaults::{d_1_5, d_g_object, d_g_phi, d_g_robot, d_half, d_lower_scale, d_true, d_upper_scale};
+use crate::control::fields::controller_config;
 use crate::control::gains::{check_k_int, expand, obj_gains, positive_gains, robot_gains};
 use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
@@ -34,86 +35,52 @@ use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
 use crate::MAX_CYL;
 
-/// Gains and initial estimates of the tracking controller (SI; object-space
-/// gains apply to (x, y, ψ) with the same value unless three are given).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrackingConfig {
-    /// λ1 (1/s).
-    pub lambda1: Vec<f64>,
-    /// λ2 (1/s).
-    pub lambda2: Vec<f64>,
-    /// K_p.
-    pub k_p: Vec<f64>,
-    /// L_p.
-    pub l_p: Vec<f64>,
-    /// K_d.
-    pub k_d: Vec<f64>,
-    /// K'_d.
-    pub k_d2: Vec<f64>,
-    /// K_F per cylinder (1/s).
-    pub k_f: Vec<f64>,
-    /// Γ_F per cylinder.
-    pub gamma_f: Vec<f64>,
-    /// Γ_θ of the robots' inertial parameters: 8 values (the same for every
-    /// robot; the Ch. 6 values by default) or 8 n (robot 1's 8, then robot 2's, …).
-    #[serde(default = "d_g_robot")]
-    pub gamma_theta_robot: Vec<f64>,
-    /// Γ_θ for the object's (m, I_o).
-    #[serde(default = "d_g_object")]
-    pub gamma_theta_object: Vec<f64>,
-    /// Γ_φ for (βKK_sp, β) of every cylinder.
-    #[serde(default = "d_g_phi")]
-    pub gamma_phi: Vec<f64>,
-    /// Internal-force feedback gain K_int.
-    #[serde(default)]
-    pub k_int: f64,
-    /// Desired internal force.
-    #[serde(default)]
-    pub f_int_d: Vec<f64>,
-    /// Internal-force basis.
-    #[serde(default)]
-    pub internal_basis: InternalBasis,
-    /// θ̂(0) of the robots as a multiple of the nominal.
-    #[serde(default = "d_1_5")]
-    pub theta_hat0_scale_robot: f64,
-    /// θ̂(0) of the object as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub theta_hat0_scale_object: f64,
-    /// φ̂(0) as a multiple of the nominal.
-    #[serde(default = "d_half")]
-    pub phi_hat0_scale: f64,
-    /// Adaptation on (default `true`). With `adapt = false` every parameter
-    /// estimate (θ̂, φ̂) stays at its initial value exactly (the update laws
-    /// return zero); the acceleration observer (X̂, Ẋ̂) keeps running.
-    #[serde(default = "d_true")]
-    pub adapt: bool,
-    /// The discontinuous projection (7.10) on θ̂ and φ̂ (Remark 6.2.2(i);
-    /// default `false`, the printed law (4.12)–(4.15) without bounds). The
-    /// bounds are set as for DSC: `theta_lower`/`theta_upper`,
-    /// `phi_lower`/`phi_upper`, or `bound_lower_scale`/`bound_upper_scale` × nominal.
-    #[serde(default)]
-    pub projection: bool,
-    /// Default lower projection bound as a multiple of the nominal value (0.1).
-    #[serde(default = "d_lower_scale")]
-    pub bound_lower_scale: f64,
-    /// Default upper projection bound as a multiple of the nominal value (10).
-    #[serde(default = "d_upper_scale")]
-    pub bound_upper_scale: f64,
-    /// Explicit lower θ bounds (8n + 2 in θ order; empty: the scales; 1 value: every element).
-    #[serde(default)]
-    pub theta_lower: Vec<f64>,
-    /// Explicit upper θ bounds.
-    #[serde(default)]
-    pub theta_upper: Vec<f64>,
-    /// Explicit lower φ bounds (2 n_c, in φ order).
-    #[serde(default)]
-    pub phi_lower: Vec<f64>,
-    /// Explicit upper φ bounds.
-    #[serde(default)]
-    pub phi_upper: Vec<f64>,
-    /// The reference trajectory.
-    pub reference: ReferenceConfig,
+controller_config! {
+    /// Gains and initial estimates of the tracking controller (SI; object-space
+    /// gains apply to (x, y, ψ) with the same value unless three are given).
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct TrackingConfig {
+        /// λ1 (1/s).
+        pub lambda1: Vec<f64>,
+        /// λ2 (1/s).
+        pub lambda2: Vec<f64>,
+        /// K_p.
+        pub k_p: Vec<f64>,
+        /// L_p.
+        pub l_p: Vec<f64>,
+        /// K_d.
+        pub k_d: Vec<f64>,
+        /// K'_d.
+        pub k_d2: Vec<f64>,
+        /// K_F per cylinder (1/s).
+        pub k_f: Vec<f64>,
+        /// Γ_F per cylinder.
+        pub gamma_f: Vec<f64>,
+        @theta_gains,
+        /// Γ_φ for (βKK_sp, β) of every cylinder.
+        #[serde(default = "d_g_phi")]
+        pub gamma_phi: Vec<f64>,
+        @internal_force(serde(default)),
+        @theta_scales,
+        /// φ̂(0) as a multiple of the nominal.
+        #[serde(default = "d_half")]
+        pub phi_hat0_scale: f64,
+        /// Adaptation on (default `true`). With `adapt = false` every parameter
+        /// estimate (θ̂, φ̂) stays at its initial value exactly (the update laws
+        /// return zero); the acceleration observer (X̂, Ẋ̂) keeps running.
+        #[serde(default = "d_true")]
+        pub adapt: bool,
+        /// The discontinuous projection (7.10) on θ̂ and φ̂ (Remark 6.2.2(i);
+        /// default `false`, the printed law (4.12)–(4.15) without bounds). The
+        /// bounds are set as for DSC: `theta_lower`/`theta_upper`,
+        /// `phi_lower`/`phi_upper`, or `bound_lower_scale`/`bound_upper_scale` × nominal.
+        #[serde(default)]
+        pub projection: bool,
+        @bounds,
+        /// The reference trajectory.
+        pub reference: ReferenceConfig,
+    }
 }
 
 impl TrackingConfig {
