@@ -278,7 +278,7 @@ def test_segments() -> None:
     fall = reference_segments(ptp, 6.0)
     assert [s[2] for s in fall] == ["motion", "hold"] and fall[0][1] == pytest.approx(2.0 + 35 * 0.15 / 16 / 0.6)
     sine = reference_segments(Scenario.load("R6").reference, 16.0)
-    assert [s[2] for s in sine] == ["start transient", "0.2 Hz", "1 Hz", "hold"]
+    assert [s[2] for s in sine] == ["start transient", "0.2 Hz", "1 Hz"]  # no hold interval after a sine
     assert [s[:2] for s in sine[:3]] == [(0.0, 1.0), (1.0, 10.0), (10.0, 15.0)]
 
 

@@ -2,10 +2,8 @@
 //! (the same DSC code on the single-axis mechanism, and the proportional
 //! baseline) and the two-workstation loop with its sensors and network.
 
-use cohydra_core::control::dsc::{Dsc, DscConfig};
-use cohydra_core::control::line_model::LineModel;
-use cohydra_core::control::trajectory::ReferenceConfig;
-use cohydra_core::control::{Controller, ProportionalTracking};
+use cohydra_core::control::spec::rig_controller;
+use cohydra_core::control::Controller;
 use cohydra_core::model::rig::{RigConfig, RigPlant};
 use cohydra_core::model::PlantModel;
 use cohydra_core::sim::{simulate_rig as core_simulate_rig, RigLoopConfig, SimOptions};
@@ -15,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
 
-use crate::sim::{from_value, get_f64, parse_options, run_detached, trajectory_dict};
+use crate::sim::{from_value, parse_options, run_detached, trajectory_dict};
 use crate::{arr2, config_err, py_err};
 
 /// Parse a rig configuration; errors name `plant.<field>`.
@@ -29,42 +27,10 @@ fn rig_config(text: &str, prefix: &str) -> PyResult<RigConfig> {
     Ok(cfg)
 }
 
+/// Build a rig workstation's controller from its JSON description (`cohydra_core::control::spec`).
 pub(crate) fn build(plant_cfg: &RigConfig, text: &str) -> PyResult<Box<dyn Controller>> {
     let v: Value = serde_json::from_str(text).map_err(|e| config_err("controller", e.to_string()))?;
-    let mut obj = v.as_object().cloned().ok_or_else(|| config_err("controller", "must be an object"))?;
-    let kind = obj.remove("type").and_then(|t| t.as_str().map(str::to_string));
-    let nominal = match obj.remove("nominal") {
-        None | Some(Value::Null) => plant_cfg.clone(),
-        Some(n) => rig_config(&n.to_string(), "controller.nominal")?,
-    };
-    let alpha = match obj.remove("alpha") {
-        None | Some(Value::Null) => None,
-        Some(a) => {
-            let a: Vec<f64> = serde_json::from_value(a).map_err(|e| config_err("controller.alpha", e.to_string()))?;
-            if a.len() != 2 {
-                return Err(config_err("controller.alpha", "needs 2 load shares"));
-            }
-            Some([a[0], a[1]])
-        }
-    };
-    let model = LineModel::new(&nominal, alpha).map_err(py_err)?;
-    match kind.as_deref() {
-        Some("dsc") => {
-            let cfg: DscConfig = from_value("controller", Value::Object(obj))?;
-            Ok(Box::new(Dsc::with_model(model, cfg).map_err(py_err)?))
-        }
-        Some("proportional") => {
-            let gain = get_f64(&v, "gain", None).map_err(|_| config_err("controller.gain", "must be a number"))?;
-            let r = obj.remove("reference").ok_or_else(|| config_err("controller.reference", "is required"))?;
-            let reference: ReferenceConfig = from_value("controller.reference", r)?;
-            obj.remove("gain");
-            if let Some(k) = obj.keys().next() {
-                return Err(config_err(&format!("controller.{k}"), "unknown field of the proportional controller"));
-            }
-            Ok(Box::new(ProportionalTracking::new(model, gain, &reference).map_err(py_err)?))
-        }
-        other => Err(config_err("controller.type", format!("unknown rig controller {other:?} (dsc, proportional)"))),
-    }
+    rig_controller(plant_cfg, &v).map_err(py_err)
 }
 
 /// Run a controller on the rig through the two-workstation loop.

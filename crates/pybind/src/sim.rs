@@ -4,16 +4,13 @@
 
 use std::sync::Mutex;
 
-use cohydra_core::control::accel_feedback::{AccelFeedback, AccelFeedbackConfig};
-use cohydra_core::control::dsc::{Dsc, DscConfig};
-use cohydra_core::control::friction_tracking::{FrictionTracking, FrictionTrackingConfig};
-use cohydra_core::control::regulating::{Regulating, RegulatingConfig};
-use cohydra_core::control::tracking::{Tracking, TrackingConfig};
+use cohydra_core::config::from_json_value;
+use cohydra_core::control::spec::{planar_controller, regulating_controller};
 use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
-use cohydra_core::control::{Controller, Measurement, Proportional};
+use cohydra_core::control::{Controller, Measurement};
 use cohydra_core::config::SimulationTable;
 use cohydra_core::sim::{simulate as core_simulate, SimOptions, Trajectory};
-use cohydra_core::{Error, Plant, PlantConfig};
+use cohydra_core::{Error, Plant};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -23,92 +20,21 @@ use serde_json::Value;
 
 use crate::{arr1, arr2, arr3, config_err, py_err, RsPlant};
 
-pub(crate) fn get_f64(v: &Value, key: &str, default: Option<f64>) -> PyResult<f64> {
-    match v.get(key) {
-        None | Some(Value::Null) => default.ok_or_else(|| config_err(key, "is required")),
-        Some(x) => x.as_f64().ok_or_else(|| config_err(key, format!("must be a number, got {x}"))),
-    }
-}
-
 pub(crate) fn parse_options(text: &str) -> PyResult<SimOptions> {
     let v: Value = serde_json::from_str(text).map_err(|e| config_err("options", e.to_string()))?;
     let table: SimulationTable = from_value("", v)?;
     table.to_options().map_err(py_err)
 }
 
-/// Deserialize a JSON object into a core settings struct, naming bad fields `controller.<path>`.
+/// Deserialize a JSON object into a core settings struct, naming bad fields `prefix.<path>`.
 pub(crate) fn from_value<T: DeserializeOwned>(prefix: &str, v: Value) -> PyResult<T> {
-    serde_path_to_error::deserialize(v).map_err(|e| {
-        let path = e.path().to_string();
-        let msg = e.inner().to_string();
-        let key = msg.strip_prefix("unknown field `").and_then(|r| r.split('`').next()).map(str::to_string);
-        let field = match (path.as_str(), key) {
-            (".", Some(k)) => format!("{prefix}.{k}"),
-            (p, Some(k)) if !p.ends_with(&k) => format!("{prefix}.{p}.{k}"),
-            (".", None) => prefix.to_string(),
-            (p, _) => format!("{prefix}.{p}"),
-        };
-        let field = field.trim_start_matches('.').to_string();
-        config_err(&field, msg)
-    })
+    from_json_value(prefix, v).map_err(py_err)
 }
 
-/// The nominal configuration a controller's model is built from.
-fn nominal(plant: &Plant, v: &mut serde_json::Map<String, Value>) -> PyResult<PlantConfig> {
-    match v.remove("nominal") {
-        None | Some(Value::Null) => Ok(plant.config.clone()),
-        Some(n) => PlantConfig::from_json_str(&n.to_string()).map_err(|e| match e {
-            Error::Config { field, message } => config_err(&format!("controller.nominal.{field}"), message),
-            other => py_err(other),
-        }),
-    }
-}
-
-/// Build a built-in controller from its JSON description.
+/// Build a built-in controller from its JSON description (`cohydra_core::control::spec`).
 pub(crate) fn build_controller(plant: &Plant, text: &str) -> PyResult<Box<dyn Controller>> {
     let v: Value = serde_json::from_str(text).map_err(|e| config_err("controller", e.to_string()))?;
-    let mut obj = v.as_object().cloned().ok_or_else(|| config_err("controller", "must be an object"))?;
-    let kind = obj.remove("type").and_then(|t| t.as_str().map(str::to_string));
-    match kind.as_deref() {
-        Some("proportional") => {
-            let gain = get_f64(&v, "gain", None).map_err(|_| config_err("controller.gain", "must be a number"))?;
-            let target: Vec<f64> = v
-                .get("target")
-                .and_then(Value::as_array)
-                .map(|a| a.iter().filter_map(Value::as_f64).collect())
-                .ok_or_else(|| config_err("controller.target", "must be a list of 3 numbers"))?;
-            if target.len() != 3 || target.iter().any(|x| !x.is_finite()) {
-                return Err(config_err("controller.target", "must be 3 finite numbers (x m, y m, psi rad)"));
-            }
-            Ok(Box::new(Proportional::new(plant, gain, Vector3::new(target[0], target[1], target[2])).map_err(py_err)?))
-        }
-        Some("regulating") => {
-            let nom = nominal(plant, &mut obj)?;
-            let cfg: RegulatingConfig = from_value("controller", Value::Object(obj))?;
-            Ok(Box::new(Regulating::new(&nom, cfg).map_err(py_err)?))
-        }
-        Some("tracking") => {
-            let nom = nominal(plant, &mut obj)?;
-            let cfg: TrackingConfig = from_value("controller", Value::Object(obj))?;
-            Ok(Box::new(Tracking::new(&nom, cfg).map_err(py_err)?))
-        }
-        Some("accel_feedback") => {
-            let nom = nominal(plant, &mut obj)?;
-            let cfg: AccelFeedbackConfig = from_value("controller", Value::Object(obj))?;
-            Ok(Box::new(AccelFeedback::new(&nom, cfg).map_err(py_err)?))
-        }
-        Some("friction_tracking") => {
-            let nom = nominal(plant, &mut obj)?;
-            let cfg: FrictionTrackingConfig = from_value("controller", Value::Object(obj))?;
-            Ok(Box::new(FrictionTracking::new(&nom, cfg).map_err(py_err)?))
-        }
-        Some("dsc") => {
-            let nom = nominal(plant, &mut obj)?;
-            let cfg: DscConfig = from_value("controller", Value::Object(obj))?;
-            Ok(Box::new(Dsc::new(&nom, cfg).map_err(py_err)?))
-        }
-        other => Err(config_err("controller.type", format!("unknown controller {other:?} (proportional, regulating, tracking, accel_feedback, friction_tracking, dsc)"))),
-    }
+    planar_controller(plant, &v).map_err(py_err)
 }
 
 /// The result dict of a run: every channel the core recorded, as NumPy arrays (nt rows), and the run's statistics.
@@ -407,13 +333,7 @@ fn controller_initial_state<'py>(py: Python<'py>, plant: &RsPlant, controller_js
 #[pyfunction]
 fn regulating_desired_force<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, x: PyReadonlyArray1<'py, f64>, xc: Vec<f64>, t: f64) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
     let v: Value = serde_json::from_str(controller_json).map_err(|e| config_err("controller", e.to_string()))?;
-    let mut obj = v.as_object().cloned().ok_or_else(|| config_err("controller", "must be an object"))?;
-    if obj.remove("type").and_then(|t| t.as_str().map(str::to_string)).as_deref() != Some("regulating") {
-        return Err(config_err("controller.type", "only regulating controllers have this F^d"));
-    }
-    let nom = nominal(&plant.inner, &mut obj)?;
-    let cfg: RegulatingConfig = from_value("controller", Value::Object(obj))?;
-    let ctrl = Regulating::new(&nom, cfg).map_err(py_err)?;
+    let ctrl = regulating_controller(&plant.inner, &v).map_err(py_err)?;
     if xc.len() != ctrl.n_states() {
         return Err(config_err("xc", format!("needs {} values", ctrl.n_states())));
     }

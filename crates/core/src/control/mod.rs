@@ -27,6 +27,7 @@ pub mod projection;
 pub mod proportional;
 pub mod reference;
 pub mod regulating;
+pub mod spec;
 pub mod tracking;
 pub mod traits;
 

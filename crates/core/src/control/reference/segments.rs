@@ -15,8 +15,8 @@ impl Reference {
     /// - `sine`: `(0, 1, "start transient")` (the first [`START_TRANSIENT`]
     ///   seconds, cut at the end of the first segment), then one interval per
     ///   segment labelled by its frequency, e.g. `"0.2 Hz"` (the first one
-    ///   starting after the transient; a repeated label gets a suffix `" (2)"`, …),
-    ///   and `(end of the last segment, ∞, "hold")`;
+    ///   starting after the transient; a repeated label gets a suffix `" (2)"`, …);
+    ///   the report's sine metrics end at the last segment (no hold interval);
     /// - `travel`: `(0, T, "<f> Hz")`, `(T, ∞, "hold")`.
     pub fn segments(&self) -> Vec<(f64, f64, String)> {
         match &self.kind {
@@ -49,7 +49,6 @@ impl Reference {
                         out.push((t_start, s.t_end, label));
                     }
                 }
-                out.push((sine.t_end(), f64::INFINITY, "hold".to_string()));
                 out
             }
             Kind::Travel(r) => vec![(0.0, r.t_end, format!("{} Hz", r.freq)), (r.t_end, f64::INFINITY, "hold".to_string())],
@@ -77,8 +76,7 @@ mod tests {
             vec![
                 (0.0, 1.0, "start transient".to_string()),
                 (1.0, 10.0, "0.2 Hz".to_string()),
-                (10.0, 15.0, "1 Hz".to_string()),
-                (15.0, f64::INFINITY, "hold".to_string())
+                (10.0, 15.0, "1 Hz".to_string())
             ]
         );
         // first segment shorter than the transient; repeated frequency
@@ -95,8 +93,7 @@ mod tests {
             vec![
                 (0.0, 0.5, "start transient".to_string()),
                 (0.5, 1.5, "1 Hz".to_string()),
-                (1.5, 2.5, "2 Hz (2)".to_string()),
-                (2.5, f64::INFINITY, "hold".to_string())
+                (1.5, 2.5, "2 Hz (2)".to_string())
             ]
         );
     }
