@@ -1,11 +1,13 @@
 //! Configuration: plain serde structs with documented units and defaults, the
-//! same field names in Rust, Python and TOML — the plant ([`plant`]) and the
+//! same field names in Rust, Python and TOML — the planar plant ([`plant`]), the rig ([`rig`]) and the
 //! simulation options ([`simulation`]); [`json`] reads them with errors naming the field.
 
 pub mod json;
 pub mod plant;
+pub mod rig;
 pub mod simulation;
 
 pub use json::from_json_value;
 pub use plant::*;
+pub use rig::RigConfig;
 pub use simulation::{IntegratorKind, IntegratorName, Mode, SimOptions, SimulationTable, XcMethod};

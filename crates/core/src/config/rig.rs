@@ -1,0 +1,258 @@
+//! Configuration of the experimental rig of thesis Ch. 8 (SPEC §5): the two
+//! cylinders, their valves and supply, LuGre friction, the two-part object and
+//! its spring; plain serde structs with documented units and defaults, checked
+//! by [`RigConfig::validate`] (errors name the field). The plant built from it
+//! is [`crate::model::rig::RigPlant`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Pressure across each valve land at which the rated flow is given (Pa): the
+/// rated flow at 21 MPa valve drop is reached with 10.5 MPa across each land.
+pub const RATED_LAND_DROP: f64 = 10.5e6;
+
+fn d_name() -> String {
+    "rig".into()
+}
+fn d_ps() -> f64 {
+    8e6
+}
+fn d_umax() -> f64 {
+    10.0
+}
+fn d_beta() -> f64 {
+    689e6
+}
+fn d_line() -> f64 {
+    4e-5
+}
+fn d_tau_s() -> f64 {
+    0.02
+}
+fn d_ripple_hz() -> f64 {
+    2.0
+}
+fn d_true() -> bool {
+    true
+}
+fn d_k() -> f64 {
+    602.54e3
+}
+fn d_c() -> f64 {
+    200.0
+}
+fn d_actuators() -> [RigActuatorConfig; 2] {
+    [
+        RigActuatorConfig { stroke: 0.610, area: 6.334e-4, rated_flow_lpm: 34.0, rise_time: 2e-3, moving_mass: 2.0, direction: 1.0, x0: 0.20 },
+        RigActuatorConfig { stroke: 0.203, area: 6.334e-4, rated_flow_lpm: 26.0, rise_time: 1.5e-3, moving_mass: 2.0, direction: -1.0, x0: 0.16 },
+    ]
+}
+fn d_friction() -> RigFrictionConfig {
+    RigFrictionConfig { sigma0: 2e5, sigma1: 400.0, sigma2: 200.0, f_st: 1300.0, f_sl: 1100.0, v_s: 0.002 }
+}
+fn d_object() -> RigObjectConfig {
+    RigObjectConfig { mass_1: 3.0, mass_2: 1.5, stiffness: d_k(), damping: d_c(), rigid: false, f_int0: 0.0 }
+}
+fn d_hyd() -> RigHydraulicsConfig {
+    serde_json::from_value(serde_json::json!({})).expect("defaults are complete")
+}
+
+/// The rig (defaults: SPEC §5; assumptions marked).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigConfig {
+    /// Name.
+    #[serde(default = "d_name")]
+    pub name: String,
+    /// Supply, valves and oil.
+    #[serde(default = "d_hyd")]
+    pub hydraulics: RigHydraulicsConfig,
+    /// The two cylinders (actuator 1 left, actuator 2 right).
+    #[serde(default = "d_actuators")]
+    pub actuators: [RigActuatorConfig; 2],
+    /// LuGre friction of each cylinder (Ch. 5 values with F_st 1300 N, F_sl 1100 N).
+    #[serde(default = "d_friction")]
+    pub friction: RigFrictionConfig,
+    /// The spring-coupled object.
+    #[serde(default = "d_object")]
+    pub object: RigObjectConfig,
+}
+
+/// Supply, valves and oil of the rig.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigHydraulicsConfig {
+    /// Nominal supply pressure P_s⁰ (Pa), 8 MPa.
+    #[serde(default = "d_ps")]
+    pub supply_pressure: f64,
+    /// Return pressure (Pa).
+    #[serde(default)]
+    pub return_pressure: f64,
+    /// Input saturation (V).
+    #[serde(default = "d_umax")]
+    pub u_max: f64,
+    /// Bulk modulus (Pa) (assumption: the benchmark's 689 MPa).
+    #[serde(default = "d_beta")]
+    pub bulk_modulus: f64,
+    /// Line and dead volume of each chamber beyond the swept volume (m³) (assumption).
+    #[serde(default = "d_line")]
+    pub line_volume: f64,
+    /// Spool lag on (τ = rise time / 2.2 per valve); off = ideal valves.
+    #[serde(default = "d_true")]
+    pub valve_lag: bool,
+    /// Supply ripple amplitude r (fraction of P_s⁰).
+    #[serde(default)]
+    pub supply_ripple: f64,
+    /// Supply ripple frequency f_r (Hz).
+    #[serde(default = "d_ripple_hz")]
+    pub supply_ripple_hz: f64,
+    /// Supply droop δ (fraction of P_s⁰ lost at the rated flow of both valves).
+    #[serde(default)]
+    pub supply_droop: f64,
+    /// Supply-line time constant τ_s (s).
+    #[serde(default = "d_tau_s")]
+    pub supply_tau: f64,
+}
+
+/// One rig cylinder with its valve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigActuatorConfig {
+    /// Stroke (m): 0.610 (actuator 1), 0.203 (actuator 2).
+    pub stroke: f64,
+    /// Piston area A_I = A_O (m²), bore 38.1 mm, rod 25.4 mm.
+    pub area: f64,
+    /// Rated flow at full input, 10.5 MPa per land (L/min): 34 (D765), 26 (Moog 31).
+    pub rated_flow_lpm: f64,
+    /// Valve rise time (s): 2 ms, 1.5 ms.
+    pub rise_time: f64,
+    /// Piston and rod mass (kg) (assumption).
+    pub moving_mass: f64,
+    /// Direction d of extension along the line (+1 or −1).
+    pub direction: f64,
+    /// Piston position at the start (m, 0 … stroke).
+    pub x0: f64,
+}
+
+/// LuGre parameters of the rig cylinders.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigFrictionConfig {
+    /// σ0 (N/m).
+    pub sigma0: f64,
+    /// σ1 (N s/m).
+    pub sigma1: f64,
+    /// σ2 (N s/m).
+    pub sigma2: f64,
+    /// Stiction F_st (N).
+    pub f_st: f64,
+    /// Slip F_sl (N).
+    pub f_sl: f64,
+    /// Stribeck velocity (m/s).
+    pub v_s: f64,
+}
+
+/// The two-part object.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigObjectConfig {
+    /// Plates A+C on actuator 1 (kg) (assumption: 3.0 of the 4.5 kg).
+    pub mass_1: f64,
+    /// Plate B on actuator 2 (kg).
+    pub mass_2: f64,
+    /// Spring stiffness k (N/m), 602.54 N/mm.
+    pub stiffness: f64,
+    /// Spring damping c (N s/m) (assumption).
+    pub damping: f64,
+    /// Treat the object as rigid (no spring states).
+    #[serde(default)]
+    pub rigid: bool,
+    /// Spring tension at the start (N) (negative: squeezed).
+    #[serde(default)]
+    pub f_int0: f64,
+}
+
+impl Default for RigConfig {
+    fn default() -> Self {
+        serde_json::from_value(serde_json::json!({})).expect("defaults are complete")
+    }
+}
+
+impl RigConfig {
+    /// Parse from JSON (unknown fields are errors naming the field).
+    pub fn from_json_str(s: &str) -> Result<Self> {
+        serde_json::from_str(s).map_err(|e| Error::config("plant", e.to_string()))
+    }
+
+    /// Check every field; errors name it.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(f, format!("must be positive and finite, got {v}")))
+            }
+        };
+        let nonneg = |f: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(f, format!("must be non-negative and finite, got {v}")))
+            }
+        };
+        let h = &self.hydraulics;
+        pos("hydraulics.supply_pressure", h.supply_pressure)?;
+        nonneg("hydraulics.return_pressure", h.return_pressure)?;
+        pos("hydraulics.u_max", h.u_max)?;
+        pos("hydraulics.bulk_modulus", h.bulk_modulus)?;
+        pos("hydraulics.line_volume", h.line_volume)?;
+        nonneg("hydraulics.supply_ripple", h.supply_ripple)?;
+        pos("hydraulics.supply_ripple_hz", h.supply_ripple_hz)?;
+        nonneg("hydraulics.supply_droop", h.supply_droop)?;
+        pos("hydraulics.supply_tau", h.supply_tau)?;
+        if h.supply_ripple + h.supply_droop >= 0.9 {
+            return Err(Error::config("hydraulics.supply_droop", "ripple + droop must stay below 0.9 of the supply"));
+        }
+        for (i, a) in self.actuators.iter().enumerate() {
+            let f = |s: &str| format!("actuators[{i}].{s}");
+            pos(&f("stroke"), a.stroke)?;
+            pos(&f("area"), a.area)?;
+            pos(&f("rated_flow_lpm"), a.rated_flow_lpm)?;
+            pos(&f("rise_time"), a.rise_time)?;
+            nonneg(&f("moving_mass"), a.moving_mass)?;
+            if a.direction != 1.0 && a.direction != -1.0 {
+                return Err(Error::config(f("direction"), format!("must be +1 or -1, got {}", a.direction)));
+            }
+            if !(a.x0.is_finite() && a.x0 > 0.0 && a.x0 < a.stroke) {
+                return Err(Error::config(f("x0"), format!("must lie inside the stroke (0, {}), got {}", a.stroke, a.x0)));
+            }
+        }
+        let fr = &self.friction;
+        pos("friction.sigma0", fr.sigma0)?;
+        nonneg("friction.sigma1", fr.sigma1)?;
+        nonneg("friction.sigma2", fr.sigma2)?;
+        pos("friction.f_st", fr.f_st)?;
+        pos("friction.f_sl", fr.f_sl)?;
+        pos("friction.v_s", fr.v_s)?;
+        let o = &self.object;
+        pos("object.mass_1", o.mass_1)?;
+        pos("object.mass_2", o.mass_2)?;
+        if !o.rigid {
+            pos("object.stiffness", o.stiffness)?;
+        }
+        nonneg("object.damping", o.damping)?;
+        if !o.f_int0.is_finite() {
+            return Err(Error::config("object.f_int0", "must be finite"));
+        }
+        if h.return_pressure >= 0.5 * h.supply_pressure {
+            return Err(Error::config("hydraulics.return_pressure", format!("must be below half the supply ({} Pa), got {}", 0.5 * h.supply_pressure, h.return_pressure)));
+        }
+        // the start state holds the preload with chamber pressures P_s/2 ± F/(2A) inside [P_e, P_s]
+        let f_max = self.actuators.iter().map(|a| a.area).fold(f64::INFINITY, f64::min) * (h.supply_pressure - 2.0 * h.return_pressure);
+        if o.f_int0.abs() >= f_max {
+            return Err(Error::config("object.f_int0", format!("|f_int0| must be below A (P_s − 2 P_e) = {f_max:.0} N, got {}", o.f_int0)));
+        }
+        Ok(())
+    }
+}
