@@ -6,7 +6,8 @@
 //! ([`model`]) and single-axis ([`line_model`]) forms, [`internal`]
 //! (internal-force coordinates), [`gains`], [`defaults`] and [`fields`] (configuration
 //! checks, serde defaults, shared field groups), [`projection`], [`friction_comp`] and
-//! [`friction_state`] (friction compensation), [`lift`] and [`reference`].
+//! [`friction_state`] (friction compensation), [`observer`] (the acceleration
+//! observer of Ch. 4 and 6.2), [`lift`] and [`reference`].
 //! Controllers: [`proportional`], [`regulating`] (Ch. 3), [`tracking`]
 //! (Ch. 4), [`accel_feedback`] (6.1), [`friction_tracking`] (6.2), [`dsc`] (Ch. 7).
 
@@ -23,6 +24,7 @@ pub mod lift;
 pub mod line_model;
 pub mod mechanism;
 pub mod model;
+pub mod observer;
 pub mod projection;
 pub mod proportional;
 pub mod reference;

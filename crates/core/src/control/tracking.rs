@@ -28,6 +28,7 @@ use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{distribute, internal_command, lever_arms, ControllerModel, MAX_THETA};
+use crate::control::observer::{observer_velocities, ObserverSignals};
 use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{controller_methods, Controller, Measurement};
@@ -232,11 +233,8 @@ impl Tracking {
     ) -> Result<[T; MAX_CYL]> {
         let n = self.model.n();
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
-        let (l1, l2) = (cv(&self.l1), cv(&self.l2));
         let e = x - rf[0];
-        let xdr = rf[1] - l1.component_mul(&(xh - rf[0]));
-        let xddr = rf[2] - l1.component_mul(&(xdh - rf[1]));
-        let xdo = xdh - l2.component_mul(&(x - xh));
+        let [xdr, xddr, xdo] = observer_velocities(&self.l1, &self.l2, x, xh, xdh, rf);
         let terms = self.model.terms(x, &xdr)?;
         let td = self.model.dynamics_theta(&terms[..n], th, &xdr, &xdr, &xddr)
             - cv(&self.kd).component_mul(&(xdo - xdr))
@@ -251,20 +249,11 @@ impl Tracking {
     pub fn update_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T]) -> Result<()> {
         let (n, nt) = (self.model.n(), self.n_theta());
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
-        let (l1, l2, lp, kd, kd2) = (cv(&self.l1), cv(&self.l2), cv(&self.lp), cv(&self.kd), cv(&self.kd2));
-        let xh = Vector3::new(xc[0], xc[1], xc[2]);
-        let xdh = Vector3::new(xc[3], xc[4], xc[5]);
+        let (l2, lp, kd, kd2) = (cv(&self.l2), cv(&self.lp), cv(&self.kd), cv(&self.kd2));
         let th = &xc[6..6 + nt];
         let phi = &xc[6 + nt..];
-        let r = self.reference.eval(m.t);
-        let (rx, rv, ra, rj) = (cv(&r.x), cv(&r.v), cv(&r.a), cv(&r.j));
+        let ObserverSignals { r: [rx, rv, ra, rj], xh, xdh, xt, xdr, xddr, xdo, s1, s2 } = ObserverSignals::at(&self.reference, &self.l1, &self.l2, m, xc);
         let (x, xd) = (m.pose, m.vel);
-        let xt = x - xh;
-        let xdr = rv - l1.component_mul(&(xh - rx));
-        let xddr = ra - l1.component_mul(&(xdh - rv));
-        let xdo = xdh - l2.component_mul(&xt);
-        let s1 = xd - xdr;
-        let s2 = xd - xdo;
         // measured actuator forces and their generalized force T = Σ Aᵀ J̄ F
         let terms = self.model.terms(&x, &xd)?;
         let mut f = [T::zero(); MAX_CYL];
