@@ -88,6 +88,36 @@ pub struct Outputs {
     pub f_fr_object: Vector3<f64>,
 }
 
+impl Outputs {
+    /// All outputs zero (and no LuGre dry-friction part) for `n` robots; the plants fill them in.
+    pub fn zeros(n: usize) -> Self {
+        Outputs {
+            n,
+            pose: Vector3::zeros(),
+            pose_rate: Vector3::zeros(),
+            p_in: [0.0; MAX_CYL],
+            p_out: [0.0; MAX_CYL],
+            z: [0.0; MAX_CYL],
+            f_fc: None,
+            q: [Vector3::zeros(); MAX_ROBOTS],
+            qd: [Vector3::zeros(); MAX_ROBOTS],
+            qdd: [Vector3::zeros(); MAX_ROBOTS],
+            f_c: [Vector3::zeros(); MAX_ROBOTS],
+            x_piston: [0.0; MAX_CYL],
+            xd_piston: [0.0; MAX_CYL],
+            jbar: [0.0; MAX_CYL],
+            force: [0.0; MAX_CYL],
+            f_fr: [0.0; MAX_CYL],
+            u_sat: [0.0; MAX_CYL],
+            xdd: Vector3::zeros(),
+            f_int: Vector3::zeros(),
+            f_ext: Vector3::zeros(),
+            f_ground: 0.0,
+            f_fr_object: Vector3::zeros(),
+        }
+    }
+}
+
 /// Mechanical and friction quantities of one cylinder at a state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CylinderTerms<T> {
@@ -378,30 +408,7 @@ impl Plant {
         let xdd = Vector3::new(dx[3], dx[4], dx[5]);
         let terms = self.robot_terms(&pose, &vel)?;
         let n = self.n_robots();
-        let mut o = Outputs {
-            n,
-            pose,
-            pose_rate: vel,
-            p_in: [0.0; MAX_CYL],
-            p_out: [0.0; MAX_CYL],
-            z: [0.0; MAX_CYL],
-            f_fc: None,
-            q: [Vector3::zeros(); MAX_ROBOTS],
-            qd: [Vector3::zeros(); MAX_ROBOTS],
-            qdd: [Vector3::zeros(); MAX_ROBOTS],
-            f_c: [Vector3::zeros(); MAX_ROBOTS],
-            x_piston: [0.0; MAX_CYL],
-            xd_piston: [0.0; MAX_CYL],
-            jbar: [0.0; MAX_CYL],
-            force: [0.0; MAX_CYL],
-            f_fr: [0.0; MAX_CYL],
-            u_sat: [0.0; MAX_CYL],
-            xdd,
-            f_int: Vector3::zeros(),
-            f_ext: Vector3::zeros(),
-            f_ground: self.ground.force(pose[1], vel[1]),
-            f_fr_object: Vector3::zeros(),
-        };
+        let mut o = Outputs { pose, pose_rate: vel, xdd, f_ground: self.ground.force(pose[1], vel[1]), ..Outputs::zeros(n) };
         let mut r = [Vector2::zeros(); MAX_ROBOTS];
         let mut alpha = [0.0; MAX_ROBOTS];
         let mut b = [0.0; MAX_ROBOTS];

@@ -382,28 +382,13 @@ impl PlantModel for RigPlant {
         let tm = self.terms(x);
         let (pos, vel) = self.bodies(x);
         let mut o = Outputs {
-            n: 2,
             pose: Vector3::new(pos[0], 0.0, 0.0),
             pose_rate: Vector3::new(vel[0], 0.0, 0.0),
-            p_in: [0.0; MAX_CYL],
-            p_out: [0.0; MAX_CYL],
-            z: [0.0; MAX_CYL],
             f_fc: Some([0.0; MAX_CYL]),
-            q: [Vector3::zeros(); MAX_ROBOTS],
-            qd: [Vector3::zeros(); MAX_ROBOTS],
-            qdd: [Vector3::zeros(); MAX_ROBOTS],
-            f_c: [Vector3::zeros(); MAX_ROBOTS],
-            x_piston: [0.0; MAX_CYL],
-            xd_piston: [0.0; MAX_CYL],
-            jbar: [0.0; MAX_CYL],
-            force: [0.0; MAX_CYL],
-            f_fr: [0.0; MAX_CYL],
-            u_sat: [0.0; MAX_CYL],
             xdd: Vector3::new(tm.acc[0], 0.0, 0.0),
             f_int: Vector3::new(tm.tension, 0.0, 0.0),
             f_ext: Vector3::new(tm.f_c[0] + tm.f_c[1], 0.0, 0.0),
-            f_ground: 0.0,
-            f_fr_object: Vector3::zeros(),
+            ..Outputs::zeros(2)
         };
         for k in 0..2 {
             o.q[k][0] = tm.xp[k];
