@@ -2,6 +2,7 @@
 //! same field names in Rust, Python and TOML — the planar plant ([`plant`]), the rig ([`rig`]) and the
 //! simulation options ([`simulation`]); [`json`] reads them with errors naming the field.
 
+pub mod check;
 pub mod json;
 pub mod plant;
 pub mod rig;

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::check::{nonneg, positive};
 use crate::error::{Error, Result};
 
 /// Pressure across each valve land at which the rated flow is given (Pa): the
@@ -187,20 +188,7 @@ impl RigConfig {
 
     /// Check every field; errors name it.
     pub fn validate(&self) -> Result<()> {
-        let pos = |f: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(f, format!("must be positive and finite, got {v}")))
-            }
-        };
-        let nonneg = |f: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(f, format!("must be non-negative and finite, got {v}")))
-            }
-        };
+        let pos = positive;
         let h = &self.hydraulics;
         pos("hydraulics.supply_pressure", h.supply_pressure)?;
         nonneg("hydraulics.return_pressure", h.return_pressure)?;

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::check::positive;
 use crate::error::{Error, Result};
 
 /// Which integrator advances the plant between samples.
@@ -84,13 +85,7 @@ pub struct SimOptions {
 impl SimOptions {
     /// Check the options; errors name the field.
     pub fn validate(&self) -> Result<()> {
-        let pos = |f: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(f, format!("must be positive and finite, got {v}")))
-            }
-        };
+        let pos = positive;
         pos("duration", self.duration)?;
         pos("period", self.period)?;
         if self.record_every == 0 {

@@ -27,6 +27,7 @@ use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
+use crate::config::check::nonneg;
 use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
 use crate::sim::sampled::{rk4_xc, sim_err, Held, Recorder, Stepper, Trajectory};
 use crate::sim::sensors::{encoder, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
@@ -111,9 +112,7 @@ impl RigLoopConfig {
             ("sensors.pressure_noise", s.pressure_noise),
             ("sensors.load_cell_noise", s.load_cell_noise),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::config(f, format!("must be non-negative and finite, got {v}")));
-            }
+            nonneg(f, v)?;
         }
         for (k, e) in s.encoder_scale_error.iter().enumerate() {
             if !(e.is_finite() && e.abs() < 0.5) {
