@@ -37,12 +37,12 @@ use crate::control::defaults::*;
 use crate::control::friction_comp::{dynamics_theta_f, regressor_f, AbsForm, BristleModel};
 use crate::control::friction_state::{friction_gains, initial_estimates, FrictionGains, FrictionLayout, MAX_THETA_F};
 use crate::control::fields::controller_config;
-use crate::control::gains::{check_k_int, nonneg_gains, obj_gains, positive_gains};
+use crate::control::gains::{check_k_int, nonneg_gains, positive_gains};
 use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{internal_command, ControllerModel};
-use crate::control::observer::{observer_velocities, ObserverSignals};
+use crate::control::observer::{observer_velocities, ObserverGains, ObserverSignals};
 use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{controller_methods, Controller, Measurement};
@@ -117,12 +117,7 @@ pub struct FrictionTracking {
     pub bristle: BristleModel,
     /// The reference.
     pub reference: Reference,
-    l1: Vector3<f64>,
-    l2: Vector3<f64>,
-    kp: Vector3<f64>,
-    lp: Vector3<f64>,
-    kd: Vector3<f64>,
-    kd2: Vector3<f64>,
+    obs: ObserverGains,
     g: FrictionGains,
     f_int_d: Vec<f64>,
     est0: Vec<f64>,
@@ -166,12 +161,7 @@ impl FrictionTracking {
             AbsForm::Thesis => 0.0,
         };
         Ok(FrictionTracking {
-            l1: obj_gains("controller.lambda1", &cfg.lambda1)?,
-            l2: obj_gains("controller.lambda2", &cfg.lambda2)?,
-            kp: obj_gains("controller.k_p", &cfg.k_p)?,
-            lp: obj_gains("controller.l_p", &cfg.l_p)?,
-            kd: obj_gains("controller.k_d", &cfg.k_d)?.add_scalar(k_ds),
-            kd2: obj_gains("controller.k_d2", &cfg.k_d2)?,
+            obs: ObserverGains::new(&cfg.lambda1, &cfg.lambda2, &cfg.k_p, &cfg.l_p, &cfg.k_d, &cfg.k_d2, k_ds)?,
             g,
             f_int_d,
             est0,
@@ -195,10 +185,10 @@ impl FrictionTracking {
         let o = |k: usize| k - 6;
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
         let e = x - rf[0];
-        let [xdr, xddr, xdo] = observer_velocities(&self.l1, &self.l2, x, xh, xdh, rf);
+        let [xdr, xddr, xdo] = observer_velocities(&self.obs, x, xh, xdh, rf);
         let pt = Mechanism::terms(&self.model, x, &xdr)?;
         let th = &est[..lay.nt];
-        let td = dynamics_theta_f(&self.model, &pt, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&(xdo - xdr)) - cv(&self.kp).component_mul(&e);
+        let td = dynamics_theta_f(&self.model, &pt, th, &xdr, &xdr, &xddr) - cv(&self.obs.kd).component_mul(&(xdo - xdr)) - cv(&self.obs.kp).component_mul(&e);
         let mut f = self.model.distribute(self.cfg.internal_basis, &pt, &td, int_cmd);
         let xr = Mechanism::ja_t(&self.model, &pt, &xdr);
         for k in 0..lay.nc {
@@ -214,9 +204,9 @@ impl FrictionTracking {
         let lay = self.layout();
         let (nt, nc) = (lay.nt, lay.nc);
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
-        let (l2, lp, kd, kd2) = (cv(&self.l2), cv(&self.lp), cv(&self.kd), cv(&self.kd2));
+        let (l2, lp, kd, kd2) = (cv(&self.obs.l2), cv(&self.obs.lp), cv(&self.obs.kd), cv(&self.obs.kd2));
         let th = &xc[lay.th..lay.th + nt];
-        let ObserverSignals { r: [rx, rv, ra, rj], xh, xdh, xt, xdr, xddr, xdo, s1, s2 } = ObserverSignals::at(&self.reference, &self.l1, &self.l2, m, xc);
+        let ObserverSignals { r: [rx, rv, ra, rj], xh, xdh, xt, xdr, xddr, xdo, s1, s2 } = ObserverSignals::at(&self.reference, &self.obs, m, xc);
         let (x, xd) = (m.pose, m.vel);
         let pt = Mechanism::terms(&self.model, &x, &xd)?;
         let terms = &pt.robots[..n];

@@ -23,12 +23,12 @@ use crate::c;
 use crate::config::PlantConfig;
 use crate::control::defaults::{d_1_5, d_g_object, d_g_phi, d_g_robot, d_half, d_lower_scale, d_true, d_upper_scale};
 use crate::control::fields::controller_config;
-use crate::control::gains::{check_k_int, expand, obj_gains, positive_gains, robot_gains};
+use crate::control::gains::{check_k_int, expand, positive_gains, robot_gains};
 use crate::control::internal::{internal_target, InternalBasis, MAX_INT};
 use crate::control::lift::TimeLift;
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{distribute, internal_command, lever_arms, ControllerModel, MAX_THETA};
-use crate::control::observer::{observer_velocities, ObserverSignals};
+use crate::control::observer::{observer_velocities, ObserverGains, ObserverSignals};
 use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{controller_methods, Controller, Measurement};
@@ -129,12 +129,7 @@ pub struct Tracking {
     pub model: ControllerModel,
     /// The reference.
     pub reference: Reference,
-    l1: Vector3<f64>,
-    l2: Vector3<f64>,
-    kp: Vector3<f64>,
-    lp: Vector3<f64>,
-    kd: Vector3<f64>,
-    kd2: Vector3<f64>,
+    obs: ObserverGains,
     k_f: Vec<f64>,
     gamma_f: Vec<f64>,
     gamma_theta: Vec<f64>,
@@ -197,12 +192,7 @@ impl Tracking {
         };
         Ok(Tracking {
             bounds,
-            l1: obj_gains("controller.lambda1", &cfg.lambda1)?,
-            l2: obj_gains("controller.lambda2", &cfg.lambda2)?,
-            kp: obj_gains("controller.k_p", &cfg.k_p)?,
-            lp: obj_gains("controller.l_p", &cfg.l_p)?,
-            kd: obj_gains("controller.k_d", &cfg.k_d)?,
-            kd2: obj_gains("controller.k_d2", &cfg.k_d2)?,
+            obs: ObserverGains::new(&cfg.lambda1, &cfg.lambda2, &cfg.k_p, &cfg.l_p, &cfg.k_d, &cfg.k_d2, 0.0)?,
             k_f,
             gamma_f,
             gamma_theta,
@@ -234,11 +224,11 @@ impl Tracking {
         let n = self.model.n();
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
         let e = x - rf[0];
-        let [xdr, xddr, xdo] = observer_velocities(&self.l1, &self.l2, x, xh, xdh, rf);
+        let [xdr, xddr, xdo] = observer_velocities(&self.obs, x, xh, xdh, rf);
         let terms = self.model.terms(x, &xdr)?;
         let td = self.model.dynamics_theta(&terms[..n], th, &xdr, &xdr, &xddr)
-            - cv(&self.kd).component_mul(&(xdo - xdr))
-            - cv(&self.kp).component_mul(&e);
+            - cv(&self.obs.kd).component_mul(&(xdo - xdr))
+            - cv(&self.obs.kp).component_mul(&e);
         let jbar = lever_arms(&self.model, &terms[..n]);
         Ok(distribute(&self.model, self.cfg.internal_basis, &terms[..n], &jbar, &td, int_cmd))
     }
@@ -249,10 +239,10 @@ impl Tracking {
     pub fn update_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T]) -> Result<()> {
         let (n, nt) = (self.model.n(), self.n_theta());
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
-        let (l2, lp, kd, kd2) = (cv(&self.l2), cv(&self.lp), cv(&self.kd), cv(&self.kd2));
+        let (l2, lp, kd, kd2) = (cv(&self.obs.l2), cv(&self.obs.lp), cv(&self.obs.kd), cv(&self.obs.kd2));
         let th = &xc[6..6 + nt];
         let phi = &xc[6 + nt..];
-        let ObserverSignals { r: [rx, rv, ra, rj], xh, xdh, xt, xdr, xddr, xdo, s1, s2 } = ObserverSignals::at(&self.reference, &self.l1, &self.l2, m, xc);
+        let ObserverSignals { r: [rx, rv, ra, rj], xh, xdh, xt, xdr, xddr, xdo, s1, s2 } = ObserverSignals::at(&self.reference, &self.obs, m, xc);
         let (x, xd) = (m.pose, m.vel);
         // measured actuator forces and their generalized force T = Σ Aᵀ J̄ F
         let terms = self.model.terms(&x, &xd)?;
