@@ -1,6 +1,6 @@
 //! What an object-space cooperative controller needs to know of the robots
 //! and the object, as one trait, so that the same controller code (the DSC of
-//! thesis Ch. 7) runs on the planar benchmark ([`ControllerModel`]: 3R arms,
+//! thesis Ch. 7) runs on the planar benchmark ([`crate::control::model::ControllerModel`]: 3R arms,
 //! object (x, y, ψ)) and on the single-axis test rig of Ch. 8
 //! ([`crate::control::line_model::LineModel`]: robots of one prismatic joint,
 //! object DOF 1).

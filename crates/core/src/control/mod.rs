@@ -7,7 +7,7 @@
 //! (internal-force coordinates), [`gains`], [`defaults`] and [`fields`] (configuration
 //! checks, serde defaults, shared field groups), [`projection`], [`friction_comp`] and
 //! [`friction_state`] (friction compensation), [`observer`] (the acceleration
-//! observer of Ch. 4 and 6.2), [`lift`] and [`reference`].
+//! observer of Ch. 4 and 6.2), [`lift`] and [`reference`](mod@reference).
 //! Controllers: [`proportional`], [`regulating`] (Ch. 3), [`tracking`]
 //! (Ch. 4), [`accel_feedback`] (6.1), [`friction_tracking`] (6.2), [`dsc`] (Ch. 7).
 

@@ -23,7 +23,7 @@ pub enum ReferenceConfig {
     /// C³ point-to-point motion along the straight segment from `start` to
     /// `start + delta`: the speed along the path rises from 0 to a cruise
     /// speed with a 7th-order-smoothstep ramp, cruises, and falls back to 0
-    /// with the mirror-image ramp (see [`Reference`] for the timing).
+    /// with the mirror-image ramp (see [`crate::control::reference::Reference`] and the `ptp` module for the timing).
     Ptp {
         /// Start pose (m, m, rad), held before `t0`.
         start: [f64; 3],
