@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["by_name", "fmt", "json_safe", "progress_callback"]
+__all__ = ["EqualByData", "by_name", "fmt", "json_safe", "progress_callback"]
 
 
 def json_safe(value: Any) -> Any:
@@ -48,3 +48,19 @@ def progress_callback(bar: Any) -> Callable[[float], None]:
 def fmt(value: float | None, scale: float = 1.0) -> str:
     """Format a metric (``n/a`` for a missing value)."""
     return "n/a" if value is None else f"{value * scale:.4g}"
+
+
+class EqualByData:
+    """Value semantics for the configuration objects: equal when of the same class with equal ``_data``
+    (their normalized documents); mutable in principle, so not hashable."""
+
+    __slots__ = ()
+    _data: Any
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when ``other`` is of this class and its normalized data are equal."""
+        if not isinstance(other, type(self)):
+            return NotImplemented
+        return bool(self._data == other._data)
+
+    __hash__ = None  # type: ignore[assignment]

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, Union
 
 from . import _toml
+from ._common import EqualByData
 from ._native import pure
 from .errors import ConfigError, StateError
 
@@ -215,7 +216,7 @@ def load_config(source: ConfigSource = "magnum") -> Config:
 # --------------------------------------------------------------------------- Config
 
 
-class _Dotted:
+class _Dotted(EqualByData):
     """Read access by dotted path to a normalized mapping ``self._data`` (copies out), shared by
     :class:`Config` and the rig's :class:`cohydra.rig.RigConfig`."""
 
@@ -378,14 +379,6 @@ class Config(_Dotted):
         )
         target.write_text(_toml.dumps(self._data, header), encoding="utf-8")
         return target
-
-    def __eq__(self, other: object) -> bool:
-        """Configurations are equal when their normalized data are equal."""
-        if not isinstance(other, Config):
-            return NotImplemented
-        return self._data == other._data
-
-    __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
         """Short description: name, robots, cylinders, payload, friction, ground."""

@@ -105,6 +105,13 @@ def _robot_names(res: SimResult) -> list[str]:
     return [r.get("name") or f"robot {i + 1}" for i, r in enumerate(res.config["robots"])]
 
 
+def _done(fig: Figure, ax: Any, res: SimResult, what: str) -> Figure:
+    """Label the time axis of the bottom panel, title the figure with the run and ``what``; return it."""
+    ax[-1, 0].set_xlabel("time (s)")
+    fig.suptitle(_title(res, what))
+    return fig
+
+
 def _title(res: SimResult, what: str) -> str:
     sc = res.info.get("scenario")
     if isinstance(sc, dict) and sc.get("id"):
@@ -169,9 +176,7 @@ def plot_valve_inputs(res: SimResult, show: bool = False) -> Figure:
         a.set_title(f"{name}: valve inputs (dotted: ±u_max = {u_max:g} V)")
         a.legend(loc="best", fontsize="small")
         a.grid(True, alpha=0.3)
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "control signals"))
-    return fig
+    return _done(fig, ax, res, "control signals")
 
 
 def plot_internal_force(res: SimResult, show: bool = False) -> Figure:
@@ -185,9 +190,7 @@ def plot_internal_force(res: SimResult, show: bool = False) -> Figure:
         ax[k, 0].legend(loc="best", fontsize="small")
         ax[k, 0].grid(True, alpha=0.3)
     ax[0, 0].set_title("internal force (x > 0: the robots pull the object apart)")
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "internal force"))
-    return fig
+    return _done(fig, ax, res, "internal force")
 
 
 def plot_lifting_forces(res: SimResult, show: bool = False) -> Figure:
@@ -230,9 +233,7 @@ def plot_pressures(res: SimResult, show: bool = False) -> Figure:
         a.set_title(f"{name}: chamber pressures")
         a.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="x-small")
         a.grid(True, alpha=0.3)
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "chamber pressures"))
-    return fig
+    return _done(fig, ax, res, "chamber pressures")
 
 
 def plot_cylinder_pressures(res: SimResult, show: bool = False, cylinder: int = 0) -> Figure:
@@ -368,9 +369,7 @@ def plot_estimates(res: SimResult, show: bool = False, relative: bool = False, r
             a.set_title("acceleration-observer error")
         a.legend(loc="best", fontsize="x-small", ncol=2)
         a.grid(True, alpha=0.3)
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "parameter estimates"))
-    return fig
+    return _done(fig, ax, res, "parameter estimates")
 
 
 def plot_friction(res: SimResult, show: bool = False) -> Figure:
@@ -387,9 +386,7 @@ def plot_friction(res: SimResult, show: bool = False) -> Figure:
         a.set_title(f"{name}: friction force ({res.config['friction']['model']})")
         a.legend(loc="best", fontsize="small")
         a.grid(True, alpha=0.3)
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "friction"))
-    return fig
+    return _done(fig, ax, res, "friction")
 
 
 def plot_friction_estimate(res: SimResult, show: bool = False, cylinder: int = 1) -> Figure:
@@ -413,9 +410,7 @@ def plot_friction_estimate(res: SimResult, show: bool = False, cylinder: int = 1
     for a in ax[:, 0]:
         a.legend(loc="best", fontsize="small")
         a.grid(True, alpha=0.3)
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "friction and its estimate"))
-    return fig
+    return _done(fig, ax, res, "friction and its estimate")
 
 
 def _has_estimates(res: SimResult) -> bool:
@@ -460,9 +455,7 @@ def plot_rig_position(res: SimResult, show: bool = False) -> Figure:
     ax[1, 0].plot(t, res["e"][:, 0] * 1e3, color="tab:red", label="e = X − X^d")
     _min_span(ax[1, 0], res["e"][:, 0] * 1e3, 1e-3)
     _rig_axes(ax[1, 0], "position error (mm)")
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "object position and error"))
-    return fig
+    return _done(fig, ax, res, "object position and error")
 
 
 def plot_rig_internal_force(res: SimResult, show: bool = False) -> Figure:
@@ -492,9 +485,7 @@ def plot_rig_valve_inputs(res: SimResult, show: bool = False) -> Figure:
         for level in (u_max, -u_max):
             a.axhline(level, color="k", ls=":", lw=0.8)
         _rig_axes(a, "valve input (V)")
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "control signals"))
-    return fig
+    return _done(fig, ax, res, "control signals")
 
 
 def plot_rig_pressures(res: SimResult, show: bool = False) -> Figure:
@@ -510,9 +501,7 @@ def plot_rig_pressures(res: SimResult, show: bool = False) -> Figure:
     ax[1, 0].plot(t, res["p_in"][:, 0] / 1e6, label="P_I (actuator 1)")
     ax[1, 0].plot(t, res["p_out"][:, 0] / 1e6, label="P_O (actuator 1)")
     _rig_axes(ax[1, 0], "chamber pressure (MPa)")
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "supply and chamber pressures"))
-    return fig
+    return _done(fig, ax, res, "supply and chamber pressures")
 
 
 def plot_rig_estimates(res: SimResult, show: bool = False) -> Figure:
@@ -534,9 +523,7 @@ def plot_rig_estimates(res: SimResult, show: bool = False) -> Figure:
             ax[row, 0].plot(res.t, est[:, j] / ref[j], label=labels[j] if j < len(labels) else f"{j}")
         _min_span(ax[row, 0], est / ref[: est.shape[1]], 0.1)
         _rig_axes(ax[row, 0], ylabel)
-    ax[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(_title(res, "parameter estimates relative to nominal"))
-    return fig
+    return _done(fig, ax, res, "parameter estimates relative to nominal")
 
 
 def plot_rig_friction(res: SimResult, show: bool = False) -> Figure:

@@ -146,13 +146,6 @@ class RigConfig(_Dotted):
         target.write_text(_toml.dumps({"kind": "rig", **self._data}, header), encoding="utf-8")
         return target
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, RigConfig):
-            return NotImplemented
-        return self._data == other._data
-
-    __hash__ = None  # type: ignore[assignment]
-
     def __repr__(self) -> str:
         h, o = self._data["hydraulics"], self._data["object"]
         return (f"RigConfig(name={self.name!r}, supply={h['supply_pressure'] / 1e6:g} MPa, "

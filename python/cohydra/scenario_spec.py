@@ -19,6 +19,7 @@ import numpy as np
 
 from . import _scenario_schema as schema
 from . import _toml
+from ._common import EqualByData
 from ._native import pure
 from .config import Config, _read_toml, available_configs, load_config, parse_path
 from .errors import ConfigError
@@ -102,7 +103,7 @@ def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
         node[last] = value
 
 
-class Scenario:
+class Scenario(EqualByData):
     """A validated scenario: plant, controller, reference, solver settings and expectations.
 
     Parameters
@@ -342,13 +343,6 @@ class Scenario:
         if self._data["controller"]["type"] in schema.TRACKING_TYPES:
             return plant.static_state(self.reference_start(), on_ground=False)
         return plant.initial_state()
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, Scenario):
-            return NotImplemented
-        return self._data == other._data
-
-    __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
         ctrl = self._data["controller"]

@@ -11,6 +11,21 @@ use cohydra_core::sim::{simulate, IntegratorKind, Mode, SimOptions, XcMethod};
 use cohydra_core::Plant;
 use nalgebra::Vector3;
 
+/// The probe's environment overrides (EXACT, FRIC, PHI, THR, THO) on a Ch. 6 controller config.
+macro_rules! with_env {
+    ($fc:ident, $k_int:expr) => {
+        $fc.k_int = $k_int;
+        if std::env::var("EXACT").is_ok() {
+            ($fc.theta_hat0_scale_robot, $fc.theta_hat0_scale_object, $fc.friction_hat0_scale, $fc.phi_hat0_scale) = (1.0, 1.0, 1.0, 1.0);
+        }
+        for (key, slot) in [("FRIC", &mut $fc.friction_hat0_scale), ("PHI", &mut $fc.phi_hat0_scale), ("THR", &mut $fc.theta_hat0_scale_robot), ("THO", &mut $fc.theta_hat0_scale_object)] {
+            if let Ok(v) = std::env::var(key) {
+                *slot = v.parse().unwrap();
+            }
+        }
+    };
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let kind = a.get(1).cloned().unwrap_or_else(|| "dsc".into());
@@ -32,14 +47,7 @@ fn main() {
     let ctrl: Box<dyn Controller> = match kind.as_str() {
         "ft" | "ft_tanh" => {
             let mut fc = FrictionTrackingConfig::chapter6(reference.clone());
-            fc.k_int = k_int;
-            if std::env::var("EXACT").is_ok() {
-                (fc.theta_hat0_scale_robot, fc.theta_hat0_scale_object, fc.friction_hat0_scale, fc.phi_hat0_scale) = (1.0, 1.0, 1.0, 1.0);
-            }
-            if let Ok(v) = std::env::var("FRIC") { fc.friction_hat0_scale = v.parse().unwrap(); }
-            if let Ok(v) = std::env::var("PHI") { fc.phi_hat0_scale = v.parse().unwrap(); }
-            if let Ok(v) = std::env::var("THR") { fc.theta_hat0_scale_robot = v.parse().unwrap(); }
-            if let Ok(v) = std::env::var("THO") { fc.theta_hat0_scale_object = v.parse().unwrap(); }
+            with_env!(fc, k_int);
             if kind == "ft_tanh" {
                 fc.abs_form = AbsForm::Tanh { eps: 1e-3, k_ds: 100.0 };
             }
@@ -47,14 +55,7 @@ fn main() {
         }
         "af" => {
             let mut fc = AccelFeedbackConfig::chapter6(reference.clone());
-            fc.k_int = k_int;
-            if std::env::var("EXACT").is_ok() {
-                (fc.theta_hat0_scale_robot, fc.theta_hat0_scale_object, fc.friction_hat0_scale, fc.phi_hat0_scale) = (1.0, 1.0, 1.0, 1.0);
-            }
-            if let Ok(v) = std::env::var("FRIC") { fc.friction_hat0_scale = v.parse().unwrap(); }
-            if let Ok(v) = std::env::var("PHI") { fc.phi_hat0_scale = v.parse().unwrap(); }
-            if let Ok(v) = std::env::var("THR") { fc.theta_hat0_scale_robot = v.parse().unwrap(); }
-            if let Ok(v) = std::env::var("THO") { fc.theta_hat0_scale_object = v.parse().unwrap(); }
+            with_env!(fc, k_int);
             Box::new(AccelFeedback::new(&cfg, fc).unwrap())
         }
         _ => {
