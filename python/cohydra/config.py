@@ -16,6 +16,7 @@ so they are caught here, with the same kind of path.
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import math
 import os
@@ -153,10 +154,16 @@ def available_configs() -> list[str]:
     return sorted(p.name[: -len(".toml")] for p in data.iterdir() if p.name.endswith(".toml"))
 
 
+@functools.lru_cache(maxsize=64)
+def _parse_toml(text: str) -> dict[str, Any]:
+    return tomllib.loads(text)
+
+
 def _read_toml(text: str, label: str) -> dict[str, Any]:
-    """Parse TOML text; a syntax error becomes a ConfigError naming ``label``."""
+    """Parse TOML text (each distinct text once; a fresh copy each call); a syntax error becomes a
+    ConfigError naming ``label``."""
     try:
-        return tomllib.loads(text)
+        return copy.deepcopy(_parse_toml(text))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"TOML syntax error in {label}: {exc}") from None
 
