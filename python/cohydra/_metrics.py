@@ -1,7 +1,11 @@
-"""Scenario-level metrics of a run: per reference segment, steady state, load sharing, estimates.
+"""Metrics of a run: the core's values arranged as :attr:`cohydra.SimResult.metrics`, and what only Python computes.
 
-Used by :class:`~cohydra.SimResult` when the run knows its scenario (or at
-least its reference). All values are JSON-safe; units are in the key names
+The error, segment, steady-state, internal-force, lift, input and pressure metrics are computed by the
+core (``cohydra_core::sim::metrics``, one call per run: :func:`core_metrics`); :func:`run_metrics`
+arranges them in the nested dicts of a planar result. Computed here, as their only implementation: the
+final-estimate ratios against the true parameters (ĝ_o, Ĝ_E, φ̂, θ̂, σ̂0, σ̂1), the dry-friction estimate
+statistics (``friction_estimate``), the observer error, the α ratio of the configuration and a sine
+segment's ``amplitude_position_error_mm``. All values are JSON-safe; units are in the key names
 (``_mm``, ``_mrad``, ``_N``) or documented in :meth:`SimResult.metrics`.
 """
 
@@ -14,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ._native import pure
+from ._common import fmt, json_safe
+from ._native import core, pure
 from .config import Config
 
 __all__ = [
@@ -22,7 +27,15 @@ __all__ = [
     "friction_channels",
     "n_cylinders",
     "reference_segments",
-    "scenario_metrics",
+    "add_ratio",
+    "core_metrics",
+    "timing_line",
+    "estimate_lines",
+    "final_estimates",
+    "friction_estimate",
+    "by_prefix",
+    "tail_mask",
+    "run_metrics",
     "stribeck",
     "true_friction",
     "true_phi",
@@ -172,75 +185,168 @@ def reference_segments(ref: Mapping[str, Any], t_end: float) -> list[tuple[float
 # --------------------------------------------------------------------------- metrics
 
 
-def _tail(t: np.ndarray, t0: float, t1: float, fraction: float = 0.1) -> np.ndarray:
-    """Mask of the samples in the last ``fraction`` of [t0, t1] (at least one sample)."""
-    mask = (t >= t1 - fraction * (t1 - t0)) & (t <= t1)
-    if not np.any(mask):
-        mask[int(np.argmin(np.abs(t - t1)))] = True
-    return mask
+def tail_mask(t: np.ndarray, fraction: float = 0.1) -> np.ndarray:
+    """Mask of the samples in the last ``fraction`` of the run, the steady-state window of the core's metrics."""
+    return (t >= t[-1] - fraction * (t[-1] - t[0])) & (t <= t[-1])
 
 
-def _error_stats(e: np.ndarray) -> dict[str, float]:
-    pos = np.hypot(e[:, 0], e[:, 1]) * 1e3
-    ang = np.abs(e[:, 2]) * 1e3
-    return {
-        "max_position_error_mm": float(np.max(pos)),
-        "rms_position_error_mm": float(np.sqrt(np.mean(pos**2))),
-        "max_angle_error_mrad": float(np.max(ang)),
-        "rms_angle_error_mrad": float(np.sqrt(np.mean(ang**2))),
-    }
+def core_metrics(channels: Mapping[str, np.ndarray], u_max: float, reference: Mapping[str, Any] | None,
+                 wall_time: float | None) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """The core's scalar metrics of a run (``cohydra_core::sim::metrics``, their only implementation).
+
+    One call into the core with the channels ``t``, ``e``, ``F_int``, ``lift``, ``u``, ``p_in`` and
+    ``p_out`` (a missing one is passed empty) and the reference's reporting segments. Returns the
+    flat values by name (``max_abs_error.x``, ``error.rms_position_error_mm``, ``steady_lift.0``, …;
+    NaN where missing) and the segments in order, each a dict with ``label``, ``t0``, ``t1``, the
+    error statistics and ``steady_position_error_mm``.
+    """
+    def flat(name: str) -> np.ndarray:
+        if name not in channels:
+            return np.empty(0)
+        return np.ascontiguousarray(channels[name], dtype=np.float64).ravel()
+
+    t = flat("t")
+    segs = [] if reference is None or t.size == 0 else list(reference_segments(reference, float(t[-1])))
+    raw = core().run_metrics(t, flat("e"), flat("F_int"), flat("lift"), flat("u"), flat("p_in"), flat("p_out"),
+                             float(u_max), segs, float("nan") if wall_time is None else float(wall_time))
+    values: dict[str, float] = {}
+    segments: dict[str, dict[str, Any]] = {}
+    for name, value in raw:
+        if name.startswith("segments."):
+            label, key = name[len("segments."):].rsplit(".", 1)  # labels may hold dots ("0.2 Hz")
+            segments.setdefault(label, {"label": label})[key] = value
+        else:
+            values[name] = value
+    return values, list(segments.values())
 
 
-def scenario_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: Mapping[str, Any] | None
-                     ) -> dict[str, Any]:
-    """Segment errors, steady state, load sharing and final estimates (see SimResult.metrics)."""
+def by_prefix(values: Mapping[str, float], prefix: str) -> dict[str, float]:
+    """The entries ``prefix.<key>`` of the core's flat metrics, as ``{key: value}`` in order."""
+    head = prefix + "."
+    return {k[len(head):]: v for k, v in values.items() if k.startswith(head)}
+
+
+def run_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: Mapping[str, Any] | None,
+                wall_time: float | None) -> dict[str, Any]:
+    """Scalar metrics of a planar run, JSON-safe (see :attr:`cohydra.SimResult.metrics`).
+
+    Every error, segment, steady-state, internal-force, lift, input and pressure value comes from
+    the core (:func:`core_metrics`); computed here, as their only implementation, are what the
+    core does not know: the α ratio of the configuration, a sine segment's
+    ``amplitude_position_error_mm`` and the final-estimate ratios (:func:`_estimate_metrics`).
+    """
     t = np.asarray(channels["t"], dtype=np.float64)
     if t.size == 0:
-        return {}
-    out: dict[str, Any] = {}
-    t_end = float(t[-1])
-    tail = _tail(t, float(t[0]), t_end)
-    if "e" in channels:
-        e = np.asarray(channels["e"], dtype=np.float64)
-        whole = _error_stats(e)
-        steady = _error_stats(e[tail])
-        out["error"] = whole
-        out["steady_state"] = {
-            "position_error_mm": float(np.mean(np.hypot(e[tail, 0], e[tail, 1])) * 1e3),
-            "angle_error_mrad": float(np.mean(np.abs(e[tail, 2])) * 1e3),
-            "max_position_error_mm": steady["max_position_error_mm"],
-        }
+        return {"duration": 0.0, "samples": 0}
+    values, segments = core_metrics(channels, float(config["hydraulics"]["u_max"]), reference, wall_time)
+    out: dict[str, Any] = {"duration": values["duration"], "samples": int(values["samples"])}
+    has_e, has_f, has_lift = "e" in channels, "F_int" in channels, "lift" in channels
+    if has_e:
+        for key in ("max_abs_error", "rms_error", "final_abs_error"):
+            out[key] = by_prefix(values, key)
+    if has_f:
+        out["steady_internal_force"] = by_prefix(values, "steady_internal_force")
+    if has_lift:
+        out["final_lift"] = list(by_prefix(values, "final_lift").values())
+    if "u" in channels:
+        out["peak_abs_u"] = values["peak_abs_u"]
+        out["saturation_time"] = values["saturation_time"]
+    if "p_in" in channels or "p_out" in channels:
+        out["p_min"], out["p_max"] = values["p_min"], values["p_max"]
+    if wall_time is not None:
+        out["wall_time"] = float(wall_time)
+        out["real_time_factor"] = values["real_time_factor"]
+    if has_e:
+        out["error"] = by_prefix(values, "error")
+        out["steady_state"] = by_prefix(values, "steady_state")
         if reference is not None:
-            segs = []
-            for a, b, label in reference_segments(reference, t_end):
-                last = b >= t_end
-                mask = (t >= a) & ((t <= b) if last else (t < b))
-                if not np.any(mask):
-                    continue
-                seg = {"label": label, "t0": a, "t1": b, **_error_stats(e[mask])}
-                end = _tail(t, a, b) & mask
-                seg["steady_position_error_mm"] = float(np.mean(np.hypot(e[end, 0], e[end, 1])) * 1e3)
-                hz = _HZ_LABEL.match(label)
-                if hz and float(hz.group(1)) > 0:
-                    # the periodic error amplitude: max over the segment's last full period
-                    last = mask & (t >= max(a, b - 1.0 / float(hz.group(1))))
-                    seg["amplitude_position_error_mm"] = float(np.max(np.hypot(e[last, 0], e[last, 1])) * 1e3)
-                segs.append(seg)
-            out["segments"] = segs
-    if "F_int" in channels:
-        f = np.asarray(channels["F_int"], dtype=np.float64)
-        out["steady_internal_force_N"] = [float(v) for v in np.mean(f[tail], axis=0)]
-        out["max_abs_internal_force_N"] = [float(v) for v in np.max(np.abs(f), axis=0)]
-    if "lift" in channels:
-        lift = np.asarray(channels["lift"], dtype=np.float64)
-        steady_lift = np.mean(lift[tail], axis=0)
-        out["steady_lift_N"] = [float(v) for v in steady_lift]
-        if lift.shape[1] >= 2 and steady_lift[-1] != 0.0:
-            out["lift_ratio"] = float(steady_lift[0] / steady_lift[1])
+            out["segments"] = [_with_amplitude(seg, t, np.asarray(channels["e"], dtype=np.float64))
+                               for seg in segments]
+    if has_f:
+        out["steady_internal_force_N"] = list(out["steady_internal_force"].values())
+        out["max_abs_internal_force_N"] = list(by_prefix(values, "max_abs_internal_force").values())
+    if has_lift:
+        steady_lift = list(by_prefix(values, "steady_lift").values())
+        out["steady_lift_N"] = steady_lift
+        if len(steady_lift) >= 2 and steady_lift[-1] != 0.0:
+            out["lift_ratio"] = values["lift_ratio"]
             alphas = [float(r["alpha"]) for r in config["robots"]]
             out["alpha_ratio"] = alphas[0] / alphas[1]
     out.update(_estimate_metrics(channels, config))
+    return json_safe(out)
+
+
+def friction_estimate(f: np.ndarray, fh: np.ndarray) -> dict[str, list[float]]:
+    """Per cylinder: ``rms_F_fc_N`` of the dry friction F_fc, ``rms_error_N`` of F̂_fc − F_fc, their
+    ``relative_rms_error`` and the ``correlation`` of F̂_fc with F_fc (NaN when either is constant)."""
+    rms = np.sqrt(np.mean(f**2, axis=0))
+    err = np.sqrt(np.mean((fh - f) ** 2, axis=0))
+    return {
+        "rms_F_fc_N": rms.tolist(),
+        "rms_error_N": err.tolist(),
+        "relative_rms_error": (err / np.where(rms > 0, rms, np.nan)).tolist(),
+        "correlation": [float(np.corrcoef(f[:, c], fh[:, c])[0, 1]) if np.std(f[:, c]) > 0 and np.std(fh[:, c]) > 0
+                        else float("nan") for c in range(f.shape[1])],
+    }
+
+
+def add_ratio(out: dict[str, Any], name: str, est: np.ndarray, truth: np.ndarray) -> None:
+    """Put ``<name>_ratio_final`` (est / truth) and ``<name>_ratio_range`` ([min, max] of it) into ``out``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = est / truth
+    out[f"{name}_ratio_final"] = ratio.tolist()
+    out[f"{name}_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
+
+
+def final_estimates(channels: Mapping[str, np.ndarray], truths: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """The ratios (:func:`add_ratio`) of the last sample of every estimate channel named in ``truths`` to
+    its true value (when the shapes match), and ``friction_estimate`` when F_fc and F̂_fc are recorded."""
+    out: dict[str, Any] = {}
+    for name, truth in truths.items():
+        if name in channels:
+            est = np.asarray(channels[name])[-1]
+            if est.shape == truth.shape:
+                add_ratio(out, name, est, truth)
+    if "F_fc" in channels and "F_fc_hat" in channels:
+        out["friction_estimate"] = friction_estimate(np.asarray(channels["F_fc"]), np.asarray(channels["F_fc_hat"]))
     return out
+
+
+def timing_line(m: Mapping[str, Any], samples: int, rtf_format: str) -> str:
+    """The summary line of a run's simulated and wall time (real-time factor formatted by ``rtf_format``)."""
+    timing = f"  simulated {m['duration']:.3f} s in {samples} samples"
+    if m.get("wall_time") is not None:
+        rtf = m.get("real_time_factor")
+        timing += f"; wall time {m['wall_time']:.3f} s" + (f" ({rtf:{rtf_format}}x real time)" if rtf else "")
+    return timing
+
+
+def estimate_lines(m: Mapping[str, Any], ranges: tuple[tuple[str, str], ...]) -> list[str]:
+    """Summary lines of a run's metrics ``m``: the final-estimate ranges ``ranges`` ((key, label), in
+    order), the dry-friction estimate and an early stop."""
+    lines = []
+    for key, label in ranges:
+        if key in m:
+            lo, hi = m[key]
+            lines.append(f"  final {label} in [{fmt(lo)}, {fmt(hi)}]")
+    if "friction_estimate" in m:
+        rel = [v for v in m["friction_estimate"]["relative_rms_error"] if v is not None]
+        if rel:
+            lines.append(f"  dry-friction estimate: rms |F̂_fc − F_fc| / rms F_fc in [{fmt(min(rel))}, {fmt(max(rel))}]")
+    if m.get("stopped"):
+        lines.append(f"  STOPPED EARLY at t = {fmt(m['stopped'].get('t'))} s: {m['stopped'].get('reason')}")
+    return lines
+
+
+def _with_amplitude(seg: dict[str, Any], t: np.ndarray, e: np.ndarray) -> dict[str, Any]:
+    """A sine segment (label ``"<f> Hz"``) with ``amplitude_position_error_mm``: the max of |e_xy| over
+    its last full period (computed only here)."""
+    hz = _HZ_LABEL.match(seg["label"])
+    if hz and float(hz.group(1)) > 0:
+        a, b = seg["t0"], seg["t1"]
+        mask = (t >= a) & ((t <= b) if b >= t[-1] else (t < b)) & (t >= max(a, b - 1.0 / float(hz.group(1))))
+        seg = {**seg, "amplitude_position_error_mm": float(np.max(np.hypot(e[mask, 0], e[mask, 1])) * 1e3)}
+    return seg
 
 
 def _estimate_metrics(channels: Mapping[str, np.ndarray], config: Config) -> dict[str, Any]:
@@ -256,9 +362,7 @@ def _estimate_metrics(channels: Mapping[str, np.ndarray], config: Config) -> dic
         phi = np.asarray(channels["phi_hat"])[-1]
         truth = true_phi(config)
         if phi.shape == truth.shape:
-            ratio = phi / truth
-            out["phi_hat_ratio_final"] = ratio.tolist()
-            out["phi_hat_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
+            add_ratio(out, "phi_hat", phi, truth)
     if "theta_hat" in channels:
         th = np.asarray(channels["theta_hat"])[-1]
         n_c = n_cylinders(config)
@@ -269,28 +373,10 @@ def _estimate_metrics(channels: Mapping[str, np.ndarray], config: Config) -> dic
         out["theta_hat_ratio_final"] = ratio.tolist()
         out["theta_hat_ratio_range"] = [float(np.nanmin(ratio)), float(np.nanmax(ratio))]
         if th.size == truth.size and truth.size == true_theta(config).size + n_c:
-            s12 = ratio[-n_c:]
-            out["sigma12_hat_ratio_final"] = s12.tolist()
-            out["sigma12_hat_ratio_range"] = [float(np.min(s12)), float(np.max(s12))]
+            add_ratio(out, "sigma12_hat", th[-n_c:], truth[-n_c:])
     truth_f = true_friction(config)
-    for name, key in (("sigma0_hat", "sigma0"), ("sigma1_hat", "sigma1")):
-        if name in channels and np.all(truth_f[key] != 0.0):
-            est = np.asarray(channels[name])[-1]
-            if est.shape == truth_f[key].shape:
-                ratio = est / truth_f[key]
-                out[f"{name}_ratio_final"] = ratio.tolist()
-                out[f"{name}_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
-    if "F_fc" in channels and "F_fc_hat" in channels:
-        f, fh = np.asarray(channels["F_fc"]), np.asarray(channels["F_fc_hat"])
-        rms = np.sqrt(np.mean(f**2, axis=0))
-        err = np.sqrt(np.mean((fh - f) ** 2, axis=0))
-        out["friction_estimate"] = {
-            "rms_F_fc_N": rms.tolist(),
-            "rms_error_N": err.tolist(),
-            "relative_rms_error": (err / np.where(rms > 0, rms, np.nan)).tolist(),
-            "correlation": [float(np.corrcoef(f[:, c], fh[:, c])[0, 1]) if np.std(f[:, c]) > 0 and np.std(fh[:, c]) > 0
-                            else float("nan") for c in range(f.shape[1])],
-        }
+    out.update(final_estimates(channels, {f"{key}_hat": truth_f[key] for key in ("sigma0", "sigma1")
+                                          if np.all(truth_f[key] != 0.0)}))
     if "X_hat" in channels and "X" in channels:
         err = np.asarray(channels["X"]) - np.asarray(channels["X_hat"])
         out["max_observer_error_mm"] = float(np.max(np.hypot(err[:, 0], err[:, 1])) * 1e3)

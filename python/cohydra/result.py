@@ -62,60 +62,11 @@ from typing import Any
 
 import numpy as np
 
-from ._common import by_name as _by_name
 from ._common import fmt as _fmt
 from ._common import json_safe as _json_safe
 from .config import Config, load_config
 
-__all__ = ["SimResult", "compute_metrics"]
-
-_COMPONENTS = ("x", "y", "psi")
-_WRENCH = ("fx", "fy", "tau")
-_SAT_TOL = 1e-9
-
-
-def compute_metrics(channels: Mapping[str, Any], config: Config, wall_time: float | None = None) -> dict[str, Any]:
-    """Scalar metrics of a run (JSON-safe: non-finite values become ``None``).
-
-    Keys (units): ``duration`` (s); ``max_abs_error``, ``rms_error``,
-    ``final_abs_error`` (dicts over x (m), y (m), psi (rad)); ``steady_internal_force``
-    (mean of F_int over the last 10 % of the run; fx (N), fy (N), tau (N m));
-    ``final_lift`` (N, one per robot); ``peak_abs_u`` (V); ``saturation_time``
-    (s during which any cylinder has |u| ≥ u_max); ``p_min``, ``p_max`` (Pa,
-    over both chambers of every cylinder); ``wall_time`` (s);
-    ``real_time_factor`` (simulated time / wall time).
-    """
-    t = np.asarray(channels["t"], dtype=np.float64)
-    sim_time = float(t[-1] - t[0]) if t.size else 0.0
-    out: dict[str, Any] = {"duration": sim_time, "samples": int(t.size)}
-    if "e" in channels:
-        e = np.asarray(channels["e"], dtype=np.float64).reshape(t.size, -1)
-        out["max_abs_error"] = _by_name(_COMPONENTS, np.max(np.abs(e), axis=0))
-        out["rms_error"] = _by_name(_COMPONENTS, np.sqrt(np.mean(e**2, axis=0)))
-        out["final_abs_error"] = _by_name(_COMPONENTS, np.abs(e[-1]))
-    if "F_int" in channels:
-        f_int = np.asarray(channels["F_int"], dtype=np.float64).reshape(t.size, -1)
-        tail = t >= t[-1] - 0.1 * sim_time
-        if not np.any(tail):
-            tail[-1] = True
-        out["steady_internal_force"] = _by_name(_WRENCH, np.mean(f_int[tail], axis=0))
-    if "lift" in channels:
-        out["final_lift"] = [float(v) for v in np.asarray(channels["lift"])[-1]]
-    if "u" in channels:
-        u = np.abs(np.asarray(channels["u"], dtype=np.float64)).reshape(t.size, -1)
-        u_max = float(config["hydraulics"]["u_max"])
-        out["peak_abs_u"] = float(np.max(u)) if u.size else 0.0
-        saturated = np.any(u >= u_max - _SAT_TOL, axis=1)
-        out["saturation_time"] = float(np.sum(np.diff(t) * saturated[:-1])) if t.size > 1 else 0.0
-    pressures = [np.asarray(channels[k], dtype=np.float64) for k in ("p_in", "p_out") if k in channels]
-    if pressures:
-        out["p_min"] = float(min(np.min(p) for p in pressures))
-        out["p_max"] = float(max(np.max(p) for p in pressures))
-    if wall_time is not None:
-        out["wall_time"] = float(wall_time)
-        out["real_time_factor"] = sim_time / wall_time if wall_time > 0 else float("inf")
-    return _json_safe(out)
-
+__all__ = ["SimResult"]
 
 class SimResult:
     """The recorded channels of a simulation, with metrics, figures and files.
@@ -272,14 +223,21 @@ class SimResult:
     def metrics(self) -> dict[str, Any]:
         """Scalar metrics of the run, computed once (JSON-safe).
 
-        The keys of :func:`compute_metrics`, and: ``error`` (max/RMS position error in mm as
+        Computed by the core (``cohydra_core::sim::metrics``) except where noted (see
+        :mod:`cohydra._metrics`). Keys (units): ``duration`` (s), ``samples``; ``max_abs_error``,
+        ``rms_error``, ``final_abs_error`` (dicts over x (m), y (m), psi (rad));
+        ``steady_internal_force`` (mean of F_int over the last 10 % of the run; fx (N), fy (N),
+        tau (N m)); ``final_lift`` (N, one per robot); ``peak_abs_u`` (V); ``saturation_time``
+        (s during which any cylinder has |u| ≥ u_max); ``p_min``, ``p_max`` (Pa, over both
+        chambers of every cylinder); ``wall_time`` (s); ``real_time_factor`` (simulated time /
+        wall time); ``error`` (max/RMS position error in mm as
         the Euclidean norm of (e_x, e_y), angle error in mrad, over the run); ``segments``
         (the same per reference segment: the steps of a step series, ptp motion/hold, sine
         start transient and segments; a single step is the whole run), each with
         ``steady_position_error_mm`` (mean over its last 10 %); ``steady_state`` (errors over
         the last 10 % of the run); ``steady_internal_force_N`` (3 components) and
         ``max_abs_internal_force_N``; ``steady_lift_N`` per robot, ``lift_ratio`` (robot 1 /
-        robot 2) and ``alpha_ratio``; final estimates ``g_hat_final`` and ``g_hat_over_weight``
+        robot 2) and ``alpha_ratio`` (Python); final estimates (Python) ``g_hat_final`` and ``g_hat_over_weight``
         (ĝ_o,y / m g), ``G_E_hat_final``, ``phi_hat_ratio_final`` (φ̂/φ per cylinder),
         ``theta_hat_ratio_final`` (θ̂/θ, with σ̂12/σ12 last for Ch. 6–7), ``sigma0_hat_ratio_final``,
         ``sigma1_hat_ratio_final``, ``sigma12_hat_ratio_final`` (per cylinder; ``*_range`` their min/max),
@@ -302,10 +260,9 @@ class SimResult:
                     metrics["expect"] = _json_safe(sc["expect"])
             self._metrics = metrics
         if self._metrics is None:
-            from ._metrics import scenario_metrics
+            from ._metrics import run_metrics
 
-            metrics = compute_metrics(self._channels, self.config, self.wall_time)
-            metrics.update(_json_safe(scenario_metrics(self._channels, self.config, self.reference)))
+            metrics = run_metrics(self._channels, self.config, self.reference, self.wall_time)
             metrics.update(_json_safe(self.stats))
             if self.info.get("stopped"):
                 metrics["stopped"] = _json_safe(self.info["stopped"])
@@ -404,11 +361,9 @@ class SimResult:
         if ctrl.get("target") is not None:
             x, y, psi = ctrl["target"]
             lines.append(f"  target pose: x = {x:.4f} m, y = {y:.4f} m, psi = {psi:.4f} rad")
-        timing = f"  simulated {m['duration']:.3f} s in {len(self)} samples"
-        if m.get("wall_time") is not None:
-            rtf = m.get("real_time_factor")
-            timing += f"; wall time {m['wall_time']:.3f} s" + (f" ({rtf:.2f}x real time)" if rtf else "")
-        lines.append(timing)
+        from ._metrics import estimate_lines, timing_line
+
+        lines.append(timing_line(m, len(self), ".2f"))
         if "max_abs_error" in m:
             lines.append("  error          max |e|        rms e    final |e|")
             for comp, scale, unit in (("x", 1e3, "mm"), ("y", 1e3, "mm"), ("psi", 1e3, "mrad")):
@@ -434,18 +389,9 @@ class SimResult:
             lines.append(f"  lift ratio (last 10 %) {_fmt(m['lift_ratio'])} (α ratio {_fmt(m['alpha_ratio'])})")
         if "g_hat_over_weight" in m:
             lines.append(f"  payload estimate ĝ_o,y / m g = {_fmt(m['g_hat_over_weight'])}")
-        for key, label in (("phi_hat_ratio_range", "φ̂/φ"), ("theta_hat_ratio_range", "θ̂/θ"),
-                           ("sigma0_hat_ratio_range", "σ̂0/σ0"), ("sigma1_hat_ratio_range", "σ̂1/σ1"),
-                           ("sigma12_hat_ratio_range", "σ̂12/σ12")):
-            if key in m:
-                lo, hi = m[key]
-                lines.append(f"  final {label} in [{_fmt(lo)}, {_fmt(hi)}]")
-        if "friction_estimate" in m:
-            rel = [v for v in m["friction_estimate"]["relative_rms_error"] if v is not None]
-            if rel:
-                lines.append(f"  dry-friction estimate: rms |F̂_fc − F_fc| / rms F_fc in [{_fmt(min(rel))}, {_fmt(max(rel))}]")
-        if m.get("stopped"):
-            lines.append(f"  STOPPED EARLY at t = {_fmt(m['stopped'].get('t'))} s: {m['stopped'].get('reason')}")
+        lines += estimate_lines(m, (("phi_hat_ratio_range", "φ̂/φ"), ("theta_hat_ratio_range", "θ̂/θ"),
+                                    ("sigma0_hat_ratio_range", "σ̂0/σ0"), ("sigma1_hat_ratio_range", "σ̂1/σ1"),
+                                    ("sigma12_hat_ratio_range", "σ̂12/σ12")))
         if "peak_abs_u" in m:
             lines.append(f"  peak |u| = {_fmt(m['peak_abs_u'])} V, saturated for {_fmt(m['saturation_time'])} s")
         if "p_min" in m:

@@ -7,10 +7,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._common import by_name as _by_name
 from ._common import fmt as _fmt
 from ._common import json_safe as _json_safe
-from ._metrics import _tail, reference_segments
+from ._metrics import by_prefix, core_metrics, estimate_lines, final_estimates, tail_mask, timing_line
 from .rig_config import START_TRANSIENT, RigConfig, nominal_values
 from .rig_config import stribeck as _stribeck
 
@@ -50,6 +49,14 @@ def _stats_mm(e: np.ndarray) -> dict[str, float]:
     return {"max_position_error_mm": float(np.max(a)), "rms_position_error_mm": float(np.sqrt(np.mean(a**2)))}
 
 
+#: The core's error statistics a rig result reports (the rig moves along x only: |e| = |e_x|).
+_LINE_STATS = ("max_position_error_mm", "rms_position_error_mm")
+
+
+def _pick(values: Mapping[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
+    return {k: values[k] for k in keys}
+
+
 def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: Mapping[str, Any] | None,
                 wall_time: float | None, nominal: RigConfig | None = None) -> dict[str, Any]:
     """Scalar metrics of a rig run (JSON-safe; see :meth:`cohydra.SimResult.metrics`).
@@ -69,37 +76,32 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
     (θ̂/θ for (m_rod1, m_rod2, m_o, σ12, σ12)), ``phi_hat_ratio_final`` (2 × 2), ``sigma0_hat_ratio_final``,
     ``sigma1_hat_ratio_final`` with ``*_range``, ``friction_estimate`` (per cylinder: ``rms_F_fc_N``,
     ``rms_error_N``, ``relative_rms_error``, ``correlation``); ``wall_time``, ``real_time_factor``.
+
+    The keys the planar results share (duration, samples, the errors over the run, per segment and
+    in the steady state, peak input, saturation time, chamber pressures, real-time factor) come from
+    the core (:func:`cohydra._metrics.core_metrics`); ``error_after_start``, the force statistics,
+    the supply pressure, ``peak_abs_u_per_valve`` and the estimate ratios are computed here, their
+    only implementation.
     """
 
     t = np.asarray(channels["t"], dtype=np.float64)
-    out: dict[str, Any] = {"duration": float(t[-1] - t[0]) if t.size else 0.0, "samples": int(t.size)}
     if t.size == 0:
-        return _json_safe(out)
-    sim_time = out["duration"]
-    t_end = float(t[-1])
-    tail = _tail(t, float(t[0]), t_end)
+        return {"duration": 0.0, "samples": 0}
+    values, segments = core_metrics(channels, float(cfg["hydraulics"]["u_max"]), reference, wall_time)
+    out: dict[str, Any] = {"duration": values["duration"], "samples": int(values["samples"])}
+    tail = tail_mask(t)
     if "e" in channels:
-        e3 = np.asarray(channels["e"], dtype=np.float64).reshape(t.size, -1)
-        e = e3[:, 0]
-        out["max_abs_error"] = _by_name(("x", "y", "psi"), np.max(np.abs(e3), axis=0))
-        out["rms_error"] = _by_name(("x", "y", "psi"), np.sqrt(np.mean(e3**2, axis=0)))
-        out["final_abs_error"] = _by_name(("x", "y", "psi"), np.abs(e3[-1]))
-        out["error"] = _stats_mm(e)
+        e = np.asarray(channels["e"], dtype=np.float64).reshape(t.size, -1)[:, 0]
+        for key in ("max_abs_error", "rms_error", "final_abs_error"):
+            out[key] = by_prefix(values, key)
+        out["error"] = _pick(by_prefix(values, "error"), _LINE_STATS)
         late = t > START_TRANSIENT
         if np.any(late):
             out["error_after_start"] = {"t0": START_TRANSIENT, **_stats_mm(e[late])}
-        out["steady_state"] = {"position_error_mm": float(np.mean(np.abs(e[tail])) * 1e3),
-                               "max_position_error_mm": float(np.max(np.abs(e[tail])) * 1e3)}
+        out["steady_state"] = _pick(by_prefix(values, "steady_state"), ("position_error_mm", "max_position_error_mm"))
         if reference is not None:
-            segs = []
-            for a, b, label in reference_segments(reference, t_end):
-                mask = (t >= a) & ((t <= b) if b >= t_end else (t < b))
-                if not np.any(mask):
-                    continue
-                end = _tail(t, a, b) & mask
-                segs.append({"label": label, "t0": a, "t1": b, **_stats_mm(e[mask]),
-                             "steady_position_error_mm": float(np.mean(np.abs(e[end])) * 1e3)})
-            out["segments"] = segs
+            out["segments"] = [_pick(seg, ("label", "t0", "t1", *_LINE_STATS, "steady_position_error_mm"))
+                               for seg in segments]
 
     def _force_stats(f: np.ndarray) -> dict[str, float]:
         return {"min": float(np.min(f)), "max": float(np.max(f)), "mean": float(np.mean(f)),
@@ -110,53 +112,27 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
         f = np.asarray(channels["F_int"], dtype=np.float64).reshape(t.size, -1)[:, 0]
         out["internal_force_N"] = _force_stats(f)
         out["steady_internal_force_N"] = out["internal_force_N"]["steady"]
-        out["max_abs_internal_force_N"] = out["internal_force_N"]["max_abs"]
+        out["max_abs_internal_force_N"] = values["max_abs_internal_force.fx"]
     if "load_cell" in channels:
         out["load_cell_N"] = _force_stats(np.asarray(channels["load_cell"], dtype=np.float64).ravel())
     if "u" in channels:
         u = np.abs(np.asarray(channels["u"], dtype=np.float64)).reshape(t.size, -1)
-        u_max = float(cfg["hydraulics"]["u_max"])
-        out["peak_abs_u"] = float(np.max(u)) if u.size else 0.0
+        out["peak_abs_u"] = values["peak_abs_u"]
         out["peak_abs_u_per_valve"] = [float(v) for v in np.max(u, axis=0)]
-        saturated = np.any(u >= u_max - 1e-9, axis=1)
-        out["saturation_time"] = float(np.sum(np.diff(t) * saturated[:-1])) if t.size > 1 else 0.0
-    pressures = [np.asarray(channels[k], dtype=np.float64) for k in ("p_in", "p_out") if k in channels]
-    if pressures:
-        out["p_min"] = float(min(np.min(p) for p in pressures))
-        out["p_max"] = float(max(np.max(p) for p in pressures))
+        out["saturation_time"] = values["saturation_time"]
+    if "p_in" in channels or "p_out" in channels:
+        out["p_min"], out["p_max"] = values["p_min"], values["p_max"]
     if "p_s_true" in channels:
         ps = np.asarray(channels["p_s_true"], dtype=np.float64)
         p0 = float(cfg["hydraulics"]["supply_pressure"])
         out["supply_pressure_Pa"] = {"min": float(ps.min()), "max": float(ps.max()), "mean": float(ps.mean())}
         out["supply_variation"] = [float(ps.min() / p0 - 1.0), float(ps.max() / p0 - 1.0)]
-    out.update(_estimate_metrics(channels, nominal or cfg))
+    nom = nominal_values(nominal or cfg)
+    out.update(final_estimates(channels, {f"{k}_hat": nom[k] for k in ("theta", "phi", "sigma0", "sigma1")}))
     if wall_time is not None:
         out["wall_time"] = float(wall_time)
-        out["real_time_factor"] = sim_time / wall_time if wall_time > 0 else float("inf")
+        out["real_time_factor"] = values["real_time_factor"]
     return _json_safe(out)
-
-
-def _estimate_metrics(channels: Mapping[str, np.ndarray], nominal: RigConfig) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    nom = nominal_values(nominal)
-    for name, key in (("theta_hat", "theta"), ("phi_hat", "phi"), ("sigma0_hat", "sigma0"), ("sigma1_hat", "sigma1")):
-        if name in channels:
-            est = np.asarray(channels[name])[-1]
-            if est.shape == nom[key].shape:
-                ratio = est / nom[key]
-                out[f"{name}_ratio_final"] = ratio.tolist()
-                out[f"{name}_ratio_range"] = [float(np.min(ratio)), float(np.max(ratio))]
-    if "F_fc" in channels and "F_fc_hat" in channels:
-        f, fh = np.asarray(channels["F_fc"]), np.asarray(channels["F_fc_hat"])
-        rms = np.sqrt(np.mean(f**2, axis=0))
-        err = np.sqrt(np.mean((fh - f) ** 2, axis=0))
-        out["friction_estimate"] = {
-            "rms_F_fc_N": rms.tolist(), "rms_error_N": err.tolist(),
-            "relative_rms_error": (err / np.where(rms > 0, rms, np.nan)).tolist(),
-            "correlation": [float(np.corrcoef(f[:, c], fh[:, c])[0, 1]) if np.std(f[:, c]) > 0 and np.std(fh[:, c]) > 0
-                            else float("nan") for c in range(f.shape[1])],
-        }
-    return out
 
 
 def rig_summary(res: SimResult) -> str:
@@ -175,11 +151,7 @@ def rig_summary(res: SimResult) -> str:
     ref = res.reference
     if ref is not None and ref.get("type") == "travel":
         lines.append(f"  reference: travel {ref['travel']:g} m at {ref['frequency']:g} Hz, {ref['periods']:g} periods")
-    timing = f"  simulated {m['duration']:.3f} s in {len(res)} samples"
-    if m.get("wall_time") is not None:
-        rtf = m.get("real_time_factor")
-        timing += f"; wall time {m['wall_time']:.3f} s" + (f" ({rtf:.3g}x real time)" if rtf else "")
-    lines.append(timing)
+    lines.append(timing_line(m, len(res), ".3g"))
     if "error" in m:
         lines.append(f"  position error: max {_fmt(m['error']['max_position_error_mm'])} mm, "
                      f"rms {_fmt(m['error']['rms_position_error_mm'])} mm")
@@ -203,15 +175,6 @@ def rig_summary(res: SimResult) -> str:
                      f"({_fmt(lo, 100)} % … {_fmt(hi, 100)} % of nominal)")
     if "p_min" in m:
         lines.append(f"  chamber pressures in [{_fmt(m['p_min'], 1e-6)}, {_fmt(m['p_max'], 1e-6)}] MPa")
-    for key, label in (("theta_hat_ratio_range", "θ̂/θ"), ("phi_hat_ratio_range", "φ̂/φ"),
-                       ("sigma0_hat_ratio_range", "σ̂0/σ0"), ("sigma1_hat_ratio_range", "σ̂1/σ1")):
-        if key in m:
-            lo, hi = m[key]
-            lines.append(f"  final {label} in [{_fmt(lo)}, {_fmt(hi)}]")
-    if "friction_estimate" in m:
-        rel = [v for v in m["friction_estimate"]["relative_rms_error"] if v is not None]
-        if rel:
-            lines.append(f"  dry-friction estimate: rms |F̂_fc − F_fc| / rms F_fc in [{_fmt(min(rel))}, {_fmt(max(rel))}]")
-    if m.get("stopped"):
-        lines.append(f"  STOPPED EARLY at t = {_fmt(m['stopped'].get('t'))} s: {m['stopped'].get('reason')}")
+    lines += estimate_lines(m, (("theta_hat_ratio_range", "θ̂/θ"), ("phi_hat_ratio_range", "φ̂/φ"),
+                                ("sigma0_hat_ratio_range", "σ̂0/σ0"), ("sigma1_hat_ratio_range", "σ̂1/σ1")))
     return "\n".join(lines)

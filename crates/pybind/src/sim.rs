@@ -9,7 +9,7 @@ use cohydra_core::control::spec::{planar_controller, regulating_controller};
 use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
 use cohydra_core::control::{Controller, Measurement};
 use cohydra_core::config::SimulationTable;
-use cohydra_core::sim::{simulate as core_simulate, SimOptions, Trajectory};
+use cohydra_core::sim::{run_metrics as core_run_metrics, simulate as core_simulate, Channels, SimOptions, Trajectory};
 use cohydra_core::{Error, Plant};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
@@ -64,7 +64,7 @@ pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -
     if nx > 0 {
         d.set_item("xc", arr2(py, tr.xc, nx)?)?;
     } else {
-        d.set_item("xc", PyArray1::<f64>::zeros(py, [nt * 0], false).reshape([nt, 0])?)?;
+        d.set_item("xc", PyArray1::<f64>::zeros(py, [0], false).reshape([nt, 0])?)?;
     }
     if !tr.f_fc.is_empty() {
         d.set_item("F_fc", arr2(py, tr.f_fc, nc)?)?;
@@ -298,6 +298,28 @@ fn reference_segments(reference_json: &str, t_end: f64) -> PyResult<Vec<(f64, f6
     Ok(r.segments().into_iter().filter(|(t0, _, _)| *t0 < t_end).map(|(t0, t1, l)| (t0, t1.min(t_end), l)).collect())
 }
 
+/// Scalar metrics of a finished run from its channels (`cohydra_core::sim::metrics`, single-run
+/// mode): flattened (name, value) pairs; the arrays are row-major (`t` has the rows, an empty
+/// array is a channel the run does not have), `segments` the reference's reporting intervals.
+#[pyfunction]
+#[pyo3(signature = (t, e, f_int, lift, u, p_in, p_out, u_max, segments, wall_time))]
+#[allow(clippy::too_many_arguments)]
+fn run_metrics(
+    t: PyReadonlyArray1<'_, f64>,
+    e: PyReadonlyArray1<'_, f64>,
+    f_int: PyReadonlyArray1<'_, f64>,
+    lift: PyReadonlyArray1<'_, f64>,
+    u: PyReadonlyArray1<'_, f64>,
+    p_in: PyReadonlyArray1<'_, f64>,
+    p_out: PyReadonlyArray1<'_, f64>,
+    u_max: f64,
+    segments: Vec<(f64, f64, String)>,
+    wall_time: f64,
+) -> PyResult<Vec<(String, f64)>> {
+    let ch = Channels { t: t.as_slice()?, error: e.as_slice()?, f_int: f_int.as_slice()?, lift: lift.as_slice()?, u: u.as_slice()?, p_in: p_in.as_slice()?, p_out: p_out.as_slice()? };
+    core_run_metrics(&ch, u_max, &segments, (0, 0), wall_time).map_err(py_err)
+}
+
 /// Linearize the continuous closed loop with a built-in controller at time `t`
 /// and point `y` = [plant state, controller state] (exact, dual numbers).
 /// Returns `A` (n × n), `names`, `eigenvalues` (complex, largest real part first).
@@ -349,6 +371,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_callback, m)?)?;
     m.add_function(wrap_pyfunction!(reference_eval, m)?)?;
     m.add_function(wrap_pyfunction!(reference_segments, m)?)?;
+    m.add_function(wrap_pyfunction!(run_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(linearize, m)?)?;
     m.add_function(wrap_pyfunction!(controller_initial_state, m)?)?;
     m.add_function(wrap_pyfunction!(regulating_desired_force, m)?)?;

@@ -3,12 +3,14 @@
 pub mod batch;
 pub mod integrator;
 pub mod linearize;
+pub mod metrics;
 pub mod rig_loop;
 pub mod sampled;
 pub mod sensors;
 
 pub use integrator::{Dopri5, Rk4, System};
 pub use linearize::{linearize, Linearization};
+pub use metrics::{planned_end, run_metrics, Channels, RunMetrics};
 pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
 pub use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
 pub use sampled::{simulate, Trajectory};
