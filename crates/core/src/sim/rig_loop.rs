@@ -29,7 +29,7 @@ use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
 use crate::config::check::nonneg;
 use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
-use crate::sim::sampled::{rk4_xc, sim_err, Held, Recorder, Stepper, Trajectory};
+use crate::sim::sampled::{rk4_xc, sample_loop, sim_err, Held, Recorder, Stepper, Trajectory};
 use crate::sim::sensors::{encoder, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
 use crate::MAX_CYL;
 
@@ -335,11 +335,9 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
     let mut ls = LoopState::new(plant, controller, x0, opts, rig)?;
     let mut yrec = vec![0.0; ns + nxc];
     let mut stepper = Stepper::new(opts.integrator, ns, opts.period);
-    let report_every = (n_samples / 100).max(1);
     let ps_i = plant.p_s();
-    for k in 0..=n_samples {
-        let t = k as f64 * opts.period;
-        let step = (|| -> Result<()> {
+    sample_loop(n_samples, opts.period, tr, progress, |k, t, tr| {
+        Ok((|| -> Result<()> {
             let (ms, own) = ls.control(plant, controller, rig, opts, k)?;
             if k % opts.record_every == 0 {
                 yrec[..ns].copy_from_slice(&ls.x);
@@ -352,20 +350,8 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
                 return Ok(());
             }
             ls.advance(plant, controller, opts, &mut stepper, t, &ms)
-        })();
-        if let Err(e) = step {
-            match e {
-                Error::Simulation { t, message } if !tr.is_empty() => {
-                    tr.stop(t, message);
-                    break;
-                }
-                other => return Err(other),
-            }
-        }
-        if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
-            return Err(Error::Interrupted { t });
-        }
-    }
+        })())
+    })?;
     progress(1.0);
     tr.finish(stepper.steps(n_samples, opts.period));
     Ok(())

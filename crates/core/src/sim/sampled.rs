@@ -306,28 +306,15 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
         Mode::Sampled => Stepper::new(opts.integrator, ns, opts.period),
         Mode::Continuous => Stepper::new(opts.integrator, ns + nxc, opts.period),
     };
-    let report_every = (n_samples / 100).max(1);
-    // a failure inside the run ends it early, keeping what was recorded
-    let stop = |tr: &mut R, e: Error| -> Result<()> {
-        match e {
-            Error::Simulation { t, message } if !tr.is_empty() => {
-                tr.stop(t, message);
-                Ok(())
-            }
-            other => Err(other),
-        }
-    };
-    for k in 0..=n_samples {
-        let t = k as f64 * opts.period;
+    sample_loop(n_samples, opts.period, tr, progress, |k, t, tr| {
         if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {
-            stop(tr, e)?;
-            break;
+            return Ok(Err(e));
         }
         if k % opts.record_every == 0 {
             tr.record(plant, controller, t, &y, &u[..nc])?;
         }
         if k == n_samples {
-            break;
+            return Ok(Ok(()));
         }
         let t1 = t + opts.period;
         let advanced = match opts.mode {
@@ -347,23 +334,50 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
             Mode::Continuous => stepper.advance(&closed, t, t1, &mut y, false),
         };
         controller.project_state(&mut y[ns..]);
-        let advanced = advanced.and_then(|_| match y.iter().position(|v| !v.is_finite()) {
+        Ok(advanced.and_then(|_| match y.iter().position(|v| !v.is_finite()) {
             Some(i) => {
                 let name = if i < ns { plant.state_names()[i].clone() } else { controller.state_names()[i - ns].clone() };
                 Err(Error::Simulation { t: t1, message: format!("state {name} became non-finite") })
             }
             None => Ok(()),
-        });
-        if let Err(e) = advanced {
-            stop(tr, e)?;
+        }))
+    })?;
+    progress(1.0);
+    tr.finish(stepper.steps(n_samples, opts.period));
+    Ok(())
+}
+
+/// The sample loop both closed loops share (the ideal one above and the rig's two-workstation
+/// loop): samples k = 0 … `n_samples` at t = k·`period`. `sample(k, t, tr)` takes the sample
+/// (measure, control, record when due, advance to the next sample unless k is the last); its outer
+/// error ends the call, its inner [`Error::Simulation`] ends the run early at that time, keeping
+/// what was recorded (before the first record it is an error). `progress(fraction)` is called
+/// about a hundred times; `false` interrupts the run ([`Error::Interrupted`] at the time reached).
+pub(crate) fn sample_loop<R: Recorder + ?Sized>(
+    n_samples: usize,
+    period: f64,
+    tr: &mut R,
+    progress: &mut dyn FnMut(f64) -> bool,
+    mut sample: impl FnMut(usize, f64, &mut R) -> Result<Result<()>>,
+) -> Result<()> {
+    let report_every = (n_samples / 100).max(1);
+    for k in 0..=n_samples {
+        let t = k as f64 * period;
+        match sample(k, t, tr)? {
+            Ok(()) => {}
+            Err(Error::Simulation { t, message }) if !tr.is_empty() => {
+                tr.stop(t, message);
+                break;
+            }
+            Err(other) => return Err(other),
+        }
+        if k == n_samples {
             break;
         }
         if k % report_every == 0 && !progress(k as f64 / n_samples as f64) {
-            return Err(Error::Interrupted { t: t1 });
+            return Err(Error::Interrupted { t: t + period });
         }
     }
-    progress(1.0);
-    tr.finish(stepper.steps(n_samples, opts.period));
     Ok(())
 }
 
