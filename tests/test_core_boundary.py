@@ -76,3 +76,10 @@ def test_calls_do_not_grow_with_the_run(counted: collections.Counter[str], scena
     assert n_many >= 4 * n_few  # the long run records many more samples …
     assert few == many  # … with the same calls into the core
     assert sum(many.values()) <= MAX_CALLS, many
+
+
+@pytest.mark.parametrize("scenario", ["R6", "R19"])
+def test_the_metrics_come_with_the_run(counted: collections.Counter[str], scenario: str) -> None:
+    """A scenario run's metrics are computed by the core with the run, not in a second call."""
+    calls, _ = _calls(counted, scenario, duration=0.2)
+    assert "run_metrics" not in calls, calls

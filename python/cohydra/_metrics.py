@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -191,15 +191,34 @@ def tail_mask(t: np.ndarray, fraction: float = 0.1) -> np.ndarray:
 
 
 def core_metrics(channels: Mapping[str, np.ndarray], u_max: float, reference: Mapping[str, Any] | None,
-                 wall_time: float | None) -> tuple[dict[str, float], list[dict[str, Any]]]:
+                 wall_time: float | None, raw: Sequence[tuple[str, float]] | None = None
+                 ) -> tuple[dict[str, float], list[dict[str, Any]]]:
     """The core's scalar metrics of a run (``cohydra_core::sim::metrics``, their only implementation).
 
-    One call into the core with the channels ``t``, ``e``, ``F_int``, ``lift``, ``u``, ``p_in`` and
-    ``p_out`` (a missing one is passed empty) and the reference's reporting segments. Returns the
-    flat values by name (``max_abs_error.x``, ``error.rms_position_error_mm``, ``steady_lift.0``, …;
-    NaN where missing) and the segments in order, each a dict with ``label``, ``t0``, ``t1``, the
-    error statistics and ``steady_position_error_mm``.
+    ``raw``: the (name, value) pairs the core returned with the run (``metrics`` of the result dict,
+    computed with the segments of ``reference``); without them, one call into the core with the
+    channels ``t``, ``e``, ``F_int``, ``lift``, ``u``, ``p_in`` and ``p_out`` (a missing one is passed
+    empty) and the reference's reporting segments (a loaded or hand-made result). Returns the flat
+    values by name (``max_abs_error.x``, ``error.rms_position_error_mm``, ``steady_lift.0``, …; NaN
+    where missing) and the segments in order, each a dict with ``label``, ``t0``, ``t1``, the error
+    statistics and ``steady_position_error_mm``.
     """
+    if raw is None:
+        raw = _run_metrics(channels, u_max, reference, wall_time)
+    values: dict[str, float] = {}
+    segments: dict[str, dict[str, Any]] = {}
+    for name, value in raw:
+        if name.startswith("segments."):
+            label, key = name[len("segments."):].rsplit(".", 1)  # labels may hold dots ("0.2 Hz")
+            segments.setdefault(label, {"label": label})[key] = float(value)
+        else:
+            values[name] = float(value)
+    return values, list(segments.values())
+
+
+def _run_metrics(channels: Mapping[str, np.ndarray], u_max: float, reference: Mapping[str, Any] | None,
+                 wall_time: float | None) -> list[tuple[str, float]]:
+    """``_core.run_metrics`` of a result's channels (see :func:`core_metrics`)."""
     def flat(name: str) -> np.ndarray:
         if name not in channels:
             return np.empty(0)
@@ -207,17 +226,8 @@ def core_metrics(channels: Mapping[str, np.ndarray], u_max: float, reference: Ma
 
     t = flat("t")
     segs = [] if reference is None or t.size == 0 else list(reference_segments(reference, float(t[-1])))
-    raw = core().run_metrics(t, flat("e"), flat("F_int"), flat("lift"), flat("u"), flat("p_in"), flat("p_out"),
-                             float(u_max), segs, float("nan") if wall_time is None else float(wall_time))
-    values: dict[str, float] = {}
-    segments: dict[str, dict[str, Any]] = {}
-    for name, value in raw:
-        if name.startswith("segments."):
-            label, key = name[len("segments."):].rsplit(".", 1)  # labels may hold dots ("0.2 Hz")
-            segments.setdefault(label, {"label": label})[key] = value
-        else:
-            values[name] = value
-    return values, list(segments.values())
+    return core().run_metrics(t, flat("e"), flat("F_int"), flat("lift"), flat("u"), flat("p_in"), flat("p_out"),
+                              float(u_max), segs, float("nan") if wall_time is None else float(wall_time))
 
 
 def by_prefix(values: Mapping[str, float], prefix: str) -> dict[str, float]:
@@ -227,7 +237,7 @@ def by_prefix(values: Mapping[str, float], prefix: str) -> dict[str, float]:
 
 
 def run_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: Mapping[str, Any] | None,
-                wall_time: float | None) -> dict[str, Any]:
+                wall_time: float | None, raw: Sequence[tuple[str, float]] | None = None) -> dict[str, Any]:
     """Scalar metrics of a planar run, JSON-safe (see :attr:`cohydra.SimResult.metrics`).
 
     Every error, segment, steady-state, internal-force, lift, input and pressure value comes from
@@ -238,7 +248,7 @@ def run_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: M
     t = np.asarray(channels["t"], dtype=np.float64)
     if t.size == 0:
         return {"duration": 0.0, "samples": 0}
-    values, segments = core_metrics(channels, float(config["hydraulics"]["u_max"]), reference, wall_time)
+    values, segments = core_metrics(channels, float(config["hydraulics"]["u_max"]), reference, wall_time, raw)
     out: dict[str, Any] = {"duration": values["duration"], "samples": int(values["samples"])}
     has_e, has_f, has_lift = "e" in channels, "F_int" in channels, "lift" in channels
     if has_e:

@@ -78,6 +78,8 @@ class SimResult:
     def __init__(self, channels: Mapping[str, Any], config: Config, info: Mapping[str, Any] | None = None,
                  scenario: Any = None) -> None:
         data = dict(channels)
+        # the core's scalar metrics of the run, (name, value) pairs, when it was given the reference
+        self._core_metrics: list[tuple[str, float]] | None = data.pop("metrics", None)
         wall = data.pop("wall_time", None)
         names = data.pop("xc_names", None)
         if "t" not in data:
@@ -249,7 +251,8 @@ class SimResult:
         if self._metrics is None and self.is_rig:
             from .rig_metrics import rig_metrics
 
-            metrics = rig_metrics(self._channels, self.config, self.reference, self.wall_time, self._nominal_rig())
+            metrics = rig_metrics(self._channels, self.config, self.reference, self.wall_time, self._nominal_rig(),
+                                  self._core_metrics)
             metrics.update(_json_safe(self.stats))
             if self.info.get("stopped"):
                 metrics["stopped"] = _json_safe(self.info["stopped"])
@@ -262,7 +265,7 @@ class SimResult:
         if self._metrics is None:
             from ._metrics import run_metrics
 
-            metrics = run_metrics(self._channels, self.config, self.reference, self.wall_time)
+            metrics = run_metrics(self._channels, self.config, self.reference, self.wall_time, self._core_metrics)
             metrics.update(_json_safe(self.stats))
             if self.info.get("stopped"):
                 metrics["stopped"] = _json_safe(self.info["stopped"])

@@ -92,7 +92,7 @@ def run_rig(sc: Scenario, progress: bool = True) -> SimResult:
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id} (rig)", unit="%", leave=False)
     try:
         raw = core().simulate_rig(cfg.to_json(), json.dumps(spec), json.dumps(opts), json.dumps(loop),
-                                  None, _progress_callback(bar))
+                                  None, _progress_callback(bar), json.dumps(spec["reference"]))
     finally:
         bar.close()
     x0, _ = core().rig_initial_state(cfg.to_json())

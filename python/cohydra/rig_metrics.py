@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -58,7 +58,8 @@ def _pick(values: Mapping[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
 
 
 def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: Mapping[str, Any] | None,
-                wall_time: float | None, nominal: RigConfig | None = None) -> dict[str, Any]:
+                wall_time: float | None, nominal: RigConfig | None = None,
+                raw: Sequence[tuple[str, float]] | None = None) -> dict[str, Any]:
     """Scalar metrics of a rig run (JSON-safe; see :meth:`cohydra.SimResult.metrics`).
 
     Keys: ``duration``, ``samples``; ``error`` (max/RMS |e_x| in mm over the run),
@@ -79,7 +80,7 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
 
     The keys the planar results share (duration, samples, the errors over the run, per segment and
     in the steady state, peak input, saturation time, chamber pressures, real-time factor) come from
-    the core (:func:`cohydra._metrics.core_metrics`); ``error_after_start``, the force statistics,
+    the core (:func:`cohydra._metrics.core_metrics`; ``raw``: the values returned with the run); ``error_after_start``, the force statistics,
     the supply pressure, ``peak_abs_u_per_valve`` and the estimate ratios are computed here, their
     only implementation.
     """
@@ -87,7 +88,7 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
     t = np.asarray(channels["t"], dtype=np.float64)
     if t.size == 0:
         return {"duration": 0.0, "samples": 0}
-    values, segments = core_metrics(channels, float(cfg["hydraulics"]["u_max"]), reference, wall_time)
+    values, segments = core_metrics(channels, float(cfg["hydraulics"]["u_max"]), reference, wall_time, raw)
     out: dict[str, Any] = {"duration": values["duration"], "samples": int(values["samples"])}
     tail = tail_mask(t)
     if "e" in channels:

@@ -198,7 +198,8 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
 
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id}", unit="%", leave=False)
     try:
-        raw = core().simulate(plant._inner, x0, json.dumps(spec), json.dumps(opts), _progress_callback(bar))
+        raw = core().simulate(plant._inner, x0, json.dumps(spec), json.dumps(opts), _progress_callback(bar),
+                              json.dumps(sc.reference))
     finally:
         bar.close()
     ctrl_info = {k: v for k, v in spec.items() if k != "nominal"}

@@ -173,7 +173,7 @@ def simulate(
     bar = tqdm(total=100, disable=not progress, desc="simulating", unit="%", leave=False)
     try:
         raw = core().simulate(plant._inner, state0, json.dumps(controller_spec), json.dumps(options),
-                              _progress_callback(bar))
+                              _progress_callback(bar), json.dumps({"type": "step", "pose": goal}))
     finally:
         bar.close()
     info = {

@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
 
-use crate::sim::{from_value, parse_options, run_detached, trajectory_dict};
+use crate::sim::{from_value, parse_options, run_detached, run_dict};
 use crate::{arr2, config_err, py_err};
 
 /// Parse a rig configuration; errors name `plant.<field>`.
@@ -40,9 +40,11 @@ pub(crate) fn build(plant_cfg: &RigConfig, text: &str) -> PyResult<Box<dyn Contr
 /// benchmark, with per-robot θ gains of length 1 and object gains of length
 /// 1; optional `nominal` rig and `alpha`); `options_json`: the simulation
 /// options; `rig_json`: `{"sensors": {…}, "network_delay": …}`; `x0`: start
-/// state (default: the rig's rest state).
+/// state (default: the rig's rest state); with `reference_json` (the run's reference) the dict holds
+/// the run's `metrics`.
 #[pyfunction]
-#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, x0=None, progress=None))]
+#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, x0=None, progress=None, reference_json=None))]
+#[allow(clippy::too_many_arguments)]
 fn simulate_rig<'py>(
     py: Python<'py>,
     plant_json: &str,
@@ -51,6 +53,7 @@ fn simulate_rig<'py>(
     rig_json: &str,
     x0: Option<PyReadonlyArray1<'py, f64>>,
     progress: Option<Py<PyAny>>,
+    reference_json: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (plant, ctrl, opts, rig) = rig_run(plant_json, controller_json, options_json, rig_json)?;
     let x0 = match x0 {
@@ -59,7 +62,7 @@ fn simulate_rig<'py>(
     };
     let (res, wall) = run_detached(py, progress, |cb| core_simulate_rig(&plant, ctrl.as_ref(), &x0, &opts, &rig, cb))?;
     let tr = res.map_err(py_err)?;
-    let d = trajectory_dict(py, tr, wall)?;
+    let d = run_dict(py, tr, wall, plant.u_max(), reference_json)?;
     d.set_item("state_names", PlantModel::state_names(&plant))?;
     Ok(d)
 }

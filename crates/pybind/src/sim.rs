@@ -10,6 +10,7 @@ use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
 use cohydra_core::control::{Controller, Measurement};
 use cohydra_core::config::SimulationTable;
 use cohydra_core::sim::{run_metrics as core_run_metrics, simulate as core_simulate, Channels, SimOptions, Trajectory};
+use cohydra_core::model::PlantModel;
 use cohydra_core::{Error, Plant};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
@@ -95,6 +96,21 @@ pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -
     Ok(d)
 }
 
+/// The result dict of a single run ([`trajectory_dict`]) with its scalar metrics (`metrics`: (name, value)
+/// pairs, `cohydra_core::sim::metrics` in single-run mode) when the caller gives the run's reference
+/// (JSON, for the reporting segments); `u_max` is the plant's valve limit.
+pub(crate) fn run_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64, u_max: f64, reference_json: Option<&str>) -> PyResult<Bound<'py, PyDict>> {
+    let metrics = match reference_json {
+        Some(text) => Some(core_run_metrics(&(&tr).into(), u_max, &reference_from(text)?.segments(), tr.steps, wall).map_err(py_err)?),
+        None => None,
+    };
+    let d = trajectory_dict(py, tr, wall)?;
+    if let Some(m) = metrics {
+        d.set_item("metrics", m)?;
+    }
+    Ok(d)
+}
+
 /// Run `work` with the GIL released, handing it a progress callback that calls `progress(fraction)`
 /// (with the GIL held only for the call) and checks for Ctrl-C; returns the result and the wall time,
 /// or the Python error that stopped it.
@@ -137,14 +153,15 @@ fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opt
 /// `controller_json`: `{"type": "proportional" | "regulating" | "tracking", …}` (see `cohydra.scenario`).
 /// `options_json`: `{"duration", "period", "integrator": "rk4"|"dopri5", "dt", "rtol", "atol", "h_max", "record_every", "mode": "sampled"|"continuous"}`.
 /// `progress(fraction)` is called about a hundred times, with the GIL held only for the call.
+/// With `reference_json` (the run's reference) the dict holds the run's `metrics` ([`run_dict`]).
 #[pyfunction]
-#[pyo3(signature = (plant, x0, controller_json, options_json, progress=None))]
-fn simulate<'py>(py: Python<'py>, plant: &RsPlant, x0: PyReadonlyArray1<'py, f64>, controller_json: &str, options_json: &str, progress: Option<Py<PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (plant, x0, controller_json, options_json, progress=None, reference_json=None))]
+fn simulate<'py>(py: Python<'py>, plant: &RsPlant, x0: PyReadonlyArray1<'py, f64>, controller_json: &str, options_json: &str, progress: Option<Py<PyAny>>, reference_json: Option<&str>) -> PyResult<Bound<'py, PyDict>> {
     let x0 = x0.as_slice()?.to_vec();
     let opts = parse_options(options_json)?;
     let ctrl = build_controller(&plant.inner, controller_json)?;
     let (res, wall) = run(py, &plant.inner, ctrl.as_ref(), x0, opts, progress)?;
-    trajectory_dict(py, res.map_err(py_err)?, wall)
+    run_dict(py, res.map_err(py_err)?, wall, PlantModel::u_max(&plant.inner), reference_json)
 }
 
 /// A controller written in Python: `callback(measurement: dict, xc: ndarray)`
