@@ -248,33 +248,26 @@ class SimResult:
         carry ``amplitude_position_error_mm`` (max over the segment's last full period); ``stopped`` if the run
         ended early; ``scenario`` and ``expect`` (what the thesis reports) for scenario runs.
         """
-        if self._metrics is None and self.is_rig:
+        if self._metrics is not None:
+            return self._metrics
+        if self.is_rig:
             from .rig_metrics import rig_metrics
 
             metrics = rig_metrics(self._channels, self.config, self.reference, self.wall_time, self._nominal_rig(),
                                   self._core_metrics)
-            metrics.update(_json_safe(self.stats))
-            if self.info.get("stopped"):
-                metrics["stopped"] = _json_safe(self.info["stopped"])
-            sc = self.info.get("scenario")
-            if isinstance(sc, Mapping):
-                metrics["scenario"] = sc.get("id")
-                if sc.get("expect"):
-                    metrics["expect"] = _json_safe(sc["expect"])
-            self._metrics = metrics
-        if self._metrics is None:
+        else:
             from ._metrics import run_metrics
 
             metrics = run_metrics(self._channels, self.config, self.reference, self.wall_time, self._core_metrics)
-            metrics.update(_json_safe(self.stats))
-            if self.info.get("stopped"):
-                metrics["stopped"] = _json_safe(self.info["stopped"])
-            sc = self.info.get("scenario")
-            if isinstance(sc, Mapping):
-                metrics["scenario"] = sc.get("id")
-                if sc.get("expect"):
-                    metrics["expect"] = _json_safe(sc["expect"])
-            self._metrics = metrics
+        metrics.update(_json_safe(self.stats))
+        if self.info.get("stopped"):
+            metrics["stopped"] = _json_safe(self.info["stopped"])
+        sc = self.info.get("scenario")
+        if isinstance(sc, Mapping):
+            metrics["scenario"] = sc.get("id")
+            if sc.get("expect"):
+                metrics["expect"] = _json_safe(sc["expect"])
+        self._metrics = metrics
         return self._metrics
 
     # ------------------------------------------------------------------ output
