@@ -4,10 +4,12 @@
 //! the true acceleration, Ch. 6 plant (LuGre F_st 2200 N, F_sl 1500 N, σ0 2e5,
 //! σ1 400, σ2 200, ẋ_s 0.002; no ground), the controller's nominal = the plant:
 //!
+//! ```text
 //! V2 = ½sᵀMs + ½θ̃ᵀΓ_θθ̃ + ½φ̃ᵀΓ_φφ̃ + ½σ̃0ᵀΓ_σ0σ̃0 + ½σ̃1ᵀΓ_σ1σ̃1
 //!    + ½z̃0ᵀΓ_z0[σ0]z̃0 + ½z̃1ᵀΓ_z1[σ1]z̃1 + ½F̃ᵀΓ_F F̃          (6.19)–(6.20)
 //! V̇2 = −sᵀK_d s − sᵀJ_a[σ12]J_aᵀs − F̃ᵀK_FΓ_F F̃
 //!      − z̃0ᵀ[|ẋ|/g][σ0]Γ_z0 z̃0 − z̃1ᵀ[|ẋ|/g][σ1]Γ_z1 z̃1         (6.30)
+//! ```
 //!
 //! with θ = (θ_robots, m_o, I_o, σ12 = σ1 + σ2), z̃ = ẑ − z (z the plant's
 //! bristle state), F̃ = F − F^d. (6.30) holds exactly for the default

@@ -54,7 +54,7 @@ fn ground_carries_the_weight_at_the_settled_start() {
     let p = common::benchmark();
     let x0 = p.initial_state().unwrap();
     assert!((x0[1] - (-0.55 - 80.0 * 9.81 / 1e6)).abs() < 1e-12);
-    let o = p.outputs(&x0, &vec![0.0; 6]).unwrap();
+    let o = p.outputs(&x0, &[0.0; 6]).unwrap();
     assert!((o.f_ground - 80.0 * 9.81).abs() < 1e-9);
     for i in 0..2 {
         assert!(o.f_c[i].norm() < 1e-6);
@@ -65,7 +65,7 @@ fn ground_carries_the_weight_at_the_settled_start() {
 fn mirror_symmetry_gives_equal_lifting_forces() {
     let p = common::free_benchmark(FrictionModel::Viscous);
     let x0 = p.static_state(&Vector3::new(1.15, -0.45, 0.0), &Vector3::zeros(), false).unwrap();
-    let o = p.outputs(&x0, &vec![0.0; 6]).unwrap();
+    let o = p.outputs(&x0, &[0.0; 6]).unwrap();
     assert!((o.f_c[0][1] - o.f_c[1][1]).abs() < 1e-9);
     assert!((o.f_c[0][1] - 0.5 * 80.0 * 9.81).abs() < 1e-9);
     // and mirror-symmetric pressures: cylinder j of robot 1 equals cylinder j of robot 2

@@ -527,6 +527,11 @@ impl Validator {
 /// The canonical benchmark of SPEC §2 (two mirrored Magnum-like arms).
 pub const MAGNUM_TOML: &str = include_str!("../../../../python/cohydra/data/magnum.toml");
 
+/// Parse the canonical benchmark configuration.
+pub fn magnum() -> PlantConfig {
+    PlantConfig::from_toml_str(MAGNUM_TOML).expect("the shipped benchmark configuration is valid")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -555,9 +560,4 @@ mod tests {
         let cfg = magnum();
         assert_eq!(PlantConfig::from_json_str(&cfg.to_json()).unwrap(), cfg);
     }
-}
-
-/// Parse the canonical benchmark configuration.
-pub fn magnum() -> PlantConfig {
-    PlantConfig::from_toml_str(MAGNUM_TOML).expect("the shipped benchmark configuration is valid")
 }

@@ -319,7 +319,7 @@ mod tests {
         for sign in [1.0, -1.0] {
             let mut a = act();
             a.sign = sign;
-            a.q_lo = sign * a.q_lo;
+            a.q_lo *= sign;
             let a = a.with_derived();
             for k in 0..7 {
                 let q = sign * (-1.3 + 0.2 * k as f64);

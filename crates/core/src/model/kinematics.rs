@@ -12,6 +12,9 @@ use nalgebra::{Matrix3, RealField, Vector3};
 use crate::c;
 use crate::error::{Error, Result};
 
+/// Joint angles of an inverse-kinematics solution with the (sin, cos) of each absolute link angle.
+pub type IkSolution<T> = (Vector3<T>, [(T, T); 3]);
+
 /// Geometry of one planar 3R arm (SI units, radians).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Arm3R {
@@ -75,12 +78,12 @@ impl Arm3R {
     /// of cosines), so e^{iθ1} = w · conj(v) / |w|²; e^{iθ2} = (w − l1 e^{iθ1}) / l2;
     /// e^{iθ3} = e^{iφ_e}. Equal to `link_trig(ik(pose))` (unit test), without
     /// three sin/cos evaluations per arm.
-    pub fn ik_with_trig<T: RealField + Copy>(&self, pose: &Vector3<T>, robot: usize) -> Result<(Vector3<T>, [(T, T); 3])> {
+    pub fn ik_with_trig<T: RealField + Copy>(&self, pose: &Vector3<T>, robot: usize) -> Result<IkSolution<T>> {
         self.ik_with_trig_sc(pose, pose[2].sin_cos(), robot)
     }
 
     /// [`Arm3R::ik_with_trig`] given (sin φ_e, cos φ_e) of the pose's angle.
-    pub fn ik_with_trig_sc<T: RealField + Copy>(&self, pose: &Vector3<T>, sc_phi: (T, T), robot: usize) -> Result<(Vector3<T>, [(T, T); 3])> {
+    pub fn ik_with_trig_sc<T: RealField + Copy>(&self, pose: &Vector3<T>, sc_phi: (T, T), robot: usize) -> Result<IkSolution<T>> {
         let l1 = c::<T>(self.l[0]);
         let l2 = c::<T>(self.l[1]);
         let l3 = c::<T>(self.l[2]);
