@@ -17,6 +17,7 @@
 //! exact derivatives come from forward-mode dual numbers (`num-dual`).
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod config;
 pub mod control;
 pub mod error;
