@@ -78,6 +78,37 @@ def format_path(tokens: list[str | int]) -> str:
     return out
 
 
+def set_path(data: Any, path: str, value: Any) -> None:
+    """Set the dotted ``path`` (``"robots[1].alpha"``) in nested dicts and lists to ``value``, creating
+    missing tables on the way; ``None`` removes the key (so that its default applies). A malformed
+    or unreachable path raises :class:`ConfigError` naming the part of the path that fails."""
+    tokens = parse_path(path)
+    node: Any = data
+    for depth, tok in enumerate(tokens[:-1]):
+        nxt = tokens[depth + 1]
+        if isinstance(tok, int):
+            if not isinstance(node, list) or not 0 <= tok < len(node):
+                raise ConfigError("index out of range", field=format_path(tokens[: depth + 1]))
+            node = node[tok]
+        else:
+            if not isinstance(node, dict):
+                raise ConfigError("is not a table", field=format_path(tokens[:depth]) or "<root>")
+            if node.get(tok) is None:
+                node[tok] = [] if isinstance(nxt, int) else {}
+            node = node[tok]
+    last = tokens[-1]
+    if isinstance(last, int):
+        if not isinstance(node, list) or not 0 <= last < len(node):
+            raise ConfigError("index out of range", field=path)
+        node[last] = value
+    elif not isinstance(node, dict):
+        raise ConfigError("is not a table", field=format_path(tokens[:-1]))
+    elif value is None:
+        node.pop(last, None)
+    else:
+        node[last] = value
+
+
 # --------------------------------------------------------------------------- checks
 
 
@@ -339,31 +370,7 @@ class Config(_Dotted):
         """
         data = copy.deepcopy(self._data)
         for path, value in changes.items():
-            tokens = parse_path(path)
-            node: Any = data
-            for depth, tok in enumerate(tokens[:-1]):
-                nxt = tokens[depth + 1]
-                if isinstance(tok, int):
-                    if not isinstance(node, list) or not 0 <= tok < len(node):
-                        raise ConfigError("index out of range", field=format_path(tokens[: depth + 1]))
-                    node = node[tok]
-                else:
-                    if not isinstance(node, dict):
-                        raise ConfigError("is not a table", field=format_path(tokens[:depth]) or "<root>")
-                    if tok not in node or node[tok] is None:
-                        node[tok] = [] if isinstance(nxt, int) else {}
-                    node = node[tok]
-            last = tokens[-1]
-            if isinstance(last, int):
-                if not isinstance(node, list) or not 0 <= last < len(node):
-                    raise ConfigError("index out of range", field=path)
-                node[last] = value
-            elif not isinstance(node, dict):
-                raise ConfigError("is not a table", field=format_path(tokens[:-1]))
-            elif value is None:
-                node.pop(last, None)
-            else:
-                node[last] = value
+            set_path(data, path, value)
         return Config._from_normalized(_validate(data), self._source)
 
     def replace(self, **changes: Any) -> Config:

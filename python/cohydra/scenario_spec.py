@@ -21,7 +21,7 @@ from . import _scenario_schema as schema
 from . import _toml
 from ._common import EqualByData
 from ._native import pure
-from .config import Config, _read_toml, available_configs, load_config, parse_path
+from .config import Config, _read_toml, available_configs, load_config, set_path
 from .errors import ConfigError
 from .plant import Plant
 
@@ -77,30 +77,7 @@ def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
             else:
                 node[key] = value
             return
-    tokens = parse_path(path)
-    node: Any = data
-    for tok, nxt in zip(tokens[:-1], tokens[1:], strict=True):
-        if isinstance(tok, int):
-            if not isinstance(node, list) or not 0 <= tok < len(node):
-                raise ConfigError("index out of range", field=path)
-            node = node[tok]
-        else:
-            if not isinstance(node, dict):
-                raise ConfigError("is not a table", field=path)
-            if node.get(tok) is None:
-                node[tok] = [] if isinstance(nxt, int) else {}
-            node = node[tok]
-    last = tokens[-1]
-    if isinstance(last, int):
-        if not isinstance(node, list) or not 0 <= last < len(node):
-            raise ConfigError("index out of range", field=path)
-        node[last] = value
-    elif not isinstance(node, dict):
-        raise ConfigError("is not a table", field=path)
-    elif value is None:
-        node.pop(last, None)
-    else:
-        node[last] = value
+    set_path(data, path, value)
 
 
 class Scenario(EqualByData):

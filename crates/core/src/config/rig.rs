@@ -188,17 +188,22 @@ impl RigConfig {
 
     /// Check every field; errors name it.
     pub fn validate(&self) -> Result<()> {
-        let pos = positive;
+        type Check = fn(&str, f64) -> Result<()>;
+        let (pos, nonneg): (Check, Check) = (positive, nonneg);
         let h = &self.hydraulics;
-        pos("hydraulics.supply_pressure", h.supply_pressure)?;
-        nonneg("hydraulics.return_pressure", h.return_pressure)?;
-        pos("hydraulics.u_max", h.u_max)?;
-        pos("hydraulics.bulk_modulus", h.bulk_modulus)?;
-        pos("hydraulics.line_volume", h.line_volume)?;
-        nonneg("hydraulics.supply_ripple", h.supply_ripple)?;
-        pos("hydraulics.supply_ripple_hz", h.supply_ripple_hz)?;
-        nonneg("hydraulics.supply_droop", h.supply_droop)?;
-        pos("hydraulics.supply_tau", h.supply_tau)?;
+        for (check, field, v) in [
+            (pos, "hydraulics.supply_pressure", h.supply_pressure),
+            (nonneg, "hydraulics.return_pressure", h.return_pressure),
+            (pos, "hydraulics.u_max", h.u_max),
+            (pos, "hydraulics.bulk_modulus", h.bulk_modulus),
+            (pos, "hydraulics.line_volume", h.line_volume),
+            (nonneg, "hydraulics.supply_ripple", h.supply_ripple),
+            (pos, "hydraulics.supply_ripple_hz", h.supply_ripple_hz),
+            (nonneg, "hydraulics.supply_droop", h.supply_droop),
+            (pos, "hydraulics.supply_tau", h.supply_tau),
+        ] {
+            check(field, v)?;
+        }
         if h.supply_ripple + h.supply_droop >= 0.9 {
             return Err(Error::config("hydraulics.supply_droop", "ripple + droop must stay below 0.9 of the supply"));
         }
@@ -216,16 +221,19 @@ impl RigConfig {
                 return Err(Error::config(f("x0"), format!("must lie inside the stroke (0, {}), got {}", a.stroke, a.x0)));
             }
         }
-        let fr = &self.friction;
-        pos("friction.sigma0", fr.sigma0)?;
-        nonneg("friction.sigma1", fr.sigma1)?;
-        nonneg("friction.sigma2", fr.sigma2)?;
-        pos("friction.f_st", fr.f_st)?;
-        pos("friction.f_sl", fr.f_sl)?;
-        pos("friction.v_s", fr.v_s)?;
-        let o = &self.object;
-        pos("object.mass_1", o.mass_1)?;
-        pos("object.mass_2", o.mass_2)?;
+        let (fr, o) = (&self.friction, &self.object);
+        for (check, field, v) in [
+            (pos, "friction.sigma0", fr.sigma0),
+            (nonneg, "friction.sigma1", fr.sigma1),
+            (nonneg, "friction.sigma2", fr.sigma2),
+            (pos, "friction.f_st", fr.f_st),
+            (pos, "friction.f_sl", fr.f_sl),
+            (pos, "friction.v_s", fr.v_s),
+            (pos, "object.mass_1", o.mass_1),
+            (pos, "object.mass_2", o.mass_2),
+        ] {
+            check(field, v)?;
+        }
         if !o.rigid {
             pos("object.stiffness", o.stiffness)?;
         }
