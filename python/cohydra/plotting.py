@@ -508,7 +508,7 @@ def plot_rig_estimates(res: SimResult, show: bool = False) -> Figure:
     """Rig, DSC: parameter estimates relative to their nominal values (1 = nominal) (Fig. 8.11)."""
     from .rig_config import nominal_values
 
-    nominal = res._nominal_rig() or res.config
+    nominal = res.kind.nominal(res) or res.config
     nom = nominal_values(nominal)
     panels = [("theta_hat", "theta", ("m_rod1", "m_rod2", "m_o", "σ12 (1)", "σ12 (2)"), "θ̂ / θ"),
               ("phi_hat", "phi", ("βKK_sp (1)", "β (1)", "βKK_sp (2)", "β (2)"), "φ̂ / φ"),
@@ -587,7 +587,7 @@ def make_figures(res: SimResult, show: bool = False) -> dict[str, Figure]:
     chambers), ``estimates`` (DSC, relative to nominal), ``friction_states`` (DSC: ẑ0, ẑ1 against z)
     and ``friction`` (actuator 1, with F̂_fc).
     """
-    table = _RIG_FIGURES if getattr(res, "is_rig", False) else _FIGURES
+    table = _RIG_FIGURES if getattr(res, "is_rig", False) else _FIGURES  # by the result's plant kind
     figures = {
         name: func(res, show)
         for name, (func, wanted) in table.items()

@@ -62,9 +62,9 @@ from typing import Any
 
 import numpy as np
 
-from ._common import fmt as _fmt
 from ._common import json_safe as _json_safe
-from .config import Config, load_config
+from ._kinds import kind_of, load_saved_config
+from .config import Config
 
 __all__ = ["SimResult"]
 
@@ -108,23 +108,16 @@ class SimResult:
         self.config: Any = config
         self._scenario = scenario
         self._metrics: dict[str, Any] | None = None
-        if self.is_rig:
-            self.info["plant_kind"] = "rig"
-            notes = self.info.get("notes", {})
-            names = notes.pop("state_names", None) if isinstance(notes, dict) else None
-            if isinstance(notes, dict) and not notes:
-                self.info.pop("notes", None)
-            if names is not None:
-                self.info["state_names"] = [str(n) for n in names]
-            for key in ("lift", "F_ground"):  # vertical forces: meaningless on the horizontal rig
-                self._channels.pop(key, None)
+        #: The plant kind (planar benchmark or test rig), which the result delegates to.
+        self.kind = kind_of(config)
+        self.kind.adopt(self)
         self._add_reference_channels()
         self._add_friction_channels()
 
     @property
     def is_rig(self) -> bool:
         """Whether this is a run of the test rig (thesis Ch. 8)."""
-        return getattr(self.config, "kind", None) == "rig"
+        return self.kind.name == "rig"
 
     # ------------------------------------------------------------------ scenario
 
@@ -167,28 +160,9 @@ class SimResult:
         ``xdot_piston`` and ``F_fc`` come recorded from the core; only the controller's estimate is
         formed here, from the recorded estimates and the nominal Stribeck curve.
         """
-        if self.is_rig:
-            from .rig_metrics import rig_channels
-
-            extra = rig_channels(self._channels, self.config, self._nominal_rig())
-        else:
-            from ._metrics import friction_channels
-
-            sc = self._scenario
-            nominal = getattr(sc, "nominal_config", None) if sc is not None else None
-            extra = friction_channels(self._channels, self.config, nominal)
+        extra = self.kind.extra_channels(self)
         for key, value in extra.items():
             self._channels.setdefault(key, value)
-
-    def _nominal_rig(self) -> Any:
-        """The rig controller's nominal configuration (None: the plant's)."""
-        sc = self.info.get("scenario")
-        nom = sc.get("controller", {}).get("nominal") if isinstance(sc, Mapping) else None
-        if not isinstance(nom, Mapping):
-            return None
-        from .rig_config import RigConfig
-
-        return RigConfig(nom)
 
     # ------------------------------------------------------------------ access
 
@@ -250,15 +224,7 @@ class SimResult:
         """
         if self._metrics is not None:
             return self._metrics
-        if self.is_rig:
-            from .rig_metrics import rig_metrics
-
-            metrics = rig_metrics(self._channels, self.config, self.reference, self.wall_time, self._nominal_rig(),
-                                  self._core_metrics)
-        else:
-            from ._metrics import run_metrics
-
-            metrics = run_metrics(self._channels, self.config, self.reference, self.wall_time, self._core_metrics)
+        metrics = self.kind.metrics(self)
         metrics.update(_json_safe(self.stats))
         if self.info.get("stopped"):
             metrics["stopped"] = _json_safe(self.info["stopped"])
@@ -320,79 +286,11 @@ class SimResult:
             channels = {k: npz[k] for k in npz.files}
         info_path = src / "run.json"
         info = json.loads(info_path.read_text(encoding="utf-8")) if info_path.exists() else {}
-        from .rig_config import is_rig_config_file, load_rig_config
-
-        cfg_path = src / "config.toml"
-        if info.get("plant_kind") == "rig" or is_rig_config_file(cfg_path):
-            return cls(channels, load_rig_config(cfg_path), info)
-        return cls(channels, load_config(cfg_path), info)
+        return cls(channels, load_saved_config(src / "config.toml", info), info)
 
     def summary(self) -> str:
         """A short human-readable report of the run's metrics."""
-        if self.is_rig:
-            from .rig_metrics import rig_summary
-
-            return rig_summary(self)
-        m = self.metrics
-        ctrl = self.info.get("controller", {})
-        lines = [f"cohydra run: configuration {self.config.name!r}"]
-        sc = self.info.get("scenario")
-        if isinstance(sc, Mapping):
-            lines[0] = f"cohydra run {sc.get('id')}: {sc.get('title', '')}"
-            kind = ctrl.get("type", "") + (f"/{ctrl['variant']}" if ctrl.get("variant") else "")
-            mode = self.info.get("options", {}).get("mode", "sampled")
-            lines.append(f"  configuration {self.config.name!r}, {kind} controller, {mode} mode")
-        elif ctrl:
-            lines[0] += f", {ctrl.get('type')} controller (gain {ctrl.get('gain')} V/m)"
-        ref = self.reference if isinstance(sc, Mapping) else None
-        if ref is not None and ref.get("type") != "step":
-            desc = {"steps": lambda r: f"{len(r['times'])} steps",
-                    "ptp": lambda r: f"ptp by {r['delta']} from {r['start']}",
-                    "sine": lambda r: f"sine about {r['center']}, {r['amplitudes']} m at {r['frequencies']} Hz",
-                    "travel": lambda r: f"travel {r['travel']} m from {r['start']} at {r['frequency']} Hz"}
-            lines.append(f"  reference: {desc[ref['type']](ref)}")
-        target = ctrl.get("target") if ctrl.get("target") is not None else (ref or {}).get("pose")
-        if target is not None:
-            ctrl = {**ctrl, "target": target}
-        if ctrl.get("target") is not None:
-            x, y, psi = ctrl["target"]
-            lines.append(f"  target pose: x = {x:.4f} m, y = {y:.4f} m, psi = {psi:.4f} rad")
-        from ._metrics import estimate_lines, timing_line
-
-        lines.append(timing_line(m, len(self), ".2f"))
-        if "max_abs_error" in m:
-            lines.append("  error          max |e|        rms e    final |e|")
-            for comp, scale, unit in (("x", 1e3, "mm"), ("y", 1e3, "mm"), ("psi", 1e3, "mrad")):
-                vals = [m[k][comp] for k in ("max_abs_error", "rms_error", "final_abs_error")]
-                text = "".join(f"{'n/a' if v is None else f'{v * scale:.4g}':>13}" for v in vals)
-                lines.append(f"  {comp:<5}{text}  {unit}")
-        if "steady_internal_force" in m:
-            f = m["steady_internal_force"]
-            lines.append(
-                "  steady internal force (last 10 %): "
-                f"fx = {_fmt(f['fx'])} N, fy = {_fmt(f['fy'])} N, tau = {_fmt(f['tau'])} N m"
-            )
-        if "final_lift" in m:
-            names = [r.get("name") or f"robot {i + 1}" for i, r in enumerate(self.config["robots"])]
-            lifts = ", ".join(f"{n} {_fmt(v)} N" for n, v in zip(names, m["final_lift"], strict=False))
-            lines.append(f"  final lifting forces: {lifts}")
-        for seg in m.get("segments", []) if len(m.get("segments", [])) > 1 else []:
-            lines.append(f"  {seg['label']:<16} [{seg['t0']:7.2f}, {seg['t1']:7.2f}] s: max |e| "
-                         f"{_fmt(seg['max_position_error_mm'])} mm (rms {_fmt(seg['rms_position_error_mm'])}), "
-                         f"end {_fmt(seg['steady_position_error_mm'])} mm, max |e_ψ| "
-                         f"{_fmt(seg['max_angle_error_mrad'])} mrad")
-        if "lift_ratio" in m:
-            lines.append(f"  lift ratio (last 10 %) {_fmt(m['lift_ratio'])} (α ratio {_fmt(m['alpha_ratio'])})")
-        if "g_hat_over_weight" in m:
-            lines.append(f"  payload estimate ĝ_o,y / m g = {_fmt(m['g_hat_over_weight'])}")
-        lines += estimate_lines(m, (("phi_hat_ratio_range", "φ̂/φ"), ("theta_hat_ratio_range", "θ̂/θ"),
-                                    ("sigma0_hat_ratio_range", "σ̂0/σ0"), ("sigma1_hat_ratio_range", "σ̂1/σ1"),
-                                    ("sigma12_hat_ratio_range", "σ̂12/σ12")))
-        if "peak_abs_u" in m:
-            lines.append(f"  peak |u| = {_fmt(m['peak_abs_u'])} V, saturated for {_fmt(m['saturation_time'])} s")
-        if "p_min" in m:
-            lines.append(f"  chamber pressures in [{_fmt(m['p_min'], 1e-6)}, {_fmt(m['p_max'], 1e-6)}] MPa")
-        return "\n".join(lines)
+        return self.kind.summary(self)
 
     def __repr__(self) -> str:
         """Short description."""
