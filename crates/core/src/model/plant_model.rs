@@ -11,7 +11,8 @@
 use nalgebra::{RealField, Vector3};
 
 use crate::error::Result;
-use crate::model::plant::{Outputs, Plant};
+use crate::model::plant::Plant;
+use crate::signal::Outputs;
 use crate::signal::Measurement;
 use crate::{MAX_CYL, MAX_ROBOTS};
 

@@ -35,7 +35,7 @@ use crate::control::traits::Measurement;
 use crate::error::{Error, Result};
 use crate::model::friction::LuGre;
 use crate::model::hydraulics::{Actuator, Hydraulics};
-use crate::model::plant::Outputs;
+use crate::signal::Outputs;
 use crate::model::plant_model::PlantModel;
 use crate::{MAX_CYL, MAX_ROBOTS};
 

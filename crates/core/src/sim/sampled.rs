@@ -43,7 +43,7 @@ pub struct Trajectory {
     pub u: Vec<f64>,
     /// Reference pose X_d (n_t × 3).
     pub x_d: Vec<f64>,
-    /// Object pose X (n_t × 3) ([`Outputs::pose`](crate::model::Outputs::pose)).
+    /// Object pose X (n_t × 3) ([`Outputs::pose`](crate::signal::Outputs::pose)).
     pub pose: Vec<f64>,
     /// Object velocity Ẋ (n_t × 3).
     pub pose_rate: Vec<f64>,
