@@ -11,7 +11,7 @@
 //! A job is four JSON documents: the plant configuration, the controller (as
 //! for `_core.simulate`, with its `nominal` configuration), the simulation
 //! options, and `{"x0": "initial" | {"static": [x, y, psi], "on_ground": bool},
-//! "segments": [[t0, t1, label], …], "max_position_error": m | null}`; a rig sample adds
+//! "reference": {…} | null (its reporting segments), "max_position_error": m | null}`; a rig sample adds
 //! `"rig": {sensors, network_delay, object_position}` to the extras, its plant is a rig
 //! configuration and it runs through the two-workstation loop (no traces: replay it instead).
 
@@ -23,6 +23,8 @@ use std::thread::JoinHandle;
 
 use cohydra_core::model::rig::{RigConfig, RigPlant};
 use cohydra_core::sim::batch::{run_one, run_one_rig, run_stream, BatchControl, RunMetrics, RunOutcome};
+use cohydra_core::config::from_json_value;
+use cohydra_core::control::reference::{Reference, ReferenceConfig};
 use cohydra_core::sim::RigLoopConfig;
 use cohydra_core::{Plant, PlantConfig};
 use nalgebra::Vector3;
@@ -56,17 +58,17 @@ fn extra_x0(plant: &Plant, v: &Value) -> Result<Vec<f64>, String> {
     }
 }
 
+/// The reporting segments of the sample's reference (`"reference"` in the extras, as the
+/// scenario's `[reference]`; none for a null reference), by the core's `Reference::segments`;
+/// `RunMetrics::new` clips them to the run's planned end.
 fn extra_segments(v: &Value) -> Result<Vec<(f64, f64, String)>, String> {
-    let Some(list) = v.get("segments").and_then(Value::as_array) else { return Ok(Vec::new()) };
-    list.iter()
-        .map(|s| {
-            let a = s.as_array().filter(|a| a.len() == 3).ok_or("a segment is [t0, t1, label]")?;
-            match (a[0].as_f64(), a[1].as_f64(), a[2].as_str()) {
-                (Some(t0), Some(t1), Some(l)) => Ok((t0, t1, l.to_string())),
-                _ => Err("a segment is [t0, t1, label]".to_string()),
-            }
-        })
-        .collect()
+    match v.get("reference") {
+        None | Some(Value::Null) => Ok(Vec::new()),
+        Some(r) => {
+            let cfg: ReferenceConfig = from_json_value("reference", r.clone()).map_err(|e| e.to_string())?;
+            Ok(Reference::new(&cfg).map_err(|e| e.to_string())?.segments())
+        }
+    }
 }
 
 /// A rig sample (the extras carry `"rig": {sensors, network_delay, object_position}`): the rig plant,

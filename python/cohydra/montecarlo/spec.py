@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import json
-import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -14,7 +13,6 @@ from typing import Any
 import numpy as np
 
 from .. import _scenario_schema as _schema
-from .._metrics import reference_segments
 from ..errors import ConfigError
 from ..scenario import Scenario
 from .distributions import as_number, fmt_value, parse_dist, plain
@@ -26,13 +24,6 @@ __all__ = ["Spec", "build_spec", "sample_seed"]
 def sample_seed(seed: int, index: int) -> int:
     """The seed of sample ``index`` of a study seeded with ``seed`` (NumPy SeedSequence)."""
     return int(np.random.SeedSequence(int(seed), spawn_key=(int(index),)).generate_state(1, np.uint64)[0])
-
-
-def _planned_end(duration: float, period: float, record_every: int) -> float:
-    """Time of the last record of a complete run (as the core computes it)."""
-    x = duration / period
-    n = max(int(math.floor(x)) + (1 if x - math.floor(x) >= 0.5 else 0), 1)
-    return float((n // record_every) * record_every) * period
 
 
 class Spec:
@@ -84,15 +75,13 @@ class Spec:
 
     def job(self, sc: Scenario) -> tuple[str, str, str, str]:
         """The four JSON documents of a sample for ``_core.BatchRun``."""
-        sim = sc.simulation
-        t_end = _planned_end(float(sim["duration"]), float(sim["period"]), int(sim["record_every"]))
-        segs = [[a, b, label] for a, b, label in reference_segments(sc.reference, t_end)] \
-            if sc.controller["type"] != "proportional" else []
+        # the core takes the reporting segments from the reference (none for the P baseline's target step)
+        reference = sc.reference if sc.controller["type"] != "proportional" else None
         # as Scenario.initial_state: tracking-type controllers start at rest at the reference start
         tracking = getattr(_schema, "TRACKING_TYPES", ("tracking",))
         x0: Any = {"static": sc.reference_start(), "on_ground": False} \
             if sc.controller["type"] in tracking else "initial"
-        extra = {"x0": x0, "segments": segs, "max_position_error": self.max_position_error}
+        extra = {"x0": x0, "reference": reference, "max_position_error": self.max_position_error}
         if getattr(sc, "plant_kind", "planar") == "rig":
             # the two-workstation loop with the sample's sensors and network, from the rig's rest state
             extra.update({"x0": "initial", "rig": sc.rig})
