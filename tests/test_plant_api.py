@@ -131,3 +131,21 @@ def test_energy_is_finite(plant: Plant) -> None:
     e = plant.energy(plant.initial_state())
     values = e.values() if isinstance(e, dict) else [e]
     assert all(np.isfinite(v) for v in values)
+
+
+def test_grasp_matrices_satisfy_the_grasp_identities() -> None:
+    """W W† = I (Σα = 1) and W V = 0 (Σb = 0), and W_i maps a wrench at the grasp to the object centre."""
+    plant = Plant("magnum")
+    pose = [1.12, -0.38, 0.15]
+    w_blocks, w_dag, v = plant.grasp_matrices(pose)
+    n = plant.n_robots
+    assert w_blocks.shape == (n, 3, 3) and w_dag.shape == (3 * n, 3) and v.shape == (3 * n, 3)
+    w = np.hstack(list(w_blocks))
+    np.testing.assert_allclose(w @ w_dag, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(w @ v, np.zeros((3, 3)), atol=1e-12)
+    # a force f at the grasp offset r = R(ψ) p_grasp gives the moment r × f = r_x f_y − r_y f_x at the centre
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    for i, robot in enumerate(plant.config["robots"]):
+        rx, ry = np.array([[c, -s], [s, c]]) @ np.asarray(robot["grasp_point"])
+        f = np.array([3.0, -2.0, 0.0])
+        np.testing.assert_allclose(w_blocks[i] @ f, [3.0, -2.0, rx * -2.0 - ry * 3.0], atol=1e-12)

@@ -279,6 +279,13 @@ class Plant:
         out["total"] = sum(out.values())
         return out
 
+    def grasp_matrices(self, pose: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The grasp blocks of SPEC §1 at an object pose (x m, y m, ψ rad), from the core's grasp model:
+        ``W`` (n, 3, 3) with W_i of (2.12), ``W_dagger`` (3n, 3) of (2.14) and ``V`` (3n, 3) of (2.15)."""
+        x = _check_vector("pose", pose, 3, [f"pose[{k}]" for k in range(3)])
+        w, w_dag, v = self._inner.grasp_matrices(x.tolist())
+        return np.asarray(w), np.asarray(w_dag), np.asarray(v)
+
     def arm_dynamics(self, robot: int, q: ArrayLike, qdot: ArrayLike) -> dict[str, np.ndarray]:
         """Joint-space dynamics of one arm: ``H`` (3, 3), ``C`` (3, 3) and ``G`` (3,).
 

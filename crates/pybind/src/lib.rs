@@ -12,7 +12,8 @@ mod rig;
 mod sim;
 
 use cohydra_core::{Error, Plant, PlantConfig, MAX_CYL};
-use nalgebra::Vector3;
+use cohydra_core::model::grasp;
+use nalgebra::{Matrix3, Vector3};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -188,6 +189,24 @@ impl RsPlant {
             d.set_item("oil", self.inner.oil_energy(x, r).map_err(py_err)?)?;
         }
         Ok(d)
+    }
+
+    /// The grasp blocks of SPEC §1 at the object pose `pose` (`cohydra_core::model::grasp`): W_i
+    /// (n × 3 × 3, (2.12)), W† (3n × 3, (2.14)) and V (3n × 3, (2.15)), with the grasp offsets r_i
+    /// of the plant's kinematics at that pose.
+    fn grasp_matrices<'py>(&self, py: Python<'py>, pose: Vec<f64>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let x = vec3(&pose, "pose")?;
+        let terms = self.inner.robot_terms(&x, &Vector3::zeros()).map_err(py_err)?;
+        let n = self.inner.n_robots();
+        let rows = |m: Matrix3<f64>| -> [f64; 9] { std::array::from_fn(|k| m[(k / 3, k % 3)]) };
+        let (mut w, mut w_dag, mut v) = (Vec::with_capacity(9 * n), Vec::with_capacity(9 * n), Vec::with_capacity(9 * n));
+        for (i, rob) in self.inner.robots.iter().enumerate() {
+            let r = terms[i].r;
+            w.extend(rows(grasp::w_block(&r)));
+            w_dag.extend(rows(grasp::w_dagger_block(rob.alpha, &r)));
+            v.extend(rows(grasp::v_block(rob.b, &r)));
+        }
+        Ok((arr3(py, w, 3, 3)?, arr2(py, w_dag, 3)?, arr2(py, v, 3)?))
     }
 
     /// H, C, G of one robot's arm at (q, q̇) (Appendix D, absolute-angle gravity).

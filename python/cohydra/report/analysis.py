@@ -20,7 +20,6 @@ quantities, ``tests/test_reproduction.py``).
 from __future__ import annotations
 
 import json
-import math
 import multiprocessing
 import sys
 from collections.abc import Sequence
@@ -73,17 +72,8 @@ def joint_to_object(A: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def grasp_matrices(config: Config, pose: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The planar grasp blocks of SPEC §1 at an object pose: W_i (n, 3, 3), W† (3n, 3), V (3n, 3)."""
-    psi = float(pose[2])
-    rot = np.array([[math.cos(psi), -math.sin(psi)], [math.sin(psi), math.cos(psi)]])
-    w_blocks, w_dag, v_blocks = [], [], []
-    for robot in config["robots"]:
-        rx, ry = rot @ np.asarray(robot["grasp_point"], dtype=np.float64)
-        w_blocks.append(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-ry, rx, 1.0]]))
-        s = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [ry, -rx, 1.0]])
-        w_dag.append(float(robot["alpha"]) * s)
-        v_blocks.append(float(robot["b"]) * s)
-    return np.stack(w_blocks), np.vstack(w_dag), np.vstack(v_blocks)
+    """The planar grasp blocks of SPEC §1 at an object pose: W_i (n, 3, 3), W† (3n, 3), V (3n, 3) (the core's)."""
+    return Plant(config).grasp_matrices(pose)
 
 
 def internal_part(config: Config, pose: Sequence[float], A: np.ndarray, v: np.ndarray) -> np.ndarray:
