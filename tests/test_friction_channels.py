@@ -14,7 +14,7 @@ import cohydra
 import numpy as np
 import pytest
 from cohydra.report import analysis
-from cohydra._metrics import stribeck, true_friction, true_theta
+from cohydra._metrics import true_friction, true_theta
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +68,10 @@ def test_f_fc_hat_from_the_controller_states(r13) -> None:
     names = r13.xc_names
     col = {n: i for i, n in enumerate(names)}
     xc, v, c = r13["xc"], r13["xdot_piston"], 1
-    s0 = r13.config["friction"]["sigma0"]
-    rate = np.abs(v[:, c]) * s0 / stribeck(r13.config, v[:, c])
+    f = r13.config["friction"]
+    s0 = f["sigma0"]
+    s = f["f_sl"] + (f["f_st"] - f["f_sl"]) * np.exp(-((v[:, c] / f["v_s"]) ** 2))  # (2.33a), written out here
+    rate = np.abs(v[:, c]) * s0 / s
     est = xc[:, col[f"sigma0_hat[{c}]"]] * xc[:, col[f"z0_hat[{c}]"]] \
         - xc[:, col[f"sigma1_hat[{c}]"]] * rate * xc[:, col[f"z1_hat[{c}]"]]
     np.testing.assert_allclose(r13["F_fc_hat"][:, c], est, rtol=1e-12, atol=1e-9)

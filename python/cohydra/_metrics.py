@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ._common import fmt, json_safe
-from ._native import core, pure
+from ._native import core, lugre_stribeck, pure
 from .config import Config
 
 __all__ = [
@@ -102,9 +102,7 @@ def true_friction(config: Config) -> dict[str, np.ndarray]:
 
 def stribeck(config: Config, v: np.ndarray) -> np.ndarray:
     """s(ẋ) = σ0 g(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (N) of a LuGre configuration (2.33a)."""
-    f = config["friction"]
-    v = np.asarray(v, dtype=np.float64)
-    return float(f["f_sl"]) + (float(f["f_st"]) - float(f["f_sl"])) * np.exp(-((v / float(f["v_s"])) ** 2))
+    return lugre_stribeck(config["friction"], v)
 
 
 def friction_channels(channels: Mapping[str, np.ndarray], config: Config, nominal: Config | None = None

@@ -12,7 +12,7 @@ import functools
 from types import ModuleType
 from typing import Any
 
-__all__ = ["core", "pure"]
+__all__ = ["core", "lugre_stribeck", "pure"]
 
 
 def core() -> ModuleType:
@@ -44,3 +44,13 @@ def pure(name: str, *args: str | float) -> Any:
     """
     out = getattr(core(), name)(*args)
     return tuple(tuple(v) if isinstance(v, list) else v for v in out) if isinstance(out, list) else out
+
+
+def lugre_stribeck(friction: Any, v: Any) -> Any:
+    """s(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (N) (2.33a) of a LuGre friction table at the speeds
+    ``v`` (any shape), by the core's ``LuGre::stribeck`` in one call."""
+    import numpy as np
+
+    arr = np.asarray(v, dtype=np.float64)
+    table = {k: friction[k] for k in ("sigma0", "sigma1", "sigma2", "f_st", "f_sl", "v_s") if k in friction}
+    return np.asarray(core().lugre_stribeck(table, np.ascontiguousarray(arr).ravel())).reshape(arr.shape)

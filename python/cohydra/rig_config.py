@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import _toml
-from ._native import pure
+from ._native import lugre_stribeck, pure
 from .config import _Dotted, format_path, parse_path
 from .errors import ConfigError
 
@@ -180,7 +180,7 @@ def is_rig_config_file(path: str | os.PathLike[str]) -> bool:
 
 def stribeck(fr: Mapping[str, Any], v: np.ndarray) -> np.ndarray:
     """s(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (N) of a rig friction table (2.33a)."""
-    return float(fr["f_sl"]) + (float(fr["f_st"]) - float(fr["f_sl"])) * np.exp(-((v / float(fr["v_s"])) ** 2))
+    return lugre_stribeck(fr, v)
 
 
 def nominal_values(cfg: RigConfig) -> dict[str, np.ndarray]:

@@ -106,8 +106,25 @@ fn lugre_eval(params: &Bound<'_, PyDict>, v: f64, z: f64) -> PyResult<(f64, f64)
 }
 
 /// Add the friction functions to the extension module.
+/// The Stribeck curve s(ẋ) = σ0 g(ẋ) = F_sl + (F_st − F_sl) e^{−(ẋ/ẋ_s)²} (N) (2.33a) at every
+/// entry of `v` (`LuGre::stribeck`); `params` as above (a configuration's friction table may carry
+/// more keys: only the six LuGre ones are read).
+#[pyfunction]
+fn lugre_stribeck<'py>(py: Python<'py>, params: &Bound<'py, PyDict>, v: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let only = PyDict::new(py);
+    for (key, _) in KEYS {
+        if let Some(x) = params.get_item(key)? {
+            only.set_item(key, x)?;
+        }
+    }
+    let p = lugre_params(&only)?;
+    let v = v.as_array();
+    Ok(PyArray1::from_vec(py, v.iter().map(|x| p.stribeck(*x)).collect()))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lugre_response, m)?)?;
     m.add_function(wrap_pyfunction!(lugre_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(lugre_stribeck, m)?)?;
     Ok(())
 }
