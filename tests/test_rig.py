@@ -223,7 +223,7 @@ def test_cli_runs_a_rig_scenario(tmp_path, capsys) -> None:
     ({"plant.hydraulics.bogus": 1.0}, "plant.hydraulics.bogus"),
     ({"plant.bogus": 1.0}, "plant.bogus"),
     ({"plant.object.mass_1": -3.0}, "plant.object.mass_1"),
-    ({"controller.w_theta_robot": [1.0, 1.0]}, "controller.w_theta_robot"),
+    ({"controller.w_theta_robot": [1.0, 1.0, 1.0]}, "controller.w_theta_robot"),
     ({"controller.bogus": 1.0}, "controller.bogus"),
     ({"controller.type": "tracking"}, "controller.type"),
     ({"reference.periods": 1.5}, "reference.periods"),

@@ -13,10 +13,9 @@ from hypothesis import strategies as st
 import cohydra
 from cohydra.report import settle_adaptation as sa
 from cohydra.report import settle_adaptation_runs as sar
-from cohydra._scenario_schema import check_controller
 from cohydra.errors import ConfigError
 from cohydra.result import SimResult
-from cohydra.scenario import load_scenario
+from cohydra.scenario import Scenario, load_scenario
 
 _ESTIMATES = ("theta_hat", "phi_hat", "sigma0_hat", "sigma1_hat")
 
@@ -41,6 +40,13 @@ def _estimate_columns(res: SimResult) -> list[int]:
 # --------------------------------------------------------------------------- the switch
 
 
+def check_controller(table: dict) -> dict:
+    """``table`` as the ``[controller]`` of R1 (regulating), R5 (tracking) or R15 (on a LuGre plant), validated."""
+    data = load_scenario({"regulating": "R1", "tracking": "R5"}.get(table["type"], "R15")).to_dict()
+    data["controller"] = table
+    return Scenario(data).controller
+
+
 @pytest.mark.parametrize("kind", ["regulating", "tracking", "accel_feedback", "friction_tracking", "dsc"])
 def test_schema_accepts_adapt_and_names_a_bad_value(kind: str) -> None:
     base = {"type": kind}
@@ -48,21 +54,21 @@ def test_schema_accepts_adapt_and_names_a_bad_value(kind: str) -> None:
         base |= {"variant": "payload", "k_p": 50.0, "gamma": 1e-4, "k_f": 10.0}
     if kind == "tracking":
         base |= {k: 1.0 for k in ("lambda1", "lambda2", "k_p", "l_p", "k_d", "k_d2", "k_f", "gamma_f")}
-    assert check_controller({**base, "adapt": False}, 2, 6)["adapt"] is False
+    assert check_controller({**base, "adapt": False})["adapt"] is False
     with pytest.raises(ConfigError) as e:
-        check_controller({**base, "adapt": 0}, 2, 6)
+        check_controller({**base, "adapt": 0})
     assert e.value.field == "controller.adapt"
 
 
 def test_schema_projection_and_robot_gain_lengths() -> None:
     base = {"type": "friction_tracking"}
-    assert check_controller({**base, "projection": True, "sigma0_lower": 1.0}, 2, 6)["projection"] is True
-    assert len(check_controller({**base, "gamma_theta_robot": [1.0] * 16}, 2, 6)["gamma_theta_robot"]) == 16
+    assert check_controller({**base, "projection": True, "sigma0_lower": 1.0})["projection"] is True
+    assert len(check_controller({**base, "gamma_theta_robot": [1.0] * 16})["gamma_theta_robot"]) == 16
     with pytest.raises(ConfigError) as e:
-        check_controller({**base, "gamma_theta_robot": [1.0] * 9}, 2, 6)
+        check_controller({**base, "gamma_theta_robot": [1.0] * 9})
     assert e.value.field == "controller.gamma_theta_robot"
     with pytest.raises(ConfigError) as e:
-        check_controller({"type": "dsc", "estimates_hat0": [1.0] * 47}, 2, 6)
+        check_controller({"type": "dsc", "estimates_hat0": [1.0] * 47})
     assert e.value.field == "controller.estimates_hat0"
 
 

@@ -149,7 +149,7 @@ from tqdm import tqdm
 from ._native import core
 from .plant import Plant
 from .result import SimResult
-from .scenario_spec import Scenario, ScenarioSource, _override_path, list_scenarios, load_scenario
+from .scenario_spec import Scenario, ScenarioSource, list_scenarios, load_scenario
 
 __all__ = ["Scenario", "ScenarioSource", "list_scenarios", "load_scenario", "run"]
 
@@ -184,9 +184,7 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
     sc = Scenario.load(scenario)
     changes = {f"simulation.{k}": v for k, v in (("mode", mode), ("period", period), ("duration", duration))
                if v is not None}
-    changes.update({_override_path(k, sc): v for k, v in overrides.items()})
-    if changes:
-        sc = sc.with_changes(changes)
+    sc = sc.with_overrides(changes, overrides)
     if sc.plant_kind == "rig":
         from .rig import run_rig
 

@@ -80,6 +80,22 @@ def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
     set_path(data, path, value)
 
 
+def _core_tables(top: Mapping[str, Any], plant: Mapping[str, Any], nominal: Any, rig: bool) -> dict[str, Any]:
+    """The ``controller``, ``reference``, ``simulation`` (and ``rig``) tables, checked and normalized by the
+    core in one call (``cohydra_core::sim::scenario``; defaults filled in, errors naming the field); each
+    table keeps the order of its given keys, the defaults after them."""
+    keys = ("controller", "reference", "simulation") + (("rig",) if rig else ())
+    doc = {k: top[k] for k in keys if k in top}
+    if nominal is not None:
+        doc["controller"] = {**doc["controller"], "nominal": nominal.to_dict()}
+    out = json.loads(pure("validate_scenario", json.dumps(schema.json_text(doc)), json.dumps(plant), rig))
+    for key, table in out.items():
+        given = top.get(key)
+        order = [k for k in given if k in table] if isinstance(given, Mapping) else []
+        out[key] = {**{k: table[k] for k in order}, **{k: v for k, v in table.items() if k not in order}}
+    return out
+
+
 class Scenario(EqualByData):
     """A validated scenario: plant, controller, reference, solver settings and expectations.
 
@@ -104,23 +120,16 @@ class Scenario(EqualByData):
             raise ConfigError('the [rig] table belongs to a rig scenario (plant.kind = "rig")', field="rig")
         plant = schema.check_plant(top.get("plant"))
         self._config = _config_from(plant, base_dir, "plant")
-        n, nc = self._config.n_robots, self._config.n_cylinders
-        controller = schema.check_controller(top["controller"], n, nc)
-        self._nominal = _config_from(controller["nominal"], base_dir, "controller.nominal") \
-            if "nominal" in controller else None
-        reference = schema.check_reference(top["reference"])
-        kind, rtype = controller["type"], reference["type"]
-        allowed = {"proportional": ("step",), "regulating": ("step", "steps")}.get(kind, schema.REFERENCE_TYPES)
-        if rtype not in allowed:
-            raise ConfigError(f"a {kind} controller takes a reference of type {' or '.join(allowed)}, "
-                              f"got {rtype!r}", field="reference.type")
+        controller = schema.table(top["controller"], "controller")
+        nominal = schema.check_config_ref(controller["nominal"], "controller.nominal") if "nominal" in controller else None
+        self._nominal = _config_from(nominal, base_dir, "controller.nominal") if nominal is not None else None
+        tables = _core_tables(top, self._config.to_dict(), self._nominal, rig=False)
+        if nominal is not None:
+            tables["controller"]["nominal"] = nominal
         self._data: dict[str, Any] = {
             **{k: top[k] for k in ("id", "title", "chapter", "thesis_figures", "thesis_reports", "notes") if k in top},
-            "plant": plant, "controller": controller, "reference": reference,
-            "simulation": schema.check_simulation(top["simulation"]),
-            "expect": schema.check_expect(top.get("expect")),
+            "plant": plant, **tables, "expect": schema.check_expect(top.get("expect")),
         }
-        self._check_reference_in_core()
 
     def _init_rig(self, top: dict[str, Any]) -> None:
         """A rig scenario (``plant.kind = "rig"``, thesis Ch. 8; see :mod:`cohydra.rig`)."""
@@ -131,25 +140,18 @@ class Scenario(EqualByData):
         known_keys = ("name", "hydraulics", "actuators", "friction", "object")
         schema.known_keys(fields, known_keys, "plant.")
         self._config = RigConfig(fields)
-        controller = schema.check_rig_controller(top["controller"])
-        self._nominal = RigConfig(controller["nominal"], field="controller.nominal") if "nominal" in controller else None
-        reference = schema.check_reference(top["reference"])
-        if reference["type"] in ("step", "steps"):
-            raise ConfigError("the rig's controllers track a moving reference (travel, sine or ptp)",
-                              field="reference.type")
+        controller = schema.table(top["controller"], "controller")
+        nominal = schema.table(controller["nominal"], "controller.nominal") if "nominal" in controller else None
+        self._nominal = RigConfig({k: v for k, v in nominal.items() if k != "kind"}, field="controller.nominal") \
+            if nominal is not None else None
+        tables = _core_tables(top, self._config.to_dict(), self._nominal, rig=True)
+        if self._nominal is not None:
+            tables["controller"]["nominal"] = self._nominal.to_dict()
         self._data = {
             **{k: top[k] for k in ("id", "title", "chapter", "thesis_figures", "thesis_reports", "notes") if k in top},
             "plant": {"kind": "rig", **self._config.to_dict()},
-            "rig": schema.check_rig_loop(top.get("rig")),
-            "controller": controller, "reference": reference,
-            "simulation": schema.check_rig_simulation(top["simulation"]),
-            "expect": schema.check_expect(top.get("expect")),
+            "rig": tables.pop("rig"), **tables, "expect": schema.check_expect(top.get("expect")),
         }
-        self._check_reference_in_core()
-
-    def _check_reference_in_core(self) -> None:
-        """Let the core validate the reference too (timing limits)."""
-        pure("reference_segments", json.dumps(self._data["reference"]), float(self._data["simulation"]["duration"]))
 
     # ------------------------------------------------------------------ loading
 
@@ -255,6 +257,21 @@ class Scenario(EqualByData):
             _set_path(data, path, copy.deepcopy(value))
         return Scenario(data, source=self._source, base_dir=self._base_dir)
 
+    def with_overrides(self, changes: Mapping[str, Any], overrides: Mapping[str, Any]) -> Scenario:
+        """:meth:`with_changes` of dotted ``changes`` and keyword ``overrides`` of :func:`cohydra.run`
+        (``k_i=0.5``, ``dt=1e-4``, ``plant__changes__object__mass=90``); a bare keyword that is no field
+        of the scenario's controller is reported as an unknown override naming the keyword."""
+        paths = {_override_path(k, self): k for k in overrides}
+        all_changes = {**changes, **{p: overrides[k] for p, k in paths.items()}}
+        try:
+            return self.with_changes(all_changes) if all_changes else self
+        except ConfigError as err:
+            key = paths.get(err.field or "")
+            if key is not None and "__" not in key and "unknown field" in err.message:
+                raise ConfigError(f"unknown override {key!r}: use a simulation or controller field, or a dotted "
+                                  "path with `__` (e.g. plant__changes__object__mass)", field=key) from None
+            raise
+
     def to_toml(self) -> str:
         """The validated scenario as TOML text."""
         return _toml.dumps(self._data, f"cohydra scenario {self.id} (validated, defaults filled in).")
@@ -336,17 +353,12 @@ def load_scenario(source: ScenarioSource) -> Scenario:
 
 
 def _override_path(key: str, scenario: Scenario) -> str:
-    """Map a keyword of :func:`run` to a dotted scenario path."""
+    """Map a keyword of :func:`run` to a dotted scenario path (any other bare keyword is a controller
+    field, which the core checks: see :meth:`Scenario.with_overrides`)."""
     if "__" in key:
         return key.replace("__", ".")
     if key in ("integrator", "dt", "rtol", "atol", "h_max", "max_steps", "record_every"):
         return f"simulation.{key}"
-    if scenario.plant_kind == "rig":
-        if key in schema.RIG_CONTROLLERS[scenario.controller["type"]]:
-            return f"controller.{key}"
-        if key in ("network_delay", "sensors"):
-            return f"rig.{key}"
-    elif key in schema._CONTROLLERS[scenario.controller["type"]]:
-        return f"controller.{key}"
-    raise ConfigError(f"unknown override {key!r}: use a simulation or controller field, "
-                      "or a dotted path with `__` (e.g. plant__changes__object__mass)", field=key)
+    if scenario.plant_kind == "rig" and key in ("network_delay", "sensors"):
+        return f"rig.{key}"
+    return f"controller.{key}"

@@ -9,6 +9,7 @@ mod batch;
 mod friction;
 mod lyapunov;
 mod rig;
+mod scenario;
 mod sim;
 
 use cohydra_core::{Error, Plant, PlantConfig, MAX_CYL};
@@ -232,5 +233,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     batch::register(m)?;
     lyapunov::register(m)?;
     rig::register(m)?;
+    scenario::register(m)?;
     Ok(())
 }

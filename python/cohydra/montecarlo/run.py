@@ -202,14 +202,10 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
 
 
 def _apply_overrides(sc: Scenario, overrides: Mapping[str, Any]) -> Scenario:
-    if not overrides:
-        return sc
-    from ..scenario import _override_path
-
-    changes = {}
-    for k, v in overrides.items():
-        changes[f"simulation.{k}" if k in ("mode", "period", "duration") else _override_path(k, sc)] = v
-    return sc.with_changes(changes)
+    """``sc`` with the keyword overrides of :func:`cohydra.run` (``duration=2``, ``k_i=0.5``) applied."""
+    sim = ("mode", "period", "duration")
+    return sc.with_overrides({f"simulation.{k}": v for k, v in overrides.items() if k in sim},
+                             {k: v for k, v in overrides.items() if k not in sim})
 
 
 def replay(study: Study, index: int, progress: bool = False) -> SimResult:

@@ -184,6 +184,10 @@ impl Regulating {
         } else {
             (vec![], vec![])
         };
+        if cfg.k_i_late.is_some() != cfg.k_i_switch_time.is_some() {
+            let missing = if cfg.k_i_late.is_some() { "controller.k_i_switch_time" } else { "controller.k_i_late" };
+            return Err(Error::config(missing, "k_i_late and k_i_switch_time go together"));
+        }
         check_k_int(cfg.k_int)?;
         let gamma_phi = expand("controller.gamma_phi", &cfg.gamma_phi, 2 * nc).or_else(|_| {
             if cfg.gamma_phi.len() == 2 {

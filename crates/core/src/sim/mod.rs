@@ -6,6 +6,7 @@ pub mod linearize;
 pub mod metrics;
 pub mod rig_loop;
 pub mod sampled;
+pub mod scenario;
 pub mod sensors;
 
 pub use integrator::{Dopri5, Rk4, System};
