@@ -31,7 +31,8 @@ speeds workstation 1's controller uses: its own filtered difference and actuator
 over the network; ``F_fc_hat`` is computed with them). The planar lifting forces and ground
 reaction have no meaning on the horizontal rig and are dropped.
 
-The ``[rig]`` table (:func:`cohydra._scenario_schema.check_rig_loop`, defaults :data:`RIG_LOOP_DEFAULTS`) sets the
+The ``[rig]`` table (:func:`cohydra._scenario_schema.check_rig_loop`, checked by the core's ``RigLoopConfig``;
+its defaults: ``RIG_LOOP_DEFAULTS``, the same as ``check_rig_loop({})``) sets the
 sensors (``sensors.encoder_scale_error``: the relative scale error of each encoder, default
 ``[0.005, 0.002]`` from Section 8.1), the network delay, where the object position comes from
 (``object_position = "actuator1" | "actuator2" | "local"``) and where the receiving workstation
@@ -51,7 +52,7 @@ import numpy as np
 from ._native import core
 from .errors import ConfigError
 from .result import SimResult
-from .rig_config import (RIG_LOOP_DEFAULTS, RigConfig, default_rig_config, is_rig_config_file, load_rig_config,
+from .rig_config import (RigConfig, default_rig_config, is_rig_config_file, load_rig_config,
                          nominal_values)
 from .rig_metrics import rig_channels, rig_metrics, rig_summary
 from ._scenario_schema import check_rig_loop
@@ -61,6 +62,13 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["RigConfig", "RIG_LOOP_DEFAULTS", "check_reference_in_strokes", "check_rig_loop", "default_rig_config", "is_rig_config_file",
            "load_rig_config", "nominal_values", "rig_channels", "rig_metrics", "rig_summary", "run_rig"]
+
+
+def __getattr__(name: str) -> Any:
+    """``RIG_LOOP_DEFAULTS``: the ``[rig]`` table with every default filled in (the core's, computed on use)."""
+    if name == "RIG_LOOP_DEFAULTS":
+        return check_rig_loop({})
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # --------------------------------------------------------------------------- running

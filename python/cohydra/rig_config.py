@@ -20,19 +20,9 @@ from ._native import lugre_stribeck, pure
 from .config import _Dotted, format_path, parse_path
 from .errors import ConfigError
 
-__all__ = ["RigConfig", "RIG_LOOP_DEFAULTS", "MAX_DELAY", "START_TRANSIENT", "default_rig_config",
+__all__ = ["RigConfig", "START_TRANSIENT", "default_rig_config",
            "is_rig_config_file", "load_rig_config", "nominal_values", "stribeck"]
 
-#: Defaults of the ``[rig]`` table (thesis Section 8.1 where it says; noise levels assumed).
-RIG_LOOP_DEFAULTS: dict[str, Any] = {
-    "sensors": {"encoder_resolution": 3.8e-5, "encoder_scale_error": [0.005, 0.002], "velocity_cutoff_hz": 50.0,
-                "pressure_noise": 2.0e4, "load_cell_noise": 2.0, "seed": 0},
-    "network_delay": 1,
-    "object_position": "actuator1",
-    "reference_source": "sender",
-}
-#: The longest network delay the loop accepts (samples).
-MAX_DELAY = 64
 #: Samples after which the rig's errors are reported as ``error_after_start`` (s).
 START_TRANSIENT = 0.5
 

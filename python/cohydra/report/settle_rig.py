@@ -32,7 +32,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from .._native import core
-from ..rig import RIG_LOOP_DEFAULTS
+from ..rig import check_rig_loop
 from ..scenario import load_scenario, run
 from .analysis import PERIOD, period_metrics
 from .figures import new_figure
@@ -368,7 +368,7 @@ def _fig_exp23(d: Mapping[str, Any]) -> Figure:
 def md(ctx: Any) -> list[str]:
     """The section's Markdown."""
     d = ctx.extra["rig"]
-    eps0 = RIG_LOOP_DEFAULTS["sensors"]["encoder_scale_error"]
+    eps0 = check_rig_loop({})["sensors"]["encoder_scale_error"]
     link = {name: ctx.save("rig", name, fn(d)) for name, fn in
             (("spectrum", _fig_spectrum), ("modes", _fig_modes), ("p_gain", _fig_pgain), ("exp2_vs_3", _fig_exp23))}
     L = [f"## {HEADING}", ""]
