@@ -83,3 +83,13 @@ def test_the_metrics_come_with_the_run(counted: collections.Counter[str], scenar
     """A scenario run's metrics are computed by the core with the run, not in a second call."""
     calls, _ = _calls(counted, scenario, duration=0.2)
     assert "run_metrics" not in calls, calls
+
+
+@pytest.mark.parametrize("scenario", ["R1", "R15", "R17"])
+def test_a_scenario_is_validated_in_one_call(counted: collections.Counter[str], scenario: str) -> None:
+    """The controller, reference, simulation (and rig) tables are checked by one call into the core."""
+    pure.cache_clear()
+    counted.clear()
+    cohydra.load_scenario(scenario)
+    assert counted["validate_scenario"] == 1, dict(counted)
+    assert sum(counted.values()) <= 3, dict(counted)  # + the plant's (and a nominal plant's) configuration
