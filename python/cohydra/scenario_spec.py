@@ -80,20 +80,23 @@ def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
     set_path(data, path, value)
 
 
-def _core_tables(top: Mapping[str, Any], plant: Mapping[str, Any], nominal: Any, rig: bool) -> dict[str, Any]:
+def _core_tables(top: Mapping[str, Any], plant: Mapping[str, Any], nominal: Any,
+                 rig: bool) -> tuple[dict[str, Any], dict[str, Any]]:
     """The ``controller``, ``reference``, ``simulation`` (and ``rig``) tables, checked and normalized by the
-    core in one call (``cohydra_core::sim::scenario``; defaults filled in, errors naming the field); each
-    table keeps the order of its given keys, the defaults after them."""
+    core in one call (``cohydra_core::sim::scenario``; defaults filled in, errors naming the field; each
+    table keeps the order of its given keys, the defaults after them), and the controller document the
+    core's factories read (without ``nominal``)."""
     keys = ("controller", "reference", "simulation") + (("rig",) if rig else ())
     doc = {k: top[k] for k in keys if k in top}
     if nominal is not None:
         doc["controller"] = {**doc["controller"], "nominal": nominal.to_dict()}
     out = json.loads(pure("validate_scenario", json.dumps(schema.json_text(doc)), json.dumps(plant), rig))
+    document = out.pop("controller_document")
     for key, table in out.items():
         given = top.get(key)
         order = [k for k in given if k in table] if isinstance(given, Mapping) else []
         out[key] = {**{k: table[k] for k in order}, **{k: v for k, v in table.items() if k not in order}}
-    return out
+    return out, document
 
 
 class Scenario(EqualByData):
@@ -123,7 +126,7 @@ class Scenario(EqualByData):
         controller = schema.table(top["controller"], "controller")
         nominal = schema.check_config_ref(controller["nominal"], "controller.nominal") if "nominal" in controller else None
         self._nominal = _config_from(nominal, base_dir, "controller.nominal") if nominal is not None else None
-        tables = _core_tables(top, self._config.to_dict(), self._nominal, rig=False)
+        tables, self._document = _core_tables(top, self._config.to_dict(), self._nominal, rig=False)
         if nominal is not None:
             tables["controller"]["nominal"] = nominal
         self._data: dict[str, Any] = {
@@ -144,7 +147,7 @@ class Scenario(EqualByData):
         nominal = schema.table(controller["nominal"], "controller.nominal") if "nominal" in controller else None
         self._nominal = RigConfig({k: v for k, v in nominal.items() if k != "kind"}, field="controller.nominal") \
             if nominal is not None else None
-        tables = _core_tables(top, self._config.to_dict(), self._nominal, rig=True)
+        tables, self._document = _core_tables(top, self._config.to_dict(), self._nominal, rig=True)
         if self._nominal is not None:
             tables["controller"]["nominal"] = self._nominal.to_dict()
         self._data = {
@@ -302,20 +305,9 @@ class Scenario(EqualByData):
         raise ConfigError(f"a {ref['type']!r} reference has no step targets", field="reference.type")
 
     def controller_spec(self) -> dict[str, Any]:
-        """The controller JSON document for ``_core.simulate``."""
-        spec = {k: v for k, v in self.controller.items() if k != "nominal"}
-        kind = spec["type"]
-        if self.plant_kind == "rig":
-            spec["reference"] = self.reference
-            if self._nominal is not None:
-                spec["nominal"] = self._nominal.to_dict()
-            return spec
-        if kind == "regulating":
-            spec["targets"] = self.targets()
-        elif kind in schema.TRACKING_TYPES:
-            spec["reference"] = self.reference
-        else:
-            spec["target"] = list(self._data["reference"]["pose"])
+        """The controller JSON document for ``_core.simulate`` (the core's, from the validation: the table
+        with its reference as ``targets``, ``target`` or ``reference``), with the resolved nominal plant."""
+        spec = copy.deepcopy(self._document)
         if self._nominal is not None:
             spec["nominal"] = self._nominal.to_dict()
         return spec

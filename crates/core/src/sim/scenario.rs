@@ -155,7 +155,9 @@ fn missing_named(e: Error) -> Error {
 /// `[controller]` for `plant` tracking `reference` (a normalized [`reference_table`]): its type,
 /// which references it takes, and its fields, checked by building the controller. An optional
 /// `nominal` must hold the resolved plant configuration; it is checked and left out of the result.
-pub fn controller_table(data: Option<&Value>, plant: &ScenarioPlant<'_>, reference: &Value) -> Result<Value> {
+/// Returns the normalized table and the controller document the factories read (the table with the
+/// reference as `targets` (regulating), `target` (the planar P baseline) or `reference`, no `nominal`).
+pub fn controller_table(data: Option<&Value>, plant: &ScenarioPlant<'_>, reference: &Value) -> Result<(Value, Value)> {
     let mut given = object(data, "controller")?;
     given.remove("nominal");
     let kind = match given.get("type") {
@@ -181,21 +183,18 @@ pub fn controller_table(data: Option<&Value>, plant: &ScenarioPlant<'_>, referen
         return Err(Error::config("reference.type", msg));
     }
     let mut spec = given.clone();
-    match (rig, kind.as_str()) {
+    let added = match (rig, kind.as_str()) {
         (false, "regulating") => {
             let targets = match reference {
                 Value::Object(r) if rtype == "steps" => r["times"].as_array().zip(r["poses"].as_array()).map(|(t, p)| t.iter().zip(p).map(|(t, p)| json!([t, p])).collect()).unwrap_or_default(),
                 _ => vec![json!([0.0, reference["pose"]])],
             };
-            spec.insert("targets".into(), Value::Array(targets));
+            ("targets", Value::Array(targets))
         }
-        (false, "proportional") => {
-            spec.insert("target".into(), reference["pose"].clone());
-        }
-        _ => {
-            spec.insert("reference".into(), reference.clone());
-        }
-    }
+        (false, "proportional") => ("target", reference["pose"].clone()),
+        _ => ("reference", reference.clone()),
+    };
+    spec.insert(added.0.into(), added.1.clone());
     if let Some(n) = data.and_then(|d| d.get("nominal")) {
         spec.insert("nominal".into(), n.clone());
     }
@@ -226,16 +225,21 @@ pub fn controller_table(data: Option<&Value>, plant: &ScenarioPlant<'_>, referen
             Err(other) => return Err(other),
         }
     }
-    Ok(floats(Value::Object(given)))
+    let mut document = given.clone();
+    document.insert(added.0.into(), added.1);
+    Ok((floats(Value::Object(given)), floats(Value::Object(document))))
 }
 
 /// The core's tables of a scenario document `doc` for `plant`: `controller`, `simulation`,
-/// `reference` and, for a rig scenario, `rig`, normalized, as one JSON object with those keys.
+/// `reference` and, for a rig scenario, `rig`, normalized, as one JSON object with those keys, and
+/// `controller_document`, the controller as the factories read it (see [`controller_table`]).
 pub fn validate_scenario(doc: &Value, plant: &ScenarioPlant<'_>) -> Result<Value> {
     let rig = matches!(plant, ScenarioPlant::Rig(_));
     let mut out = Map::new();
     let reference = reference_table(doc.get("reference"))?;
-    out.insert("controller".into(), controller_table(doc.get("controller"), plant, &reference)?);
+    let (controller, document) = controller_table(doc.get("controller"), plant, &reference)?;
+    out.insert("controller".into(), controller);
+    out.insert("controller_document".into(), document);
     out.insert("reference".into(), reference);
     out.insert("simulation".into(), simulation_table(doc.get("simulation"), rig)?);
     if rig {
@@ -280,6 +284,7 @@ mod tests {
         assert_eq!(out["simulation"]["integrator"], "dopri5");
         assert_eq!(out["simulation"]["duration"], json!(2.0));
         assert_eq!(out["controller"], json!({"type": "proportional", "gain": 30.0}));
+        assert_eq!(out["controller_document"], json!({"type": "proportional", "gain": 30.0, "target": [1.15, -0.35, 0.0]}));
         assert!(out["simulation"].get("dt").is_none());
         let out = rig(|_| ()).unwrap();
         assert_eq!((out["simulation"]["mode"].as_str(), out["simulation"]["dt"].as_f64()), (Some("sampled"), Some(1e-4)));
