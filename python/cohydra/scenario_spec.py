@@ -99,6 +99,15 @@ def _core_tables(top: Mapping[str, Any], plant: Mapping[str, Any], nominal: Any,
     return out, document
 
 
+def _table(key: str, doc: str) -> Any:
+    """A read-only property: a copy of the table ``key`` of the validated document."""
+    def get(self: Scenario) -> dict[str, Any]:
+        return copy.deepcopy(self._data[key])
+
+    get.__doc__ = doc
+    return property(get)
+
+
 class Scenario(EqualByData):
     """A validated scenario: plant, controller, reference, solver settings and expectations.
 
@@ -203,25 +212,10 @@ class Scenario(EqualByData):
         """Shipped id or file path it was loaded from."""
         return self._source
 
-    @property
-    def controller(self) -> dict[str, Any]:
-        """The validated ``[controller]`` table (a copy)."""
-        return copy.deepcopy(self._data["controller"])
-
-    @property
-    def reference(self) -> dict[str, Any]:
-        """The validated ``[reference]`` table (a copy)."""
-        return copy.deepcopy(self._data["reference"])
-
-    @property
-    def simulation(self) -> dict[str, Any]:
-        """The ``[simulation]`` table with defaults filled in (a copy)."""
-        return copy.deepcopy(self._data["simulation"])
-
-    @property
-    def expect(self) -> dict[str, Any]:
-        """The ``[expect]`` table (a copy)."""
-        return copy.deepcopy(self._data["expect"])
+    controller = _table("controller", "The validated ``[controller]`` table (a copy).")
+    reference = _table("reference", "The validated ``[reference]`` table (a copy).")
+    simulation = _table("simulation", "The ``[simulation]`` table with defaults filled in (a copy).")
+    expect = _table("expect", "The ``[expect]`` table (a copy).")
 
     @property
     def plant_kind(self) -> str:
