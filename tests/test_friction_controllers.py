@@ -53,9 +53,8 @@ def test_dsc_errors_name_the_field(changes: dict, field: str) -> None:
 
 
 def test_nominal_without_lugre_is_refused() -> None:
-    sc = cohydra.load_scenario("R13").with_changes({"plant.changes.friction.model": "viscous"})
-    with pytest.raises(ConfigError, match="friction.model"):
-        cohydra.run(sc, progress=False, duration=0.05)
+    with pytest.raises(ConfigError, match="friction.model"):  # when the scenario is validated
+        cohydra.load_scenario("R13").with_changes({"plant.changes.friction.model": "viscous"})
 
 
 def test_abs_form_is_validated_and_used() -> None:

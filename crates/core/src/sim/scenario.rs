@@ -141,10 +141,11 @@ fn floats(v: Value) -> Value {
     }
 }
 
-/// A missing field reported at the table (`controller`, "missing field `x`") as `controller.x`.
+/// A missing field reported at its table (`controller.abs_form`, "missing field `eps`") as the field
+/// itself (`controller.abs_form.eps`).
 fn missing_named(e: Error) -> Error {
     match e {
-        Error::Config { field, message } if !field.contains('.') && message.starts_with("missing field `") => {
+        Error::Config { field, message } if message.starts_with("missing field `") => {
             let key = message.trim_start_matches("missing field `").split('`').next().unwrap_or_default().to_string();
             Error::config(format!("{field}.{key}"), "is required")
         }
@@ -307,6 +308,8 @@ mod tests {
         assert_eq!(field(planar(|d| d["controller"]["k_int"] = json!(1.0))), "controller.k_int");
         assert_eq!(field(planar(|d| d["controller"] = json!({"gain": 1.0}))), "controller.type");
         assert_eq!(field(planar(|d| d["controller"] = json!({"type": "proportional"}))), "controller.gain");
+        let tanh = json!({"type": "friction_tracking", "abs_form": {"type": "tanh"}});
+        assert_eq!(field(planar(|d| d["controller"] = tanh)), "controller.abs_form.eps");
         assert_eq!(field(rig(|d| d["reference"] = step())), "reference.type");
     }
 
