@@ -15,6 +15,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from ._native import core
 from .errors import ConfigError
 
@@ -153,7 +155,10 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
 
 
 def json_text(value: Any) -> Any:
-    """``value`` for JSON: a non-finite float becomes its text, which the core rejects naming the field."""
+    """``value`` for JSON: numpy scalars and arrays as Python numbers and lists; a non-finite float becomes
+    its text, which the core rejects naming the field."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        value = value.tolist()
     if isinstance(value, float) and not math.isfinite(value):
         return repr(value)
     if isinstance(value, Mapping):
