@@ -144,9 +144,7 @@ def simulate(
         raise ConfigError(f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}", field="integrator")
     gain = _positive("gain", gain)
     duration = _positive("duration", duration)
-    period = _positive("period", period)
-    if period > duration:
-        raise ConfigError(f"the sampling period {period} s exceeds the duration {duration} s", field="period")
+    period = _positive("period", period)  # period ≤ duration and dt ≤ period: the core's SimOptions::validate
     rtol = _positive("rtol", rtol)
     atol = _positive("atol", atol)
     if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
@@ -155,8 +153,6 @@ def simulate(
         step = period / 10.0 if integrator == "rk4" else None
     else:
         step = _positive("dt", dt)
-        if step > period:
-            raise ConfigError(f"the step {step} s exceeds the sampling period {period} s", field="dt")
     goal = [float(v) for v in lift_target(plant.config)] if target is None else _vector3("target", target)
     state0 = plant.initial_state() if x0 is None else plant._check_state(x0, "x0")
 

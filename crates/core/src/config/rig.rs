@@ -191,6 +191,7 @@ impl RigConfig {
         type Check = fn(&str, f64) -> Result<()>;
         let (pos, nonneg): (Check, Check) = (positive, nonneg);
         let h = &self.hydraulics;
+        let (fr, o) = (&self.friction, &self.object);
         for (check, field, v) in [
             (pos, "hydraulics.supply_pressure", h.supply_pressure),
             (nonneg, "hydraulics.return_pressure", h.return_pressure),
@@ -201,6 +202,14 @@ impl RigConfig {
             (pos, "hydraulics.supply_ripple_hz", h.supply_ripple_hz),
             (nonneg, "hydraulics.supply_droop", h.supply_droop),
             (pos, "hydraulics.supply_tau", h.supply_tau),
+            (pos, "friction.sigma0", fr.sigma0),
+            (nonneg, "friction.sigma1", fr.sigma1),
+            (nonneg, "friction.sigma2", fr.sigma2),
+            (pos, "friction.f_st", fr.f_st),
+            (pos, "friction.f_sl", fr.f_sl),
+            (pos, "friction.v_s", fr.v_s),
+            (pos, "object.mass_1", o.mass_1),
+            (pos, "object.mass_2", o.mass_2),
         ] {
             check(field, v)?;
         }
@@ -220,19 +229,6 @@ impl RigConfig {
             if !(a.x0.is_finite() && a.x0 > 0.0 && a.x0 < a.stroke) {
                 return Err(Error::config(f("x0"), format!("must lie inside the stroke (0, {}), got {}", a.stroke, a.x0)));
             }
-        }
-        let (fr, o) = (&self.friction, &self.object);
-        for (check, field, v) in [
-            (pos, "friction.sigma0", fr.sigma0),
-            (nonneg, "friction.sigma1", fr.sigma1),
-            (nonneg, "friction.sigma2", fr.sigma2),
-            (pos, "friction.f_st", fr.f_st),
-            (pos, "friction.f_sl", fr.f_sl),
-            (pos, "friction.v_s", fr.v_s),
-            (pos, "object.mass_1", o.mass_1),
-            (pos, "object.mass_2", o.mass_2),
-        ] {
-            check(field, v)?;
         }
         if !o.rigid {
             pos("object.stiffness", o.stiffness)?;

@@ -91,8 +91,16 @@ impl SimOptions {
         if self.record_every == 0 {
             return Err(Error::config("record_every", "must be at least 1"));
         }
+        if self.period > self.duration {
+            return Err(Error::config("period", format!("the period {} s exceeds the duration {} s", self.period, self.duration)));
+        }
         match self.integrator {
-            IntegratorKind::Rk4 { dt } => pos("dt", dt)?,
+            IntegratorKind::Rk4 { dt } => {
+                pos("dt", dt)?;
+                if dt > self.period {
+                    return Err(Error::config("dt", format!("the step {dt} s exceeds the period {} s", self.period)));
+                }
+            }
             IntegratorKind::Dopri5 { rtol, atol, h_max, .. } => {
                 pos("rtol", rtol)?;
                 pos("atol", atol)?;

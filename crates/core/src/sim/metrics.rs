@@ -460,8 +460,25 @@ impl RunMetrics {
 
 impl Recorder for RunMetrics {
     fn record(&mut self, plant: &dyn PlantModel, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
-        if let Some(tr) = self.trace.as_mut() {
-            tr.record(plant, controller, t, y, u)?;
+        if let Some(mut tr) = self.trace.take() {
+            // the trace has just computed this sample's outputs: fold its row, do not evaluate them again
+            let res = tr.record(plant, controller, t, y, u).and_then(|()| {
+                let (n, nc) = (plant.n_robots(), plant.n_cyl());
+                let last = |v: &[f64], w: usize| v.len() - w;
+                let (e, f) = (&tr.error[last(&tr.error, 3)..], &tr.f_int[last(&tr.f_int, 3)..]);
+                let sample = Sample {
+                    t,
+                    e: [e[0], e[1], e[2]],
+                    f_int: [f[0], f[1], f[2]],
+                    lift: &tr.lift[last(&tr.lift, n)..],
+                    u: &u[..nc],
+                    p_in: &tr.p_in[last(&tr.p_in, nc)..],
+                    p_out: &tr.p_out[last(&tr.p_out, nc)..],
+                };
+                self.push(&sample)
+            });
+            self.trace = Some(tr);
+            return res;
         }
         let ns = plant.n_states();
         let nc = plant.n_cyl();

@@ -64,13 +64,6 @@ pub fn simulation_table(data: Option<&Value>, rig: bool) -> Result<Value> {
     merged.extend(given);
     let table: SimulationTable = from_json_value("simulation", Value::Object(merged.clone()))?;
     table.to_options().map_err(|e| prefixed("simulation", e))?;
-    if table.period > table.duration {
-        let msg = format!("the period {} s exceeds the duration {} s", table.period, table.duration);
-        return Err(Error::config("simulation.period", msg));
-    }
-    if let Some(dt) = table.dt.filter(|dt| *dt > table.period) {
-        return Err(Error::config("simulation.dt", format!("the step {dt} s exceeds the period {} s", table.period)));
-    }
     if rig && table.mode != Mode::Sampled {
         return Err(Error::config("simulation.mode", "the rig's two-workstation loop is sampled only"));
     }
