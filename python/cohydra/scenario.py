@@ -68,10 +68,14 @@ Schema (SI units; unknown keys and bad values raise
     duration = 20.0                # s (required)
     mode = "continuous"            # "sampled" | "continuous" (default continuous, SPEC §4)
     period = 1e-3                  # controller period; in continuous mode the output grid (s)
-    integrator = "dopri5"          # "rk4" (step dt) | "dopri5" (rtol, atol, h_max, max_steps); default dopri5
-    #                                max_steps: stop the run after that many dopri5 steps, accepted and
-    #                                rejected (default 0: no limit); the run keeps what it recorded and
-    #                                metrics["stopped"]["reason"] reads "step limit (N) reached ..."
+    integrator = "dopri5"          # "rk4" (step dt) | "dopri5" (rtol, atol, h_max and the step limits below); default dopri5
+    #                                step limits of dopri5 (a collapsing step ends the run instead of crawling):
+    #                                max_steps: steps over the run, accepted and rejected (default 0: no limit);
+    #                                max_steps_per_period: steps within one period (default 1000);
+    #                                h_min: smallest step after a rejection (default 1e-10 s);
+    #                                on_step_limit: "stop" (default; the run keeps what it recorded and
+    #                                metrics["stopped"]["reason"] reads "step limit (N) reached ... at t = ...;
+    #                                the largest error estimate is in state p_in[2]") or "raise" (SimulationError)
     rtol = 1e-6
     atol = 1e-8
     record_every = 10              # record every k-th period

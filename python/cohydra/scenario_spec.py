@@ -310,7 +310,7 @@ class Scenario(EqualByData):
         """The options JSON document for ``_core.simulate``."""
         sim = self.simulation
         opts = {k: sim[k] for k in ("duration", "period", "integrator", "record_every")}
-        keys = ("dt",) if sim["integrator"] == "rk4" else ("rtol", "atol", "h_max", "max_steps")
+        keys = ("dt",) if sim["integrator"] == "rk4" else ("rtol", "atol", "h_max", *STEP_LIMIT_KEYS)
         opts.update({k: sim[k] for k in keys if k in sim})
         if sim["mode"] != "sampled":  # sampled is the core's default (and all an older core knows)
             opts["mode"] = sim["mode"]
@@ -333,6 +333,10 @@ class Scenario(EqualByData):
                 f"duration={self._data['simulation']['duration']:g} s, mode={self._data['simulation']['mode']})")
 
 
+#: The step-size guards of the adaptive integrator (the core's ``StepLimits``), fields of ``[simulation]``.
+STEP_LIMIT_KEYS = ("max_steps", "max_steps_per_period", "h_min", "on_step_limit")
+
+
 def load_scenario(source: ScenarioSource) -> Scenario:
     """Same as :meth:`Scenario.load`."""
     return Scenario.load(source)
@@ -343,7 +347,7 @@ def _override_path(key: str, scenario: Scenario) -> str:
     field, which the core checks: see :meth:`Scenario.with_overrides`)."""
     if "__" in key:
         return key.replace("__", ".")
-    if key in ("integrator", "dt", "rtol", "atol", "h_max", "max_steps", "record_every"):
+    if key in ("integrator", "dt", "rtol", "atol", "h_max", *STEP_LIMIT_KEYS, "record_every"):
         return f"simulation.{key}"
     if scenario.plant_kind == "rig" and key in ("network_delay", "sensors"):
         return f"rig.{key}"

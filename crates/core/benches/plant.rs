@@ -160,8 +160,8 @@ fn friction_controller_benches(c: &mut Criterion) {
     let x0 = p.static_state(&ctrl.reference.start(), &Vector3::zeros(), false).unwrap();
     let mut group = c.benchmark_group("R15 sampled 1 kHz (15 s simulated)");
     group.sample_size(10);
-    for (name, integrator) in [("dopri5 rtol 1e-5", IntegratorKind::Dopri5 { rtol: 1e-5, atol: 1e-7, h_max: 1e-3, max_steps: 0 }), ("rk4 dt 1 ms", IntegratorKind::Rk4 { dt: 1e-3 })] {
-        let opts = SimOptions { duration: 15.0, period: 1e-3, integrator, record_every: 10, mode: Mode::Sampled, xc_method: XcMethod::Euler };
+    for (name, integrator) in [("dopri5 rtol 1e-5", IntegratorKind::Dopri5 { rtol: 1e-5, atol: 1e-7, h_max: 1e-3 }), ("rk4 dt 1 ms", IntegratorKind::Rk4 { dt: 1e-3 })] {
+        let opts = SimOptions { duration: 15.0, period: 1e-3, integrator, record_every: 10, mode: Mode::Sampled, xc_method: XcMethod::Euler, limits: Default::default() };
         group.bench_function(name, |b| b.iter(|| simulate(&p, &ctrl, &x0, &opts, &mut |_| true).unwrap()));
     }
     group.finish();
@@ -199,7 +199,7 @@ fn rig_benches(c: &mut Criterion) {
     c.bench_function("rig/DSC update (line mechanism)", |b| b.iter(|| ctrl.update(black_box(&m), &xc, &mut u, &mut dxc).unwrap()));
     let mut group = c.benchmark_group("rig R16 (10 s simulated, 1 kHz, two workstations)");
     group.sample_size(10);
-    let opts = SimOptions { duration: 10.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler };
+    let opts = SimOptions { duration: 10.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler, limits: Default::default() };
     let x0 = rig.initial_state();
     group.bench_function("rk4 dt 0.1 ms", |b| b.iter(|| simulate_rig(&rig, &ctrl, &x0, &opts, &RigLoopConfig::default(), &mut |_| true).unwrap()));
     group.finish();

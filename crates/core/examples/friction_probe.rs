@@ -75,8 +75,8 @@ fn main() {
         "rk4" => (Mode::Sampled, XcMethod::Rk4),
         _ => (Mode::Sampled, XcMethod::Euler),
     };
-    let integrator = if std::env::var("RK4").is_ok() { IntegratorKind::Rk4 { dt: period } } else if m == Mode::Continuous { IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3, max_steps: 0 } } else { IntegratorKind::Dopri5 { rtol: 1e-5, atol: 1e-7, h_max: period, max_steps: 0 } };
-    let opts = SimOptions { duration: dur, period, integrator, record_every: 10, mode: m, xc_method: xm };
+    let integrator = if std::env::var("RK4").is_ok() { IntegratorKind::Rk4 { dt: period } } else if m == Mode::Continuous { IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3 } } else { IntegratorKind::Dopri5 { rtol: 1e-5, atol: 1e-7, h_max: period } };
+    let opts = SimOptions { duration: dur, period, integrator, record_every: 10, mode: m, xc_method: xm, limits: Default::default() };
     let t0 = std::time::Instant::now();
     let tr = match simulate(&plant, ctrl.as_ref(), &x0, &opts, &mut |_| true) {
         Ok(t) => t,

@@ -14,7 +14,7 @@ fn main() {
     let target = Vector3::new(1.15, -0.35, 0.0);
     for gain in [50.0, 100.0, 200.0, 400.0, 800.0, 1000.0, 1500.0, 2000.0] {
         let ctrl = Proportional::new(&plant, gain, target).unwrap();
-        let opts = SimOptions { duration: 4.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 10, mode: Default::default(), xc_method: Default::default() };
+        let opts = SimOptions { duration: 4.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 10, mode: Default::default(), xc_method: Default::default(), limits: Default::default() };
         let t0 = std::time::Instant::now();
         match simulate(&plant, &ctrl, &x0, &opts, &mut |_| true) {
             Ok(tr) => {

@@ -21,7 +21,7 @@ fn main() {
     rc.k_int = f(7, 0.0);
     rc.phi_hat0_scale = f(8, 1.0);
     let ctrl = Regulating::new(&cfg, rc).unwrap();
-    let opts = SimOptions { duration: dur, period: 1e-3, integrator: IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3, max_steps: 0 }, record_every: 100, mode: Mode::Continuous, xc_method: Default::default() };
+    let opts = SimOptions { duration: dur, period: 1e-3, integrator: IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3 }, record_every: 100, mode: Mode::Continuous, xc_method: Default::default(), limits: Default::default() };
     let t0 = std::time::Instant::now();
     let tr = simulate(&plant, &ctrl, &x0, &opts, &mut |_| true).unwrap();
     let ns = tr.n_states;

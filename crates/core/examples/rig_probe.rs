@@ -34,7 +34,7 @@ fn main() {
     }
     if kind == "dsc0" { d.k_int = 0.0; }
     let ctrl: Box<dyn Controller> = if kind == "p" { Box::new(ProportionalTracking::new(model, 2000.0, &reference).unwrap()) } else { Box::new(Dsc::with_model(model, d).unwrap()) };
-    let opts = SimOptions { duration: 5.0 * periods, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler };
+    let opts = SimOptions { duration: 5.0 * periods, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler, limits: Default::default() };
     let mut rig = RigLoopConfig { network_delay: delay, ..Default::default() };
     if std::env::var("LOCAL").is_ok() {
         rig.object_position = cohydra_core::sim::ObjectPosition::Local;

@@ -32,8 +32,8 @@ fn main() {
     let dur = if sine { 16.0 } else { 6.0 };
     let opts = SimOptions {
         duration: dur, period: 1e-3,
-        integrator: if sampled { IntegratorKind::Rk4 { dt: 1e-4 } } else { IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3, max_steps: 0 } },
-        record_every: 10, mode: if sampled { Mode::Sampled } else { Mode::Continuous }, xc_method: Default::default(),
+        integrator: if sampled { IntegratorKind::Rk4 { dt: 1e-4 } } else { IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3 } },
+        record_every: 10, mode: if sampled { Mode::Sampled } else { Mode::Continuous }, xc_method: Default::default(), limits: Default::default(),
     };
     let t0 = std::time::Instant::now();
     let tr = match simulate(&plant, &ctrl, &x0, &opts, &mut |_| true) { Ok(t) => t, Err(e) => { println!("{e}"); return; } };

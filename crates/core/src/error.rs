@@ -70,6 +70,20 @@ pub enum Error {
         /// Simulated time when the loop noticed the request (s).
         t: f64,
     },
+    /// The adaptive integrator hit one of its step limits (`StepLimits`: the smallest step, the step
+    /// budget of the run or of a period) at simulated time `t`: the closed loop is too stiff for the
+    /// method, or unstable.
+    #[error("{message} at t = {t:.6} s")]
+    StepLimit {
+        /// Simulated time reached (s).
+        t: f64,
+        /// The step size when the limit was hit (s).
+        h: f64,
+        /// Index of the state with the largest scaled error estimate in the last step (the stiffest).
+        state: usize,
+        /// Which limit, with its value; the loops add the state's name.
+        message: String,
+    },
     /// A simulation could not continue.
     #[error("simulation failed at t = {t:.6} s: {message}")]
     Simulation {

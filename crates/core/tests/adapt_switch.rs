@@ -29,7 +29,7 @@ fn run(plant: &Plant, ctrl: &dyn Controller, start: [f64; 3], duration: f64, mod
     let x0 = plant.static_state(&Vector3::from(start), &Vector3::zeros(), false).unwrap();
     let opts = match mode {
         Mode::Continuous => common::continuous(duration, 1e-6, 1e-8, 5),
-        Mode::Sampled => SimOptions { duration, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 5, mode: Mode::Sampled, xc_method: XcMethod::Euler },
+        Mode::Sampled => SimOptions { duration, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 5, mode: Mode::Sampled, xc_method: XcMethod::Euler, limits: Default::default() },
     };
     let tr = simulate(plant, ctrl, &x0, &opts, &mut |_| true).unwrap();
     assert!(tr.stopped.is_none(), "{:?}", tr.stopped);

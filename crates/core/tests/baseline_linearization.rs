@@ -177,7 +177,7 @@ fn print_at_reached_equilibrium() {
     let x0 = p.initial_state().unwrap();
     for gain in [30.0, 100.0, 200.0, 400.0] {
         let ctrl = Proportional::new(&p, gain, target).unwrap();
-        let opts = SimOptions { duration: 20.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1000, mode: Default::default(), xc_method: Default::default() };
+        let opts = SimOptions { duration: 20.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1000, mode: Default::default(), xc_method: Default::default(), limits: Default::default() };
         let tr = simulate(&p, &ctrl, &x0, &opts, &mut |_| true).unwrap();
         let ns = tr.n_states;
         let xf = &tr.state[(tr.len() - 1) * ns..];

@@ -10,7 +10,7 @@ use cohydra_core::Error;
 use nalgebra::Vector3;
 
 fn options(duration: f64) -> SimOptions {
-    SimOptions { duration, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: Default::default() }
+    SimOptions { duration, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: Default::default(), limits: Default::default() }
 }
 
 #[test]

@@ -136,7 +136,7 @@ fn tight_run(mode: Mode, bounds: (f64, f64)) -> (Dsc, cohydra_core::sim::Traject
     let x0 = plant.static_state(&pose, &nalgebra::Vector3::zeros(), false).unwrap();
     let opts = match mode {
         Mode::Continuous => common::continuous(1.0, 1e-6, 1e-8, 1),
-        Mode::Sampled => SimOptions { duration: 1.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler },
+        Mode::Sampled => SimOptions { duration: 1.0, period: 1e-3, integrator: IntegratorKind::Rk4 { dt: 1e-4 }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler, limits: Default::default() },
     };
     let tr = simulate(&plant, &ctrl, &x0, &opts, &mut |_| true).unwrap();
     assert!(tr.stopped.is_none(), "{:?}", tr.stopped);

@@ -39,7 +39,7 @@ fn ideal_rig() -> RigConfig {
 }
 
 fn sampled(duration: f64, dt: f64) -> SimOptions {
-    SimOptions { duration, period: 1e-3, integrator: IntegratorKind::Rk4 { dt }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler }
+    SimOptions { duration, period: 1e-3, integrator: IntegratorKind::Rk4 { dt }, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler, limits: Default::default() }
 }
 
 /// max |e_x| after `t_from` (m) and the internal-force range (N).
@@ -322,7 +322,7 @@ fn loop_jacobian_is_the_derivative_of_the_one_sample_map() {
     let e0 = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 0, 1e-6).unwrap_err().to_string();
     assert!(e0.contains("k_star"), "{e0}");
     let mut adaptive = opts;
-    adaptive.integrator = cohydra_core::sim::IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-4, max_steps: 0 };
+    adaptive.integrator = cohydra_core::sim::IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-4 };
     let ed = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &adaptive, &l, 500, 1e-6).unwrap_err().to_string();
     assert!(ed.contains("rk4"), "{ed}");
     let (j1, n) = loop_jacobian(&rig, &ctrl, &rig.initial_state(), &opts, &l, 1250, 1e-6).unwrap();

@@ -30,7 +30,7 @@ pub(crate) fn py_err(e: Error) -> PyErr {
             Error::Config { field, .. } => ("ConfigError", Some(field.clone())),
             Error::InfeasibleInitialState { .. } => ("ConfigError", Some("initial".to_string())),
             Error::Shape { .. } | Error::NonFinite { .. } | Error::Unreachable { .. } => ("StateError", None),
-            Error::Simulation { .. } | Error::Interrupted { .. } => ("SimulationError", None),
+            Error::Simulation { .. } | Error::StepLimit { .. } | Error::Interrupted { .. } => ("SimulationError", None),
         };
         match errors.getattr(cls) {
             Ok(c) => {

@@ -11,4 +11,4 @@ pub mod simulation;
 pub use json::from_json_value;
 pub use plant::*;
 pub use rig::RigConfig;
-pub use simulation::{IntegratorKind, IntegratorName, Mode, SimOptions, SimulationTable, XcMethod};
+pub use simulation::{IntegratorKind, IntegratorName, Mode, OnStepLimit, SimOptions, SimulationTable, StepLimits, XcMethod};

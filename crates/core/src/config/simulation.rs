@@ -27,13 +27,46 @@ pub enum IntegratorKind {
         atol: f64,
         /// Largest step (s).
         h_max: f64,
-        /// Most steps (accepted and rejected) over the whole run before the run stops with
-        /// "step limit reached"; 0 (the default) is no limit. A deterministic guard against a
-        /// run whose step size collapses without underflowing (e.g. just before an estimated
-        /// inertia turns indefinite), where the run would otherwise crawl for hours.
-        #[serde(default)]
-        max_steps: u64,
     },
+}
+
+/// What a run does when the adaptive integrator hits one of its [`StepLimits`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnStepLimit {
+    /// End the run early, keeping what was recorded (`stopped_reason` names the limit, the time and
+    /// the state with the largest error estimate).
+    #[default]
+    Stop,
+    /// Fail the run with [`Error::StepLimit`] (`cohydra.SimulationError`).
+    Raise,
+}
+
+/// Guards of the adaptive integrator against a step size that collapses (a stiff or unstable closed
+/// loop): the run ends, deterministically and with the reason, instead of crawling for hours.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepLimits {
+    /// Smallest step the step-size controller may propose after a rejected step (s).
+    pub h_min: f64,
+    /// Most steps (accepted and rejected) over the whole run; 0 is no limit.
+    pub max_steps: u64,
+    /// Most steps (accepted and rejected) within one controller period; 0 is no limit.
+    pub max_steps_per_period: u64,
+    /// Stop the run (default) or raise when a limit is hit.
+    pub on_step_limit: OnStepLimit,
+}
+
+/// Default [`StepLimits::h_min`]: 1e-10 s, seven orders below the 1 ms controller period.
+pub const DEFAULT_H_MIN: f64 = 1e-10;
+/// Default [`StepLimits::max_steps_per_period`]: 1000 steps (an average step of a microsecond at the 1 ms
+/// period; the shipped scenarios take 1 to 20).
+pub const DEFAULT_MAX_STEPS_PER_PERIOD: u64 = 1000;
+
+impl Default for StepLimits {
+    fn default() -> Self {
+        StepLimits { h_min: DEFAULT_H_MIN, max_steps: 0, max_steps_per_period: DEFAULT_MAX_STEPS_PER_PERIOD, on_step_limit: OnStepLimit::Stop }
+    }
 }
 
 /// Sampled-data or continuous closed loop.
@@ -80,6 +113,9 @@ pub struct SimOptions {
     /// Controller-state update in sampled mode.
     #[serde(default)]
     pub xc_method: XcMethod,
+    /// Step-size guards of the adaptive integrator.
+    #[serde(default)]
+    pub limits: StepLimits,
 }
 
 impl SimOptions {
@@ -101,10 +137,14 @@ impl SimOptions {
                     return Err(Error::config("dt", format!("the step {dt} s exceeds the period {} s", self.period)));
                 }
             }
-            IntegratorKind::Dopri5 { rtol, atol, h_max, .. } => {
+            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
                 pos("rtol", rtol)?;
                 pos("atol", atol)?;
                 pos("h_max", h_max)?;
+                pos("h_min", self.limits.h_min)?;
+                if self.limits.h_min >= h_max.min(self.period) {
+                    return Err(Error::config("h_min", format!("the smallest step {} s must be below the largest step {} s", self.limits.h_min, h_max.min(self.period))));
+                }
             }
         }
         Ok(())
@@ -130,6 +170,12 @@ fn d_rtol() -> f64 {
 }
 fn d_atol() -> f64 {
     1e-8
+}
+fn d_max_steps_per_period() -> u64 {
+    DEFAULT_MAX_STEPS_PER_PERIOD
+}
+fn d_h_min() -> f64 {
+    DEFAULT_H_MIN
 }
 fn d_record_every() -> usize {
     1
@@ -162,6 +208,15 @@ pub struct SimulationTable {
     /// dopri5 step budget over the run (0, the default: no limit).
     #[serde(default)]
     pub max_steps: u64,
+    /// dopri5 step budget per controller period (0: no limit); default 1000.
+    #[serde(default = "d_max_steps_per_period")]
+    pub max_steps_per_period: u64,
+    /// dopri5 smallest step after a rejection (s); default 1e-10.
+    #[serde(default = "d_h_min")]
+    pub h_min: f64,
+    /// `"stop"` (default: the run ends early with the reason) or `"raise"` when a step limit is hit.
+    #[serde(default)]
+    pub on_step_limit: OnStepLimit,
     /// Record every k-th sample; default 1.
     #[serde(default = "d_record_every")]
     pub record_every: usize,
@@ -178,9 +233,10 @@ impl SimulationTable {
     pub fn to_options(&self) -> Result<SimOptions> {
         let integrator = match self.integrator {
             IntegratorName::Rk4 => IntegratorKind::Rk4 { dt: self.dt.unwrap_or(self.period / 10.0) },
-            IntegratorName::Dopri5 => IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period), max_steps: self.max_steps },
+            IntegratorName::Dopri5 => IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
         };
-        let o = SimOptions { duration: self.duration, period: self.period, integrator, record_every: self.record_every, mode: self.mode, xc_method: self.xc_method };
+        let limits = StepLimits { h_min: self.h_min, max_steps: self.max_steps, max_steps_per_period: self.max_steps_per_period, on_step_limit: self.on_step_limit };
+        let o = SimOptions { duration: self.duration, period: self.period, integrator, record_every: self.record_every, mode: self.mode, xc_method: self.xc_method, limits };
         o.validate()?;
         Ok(o)
     }
@@ -201,7 +257,8 @@ mod tests {
         assert_eq!(o.integrator, IntegratorKind::Rk4 { dt: 1e-4 });
         assert_eq!((o.record_every, o.mode, o.xc_method), (1, Mode::Sampled, XcMethod::Euler));
         let d = table(r#"{"duration": 2.0, "integrator": "dopri5", "period": 0.002}"#).to_options().unwrap();
-        assert_eq!(d.integrator, IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 0.002, max_steps: 0 });
+        assert_eq!(d.integrator, IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 0.002 });
+        assert_eq!(d.limits, StepLimits::default());
     }
 
     #[test]

@@ -220,7 +220,7 @@ mod tests {
             integrator: IntegratorKind::Rk4 { dt: 1e-4 },
             record_every: 7,
             mode: Mode::Sampled,
-            xc_method: Default::default(),
+            xc_method: Default::default(), limits: Default::default(),
         };
         (plant, ctrl, x0, opts)
     }

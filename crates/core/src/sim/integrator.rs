@@ -2,6 +2,7 @@
 //! with a PI step-size controller. Both keep their stage buffers from
 //! construction on, so a step allocates nothing.
 
+use crate::config::StepLimits;
 use crate::error::{Error, Result};
 
 /// An ODE right-hand side ẏ = f(t, y).
@@ -70,16 +71,17 @@ pub struct Dopri5 {
     pub atol: f64,
     /// Largest step (s).
     pub h_max: f64,
-    /// Smallest step before giving up (s).
-    pub h_min: f64,
+    /// Step-size guards: smallest step after a rejection, step budgets of the run and of one
+    /// [`Dopri5::integrate`] call (one controller period); hitting one is [`Error::StepLimit`].
+    pub limits: StepLimits,
     /// Step-size carried between calls (s); 0 = choose automatically.
     pub h: f64,
     /// Accepted steps so far.
     pub n_accepted: usize,
     /// Rejected steps so far.
     pub n_rejected: usize,
-    /// Most steps (accepted + rejected) before [`Dopri5::integrate`] gives up; 0 = no limit.
-    pub max_steps: u64,
+    /// Index of the state with the largest scaled error in the last attempted step.
+    pub worst: usize,
     k: [Vec<f64>; 7],
     y1: Vec<f64>,
     tmp: Vec<f64>,
@@ -127,11 +129,11 @@ impl Dopri5 {
             rtol,
             atol,
             h_max,
-            h_min: 1e-14,
+            limits: StepLimits::default(),
             h: 0.0,
             n_accepted: 0,
             n_rejected: 0,
-            max_steps: 0,
+            worst: 0,
             k: std::array::from_fn(|_| vec![0.0; n]),
             y1: vec![0.0; n],
             tmp: vec![0.0; n],
@@ -171,7 +173,12 @@ impl Dopri5 {
         Ok((100.0 * h0).min(h1).min(self.h_max))
     }
 
-    /// Integrate from t0 to t1 in place, adapting the step.
+    fn limit(&self, t: f64, message: String) -> Error {
+        Error::StepLimit { t, h: self.h, state: self.worst, message }
+    }
+
+    /// Integrate from t0 to t1 in place, adapting the step; [`Error::StepLimit`] when a limit of
+    /// [`Dopri5::limits`] is hit.
     pub fn integrate<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64]) -> Result<()> {
         let mut t = t0;
         if !self.fsal_valid {
@@ -182,10 +189,16 @@ impl Dopri5 {
             self.h = self.initial_step(sys, t, y)?;
         }
         let mut last = false;
+        let lim = self.limits;
+        let mut in_call = 0u64;
         while !last {
-            if self.max_steps > 0 && (self.n_accepted + self.n_rejected) as u64 >= self.max_steps {
-                return Err(Error::Simulation { t, message: format!("step limit ({}) reached in the adaptive integrator (step {:.3e} s)", self.max_steps, self.h) });
+            if lim.max_steps > 0 && (self.n_accepted + self.n_rejected) as u64 >= lim.max_steps {
+                return Err(self.limit(t, format!("step limit ({}) reached in the adaptive integrator (step {:.3e} s)", lim.max_steps, self.h)));
             }
+            if lim.max_steps_per_period > 0 && in_call >= lim.max_steps_per_period {
+                return Err(self.limit(t, format!("step limit per period ({}) reached in the adaptive integrator (step {:.3e} s)", lim.max_steps_per_period, self.h)));
+            }
+            in_call += 1;
             let mut h = self.h.min(self.h_max);
             if t + h >= t1 - 1e-12 * t1.abs().max(1.0) {
                 h = t1 - t;
@@ -209,8 +222,8 @@ impl Dopri5 {
                 self.n_rejected += 1;
                 let fac = (err.powf(0.2) / 0.9).clamp(1.0, 5.0);
                 self.h = h / fac;
-                if self.h < self.h_min {
-                    return Err(Error::Simulation { t, message: format!("step size underflow ({:.3e} s) in the adaptive integrator", self.h) });
+                if self.h < lim.h_min {
+                    return Err(self.limit(t, format!("step size {:.3e} s below h_min ({:.3e} s)", self.h, lim.h_min)));
                 }
             }
         }
@@ -241,11 +254,17 @@ impl Dopri5 {
         sys.rhs(t + h, &self.tmp, &mut self.k[5])?;
         stage(&self.k, &mut self.y1, &[(0, A71), (2, A73), (3, A74), (4, A75), (5, A76)]);
         sys.rhs(t + h, &self.y1, &mut self.k[6])?;
-        let mut err = 0.0f64;
+        let (mut err, mut worst) = (0.0f64, 0.0f64);
         for i in 0..n {
             let e = h * (E1 * self.k[0][i] + E3 * self.k[2][i] + E4 * self.k[3][i] + E5 * self.k[4][i] + E6 * self.k[5][i] + E7 * self.k[6][i]);
             let sc = self.atol + self.rtol * y[i].abs().max(self.y1[i].abs());
-            err += (e / sc).powi(2);
+            let r = (e / sc).powi(2);
+            err += r;
+            // a NaN estimate is the worst of all
+            if r > worst || (r.is_nan() && !worst.is_nan()) {
+                worst = r;
+                self.worst = i;
+            }
         }
         let err = (err / n as f64).sqrt();
         Ok((err, err.is_finite() && err <= 1.0))
@@ -326,12 +345,13 @@ mod tests {
     fn dopri5_step_limit_stops_the_run() {
         let sys = Osc(2.0 * std::f64::consts::PI);
         let mut dp = Dopri5::new(2, 1e-8, 1e-10, 1e-3);
-        dp.max_steps = 50;
+        dp.limits.max_steps = 50;
         let mut y = [1.0, 0.0];
         let err = dp.integrate(&sys, 0.0, 1.0, &mut y).unwrap_err().to_string();
         assert!(err.contains("step limit (50)"), "{err}");
         assert_eq!((dp.n_accepted + dp.n_rejected) as u64, 50);
         let mut free = Dopri5::new(2, 1e-8, 1e-10, 1e-3);
+        free.limits.max_steps_per_period = 0;
         let mut y = [1.0, 0.0];
         free.integrate(&sys, 0.0, 1.0, &mut y).unwrap();
         assert!(free.n_accepted >= 1000, "h_max 1 ms over 1 s takes at least 1000 steps");

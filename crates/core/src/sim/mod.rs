@@ -13,5 +13,5 @@ pub use integrator::{Dopri5, Rk4, System};
 pub use linearize::{linearize, Linearization};
 pub use metrics::{planned_end, run_metrics, Channels, RunMetrics};
 pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
-pub use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
+pub use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, StepLimits, XcMethod};
 pub use sampled::{simulate, Trajectory};

@@ -13,7 +13,7 @@
 
 use nalgebra::Vector3;
 
-use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
+use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, XcMethod};
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::PlantModel;
@@ -235,29 +235,44 @@ impl System for ClosedLoop<'_> {
 
 pub(crate) enum Stepper {
     Rk4(Rk4, f64),
-    Dopri5(Dopri5),
+    /// The adaptive method, the names of the states it integrates (for a step-limit message) and
+    /// what a step limit does.
+    Dopri5(Dopri5, Vec<String>, OnStepLimit),
 }
 
 impl Stepper {
-    pub(crate) fn new(kind: IntegratorKind, n: usize, period: f64) -> Self {
-        match kind {
-            IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(n), dt.min(period)),
-            IntegratorKind::Dopri5 { rtol, atol, h_max, max_steps } => {
-                let mut dp = Dopri5::new(n, rtol, atol, h_max.min(period));
-                dp.max_steps = max_steps;
-                Stepper::Dopri5(dp)
+    /// The integrator of `opts` for the states named `names`.
+    pub(crate) fn new(opts: &SimOptions, names: Vec<String>) -> Self {
+        match opts.integrator {
+            IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(names.len()), dt.min(opts.period)),
+            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
+                let mut dp = Dopri5::new(names.len(), rtol, atol, h_max.min(opts.period));
+                dp.limits = opts.limits;
+                Stepper::Dopri5(dp, names, opts.limits.on_step_limit)
             }
         }
     }
 
+    /// Advance from t0 to t1. A step limit names the stiffest state and, with
+    /// [`OnStepLimit::Stop`], becomes an [`Error::Simulation`] (the loop ends the run early).
     pub(crate) fn advance<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], fresh_rhs: bool) -> Result<()> {
         match self {
             Stepper::Rk4(rk, dt) => rk.integrate(sys, t0, t1, y, *dt),
-            Stepper::Dopri5(dp) => {
+            Stepper::Dopri5(dp, names, on_limit) => {
                 if fresh_rhs {
                     dp.invalidate();
                 }
-                dp.integrate(sys, t0, t1, y)
+                dp.integrate(sys, t0, t1, y).map_err(|e| match e {
+                    Error::StepLimit { t, h, state, message } => {
+                        let name = names.get(state).map_or("?", String::as_str);
+                        let message = format!("{message}; the largest error estimate is in state {name}");
+                        match on_limit {
+                            OnStepLimit::Stop => Error::Simulation { t, message: format!("{message} (at t = {t:.6} s)") },
+                            OnStepLimit::Raise => Error::StepLimit { t, h, state, message },
+                        }
+                    }
+                    other => other,
+                })
             }
         }
     }
@@ -265,7 +280,7 @@ impl Stepper {
     pub(crate) fn steps(&self, n_periods: usize, period: f64) -> (usize, usize) {
         match self {
             Stepper::Rk4(_, dt) => (n_periods * (period / dt).ceil() as usize, 0),
-            Stepper::Dopri5(dp) => (dp.n_accepted, dp.n_rejected),
+            Stepper::Dopri5(dp, ..) => (dp.n_accepted, dp.n_rejected),
         }
     }
 }
@@ -303,8 +318,8 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
         _ => Vec::new(),
     };
     let mut stepper = match opts.mode {
-        Mode::Sampled => Stepper::new(opts.integrator, ns, opts.period),
-        Mode::Continuous => Stepper::new(opts.integrator, ns + nxc, opts.period),
+        Mode::Sampled => Stepper::new(opts, plant.state_names()),
+        Mode::Continuous => Stepper::new(opts, [plant.state_names(), controller.state_names()].concat()),
     };
     sample_loop(n_samples, opts.period, tr, progress, |k, t, tr| {
         if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {

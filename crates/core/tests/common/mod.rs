@@ -57,10 +57,10 @@ pub fn continuous(duration: f64, rtol: f64, atol: f64, record_every: usize) -> c
     cohydra_core::sim::SimOptions {
         duration,
         period: 1e-3,
-        integrator: cohydra_core::sim::IntegratorKind::Dopri5 { rtol, atol, h_max: 1e-3, max_steps: 0 },
+        integrator: cohydra_core::sim::IntegratorKind::Dopri5 { rtol, atol, h_max: 1e-3 },
         record_every,
         mode: cohydra_core::sim::Mode::Continuous,
-        xc_method: Default::default(),
+        xc_method: Default::default(), limits: Default::default(),
     }
 }
 
