@@ -93,3 +93,50 @@ def test_a_scenario_is_validated_in_one_call(counted: collections.Counter[str], 
     cohydra.load_scenario(scenario)
     assert counted["validate_scenario"] == 1, dict(counted)
     assert sum(counted.values()) <= 3, dict(counted)  # + the plant's (and a nominal plant's) configuration
+
+
+# --------------------------------------------------------------------------- no panic crosses the boundary
+
+def test_a_panic_in_the_core_is_a_simulation_error() -> None:
+    """A panic inside a bound function arrives as cohydra.SimulationError (not pyo3's PanicException,
+    a BaseException that `except Exception` does not catch)."""
+    with pytest.raises(cohydra.SimulationError, match=r"internal error \(panic\): boom 42"):
+        core()._panic_for_test("boom 42")
+
+
+def test_every_bound_function_is_guarded() -> None:
+    """Every `#[pyfunction]` and every function of a `#[pymethods]` block wraps its body in `guard(…)`
+    (which turns a panic into a SimulationError); the check finds an unguarded function."""
+    import pathlib
+    import re
+
+    src = pathlib.Path(__file__).resolve().parents[1] / "crates" / "pybind" / "src"
+
+    def bodies(text: str) -> list[tuple[str, str]]:
+        out = []
+        starts = [m.end() for m in re.finditer(r"^#\[pyfunction\]", text, re.M)]
+        for m in re.finditer(r"^#\[pymethods\]\s*\nimpl[^{]*\{", text, re.M):
+            block_end = re.compile(r"^\}", re.M).search(text, m.end()).start()
+            starts += [f.start() for f in re.finditer(r"^    (?:pub(?:\(crate\))? )?fn ", text[:block_end], re.M) if f.start() > m.end()]
+        for s in starts:
+            f = re.compile(r"\bfn\s+(\w+)").search(text, s)
+            depth, j = 0, f.end()
+            while True:  # the body's opening brace: the first `{` outside the parameter list
+                c = text[j]
+                depth += c == "("
+                depth -= c == ")"
+                if c == "{" and depth == 0:
+                    break
+                j += 1
+            out.append((f.group(1), text[j + 1:j + 200]))
+        return out
+
+    found = {}
+    for path in sorted(src.glob("*.rs")):
+        for name, body in bodies(path.read_text(encoding="utf-8")):
+            found[f"{path.name}:{name}"] = bool(re.match(r"\s*guard\(", body))
+    assert len(found) >= 30, found  # all of them were seen
+    unguarded = [k for k, ok in found.items() if not ok]
+    assert not unguarded, unguarded
+    # the check can fail
+    assert not bodies("#[pyfunction]\nfn f(x: usize) -> PyResult<()> {\n    Ok(())\n}\n")[0][1].lstrip().startswith("guard(")

@@ -19,8 +19,9 @@ from __future__ import annotations
 
 from importlib import metadata as _metadata
 
+from .cancel import CancelToken
 from .config import Config, available_configs, load_config
-from .errors import CohydraError, ConfigError, SimulationError, StateError
+from .errors import CohydraError, ConfigError, Interrupted, SimulationError, StateError
 from .linearize import Linearization, linearize
 from .montecarlo import Study, montecarlo, replay
 from .plant import Plant
@@ -55,8 +56,10 @@ __all__ = [
     "Scenario",
     "list_scenarios",
     "load_scenario",
+    "CancelToken",
     "CohydraError",
     "ConfigError",
+    "Interrupted",
     "StateError",
     "SimulationError",
     "__version__",

@@ -10,7 +10,10 @@ working:
   such as ``robots[1].link_masses[2]``.
 * :class:`StateError` (``ValueError``): a state or input array has the wrong
   shape or holds a non-finite value.
-* :class:`SimulationError` (``RuntimeError``): a simulation could not continue.
+* :class:`SimulationError` (``RuntimeError``): a simulation could not continue
+  (also an internal error of the core, reported as "internal error (panic): …").
+* :class:`Interrupted` (a :class:`SimulationError`): a run was stopped through its
+  :class:`cohydra.CancelToken` (``cancel()``, or a trigger set in advance).
 
 The Rust bindings import this module and raise these classes as
 ``ConfigError(message, field)`` and ``StateError(message)`` /
@@ -21,7 +24,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["CohydraError", "ConfigError", "StateError", "SimulationError"]
+__all__ = ["CohydraError", "ConfigError", "StateError", "SimulationError", "Interrupted"]
 
 
 class CohydraError(Exception):
@@ -60,3 +63,8 @@ class StateError(CohydraError, ValueError):
 
 class SimulationError(CohydraError, RuntimeError):
     """A simulation could not continue (integrator failure, unreachable pose...)."""
+
+
+class Interrupted(SimulationError):
+    """A run stopped through its :class:`cohydra.CancelToken` (``cancel()`` or a trigger); nothing is
+    wrong with the model. The message gives the simulated time reached."""

@@ -50,6 +50,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from ._native import core
+from .cancel import CancelToken
+from .cancel import inner as cancel_inner
 from .errors import ConfigError
 from .result import SimResult
 from .rig_config import (RigConfig, default_rig_config, is_rig_config_file, load_rig_config,
@@ -88,8 +90,9 @@ def check_reference_in_strokes(cfg: RigConfig, reference: Mapping[str, Any], dur
                               field="reference")
 
 
-def run_rig(sc: Scenario, progress: bool = True) -> SimResult:
-    """Run a rig scenario through ``_core.simulate_rig`` (at rest at the start, as the thesis's runs)."""
+def run_rig(sc: Scenario, progress: bool = True, cancel: CancelToken | None = None) -> SimResult:
+    """Run a rig scenario through ``_core.simulate_rig`` (at rest at the start, as the thesis's runs);
+    ``cancel`` as for :func:`cohydra.run`."""
     from tqdm import tqdm
 
     from ._common import progress_callback as _progress_callback
@@ -100,7 +103,7 @@ def run_rig(sc: Scenario, progress: bool = True) -> SimResult:
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id} (rig)", unit="%", leave=False)
     try:
         raw = core().simulate_rig(cfg.to_json(), json.dumps(spec), json.dumps(opts), json.dumps(loop),
-                                  None, _progress_callback(bar), json.dumps(spec["reference"]))
+                                  None, _progress_callback(bar), json.dumps(spec["reference"]), cancel_inner(cancel))
     finally:
         bar.close()
     x0, _ = core().rig_initial_state(cfg.to_json())

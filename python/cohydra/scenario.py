@@ -152,6 +152,8 @@ from tqdm import tqdm
 
 from ._native import core
 from .plant import Plant
+from .cancel import CancelToken
+from .cancel import inner as cancel_inner
 from .result import SimResult
 from .scenario_spec import Scenario, ScenarioSource, list_scenarios, load_scenario
 
@@ -159,7 +161,8 @@ __all__ = ["Scenario", "ScenarioSource", "list_scenarios", "load_scenario", "run
 
 
 def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = None,
-        period: float | None = None, duration: float | None = None, **overrides: Any) -> SimResult:
+        period: float | None = None, duration: float | None = None, cancel: CancelToken | None = None,
+        **overrides: Any) -> SimResult:
     """Run a scenario and return its result.
 
     Parameters
@@ -171,6 +174,9 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
     mode, period, duration:
         Override ``simulation.mode`` (``"sampled"`` / ``"continuous"``), ``simulation.period`` (s)
         and ``simulation.duration`` (s).
+    cancel:
+        A :class:`~cohydra.CancelToken`: cancelling it (or its ``at_time`` trigger) stops the run with
+        :class:`~cohydra.errors.Interrupted`; Ctrl-C cancels it too.
     **overrides:
         Further changes: simulation fields (``rtol=1e-7``), controller fields of the scenario's
         controller type (``k_i=0.5``), or any dotted path written with ``__``
@@ -184,7 +190,10 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
         For an invalid scenario or override (naming the field).
     SimulationError
         If the simulation cannot start or continue.
+    Interrupted
+        If ``cancel`` was cancelled during the run.
     """
+    token = cancel_inner(cancel)
     sc = Scenario.load(scenario)
     changes = {f"simulation.{k}": v for k, v in (("mode", mode), ("period", period), ("duration", duration))
                if v is not None}
@@ -192,7 +201,7 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
     if sc.plant_kind == "rig":
         from .rig import run_rig
 
-        return run_rig(sc, progress=progress)
+        return run_rig(sc, progress=progress, cancel=cancel)
     plant = Plant(sc.plant_config)
     x0 = sc.initial_state(plant)
     spec, opts = sc.controller_spec(), sc.options()
@@ -201,7 +210,7 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id}", unit="%", leave=False)
     try:
         raw = core().simulate(plant._inner, x0, json.dumps(spec), json.dumps(opts), _progress_callback(bar),
-                              json.dumps(sc.reference))
+                              json.dumps(sc.reference), token)
     finally:
         bar.close()
     ctrl_info = {k: v for k, v in spec.items() if k != "nominal"}

@@ -274,7 +274,7 @@ fn encoder_scale_errors_make_p_control_fight_independently_of_the_gain() {
 #[test]
 fn batch_metrics_of_a_rig_run_equal_the_trajectory() {
     use cohydra_core::sim::batch::{run_one_rig, RunMetrics, Status};
-    use std::sync::atomic::AtomicBool;
+    use cohydra_core::sim::CancelToken;
     let cfg = RigConfig::default();
     let rig = RigPlant::new(&cfg).unwrap();
     let ctrl = Dsc::with_model(LineModel::new(&cfg, None).unwrap(), table_8_1(travel())).unwrap();
@@ -282,8 +282,8 @@ fn batch_metrics_of_a_rig_run_equal_the_trajectory() {
     let l = RigLoopConfig::default();
     let tr = simulate_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, &mut |_| true).unwrap();
     let (e, lo, hi) = metrics(&tr, 0.0);
-    let m = RunMetrics::new(&rig, &opts, &[], None).with_trace(&rig, &ctrl, &opts);
-    let out = run_one_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, m, &AtomicBool::new(false)).unwrap();
+    let m = RunMetrics::new(&rig, &opts, &[], None).with_trace(&rig, &ctrl, &opts).unwrap();
+    let out = run_one_rig(&rig, &ctrl, &rig.initial_state(), &opts, &l, m, &CancelToken::new()).unwrap();
     assert_eq!(out.status, Status::Ok);
     let get = |k: &str| out.metrics.iter().find(|(n, _)| n == k).map(|(_, v)| *v).unwrap_or_else(|| panic!("no metric {k}"));
     assert!((get("max_abs_error.x") - e).abs() <= 1e-12 * e, "{} vs {e}", get("max_abs_error.x"));

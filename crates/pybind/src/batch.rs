@@ -1,12 +1,14 @@
 //! Monte-Carlo batches from Python (`cohydra.montecarlo`).
 //!
-//! `BatchRun(workers, traces)` starts a background thread that holds no GIL
+//! `BatchRun(workers, traces, cancel=None)` starts a background thread that holds no GIL
 //! and runs samples on a rayon pool of `workers` threads (0: one per core) as
 //! they are queued with `submit(index, …)` (so Python can prepare the next
 //! samples while the first ones run). Python polls `done()` for a progress
-//! bar; `cancel()` stops it (queued samples are skipped, running ones are
+//! bar and `take()` for the samples finished since the last call (to write them
+//! out as they complete); `cancel()` — or the `CancelToken` given, by `cancel()` or its
+//! trigger after N finished samples — stops it (queued samples are skipped, running ones are
 //! interrupted); `join()` closes the queue, waits with the GIL released and
-//! returns `(index, dict)` for every sample that finished.
+//! returns `(index, dict)` for every finished sample not yet taken.
 //!
 //! A job is four JSON documents: the plant configuration, the controller (as
 //! for `_core.simulate`, with its `nominal` configuration), the simulation
@@ -16,7 +18,7 @@
 //! configuration and it runs through the two-workstation loop (no traces: replay it instead).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Sender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -25,7 +27,7 @@ use cohydra_core::model::rig::{RigConfig, RigPlant};
 use cohydra_core::sim::batch::{run_one, run_one_rig, run_stream, BatchControl, RunMetrics, RunOutcome};
 use cohydra_core::config::from_json_value;
 use cohydra_core::control::reference::{Reference, ReferenceConfig};
-use cohydra_core::sim::RigLoopConfig;
+use cohydra_core::sim::{CancelToken, RigLoopConfig};
 use cohydra_core::{Plant, PlantConfig};
 use nalgebra::Vector3;
 use pyo3::exceptions::PyRuntimeError;
@@ -33,10 +35,14 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde_json::Value;
 
+use crate::cancel::CancelToken as PyCancelToken;
 use crate::sim::{build_controller, parse_options, trajectory_dict};
+use crate::{guard, panic_message};
 
 type Job = (String, String, String, String);
-type Finished = Result<Vec<(usize, RunOutcome)>, String>;
+type Finished = Result<(), String>;
+/// Finished samples not yet handed to Python.
+type Pending = Arc<Mutex<Vec<(usize, RunOutcome)>>>;
 
 fn extra_x0(plant: &Plant, v: &Value) -> Result<Vec<f64>, String> {
     match v.get("x0") {
@@ -73,7 +79,7 @@ fn extra_segments(v: &Value) -> Result<Vec<(f64, f64, String)>, String> {
 
 /// A rig sample (the extras carry `"rig": {sensors, network_delay, object_position}`): the rig plant,
 /// its controller and the two-workstation loop, from the rest state.
-fn run_rig_job(job: &Job, rig: &Value, traces: bool, cancel: &AtomicBool) -> Option<RunOutcome> {
+fn run_rig_job(job: &Job, rig: &Value, traces: bool, cancel: &CancelToken) -> Option<RunOutcome> {
     let (plant_json, controller_json, options_json, extra_json) = job;
     let setup = || -> Result<_, String> {
         let cfg: RigConfig = serde_json::from_str(plant_json).map_err(|e| format!("plant: {e}"))?;
@@ -97,15 +103,12 @@ fn run_rig_job(job: &Job, rig: &Value, traces: bool, cancel: &AtomicBool) -> Opt
     };
     match catch_unwind(AssertUnwindSafe(work)) {
         Ok(out) => out,
-        Err(p) => {
-            let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
-            Some(RunOutcome::failed(format!("internal error (panic): {msg}")))
-        }
+        Err(p) => Some(RunOutcome::failed(format!("internal error (panic): {}", panic_message(p.as_ref())))),
     }
 }
 
 /// Build and run one sample; every failure becomes a `failed` outcome naming its cause.
-fn run_job(job: &Job, traces: bool, cancel: &AtomicBool) -> Option<RunOutcome> {
+fn run_job(job: &Job, traces: bool, cancel: &CancelToken) -> Option<RunOutcome> {
     let (plant_json, controller_json, options_json, extra_json) = job;
     if let Ok(extra) = serde_json::from_str::<Value>(extra_json) {
         if let Some(rig) = extra.get("rig") {
@@ -128,17 +131,17 @@ fn run_job(job: &Job, traces: bool, cancel: &AtomicBool) -> Option<RunOutcome> {
         Ok((plant, opts, ctrl, x0, segments, limit)) => {
             let mut metrics = RunMetrics::new(&plant, &opts, &segments, limit);
             if traces {
-                metrics = metrics.with_trace(&plant, ctrl.as_ref(), &opts);
+                metrics = match metrics.with_trace(&plant, ctrl.as_ref(), &opts) {
+                    Ok(m) => m,
+                    Err(e) => return Some(RunOutcome::failed(e.to_string())),
+                };
             }
             run_one(&plant, ctrl.as_ref(), &x0, &opts, metrics, cancel)
         }
     };
     match catch_unwind(AssertUnwindSafe(work)) {
         Ok(out) => out,
-        Err(p) => {
-            let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
-            Some(RunOutcome::failed(format!("internal error (panic): {msg}")))
-        }
+        Err(p) => Some(RunOutcome::failed(format!("internal error (panic): {}", panic_message(p.as_ref())))),
     }
 }
 
@@ -146,6 +149,7 @@ fn run_job(job: &Job, traces: bool, cancel: &AtomicBool) -> Option<RunOutcome> {
 #[pyclass(frozen, module = "cohydra._core")]
 struct BatchRun {
     control: Arc<BatchControl>,
+    pending: Pending,
     sender: Mutex<Option<Sender<(usize, Job)>>>,
     submitted: AtomicUsize,
     handle: Mutex<Option<JoinHandle<Finished>>>,
@@ -153,81 +157,110 @@ struct BatchRun {
 
 #[pymethods]
 impl BatchRun {
-    /// Start the batch thread with `workers` threads (0: one per core); `traces` keeps full trajectories.
+    /// Start the batch thread with `workers` threads (0: one per core); `traces` keeps full trajectories;
+    /// `cancel` (a `CancelToken`) stops the batch when cancelled (default: a token of its own).
     #[new]
-    #[pyo3(signature = (workers=0, traces=false))]
-    fn new(workers: usize, traces: bool) -> PyResult<Self> {
-        let control = Arc::new(BatchControl::default());
-        let ctl = Arc::clone(&control);
-        let (tx, rx) = channel::<(usize, Job)>();
-        let handle = std::thread::Builder::new()
-            .name("cohydra-batch".into())
-            .spawn(move || run_stream(rx, workers, &ctl, |_, job| run_job(&job, traces, &ctl.cancel)).map_err(|e| e.to_string()))
-            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the batch thread: {e}")))?;
-        Ok(BatchRun { control, sender: Mutex::new(Some(tx)), submitted: AtomicUsize::new(0), handle: Mutex::new(Some(handle)) })
+    #[pyo3(signature = (workers=0, traces=false, cancel=None))]
+    fn new(workers: usize, traces: bool, cancel: Option<PyRef<'_, PyCancelToken>>) -> PyResult<Self> {
+        guard(|| {
+            let token = cancel.map_or_else(|| Arc::new(CancelToken::new()), |c| Arc::clone(&c.inner));
+            let control = Arc::new(BatchControl::with_token(token));
+            let pending: Pending = Arc::default();
+            let (ctl, out) = (Arc::clone(&control), Arc::clone(&pending));
+            let (tx, rx) = channel::<(usize, Job)>();
+            let handle = std::thread::Builder::new()
+                .name("cohydra-batch".into())
+                .spawn(move || {
+                    // a finished sample goes to `pending` before it is counted, so `take()` after `done()` sees it
+                    let job = |i: usize, job: Job| run_job(&job, traces, &ctl.cancel).map(|o| out.lock().unwrap_or_else(|e| e.into_inner()).push((i, o)));
+                    run_stream(rx, workers, &ctl, job).map(|_| ()).map_err(|e| e.to_string())
+                })
+                .map_err(|e| PyRuntimeError::new_err(format!("cannot start the batch thread: {e}")))?;
+            Ok(BatchRun { control, pending, sender: Mutex::new(Some(tx)), submitted: AtomicUsize::new(0), handle: Mutex::new(Some(handle)) })
+        })
+    }
+
+    /// `[(index, dict), …]` of the samples finished since the last `take()` (or since the start), sorted by index.
+    fn take<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        guard(|| outcomes_list(py, std::mem::take(&mut *self.pending.lock().unwrap_or_else(|e| e.into_inner()))))
     }
 
     /// Queue sample `index` (its four JSON documents); it starts as soon as a thread is free.
     fn submit(&self, index: usize, plant: String, controller: String, options: String, extra: String) -> PyResult<()> {
-        let guard = self.sender.lock().unwrap();
-        let tx = guard.as_ref().ok_or_else(|| PyRuntimeError::new_err("the batch is closed"))?;
-        tx.send((index, (plant, controller, options, extra))).map_err(|_| PyRuntimeError::new_err("the batch thread has ended"))?;
-        self.submitted.fetch_add(1, Ordering::Relaxed);
-        Ok(())
+        guard(|| {
+            let guard = self.sender.lock().unwrap();
+            let tx = guard.as_ref().ok_or_else(|| PyRuntimeError::new_err("the batch is closed"))?;
+            tx.send((index, (plant, controller, options, extra))).map_err(|_| PyRuntimeError::new_err("the batch thread has ended"))?;
+            self.submitted.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        })
     }
 
     /// No more samples: the batch ends when the queued ones are done.
-    fn close(&self) {
-        self.sender.lock().unwrap().take();
+    fn close(&self) -> PyResult<()> {
+        guard(|| {
+            self.sender.lock().unwrap().take();
+            Ok(())
+        })
     }
 
     /// Samples finished so far.
-    fn done(&self) -> usize {
-        self.control.done.load(Ordering::Relaxed)
+    fn done(&self) -> PyResult<usize> {
+        guard(|| Ok(self.control.done.load(Ordering::Relaxed)))
     }
 
     /// Samples queued so far.
-    fn submitted(&self) -> usize {
-        self.submitted.load(Ordering::Relaxed)
+    fn submitted(&self) -> PyResult<usize> {
+        guard(|| Ok(self.submitted.load(Ordering::Relaxed)))
     }
 
     /// Whether the batch thread has ended (closed and all samples done, or cancelled and closed).
-    fn finished(&self) -> bool {
-        self.handle.lock().unwrap().as_ref().is_none_or(|h| h.is_finished())
+    fn finished(&self) -> PyResult<bool> {
+        guard(|| Ok(self.handle.lock().unwrap().as_ref().is_none_or(|h| h.is_finished())))
     }
 
     /// Stop: queued samples are skipped, running ones interrupted; also closes the queue.
-    fn cancel(&self) {
-        self.control.cancel.store(true, Ordering::Relaxed);
-        self.close();
+    fn cancel(&self) -> PyResult<()> {
+        guard(|| {
+            self.control.cancel.cancel();
+            self.close()
+        })
     }
 
     /// Close the queue, wait for the batch (GIL released) and return `[(index, dict), …]` for the
-    /// samples that finished, sorted by index.
+    /// samples that finished and were not taken by `take()`, sorted by index.
     fn join<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        self.close();
-        let handle = self.handle.lock().unwrap().take().ok_or_else(|| PyRuntimeError::new_err("the batch was already joined"))?;
-        let res = py.detach(|| handle.join());
-        let outcomes = match res {
-            Ok(Ok(v)) => v,
-            Ok(Err(msg)) => return Err(PyRuntimeError::new_err(msg)),
-            Err(_) => return Err(PyRuntimeError::new_err("the batch thread panicked")),
-        };
-        let out = PyList::empty(py);
-        for (i, o) in outcomes {
-            out.append((i, outcome_dict(py, o)?))?;
-        }
-        Ok(out)
+        guard(|| {
+            self.close()?;
+            let handle = self.handle.lock().unwrap().take().ok_or_else(|| PyRuntimeError::new_err("the batch was already joined"))?;
+            let res = py.detach(|| handle.join());
+            match res {
+                Ok(Ok(())) => {}
+                Ok(Err(msg)) => return Err(PyRuntimeError::new_err(msg)),
+                Err(_) => return Err(PyRuntimeError::new_err("the batch thread panicked")),
+            };
+            self.take(py)
+        })
     }
 }
 
 impl Drop for BatchRun {
     fn drop(&mut self) {
-        self.control.cancel.store(true, Ordering::Relaxed);
+        self.control.cancel.cancel();
         if let Ok(mut s) = self.sender.lock() {
             s.take();
         }
     }
+}
+
+/// The Python list of finished samples, sorted by index.
+fn outcomes_list<'py>(py: Python<'py>, mut outcomes: Vec<(usize, RunOutcome)>) -> PyResult<Bound<'py, PyList>> {
+    outcomes.sort_by_key(|(i, _)| *i);
+    let out = PyList::empty(py);
+    for (i, o) in outcomes {
+        out.append((i, outcome_dict(py, o)?))?;
+    }
+    Ok(out)
 }
 
 fn outcome_dict<'py>(py: Python<'py>, o: RunOutcome) -> PyResult<Bound<'py, PyDict>> {

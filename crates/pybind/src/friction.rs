@@ -12,6 +12,7 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::guard;
 use crate::{config_err, py_err};
 
 /// Keys of `params`, and whether each must be strictly positive (else ≥ 0).
@@ -73,24 +74,26 @@ fn lugre_response<'py>(
     dt: f64,
     v: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Response<'py>> {
-    let p = lugre_params(params)?;
-    finite("z0", z0)?;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(config_err("dt", format!("must be positive and finite, got {dt}")));
-    }
-    let v: Vec<f64> = match v.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => v.as_array().iter().copied().collect(),
-    };
-    if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(py_err(Error::NonFinite { what: "v".into(), index, name: format!("v[{index}]"), value }));
-    }
-    let work: f64 = v.windows(2).map(|w| lugre_substeps(&p, dt, w[0], w[1]) as f64).sum();
-    if work > MAX_SUBSTEPS {
-        return Err(config_err("dt", format!("profile needs {work:.3e} RK4 sub-steps (limit {MAX_SUBSTEPS:.0e}): reduce dt·|v|·sigma0/f_sl or the length")));
-    }
-    let (z, f) = py.detach(|| integrate_lugre(&p, z0, dt, &v));
-    Ok((PyArray1::from_vec(py, z), PyArray1::from_vec(py, f)))
+    guard(|| {
+        let p = lugre_params(params)?;
+        finite("z0", z0)?;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(config_err("dt", format!("must be positive and finite, got {dt}")));
+        }
+        let v: Vec<f64> = match v.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => v.as_array().iter().copied().collect(),
+        };
+        if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(py_err(Error::NonFinite { what: "v".into(), index, name: format!("v[{index}]"), value }));
+        }
+        let work: f64 = v.windows(2).map(|w| lugre_substeps(&p, dt, w[0], w[1]) as f64).sum();
+        if work > MAX_SUBSTEPS {
+            return Err(config_err("dt", format!("profile needs {work:.3e} RK4 sub-steps (limit {MAX_SUBSTEPS:.0e}): reduce dt·|v|·sigma0/f_sl or the length")));
+        }
+        let (z, f) = py.detach(|| integrate_lugre(&p, z0, dt, &v));
+        Ok((PyArray1::from_vec(py, z), PyArray1::from_vec(py, f)))
+    })
 }
 
 /// LuGre friction force and bristle rate at piston speed `v` (m/s) and bristle state `z` (m).
@@ -99,10 +102,12 @@ fn lugre_response<'py>(
 #[pyfunction]
 #[pyo3(signature = (params, v, z))]
 fn lugre_eval(params: &Bound<'_, PyDict>, v: f64, z: f64) -> PyResult<(f64, f64)> {
-    let p = lugre_params(params)?;
-    finite("v", v)?;
-    finite("z", z)?;
-    Ok(Friction::LuGre(p).eval(v, z))
+    guard(|| {
+        let p = lugre_params(params)?;
+        finite("v", v)?;
+        finite("z", z)?;
+        Ok(Friction::LuGre(p).eval(v, z))
+    })
 }
 
 /// Add the friction functions to the extension module.
@@ -111,15 +116,17 @@ fn lugre_eval(params: &Bound<'_, PyDict>, v: f64, z: f64) -> PyResult<(f64, f64)
 /// more keys: only the six LuGre ones are read).
 #[pyfunction]
 fn lugre_stribeck<'py>(py: Python<'py>, params: &Bound<'py, PyDict>, v: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let only = PyDict::new(py);
-    for (key, _) in KEYS {
-        if let Some(x) = params.get_item(key)? {
-            only.set_item(key, x)?;
+    guard(|| {
+        let only = PyDict::new(py);
+        for (key, _) in KEYS {
+            if let Some(x) = params.get_item(key)? {
+                only.set_item(key, x)?;
+            }
         }
-    }
-    let p = lugre_params(&only)?;
-    let v = v.as_array();
-    Ok(PyArray1::from_vec(py, v.iter().map(|x| p.stribeck(*x)).collect()))
+        let p = lugre_params(&only)?;
+        let v = v.as_array();
+        Ok(PyArray1::from_vec(py, v.iter().map(|x| p.stribeck(*x)).collect()))
+    })
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

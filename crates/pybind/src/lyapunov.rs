@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
 
+use crate::guard;
 use crate::{arr1, config_err, py_err, RsPlant};
 
 /// V2, its exact rate, the right-hand side of (6.30) and the conditions of (6.30) per row of
@@ -23,15 +24,17 @@ pub(crate) fn lyapunov_accel_feedback<'py>(
     xc: PyReadonlyArray2<'py, f64>,
     gamma_scale: Option<(String, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let v: Value = serde_json::from_str(controller_json).map_err(|e| config_err("controller", e.to_string()))?;
-    let (t, state, xc) = (t.as_slice()?.to_vec(), state.as_array().iter().copied().collect::<Vec<f64>>(), xc.as_array().iter().copied().collect::<Vec<f64>>());
-    let p = &plant.inner;
-    let out = py.detach(|| core_lyapunov(p, &v, &t, &state, &xc, gamma_scale.as_ref().map(|(b, f)| (b.as_str(), *f)))).map_err(py_err)?;
-    let d = PyDict::new(py);
-    for (name, v) in COLUMNS.iter().zip(out) {
-        d.set_item(*name, arr1(py, v))?;
-    }
-    Ok(d)
+    guard(|| {
+        let v: Value = serde_json::from_str(controller_json).map_err(|e| config_err("controller", e.to_string()))?;
+        let (t, state, xc) = (t.as_slice()?.to_vec(), state.as_array().iter().copied().collect::<Vec<f64>>(), xc.as_array().iter().copied().collect::<Vec<f64>>());
+        let p = &plant.inner;
+        let out = py.detach(|| core_lyapunov(p, &v, &t, &state, &xc, gamma_scale.as_ref().map(|(b, f)| (b.as_str(), *f)))).map_err(py_err)?;
+        let d = PyDict::new(py);
+        for (name, v) in COLUMNS.iter().zip(out) {
+            d.set_item(*name, arr1(py, v))?;
+        }
+        Ok(d)
+    })
 }
 
 /// Register the functions of this file.

@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::Value;
 
+use crate::guard;
 use crate::sim::{from_value, parse_options, run_detached, run_dict};
 use crate::{arr2, config_err, py_err};
 
@@ -43,7 +44,7 @@ pub(crate) fn build(plant_cfg: &RigConfig, text: &str) -> PyResult<Box<dyn Contr
 /// state (default: the rig's rest state); with `reference_json` (the run's reference) the dict holds
 /// the run's `metrics`.
 #[pyfunction]
-#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, x0=None, progress=None, reference_json=None))]
+#[pyo3(signature = (plant_json, controller_json, options_json, rig_json, x0=None, progress=None, reference_json=None, cancel=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_rig<'py>(
     py: Python<'py>,
@@ -54,17 +55,20 @@ fn simulate_rig<'py>(
     x0: Option<PyReadonlyArray1<'py, f64>>,
     progress: Option<Py<PyAny>>,
     reference_json: Option<&str>,
+    cancel: Option<PyRef<'py, crate::cancel::CancelToken>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (plant, ctrl, opts, rig) = rig_run(plant_json, controller_json, options_json, rig_json)?;
-    let x0 = match x0 {
-        Some(a) => a.as_slice()?.to_vec(),
-        None => plant.initial_state(),
-    };
-    let (res, wall) = run_detached(py, progress, |cb| core_simulate_rig(&plant, ctrl.as_ref(), &x0, &opts, &rig, cb))?;
-    let tr = res.map_err(py_err)?;
-    let d = run_dict(py, tr, wall, plant.u_max(), reference_json)?;
-    d.set_item("state_names", PlantModel::state_names(&plant))?;
-    Ok(d)
+    guard(|| {
+        let (plant, ctrl, opts, rig) = rig_run(plant_json, controller_json, options_json, rig_json)?;
+        let x0 = match x0 {
+            Some(a) => a.as_slice()?.to_vec(),
+            None => plant.initial_state(),
+        };
+        let (res, wall) = run_detached(py, progress, cancel, opts.duration, |cb| core_simulate_rig(&plant, ctrl.as_ref(), &x0, &opts, &rig, cb))?;
+        let tr = res.map_err(py_err)?;
+        let d = run_dict(py, tr, wall, plant.u_max(), reference_json)?;
+        d.set_item("state_names", PlantModel::state_names(&plant))?;
+        Ok(d)
+    })
 }
 
 /// The one-sample map of the two-workstation loop linearized at sample
@@ -85,24 +89,30 @@ fn rig_run(plant_json: &str, controller_json: &str, options_json: &str, rig_json
 #[pyfunction]
 #[pyo3(signature = (plant_json, controller_json, options_json, rig_json, k_star, rel=1e-6))]
 fn rig_loop_jacobian<'py>(py: Python<'py>, plant_json: &str, controller_json: &str, options_json: &str, rig_json: &str, k_star: usize, rel: f64) -> PyResult<Bound<'py, PyAny>> {
-    let (plant, ctrl, opts, rig) = rig_run(plant_json, controller_json, options_json, rig_json)?;
-    let x0 = plant.initial_state();
-    let (jac, n) = py.detach(|| cohydra_core::sim::rig_loop::loop_jacobian(&plant, ctrl.as_ref(), &x0, &opts, &rig, k_star, rel)).map_err(py_err)?;
-    arr2(py, jac, n)
+    guard(|| {
+        let (plant, ctrl, opts, rig) = rig_run(plant_json, controller_json, options_json, rig_json)?;
+        let x0 = plant.initial_state();
+        let (jac, n) = py.detach(|| cohydra_core::sim::rig_loop::loop_jacobian(&plant, ctrl.as_ref(), &x0, &opts, &rig, k_star, rel)).map_err(py_err)?;
+        arr2(py, jac, n)
+    })
 }
 
 /// The rig's rest state and its state names.
 #[pyfunction]
 fn rig_initial_state<'py>(py: Python<'py>, plant_json: &str) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<String>)> {
-    let plant = RigPlant::new(&rig_config(plant_json, "plant")?).map_err(py_err)?;
-    Ok((PyArray1::from_vec(py, plant.initial_state()), PlantModel::state_names(&plant)))
+    guard(|| {
+        let plant = RigPlant::new(&rig_config(plant_json, "plant")?).map_err(py_err)?;
+        Ok((PyArray1::from_vec(py, plant.initial_state()), PlantModel::state_names(&plant)))
+    })
 }
 
 /// The rig configuration with every default filled in (JSON).
 #[pyfunction]
 fn rig_config_normalized(plant_json: &str) -> PyResult<String> {
-    let cfg = rig_config(plant_json, "plant")?;
-    serde_json::to_string(&cfg).map_err(|e| config_err("plant", e.to_string()))
+    guard(|| {
+        let cfg = rig_config(plant_json, "plant")?;
+        serde_json::to_string(&cfg).map_err(|e| config_err("plant", e.to_string()))
+    })
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -2,7 +2,7 @@
 //! JSON), Python controllers (a callable driving the same loop), reference
 //! trajectories.
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use cohydra_core::config::from_json_value;
 use cohydra_core::control::spec::{planar_controller, regulating_controller};
@@ -19,6 +19,8 @@ use pyo3::types::{PyDict, PyList};
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
+use crate::guard;
+use crate::cancel::CancelToken;
 use crate::{arr1, arr2, arr3, config_err, py_err, RsPlant};
 
 pub(crate) fn parse_options(text: &str) -> PyResult<SimOptions> {
@@ -111,28 +113,38 @@ pub(crate) fn run_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64, u_max: f
     Ok(d)
 }
 
-/// Run `work` with the GIL released, handing it a progress callback that calls `progress(fraction)`
-/// (with the GIL held only for the call) and checks for Ctrl-C; returns the result and the wall time,
-/// or the Python error that stopped it.
-pub(crate) fn run_detached<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, work: impl FnOnce(&mut dyn FnMut(f64) -> bool) -> T + Send) -> PyResult<(T, f64)> {
+/// Run `work` (a run of `duration` s) with the GIL released, handing it a progress callback that calls
+/// `progress(fraction)` (with the GIL held only for the call), checks for Ctrl-C and polls `cancel`
+/// (its time trigger at the simulated time reached); Ctrl-C cancels the token too. Returns the result
+/// and the wall time, or the Python error (KeyboardInterrupt, an error of the callback) that stopped it.
+pub(crate) fn run_detached<T: Send>(
+    py: Python<'_>,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'_, CancelToken>>,
+    duration: f64,
+    work: impl FnOnce(&mut dyn FnMut(f64) -> bool) -> T + Send,
+) -> PyResult<(T, f64)> {
+    let token = cancel.map(|c| Arc::clone(&c.inner));
     let mut interrupt: Option<PyErr> = None;
     let (res, wall) = py.detach(|| {
         let start = std::time::Instant::now();
         let mut cb = |f: f64| {
-            Python::attach(|py| {
+            let stop = Python::attach(|py| {
                 let r = match &progress {
                     Some(cb) => cb.call1(py, (f,)).map(|_| ()),
                     None => Ok(()),
                 }
                 .and_then(|_| py.check_signals());
-                match r {
-                    Ok(()) => true,
-                    Err(e) => {
-                        interrupt = Some(e);
-                        false
-                    }
+                r.err()
+            });
+            if let Some(e) = stop {
+                if let Some(t) = &token {
+                    t.cancel();
                 }
-            })
+                interrupt = Some(e);
+                return false;
+            }
+            token.as_ref().is_none_or(|t| t.keep_going(f * duration))
         };
         let r = work(&mut cb);
         (r, start.elapsed().as_secs_f64())
@@ -143,9 +155,9 @@ pub(crate) fn run_detached<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>,
     Ok((res, wall))
 }
 
-/// Run `ctrl` on the plant with the GIL released; progress and Ctrl-C may stop it.
-fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opts: SimOptions, progress: Option<Py<PyAny>>) -> PyResult<(Result<Trajectory, Error>, f64)> {
-    run_detached(py, progress, |cb| core_simulate(p, ctrl, &x0, &opts, cb))
+/// Run `ctrl` on the plant with the GIL released; progress, Ctrl-C and `cancel` may stop it.
+fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opts: SimOptions, progress: Option<Py<PyAny>>, cancel: Option<PyRef<'py, CancelToken>>) -> PyResult<(Result<Trajectory, Error>, f64)> {
+    run_detached(py, progress, cancel, opts.duration, |cb| core_simulate(p, ctrl, &x0, &opts, cb))
 }
 
 /// Run the closed loop with a built-in controller.
@@ -154,14 +166,27 @@ fn run<'py>(py: Python<'py>, p: &Plant, ctrl: &dyn Controller, x0: Vec<f64>, opt
 /// `options_json`: `{"duration", "period", "integrator": "rk4"|"dopri5", "dt", "rtol", "atol", "h_max", "record_every", "mode": "sampled"|"continuous"}`.
 /// `progress(fraction)` is called about a hundred times, with the GIL held only for the call.
 /// With `reference_json` (the run's reference) the dict holds the run's `metrics` ([`run_dict`]).
+/// `cancel` (a `CancelToken`) stops the run with `cohydra.Interrupted` when cancelled.
 #[pyfunction]
-#[pyo3(signature = (plant, x0, controller_json, options_json, progress=None, reference_json=None))]
-fn simulate<'py>(py: Python<'py>, plant: &RsPlant, x0: PyReadonlyArray1<'py, f64>, controller_json: &str, options_json: &str, progress: Option<Py<PyAny>>, reference_json: Option<&str>) -> PyResult<Bound<'py, PyDict>> {
-    let x0 = x0.as_slice()?.to_vec();
-    let opts = parse_options(options_json)?;
-    let ctrl = build_controller(&plant.inner, controller_json)?;
-    let (res, wall) = run(py, &plant.inner, ctrl.as_ref(), x0, opts, progress)?;
-    run_dict(py, res.map_err(py_err)?, wall, PlantModel::u_max(&plant.inner), reference_json)
+#[pyo3(signature = (plant, x0, controller_json, options_json, progress=None, reference_json=None, cancel=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    plant: &RsPlant,
+    x0: PyReadonlyArray1<'py, f64>,
+    controller_json: &str,
+    options_json: &str,
+    progress: Option<Py<PyAny>>,
+    reference_json: Option<&str>,
+    cancel: Option<PyRef<'py, CancelToken>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let x0 = x0.as_slice()?.to_vec();
+        let opts = parse_options(options_json)?;
+        let ctrl = build_controller(&plant.inner, controller_json)?;
+        let (res, wall) = run(py, &plant.inner, ctrl.as_ref(), x0, opts, progress, cancel)?;
+        run_dict(py, res.map_err(py_err)?, wall, PlantModel::u_max(&plant.inner), reference_json)
+    })
 }
 
 /// A controller written in Python: `callback(measurement: dict, xc: ndarray)`
@@ -255,7 +280,7 @@ impl Controller for PyController {
 
 /// Run the closed loop with a controller written in Python (see `cohydra.simulate_python`).
 #[pyfunction]
-#[pyo3(signature = (plant, x0, callback, options_json, n_states=0, xc0=None, reference=None, contact_forces=false, progress=None))]
+#[pyo3(signature = (plant, x0, callback, options_json, n_states=0, xc0=None, reference=None, contact_forces=false, progress=None, cancel=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_callback<'py>(
     py: Python<'py>,
@@ -268,19 +293,22 @@ fn simulate_callback<'py>(
     reference: Option<Py<PyAny>>,
     contact_forces: bool,
     progress: Option<Py<PyAny>>,
+    cancel: Option<PyRef<'py, CancelToken>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let x0 = x0.as_slice()?.to_vec();
-    let opts = parse_options(options_json)?;
-    let xc0 = xc0.unwrap_or_else(|| vec![0.0; n_states]);
-    if xc0.len() != n_states {
-        return Err(config_err("xc0", format!("needs {n_states} values")));
-    }
-    let ctrl = PyController { callback, reference, n_states, xc0, forces: contact_forces, n_cyl: plant.inner.n_cyl(), error: Mutex::new(None) };
-    let (res, wall) = run(py, &plant.inner, &ctrl, x0, opts, progress)?;
-    if let Some(e) = ctrl.error.lock().unwrap().take() {
-        return Err(e);
-    }
-    trajectory_dict(py, res.map_err(py_err)?, wall)
+    guard(|| {
+        let x0 = x0.as_slice()?.to_vec();
+        let opts = parse_options(options_json)?;
+        let xc0 = xc0.unwrap_or_else(|| vec![0.0; n_states]);
+        if xc0.len() != n_states {
+            return Err(config_err("xc0", format!("needs {n_states} values")));
+        }
+        let ctrl = PyController { callback, reference, n_states, xc0, forces: contact_forces, n_cyl: plant.inner.n_cyl(), error: Mutex::new(None) };
+        let (res, wall) = run(py, &plant.inner, &ctrl, x0, opts, progress, cancel)?;
+        if let Some(e) = ctrl.error.lock().unwrap().take() {
+            return Err(e);
+        }
+        trajectory_dict(py, res.map_err(py_err)?, wall)
+    })
 }
 
 fn reference_from(text: &str) -> PyResult<Reference> {
@@ -292,27 +320,31 @@ fn reference_from(text: &str) -> PyResult<Reference> {
 /// Evaluate a reference trajectory: dict of x, v, a, j (n_t × 3 each).
 #[pyfunction]
 fn reference_eval<'py>(py: Python<'py>, reference_json: &str, t: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
-    let r = reference_from(reference_json)?;
-    let t = t.as_slice()?;
-    let mut out: [Vec<f64>; 4] = Default::default();
-    for &ti in t {
-        let s = r.eval(ti);
-        for (o, v) in out.iter_mut().zip([s.x, s.v, s.a, s.j]) {
-            o.extend_from_slice(v.as_slice());
+    guard(|| {
+        let r = reference_from(reference_json)?;
+        let t = t.as_slice()?;
+        let mut out: [Vec<f64>; 4] = Default::default();
+        for &ti in t {
+            let s = r.eval(ti);
+            for (o, v) in out.iter_mut().zip([s.x, s.v, s.a, s.j]) {
+                o.extend_from_slice(v.as_slice());
+            }
         }
-    }
-    let d = PyDict::new(py);
-    for (name, v) in ["x", "v", "a", "j"].iter().zip(out) {
-        d.set_item(*name, arr2(py, v, 3)?)?;
-    }
-    Ok(d)
+        let d = PyDict::new(py);
+        for (name, v) in ["x", "v", "a", "j"].iter().zip(out) {
+            d.set_item(*name, arr2(py, v, 3)?)?;
+        }
+        Ok(d)
+    })
 }
 
 /// Segments of a reference for per-segment metrics: list of (t0, t1, label), clipped to `t_end`.
 #[pyfunction]
 fn reference_segments(reference_json: &str, t_end: f64) -> PyResult<Vec<(f64, f64, String)>> {
-    let r = reference_from(reference_json)?;
-    Ok(r.segments().into_iter().filter(|(t0, _, _)| *t0 < t_end).map(|(t0, t1, l)| (t0, t1.min(t_end), l)).collect())
+    guard(|| {
+        let r = reference_from(reference_json)?;
+        Ok(r.segments().into_iter().filter(|(t0, _, _)| *t0 < t_end).map(|(t0, t1, l)| (t0, t1.min(t_end), l)).collect())
+    })
 }
 
 /// Scalar metrics of a finished run from its channels (`cohydra_core::sim::metrics`, single-run
@@ -333,8 +365,10 @@ fn run_metrics(
     segments: Vec<(f64, f64, String)>,
     wall_time: f64,
 ) -> PyResult<Vec<(String, f64)>> {
-    let ch = Channels { t: t.as_slice()?, error: e.as_slice()?, f_int: f_int.as_slice()?, lift: lift.as_slice()?, u: u.as_slice()?, p_in: p_in.as_slice()?, p_out: p_out.as_slice()? };
-    core_run_metrics(&ch, u_max, &segments, (0, 0), wall_time).map_err(py_err)
+    guard(|| {
+        let ch = Channels { t: t.as_slice()?, error: e.as_slice()?, f_int: f_int.as_slice()?, lift: lift.as_slice()?, u: u.as_slice()?, p_in: p_in.as_slice()?, p_out: p_out.as_slice()? };
+        core_run_metrics(&ch, u_max, &segments, (0, 0), wall_time).map_err(py_err)
+    })
 }
 
 /// Linearize the continuous closed loop with a built-in controller at time `t`
@@ -342,44 +376,50 @@ fn run_metrics(
 /// Returns `A` (n × n), `names`, `eigenvalues` (complex, largest real part first).
 #[pyfunction]
 fn linearize<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, y: PyReadonlyArray1<'py, f64>, t: f64) -> PyResult<Bound<'py, PyDict>> {
-    let y = y.as_slice()?.to_vec();
-    let ctrl = build_controller(&plant.inner, controller_json)?;
-    let lin = py.detach(|| cohydra_core::sim::linearize(&plant.inner, ctrl.as_ref(), t, &y)).map_err(py_err)?;
-    let n = lin.names.len();
-    let d = PyDict::new(py);
-    let rows: Vec<f64> = (0..n).flat_map(|i| (0..n).map(move |k| (i, k))).map(|(i, k)| lin.a[(i, k)]).collect();
-    d.set_item("A", arr2(py, rows, n)?)?;
-    d.set_item("names", PyList::new(py, &lin.names)?)?;
-    d.set_item("eigenvalues_re", arr1(py, lin.eigenvalues.iter().map(|c| c.re).collect()))?;
-    d.set_item("eigenvalues_im", arr1(py, lin.eigenvalues.iter().map(|c| c.im).collect()))?;
-    Ok(d)
+    guard(|| {
+        let y = y.as_slice()?.to_vec();
+        let ctrl = build_controller(&plant.inner, controller_json)?;
+        let lin = py.detach(|| cohydra_core::sim::linearize(&plant.inner, ctrl.as_ref(), t, &y)).map_err(py_err)?;
+        let n = lin.names.len();
+        let d = PyDict::new(py);
+        let rows: Vec<f64> = (0..n).flat_map(|i| (0..n).map(move |k| (i, k))).map(|(i, k)| lin.a[(i, k)]).collect();
+        d.set_item("A", arr2(py, rows, n)?)?;
+        d.set_item("names", PyList::new(py, &lin.names)?)?;
+        d.set_item("eigenvalues_re", arr1(py, lin.eigenvalues.iter().map(|c| c.re).collect()))?;
+        d.set_item("eigenvalues_im", arr1(py, lin.eigenvalues.iter().map(|c| c.im).collect()))?;
+        Ok(d)
+    })
 }
 
 /// Initial controller state of a built-in controller at the plant state `x` (t = 0).
 #[pyfunction]
 fn controller_initial_state<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, x: PyReadonlyArray1<'py, f64>) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<String>)> {
-    let x = x.as_slice()?;
-    let ctrl = build_controller(&plant.inner, controller_json)?;
-    plant.inner.check_inputs(x, &vec![0.0; plant.inner.n_cyl()]).map_err(py_err)?;
-    let m = Measurement::for_controller(&plant.inner, 0.0, x, ctrl.as_ref()).map_err(py_err)?;
-    let mut xc = vec![0.0; ctrl.n_states()];
-    ctrl.init_state(&m, &mut xc).map_err(py_err)?;
-    Ok((arr1(py, xc), ctrl.state_names()))
+    guard(|| {
+        let x = x.as_slice()?;
+        let ctrl = build_controller(&plant.inner, controller_json)?;
+        plant.inner.check_inputs(x, &vec![0.0; plant.inner.n_cyl()]).map_err(py_err)?;
+        let m = Measurement::for_controller(&plant.inner, 0.0, x, ctrl.as_ref()).map_err(py_err)?;
+        let mut xc = vec![0.0; ctrl.n_states()];
+        ctrl.init_state(&m, &mut xc).map_err(py_err)?;
+        Ok((arr1(py, xc), ctrl.state_names()))
+    })
 }
 
 /// F^d and its exact rate Ḟ^d of a regulating controller at plant state `x`,
 /// controller state `xc` and time `t` (for Lyapunov checks from Python).
 #[pyfunction]
 fn regulating_desired_force<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &str, x: PyReadonlyArray1<'py, f64>, xc: Vec<f64>, t: f64) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
-    let v: Value = serde_json::from_str(controller_json).map_err(|e| config_err("controller", e.to_string()))?;
-    let ctrl = regulating_controller(&plant.inner, &v).map_err(py_err)?;
-    if xc.len() != ctrl.n_states() {
-        return Err(config_err("xc", format!("needs {} values", ctrl.n_states())));
-    }
-    let m = Measurement::from_plant(&plant.inner, t, x.as_slice()?, ctrl.needs_contact_forces()).map_err(py_err)?;
-    let (fd, rate) = ctrl.desired_force_and_rate(&m, &xc).map_err(py_err)?;
-    let nc = plant.inner.n_cyl();
-    Ok((arr1(py, fd[..nc].to_vec()), arr1(py, rate[..nc].to_vec())))
+    guard(|| {
+        let v: Value = serde_json::from_str(controller_json).map_err(|e| config_err("controller", e.to_string()))?;
+        let ctrl = regulating_controller(&plant.inner, &v).map_err(py_err)?;
+        if xc.len() != ctrl.n_states() {
+            return Err(config_err("xc", format!("needs {} values", ctrl.n_states())));
+        }
+        let m = Measurement::from_plant(&plant.inner, t, x.as_slice()?, ctrl.needs_contact_forces()).map_err(py_err)?;
+        let (fd, rate) = ctrl.desired_force_and_rate(&m, &xc).map_err(py_err)?;
+        let nc = plant.inner.n_cyl();
+        Ok((arr1(py, fd[..nc].to_vec()), arr1(py, rate[..nc].to_vec())))
+    })
 }
 
 /// Register the functions of this file.

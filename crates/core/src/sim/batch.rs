@@ -12,9 +12,9 @@
 //! [`BatchControl`] counts finished samples (for a progress
 //! bar) and carries a cancel flag that in-flight runs poll.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::Receiver;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -23,6 +23,7 @@ use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::model::PlantModel;
 use crate::config::SimOptions;
+use crate::sim::cancel::CancelToken;
 use crate::sim::sampled::{simulate_into, Trajectory};
 pub use crate::sim::metrics::{planned_end, RunMetrics};
 
@@ -76,9 +77,9 @@ impl RunOutcome {
 }
 
 /// Run one sample: the closed loop from `x0`, folded into `metrics`. Returns
-/// `None` if `cancel` was raised while it ran (the sample did not finish).
-pub fn run_one(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, metrics: RunMetrics, cancel: &AtomicBool) -> Option<RunOutcome> {
-    run_with(metrics, cancel, |progress, m| simulate_into(plant, controller, x0, opts, progress, m))
+/// `None` if `cancel` fired while it ran (the sample did not finish).
+pub fn run_one(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, metrics: RunMetrics, cancel: &CancelToken) -> Option<RunOutcome> {
+    run_with(metrics, cancel, opts.duration, |progress, m| simulate_into(plant, controller, x0, opts, progress, m))
 }
 
 /// [`run_one`] on the test rig through its two-workstation loop ([`crate::sim::rig_loop`]).
@@ -89,22 +90,23 @@ pub fn run_one_rig(
     opts: &SimOptions,
     rig: &crate::sim::rig_loop::RigLoopConfig,
     metrics: RunMetrics,
-    cancel: &AtomicBool,
+    cancel: &CancelToken,
 ) -> Option<RunOutcome> {
-    run_with(metrics, cancel, |progress, m| crate::sim::rig_loop::simulate_rig_into(plant, controller, x0, opts, rig, progress, m))
+    run_with(metrics, cancel, opts.duration, |progress, m| crate::sim::rig_loop::simulate_rig_into(plant, controller, x0, opts, rig, progress, m))
 }
 
-fn run_with(mut metrics: RunMetrics, cancel: &AtomicBool, sim: impl FnOnce(&mut dyn FnMut(f64) -> bool, &mut RunMetrics) -> Result<()>) -> Option<RunOutcome> {
+/// Run `sim` (a run of `duration` s) into `metrics`, polling `cancel` at each progress report.
+fn run_with(mut metrics: RunMetrics, cancel: &CancelToken, duration: f64, sim: impl FnOnce(&mut dyn FnMut(f64) -> bool, &mut RunMetrics) -> Result<()>) -> Option<RunOutcome> {
     let start = Instant::now();
-    let mut progress = |_f: f64| !cancel.load(Ordering::Relaxed);
+    let mut progress = |f: f64| cancel.keep_going(f * duration);
     let res = sim(&mut progress, &mut metrics);
     let wall_time = start.elapsed().as_secs_f64();
     let (status, reason, stopped_at) = match res {
-        Err(Error::Interrupted { .. }) if cancel.load(Ordering::Relaxed) => return None,
+        Err(Error::Interrupted { .. }) if cancel.is_cancelled() => return None,
         Err(e) if metrics.is_empty() => (Status::Failed, Some(e.to_string()), None),
         Err(e) => {
             let t = match &e {
-                Error::Simulation { t, .. } => Some(*t),
+                Error::Simulation { t, .. } | Error::StepLimit { t, .. } => Some(*t),
                 _ => Some(metrics.t_last()),
             };
             let status = if metrics.diverged() { Status::Diverged } else { Status::Stopped };
@@ -126,13 +128,27 @@ fn run_with(mut metrics: RunMetrics, cancel: &AtomicBool, sim: impl FnOnce(&mut 
     Some(RunOutcome { status, reason, stopped_at, wall_time, metrics: values, trajectory: metrics.trace.take() })
 }
 
-/// Shared state of a running batch: finished-sample counter and cancel flag.
+/// Shared state of a running batch: finished-sample counter and cancellation token.
 #[derive(Debug, Default)]
 pub struct BatchControl {
     /// Samples finished so far (including failed ones).
     pub done: AtomicUsize,
-    /// Raise to stop: samples not yet started are skipped, running ones are interrupted.
-    pub cancel: AtomicBool,
+    /// Cancel to stop: samples not yet started are skipped, running ones are interrupted; its
+    /// sample trigger ([`CancelToken::cancel_after_samples`]) counts this batch's finished samples.
+    pub cancel: Arc<CancelToken>,
+}
+
+impl BatchControl {
+    /// A control that stops when `cancel` is cancelled.
+    pub fn with_token(cancel: Arc<CancelToken>) -> Self {
+        BatchControl { done: AtomicUsize::new(0), cancel }
+    }
+
+    /// A sample finished: count it and fire the sample trigger.
+    fn finished_one(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        self.cancel.sample_finished(done);
+    }
 }
 
 /// Map `job` over the sample indices `0..n` on `threads` threads (0: one per
@@ -154,12 +170,12 @@ where
             .into_par_iter()
             .with_max_len(1)
             .map(|i| {
-                if control.cancel.load(Ordering::Relaxed) {
+                if control.cancel.is_cancelled() {
                     return None;
                 }
                 let out = job(i);
                 if out.is_some() {
-                    control.done.fetch_add(1, Ordering::Relaxed);
+                    control.finished_one();
                 }
                 out
             })
@@ -185,12 +201,12 @@ where
     let out = Mutex::new(Vec::new());
     pool.install(|| {
         jobs.into_iter().par_bridge().for_each(|(i, j)| {
-            if control.cancel.load(Ordering::Relaxed) {
+            if control.cancel.is_cancelled() {
                 return;
             }
             if let Some(r) = job(i, j) {
-                control.done.fetch_add(1, Ordering::Relaxed);
                 out.lock().unwrap_or_else(|e| e.into_inner()).push((i, r));
+                control.finished_one();
             }
         })
     });
@@ -234,7 +250,7 @@ mod tests {
         let (plant, ctrl, x0, opts) = setup(0.3, 30.0);
         let tr = simulate(&plant, &ctrl, &x0, &opts, &mut |_| true).unwrap();
         let segs = vec![(0.0, 0.1, "a".to_string()), (0.1, 1.0, "b".to_string())];
-        let out = run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &segs, None), &AtomicBool::new(false)).unwrap();
+        let out = run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &segs, None), &CancelToken::new()).unwrap();
         assert_eq!(out.status, Status::Ok);
         assert!(out.trajectory.is_none());
         let nt = tr.len();
@@ -285,7 +301,7 @@ mod tests {
     #[test]
     fn divergence_limit_stops_with_a_reason() {
         let (plant, ctrl, x0, opts) = setup(0.2, 30.0);
-        let out = run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &[], Some(1e-6)), &AtomicBool::new(false)).unwrap();
+        let out = run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &[], Some(1e-6)), &CancelToken::new()).unwrap();
         assert_eq!(out.status, Status::Diverged);
         assert!(out.reason.unwrap().contains("exceeds the limit"));
         assert!(get(&out.metrics, "steady_state.position_error_mm").is_nan());
@@ -296,7 +312,7 @@ mod tests {
         let (plant, _, x0, opts) = setup(0.05, 30.0);
         let job = |i: usize| {
             let ctrl = Proportional::new(&plant, 10.0 + i as f64, Vector3::new(1.15, -0.35, 0.0)).unwrap();
-            run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &[], None), &AtomicBool::new(false)).map(|o| get(&o.metrics, "max_abs_error.y"))
+            run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &[], None), &CancelToken::new()).map(|o| get(&o.metrics, "max_abs_error.y"))
         };
         let c1 = BatchControl::default();
         let a = run_parallel(6, 1, &c1, job).unwrap();
@@ -305,7 +321,7 @@ mod tests {
         assert_eq!(a, b);
         assert_eq!(c2.done.load(Ordering::Relaxed), 6);
         let c3 = BatchControl::default();
-        c3.cancel.store(true, Ordering::Relaxed);
+        c3.cancel.cancel();
         let c = run_parallel(6, 2, &c3, job).unwrap();
         assert!(c.iter().all(Option::is_none));
         let (tx, rx) = std::sync::mpsc::channel();
@@ -319,5 +335,44 @@ mod tests {
         feeder.join().unwrap();
         assert_eq!(d.iter().map(|(i, _)| *i).collect::<Vec<_>>(), (0..6).collect::<Vec<_>>());
         assert_eq!(d.into_iter().map(|(_, v)| Some(v)).collect::<Vec<_>>(), a);
+    }
+
+    /// The token's triggers stop a batch after N finished samples and a run at a simulated time, the
+    /// same on every run (no wall clock): with one thread exactly N samples finish; with two, the
+    /// sample in flight when the N-th finishes is interrupted (or finishes at the same moment).
+    #[test]
+    fn token_triggers_stop_after_samples_and_at_a_time() {
+        let (plant, _, x0, opts) = setup(0.05, 30.0);
+        for threads in [1, 2] {
+            let c = BatchControl::with_token(Arc::new(CancelToken::new()));
+            c.cancel.cancel_after_samples(2);
+            let job = |i: usize| {
+                let ctrl = Proportional::new(&plant, 10.0 + i as f64, Vector3::new(1.15, -0.35, 0.0)).unwrap();
+                run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &[], None), &c.cancel)
+            };
+            let out = run_parallel(8, threads, &c, job).unwrap();
+            let n = out.iter().filter(|o| o.is_some()).count();
+            assert!(c.cancel.is_cancelled());
+            assert_eq!(n, c.done.load(Ordering::Relaxed));
+            assert!(n >= 2 && n < 2 + threads, "{threads} threads: {n} finished");
+        }
+        let token = CancelToken::new();
+        token.cancel_at_time(0.02);
+        let ctrl = Proportional::new(&plant, 30.0, Vector3::new(1.15, -0.35, 0.0)).unwrap();
+        assert!(run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &[], None), &token).is_none());
+        assert!(token.is_cancelled());
+        let mut reached = 0.0;
+        let t2 = CancelToken::new();
+        t2.cancel_at_time(0.02);
+        let err = simulate(&plant, &ctrl, &x0, &opts, &mut |f| {
+            reached = f * opts.duration;
+            t2.keep_going(reached)
+        })
+        .unwrap_err();
+        match err {
+            // the loop reports at each sample (50 samples < 100 reports) and stops before the next one
+            Error::Interrupted { t } => assert!((t - 0.021).abs() < 1e-12 && (reached - 0.02).abs() < 1e-12, "stopped at {t}"),
+            other => panic!("{other:?}"),
+        }
     }
 }

@@ -1,17 +1,21 @@
 //! Time integration: integrators and the sampled-data loop.
 
 pub mod batch;
+pub mod cancel;
 pub mod integrator;
 pub mod linearize;
 pub mod metrics;
 pub mod rig_loop;
+pub mod rosenbrock;
 pub mod sampled;
 pub mod scenario;
 pub mod sensors;
 
-pub use integrator::{Dopri5, Rk4, System};
+pub use cancel::CancelToken;
+pub use integrator::{Dopri5, DualScratch, Rk4, System};
 pub use linearize::{linearize, Linearization};
 pub use metrics::{planned_end, run_metrics, Channels, RunMetrics};
+pub use rosenbrock::Rodas4;
 pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
 pub use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, StepLimits, XcMethod};
 pub use sampled::{simulate, Trajectory};
