@@ -1,14 +1,20 @@
 """Execution of a Monte-Carlo study's samples: the embedded Rust batch (:func:`run_embedded`, a thread pool
 in this process) and Dask (:func:`run_dask`, chunks of samples on the workers); :func:`result_from` turns a
-batch trace into a :class:`~cohydra.SimResult`."""
+batch trace into a :class:`~cohydra.SimResult`.
+
+Both hand the finished rows to a *sink* as they complete (:class:`MemorySink`, or a
+:class:`~.checkpoint.Checkpoint` that writes them to disk), report the count of finished samples to
+``on_progress`` and into a core ``CancelToken`` (whose sample trigger then stops the study), and turn
+Ctrl-C (KeyboardInterrupt) into a cancellation that keeps what finished."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import time
-from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any, Protocol
 
 from .._native import core
 from ..errors import ConfigError
@@ -16,7 +22,13 @@ from ..result import SimResult
 from ..scenario import Scenario
 from .spec import Spec, sample_seed
 
-__all__ = ["result_from", "run_dask", "run_embedded"]
+__all__ = ["MemorySink", "Sink", "result_from", "run_dask", "run_embedded"]
+
+#: Seconds between two looks at a running batch or at the pending Dask tasks.
+POLL = 0.02
+#: Attempts of a Dask task that raised (a lost worker is handled by the scheduler, which re-runs the task
+#: elsewhere, up to ``distributed.scheduler.allowed-failures`` times; then the chunk's rows are failed rows).
+DASK_RETRIES = 2
 
 
 def result_from(raw: Mapping[str, Any], sc: Scenario) -> SimResult:
@@ -29,57 +41,123 @@ def result_from(raw: Mapping[str, Any], sc: Scenario) -> SimResult:
     return SimResult(dict(raw), sc.plant_config, info, scenario=sc)
 
 
-def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
-          on_progress: Callable[[int], None] | None) -> tuple[dict[int, dict[str, Any]], dict[int, Any], bool]:
-    """Rows (by index) and raw traces of some samples of a study, run on the Rust batch.
+class Sink(Protocol):
+    """Where finished rows go: ``add`` queues them, ``flush`` makes them durable, ``rows`` reads them all."""
 
-    Samples are prepared (drawn, validated, serialized) here and queued one by one while the
-    batch thread already runs the first ones; a sample that does not validate is a failed row.
-    Ctrl-C (KeyboardInterrupt) cancels the batch and keeps what finished.
+    def add(self, rows: Iterable[Mapping[str, Any]]) -> None:
+        """Queue finished rows."""
+
+    def flush(self) -> None:
+        """Store the queued rows."""
+
+    def rows(self) -> dict[int, dict[str, Any]]:
+        """Every stored row, by sample index."""
+
+
+class MemorySink:
+    """Rows kept in memory (a study without a checkpoint)."""
+
+    def __init__(self) -> None:
+        self._rows: dict[int, dict[str, Any]] = {}
+
+    def add(self, rows: Iterable[Mapping[str, Any]]) -> None:
+        """Keep the rows."""
+        self._rows.update((int(r["index"]), dict(r)) for r in rows)
+
+    def flush(self) -> None:
+        """Nothing to do: the rows are in memory."""
+
+    def rows(self) -> dict[int, dict[str, Any]]:
+        """The rows kept, by index."""
+        return self._rows
+
+
+def _row(spec: Spec, index: int, params: Mapping[str, Any], res: Mapping[str, Any]) -> dict[str, Any]:
+    """A table row: index, seed, the sample's parameters, status, reason, stopped_at and the metrics."""
+    row = {"index": index, "seed": sample_seed(spec.seed, index), **params, "status": res["status"],
+           "reason": res["reason"], "stopped_at": res["stopped_at"]}
+    row.update(res["metrics"])
+    return row
+
+
+def _failed(reason: str) -> dict[str, Any]:
+    return {"status": "failed", "reason": reason, "stopped_at": None, "metrics": {}}
+
+
+class _Counter:
+    """Finished rows of one backend call: into the sink, the progress callback and the token's trigger."""
+
+    def __init__(self, sink: Sink, on_progress: Callable[[int], None] | None, token: Any) -> None:
+        self.sink, self.on_progress, self.token = sink, on_progress, token
+        self.done = 0
+
+    def emit(self, rows: list[dict[str, Any]]) -> None:
+        if not rows:
+            return
+        self.sink.add(rows)
+        self.sink.flush()
+        self.done += len(rows)
+        self.token.sample_finished(self.done)  # rows that failed in Python count as finished samples too
+        if self.on_progress is not None:
+            self.on_progress(self.done)
+
+
+def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool, sink: Sink,
+                 on_progress: Callable[[int], None] | None = None, token: Any = None) -> tuple[dict[int, Any], bool]:
+    """Run some samples of a study on the Rust batch; rows go to ``sink`` as they finish.
+
+    Returns the raw traces (by index; with ``traces``) and whether the study was interrupted (by
+    ``token``, a core ``CancelToken``, or Ctrl-C) before every sample finished. Samples are prepared
+    (drawn, validated, serialized) here and queued while the batch already runs the first ones, at most
+    a few per thread ahead of the finished ones (bounded memory); a sample that does not validate is a
+    failed row. ``on_progress(done)`` gets the number of samples finished by this call.
     """
-    run = core().BatchRun(int(workers), bool(traces))
+    token = core().CancelToken() if token is None else token
+    run = core().BatchRun(int(workers), bool(traces), cancel=token)
+    ahead = max(64, 8 * (int(workers) or os.cpu_count() or 1))
+    count = _Counter(sink, on_progress, token)
     params: dict[int, dict[str, Any]] = {}
-    failed: dict[int, dict[str, Any]] = {}
+    raw: dict[int, Any] = {}
     interrupted = False
 
-    def report() -> None:
-        if on_progress is not None:
-            on_progress(run.done() + len(failed))
+    def drain(results: list[tuple[int, dict[str, Any]]]) -> None:
+        rows = []
+        for i, res in results:
+            trace = res.pop("trace", None)
+            if trace is not None:
+                raw[i] = trace
+            rows.append(_row(spec, i, params.pop(i), res))
+        count.emit(rows)
 
     try:
+        last = time.monotonic()
         for i in indices:
+            while run.submitted() - run.done() >= ahead and not token.cancelled and not run.finished():
+                time.sleep(POLL)
+                drain(run.take())
+            if token.cancelled:
+                break
             p = spec.params(i)
-            params[i] = p
             try:
                 job = spec.job(spec.scenario_for(i, p))
             except ConfigError as err:
-                failed[i] = {"status": "failed", "reason": str(err), "stopped_at": None, "metrics": {}}
+                count.emit([_row(spec, i, p, _failed(str(err)))])
                 continue
+            params[i] = p
             run.submit(i, *job)
-            report()
+            if time.monotonic() - last > POLL:
+                drain(run.take())
+                last = time.monotonic()
         run.close()
         while not run.finished():
-            time.sleep(0.05)
-            report()
+            time.sleep(POLL)
+            drain(run.take())
     except KeyboardInterrupt:
+        token.cancel()
         run.cancel()
         interrupted = True
-    results = run.join()
-    report()
-    rows: dict[int, dict[str, Any]] = dict(failed)
-    raw_traces: dict[int, Any] = {}
-    for i, res in results:
-        if res.get("trace") is not None:
-            raw_traces[i] = res.pop("trace")
-        rows[i] = res
-    out = {}
-    for i in sorted(rows):
-        res = rows[i]
-        row = {"index": i, "seed": sample_seed(spec.seed, i), **params[i], "status": res["status"],
-               "reason": res["reason"], "stopped_at": res["stopped_at"]}
-        row.update(res["metrics"])
-        out[i] = row
-    return out, raw_traces, interrupted
+    drain(run.join())
+    return raw, (interrupted or token.cancelled) and count.done < len(indices)
 
 
 def _dask_chunk(spec_json: str, indices: list[int], traces: bool) -> tuple[list[dict[str, Any]], dict[int, Any]]:
@@ -92,32 +170,52 @@ def _dask_chunk(spec_json: str, indices: list[int], traces: bool) -> tuple[list[
         threads = int(get_worker().state.nthreads)
     except (ImportError, ValueError, AttributeError):
         pass
-    rows, raw, _ = run_embedded(spec, indices, threads, traces, None)
+    sink = MemorySink()
+    raw, _ = run_embedded(spec, indices, threads, traces, sink)
+    rows = sink.rows()
     return [rows[i] for i in sorted(rows)], raw
 
 
-def run_dask(spec: Spec, client: Any, traces: bool, chunk_size: int | None,
-              on_progress: Callable[[int], None] | None) -> tuple[dict[int, dict[str, Any]], dict[int, Any], bool]:
-    """Rows (by index), raw traces and whether Ctrl-C stopped it: the study's samples in chunks on a Dask ``client``."""
-    from distributed import as_completed
+def run_dask(spec: Spec, client: Any, indices: Sequence[int], traces: bool, chunk_size: int | None, sink: Sink,
+             on_progress: Callable[[int], None] | None = None, token: Any = None) -> tuple[dict[int, Any], bool]:
+    """Run some samples of a study in chunks on a Dask ``client``; rows go to ``sink`` as chunks finish.
 
-    n = spec.samples
+    Returns the raw traces and whether it was interrupted (as :func:`run_embedded`). A worker lost
+    mid-study has its chunks re-run by the scheduler on another worker; a chunk that still fails (a
+    ``KilledWorker`` after the allowed failures, an error raised on the worker) becomes failed rows
+    naming the error. On cancellation the pending chunks are cancelled and the finished rows kept.
+    """
+    token = core().CancelToken() if token is None else token
+    indices = list(indices)
     n_workers = max(len(client.scheduler_info().get("workers", {})), 1)
-    size = chunk_size or max(1, math.ceil(n / (4 * n_workers)))
-    chunks = [list(range(a, min(a + size, n))) for a in range(0, n, size)]
+    size = chunk_size or max(1, math.ceil(len(indices) / (4 * n_workers)))
+    chunks = [indices[a:a + size] for a in range(0, len(indices), size)]
     spec_json = json.dumps(spec.to_dict())
-    futures = [client.submit(_dask_chunk, spec_json, c, traces, pure=False) for c in chunks]
-    rows: dict[int, dict[str, Any]] = {}
+    pending = {client.submit(_dask_chunk, spec_json, c, traces, pure=False, retries=DASK_RETRIES): c
+               for c in chunks}
+    count = _Counter(sink, on_progress, token)
     raw: dict[int, Any] = {}
     interrupted = False
     try:
-        for fut in as_completed(futures):
-            got, tr = fut.result()
-            rows.update({r["index"]: r for r in got})
-            raw.update(tr)
-            if on_progress is not None:
-                on_progress(len(rows))
+        while pending and not token.cancelled:
+            ready = [f for f in pending if f.done()]
+            if not ready:
+                time.sleep(POLL)
+            for fut in ready:
+                chunk = pending.pop(fut)
+                if fut.status == "finished":
+                    rows, tr = fut.result()
+                    raw.update(tr)
+                else:  # "error" or "cancelled"
+                    err = fut.exception() if fut.status == "error" else "the task was cancelled"
+                    why = f"dask: {type(err).__name__}: {err}" if not isinstance(err, str) else f"dask: {err}"
+                    rows = [_row(spec, i, spec.params(i), _failed(why)) for i in chunk]
+                count.emit(rows)
+                if token.cancelled:
+                    break
     except KeyboardInterrupt:
-        client.cancel(futures)
+        token.cancel()
         interrupted = True
-    return rows, raw, interrupted
+    if pending:
+        client.cancel(list(pending))
+    return raw, (interrupted or token.cancelled) and count.done < len(indices)

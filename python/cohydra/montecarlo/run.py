@@ -68,25 +68,56 @@ recorded; steady-state values of windows that did not finish are NaN.
 
 Progress, interruption, backends
 --------------------------------
-A tqdm bar shows the finished samples and an ETA. Ctrl-C stops the study
-cleanly: running samples are interrupted, finished rows are kept
-(:attr:`Study.interrupted`). ``backend="dask"`` (or ``client=`` a
-``distributed.Client``) sends chunks of sample indices to Dask workers, each of
-which prepares its samples and runs the same Rust batch on its own threads.
+A tqdm bar shows the finished samples and an ETA; ``progress=`` a callable
+``(done, total) -> None`` is called instead as samples finish (``done`` counts
+the rows of a resumed checkpoint too). Ctrl-C stops the study cleanly: running
+samples are interrupted, finished rows are kept, a warning says ``montecarlo
+interrupted: N of M samples finished`` and :attr:`Study.interrupted` is True.
+``cancel=`` a :class:`cohydra.CancelToken` stops it the same way, from another
+thread (``token.cancel()``) or deterministically:
+``CancelToken(after_samples=20)`` stops once 20 samples of this call have
+finished (those running then are interrupted, so the table holds at least 20
+rows and fewer than 20 + the number of threads; with Dask, rows come in whole
+chunks). ``backend="dask"`` (or ``client=`` a ``distributed.Client``) sends
+chunks of sample indices to Dask workers, each of which prepares its samples
+and runs the same Rust batch on its own threads; a worker lost mid-study has
+its chunks re-run on another worker (the table is unchanged), and a chunk that
+still fails (``KilledWorker`` after the scheduler's allowed failures) becomes
+``failed`` rows naming the error.
+
+Checkpoint and resume
+---------------------
+``checkpoint="DIR"`` writes every finished row to ``DIR`` as it completes
+(Parquet parts renamed into place atomically, merged now and then; rows leave
+memory once written; see :mod:`.checkpoint`), so a killed process, a crashed
+kernel or a lost client loses only the samples in flight. ``DIR`` also holds
+``spec.json``, what fixes the study. ``resume=True`` continues it: the call
+must describe the same study (scenario document after overrides, ``vary``,
+``cases``, ``seed``, ``samples``, ``max_position_error``; a missing ``seed`` is
+taken from ``DIR``), otherwise a ConfigError names ``checkpoint``; only the
+missing samples run, and the table equals that of an uninterrupted study in
+every column except ``wall_time`` and ``real_time_factor`` (they measure the
+machine). Without ``resume``, a ``DIR`` that already holds a checkpoint is
+refused unless ``overwrite=True`` (which deletes that checkpoint's files, and
+nothing else); a non-empty ``DIR`` that holds no checkpoint is always refused.
+Traces (``traces=True``) are kept in memory for the samples run by the call.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+import warnings
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 
+from .._native import core
 from ..errors import ConfigError
 from ..result import SimResult
 from ..scenario import Scenario, ScenarioSource
-from .backends import result_from, run_dask, run_embedded
+from .backends import MemorySink, Sink, result_from, run_dask, run_embedded
+from .checkpoint import Checkpoint, stored_seed
 from .spec import build_spec
 from .study import Study, table_from_rows
 
@@ -97,7 +128,10 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
                cases: Any = None, seed: int | None = None, workers: int = 0, backend: str = "embedded",
                client: Any = None, chunk_size: int | None = None, traces: bool = False,
                keep_worst: int = 0, worst_by: str = "error.max_position_error_mm",
-               max_position_error: float | None = None, progress: bool = True, **overrides: Any) -> Study:
+               max_position_error: float | None = None,
+               progress: bool | Callable[[int, int], None] = True, cancel: Any = None,
+               checkpoint: Any = None, resume: bool = False, overwrite: bool = False,
+               **overrides: Any) -> Study:
     """Run a Monte-Carlo study of a scenario.
 
     Parameters
@@ -112,7 +146,7 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
     cases:
         Explicit values per sample (DataFrame, list of dicts or dict of lists; columns = fields).
     seed:
-        Study seed (default: fresh entropy, recorded in :attr:`Study.seed`).
+        Study seed (default: fresh entropy, recorded in :attr:`Study.seed`; on a resume, the checkpoint's).
     workers:
         Threads of the embedded backend (0: one per core).
     backend, client:
@@ -128,7 +162,15 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
     max_position_error:
         Stop a run as ``diverged`` once its position error exceeds this (m).
     progress:
-        Show a tqdm progress bar with an ETA.
+        ``True``: a tqdm progress bar with an ETA; ``False``: none; a callable ``(done, total) -> None``:
+        called (in the calling thread) as samples finish, e.g. for a notebook widget.
+    cancel:
+        A :class:`cohydra.CancelToken`: the study stops when it is cancelled or its trigger fires
+        (``after_samples=N``: once N samples of this call have finished), keeping the finished rows.
+    checkpoint, resume, overwrite:
+        A directory the finished rows are written to as they complete; ``resume=True`` continues the
+        study it holds (running only the missing samples), ``overwrite=True`` starts it again (module
+        docstring, "Checkpoint and resume").
     **overrides:
         Scenario overrides applied before the study, as for :func:`cohydra.run`
         (``duration=2.0``, ``mode="sampled"``, ``k_d=800``, ``plant__changes__object__mass=90``).
@@ -137,37 +179,50 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
     -------
     Study
         With :attr:`Study.table` (pandas DataFrame); ``Study.save(dir)`` writes Parquet, JSON and the figure.
+        Interrupted (Ctrl-C or ``cancel``): the finished rows, :attr:`Study.interrupted` True and a
+        warning ``montecarlo interrupted: N of M samples finished``.
 
     Raises
     ------
     ConfigError
         For an invalid scenario, an unknown field, a bad distribution or a value that is invalid
-        at a distribution's bounds, naming the field. A sample that fails at run time never raises:
-        it is a row with its status and reason.
+        at a distribution's bounds, naming the field; for a checkpoint directory that cannot be used
+        (``checkpoint``). A sample that fails at run time never raises: it is a row with its status and
+        reason.
     """
     from tqdm import tqdm
 
-    from ..scenario import run as _run_sc
-
     sc = _apply_overrides(Scenario.load(scenario), overrides)
     rig = getattr(sc, "plant_kind", "planar") == "rig"
+    token = _core_token(cancel)
+    if not (isinstance(progress, bool) or callable(progress)):
+        raise ConfigError(f"must be True, False or a callable (done, total), got {progress!r}", field="progress")
+    if seed is None and resume and checkpoint is not None:
+        seed = stored_seed(checkpoint)
     if seed is None:
         seed = int(np.random.SeedSequence().entropy) % (2**63)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError(f"must be a non-negative integer, got {seed!r}", field="seed")
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 0:
-        raise ConfigError(f"must be a non-negative integer (0: one per core), got {workers!r}", field="workers")
-    if isinstance(keep_worst, bool) or not isinstance(keep_worst, (int, np.integer)) or keep_worst < 0:
-        raise ConfigError(f"must be a non-negative integer, got {keep_worst!r}", field="keep_worst")
+    _check_count(seed, "seed", "must be a non-negative integer")
+    _check_count(workers, "workers", "must be a non-negative integer (0: one per core)")
+    _check_count(keep_worst, "keep_worst", "must be a non-negative integer")
     if client is not None:
         backend = "dask"
     if backend not in ("embedded", "dask"):
         raise ConfigError(f"unknown backend {backend!r} (embedded, dask)", field="backend")
     spec = build_spec(sc, vary or {}, cases, int(seed), samples, max_position_error)
-    bar = tqdm(total=spec.samples, disable=not progress, unit="run", desc=f"montecarlo {sc.id}", smoothing=0.1)
+    sink: Sink = MemorySink()
+    resumed: set[int] = set()
+    if checkpoint is not None:
+        sink = cp = Checkpoint.open(checkpoint, spec, resume, overwrite)
+        resumed = cp.done()
+    todo = [i for i in range(spec.samples) if i not in resumed]
+    bar = tqdm(total=spec.samples, initial=len(resumed), disable=progress is not True, unit="run",
+               desc=f"montecarlo {sc.id}", smoothing=0.1)
 
     def on_progress(done: int) -> None:
-        bar.update(max(0, min(done, bar.total) - bar.n))
+        n = len(resumed) + done
+        bar.update(max(0, min(n, bar.total) - bar.n))
+        if callable(progress) and not isinstance(progress, bool):
+            progress(n, spec.samples)
 
     start = time.perf_counter()
     try:
@@ -176,29 +231,59 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
                 from distributed import get_client
 
                 client = get_client()
-            rows, raw, interrupted = run_dask(spec, client, traces and not rig, chunk_size, on_progress)
+            raw, interrupted = run_dask(spec, client, todo, traces and not rig, chunk_size, sink, on_progress, token)
         else:
-            rows, raw, interrupted = run_embedded(spec, range(spec.samples), int(workers), traces and not rig, on_progress)
+            raw, interrupted = run_embedded(spec, todo, int(workers), traces and not rig, sink, on_progress, token)
     finally:
         bar.close()
     wall = time.perf_counter() - start
-    table = table_from_rows(rows, spec)
-    kept = {i: result_from(r, spec.scenario_for(i)) for i, r in raw.items()}
-    if rig and traces:  # rig traces: the samples re-run with every channel (the batch keeps metrics only)
-        kept = {int(i): _run_sc(spec.scenario_for(int(i)), progress=False) for i in table["index"]}
-    study = Study(spec, table, kept, interrupted, wall, backend)
+    table = table_from_rows(sink.rows(), spec)
+    study = Study(spec, table, _traces(spec, raw, table, rig and traces), interrupted, wall, backend,
+                  checkpoint=None if checkpoint is None else str(checkpoint), resumed=len(resumed))
     if keep_worst and not interrupted and len(table):
-        worst = [int(i) for i in study.worst(keep_worst, worst_by)["index"] if int(i) not in kept]
-        if worst and rig:
-            study.traces.update({i: _run_sc(spec.scenario_for(i), progress=False) for i in worst})
-        elif worst:
-            _, raw_w, _ = run_embedded(spec, worst, int(workers), True, None)
-            study.traces.update({i: result_from(r, spec.scenario_for(i)) for i, r in raw_w.items()})
+        _keep_worst(study, spec, keep_worst, worst_by, int(workers), rig)
     if interrupted:
-        import warnings
-
         warnings.warn(f"montecarlo interrupted: {len(table)} of {spec.samples} samples finished", stacklevel=2)
     return study
+
+
+def _core_token(cancel: Any) -> Any:
+    """The core ``CancelToken`` of ``cancel`` (a :class:`cohydra.CancelToken` or the core's own), or a new one."""
+    cls = core().CancelToken
+    if cancel is None:
+        return cls()
+    inner = getattr(cancel, "_inner", cancel)
+    if not isinstance(inner, cls):
+        raise ConfigError(f"must be a cohydra.CancelToken, got {type(cancel).__name__}", field="cancel")
+    return inner
+
+
+def _check_count(value: Any, field: str, message: str) -> None:
+    """Refuse anything but a non-negative integer (bool included), naming ``field``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ConfigError(f"{message}, got {value!r}", field=field)
+
+
+def _traces(spec: Any, raw: Mapping[int, Any], table: Any, rig_traces: bool) -> dict[int, SimResult]:
+    """The kept traces as SimResults; rig traces: the samples re-run with every channel (the batch keeps
+    metrics only)."""
+    from ..scenario import run as _run_sc
+
+    if rig_traces:
+        return {int(i): _run_sc(spec.scenario_for(int(i)), progress=False) for i in table["index"]}
+    return {i: result_from(r, spec.scenario_for(i)) for i, r in raw.items()}
+
+
+def _keep_worst(study: Study, spec: Any, k: int, by: str, workers: int, rig: bool) -> None:
+    """Re-run the ``k`` worst samples (by ``by``) with traces into ``study.traces``."""
+    from ..scenario import run as _run_sc
+
+    worst = [int(i) for i in study.worst(k, by)["index"] if int(i) not in study.traces]
+    if worst and rig:
+        study.traces.update({i: _run_sc(spec.scenario_for(i), progress=False) for i in worst})
+    elif worst:
+        raw_w, _ = run_embedded(spec, worst, workers, True, MemorySink())
+        study.traces.update({i: result_from(r, spec.scenario_for(i)) for i, r in raw_w.items()})
 
 
 def _apply_overrides(sc: Scenario, overrides: Mapping[str, Any]) -> Scenario:

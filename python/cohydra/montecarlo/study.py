@@ -66,17 +66,23 @@ class Study:
     seed, samples:
         The study seed and the number of samples asked for.
     interrupted:
-        Whether Ctrl-C stopped it (the table then holds the samples that finished).
+        Whether Ctrl-C or a cancellation token stopped it (the table then holds the samples that finished).
+    checkpoint, resumed:
+        The checkpoint directory the rows were written to (None without one) and the number of rows
+        read from it when the study was resumed (0 otherwise); the others ran in this call.
     """
 
     def __init__(self, spec: Spec, table: Any, traces: Mapping[int, SimResult] | None = None,
-                 interrupted: bool = False, wall_time: float | None = None, backend: str = "embedded") -> None:
+                 interrupted: bool = False, wall_time: float | None = None, backend: str = "embedded",
+                 checkpoint: str | None = None, resumed: int = 0) -> None:
         self._spec = spec
         self.table = table
         self.traces: dict[int, SimResult] = dict(traces or {})
         self.interrupted = bool(interrupted)
         self.wall_time = wall_time
         self.backend = backend
+        self.checkpoint = checkpoint
+        self.resumed = int(resumed)
 
     @property
     def scenario(self) -> Scenario:
@@ -136,8 +142,8 @@ class Study:
             "scenario": self.scenario.id, "samples": self.samples, "finished": int(len(t)),
             "interrupted": self.interrupted, "seed": self.seed, "vary": self.vary, "backend": self.backend,
             "status": {str(k): int(v) for k, v in t["status"].value_counts().items()} if len(t) else {},
-            "wall_time": self.wall_time,
-            "runs_per_second": (len(t) / self.wall_time) if self.wall_time else None,
+            "wall_time": self.wall_time, "resumed": self.resumed,
+            "runs_per_second": ((len(t) - self.resumed) / self.wall_time) if self.wall_time else None,
             "metrics": {},
         }
         reasons = t.loc[t["status"] != "ok", "reason"].dropna()
@@ -203,7 +209,8 @@ class Study:
         out.mkdir(parents=True, exist_ok=True)
         self.table.to_parquet(out / "table.parquet", index=False)
         meta = {"spec": self._spec.to_dict(), "interrupted": self.interrupted, "wall_time": self.wall_time,
-                "backend": self.backend, "traces": sorted(int(i) for i in self.traces)}
+                "backend": self.backend, "traces": sorted(int(i) for i in self.traces),
+                "checkpoint": self.checkpoint, "resumed": self.resumed}
         (out / "study.json").write_text(json.dumps(json_safe(meta), indent=1), encoding="utf-8")
         (out / "summary.json").write_text(json.dumps(self.summary(), indent=1), encoding="utf-8")
         if figure and len(self.table):
@@ -225,7 +232,8 @@ class Study:
         meta = json.loads((d / "study.json").read_text(encoding="utf-8"))
         spec = Spec.from_dict(meta["spec"])
         return cls(spec, pd.read_parquet(d / "table.parquet"), interrupted=meta.get("interrupted", False),
-                   wall_time=meta.get("wall_time"), backend=meta.get("backend", "embedded"))
+                   wall_time=meta.get("wall_time"), backend=meta.get("backend", "embedded"),
+                   checkpoint=meta.get("checkpoint"), resumed=meta.get("resumed", 0))
 
     def __repr__(self) -> str:
         return (f"Study(scenario={self.scenario.id!r}, samples={self.samples}, finished={len(self.table)}, "
