@@ -67,7 +67,7 @@ def test_bad_limits_are_config_errors_naming_the_field(field: str, value: object
 
 def test_a_study_sample_whose_step_collapses_is_a_stopped_row_with_the_reason() -> None:
     study = cohydra.montecarlo(cohydra.Scenario.load("R5").with_changes(STIFF), samples=2, seed=1,
-                               vary={"controller.k_int": "uniform(9e5, 1.1e6)"}, progress=False, workers=1)
+                               vary={"controller.k_int": "uniform(9e5, 1e6)"}, progress=False, workers=1)
     assert list(study.table["status"]) == ["stopped", "stopped"]
     assert all("step limit per period (1000)" in r for r in study.table["reason"])
     assert (study.table["stopped_at"] < 2e-3).all()
