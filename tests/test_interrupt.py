@@ -83,3 +83,14 @@ def test_ctrl_c_stops_the_run_and_cancels_its_token(monkeypatch: pytest.MonkeyPa
         cohydra.run(scenario, progress=False, duration=duration, cancel=token)
     assert token.cancelled
     assert max(seen) == pytest.approx(0.3, abs=0.011)  # no report after the Ctrl-C
+
+
+def test_the_demo_loop_and_a_python_controller_take_a_token_too() -> None:
+    import numpy as np
+
+    with pytest.raises(Interrupted, match="interrupted at t = 0.5"):
+        cohydra.simulate(duration=1.0, progress=False, cancel=CancelToken(at_time=0.5))
+    plant = cohydra.Plant("magnum")
+    with pytest.raises(Interrupted, match="interrupted at t = 0.1"):
+        cohydra.simulate_python(plant, lambda m, xc: np.zeros(plant.n_cylinders), duration=1.0, progress=False,
+                                cancel=CancelToken(at_time=0.1))

@@ -28,6 +28,8 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from .cancel import CancelToken
+from .cancel import inner as cancel_inner
 from ._native import core
 from .config import ConfigSource
 from .errors import ConfigError
@@ -57,12 +59,14 @@ def simulate_python(
     reference: Callable[[float], Any] | None = None,
     contact_forces: bool | None = None,
     progress: bool = True,
+    cancel: CancelToken | None = None,
 ) -> SimResult:
     """Run the closed loop with a Python controller.
 
     ``controller`` may also be an object with attributes ``n_states``, ``xc0``,
     ``reference(t)`` and ``contact_forces``; explicit arguments win.
-    ``reference(t)`` returns the desired pose (for the error channels).
+    ``reference(t)`` returns the desired pose (for the error channels). ``cancel`` (a
+    :class:`~cohydra.CancelToken`) stops the run with :class:`~cohydra.errors.Interrupted`.
     """
     plant = config if isinstance(config, Plant) else Plant(config)
     if not callable(controller):
@@ -91,7 +95,8 @@ def simulate_python(
     bar = tqdm(total=100, disable=not progress, desc="simulating (Python controller)", unit="%", leave=False)
     try:
         raw = core().simulate_callback(plant._inner, state0, controller, json.dumps(options), n_states,
-                                       list(map(float, xc0)), reference, contact_forces, _progress_callback(bar))
+                                       list(map(float, xc0)), reference, contact_forces, _progress_callback(bar),
+                                       cancel_inner(cancel))
     finally:
         bar.close()
     info = {"config": plant.config.name, "controller": {"type": "python", "callable": repr(controller)},

@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from .cancel import CancelToken
+from .cancel import inner as cancel_inner
 from ._common import progress_callback as _progress_callback
 from ._native import core
 from .config import Config, ConfigSource
@@ -97,6 +99,7 @@ def simulate(
     record_every: int = 1,
     x0: Any = None,
     progress: bool = True,
+    cancel: CancelToken | None = None,
 ) -> SimResult:
     """Simulate the closed loop and return the recorded channels and metrics.
 
@@ -129,6 +132,8 @@ def simulate(
         :meth:`Plant.initial_state`.
     progress:
         Show a progress bar.
+    cancel:
+        A :class:`~cohydra.CancelToken` that stops the run (:class:`~cohydra.errors.Interrupted`).
 
     Raises
     ------
@@ -169,7 +174,7 @@ def simulate(
     bar = tqdm(total=100, disable=not progress, desc="simulating", unit="%", leave=False)
     try:
         raw = core().simulate(plant._inner, state0, json.dumps(controller_spec), json.dumps(options),
-                              _progress_callback(bar), json.dumps({"type": "step", "pose": goal}))
+                              _progress_callback(bar), json.dumps({"type": "step", "pose": goal}), cancel_inner(cancel))
     finally:
         bar.close()
     info = {
