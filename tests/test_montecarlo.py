@@ -1,10 +1,9 @@
-"""Monte-Carlo studies: seeded tables, worker/backend independence, replay, failures, errors, CLI."""
+"""Monte-Carlo studies: seeded tables, worker independence, replay, failures, errors, interruption, CLI
+(checkpoints: test_montecarlo_checkpoint.py; Dask: test_montecarlo_dask_faults.py)."""
 
 from __future__ import annotations
 
-import _thread
 import json
-import threading
 
 import cohydra
 import numpy as np
@@ -24,7 +23,7 @@ WALL = ["wall_time", "real_time_factor"]
 
 def _study(samples=6, seed=11, workers=0, scenario="R5", duration=0.6, **kw):
     return cohydra.montecarlo(scenario, samples=samples, vary=kw.pop("vary", VARY), seed=seed, workers=workers,
-                              duration=duration, progress=False, **kw)
+                              duration=duration, progress=kw.pop("progress", False), **kw)
 
 
 def _frame(study):
@@ -231,32 +230,62 @@ def test_traces_on_request_and_for_the_worst(r5, tmp_path):
     assert (out / "summary.png").is_file() and (out / "traces" / str(min(expect)) / "channels.npz").is_file()
 
 
-def test_ctrl_c_keeps_finished_rows():
-    # 2000 one-second runs take ~30 s; interrupted after 1 s, tens of rows are done (and not all)
-    timer = threading.Timer(1.0, _thread.interrupt_main)
-    timer.start()
-    with pytest.warns(UserWarning, match="interrupted"):
-        study = _study(samples=2000, workers=2, duration=1.0, vary={"plant.object.mass": "uniform(60, 100)"})
-    timer.cancel()
-    n = len(study.table)
-    assert study.interrupted and 0 < n < 2000
+def _interrupted(**kw):
+    """A study of 60 samples (like the ``r5`` fixture's, so the rows can be compared) that is stopped early."""
+    with pytest.warns(UserWarning, match=r"montecarlo interrupted: \d+ of 60 samples finished") as rec:
+        study = _study(samples=60, workers=2, **kw)
+    assert study.interrupted
+    assert f"{len(study.table)} of 60" in str(rec[0].message)
+    return study
+
+
+def _assert_rows_of(study, r5):
+    """The rows kept are complete: those also in the 6-sample study are equal to its rows."""
     assert (study.table["status"] == "ok").all()
-    i = int(study.table["index"].iloc[-1])
-    res = cohydra.replay(study, i)
-    assert study.table.iloc[-1]["error.max_position_error_mm"] == pytest.approx(
-        res.metrics["error"]["max_position_error_mm"], rel=1e-9)
+    t, ref = _frame(study).set_index("index"), _frame(r5).set_index("index")
+    common = sorted(set(t.index) & set(ref.index))
+    assert common
+    pd.testing.assert_frame_equal(t.loc[common], ref.loc[common])
 
 
-# --------------------------------------------------------------------------- Dask
+def test_cancel_token_after_n_samples_keeps_the_finished_rows(r5):
+    token = cohydra.CancelToken(after_samples=8)
+    study = _interrupted(cancel=token)
+    # the trigger fires when the 8th sample finishes; the one running on the other thread is interrupted
+    assert 8 <= len(study.table) < 8 + 2 and token.cancelled
+    _assert_rows_of(study, r5)
 
 
-def test_dask_local_cluster_gives_the_embedded_table(r5):
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=50) as cluster, distributed.Client(cluster) as client:
-        study = _study(samples=6, client=client, chunk_size=2)
-    assert study.backend == "dask"
-    pd.testing.assert_frame_equal(_frame(r5), _frame(study))
+def test_ctrl_c_keeps_finished_rows(r5):
+    # Ctrl-C at the moment 5 samples have finished: the progress callable raises KeyboardInterrupt there
+    calls = []
+
+    def progress(done, total):
+        calls.append((done, total))
+        if done >= 5 and not any(c == "raised" for c in calls):
+            calls.append("raised")
+            raise KeyboardInterrupt
+
+    study = _interrupted(progress=progress)
+    n = len(study.table)
+    assert 5 <= n < 60 and "raised" in calls
+    counts = [c[0] for c in calls if c != "raised"]
+    assert counts == sorted(counts) and {c[1] for c in calls if c != "raised"} == {60}
+    _assert_rows_of(study, r5)
+
+
+def test_progress_callable_sees_every_sample(r5):
+    calls = []
+    study = _study(samples=6, workers=2, progress=lambda done, total: calls.append((done, total)))
+    assert calls[-1] == (6, 6) and [c[0] for c in calls] == sorted({c[0] for c in calls})
+    assert not study.interrupted
+    pd.testing.assert_frame_equal(_frame(study), _frame(r5))
+    with pytest.raises(cohydra.ConfigError) as info:
+        _study(samples=2, progress="yes")
+    assert info.value.field == "progress"
+    with pytest.raises(cohydra.ConfigError) as info:
+        _study(samples=2, cancel=object())
+    assert info.value.field == "cancel"
 
 
 # --------------------------------------------------------------------------- CLI

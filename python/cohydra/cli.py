@@ -18,9 +18,11 @@ scenario and writes the reproduction report ``docs/reproduction.md`` with its
 figures in ``docs/figures/`` (see :mod:`cohydra.reproduce`).
 
 ``cohydra montecarlo SCENARIO --samples N --vary FIELD=DIST ... [--seed S]
-[--workers W] [--out DIR]`` runs a Monte-Carlo study (see :mod:`cohydra.montecarlo`)
-and writes ``table.parquet``, ``summary.json``, ``study.json`` and the summary
-figure ``summary.png`` into the output directory.
+[--workers W] [--out DIR] [--checkpoint DIR [--resume | --overwrite]]`` runs a
+Monte-Carlo study (see :mod:`cohydra.montecarlo`) and writes ``table.parquet``,
+``summary.json``, ``study.json`` and the summary figure ``summary.png`` into the
+output directory; with ``--checkpoint`` the finished rows are written there as
+they complete, and the same command with ``--resume`` runs only the missing ones.
 """
 
 from __future__ import annotations
@@ -128,6 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="keep full traces of the K worst runs (by --worst-by) in DIR/traces/")
     mc.add_argument("--worst-by", default="error.max_position_error_mm", metavar="METRIC",
                     help="metric column ranking the worst runs (default error.max_position_error_mm)")
+    mc.add_argument("--checkpoint", metavar="DIR",
+                    help="write finished rows to DIR as they complete (Parquet parts), to resume a killed study")
+    mc.add_argument("--resume", action="store_true",
+                    help="continue the study in --checkpoint DIR (same arguments; --seed may be left out)")
+    mc.add_argument("--overwrite", action="store_true",
+                    help="start again in a --checkpoint DIR that holds a study's checkpoint")
     mc.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster (scheduler address, e.g. tcp://host:8786)")
     mc.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     mc.add_argument("--no-figures", action="store_true", help="write the table and the summaries only")
@@ -192,6 +200,10 @@ def _montecarlo(args: argparse.Namespace) -> int:
 
         cases = pd.read_parquet(args.cases) if args.cases.endswith(".parquet") else pd.read_csv(args.cases)
     overrides = {k: v for k, v in (("duration", args.duration), ("mode", args.mode)) if v is not None}
+    if (args.resume or args.overwrite) and not args.checkpoint:
+        from .errors import ConfigError
+
+        raise ConfigError("--resume and --overwrite need --checkpoint DIR", field="--checkpoint")
     client = None
     if args.dask:
         from distributed import Client
@@ -201,7 +213,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
         study = montecarlo(sc, samples=args.samples, vary=_parse_vary(args.vary), cases=cases, seed=args.seed,
                            workers=args.workers, client=client, max_position_error=args.max_position_error,
                            keep_worst=args.keep_worst, worst_by=args.worst_by, progress=not args.no_progress,
-                           **overrides)
+                           checkpoint=args.checkpoint, resume=args.resume, overwrite=args.overwrite, **overrides)
     finally:
         if client is not None:
             client.close()
@@ -209,7 +221,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
     s = study.summary()
     status = ", ".join(f"{k} {v}" for k, v in s["status"].items())
     rate = f", {s['runs_per_second']:.3g} runs/s" if s.get("runs_per_second") else ""
-    print(f"{sc.id}: {s['finished']} of {s['samples']} samples ({status}) in {s['wall_time']:.3g} s{rate}; "
+    resumed = f" ({study.resumed} read from {study.checkpoint})" if study.resumed else ""
+    print(f"{sc.id}: {s['finished']} of {s['samples']} samples{resumed} ({status}) in {s['wall_time']:.3g} s{rate}; "
           f"seed {study.seed}" + (" — INTERRUPTED" if study.interrupted else ""))
     for name, q in s["metrics"].items():
         print(f"  {name:<36} median {q['median']:.4g}  p95 {q['p95']:.4g}  max {q['max']:.4g}")

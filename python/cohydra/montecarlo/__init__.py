@@ -1,8 +1,8 @@
 """Monte-Carlo studies: many seeded closed-loop runs of one scenario, in parallel (see :mod:`.run`).
 
 Modules: :mod:`.distributions` and :mod:`.fields` (what a ``vary`` spec means) ← :mod:`.spec` (the study's
-samples) ← :mod:`.backends` (embedded Rust batch, Dask) and :mod:`.study` (:class:`Study`) ← :mod:`.run`
-(:func:`montecarlo`, :func:`replay`).
+samples) ← :mod:`.backends` (embedded Rust batch, Dask), :mod:`.checkpoint` (finished rows on disk, resume)
+and :mod:`.study` (:class:`Study`) ← :mod:`.run` (:func:`montecarlo`, :func:`replay`).
 """
 
 from .distributions import Dist, choice, loguniform, normal, parse_dist, scale, uniform

@@ -113,6 +113,7 @@ from typing import Any
 import numpy as np
 
 from .._native import core
+from ..cancel import inner as inner_token
 from ..errors import ConfigError
 from ..result import SimResult
 from ..scenario import Scenario, ScenarioSource
@@ -194,7 +195,7 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
 
     sc = _apply_overrides(Scenario.load(scenario), overrides)
     rig = getattr(sc, "plant_kind", "planar") == "rig"
-    token = _core_token(cancel)
+    token = core().CancelToken() if cancel is None else inner_token(cancel)
     if not (isinstance(progress, bool) or callable(progress)):
         raise ConfigError(f"must be True, False or a callable (done, total), got {progress!r}", field="progress")
     if seed is None and resume and checkpoint is not None:
@@ -245,17 +246,6 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
     if interrupted:
         warnings.warn(f"montecarlo interrupted: {len(table)} of {spec.samples} samples finished", stacklevel=2)
     return study
-
-
-def _core_token(cancel: Any) -> Any:
-    """The core ``CancelToken`` of ``cancel`` (a :class:`cohydra.CancelToken` or the core's own), or a new one."""
-    cls = core().CancelToken
-    if cancel is None:
-        return cls()
-    inner = getattr(cancel, "_inner", cancel)
-    if not isinstance(inner, cls):
-        raise ConfigError(f"must be a cohydra.CancelToken, got {type(cancel).__name__}", field="cancel")
-    return inner
 
 
 def _check_count(value: Any, field: str, message: str) -> None:
