@@ -42,12 +42,16 @@ def table_from_rows(rows: Mapping[int, Mapping[str, Any]], spec: Spec) -> Any:
         for k in r:
             if k not in front and k not in metric_cols:
                 metric_cols.append(k)
-    df = df.reindex(columns=front + metric_cols)
+    return _with_dtypes(df.reindex(columns=front + metric_cols)).reset_index(drop=True)
+
+
+def _with_dtypes(df: Any) -> Any:
+    """The table's fixed column types (also after a Parquet round trip: ``reason`` is objects, None if none)."""
     df["index"] = df["index"].astype("int64")
     df["seed"] = df["seed"].astype("uint64")
     df["stopped_at"] = df["stopped_at"].astype("float64")
     df["reason"] = df["reason"].astype("object").where(df["reason"].notna(), None)
-    return df.reset_index(drop=True)
+    return df
 
 
 
@@ -231,7 +235,7 @@ class Study:
         d = Path(directory)
         meta = json.loads((d / "study.json").read_text(encoding="utf-8"))
         spec = Spec.from_dict(meta["spec"])
-        return cls(spec, pd.read_parquet(d / "table.parquet"), interrupted=meta.get("interrupted", False),
+        return cls(spec, _with_dtypes(pd.read_parquet(d / "table.parquet")), interrupted=meta.get("interrupted", False),
                    wall_time=meta.get("wall_time"), backend=meta.get("backend", "embedded"),
                    checkpoint=meta.get("checkpoint"), resumed=meta.get("resumed", 0))
 
