@@ -176,6 +176,18 @@ def _dask_chunk(spec_json: str, indices: list[int], traces: bool) -> tuple[list[
     return [rows[i] for i in sorted(rows)], raw
 
 
+def _task_error(fut: Any) -> str:
+    """The reason of a failed row of a Dask chunk that did not finish."""
+    if fut.status != "error":
+        return f"dask: the task ended as {fut.status}"
+    err = fut.exception()
+    try:
+        text = str(err)
+    except Exception:  # an exception whose message cannot be formed
+        text = repr(err)
+    return f"dask: {type(err).__name__}: {text}"
+
+
 def run_dask(spec: Spec, client: Any, indices: Sequence[int], traces: bool, chunk_size: int | None, sink: Sink,
              on_progress: Callable[[int], None] | None = None, token: Any = None) -> tuple[dict[int, Any], bool]:
     """Run some samples of a study in chunks on a Dask ``client``; rows go to ``sink`` as chunks finish.
@@ -206,9 +218,8 @@ def run_dask(spec: Spec, client: Any, indices: Sequence[int], traces: bool, chun
                 if fut.status == "finished":
                     rows, tr = fut.result()
                     raw.update(tr)
-                else:  # "error" or "cancelled"
-                    err = fut.exception() if fut.status == "error" else "the task was cancelled"
-                    why = f"dask: {type(err).__name__}: {err}" if not isinstance(err, str) else f"dask: {err}"
+                else:  # "error" (e.g. KilledWorker) or "cancelled" (e.g. the client was closed)
+                    why = _task_error(fut)
                     rows = [_row(spec, i, spec.params(i), _failed(why)) for i in chunk]
                 count.emit(rows)
                 if token.cancelled:
