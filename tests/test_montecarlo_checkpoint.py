@@ -188,3 +188,16 @@ def test_cli_checkpoint_and_resume(reference, tmp_path, capsys):
     pd.testing.assert_frame_equal(_frame(Study.load(out)), _frame(reference))
     assert main([a for a in args if a != str(d) and a != "--checkpoint"] + ["--resume"]) == 1
     assert "--checkpoint" in capsys.readouterr().err
+
+
+def test_a_directory_being_written_is_locked(tmp_path):
+    d = tmp_path / "cp"
+    spec = cohydra.montecarlo("R5", **{**STUDY, "samples": 1, "cases": None})._spec
+    held = ckpt.Checkpoint.open(d, spec)
+    try:
+        with pytest.raises(cohydra.ConfigError, match="being written by another study") as info:
+            ckpt.Checkpoint.open(d, spec, resume=True)
+        assert info.value.field == "checkpoint"
+    finally:
+        held.close()
+    ckpt.Checkpoint.open(d, spec, resume=True).close()  # released: it opens again

@@ -156,9 +156,16 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
 
 def json_text(value: Any) -> Any:
     """``value`` for JSON: numpy scalars and arrays as Python numbers and lists; a non-finite float becomes
-    its text, which the core rejects naming the field."""
+    its text (``"inf"``), which the core rejects naming the field (``must be a finite number, got inf``);
+    an integer beyond 64 bits becomes a float (or, beyond the float range, ``"inf"``), which the core
+    rejects the same way, instead of a number that breaks the JSON reader or an OverflowError."""
     if isinstance(value, (np.generic, np.ndarray)):
         value = value.tolist()
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 2**64:
+        try:
+            value = float(value)
+        except OverflowError:
+            return "inf" if value > 0 else "-inf"
     if isinstance(value, float) and not math.isfinite(value):
         return repr(value)
     if isinstance(value, Mapping):

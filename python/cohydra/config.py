@@ -47,6 +47,9 @@ _TOKEN = re.compile(r"([A-Za-z_]\w*)|\[(\d+)\]")
 _FIELD_PREFIX = re.compile(r"^invalid configuration field `[^`]*`: ")
 _UNKNOWN = re.compile(r"unknown field `([^`]+)`")
 _JSON_POSITION = re.compile(r" at line \d+ column \d+")
+#: Largest integer magnitude a configuration document may hold (2⁶³ − 1, the core's integers; every
+#: numeric field's domain ends far below it).
+_INT_MAX = 2**63 - 1
 
 
 # --------------------------------------------------------------------------- paths
@@ -129,6 +132,9 @@ def _to_plain(value: Any, path: list[str | int]) -> Any:
         return out
     if isinstance(value, (list, tuple)):
         return [_to_plain(v, path + [i]) for i, v in enumerate(value)]
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > _INT_MAX:
+        raise ConfigError(f"must be at most {_INT_MAX:.3e} in magnitude, got an integer of {len(str(abs(value)))} digits",
+                          field=format_path(path))
     if value is None or isinstance(value, (bool, int, str)):
         return value
     if isinstance(value, float):
@@ -167,9 +173,10 @@ def _validate(data: Mapping[str, Any], source: str | None = None) -> dict[str, A
         raise ConfigError(str(err), field="initial.pose") from None
     except ConfigError as err:
         fixed = _fix_unknown_field(err)
-        if _JSON_POSITION.search(fixed.message):
-            # positions in the internal JSON text mean nothing to the user
-            fixed = ConfigError(_FIELD_PREFIX.sub("", _JSON_POSITION.sub("", fixed.message)), field=fixed.field)
+        # the message without the core's "invalid configuration field `…`: " (the field is kept apart, so
+        # that a caller which prefixes it, e.g. `plant.changes.`, does not repeat it) and without positions
+        # in the internal JSON text, which mean nothing to the user
+        fixed = ConfigError(_FIELD_PREFIX.sub("", _JSON_POSITION.sub("", fixed.message)), field=fixed.field)
         if source and source not in fixed.message:
             fixed = ConfigError(f"{_FIELD_PREFIX.sub('', fixed.message)} (in {source})", field=fixed.field)
         raise fixed from None

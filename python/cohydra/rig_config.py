@@ -17,6 +17,7 @@ import numpy as np
 
 from . import _toml
 from ._native import lugre_stribeck, pure
+from ._scenario_schema import json_text
 from .config import _Dotted, format_path, parse_path
 from .errors import ConfigError
 
@@ -57,7 +58,7 @@ def _normalize(data: Mapping[str, Any], prefix: str = "plant") -> dict[str, Any]
     if isinstance(acts, list) and len(acts) != 2:
         raise ConfigError(f"the rig has 2 actuators, got {len(acts)}", field=f"{prefix}.actuators")
     try:
-        text = pure("rig_config_normalized", json.dumps(merged, allow_nan=True))
+        text = pure("rig_config_normalized", json.dumps(json_text(merged)))
     except ConfigError as err:
         field = err.field or prefix
         if prefix != "plant" and field.startswith("plant"):

@@ -156,6 +156,9 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
         token.cancel()
         run.cancel()
         interrupted = True
+    except BaseException:  # e.g. a progress callable that raised: stop the batch, keep what was written
+        run.cancel()
+        raise
     drain(run.join())
     return raw, (interrupted or token.cancelled) and count.done < len(indices)
 

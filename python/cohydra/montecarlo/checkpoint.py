@@ -13,7 +13,9 @@ Layout of ``DIR``:
   ``index``.
 
 A resume (:meth:`Checkpoint.open` with ``resume=True``) checks that ``spec.json`` describes the same
-study and reads the rows; the study then runs only the missing indices.
+study and reads the rows; the study then runs only the missing indices. While a study writes ``DIR`` it
+holds an exclusive lock on ``DIR/.lock`` (``flock``; released by the system when the process ends, even
+killed), so a second study cannot write the same directory at the same time.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from .spec import Spec
 __all__ = ["Checkpoint", "count_rows", "identity", "stored_seed"]
 
 SPEC_FILE = "spec.json"
+LOCK_FILE = ".lock"
 _PART = re.compile(r"^part-(\d{5,})\.parquet$")
 _TMP_PREFIX = ".tmp-"
 #: Checkpoint format version (in ``spec.json``).
@@ -89,6 +92,23 @@ def _atomic_write(path: Path, write: Any) -> None:
             tmp.unlink()
 
 
+def _lock(directory: Path) -> Any:
+    """An open file holding an exclusive lock on ``directory/.lock`` (refused, naming ``checkpoint``, if
+    another study holds it). Without ``fcntl`` (Windows) the file is opened and nothing is locked."""
+    f = open(directory / LOCK_FILE, "a+b")  # noqa: SIM115 (held open while the study writes)
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        return f
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        raise ConfigError(f"{directory} is being written by another study (its lock {LOCK_FILE} is held)",
+                          field="checkpoint") from None
+    return f
+
+
 def _to_arrow(rows: list[Mapping[str, Any]]) -> Any:
     """A pyarrow table of rows (columns in order of first appearance; a key a row lacks is null)."""
     import pyarrow as pa
@@ -118,6 +138,7 @@ class Checkpoint:
         self._buffer: list[dict[str, Any]] = []
         self._front = frozenset(("index", "seed", "status", "reason", "stopped_at", *(f.column for f in spec.fields)))
         self._next = 1 + max(self._numbers(), default=-1)
+        self._lock: Any = None
 
     # -- opening
 
@@ -141,12 +162,24 @@ class Checkpoint:
         if d.exists() and not d.is_dir():
             raise ConfigError(f"{d} exists and is not a directory", field="checkpoint")
         d.mkdir(parents=True, exist_ok=True)
-        entries = [p for p in d.iterdir() if not p.name.startswith(_TMP_PREFIX)]
+        entries = [p for p in d.iterdir() if not p.name.startswith(_TMP_PREFIX) and p.name != LOCK_FILE]
         ours = [p for p in entries if p.name == SPEC_FILE or _PART.match(p.name)]
         if len(ours) < len(entries) or (ours and not (d / SPEC_FILE).is_file()):
             raise ConfigError(f"{d} is not empty and holds no study checkpoint (spec.json and part-*.parquet); "
                               "give an empty or new directory", field="checkpoint")
+        lock = _lock(d)
+        try:
+            return cls._open_locked(d, spec, resume, overwrite, ours, lock)
+        except BaseException:
+            lock.close()
+            raise
+
+    @classmethod
+    def _open_locked(cls, d: Path, spec: Spec, resume: bool, overwrite: bool, ours: list[Path],
+                     lock: Any) -> Checkpoint:
+        """:meth:`open` once the directory is locked (``ours``: the checkpoint files found in it)."""
         cp = cls(d, spec)
+        cp._lock = lock
         want = identity(spec)
         if ours and resume:
             have = json.loads((d / SPEC_FILE).read_text(encoding="utf-8")).get("study", {})
@@ -168,6 +201,12 @@ class Checkpoint:
                 p.unlink(missing_ok=True)
         return cp
 
+    def close(self) -> None:
+        """Release the directory's lock (the rows are on disk already)."""
+        lock, self._lock = self._lock, None
+        if lock is not None:
+            lock.close()
+
     # -- writing
 
     def add(self, rows: Iterable[Mapping[str, Any]]) -> None:
@@ -185,13 +224,17 @@ class Checkpoint:
         self._buffer = []
         self._merge_small()
 
+    def _new_part(self) -> Path:
+        """The path of the next part; its number is used up first, so an interrupted write never leads
+        to a later part replacing one that is in place."""
+        n, self._next = self._next, self._next + 1
+        return self.directory / f"part-{n:05d}.parquet"
+
     def _write_part(self, rows: list[Mapping[str, Any]]) -> None:
         import pyarrow.parquet as pq
 
         table = _to_arrow(sorted(rows, key=lambda r: r["index"]))
-        path = self.directory / f"part-{self._next:05d}.parquet"
-        _atomic_write(path, lambda f: pq.write_table(table, f))
-        self._next += 1
+        _atomic_write(self._new_part(), lambda f: pq.write_table(table, f))
 
     def _merge_small(self) -> None:
         import pyarrow as pa
@@ -202,9 +245,7 @@ class Checkpoint:
             return
         table = pa.concat_tables([pq.read_table(p) for p in small], promote_options="default")
         _, first = np.unique(table.column("index").to_numpy(), return_index=True)  # one row per index
-        path = self.directory / f"part-{self._next:05d}.parquet"
-        _atomic_write(path, lambda f: pq.write_table(table.take(first), f))
-        self._next += 1
+        _atomic_write(self._new_part(), lambda f: pq.write_table(table.take(first), f))
         for p in small:
             p.unlink()
 

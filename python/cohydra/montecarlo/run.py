@@ -210,35 +210,38 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
     if backend not in ("embedded", "dask"):
         raise ConfigError(f"unknown backend {backend!r} (embedded, dask)", field="backend")
     spec = build_spec(sc, vary or {}, cases, int(seed), samples, max_position_error)
-    sink: Sink = MemorySink()
-    resumed: set[int] = set()
-    if checkpoint is not None:
-        sink = cp = Checkpoint.open(checkpoint, spec, resume, overwrite)
-        resumed = cp.done()
-    todo = [i for i in range(spec.samples) if i not in resumed]
-    bar = tqdm(total=spec.samples, initial=len(resumed), disable=progress is not True, unit="run",
-               desc=f"montecarlo {sc.id}", smoothing=0.1)
+    cp = None if checkpoint is None else Checkpoint.open(checkpoint, spec, resume, overwrite)
+    sink: Sink = MemorySink() if cp is None else cp
+    try:  # the checkpoint's lock is held until its rows are read back
+        resumed: set[int] = set() if cp is None else cp.done()
+        todo = [i for i in range(spec.samples) if i not in resumed]
+        bar = tqdm(total=spec.samples, initial=len(resumed), disable=progress is not True, unit="run",
+                   desc=f"montecarlo {sc.id}", smoothing=0.1)
 
-    def on_progress(done: int) -> None:
-        n = len(resumed) + done
-        bar.update(max(0, min(n, bar.total) - bar.n))
-        if callable(progress) and not isinstance(progress, bool):
-            progress(n, spec.samples)
+        def on_progress(done: int) -> None:
+            n = len(resumed) + done
+            bar.update(max(0, min(n, bar.total) - bar.n))
+            if callable(progress) and not isinstance(progress, bool):
+                progress(n, spec.samples)
 
-    start = time.perf_counter()
-    try:
-        if backend == "dask":
-            if client is None:
-                from distributed import get_client
+        start = time.perf_counter()
+        keep = traces and not rig
+        try:
+            if backend == "dask":
+                if client is None:
+                    from distributed import get_client
 
-                client = get_client()
-            raw, interrupted = run_dask(spec, client, todo, traces and not rig, chunk_size, sink, on_progress, token)
-        else:
-            raw, interrupted = run_embedded(spec, todo, int(workers), traces and not rig, sink, on_progress, token)
+                    client = get_client()
+                raw, interrupted = run_dask(spec, client, todo, keep, chunk_size, sink, on_progress, token)
+            else:
+                raw, interrupted = run_embedded(spec, todo, int(workers), keep, sink, on_progress, token)
+        finally:
+            bar.close()
+        wall = time.perf_counter() - start
+        table = table_from_rows(sink.rows(), spec)
     finally:
-        bar.close()
-    wall = time.perf_counter() - start
-    table = table_from_rows(sink.rows(), spec)
+        if cp is not None:
+            cp.close()
     study = Study(spec, table, _traces(spec, raw, table, rig and traces), interrupted, wall, backend,
                   checkpoint=None if checkpoint is None else str(checkpoint), resumed=len(resumed))
     if keep_worst and not interrupted and len(table):

@@ -9,6 +9,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use std::f64::consts::TAU;
+
+use crate::config::check::{self, check, check_all, in_range, limits::*, num, positive_upto, Domain::{Positive, Range}};
 use crate::error::{Error, Result};
 
 fn default_gravity() -> f64 {
@@ -312,10 +315,7 @@ impl PlantConfig {
     pub fn from_json_str(text: &str) -> Result<Self> {
         let mut de = serde_json::Deserializer::from_str(text);
         let cfg: PlantConfig = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let msg = e.inner().to_string();
-            // drop serde_json's "at line 1 column N" (the document is generated)
-            let msg = msg.split(" at line ").next().unwrap_or(&msg).to_string();
-            field_error(&e.path().to_string(), &msg)
+            field_error(&e.path().to_string(), &e.inner().to_string())
         })?;
         cfg.validate()?;
         Ok(cfg)
@@ -341,143 +341,170 @@ impl PlantConfig {
         self.hydraulics.p_relief.unwrap_or(1.2 * self.hydraulics.supply_pressure)
     }
 
-    /// Check every physical constraint; the error names the first bad field.
+    /// Check every field's domain and every physical constraint (ranges with units: the field docs
+    /// and [`crate::config::check::limits`]); the error names the first bad field and the allowed range.
     pub fn validate(&self) -> Result<()> {
-        let mut v = Validator::default();
-        v.finite("gravity", self.gravity);
-        v.nonneg("gravity", self.gravity);
-        let h = &self.hydraulics;
-        v.positive("hydraulics.supply_pressure", h.supply_pressure);
-        v.finite("hydraulics.return_pressure", h.return_pressure);
-        if h.return_pressure >= h.supply_pressure {
-            v.fail("hydraulics.return_pressure", "must be below supply_pressure");
-        }
-        v.positive("hydraulics.u_max", h.u_max);
-        if let Some(d) = h.dp_lam {
-            v.positive("hydraulics.dp_lam", d);
-        }
-        v.finite("hydraulics.p_cav", h.p_cav);
-        if h.p_cav >= h.return_pressure {
-            v.fail("hydraulics.p_cav", "cavitation floor must lie below return_pressure");
-        }
-        v.positive("hydraulics.cav_band", h.cav_band);
-        if let Some(p) = h.p_relief {
-            v.finite("hydraulics.p_relief", p);
-            if p <= h.supply_pressure {
-                v.fail("hydraulics.p_relief", "must exceed supply_pressure");
-            }
-        }
-        v.nonneg("hydraulics.relief_gain", h.relief_gain);
-        v.nonneg("hydraulics.valve_tau", h.valve_tau);
-
+        check("gravity", self.gravity, Range(0.0, GRAVITY_MAX, "m/s²"))?;
+        self.hydraulics.validate()?;
         let f = &self.friction;
-        v.nonneg("friction.k_damp", f.k_damp);
-        if f.model == FrictionModel::Lugre {
-            v.positive("friction.sigma0", f.sigma0);
-            v.nonneg("friction.sigma1", f.sigma1);
-            v.nonneg("friction.sigma2", f.sigma2);
-            v.positive("friction.f_sl", f.f_sl);
-            v.positive("friction.f_st", f.f_st);
-            v.positive("friction.v_s", f.v_s);
-        }
-
-        v.positive("object.mass", self.object.mass);
-        v.positive("object.inertia", self.object.inertia);
-        v.nonneg("object.width", self.object.width);
-        v.nonneg("object.height", self.object.height);
-
-        let g = &self.ground;
-        v.finite("ground.y_g", g.y_g);
-        v.positive("ground.k_g", g.k_g);
-        v.nonneg("ground.c_g", g.c_g);
-
-        for (k, p) in self.initial.pose.iter().enumerate() {
-            v.finite(&format!("initial.pose[{k}]"), *p);
-        }
-        for (k, p) in self.initial.f_int.iter().enumerate() {
-            v.finite(&format!("initial.f_int[{k}]"), *p);
-        }
-
+        check("friction.k_damp", f.k_damp, Range(0.0, DAMPING, "N s/m"))?;
+        check::lugre(f.sigma0, f.sigma1, f.sigma2, f.f_st, f.f_sl, f.v_s, f.model == FrictionModel::Lugre)?;
+        let (o, g, init) = (&self.object, &self.ground, &self.initial);
+        check_all("", &[
+            ("object.mass", o.mass, Positive(MASS, "kg")),
+            ("object.inertia", o.inertia, Positive(INERTIA, "kg m²")),
+            ("object.width", o.width, Range(0.0, LENGTH, "m")),
+            ("object.height", o.height, Range(0.0, LENGTH, "m")),
+            ("ground.y_g", g.y_g, Range(-LENGTH, LENGTH, "m")),
+            ("ground.k_g", g.k_g, Positive(STIFFNESS, "N/m")),
+            ("ground.c_g", g.c_g, Range(0.0, DAMPING, "N s/m")),
+            ("initial.pose[0]", init.pose[0], Range(-LENGTH, LENGTH, "m")),
+            ("initial.pose[1]", init.pose[1], Range(-LENGTH, LENGTH, "m")),
+            ("initial.pose[2]", init.pose[2], Range(-TAU, TAU, "rad")),
+            ("initial.f_int[0]", init.f_int[0], Range(-FORCE, FORCE, "N")),
+            ("initial.f_int[1]", init.f_int[1], Range(-FORCE, FORCE, "N")),
+            ("initial.f_int[2]", init.f_int[2], Range(-FORCE, FORCE, "N m")),
+        ])?;
         if self.robots.is_empty() {
-            v.fail("robots", "at least one robot is needed");
+            return Err(Error::config("robots", "at least one robot is needed"));
         }
         if self.robots.len() > crate::MAX_ROBOTS {
-            v.fail("robots", &format!("at most {} robots are supported", crate::MAX_ROBOTS));
+            return Err(Error::config("robots", format!("at most {} robots are supported, got {}", crate::MAX_ROBOTS, self.robots.len())));
         }
-        let mut alpha_sum = 0.0;
-        let mut b_sum = 0.0;
         for (i, r) in self.robots.iter().enumerate() {
-            let p = format!("robots[{i}]");
-            v.finite(&format!("{p}.base[0]"), r.base[0]);
-            v.finite(&format!("{p}.base[1]"), r.base[1]);
-            v.finite(&format!("{p}.base_angle_deg"), r.base_angle_deg);
-            if r.elbow != 1.0 && r.elbow != -1.0 {
-                v.fail(&format!("{p}.elbow"), "must be +1 or -1");
-            }
-            for j in 0..3 {
-                v.positive(&format!("{p}.link_lengths[{j}]"), r.link_lengths[j]);
-                v.positive(&format!("{p}.link_masses[{j}]"), r.link_masses[j]);
-                v.positive(&format!("{p}.link_inertias[{j}]"), r.link_inertias[j]);
-                v.nonneg(&format!("{p}.link_com[{j}]"), r.link_com[j]);
-                let [lo, hi] = r.joint_range_deg[j];
-                v.finite(&format!("{p}.joint_range_deg[{j}][0]"), lo);
-                v.finite(&format!("{p}.joint_range_deg[{j}][1]"), hi);
-                if !(hi > lo) || hi - lo > 360.0 {
-                    v.fail(&format!("{p}.joint_range_deg[{j}]"), "needs lo < hi and a width of at most 360°");
-                }
-                let a = &r.actuators[j];
-                let q = format!("{p}.actuators[{j}]");
-                v.positive(&format!("{q}.mount_a"), a.mount_a);
-                v.positive(&format!("{q}.mount_b"), a.mount_b);
-                v.finite(&format!("{q}.gamma_lo_deg"), a.gamma_lo_deg);
-                let ghi = a.gamma_lo_deg + (hi - lo);
-                if !(a.gamma_lo_deg > 0.0 && ghi < 180.0) {
-                    v.fail(
-                        &format!("{q}.gamma_lo_deg"),
-                        "the mount angle must stay inside (0°, 180°) over the joint range",
-                    );
-                }
-                v.positive(&format!("{q}.stroke"), a.stroke);
-                v.positive(&format!("{q}.area_in"), a.area_in);
-                v.positive(&format!("{q}.area_out"), a.area_out);
-                v.positive(&format!("{q}.dead_volume_in"), a.dead_volume_in);
-                v.positive(&format!("{q}.dead_volume_out"), a.dead_volume_out);
-                if a.dead_volume_out - a.area_out * a.stroke <= 0.0 {
-                    v.fail(&format!("{q}.dead_volume_out"), "rod-side volume must stay positive over the stroke");
-                }
-                v.positive(&format!("{q}.valve_gain"), a.valve_gain);
-                v.positive(&format!("{q}.spool_gain"), a.spool_gain);
-                v.positive(&format!("{q}.bulk_modulus"), a.bulk_modulus);
-            }
-            v.finite(&format!("{p}.grasp_point[0]"), r.grasp_point[0]);
-            v.finite(&format!("{p}.grasp_point[1]"), r.grasp_point[1]);
-            v.finite(&format!("{p}.grasp_angle_deg"), r.grasp_angle_deg);
-            v.positive(&format!("{p}.alpha"), r.alpha);
-            v.finite(&format!("{p}.b"), r.b);
-            alpha_sum += r.alpha;
-            b_sum += r.b;
+            r.validate(&format!("robots[{i}]"))?;
         }
-        if v.first.is_none() && !self.robots.is_empty() {
-            if (alpha_sum - 1.0).abs() > 1e-9 {
-                v.fail("robots[*].alpha", &format!("load shares must sum to 1 (they sum to {alpha_sum})"));
-            }
-            if b_sum.abs() > 1e-9 {
-                v.fail("robots[*].b", &format!("internal-force coefficients must sum to 0 (they sum to {b_sum})"));
-            }
-            if self.robots.iter().all(|r| r.b == 0.0) && self.robots.len() > 1 {
-                v.fail("robots[*].b", "at least one coefficient must be non-zero");
+        let alpha_sum: f64 = self.robots.iter().map(|r| r.alpha).sum();
+        let b_sum: f64 = self.robots.iter().map(|r| r.b).sum();
+        if (alpha_sum - 1.0).abs() > 1e-9 {
+            return Err(Error::config("robots[*].alpha", format!("load shares must sum to 1 (they sum to {alpha_sum})")));
+        }
+        if b_sum.abs() > 1e-9 {
+            return Err(Error::config("robots[*].b", format!("internal-force coefficients must sum to 0 (they sum to {b_sum})")));
+        }
+        if self.robots.iter().all(|r| r.b == 0.0) && self.robots.len() > 1 {
+            return Err(Error::config("robots[*].b", "at least one coefficient must be non-zero"));
+        }
+        Ok(())
+    }
+}
+
+/// Largest gravitational acceleration (m/s²): ten times the Earth's.
+pub const GRAVITY_MAX: f64 = 100.0;
+/// Largest relief flow gain (m³/(s·Pa)): 2500 times the default 4e-10, which already passes a
+/// servovalve's full flow at 10 % override.
+pub const RELIEF_GAIN_MAX: f64 = 1e-6;
+/// Largest valve flow gain K = C_d w √(2/ρ) (√(m⁵/kg)): over 3000 times the benchmark's 2.94e-4.
+pub const VALVE_GAIN_MAX: f64 = 1.0;
+/// Largest spool gain K_sp (m/V): a metre of spool travel per volt (the benchmark's is 4.06e-5).
+pub const SPOOL_GAIN_MAX: f64 = 1.0;
+/// Largest valve spool time constant (s): a very slow proportional valve is 0.1 s.
+pub const VALVE_TAU_MAX: f64 = 1.0;
+/// Largest magnitude of an internal-force coefficient b^i of (2.15) (dimensionless; (2.16) gives ±1).
+pub const B_MAX: f64 = 100.0;
+
+impl HydraulicsConfig {
+    /// Domains of the supply and valve settings (`hydraulics.*`), and their order
+    /// p_cav < P_e < P_s < p_relief.
+    fn validate(&self) -> Result<()> {
+        let h = self;
+        check_all("hydraulics.", &[
+            ("supply_pressure", h.supply_pressure, Positive(PRESSURE, "Pa")),
+            ("return_pressure", h.return_pressure, Range(PRESSURE_MIN, PRESSURE, "Pa")),
+            ("u_max", h.u_max, Positive(VOLTAGE, "V")),
+            ("p_cav", h.p_cav, Range(PRESSURE_MIN, PRESSURE, "Pa")),
+            ("cav_band", h.cav_band, Positive(PRESSURE, "Pa")),
+            ("relief_gain", h.relief_gain, Range(0.0, RELIEF_GAIN_MAX, "m³/(s Pa)")),
+            ("valve_tau", h.valve_tau, Range(0.0, VALVE_TAU_MAX, "s")),
+        ])?;
+        if h.return_pressure >= h.supply_pressure {
+            return Err(Error::config("hydraulics.return_pressure", format!("must be below supply_pressure ({} Pa), got {}", num(h.supply_pressure), num(h.return_pressure))));
+        }
+        if let Some(d) = h.dp_lam {
+            positive_upto("hydraulics.dp_lam", d, PRESSURE, "Pa")?;
+        }
+        if h.p_cav >= h.return_pressure {
+            return Err(Error::config("hydraulics.p_cav", format!("cavitation floor must lie below return_pressure ({} Pa), got {}", num(h.return_pressure), num(h.p_cav))));
+        }
+        if let Some(p) = h.p_relief {
+            in_range("hydraulics.p_relief", p, PRESSURE_MIN, PRESSURE, "Pa")?;
+            if p <= h.supply_pressure {
+                return Err(Error::config("hydraulics.p_relief", format!("must exceed supply_pressure ({} Pa), got {}", num(h.supply_pressure), num(p))));
             }
         }
-        match v.first {
-            Some(e) => Err(e),
-            None => Ok(()),
+        Ok(())
+    }
+}
+
+impl RobotConfig {
+    /// Domains of one robot's fields; `p` is its path (`robots[1]`).
+    fn validate(&self, p: &str) -> Result<()> {
+        let r = self;
+        check_all(&format!("{p}."), &[
+            ("base[0]", r.base[0], Range(-LENGTH, LENGTH, "m")),
+            ("base[1]", r.base[1], Range(-LENGTH, LENGTH, "m")),
+            ("base_angle_deg", r.base_angle_deg, Range(-ANGLE_DEG, ANGLE_DEG, "deg")),
+        ])?;
+        check::sign(&format!("{p}.elbow"), r.elbow)?;
+        for j in 0..3 {
+            let [lo, hi] = r.joint_range_deg[j];
+            check_all(&format!("{p}."), &[
+                (&format!("link_lengths[{j}]"), r.link_lengths[j], Positive(LENGTH, "m")),
+                (&format!("link_masses[{j}]"), r.link_masses[j], Positive(MASS, "kg")),
+                (&format!("link_inertias[{j}]"), r.link_inertias[j], Positive(INERTIA, "kg m²")),
+                (&format!("link_com[{j}]"), r.link_com[j], Range(0.0, LENGTH, "m")),
+                (&format!("joint_range_deg[{j}][0]"), lo, Range(-ANGLE_DEG, ANGLE_DEG, "deg")),
+                (&format!("joint_range_deg[{j}][1]"), hi, Range(-ANGLE_DEG, ANGLE_DEG, "deg")),
+            ])?;
+            if !(hi > lo) || hi - lo > 360.0 {
+                return Err(Error::config(format!("{p}.joint_range_deg[{j}]"), "needs lo < hi and a width of at most 360°"));
+            }
+            r.actuators[j].validate(&format!("{p}.actuators[{j}]"), hi - lo)?;
         }
+        check_all(&format!("{p}."), &[
+            ("grasp_point[0]", r.grasp_point[0], Range(-LENGTH, LENGTH, "m")),
+            ("grasp_point[1]", r.grasp_point[1], Range(-LENGTH, LENGTH, "m")),
+            ("grasp_angle_deg", r.grasp_angle_deg, Range(-ANGLE_DEG, ANGLE_DEG, "deg")),
+            ("alpha", r.alpha, Positive(1.0, "")),
+            ("b", r.b, Range(-B_MAX, B_MAX, "")),
+        ])
+    }
+}
+
+impl ActuatorConfig {
+    /// Domains of one cylinder's fields; `q` is its path, `width_deg` the width of its joint range.
+    fn validate(&self, q: &str, width_deg: f64) -> Result<()> {
+        let a = self;
+        check_all(&format!("{q}."), &[
+            ("mount_a", a.mount_a, Positive(LENGTH, "m")),
+            ("mount_b", a.mount_b, Positive(LENGTH, "m")),
+            ("gamma_lo_deg", a.gamma_lo_deg, Range(-ANGLE_DEG, ANGLE_DEG, "deg")),
+        ])?;
+        if !(a.gamma_lo_deg > 0.0 && a.gamma_lo_deg + width_deg < 180.0) {
+            return Err(Error::config(format!("{q}.gamma_lo_deg"), "the mount angle must stay inside (0°, 180°) over the joint range"));
+        }
+        check_all(&format!("{q}."), &[
+            ("stroke", a.stroke, Positive(LENGTH, "m")),
+            ("area_in", a.area_in, Positive(AREA, "m²")),
+            ("area_out", a.area_out, Positive(AREA, "m²")),
+            ("dead_volume_in", a.dead_volume_in, Positive(VOLUME, "m³")),
+            ("dead_volume_out", a.dead_volume_out, Positive(VOLUME, "m³")),
+        ])?;
+        if a.dead_volume_out - a.area_out * a.stroke <= 0.0 {
+            return Err(Error::config(format!("{q}.dead_volume_out"), "rod-side volume must stay positive over the stroke"));
+        }
+        check_all(&format!("{q}."), &[
+            ("valve_gain", a.valve_gain, Positive(VALVE_GAIN_MAX, "√(m⁵/kg)")),
+            ("spool_gain", a.spool_gain, Positive(SPOOL_GAIN_MAX, "m/V")),
+            ("bulk_modulus", a.bulk_modulus, Positive(BULK_MODULUS, "Pa")),
+        ])
     }
 }
 
 /// A deserialization error as a configuration error whose field is the full
 /// dotted path (for an unknown key, the path of the key itself).
 fn field_error(path: &str, message: &str) -> Error {
+    let message = &crate::config::json::readable(message);
     let path = if path == "." { "" } else { path };
     if let Some(rest) = message.strip_prefix("unknown field `") {
         if let Some(key) = rest.split('`').next() {
@@ -492,36 +519,6 @@ fn field_error(path: &str, message: &str) -> Error {
         }
     }
     Error::config(if path.is_empty() { "<root>" } else { path }, message)
-}
-
-#[derive(Default)]
-struct Validator {
-    first: Option<Error>,
-}
-
-impl Validator {
-    fn fail(&mut self, field: &str, message: &str) {
-        if self.first.is_none() {
-            self.first = Some(Error::config(field, message));
-        }
-    }
-    fn finite(&mut self, field: &str, x: f64) {
-        if !x.is_finite() {
-            self.fail(field, &format!("must be finite, got {x}"));
-        }
-    }
-    fn positive(&mut self, field: &str, x: f64) {
-        self.finite(field, x);
-        if !(x > 0.0) {
-            self.fail(field, &format!("must be positive, got {x}"));
-        }
-    }
-    fn nonneg(&mut self, field: &str, x: f64) {
-        self.finite(field, x);
-        if !(x >= 0.0) {
-            self.fail(field, &format!("must be non-negative, got {x}"));
-        }
-    }
 }
 
 /// The canonical benchmark of SPEC §2 (two mirrored Magnum-like arms).
@@ -553,6 +550,56 @@ mod tests {
         assert_eq!(field_of(&MAGNUM_TOML.replacen("b = -1.0", "b = -2.0", 1)), "robots[*].b");
         assert_eq!(field_of(&MAGNUM_TOML.replacen("area_in = 3.167e-3", "area_in = 0.0", 1)), "robots[0].actuators[0].area_in");
         assert_eq!(field_of(&MAGNUM_TOML.replacen("dead_volume_in = 2.14e-5", "dead_volume_in = nan", 1)), "robots[0].actuators[0].dead_volume_in");
+    }
+
+    fn field_and_message(cfg: &PlantConfig) -> (String, String) {
+        check::config_error(cfg.validate())
+    }
+
+    #[test]
+    fn absurd_magnitudes_are_refused_with_the_range() {
+        type Set = fn(&mut PlantConfig, f64);
+        let cases: [(&str, Set, &str); 7] = [
+            ("object.mass", |c, v| c.object.mass = v, "at most 1e6 kg"),
+            ("robots[1].link_masses[2]", |c, v| c.robots[1].link_masses[2] = v, "at most 1e6 kg"),
+            ("robots[0].actuators[1].bulk_modulus", |c, v| c.robots[0].actuators[1].bulk_modulus = v, "at most 1e11 Pa"),
+            ("hydraulics.supply_pressure", |c, v| c.hydraulics.supply_pressure = v, "at most 1e9 Pa"),
+            ("initial.pose[2]", |c, v| c.initial.pose[2] = v, "[-6.283185307179586, 6.283185307179586] rad"),
+            ("friction.sigma0", |c, v| c.friction.sigma0 = v, "[0, 1e13] N/m"),
+            ("ground.y_g", |c, v| c.ground.y_g = v, "[-100, 100] m"),
+        ];
+        for (field, set, range) in cases {
+            for v in [1e300, -1e300, f64::NAN, f64::INFINITY] {
+                let mut cfg = magnum();
+                set(&mut cfg, v);
+                let (f, msg) = field_and_message(&cfg);
+                assert_eq!(f, field, "{v}");
+                assert!(msg.contains(range) && msg.len() < 120, "{field} = {v}: {msg}");
+            }
+        }
+        // signs, counts and the LuGre parameters of the active model
+        let mut cfg = magnum();
+        cfg.robots[0].elbow = 0.5;
+        assert_eq!(field_and_message(&cfg).0, "robots[0].elbow");
+        let mut cfg = magnum();
+        cfg.friction.model = FrictionModel::Lugre;
+        cfg.friction.v_s = 0.0;
+        assert_eq!(field_and_message(&cfg).0, "friction.v_s");
+        cfg.friction.model = FrictionModel::Viscous;
+        assert!(cfg.validate().is_ok(), "an unused LuGre parameter may be zero");
+        let mut cfg = magnum();
+        cfg.robots = vec![cfg.robots[0].clone(); crate::MAX_ROBOTS + 1];
+        assert_eq!(field_and_message(&cfg).0, "robots");
+    }
+
+    #[test]
+    fn wrong_types_are_named_readably() {
+        let text = MAGNUM_TOML.replacen("mass = 80.0", "mass = \"heavy\"", 1);
+        let (field, message) = check::config_error(PlantConfig::from_toml_str(&text));
+        assert_eq!((field.as_str(), message.as_str()), ("object.mass", "must be a finite number, got the string \"heavy\""));
+        let json = magnum().to_json().replacen("\"mass\":80.0", "\"mass\":[80.0]", 1);
+        let (field, message) = check::config_error(PlantConfig::from_json_str(&json));
+        assert_eq!((field.as_str(), message.as_str()), ("object.mass", "must be a finite number, got a list"));
     }
 
     #[test]

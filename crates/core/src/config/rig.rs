@@ -6,7 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::check::{nonneg, positive};
+use crate::config::check::{self, check_all, limits::*, num, Domain::{Positive, Range}};
+use crate::config::json::{from_json_value, readable};
 use crate::error::{Error, Result};
 
 /// Pressure across each valve land at which the rated flow is given (Pa): the
@@ -181,70 +182,110 @@ impl Default for RigConfig {
 }
 
 impl RigConfig {
-    /// Parse from JSON (unknown fields are errors naming the field).
+    /// Parse from JSON; a bad, missing or unknown field is an error naming it (`plant.object.mass_1`).
     pub fn from_json_str(s: &str) -> Result<Self> {
-        serde_json::from_str(s).map_err(|e| Error::config("plant", e.to_string()))
+        let v: serde_json::Value = serde_json::from_str(s).map_err(|e| Error::config("plant", readable(&e.to_string())))?;
+        from_json_value("plant", v)
     }
 
-    /// Check every field; errors name it.
+    /// Check every field's domain (ranges with units: the field docs and
+    /// [`crate::config::check::limits`]); errors name the field and the allowed range.
     pub fn validate(&self) -> Result<()> {
-        type Check = fn(&str, f64) -> Result<()>;
-        let (pos, nonneg): (Check, Check) = (positive, nonneg);
         let h = &self.hydraulics;
         let (fr, o) = (&self.friction, &self.object);
-        for (check, field, v) in [
-            (pos, "hydraulics.supply_pressure", h.supply_pressure),
-            (nonneg, "hydraulics.return_pressure", h.return_pressure),
-            (pos, "hydraulics.u_max", h.u_max),
-            (pos, "hydraulics.bulk_modulus", h.bulk_modulus),
-            (pos, "hydraulics.line_volume", h.line_volume),
-            (nonneg, "hydraulics.supply_ripple", h.supply_ripple),
-            (pos, "hydraulics.supply_ripple_hz", h.supply_ripple_hz),
-            (nonneg, "hydraulics.supply_droop", h.supply_droop),
-            (pos, "hydraulics.supply_tau", h.supply_tau),
-            (pos, "friction.sigma0", fr.sigma0),
-            (nonneg, "friction.sigma1", fr.sigma1),
-            (nonneg, "friction.sigma2", fr.sigma2),
-            (pos, "friction.f_st", fr.f_st),
-            (pos, "friction.f_sl", fr.f_sl),
-            (pos, "friction.v_s", fr.v_s),
-            (pos, "object.mass_1", o.mass_1),
-            (pos, "object.mass_2", o.mass_2),
-        ] {
-            check(field, v)?;
-        }
+        let stiffness = if o.rigid { Range(0.0, STIFFNESS, "N/m") } else { Positive(STIFFNESS, "N/m") };
+        check_all("", &[
+            ("hydraulics.supply_pressure", h.supply_pressure, Positive(PRESSURE, "Pa")),
+            ("hydraulics.return_pressure", h.return_pressure, Range(0.0, PRESSURE, "Pa")),
+            ("hydraulics.u_max", h.u_max, Positive(VOLTAGE, "V")),
+            ("hydraulics.bulk_modulus", h.bulk_modulus, Positive(BULK_MODULUS, "Pa")),
+            ("hydraulics.line_volume", h.line_volume, Positive(VOLUME, "m³")),
+            ("hydraulics.supply_ripple", h.supply_ripple, Range(0.0, 0.9, "")),
+            ("hydraulics.supply_ripple_hz", h.supply_ripple_hz, Positive(RIPPLE_HZ_MAX, "Hz")),
+            ("hydraulics.supply_droop", h.supply_droop, Range(0.0, 0.9, "")),
+            ("hydraulics.supply_tau", h.supply_tau, Positive(TIME_CONSTANT, "s")),
+        ])?;
+        check::lugre(fr.sigma0, fr.sigma1, fr.sigma2, fr.f_st, fr.f_sl, fr.v_s, true)?;
+        check_all("object.", &[
+            ("mass_1", o.mass_1, Positive(MASS, "kg")),
+            ("mass_2", o.mass_2, Positive(MASS, "kg")),
+            ("stiffness", o.stiffness, stiffness),
+            ("damping", o.damping, Range(0.0, DAMPING, "N s/m")),
+            ("f_int0", o.f_int0, Range(-FORCE, FORCE, "N")),
+        ])?;
         if h.supply_ripple + h.supply_droop >= 0.9 {
             return Err(Error::config("hydraulics.supply_droop", "ripple + droop must stay below 0.9 of the supply"));
         }
         for (i, a) in self.actuators.iter().enumerate() {
-            let f = |s: &str| format!("actuators[{i}].{s}");
-            pos(&f("stroke"), a.stroke)?;
-            pos(&f("area"), a.area)?;
-            pos(&f("rated_flow_lpm"), a.rated_flow_lpm)?;
-            pos(&f("rise_time"), a.rise_time)?;
-            nonneg(&f("moving_mass"), a.moving_mass)?;
-            if a.direction != 1.0 && a.direction != -1.0 {
-                return Err(Error::config(f("direction"), format!("must be +1 or -1, got {}", a.direction)));
-            }
+            check_all(&format!("actuators[{i}]."), &[
+                ("stroke", a.stroke, Positive(LENGTH, "m")),
+                ("area", a.area, Positive(AREA, "m²")),
+                ("rated_flow_lpm", a.rated_flow_lpm, Positive(RATED_FLOW_MAX, "L/min")),
+                ("rise_time", a.rise_time, Positive(RISE_TIME_MAX, "s")),
+                ("moving_mass", a.moving_mass, Range(0.0, MASS, "kg")),
+            ])?;
+            check::sign(&format!("actuators[{i}].direction"), a.direction)?;
             if !(a.x0.is_finite() && a.x0 > 0.0 && a.x0 < a.stroke) {
-                return Err(Error::config(f("x0"), format!("must lie inside the stroke (0, {}), got {}", a.stroke, a.x0)));
+                return Err(Error::config(format!("actuators[{i}].x0"), format!("must lie inside the stroke (0, {}) m, got {}", num(a.stroke), num(a.x0))));
             }
-        }
-        if !o.rigid {
-            pos("object.stiffness", o.stiffness)?;
-        }
-        nonneg("object.damping", o.damping)?;
-        if !o.f_int0.is_finite() {
-            return Err(Error::config("object.f_int0", "must be finite"));
         }
         if h.return_pressure >= 0.5 * h.supply_pressure {
-            return Err(Error::config("hydraulics.return_pressure", format!("must be below half the supply ({} Pa), got {}", 0.5 * h.supply_pressure, h.return_pressure)));
+            return Err(Error::config("hydraulics.return_pressure", format!("must be below half the supply ({} Pa), got {}", num(0.5 * h.supply_pressure), num(h.return_pressure))));
         }
         // the start state holds the preload with chamber pressures P_s/2 ± F/(2A) inside [P_e, P_s]
         let f_max = self.actuators.iter().map(|a| a.area).fold(f64::INFINITY, f64::min) * (h.supply_pressure - 2.0 * h.return_pressure);
         if o.f_int0.abs() >= f_max {
-            return Err(Error::config("object.f_int0", format!("|f_int0| must be below A (P_s − 2 P_e) = {f_max:.0} N, got {}", o.f_int0)));
+            return Err(Error::config("object.f_int0", format!("|f_int0| must be below A (P_s − 2 P_e) = {f_max:.0} N, got {}", num(o.f_int0))));
         }
         Ok(())
+    }
+}
+
+/// Largest supply-ripple frequency (Hz): a pump's piston frequency is a few hundred hertz.
+pub const RIPPLE_HZ_MAX: f64 = 1e5;
+/// Largest rated valve flow (L/min): the largest servovalves pass a few thousand.
+pub const RATED_FLOW_MAX: f64 = 1e5;
+/// Largest valve rise time (s).
+pub const RISE_TIME_MAX: f64 = 10.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(cfg: &RigConfig) -> (String, String) {
+        check::config_error(cfg.validate())
+    }
+
+    #[test]
+    fn every_bound_names_its_field() {
+        assert!(RigConfig::default().validate().is_ok());
+        type Set = fn(&mut RigConfig, f64);
+        let cases: [(&str, Set); 6] = [
+            ("hydraulics.supply_pressure", |c, v| c.hydraulics.supply_pressure = v),
+            ("hydraulics.supply_ripple_hz", |c, v| c.hydraulics.supply_ripple_hz = v),
+            ("actuators[1].stroke", |c, v| c.actuators[1].stroke = v),
+            ("actuators[0].rated_flow_lpm", |c, v| c.actuators[0].rated_flow_lpm = v),
+            ("object.stiffness", |c, v| c.object.stiffness = v),
+            ("friction.f_sl", |c, v| c.friction.f_sl = v),
+        ];
+        for (field, set) in cases {
+            for v in [1e300, -1.0, 0.0, f64::NAN, f64::NEG_INFINITY] {
+                let mut cfg = RigConfig::default();
+                set(&mut cfg, v);
+                let (f, msg) = field_of(&cfg);
+                assert_eq!(f, field, "{v}");
+                assert!(msg.contains("at most") && msg.len() < 120, "{field} = {v}: {msg}");
+            }
+        }
+        // a stiff spring of 1e12 N/m is a rigid link, not an error
+        let mut cfg = RigConfig::default();
+        cfg.object.stiffness = 1e12;
+        assert!(cfg.validate().is_ok());
+    }
+
+    #[test]
+    fn json_errors_name_the_field() {
+        let (field, message) = check::config_error(RigConfig::from_json_str(r#"{"hydraulics": {"supply_pressure": "inf"}}"#));
+        assert_eq!((field.as_str(), message.as_str()), ("plant.hydraulics.supply_pressure", "must be a finite number, got inf"));
     }
 }

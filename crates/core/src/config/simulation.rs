@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::check::positive;
+use crate::config::check::{self, num};
 use crate::error::{Error, Result};
 
 /// Which integrator advances the plant between samples.
@@ -119,37 +119,91 @@ pub struct SimOptions {
 }
 
 impl SimOptions {
-    /// Check the options; errors name the field.
+    /// Check the options against their domains (below; the error names the field and the limit), and
+    /// refuse a run of more than [`MAX_PERIODS`] controller periods before it starts.
+    ///
+    /// | field | domain |
+    /// |---|---|
+    /// | `duration` | (0, 1e7] s (116 days) |
+    /// | `period` | [1e-7, 10] s, ≤ `duration` |
+    /// | `record_every` | [1, [`MAX_PERIODS`]] |
+    /// | `dt` (rk4) | [`period` / 1e6, `period`] s (at most a million steps per period) |
+    /// | `rtol` | [1e-14, 1] |
+    /// | `atol` | [1e-20, 1e3] (in the units of each state: m, rad, Pa, …) |
+    /// | `h_max` | (0, 10] s |
+    /// | `h_min` | [1e-15, min(`h_max`, `period`)) s |
+    /// | `max_steps` | [0, 1e15] (0: no limit) |
+    /// | `max_steps_per_period` | [0, 1e9] (0: no limit) |
     pub fn validate(&self) -> Result<()> {
-        let pos = positive;
-        pos("duration", self.duration)?;
-        pos("period", self.period)?;
-        if self.record_every == 0 {
-            return Err(Error::config("record_every", "must be at least 1"));
-        }
+        check::positive_upto("duration", self.duration, MAX_DURATION, "s")?;
+        check::in_range("period", self.period, MIN_PERIOD, MAX_PERIOD, "s")?;
         if self.period > self.duration {
-            return Err(Error::config("period", format!("the period {} s exceeds the duration {} s", self.period, self.duration)));
+            return Err(Error::config("period", format!("the period {} s exceeds the duration {} s", num(self.period), num(self.duration))));
         }
+        let periods = self.duration / self.period;
+        if periods.round() > MAX_PERIODS as f64 {
+            return Err(Error::config("duration", format!(
+                "the run would take {} controller periods, more than the limit {}: shorten the duration or lengthen the period",
+                num(periods.round()), num(MAX_PERIODS as f64))));
+        }
+        check::count_in("record_every", self.record_every as u64, 1, MAX_PERIODS)?;
         match self.integrator {
             IntegratorKind::Rk4 { dt } => {
-                pos("dt", dt)?;
-                if dt > self.period {
-                    return Err(Error::config("dt", format!("the step {dt} s exceeds the period {} s", self.period)));
-                }
+                check::in_range("dt", dt, self.period / MAX_RK4_STEPS_PER_PERIOD, self.period, "s")?;
             }
-            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
-                pos("rtol", rtol)?;
-                pos("atol", atol)?;
-                pos("h_max", h_max)?;
-                pos("h_min", self.limits.h_min)?;
+            =>IntegratorKind::Dopri5 { rtol, atol, h_max } =>=> {
+                check::in_range("rtol", rtol, 1e-14, 1.0, "")?;
+                check::in_range("atol", atol, 1e-20, 1e3, "")?;
+                check::positive_upto("h_max", h_max, MAX_PERIOD, "s")?;
+                check::in_range("h_min", self.limits.h_min, 1e-15, MAX_PERIOD, "s")?;
                 if self.limits.h_min >= h_max.min(self.period) {
-                    return Err(Error::config("h_min", format!("the smallest step {} s must be below the largest step {} s", self.limits.h_min, h_max.min(self.period))));
+                    return Err(Error::config("h_min", format!("the smallest step {} s must be below the largest step {} s", num(self.limits.h_min), num(h_max.min(self.period)))));
                 }
+                check::count_in("max_steps", self.limits.max_steps, 0, 1_000_000_000_000_000)?;
+                check::count_in("max_steps_per_period", self.limits.max_steps_per_period, 0, 1_000_000_000)?;
             }
         }
         Ok(())
     }
+
+    /// The number of controller periods of the run, `duration / period` rounded (at least 1); at
+    /// most [`MAX_PERIODS`] for options that passed [`SimOptions::validate`].
+    pub fn n_periods(&self) -> usize {
+        (self.duration / self.period).round().clamp(1.0, MAX_PERIODS as f64) as usize
+    }
+
+    /// Refuse a recorded trajectory of `row_width` channels (numbers per recorded sample) that needs more
+    /// than [`MAX_TRAJECTORY_BYTES`]: (periods / `record_every` + 1) rows × `row_width` × 8 bytes. The error
+    /// names `record_every` with the estimate and the limit.
+    pub fn check_trajectory_memory(&self, row_width: usize) -> Result<()> {
+        let rows = (self.n_periods() / self.record_every.max(1) + 1) as f64;
+        let bytes = rows * row_width as f64 * 8.0;
+        if bytes > MAX_TRAJECTORY_BYTES as f64 {
+            let gib = |b: f64| b / (1u64 << 30) as f64;
+            return Err(Error::config("record_every", format!(
+                "the recorded trajectory would need {:.3} GiB ({} rows × {row_width} channels × 8 bytes), more than the limit of {} GiB: raise record_every (to at least {}) or shorten the run",
+                gib(bytes), num(rows), gib(MAX_TRAJECTORY_BYTES as f64),
+                (self.record_every as f64 * bytes / MAX_TRAJECTORY_BYTES as f64).ceil() as u64)));
+        }
+        Ok(())
+    }
 }
+
+/// Longest simulated run (s): 1e7 s, 116 days.
+pub const MAX_DURATION: f64 = 1e7;
+/// Shortest controller period (s): 0.1 µs, far faster than any digital controller.
+pub const MIN_PERIOD: f64 = 1e-7;
+/// Longest controller period and largest adaptive step (s).
+pub const MAX_PERIOD: f64 = 10.0;
+/// Most controller periods of one run: 1e10 (116 days at 1 ms; at a few µs of computation per
+/// period, several hours of wall time). A longer run is refused before it starts.
+pub const MAX_PERIODS: u64 = 10_000_000_000;
+/// Largest recorded trajectory of one run (bytes): 4 GiB. A run that records more (a long run with a
+/// small `record_every`) is refused before it starts ([`SimOptions::check_trajectory_memory`]); the
+/// Monte-Carlo batch without traces streams its metrics and records no trajectory.
+pub const MAX_TRAJECTORY_BYTES: u64 = 4 << 30;
+/// Most fixed RK4 steps per controller period (`dt` ≥ `period` / 1e6).
+pub const MAX_RK4_STEPS_PER_PERIOD: f64 = 1e6;
 
 /// Name of an integrator in a [`SimulationTable`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -262,6 +316,22 @@ mod tests {
     }
 
     #[test]
+    fn an_overlong_recorded_run_is_refused_before_it_starts() {
+        // 1e9 periods × 100 channels × 8 bytes = 745 GiB: refused, naming record_every with the estimate
+        let o = table(r#"{"duration": 1e6}"#).to_options().unwrap();
+        let (field, message) = crate::config::check::config_error(o.check_trajectory_memory(100));
+        assert_eq!(field, "record_every");
+        assert!(message.contains("745.") && message.contains("limit of 4 GiB") && message.contains("at least 187"), "{message}");
+        // the suggested record_every fits
+        let fits = table(r#"{"duration": 1e6, "record_every": 187}"#).to_options().unwrap();
+        assert!(fits.check_trajectory_memory(100).is_ok());
+        assert_eq!(fits.n_periods(), 1_000_000_000);
+        // the limit of periods holds for any duration the range admits
+        let longest = table(r#"{"duration": 1e7, "period": 1e-3}"#).to_options().unwrap();
+        assert_eq!(longest.n_periods() as u64, MAX_PERIODS);
+    }
+
+    #[test]
     fn bad_tables_name_the_field() {
         assert!(serde_json::from_str::<SimulationTable>(r#"{"duration": 1.0, "bogus": 1}"#).is_err());
         assert!(serde_json::from_str::<SimulationTable>(r#"{"duration": 1.0, "integrator": "euler"}"#).is_err());
@@ -271,6 +341,16 @@ mod tests {
             (r#"{"duration": 1.0, "dt": 0.0}"#, "dt"),
             (r#"{"duration": 1.0, "record_every": 0}"#, "record_every"),
             (r#"{"duration": 1.0, "integrator": "dopri5", "rtol": -1e-6}"#, "rtol"),
+            (r#"{"duration": 1e300}"#, "duration"),
+            (r#"{"duration": 1e7, "period": 1e-7}"#, "duration"),
+            (r#"{"duration": 100.0, "period": 20.0}"#, "period"),
+            (r#"{"duration": 1.0, "dt": 1e-12}"#, "dt"),
+            (r#"{"duration": 1.0, "record_every": 100000000000}"#, "record_every"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "rtol": 2.0}"#, "rtol"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "atol": 1e300}"#, "atol"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "h_max": 1e300}"#, "h_max"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "h_min": 1e-300}"#, "h_min"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "max_steps_per_period": 10000000000}"#, "max_steps_per_period"),
         ] {
             match table(json).to_options() {
                 Err(Error::Config { field: f, .. }) => assert_eq!(f, field, "{json}"),

@@ -264,11 +264,16 @@ impl Plant {
             return Err(Error::Shape { what: "dx".into(), got: dx.len(), expected: x.len() });
         }
         self.derivative_t(x, u, dx)?;
-        // a finite but absurd state (e.g. ẋ = 1e200) must not give a silent NaN
-        if let Some(k) = dx.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFinite { what: "derivative".into(), index: k, name: self.layout.names()[k].clone(), value: dx[k] });
+        self.check_derivative(dx)
+    }
+
+    /// A finite but absurd state (e.g. ẋ = 1e200) must not give a silent NaN: the first non-finite
+    /// entry of `dx` is an error naming it.
+    fn check_derivative(&self, dx: &[f64]) -> Result<()> {
+        match dx.iter().position(|v| !v.is_finite()) {
+            Some(k) => Err(Error::NonFinite { what: "derivative".into(), index: k, name: self.layout.names()[k].clone(), value: dx[k] }),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// State derivative for any scalar type (unchecked lengths: the caller
@@ -326,6 +331,7 @@ impl Plant {
         let vel = Vector3::new(x[3], x[4], x[5]);
         let mut dx = [0.0; 6 + 4 * MAX_CYL];
         self.derivative_t(x, u, &mut dx[..l.len()])?;
+        self.check_derivative(&dx[..l.len()])?;
         let xdd = Vector3::new(dx[3], dx[4], dx[5]);
         let terms = self.robot_terms(&pose, &vel)?;
         let n = self.n_robots();

@@ -267,10 +267,11 @@ impl RunMetrics {
         }
     }
 
-    /// Keep the full trajectory as well.
-    pub fn with_trace(mut self, plant: &dyn PlantModel, controller: &dyn Controller, opts: &SimOptions) -> Self {
-        self.trace = Some(Trajectory::for_run(plant, controller, opts));
-        self
+    /// Keep the full trajectory as well (refused, naming `record_every`, when it would not fit in
+    /// memory: [`Trajectory::for_run`]).
+    pub fn with_trace(mut self, plant: &dyn PlantModel, controller: &dyn Controller, opts: &SimOptions) -> Result<Self> {
+        self.trace = Some(Trajectory::for_run(plant, controller, opts)?);
+        Ok(self)
     }
 
     /// Number of recorded samples.

@@ -183,7 +183,7 @@ fn assemble(plant: &RigPlant, t: f64, w: usize, own: &[Message; 2], recv: &[Mess
 /// sampled (the rig models real computers).
 pub fn simulate_rig(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, rig: &RigLoopConfig, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
     opts.validate()?;
-    let mut tr = Trajectory::for_run(plant, controller, opts);
+    let mut tr = Trajectory::for_run(plant, controller, opts)?;
     simulate_rig_into(plant, controller, x0, opts, rig, progress, &mut tr)?;
     Ok(tr)
 }

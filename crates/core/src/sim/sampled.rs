@@ -98,13 +98,13 @@ impl Trajectory {
         self.t.is_empty()
     }
 
-    /// An empty trajectory for a run of `controller` on `plant`, with room for every record.
-    pub fn for_run(plant: &dyn PlantModel, controller: &dyn Controller, opts: &SimOptions) -> Self {
+    /// An empty trajectory for a run of `controller` on `plant`, with room for every record; a run whose
+    /// records would exceed [`crate::config::simulation::MAX_TRAJECTORY_BYTES`] is refused
+    /// ([`SimOptions::check_trajectory_memory`], an error naming `record_every`).
+    pub fn for_run(plant: &dyn PlantModel, controller: &dyn Controller, opts: &SimOptions) -> Result<Self> {
         let (nc, ns, n, nxc) = (plant.n_cyl(), plant.n_states(), plant.n_robots(), controller.n_states());
-        let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
-        let n_rec = n_samples / opts.record_every.max(1) + 1;
         let mut tr = Trajectory { n_robots: n, n_cyl: nc, n_states: ns, n_xc: nxc, xc_names: controller.state_names(), ..Default::default() };
-        for (v, w) in [
+        let columns = [
             (&mut tr.state, ns),
             (&mut tr.xc, nxc),
             (&mut tr.u, nc),
@@ -126,10 +126,13 @@ impl Trajectory {
             (&mut tr.f_ext, 3),
             (&mut tr.f_ground, 1),
             (&mut tr.t, 1),
-        ] {
+        ];
+        opts.check_trajectory_memory(columns.iter().map(|(_, w)| w).sum())?;
+        let n_rec = opts.n_periods() / opts.record_every.max(1) + 1;
+        for (v, w) in columns {
             v.reserve(w * n_rec);
         }
-        tr
+        Ok(tr)
     }
 }
 
@@ -290,7 +293,7 @@ impl Stepper {
 /// [`Error::Interrupted`].
 pub fn simulate(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
     opts.validate()?;
-    let mut tr = Trajectory::for_run(plant, controller, opts);
+    let mut tr = Trajectory::for_run(plant, controller, opts)?;
     simulate_into(plant, controller, x0, opts, progress, &mut tr)?;
     Ok(tr)
 }
