@@ -46,12 +46,17 @@ def embedded():
 
 
 def test_dask_local_cluster_gives_the_embedded_table_and_writes_chunks_as_they_finish(dask, embedded, tmp_path):
+    d = tmp_path / "cp"
+    with pytest.warns(UserWarning, match="montecarlo interrupted: 8 of 16"):
+        first = cohydra.montecarlo("R5", client=dask, chunk_size=4, checkpoint=d,
+                                   cancel=cohydra.CancelToken(after_samples=8), **STUDY)
+    assert first.interrupted and len(list(d.glob("part-*.parquet"))) == 2  # one part per finished chunk
     calls = []
-    study = cohydra.montecarlo("R5", client=dask, chunk_size=4, checkpoint=tmp_path / "cp",
+    study = cohydra.montecarlo("R5", client=dask, chunk_size=4, checkpoint=d, resume=True,
                                **{**STUDY, "progress": lambda done, total: calls.append(done)})
-    assert study.backend == "dask"
-    assert calls == [4, 8, 12, 16]  # one report per finished chunk
-    assert len(list((tmp_path / "cp").glob("part-*.parquet"))) == 4  # one part per chunk (no merge yet)
+    assert study.backend == "dask" and study.resumed == 8
+    assert calls == [12, 16]  # one report per finished chunk, only the missing ones ran
+    assert len(list(d.glob("part-*.parquet"))) == 4
     pd.testing.assert_frame_equal(_frame(study), _frame(embedded))
 
 
