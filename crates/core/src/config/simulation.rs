@@ -151,7 +151,7 @@ impl SimOptions {
             IntegratorKind::Rk4 { dt } => {
                 check::in_range("dt", dt, self.period / MAX_RK4_STEPS_PER_PERIOD, self.period, "s")?;
             }
-            |||IntegratorKind::Dopri5 { rtol, atol, h_max } =>=> {
+            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
                 check::in_range("rtol", rtol, 1e-14, 1.0, "")?;
                 check::in_range("atol", atol, 1e-20, 1e3, "")?;
                 check::positive_upto("h_max", h_max, MAX_PERIOD, "s")?;
