@@ -109,12 +109,16 @@ def test_a_different_study_or_a_used_directory_is_refused(tmp_path):
 
 
 def test_reader_survives_a_crash_at_any_point(reference, tmp_path, monkeypatch):
-    # merge after every 3 small parts: many merges in one short study
+    # write whatever finished at every look at the batch, and merge every 3 small parts: many merges
+    monkeypatch.setattr(ckpt, "FLUSH_SECONDS", 0.0)
     monkeypatch.setattr(ckpt, "MERGE_COUNT", 3)
+    merges = []
+    merge = ckpt.Checkpoint._merge_small
+    monkeypatch.setattr(ckpt.Checkpoint, "_merge_small", lambda self: (merges.append(1), merge(self)))
     d = tmp_path / "cp"
     study = cohydra.montecarlo("R5", checkpoint=d, **STUDY)
     parts = sorted(d.glob("part-*.parquet"))
-    assert len(parts) < 24 and sum(pq.ParquetFile(p).metadata.num_rows for p in parts) == 24
+    assert merges and sum(pq.ParquetFile(p).metadata.num_rows for p in parts) == 24
     pd.testing.assert_frame_equal(_frame(study), _frame(reference))
     # a crash between writing a merged part and deleting the merged ones leaves rows twice; a crash while
     # writing a part leaves a temporary file: the reader keeps one row per index and ignores the temporary

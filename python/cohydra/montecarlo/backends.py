@@ -47,8 +47,8 @@ class Sink(Protocol):
     def add(self, rows: Iterable[Mapping[str, Any]]) -> None:
         """Queue finished rows."""
 
-    def flush(self) -> None:
-        """Store the queued rows."""
+    def flush(self, force: bool = True) -> None:
+        """Store the queued rows (``force=False``: only if they have waited long enough)."""
 
     def rows(self) -> dict[int, dict[str, Any]]:
         """Every stored row, by sample index."""
@@ -64,7 +64,7 @@ class MemorySink:
         """Keep the rows."""
         self._rows.update((int(r["index"]), dict(r)) for r in rows)
 
-    def flush(self) -> None:
+    def flush(self, force: bool = True) -> None:
         """Nothing to do: the rows are in memory."""
 
     def rows(self) -> dict[int, dict[str, Any]]:
@@ -87,15 +87,16 @@ def _failed(reason: str) -> dict[str, Any]:
 class _Counter:
     """Finished rows of one backend call: into the sink, the progress callback and the token's trigger."""
 
-    def __init__(self, sink: Sink, on_progress: Callable[[int], None] | None, token: Any) -> None:
-        self.sink, self.on_progress, self.token = sink, on_progress, token
+    def __init__(self, sink: Sink, on_progress: Callable[[int], None] | None, token: Any, eager: bool) -> None:
+        self.sink, self.on_progress, self.token, self.eager = sink, on_progress, token, eager
         self.done = 0
 
     def emit(self, rows: list[dict[str, Any]]) -> None:
+        """Hand finished rows on (``eager``: written at once; else when the sink finds it due)."""
         if not rows:
             return
         self.sink.add(rows)
-        self.sink.flush()
+        self.sink.flush(force=self.eager)
         self.done += len(rows)
         self.token.sample_finished(self.done)  # rows that failed in Python count as finished samples too
         if self.on_progress is not None:
@@ -115,7 +116,7 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
     token = core().CancelToken() if token is None else token
     run = core().BatchRun(int(workers), bool(traces), cancel=token)
     ahead = max(64, 8 * (int(workers) or os.cpu_count() or 1))
-    count = _Counter(sink, on_progress, token)
+    count = _Counter(sink, on_progress, token, eager=False)
     params: dict[int, dict[str, Any]] = {}
     raw: dict[int, Any] = {}
     interrupted = False
@@ -156,10 +157,12 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
         token.cancel()
         run.cancel()
         interrupted = True
-    except BaseException:  # e.g. a progress callable that raised: stop the batch, keep what was written
+    except BaseException:  # e.g. a progress callable that raised: stop the batch, write what finished
         run.cancel()
+        sink.flush()
         raise
     drain(run.join())
+    sink.flush()
     return raw, (interrupted or token.cancelled) and count.done < len(indices)
 
 
@@ -208,7 +211,7 @@ def run_dask(spec: Spec, client: Any, indices: Sequence[int], traces: bool, chun
     spec_json = json.dumps(spec.to_dict())
     pending = {client.submit(_dask_chunk, spec_json, c, traces, pure=False, retries=DASK_RETRIES): c
                for c in chunks}
-    count = _Counter(sink, on_progress, token)
+    count = _Counter(sink, on_progress, token, eager=True)  # a chunk is written as it finishes
     raw: dict[int, Any] = {}
     interrupted = False
     try:

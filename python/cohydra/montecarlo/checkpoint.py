@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -45,6 +46,10 @@ FORMAT = 1
 MERGE_BELOW = 4096
 #: Number of small parts that triggers a merge.
 MERGE_COUNT = 16
+#: A study's rows are written at least this often (s) and whenever this many are queued (a killed
+#: process loses the samples in flight and at most those finished in the last FLUSH_SECONDS).
+FLUSH_SECONDS = 0.5
+FLUSH_ROWS = 256
 #: The study's description fields compared on resume (see :func:`identity`).
 IDENTITY_KEYS = ("scenario", "vary", "cases", "seed", "samples", "max_position_error")
 
@@ -109,6 +114,12 @@ def _lock(directory: Path) -> Any:
     return f
 
 
+def _num_rows(path: Path) -> int:
+    import pyarrow.parquet as pq
+
+    return int(pq.ParquetFile(path).metadata.num_rows)
+
+
 def _to_arrow(rows: list[Mapping[str, Any]]) -> Any:
     """A pyarrow table of rows (columns in order of first appearance; a key a row lacks is null)."""
     import pyarrow as pa
@@ -139,6 +150,8 @@ class Checkpoint:
         self._front = frozenset(("index", "seed", "status", "reason", "stopped_at", *(f.column for f in spec.fields)))
         self._next = 1 + max(self._numbers(), default=-1)
         self._lock: Any = None
+        self._flushed = time.monotonic()
+        self._small = [p for p in self._parts() if _num_rows(p) < MERGE_BELOW]  # merge candidates
 
     # -- opening
 
@@ -193,7 +206,7 @@ class Checkpoint:
         else:
             for p in ours:
                 p.unlink()
-            cp._next = 0
+            cp._next, cp._small = 0, []
             doc = {"format": FORMAT, "study": want, "spec": json_safe(spec.to_dict())}
             _atomic_write(d / SPEC_FILE, lambda f: f.write(json.dumps(doc, indent=1).encode("utf-8")))
         for p in d.iterdir():  # temporaries of a writer that was killed
@@ -213,39 +226,44 @@ class Checkpoint:
         """Queue finished rows; :meth:`flush` writes them."""
         self._buffer.extend(dict(r) for r in rows)
 
-    def flush(self) -> None:
+    def flush(self, force: bool = True) -> None:
         """Write the queued rows as one new part (atomically), then merge small parts if there are many.
 
-        The queue is emptied only once the part is in place, so an interrupted flush can be repeated
-        (rows written twice are read once)."""
+        ``force=False`` writes only when :data:`FLUSH_SECONDS` have passed since the last write (or
+        :data:`FLUSH_ROWS` rows are queued), which bounds the cost of many short samples. The queue is
+        emptied only once the part is in place, so an interrupted flush can be repeated (rows written
+        twice are read once)."""
         if not self._buffer:
             return
-        self._write_part(self._buffer)
+        if not force and len(self._buffer) < FLUSH_ROWS and time.monotonic() - self._flushed < FLUSH_SECONDS:
+            return
+        self._write(self._buffer)
         self._buffer = []
-        self._merge_small()
+        self._flushed = time.monotonic()
+        if len(self._small) >= MERGE_COUNT:
+            self._merge_small()
 
-    def _new_part(self) -> Path:
-        """The path of the next part; its number is used up first, so an interrupted write never leads
-        to a later part replacing one that is in place."""
-        n, self._next = self._next, self._next + 1
-        return self.directory / f"part-{n:05d}.parquet"
-
-    def _write_part(self, rows: list[Mapping[str, Any]]) -> None:
+    def _write(self, rows: Any) -> None:
+        """Write rows (dicts, or a pyarrow table) as the next part; its number is used up first, so an
+        interrupted write never leads to a later part replacing one that is in place."""
         import pyarrow.parquet as pq
 
-        table = _to_arrow(sorted(rows, key=lambda r: r["index"]))
-        _atomic_write(self._new_part(), lambda f: pq.write_table(table, f))
+        table = rows if not isinstance(rows, list) else _to_arrow(sorted(rows, key=lambda r: r["index"]))
+        n, self._next = self._next, self._next + 1
+        path = self.directory / f"part-{n:05d}.parquet"
+        _atomic_write(path, lambda f: pq.write_table(table, f))
+        if table.num_rows < MERGE_BELOW:
+            self._small.append(path)
 
     def _merge_small(self) -> None:
+        """Merge the small parts into one (renamed into place before they are deleted)."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        small = [p for p in self._parts() if pq.ParquetFile(p).metadata.num_rows < MERGE_BELOW]
-        if len(small) < MERGE_COUNT:
-            return
+        small, self._small = self._small, []
         table = pa.concat_tables([pq.read_table(p) for p in small], promote_options="default")
         _, first = np.unique(table.column("index").to_numpy(), return_index=True)  # one row per index
-        _atomic_write(self._new_part(), lambda f: pq.write_table(table.take(first), f))
+        self._write(table.take(first))
         for p in small:
             p.unlink()
 
