@@ -44,6 +44,7 @@ of this module's API.
 from __future__ import annotations
 
 import json
+import math
 from typing import TYPE_CHECKING, Any
 from collections.abc import Mapping
 
@@ -79,11 +80,17 @@ def __getattr__(name: str) -> Any:
 def check_reference_in_strokes(cfg: RigConfig, reference: Mapping[str, Any], duration: float) -> None:
     """Raise :class:`ConfigError` (field ``reference``) if the reference would drive a piston out of its
     stroke: piston k follows x_k⁰ + d_k X^d(t) (checked every millisecond over the run)."""
-    t = np.linspace(0.0, duration, max(2, int(round(duration * 1000.0)) + 1))
-    xd = np.asarray(core().reference_eval(json.dumps(dict(reference)), t)["x"])[:, 0]
+    n = max(2, int(round(duration * 1000.0)) + 1)
+    text, chunk, step = json.dumps(dict(reference)), 1_000_000, duration / (n - 1)
+    xd_lo, xd_hi = math.inf, -math.inf
+    for start in range(0, n, chunk):  # in chunks: bounded memory for a long run
+        t = np.linspace(0.0, duration, n) if n <= chunk else (start + np.arange(min(chunk, n - start))) * step
+        xd = np.asarray(core().reference_eval(text, t)["x"])[:, 0]
+        xd_lo, xd_hi = min(xd_lo, float(xd.min())), max(xd_hi, float(xd.max()))
     for k, act in enumerate(cfg["actuators"]):
-        xp = float(act["x0"]) + float(act["direction"]) * xd
-        lo, hi = float(xp.min()), float(xp.max())
+        # x0 + d X^d is monotone in X^d (d = ±1): its extremes are those of X^d mapped
+        ends = [float(act["x0"]) + float(act["direction"]) * v for v in (xd_lo, xd_hi)]
+        lo, hi = min(ends), max(ends)
         if lo < 0.0 or hi > float(act["stroke"]):
             raise ConfigError(f"drives the piston of actuator {k + 1} to [{lo:.4f}, {hi:.4f}] m, outside its stroke "
                               f"0 … {act['stroke']} m (x0 = {act['x0']} m, direction {act['direction']:+g})",
