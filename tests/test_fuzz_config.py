@@ -53,6 +53,15 @@ DEPENDENT: list[tuple[str, tuple[str, ...]]] = [
     (r"robots\[(\d+)\]\.actuators\[(\d+)\]\.(stroke|area_out)$", ("robots[{0}].actuators[{1}].dead_volume_out",)),
     (r"hydraulics\.(supply|return)_pressure$", ("hydraulics.return_pressure", "hydraulics.p_cav", "hydraulics.p_relief")),
     (r"(robots\[\d+\]\.(base|link_|joint_range|grasp|actuators|elbow)|initial\.pose|ground\.)", ("initial.pose",)),
+    # the rig (a rig scenario's [plant]): ripple + droop below 0.9; x0 inside the stroke; the start
+    # preload below A (P_s − 2 P_e); the reference must keep each piston inside its stroke
+    (r"plant\.hydraulics\.supply_(ripple|droop)$", ("plant.hydraulics.supply_droop",)),
+    (r"plant\.actuators\[(\d+)\]\.stroke$", ("plant.actuators[{0}].x0",)),
+    (r"plant\.(hydraulics\.(supply|return)_pressure|actuators\[\d+\]\.area)$", ("plant.object.f_int0", "plant.hydraulics.return_pressure")),
+    (r"plant\.actuators\[\d+\]\.(stroke|x0|direction)$", ("reference",)),
+    # the DSC of a rig scenario bounds its friction estimates by scales of the nominal values: a zero
+    # σ1 (a valid plant) leaves no room between the bounds, which the controller refuses
+    (r"plant\.friction\.sigma1$", ("controller.sigma1_",)),
 ]
 CONFIG_RUN_S = 0.02
 SIM_RUN_S = 0.05
@@ -236,8 +245,9 @@ SIM_CASES = [(sid, path, bad) for sid, doc in SIM_DOCS.items()
              for path, value in _numeric_leaves(doc["simulation"], ("simulation",)) for bad in _bad(value)]
 
 
-def _simulation_outcome(sid: str, changes: dict[tuple, Any]) -> str:
-    """Validate scenario `sid` with `changes` in its `[simulation]` table; if accepted and short, run it."""
+def _scenario_outcome(sid: str, changes: dict[tuple, Any]) -> str:
+    """Validate the shortened scenario `sid` with `changes` (paths from its top); if accepted and short,
+    run it."""
     doc, mutated = _apply(SIM_DOCS[sid], changes)
     try:
         scenario = cohydra.Scenario(doc)
@@ -261,8 +271,18 @@ def test_every_simulation_leaf_of_every_scenario_is_enumerated() -> None:
 
 @pytest.mark.parametrize("sid", sorted(SIM_DOCS))
 def test_every_bad_simulation_leaf_is_refused_or_runs_finite(sid: str) -> None:
-    outcomes = _tally(SIM_CASES, sid, _simulation_outcome)
+    outcomes = _tally(SIM_CASES, sid, _scenario_outcome)
     assert outcomes["refused"] > 5 * (outcomes["run"] + outcomes["failed"]), outcomes
+
+
+RIG_CASES = [("R16", path, bad) for path, value in _numeric_leaves(SIM_DOCS["R16"]["plant"], ("plant",)) for bad in _bad(value)]
+
+
+def test_every_bad_leaf_of_the_rig_plant_is_refused_or_runs_finite() -> None:
+    paths = {format_path(list(p)) for _, p, _ in RIG_CASES}
+    assert {"plant.hydraulics.supply_ripple_hz", "plant.actuators[1].x0", "plant.object.stiffness", "plant.friction.v_s"} <= paths
+    outcomes = _tally(RIG_CASES, "R16", _scenario_outcome)
+    assert outcomes["refused"] > 10 * (outcomes["run"] + outcomes["failed"]), outcomes
 
 
 @pytest.mark.parametrize(("sid", "long_s"), [("R5", 1e6), ("R13", 1e6), ("R16", 8e3)])
@@ -295,4 +315,4 @@ def test_random_values_in_random_simulation_leaves(data: st.DataObject) -> None:
     leaves = [p for p, v in _numeric_leaves(SIM_DOCS[sid]["simulation"], ("simulation",)) if p[-1] != "duration"]
     chosen = data.draw(st.lists(st.sampled_from(leaves), min_size=1, max_size=3, unique=True))
     values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10**6), st.floats(1e-9, 1.0))
-    _simulation_outcome(sid, {p: data.draw(values) for p in chosen})
+    _scenario_outcome(sid, {p: data.draw(values) for p in chosen})

@@ -222,7 +222,7 @@ impl RigConfig {
                 ("area", a.area, Positive(AREA, "m²")),
                 ("rated_flow_lpm", a.rated_flow_lpm, Positive(RATED_FLOW_MAX, "L/min")),
                 ("rise_time", a.rise_time, Positive(RISE_TIME_MAX, "s")),
-                ("moving_mass", a.moving_mass, Range(0.0, MASS, "kg")),
+                ("moving_mass", a.moving_mass, Positive(MASS, "kg")),
             ])?;
             check::sign(&format!("actuators[{i}].direction"), a.direction)?;
             if !(a.x0.is_finite() && a.x0 > 0.0 && a.x0 < a.stroke) {

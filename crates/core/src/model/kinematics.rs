@@ -98,11 +98,11 @@ impl Arm3R {
             return Err(Error::Unreachable {
                 robot,
                 message: format!(
-                    "end-effector pose ({:.4}, {:.4}, {:.2}°) is out of reach (cos q2 = {:.4})",
-                    pose[0].to_subset().unwrap_or(f64::NAN),
-                    pose[1].to_subset().unwrap_or(f64::NAN),
-                    pose[2].to_subset().unwrap_or(f64::NAN).to_degrees(),
-                    c2.to_subset().unwrap_or(f64::NAN)
+                    "end-effector pose ({}, {}, {}°) is out of reach (cos q2 = {})",
+                    short(pose[0].to_subset().unwrap_or(f64::NAN), 4),
+                    short(pose[1].to_subset().unwrap_or(f64::NAN), 4),
+                    short(pose[2].to_subset().unwrap_or(f64::NAN).to_degrees(), 2),
+                    short(c2.to_subset().unwrap_or(f64::NAN), 4)
                 ),
             });
         }
@@ -199,6 +199,16 @@ impl Arm3R {
             }
         }
         jd
+    }
+}
+
+/// `v` with `digits` decimals, or in exponent form when it is huge (a pose of 1e300 m must not print
+/// 300 digits).
+fn short(v: f64, digits: usize) -> String {
+    if v.abs() < 1e6 || !v.is_finite() {
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.3e}")
     }
 }
 
