@@ -161,7 +161,7 @@ def _bad(change) -> str | None:
         (lambda d: d.pop("title"), "title"),
         (lambda d: d["controller"].update(k_pp=1.0), "controller.k_pp"),
         (lambda d: d["controller"].update(k_p=[1.0, 2.0]), "controller.k_p"),
-        (lambda d: d["controller"].update(k_p=-5.0), "controller.k_p[0]"),
+        (lambda d: d["controller"].update(k_p=-5.0), "controller.k_p"),  # the scalar as written
         (lambda d: d["controller"].update(k_p="fifty"), "controller.k_p[0]"),
         (lambda d: d["controller"].pop("gamma"), "controller.gamma"),
         (lambda d: d["controller"].update(variant="partial"), "controller.variant"),

@@ -4,13 +4,14 @@
 
 use nalgebra::Vector3;
 
+use crate::config::check::num;
 use crate::error::{Error, Result};
 use crate::MAX_CYL;
 
 /// Check that every entry of `v` is finite, naming `field[k]` otherwise.
 pub fn all_finite(field: &str, v: &[f64]) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(k) => Err(Error::config(format!("{field}[{k}]"), format!("must be finite, got {}", v[k]))),
+        Some(k) => Err(Error::config(format!("{field}[{k}]"), format!("must be finite, got {}", num(v[k])))),
         None => Ok(()),
     }
 }
@@ -19,7 +20,7 @@ pub fn all_finite(field: &str, v: &[f64]) -> Result<()> {
 pub fn positive_gains(field: &str, v: &[f64]) -> Result<()> {
     for (k, g) in v.iter().enumerate() {
         if !(g.is_finite() && *g > 0.0) {
-            return Err(Error::config(format!("{field}[{k}]"), format!("must be positive and finite, got {g}")));
+            return Err(Error::config(format!("{field}[{k}]"), format!("must be positive and finite, got {}", num(*g))));
         }
     }
     Ok(())
@@ -29,7 +30,7 @@ pub fn positive_gains(field: &str, v: &[f64]) -> Result<()> {
 pub fn nonneg_gains(field: &str, v: &[f64]) -> Result<()> {
     for (k, g) in v.iter().enumerate() {
         if !(g.is_finite() && *g >= 0.0) {
-            return Err(Error::config(format!("{field}[{k}]"), format!("must be non-negative and finite, got {g}")));
+            return Err(Error::config(format!("{field}[{k}]"), format!("must be non-negative and finite, got {}", num(*g))));
         }
     }
     Ok(())
@@ -38,7 +39,7 @@ pub fn nonneg_gains(field: &str, v: &[f64]) -> Result<()> {
 /// The internal-force feedback gain K_int must be finite and non-negative (errors name `controller.k_int`).
 pub fn check_k_int(k_int: f64) -> Result<()> {
     if !(k_int.is_finite() && k_int >= 0.0) {
-        return Err(Error::config("controller.k_int", format!("must be non-negative, got {k_int}")));
+        return Err(Error::config("controller.k_int", format!("must be non-negative, got {}", num(k_int))));
     }
     Ok(())
 }

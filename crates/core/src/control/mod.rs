@@ -4,8 +4,8 @@
 //! Building blocks: [`traits`] (the interface), [`mechanism`] (what an
 //! object-space controller knows of robots and object) with its planar
 //! ([`model`]) and single-axis ([`line_model`]) forms, [`internal`]
-//! (internal-force coordinates), [`gains`], [`defaults`] and [`fields`] (configuration
-//! checks, serde defaults, shared field groups), [`projection`], [`friction_comp`] and
+//! (internal-force coordinates), [`gains`], [`defaults`], [`fields`] and [`domain`] (configuration
+//! checks, serde defaults, shared field groups, the domains of the numeric fields), [`projection`], [`friction_comp`] and
 //! [`friction_state`] (friction compensation), [`observer`] (the acceleration
 //! observer of Ch. 4 and 6.2), [`lift`] and [`reference`](mod@reference).
 //! Controllers: [`proportional`], [`regulating`] (Ch. 3), [`tracking`]
@@ -13,6 +13,7 @@
 
 pub mod accel_feedback;
 pub mod defaults;
+pub mod domain;
 pub mod dsc;
 pub mod fields;
 pub mod friction_comp;

@@ -12,6 +12,7 @@
 
 use nalgebra::RealField;
 
+use crate::config::check::num;
 use crate::control::gains::positive_gains;
 use crate::error::{Error, Result};
 
@@ -41,10 +42,10 @@ impl Bounds {
         let hi = pick(upper, scale_hi, "upper")?;
         for k in 0..n {
             if !(lo[k].is_finite() && hi[k].is_finite() && lo[k] < hi[k]) {
-                return Err(Error::config(format!("{field}_lower[{k}]"), format!("needs finite bounds with lower < upper, got [{}, {}]", lo[k], hi[k])));
+                return Err(Error::config(format!("{field}_lower[{k}]"), format!("needs finite bounds with lower < upper, got [{}, {}]", num(lo[k]), num(hi[k]))));
             }
             if !(initial[k] >= lo[k] && initial[k] <= hi[k]) {
-                return Err(Error::config(format!("{field}_lower[{k}]"), format!("the initial estimate {} lies outside [{}, {}]", initial[k], lo[k], hi[k])));
+                return Err(Error::config(format!("{field}_lower[{k}]"), format!("the initial estimate {} lies outside [{}, {}]", num(initial[k]), num(lo[k]), num(hi[k]))));
             }
         }
         Ok(Bounds { lo, hi })

@@ -10,6 +10,7 @@ use serde_json::{Map, Value};
 
 use crate::config::{from_json_value, PlantConfig};
 use crate::control::accel_feedback::{AccelFeedback, AccelFeedbackConfig};
+use crate::control::domain::{check_table, CONTROLLER_DOMAINS};
 use crate::control::dsc::{Dsc, DscConfig};
 use crate::control::friction_tracking::{FrictionTracking, FrictionTrackingConfig};
 use crate::control::line_model::LineModel;
@@ -46,10 +47,13 @@ struct RigProportionalConfig {
     reference: ReferenceConfig,
 }
 
-/// The table as a JSON object without its `type`, and the type.
+/// The table as a JSON object without its `type`, and the type; every numeric field (but those of
+/// the `reference` and `nominal` sub-tables, checked by their own types) checked against its
+/// domain ([`CONTROLLER_DOMAINS`]) as written.
 fn split(spec: &Value) -> Result<(Option<String>, Map<String, Value>)> {
     let mut obj = spec.as_object().cloned().ok_or_else(|| Error::config("controller", "must be a table"))?;
     let kind = obj.remove("type").and_then(|t| t.as_str().map(str::to_string));
+    check_table("controller", &obj, CONTROLLER_DOMAINS, &["reference", "nominal"])?;
     Ok((kind, obj))
 }
 

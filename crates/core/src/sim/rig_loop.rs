@@ -27,7 +27,7 @@ use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
-use crate::config::check::nonneg;
+use crate::config::check::{check_all, limits, num, Domain};
 use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
 use crate::sim::sampled::{rk4_xc, sample_loop, sim_err, Held, Recorder, Stepper, Trajectory};
 use crate::sim::sensors::{encoder, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
@@ -103,20 +103,19 @@ impl RigLoopConfig {
         RigLoopConfig { sensors: SensorConfig::ideal(), network_delay: 0, object_position: ObjectPosition::Actuator1, reference_source: ReferenceSource::Sender }
     }
 
-    /// Check the settings; errors name the field.
+    /// Check the settings against their domains ([`SENSOR_DOMAINS`]); errors name the field.
     pub fn validate(&self) -> Result<()> {
         let s = &self.sensors;
-        for (f, v) in [
-            ("sensors.encoder_resolution", s.encoder_resolution),
-            ("sensors.velocity_cutoff_hz", s.velocity_cutoff_hz),
-            ("sensors.pressure_noise", s.pressure_noise),
-            ("sensors.load_cell_noise", s.load_cell_noise),
-        ] {
-            nonneg(f, v)?;
-        }
+        let [d_res, d_cut, d_p, d_f] = SENSOR_DOMAINS;
+        check_all("sensors.", &[
+            ("encoder_resolution", s.encoder_resolution, d_res),
+            ("velocity_cutoff_hz", s.velocity_cutoff_hz, d_cut),
+            ("pressure_noise", s.pressure_noise, d_p),
+            ("load_cell_noise", s.load_cell_noise, d_f),
+        ])?;
         for (k, e) in s.encoder_scale_error.iter().enumerate() {
             if !(e.is_finite() && e.abs() < 0.5) {
-                return Err(Error::config("sensors.encoder_scale_error", format!("entry {} must be finite with |ε| < 0.5, got {e}", k + 1)));
+                return Err(Error::config(format!("sensors.encoder_scale_error[{k}]"), format!("must be finite with |ε| < 0.5, got {}", num(*e))));
             }
         }
         if self.network_delay > MAX_DELAY {
@@ -125,6 +124,17 @@ impl RigLoopConfig {
         Ok(())
     }
 }
+
+/// Domains of the sensor settings: the encoder resolution in [0, 0.1] m (a tenth of a metre, some
+/// 2600 times the rig's 0.038 mm), the velocity filter's cut-off in [0, 1e5] Hz (0: ideal), the
+/// pressure noise in [0, 1e8] Pa (an order above any supply pressure) and the load-cell noise in
+/// [0, 1e7] N (the configuration's largest force), as standard deviations.
+pub const SENSOR_DOMAINS: [Domain; 4] = [
+    Domain::Range(0.0, 0.1, "m"),
+    Domain::Range(0.0, 1e5, "Hz"),
+    Domain::Range(0.0, 1e8, "Pa"),
+    Domain::Range(0.0, limits::FORCE, "N"),
+];
 
 /// Names of the extra channels the rig loop records.
 /// `xdot_piston_ws1_1`, `xdot_piston_ws1_2` are the piston speeds workstation 1's controller uses

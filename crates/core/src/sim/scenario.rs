@@ -11,9 +11,11 @@
 //! planar benchmark are continuous-time with dopri5 ([`PLANAR_SIMULATION_DEFAULTS`]); the rig's
 //! two-workstation loop is sampled only, at 1 kHz with RK4 steps of 0.1 ms ([`RIG_SIMULATION_DEFAULTS`]).
 
+use nalgebra::Vector3;
 use serde::Serialize;
 use serde_json::{json, Map, Value};
 
+use crate::config::check::{check, Domain};
 use crate::config::{from_json_value, Mode, PlantConfig, SimulationTable};
 use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::spec::{planar_controller, rig_controller, PLANAR_TYPES, RIG_TYPES};
@@ -146,6 +148,23 @@ fn missing_named(e: Error) -> Error {
     }
 }
 
+/// A tracking controller starts the planar plant at rest at the reference's start X^d(0): the pose
+/// must be reachable and holdable in static equilibrium, else the error names the start's field.
+fn check_start(plant: &Plant, reference: &Value) -> Result<()> {
+    let cfg: ReferenceConfig = from_json_value("reference", reference.clone())?;
+    let start = Reference::new(&cfg)?.start();
+    let field = match cfg {
+        ReferenceConfig::Step { .. } => "reference.pose",
+        ReferenceConfig::Steps { .. } => "reference.poses[0]",
+        ReferenceConfig::Sine { .. } => "reference.center",
+        ReferenceConfig::Ptp { .. } | ReferenceConfig::Travel { .. } => "reference.start",
+    };
+    match plant.static_state(&start, &Vector3::zeros(), false) {
+        Ok(_) => Ok(()),
+        Err(e) => Err(Error::config(field, format!("the plant cannot start at rest at the reference's start: {e}"))),
+    }
+}
+
 /// `[controller]` for `plant` tracking `reference` (a normalized [`reference_table`]): its type,
 /// which references it takes, and its fields, checked by building the controller. An optional
 /// `nominal` must hold the resolved plant configuration; it is checked and left out of the result.
@@ -196,6 +215,9 @@ pub fn controller_table(data: Option<&Value>, plant: &ScenarioPlant<'_>, referen
         ScenarioPlant::Planar(cfg) => Some(Plant::new(cfg)?),
         ScenarioPlant::Rig(_) => None,
     };
+    if let (Some(p), false) = (&planar, matches!(kind.as_str(), "regulating" | "proportional")) {
+        check_start(p, reference)?;
+    }
     // a gain written as one value is the list of that value; retry once per such field
     for _ in 0..=given.len() {
         let spec_v = Value::Object(spec.clone());
@@ -209,7 +231,7 @@ pub fn controller_table(data: Option<&Value>, plant: &ScenarioPlant<'_>, referen
             Err(Error::Config { field, message }) => {
                 let key = field.strip_prefix("controller.").unwrap_or_default().to_string();
                 let scalar = given.get(&key).is_some_and(|v| !v.is_array());
-                if !(scalar && message.contains("expected a sequence")) {
+                if !(scalar && (message.contains("expected a sequence") || message.starts_with("must be a sequence"))) {
                     return Err(Error::config(field, message));
                 }
                 let wrapped = Value::Array(vec![given[&key].clone()]);
@@ -224,6 +246,23 @@ pub fn controller_table(data: Option<&Value>, plant: &ScenarioPlant<'_>, referen
     Ok((floats(Value::Object(given)), floats(Value::Object(document))))
 }
 
+/// The frequencies of a `sine` or `travel` reference (normalized, [`reference_table`]) with their fields.
+fn reference_frequencies(reference: &Value) -> Vec<(String, f64)> {
+    match (reference["type"].as_str(), &reference["frequencies"], &reference["frequency"]) {
+        (Some("sine"), Value::Array(f), _) => f.iter().enumerate().map(|(k, f)| (format!("reference.frequencies[{k}]"), f.as_f64().unwrap_or(f64::NAN))).collect(),
+        (Some("travel"), _, f) => vec![("reference.frequency".to_string(), f.as_f64().unwrap_or(f64::NAN))],
+        _ => vec![],
+    }
+}
+
+/// A sampled controller sees the reference only at its samples: a reference frequency above the
+/// Nyquist frequency 1/(2 T) of the period T (500 Hz at 1 kHz) would be aliased, and is refused.
+fn check_nyquist(reference: &Value, simulation: &Value) -> Result<()> {
+    let (Some("sampled"), Some(period)) = (simulation["mode"].as_str(), simulation["period"].as_f64()) else { return Ok(()) };
+    let nyquist = Domain::Positive(0.5 / period, "Hz (the Nyquist frequency 1/(2 simulation.period))");
+    reference_frequencies(reference).iter().try_for_each(|(field, f)| check(field, *f, nyquist))
+}
+
 /// The core's tables of a scenario document `doc` for `plant`: `controller`, `simulation`,
 /// `reference` and, for a rig scenario, `rig`, normalized, as one JSON object with those keys, and
 /// `controller_document`, the controller as the factories read it (see [`controller_table`]).
@@ -232,10 +271,12 @@ pub fn validate_scenario(doc: &Value, plant: &ScenarioPlant<'_>) -> Result<Value
     let mut out = Map::new();
     let reference = reference_table(doc.get("reference"))?;
     let (controller, document) = controller_table(doc.get("controller"), plant, &reference)?;
+    let simulation = simulation_table(doc.get("simulation"), rig)?;
+    check_nyquist(&reference, &simulation)?;
     out.insert("controller".into(), controller);
     out.insert("controller_document".into(), document);
     out.insert("reference".into(), reference);
-    out.insert("simulation".into(), simulation_table(doc.get("simulation"), rig)?);
+    out.insert("simulation".into(), simulation);
     if rig {
         out.insert("rig".into(), rig_table(doc.get("rig"))?);
     }
@@ -245,6 +286,7 @@ pub fn validate_scenario(doc: &Value, plant: &ScenarioPlant<'_>) -> Result<Value
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::check::config_error;
     use crate::config::magnum;
 
     fn step() -> Value {
@@ -304,6 +346,41 @@ mod tests {
         let tanh = json!({"type": "friction_tracking", "abs_form": {"type": "tanh"}});
         assert_eq!(field(planar(|d| d["controller"] = tanh)), "controller.abs_form.eps");
         assert_eq!(field(rig(|d| d["reference"] = step())), "reference.type");
+    }
+
+    #[test]
+    fn absurd_values_are_refused_naming_the_field_and_the_range() {
+        let message = |r: Result<Value>| {
+            let (field, message) = config_error(r);
+            format!("{field}: {message}")
+        };
+        let dsc = |key: &str, v: Value| {
+            let mut c = json!({"type": "dsc", "w_theta_robot": [0.3], "w_theta_object": [0.3], "w_phi": [8e-12, 2e6], "lambda": 100.0, "tau0": 0.005});
+            c[key] = v;
+            rig(move |d| d["controller"] = c)
+        };
+        dsc("k_int", json!(3.0)).unwrap();
+        for (key, v, want) in [
+            ("k_int", json!(1e300), "controller.k_int: must lie in [0, 1e6], got 1e300"),
+            ("theta_hat0_scale_robot", json!(1e300), "controller.theta_hat0_scale_robot: must be positive and at most 1e6 × nominal, got 1e300"),
+            ("phi_hat0_scale", json!(-1.0), "controller.phi_hat0_scale: must be positive"),
+            ("k_f", json!([100.0, "inf"]), "controller.k_f[1]: must be positive and at most 1e9 1/s, got inf"),
+            ("tau0", json!(1e-9), "controller.tau0: must lie in [1e-6, 100] s"),
+        ] {
+            let m = message(dsc(key, v));
+            assert!(m.starts_with(want) && m.len() < 120, "{m}");
+        }
+        let travel = |f: f64| rig(move |d| d["reference"]["frequency"] = json!(f));
+        assert!(travel(500.0).is_ok());
+        assert!(message(travel(1e300)).starts_with("reference.frequency: must lie in [1e-6, 1000] Hz"));
+        // above the Nyquist frequency of the 1 ms period, below the fixed bound
+        assert!(message(travel(501.0)).starts_with("reference.frequency: must be positive and at most 500 Hz"));
+        let slow = |d: &mut Value| {
+            d["reference"]["frequency"] = json!(600.0);
+            d["simulation"]["period"] = json!(1e-4);
+        };
+        assert!(rig(slow).is_ok());
+        assert!(message(rig(|d| d["rig"] = json!({"sensors": {"pressure_noise": 1e300}}))).starts_with("rig.sensors.pressure_noise: must lie in [0, 1e8] Pa"));
     }
 
     #[test]

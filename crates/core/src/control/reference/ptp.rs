@@ -24,7 +24,7 @@
 use nalgebra::Vector3;
 
 use crate::control::reference::sample::RefSample;
-use crate::control::reference::validate::{check_positive, check_vec3, err};
+use crate::control::reference::validate::{check_in, check_vec3, err, ACCELERATION, SPEED, TIME};
 use crate::error::Result;
 
 /// Largest value of S′ for the 7th-order smoothstep S: S′(1/2) = 140/64 = 35/16.
@@ -69,11 +69,9 @@ impl Ptp {
     pub(super) fn from_config(start: &[f64; 3], delta: &[f64; 3], v_max: f64, a_max: f64, t0: f64) -> Result<Self> {
         let start = check_vec3("start", start)?;
         let delta = check_vec3("delta", delta)?;
-        let v_max = check_positive("v_max", v_max)?;
-        let a_max = check_positive("a_max", a_max)?;
-        if !(t0.is_finite() && t0 >= 0.0) {
-            return Err(err("t0", format!("must be finite and ≥ 0, got {t0}")));
-        }
+        let v_max = check_in("v_max", v_max, SPEED)?;
+        let a_max = check_in("a_max", a_max, ACCELERATION)?;
+        let t0 = check_in("t0", t0, TIME)?;
         Self::new(start, delta, v_max, a_max, t0)
     }
 

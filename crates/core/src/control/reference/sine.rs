@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use crate::control::reference::sample::RefSample;
-use crate::control::reference::validate::{check_axis, check_positive, check_vec3, check_whole_periods, err};
+use crate::control::reference::validate::{check_axis, check_in, check_vec3, check_whole_periods, err, FREQUENCY, LENGTH};
 use crate::error::Result;
 
 /// Precomputed sine segment.
@@ -48,11 +48,8 @@ impl Sine {
         let mut segs = Vec::with_capacity(amplitudes.len());
         let mut t = 0.0;
         for k in 0..amplitudes.len() {
-            let amp = amplitudes[k];
-            if !(amp.is_finite() && amp >= 0.0) {
-                return Err(err(&format!("amplitudes[{k}]"), format!("must be finite and ≥ 0, got {amp}")));
-            }
-            let freq = check_positive(&format!("frequencies[{k}]"), frequencies[k])?;
+            let amp = check_in(&format!("amplitudes[{k}]"), amplitudes[k], LENGTH)?;
+            let freq = check_in(&format!("frequencies[{k}]"), frequencies[k], FREQUENCY)?;
             let per = check_whole_periods(&format!("periods[{k}]"), periods[k])?;
             let t_end = t + per / freq;
             if !t_end.is_finite() {
@@ -111,10 +108,8 @@ impl Travel {
     pub(super) fn from_config(start: &[f64; 3], axis: &[f64; 3], travel: f64, frequency: f64, periods: f64) -> Result<Self> {
         let start = check_vec3("start", start)?;
         let axis = check_axis("axis", axis)?;
-        if !(travel.is_finite() && travel >= 0.0) {
-            return Err(err("travel", format!("must be finite and ≥ 0, got {travel}")));
-        }
-        let freq = check_positive("frequency", frequency)?;
+        let travel = check_in("travel", travel, LENGTH)?;
+        let freq = check_in("frequency", frequency, FREQUENCY)?;
         let per = check_whole_periods("periods", periods)?;
         Ok(Travel { start, axis, half: 0.5 * travel, omega: 2.0 * std::f64::consts::PI * freq, freq, t_end: per / freq })
     }

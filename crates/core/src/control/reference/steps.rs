@@ -3,8 +3,9 @@
 
 use nalgebra::Vector3;
 
+use crate::config::check::num;
 use crate::control::reference::sample::RefSample;
-use crate::control::reference::validate::{check_vec3, err};
+use crate::control::reference::validate::{check_in, check_vec3, err, TIME};
 use crate::error::Result;
 
 /// How long the last (or only) pose of a `step`/`steps` reference is held in
@@ -38,11 +39,12 @@ impl Steps {
             return Err(err("poses", format!("has {} entries, `times` has {}", poses.len(), times.len())));
         }
         if times[0] != 0.0 {
-            return Err(err("times[0]", format!("must be 0, got {}", times[0])));
+            return Err(err("times[0]", format!("must be 0, got {}", num(times[0]))));
         }
         for k in 1..times.len() {
-            if !(times[k].is_finite() && times[k] > times[k - 1]) {
-                return Err(err(&format!("times[{k}]"), format!("must be finite and greater than times[{}] = {}, got {}", k - 1, times[k - 1], times[k])));
+            check_in(&format!("times[{k}]"), times[k], TIME)?;
+            if times[k] <= times[k - 1] {
+                return Err(err(&format!("times[{k}]"), format!("must be greater than times[{}] = {}, got {}", k - 1, num(times[k - 1]), num(times[k]))));
             }
         }
         let poses = poses.iter().enumerate().map(|(k, p)| check_vec3(&format!("poses[{k}]"), p)).collect::<Result<Vec<_>>>()?;
