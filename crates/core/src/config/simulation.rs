@@ -28,6 +28,17 @@ pub enum IntegratorKind {
         /// Largest step (s).
         h_max: f64,
     },
+    /// Adaptive linearly implicit Rodas4 (order 4(3), L-stable; `sim::rosenbrock`) for stiff
+    /// loops: the same tolerances, largest step and [`StepLimits`] as dopri5; needs the plant's
+    /// exact Jacobian (the planar plant, not the rig).
+    Rodas4 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+        /// Largest step (s).
+        h_max: f64,
+    },
 }
 
 /// What a run does when the adaptive integrator hits one of its [`StepLimits`].
@@ -151,7 +162,7 @@ impl SimOptions {
             IntegratorKind::Rk4 { dt } => {
                 check::in_range("dt", dt, self.period / MAX_RK4_STEPS_PER_PERIOD, self.period, "s")?;
             }
-            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
+            IntegratorKind::Dopri5 { rtol, atol, h_max } | IntegratorKind::Rodas4 { rtol, atol, h_max } => {
                 check::in_range("rtol", rtol, 1e-14, 1.0, "")?;
                 check::in_range("atol", atol, 1e-20, 1e3, "")?;
                 check::positive_upto("h_max", h_max, MAX_PERIOD, "s")?;
@@ -214,6 +225,8 @@ pub enum IntegratorName {
     Rk4,
     /// Adaptive Dormand–Prince 5(4) ([`IntegratorKind::Dopri5`]).
     Dopri5,
+    /// Adaptive linearly implicit Rodas4 for stiff loops ([`IntegratorKind::Rodas4`]).
+    Rodas4,
 }
 
 fn d_period() -> f64 {
@@ -244,7 +257,7 @@ pub struct SimulationTable {
     /// Controller period (s); default 1 ms.
     #[serde(default = "d_period")]
     pub period: f64,
-    /// `"rk4"` (default) or `"dopri5"`.
+    /// `"rk4"` (default), `"dopri5"` or `"rodas4"` (stiff loops).
     #[serde(default)]
     pub integrator: IntegratorName,
     /// RK4 step (s); default a tenth of the period.
@@ -288,6 +301,7 @@ impl SimulationTable {
         let integrator = match self.integrator {
             IntegratorName::Rk4 => IntegratorKind::Rk4 { dt: self.dt.unwrap_or(self.period / 10.0) },
             IntegratorName::Dopri5 => IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
+            IntegratorName::Rodas4 => IntegratorKind::Rodas4 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
         };
         let limits = StepLimits { h_min: self.h_min, max_steps: self.max_steps, max_steps_per_period: self.max_steps_per_period, on_step_limit: self.on_step_limit };
         let o = SimOptions { duration: self.duration, period: self.period, integrator, record_every: self.record_every, mode: self.mode, xc_method: self.xc_method, limits };

@@ -42,6 +42,12 @@ pub trait PlantModel: Send + Sync {
     fn pose(&self, x: &[f64]) -> Vector3<f64>;
     /// Offsets of the blind- and rod-side pressure blocks (n_cyl entries each).
     fn pressure_offsets(&self) -> (usize, usize);
+    /// The planar plant, whose derivative is generic over the scalar (exact Jacobians by dual
+    /// numbers, as the rodas4 integrator needs); `None` (the default) for a plant whose model is
+    /// f64-only (the rig).
+    fn as_planar(&self) -> Option<&Plant> {
+        None
+    }
 }
 
 impl PlantModel for Plant {
@@ -83,6 +89,9 @@ impl PlantModel for Plant {
     }
     fn pressure_offsets(&self) -> (usize, usize) {
         (self.layout.p_in(), self.layout.p_out())
+    }
+    fn as_planar(&self) -> Option<&Plant> {
+        Some(self)
     }
 }
 

@@ -1,9 +1,14 @@
 //! Integrators: fixed-step classical RK4 and adaptive Dormand–Prince 5(4)
-//! with a PI step-size controller. Both keep their stage buffers from
-//! construction on, so a step allocates nothing.
+//! with a PI step-size controller (the linearly implicit Rodas4 for stiff
+//! loops is in `sim::rosenbrock`). Each keeps its stage buffers from
+//! construction on, so a step allocates nothing. The adaptive methods share
+//! their step-size state and guards ([`StepControl`]).
 
-use crate::config::StepLimits;
+use nalgebra::DMatrix;
+use num_dual::Dual64;
+
 use crate::error::{Error, Result};
+use crate::sim::step_control::StepControl;
 
 /// An ODE right-hand side ẏ = f(t, y).
 pub trait System {
@@ -11,6 +16,33 @@ pub trait System {
     fn dim(&self) -> usize;
     /// Evaluate f(t, y) into `dy`.
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()>;
+    /// The exact Jacobian ∂f/∂y at (t, y) into `jac` (dim × dim), with the dual-number buffers
+    /// `scratch` (for the linearly implicit integrators). The default is a system without one: an
+    /// [`Error::Config`] naming `simulation.integrator`.
+    fn jacobian(&self, _t: f64, _y: &[f64], _jac: &mut DMatrix<f64>, _scratch: &mut DualScratch) -> Result<()> {
+        Err(Error::config("simulation.integrator", "this system has no exact Jacobian, which the rodas4 integrator needs: use dopri5 or rk4"))
+    }
+    /// Whether f does not depend on t explicitly (then ∂f/∂t = 0 is not evaluated); default false.
+    fn autonomous(&self) -> bool {
+        false
+    }
+}
+
+/// Buffers of a forward-mode (dual-number) Jacobian: the dual point and its rate, allocated once by
+/// the integrator that asks for Jacobians (a Jacobian then allocates nothing).
+#[derive(Debug, Clone)]
+pub struct DualScratch {
+    /// The point y + ε e_k.
+    pub y: Vec<Dual64>,
+    /// f at that point.
+    pub dy: Vec<Dual64>,
+}
+
+impl DualScratch {
+    /// Buffers for systems of dimension `n`.
+    pub fn new(n: usize) -> Self {
+        DualScratch { y: vec![Dual64::from(0.0); n], dy: vec![Dual64::from(0.0); n] }
+    }
 }
 
 /// Classical fourth-order Runge–Kutta with a fixed step.
@@ -65,23 +97,9 @@ impl Rk4 {
 /// Dormand–Prince 5(4) with local extrapolation, FSAL and PI step control.
 #[derive(Debug, Clone)]
 pub struct Dopri5 {
-    /// Relative tolerance.
-    pub rtol: f64,
-    /// Absolute tolerance.
-    pub atol: f64,
-    /// Largest step (s).
-    pub h_max: f64,
-    /// Step-size guards: smallest step after a rejection, step budgets of the run and of one
-    /// [`Dopri5::integrate`] call (one controller period); hitting one is [`Error::StepLimit`].
-    pub limits: StepLimits,
-    /// Step-size carried between calls (s); 0 = choose automatically.
-    pub h: f64,
-    /// Accepted steps so far.
-    pub n_accepted: usize,
-    /// Rejected steps so far.
-    pub n_rejected: usize,
-    /// Index of the state with the largest scaled error in the last attempted step.
-    pub worst: usize,
+    /// Tolerances, largest step, step limits (hitting one is [`Error::StepLimit`]), the step
+    /// carried between calls and the step counters.
+    pub control: StepControl,
     k: [Vec<f64>; 7],
     y1: Vec<f64>,
     tmp: Vec<f64>,
@@ -126,14 +144,7 @@ impl Dopri5 {
     /// Buffers for systems of dimension `n`.
     pub fn new(n: usize, rtol: f64, atol: f64, h_max: f64) -> Self {
         Dopri5 {
-            rtol,
-            atol,
-            h_max,
-            limits: StepLimits::default(),
-            h: 0.0,
-            n_accepted: 0,
-            n_rejected: 0,
-            worst: 0,
+            control: StepControl::new(rtol, atol, h_max),
             k: std::array::from_fn(|_| vec![0.0; n]),
             y1: vec![0.0; n],
             tmp: vec![0.0; n],
@@ -150,81 +161,59 @@ impl Dopri5 {
     fn initial_step<S: System + ?Sized>(&mut self, sys: &S, t: f64, y: &[f64]) -> Result<f64> {
         // Hairer–Nørsett–Wanner's starting-step heuristic
         let n = y.len();
+        let (rtol, atol, h_max) = (self.control.rtol, self.control.atol, self.control.h_max);
         let (mut d0, mut d1) = (0.0f64, 0.0f64);
         for i in 0..n {
-            let sc = self.atol + self.rtol * y[i].abs();
+            let sc = atol + rtol * y[i].abs();
             d0 += (y[i] / sc).powi(2);
             d1 += (self.k[0][i] / sc).powi(2);
         }
         let (d0, d1) = ((d0 / n as f64).sqrt(), (d1 / n as f64).sqrt());
         let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-        let h0 = h0.min(self.h_max);
+        let h0 = h0.min(h_max);
         for i in 0..n {
             self.tmp[i] = y[i] + h0 * self.k[0][i];
         }
         sys.rhs(t + h0, &self.tmp, &mut self.k[1])?;
         let mut d2 = 0.0f64;
         for i in 0..n {
-            let sc = self.atol + self.rtol * y[i].abs();
+            let sc = atol + rtol * y[i].abs();
             d2 += ((self.k[1][i] - self.k[0][i]) / sc).powi(2);
         }
         let d2 = (d2 / n as f64).sqrt() / h0;
         let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(0.2) };
-        Ok((100.0 * h0).min(h1).min(self.h_max))
-    }
-
-    fn limit(&self, t: f64, message: String) -> Error {
-        Error::StepLimit { t, h: self.h, state: self.worst, message }
+        Ok((100.0 * h0).min(h1).min(h_max))
     }
 
     /// Integrate from t0 to t1 in place, adapting the step; [`Error::StepLimit`] when a limit of
-    /// [`Dopri5::limits`] is hit.
+    /// [`StepControl::limits`] is hit.
     pub fn integrate<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64]) -> Result<()> {
         let mut t = t0;
         if !self.fsal_valid {
             sys.rhs(t, y, &mut self.k[0])?;
             self.fsal_valid = true;
         }
-        if self.h <= 0.0 {
-            self.h = self.initial_step(sys, t, y)?;
+        if self.control.h <= 0.0 {
+            self.control.h = self.initial_step(sys, t, y)?;
         }
         let mut last = false;
-        let lim = self.limits;
         let mut in_call = 0u64;
         while !last {
-            if lim.max_steps > 0 && (self.n_accepted + self.n_rejected) as u64 >= lim.max_steps {
-                return Err(self.limit(t, format!("step limit ({}) reached in the adaptive integrator (step {:.3e} s)", lim.max_steps, self.h)));
-            }
-            if lim.max_steps_per_period > 0 && in_call >= lim.max_steps_per_period {
-                return Err(self.limit(t, format!("step limit per period ({}) reached in the adaptive integrator (step {:.3e} s)", lim.max_steps_per_period, self.h)));
-            }
-            in_call += 1;
-            let mut h = self.h.min(self.h_max);
-            if t + h >= t1 - 1e-12 * t1.abs().max(1.0) {
-                h = t1 - t;
-                last = true;
-            }
+            let h;
+            (h, last) = self.control.begin_step(t, t1, &mut in_call)?;
             let (err, ok) = self.try_step(sys, t, y, h)?;
             if ok {
                 // PI controller (β = 0.04), Hairer's dopri5 constants
                 let fac = (err.powf(0.17) / self.err_prev.powf(0.04) / 0.9).clamp(0.2, 10.0);
-                let hnew = h / fac;
                 self.err_prev = err.max(1e-4);
                 t += h;
                 y.copy_from_slice(&self.y1);
                 self.k.swap(0, 6);
-                self.n_accepted += 1;
-                if !last || hnew < self.h {
-                    self.h = hnew;
-                }
+                self.control.accepted(h / fac, last);
             } else {
                 last = false;
-                self.n_rejected += 1;
                 let fac = (err.powf(0.2) / 0.9).clamp(1.0, 5.0);
-                self.h = h / fac;
-                if self.h < lim.h_min {
-                    return Err(self.limit(t, format!("step size {:.3e} s below h_min ({:.3e} s)", self.h, lim.h_min)));
-                }
+                self.control.rejected(t, h / fac)?;
             }
         }
         Ok(())
@@ -254,19 +243,9 @@ impl Dopri5 {
         sys.rhs(t + h, &self.tmp, &mut self.k[5])?;
         stage(&self.k, &mut self.y1, &[(0, A71), (2, A73), (3, A74), (4, A75), (5, A76)]);
         sys.rhs(t + h, &self.y1, &mut self.k[6])?;
-        let (mut err, mut worst) = (0.0f64, 0.0f64);
-        for i in 0..n {
-            let e = h * (E1 * self.k[0][i] + E3 * self.k[2][i] + E4 * self.k[3][i] + E5 * self.k[4][i] + E6 * self.k[5][i] + E7 * self.k[6][i]);
-            let sc = self.atol + self.rtol * y[i].abs().max(self.y1[i].abs());
-            let r = (e / sc).powi(2);
-            err += r;
-            // a NaN estimate is the worst of all
-            if r > worst || (r.is_nan() && !worst.is_nan()) {
-                worst = r;
-                self.worst = i;
-            }
-        }
-        let err = (err / n as f64).sqrt();
+        let k = &self.k;
+        let e = |i: usize| h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
+        let err = self.control.error_norm(y, &self.y1, e);
         Ok((err, err.is_finite() && err <= 1.0))
     }
 }
@@ -336,7 +315,7 @@ mod tests {
             d.integrate(&Osc(w), 0.0, 5.0, &mut y).unwrap();
             let e = (y[0] - (w * 5.0f64).cos()).abs() + (y[1] + w * (w * 5.0f64).sin()).abs();
             assert!(e < 200.0 * tol, "tol {tol}: err {e}");
-            assert!(d.n_accepted > 5);
+            assert!(d.control.n_accepted > 5);
         }
     }
 
@@ -345,16 +324,63 @@ mod tests {
     fn dopri5_step_limit_stops_the_run() {
         let sys = Osc(2.0 * std::f64::consts::PI);
         let mut dp = Dopri5::new(2, 1e-8, 1e-10, 1e-3);
-        dp.limits.max_steps = 50;
+        dp.control.limits.max_steps = 50;
         let mut y = [1.0, 0.0];
         let err = dp.integrate(&sys, 0.0, 1.0, &mut y).unwrap_err().to_string();
         assert!(err.contains("step limit (50)"), "{err}");
-        assert_eq!((dp.n_accepted + dp.n_rejected) as u64, 50);
+        assert_eq!((dp.control.n_accepted + dp.control.n_rejected) as u64, 50);
         let mut free = Dopri5::new(2, 1e-8, 1e-10, 1e-3);
-        free.limits.max_steps_per_period = 0;
+        free.control.limits.max_steps_per_period = 0;
         let mut y = [1.0, 0.0];
         free.integrate(&sys, 0.0, 1.0, &mut y).unwrap();
-        assert!(free.n_accepted >= 1000, "h_max 1 ms over 1 s takes at least 1000 steps");
+        assert!(free.control.n_accepted >= 1000, "h_max 1 ms over 1 s takes at least 1000 steps");
+    }
+
+    /// y0' = -y0 (mild), y1' = -λ y1 (stiff): the stiff component limits the explicit method.
+    struct Stiff(f64);
+    impl System for Stiff {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+            dy[0] = -y[0];
+            dy[1] = -self.0 * y[1];
+            Ok(())
+        }
+    }
+
+    /// A step collapse ends the call with [`Error::StepLimit`] naming the stiff state (index 1): the
+    /// budget per call (per controller period) and the smallest step, each at its value.
+    #[test]
+    fn dopri5_step_limits_name_the_stiffest_state() {
+        // λ = 1e6: the stable step is ~3e-6 s, so 1 ms needs ~300 steps: over a budget of 100
+        let mut dp = Dopri5::new(2, 1e-6, 1e-9, 1e-3);
+        dp.control.limits.max_steps_per_period = 100;
+        let mut y = [1.0, 1.0];
+        match dp.integrate(&Stiff(1e6), 0.0, 1e-3, &mut y) {
+            Err(Error::StepLimit { state, message, t, .. }) => {
+                assert_eq!(state, 1, "{message}");
+                assert!(message.contains("per period (100)") && t > 0.0 && t < 1e-3, "{message} at {t}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!((dp.control.n_accepted + dp.control.n_rejected) as u64, 100);
+        // without the budget the same call finishes (the limit, not the method, stopped it)
+        let mut free = Dopri5::new(2, 1e-6, 1e-9, 1e-3);
+        free.control.limits.max_steps_per_period = 0;
+        let mut y = [1.0, 1.0];
+        free.integrate(&Stiff(1e6), 0.0, 1e-3, &mut y).unwrap();
+        assert!(free.control.n_accepted > 100 && (y[0] - (-1e-3f64).exp()).abs() < 1e-8);
+        // λ = 1e13: rejections push the proposal below h_min = 1e-10 s
+        let mut dp = Dopri5::new(2, 1e-6, 1e-9, 1e-3);
+        let mut y = [1.0, 1.0];
+        match dp.integrate(&Stiff(1e13), 0.0, 1e-3, &mut y) {
+            Err(Error::StepLimit { state, message, h, .. }) => {
+                assert_eq!(state, 1);
+                assert!(message.contains("below h_min") && h < 1e-10, "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -9,6 +9,7 @@ use num_dual::Dual64;
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::Plant;
+use crate::sim::integrator::DualScratch;
 use crate::MAX_CYL;
 
 /// The state matrix of the closed loop at one point, with its spectrum.
@@ -36,6 +37,38 @@ fn closed_loop_dual(plant: &Plant, controller: &dyn Controller, t: f64, y: &[Dua
     plant.derivative_t(&y[..ns], &u[..nc], dplant)
 }
 
+/// Forward-mode Jacobian of `f` at `y` into `a` (n × n, n = `y.len()`): column k is the ε part of
+/// f(y + ε e_k), one pass per column, in the buffers of `s` (nothing allocated).
+pub fn forward_jacobian(y: &[f64], a: &mut DMatrix<f64>, s: &mut DualScratch, mut f: impl FnMut(&[Dual64], &mut [Dual64]) -> Result<()>) -> Result<()> {
+    let n = y.len();
+    for k in 0..n {
+        for (i, v) in s.y.iter_mut().enumerate() {
+            *v = Dual64::new(y[i], if i == k { 1.0 } else { 0.0 });
+        }
+        f(&s.y, &mut s.dy)?;
+        for i in 0..n {
+            a[(i, k)] = s.dy[i].eps;
+        }
+    }
+    Ok(())
+}
+
+/// The plant's Jacobian ∂f/∂x at state `x` with the input `u` held (the sampled loop between two
+/// samples) into `a`, unchecked.
+pub fn plant_jacobian(plant: &Plant, x: &[f64], u: &[f64], a: &mut DMatrix<f64>, s: &mut DualScratch) -> Result<()> {
+    let mut ud = [Dual64::from(0.0); MAX_CYL];
+    for (d, v) in ud.iter_mut().zip(u) {
+        *d = Dual64::from(*v);
+    }
+    forward_jacobian(x, a, s, |xd, dx| plant.derivative_t(xd, &ud[..u.len()], dx))
+}
+
+/// The closed-loop Jacobian A = ∂f/∂y (y = [plant state, controller state]) at (t, y) into `a`,
+/// unchecked (what [`linearize`] and the rodas4 integrator in continuous mode use).
+pub fn closed_loop_jacobian(plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64], a: &mut DMatrix<f64>, s: &mut DualScratch) -> Result<()> {
+    forward_jacobian(y, a, s, |yd, dy| closed_loop_dual(plant, controller, t, yd, dy))
+}
+
 /// Linearize the continuous closed loop at time `t` and point `y`.
 ///
 /// The eigenvalues are computed on a balanced matrix S⁻¹AS with
@@ -51,17 +84,7 @@ pub fn linearize(plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64]) 
         return Err(Error::NonFinite { what: "closed-loop state".into(), index: k, name: String::new(), value: y[k] });
     }
     let mut a = DMatrix::zeros(n, n);
-    let mut yd = vec![Dual64::from(0.0); n];
-    let mut dy = vec![Dual64::from(0.0); n];
-    for k in 0..n {
-        for (i, v) in yd.iter_mut().enumerate() {
-            *v = Dual64::new(y[i], if i == k { 1.0 } else { 0.0 });
-        }
-        closed_loop_dual(plant, controller, t, &yd, &mut dy)?;
-        for i in 0..n {
-            a[(i, k)] = dy[i].eps;
-        }
-    }
+    closed_loop_jacobian(plant, controller, t, y, &mut a, &mut DualScratch::new(n))?;
     let names = || {
         let mut names = plant.layout.names();
         names.extend(controller.state_names());

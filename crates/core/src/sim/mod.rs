@@ -10,6 +10,7 @@ pub mod rosenbrock;
 pub mod sampled;
 pub mod scenario;
 pub mod sensors;
+pub mod step_control;
 
 pub use cancel::CancelToken;
 pub use integrator::{Dopri5, DualScratch, Rk4, System};
@@ -19,3 +20,4 @@ pub use rosenbrock::Rodas4;
 pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
 pub use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, StepLimits, XcMethod};
 pub use sampled::{simulate, Trajectory};
+pub use step_control::StepControl;

@@ -11,13 +11,15 @@
 //! Every `record_every` periods the loop records the state, the controller
 //! state, the (saturated) input, the reference and the plant outputs.
 
-use nalgebra::Vector3;
+use nalgebra::{DMatrix, Vector3};
 
 use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, XcMethod};
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
-use crate::model::PlantModel;
-use crate::sim::integrator::{Dopri5, Rk4, System};
+use crate::model::{Plant, PlantModel};
+use crate::sim::integrator::{Dopri5, DualScratch, Rk4, System};
+use crate::sim::linearize::{closed_loop_jacobian, plant_jacobian};
+use crate::sim::rosenbrock::Rodas4;
 use crate::MAX_CYL;
 
 /// Recorded channels, row-major (one row per recorded sample).
@@ -197,6 +199,26 @@ impl System for Held<'_> {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
         self.plant.derivative_at(t, y, self.u, dy).map_err(|e| sim_err(t, e))
     }
+    /// ∂f/∂x of the planar plant with the input held, by dual numbers.
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>, scratch: &mut DualScratch) -> Result<()> {
+        plant_jacobian(planar(self.plant)?, y, self.u, jac, scratch).map_err(|e| jacobian_err(t, e))
+    }
+}
+
+/// The planar plant of a Jacobian-needing integrator, or the [`Error::Config`] that says why not.
+fn planar(plant: &dyn PlantModel) -> Result<&Plant> {
+    plant.as_planar().ok_or_else(|| {
+        Error::config("simulation.integrator", "integrator rodas4 is not available for the rig (its model is not generic over the scalar, so it has no exact Jacobian): use dopri5 or rk4")
+    })
+}
+
+/// A failed Jacobian: a configuration error as it is (e.g. a controller without a dual-number
+/// law), anything else a failure at `t`.
+fn jacobian_err(t: f64, e: Error) -> Error {
+    match e {
+        Error::Config { field, message } => Error::Config { field, message: format!("integrator rodas4 needs the exact Jacobian: {message}") },
+        other => sim_err(t, other),
+    }
 }
 
 /// Plant and controller states integrated together (continuous mode).
@@ -234,6 +256,10 @@ impl System for ClosedLoop<'_> {
         self.input(t, y, &mut u[..nc], dxc)?;
         self.plant.derivative_at(t, &y[..ns], &u[..nc], dplant).map_err(|e| sim_err(t, e))
     }
+    /// ∂f/∂y of plant and controller states together: linearize's Jacobian.
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>, scratch: &mut DualScratch) -> Result<()> {
+        closed_loop_jacobian(planar(self.plant)?, self.controller, t, y, jac, scratch).map_err(|e| jacobian_err(t, e))
+    }
 }
 
 pub(crate) enum Stepper {
@@ -241,6 +267,8 @@ pub(crate) enum Stepper {
     /// The adaptive method, the names of the states it integrates (for a step-limit message) and
     /// what a step limit does.
     Dopri5(Dopri5, Vec<String>, OnStepLimit),
+    /// The stiff method (boxed: it holds its Jacobian and LU matrices), as [`Stepper::Dopri5`].
+    Rodas4(Box<Rodas4>, Vec<String>, OnStepLimit),
 }
 
 impl Stepper {
@@ -250,8 +278,13 @@ impl Stepper {
             IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(names.len()), dt.min(opts.period)),
             IntegratorKind::Dopri5 { rtol, atol, h_max } => {
                 let mut dp = Dopri5::new(names.len(), rtol, atol, h_max.min(opts.period));
-                dp.limits = opts.limits;
+                dp.control.limits = opts.limits;
                 Stepper::Dopri5(dp, names, opts.limits.on_step_limit)
+            }
+            IntegratorKind::Rodas4 { rtol, atol, h_max } => {
+                let mut ro = Rodas4::new(names.len(), rtol, atol, h_max.min(opts.period));
+                ro.control.limits = opts.limits;
+                Stepper::Rodas4(Box::new(ro), names, opts.limits.on_step_limit)
             }
         }
     }
@@ -265,26 +298,35 @@ impl Stepper {
                 if fresh_rhs {
                     dp.invalidate();
                 }
-                dp.integrate(sys, t0, t1, y).map_err(|e| match e {
-                    Error::StepLimit { t, h, state, message } => {
-                        let name = names.get(state).map_or("?", String::as_str);
-                        let message = format!("{message}; the largest error estimate is in state {name}");
-                        match on_limit {
-                            OnStepLimit::Stop => Error::Simulation { t, message: format!("{message} (at t = {t:.6} s)") },
-                            OnStepLimit::Raise => Error::StepLimit { t, h, state, message },
-                        }
-                    }
-                    other => other,
-                })
+                dp.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, *on_limit))
             }
+            // every call starts from a fresh Jacobian: nothing is carried but the step size
+            Stepper::Rodas4(ro, names, on_limit) => ro.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, *on_limit)),
         }
     }
 
     pub(crate) fn steps(&self, n_periods: usize, period: f64) -> (usize, usize) {
         match self {
             Stepper::Rk4(_, dt) => (n_periods * (period / dt).ceil() as usize, 0),
-            Stepper::Dopri5(dp, ..) => (dp.n_accepted, dp.n_rejected),
+            Stepper::Dopri5(dp, ..) => dp.control.steps(),
+            Stepper::Rodas4(ro, ..) => ro.control.steps(),
         }
+    }
+}
+
+/// A step limit of an adaptive method with the stiffest state named (`names`); with
+/// [`OnStepLimit::Stop`] an [`Error::Simulation`] (the loop ends the run early). Other errors pass.
+fn named_limit(e: Error, names: &[String], on_limit: OnStepLimit) -> Error {
+    match e {
+        Error::StepLimit { t, h, state, message } => {
+            let name = names.get(state).map_or("?", String::as_str);
+            let message = format!("{message}; the largest error estimate is in state {name}");
+            match on_limit {
+                OnStepLimit::Stop => Error::Simulation { t, message: format!("{message} (at t = {t:.6} s)") },
+                OnStepLimit::Raise => Error::StepLimit { t, h, state, message },
+            }
+        }
+        other => other,
     }
 }
 
