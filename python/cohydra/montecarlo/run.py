@@ -87,10 +87,11 @@ still fails (``KilledWorker`` after the scheduler's allowed failures) becomes
 
 Checkpoint and resume
 ---------------------
-``checkpoint="DIR"`` writes every finished row to ``DIR`` as it completes
-(Parquet parts renamed into place atomically, merged now and then; rows leave
-memory once written; see :mod:`.checkpoint`), so a killed process, a crashed
-kernel or a lost client loses only the samples in flight. ``DIR`` also holds
+``checkpoint="DIR"`` writes the finished rows to ``DIR`` as they complete
+(within half a second, and per finished Dask chunk; Parquet parts renamed into
+place atomically, merged now and then; rows leave memory once written; see
+:mod:`.checkpoint`), so a killed process, a crashed kernel or a lost client
+loses only the samples in flight. ``DIR`` also holds
 ``spec.json``, what fixes the study. ``resume=True`` continues it: the call
 must describe the same study (scenario document after overrides, ``vary``,
 ``cases``, ``seed``, ``samples``, ``max_position_error``; a missing ``seed`` is
