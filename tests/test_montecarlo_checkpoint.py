@@ -103,6 +103,11 @@ def test_a_different_study_or_a_used_directory_is_refused(tmp_path):
         with pytest.raises(cohydra.ConfigError) as info:
             cohydra.montecarlo("R5", checkpoint=bad, **{**small, **kw})
         assert info.value.field == "checkpoint"
+    (d / "spec.json").write_text("{not json")
+    for seed in (5, None):
+        with pytest.raises(cohydra.ConfigError, match="cannot read") as info:
+            cohydra.montecarlo("R5", checkpoint=d, resume=True, **{**small, "seed": seed})
+        assert info.value.field == "checkpoint"
     # resume on a new directory starts the study
     new = cohydra.montecarlo("R5", checkpoint=tmp_path / "new", resume=True, **small)
     assert new.resumed == 0 and len(new.table) == 4

@@ -67,9 +67,11 @@ def stored_seed(directory: str | os.PathLike[str]) -> int | None:
         path = Path(os.fspath(directory)) / SPEC_FILE
     except TypeError:
         return None  # Checkpoint.open names the bad argument
-    if not path.is_file():
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # none, or unreadable: Checkpoint.open says so
         return None
-    seed = json.loads(path.read_text(encoding="utf-8")).get("study", {}).get("seed")
+    seed = doc.get("study", {}).get("seed") if isinstance(doc, dict) else None
     return seed if isinstance(seed, int) else None
 
 
@@ -195,8 +197,13 @@ class Checkpoint:
         cp._lock = lock
         want = identity(spec)
         if ours and resume:
-            have = json.loads((d / SPEC_FILE).read_text(encoding="utf-8")).get("study", {})
-            diff = _differences(want, have)
+            try:
+                doc = json.loads((d / SPEC_FILE).read_text(encoding="utf-8"))
+            except (OSError, ValueError) as err:
+                raise ConfigError(f"cannot read {d / SPEC_FILE}: {err}", field="checkpoint") from None
+            if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+                raise ConfigError(f"{d / SPEC_FILE} is not a checkpoint of format {FORMAT}", field="checkpoint")
+            diff = _differences(want, doc.get("study") or {})
             if diff:
                 raise ConfigError(f"{d} holds the checkpoint of a different study; it differs in "
                                   + "; ".join(diff), field="checkpoint")
