@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import signal
 
 import cohydra
 import numpy as np
@@ -257,14 +258,15 @@ def test_cancel_token_after_n_samples_keeps_the_finished_rows(r5):
 
 
 def test_ctrl_c_keeps_finished_rows(r5):
-    # Ctrl-C at the moment 5 samples have finished: the progress callable raises KeyboardInterrupt there
+    # Ctrl-C at the moment 5 samples have finished: the progress callable sends this process SIGINT there
+    # (Python's handler raises KeyboardInterrupt in the main thread, as for a Ctrl-C in a terminal)
     calls = []
 
     def progress(done, total):
         calls.append((done, total))
         if done >= 5 and not any(c == "raised" for c in calls):
             calls.append("raised")
-            raise KeyboardInterrupt
+            signal.raise_signal(signal.SIGINT)
 
     study = _interrupted(progress=progress)
     n = len(study.table)
