@@ -227,6 +227,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
     for name, q in s["metrics"].items():
         print(f"  {name:<36} median {q['median']:.4g}  p95 {q['p95']:.4g}  max {q['max']:.4g}")
     print(f"results written to {out}")
+    if study.interrupted and args.checkpoint:
+        print(f"finished rows are in {args.checkpoint}: run the same command with --resume to complete the study")
     return 0
 
 
