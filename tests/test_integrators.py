@@ -160,3 +160,82 @@ def test_dopri5_step_budget_stops_a_run_deterministically() -> None:
     for bad in (-1, 2.5, "many"):
         with pytest.raises(ConfigError, match="simulation.max_steps"):
             cohydra.run(sc.with_changes({"simulation.max_steps": bad}), progress=False)
+
+
+# --- rodas4, the stiff integrator --------------------------------------------------------------------------------
+#
+# The stiff case: R5 with the internal-force gain K_int = 1e6 for 0.05 s (continuous mode). Its linearization has a
+# mode near −4e8 1/s, so the explicit dopri5 step falls to ~2e-7 s and the run stops at the default budget of 1000
+# steps per period after 0.16 ms; without the budget dopri5 takes 434 000 steps (25 s) and stops at h_min at
+# t = 0.047 s. Rodas4 (linearly implicit, L-stable) runs the 50 periods in 56 steps (measured, 0.07 s).
+
+def _stiff_r5():
+    import cohydra
+
+    return cohydra.Scenario.load("R5").with_changes(
+        {"controller.k_int": 1e6, "simulation.duration": 0.05, "simulation.record_every": 1})
+
+
+def _max_differences(a, b) -> tuple[float, float]:
+    """max |ΔX| (m) over the pose; max |Δp| / P_s over both chambers."""
+    np.testing.assert_array_equal(a.t, b.t)
+    p_s = float(a.config["hydraulics.supply_pressure"])
+    dp = max(float(np.max(np.abs(a[k] - b[k]))) for k in ("p_in", "p_out"))
+    return float(np.max(np.abs(a["X"] - b["X"]))), dp / p_s
+
+
+def test_rodas4_runs_the_stiff_loop_where_dopri5_stops() -> None:
+    """The stiff R5 case: dopri5 stops at its step limit per period; rodas4 reaches the end in few steps with finite
+    channels, and agrees with itself at tighter tolerances (measured: |ΔX| 1.7e-12 m, |Δp| 4.7e-6 P_s between
+    rtol 1e-6 and 1e-9; the bounds are 10× that)."""
+    import cohydra
+
+    sc = _stiff_r5()
+    explicit = cohydra.run(sc, progress=False)
+    assert "step limit per period (1000)" in explicit.metrics["stopped"]["reason"]
+    stiff = cohydra.run(sc.with_changes({"simulation.integrator": "rodas4"}), progress=False)
+    assert stiff.metrics.get("stopped") is None
+    assert stiff.t[-1] == pytest.approx(0.05, rel=1e-12) and len(stiff) == 51
+    for key in ("X", "p_in", "p_out", "F_int"):
+        assert np.all(np.isfinite(stiff[key])), key
+    steps = stiff.stats["steps_accepted"] + stiff.stats["steps_rejected"]
+    # at least one step per period (50); measured 56, against dopri5's 1000 within the first period
+    assert 50 <= steps < 200, stiff.stats
+    tight = cohydra.run(sc.with_changes({"simulation.integrator": "rodas4", "simulation.rtol": 1e-9,
+                                         "simulation.atol": 1e-11}), progress=False)
+    dx, dp = _max_differences(stiff, tight)
+    assert dx < 2e-11, f"max |ΔX| = {dx:.3e} m"
+    assert dp < 5e-5, f"max |Δp|/P_s = {dp:.3e}"
+
+
+def test_rodas4_agrees_with_dopri5_on_a_normal_scenario() -> None:
+    """R13 (DSC with LuGre friction, K_int 3) for 0.3 s at rtol 1e-9, atol 1e-11, every period recorded: rodas4 and
+    dopri5 agree (measured: |ΔX| 5.0e-14 m, |Δp| 9.2e-9 P_s; the bounds are 10× that). The object moves
+    (8 mm in 0.3 s), so agreement is not trivial."""
+    import cohydra
+
+    sc = cohydra.Scenario.load("R13").with_changes(
+        {"simulation.duration": 0.3, "simulation.record_every": 1, "simulation.rtol": 1e-9, "simulation.atol": 1e-11})
+    ro = cohydra.run(sc.with_changes({"simulation.integrator": "rodas4"}), progress=False)
+    dp5 = cohydra.run(sc.with_changes({"simulation.integrator": "dopri5"}), progress=False)
+    assert ro.metrics.get("stopped") is None and dp5.metrics.get("stopped") is None
+    assert float(np.ptp(dp5["X"][:, 1])) > 5e-3
+    dx, dp = _max_differences(ro, dp5)
+    assert dx < 5e-13, f"max |ΔX| = {dx:.3e} m"
+    assert dp < 1e-7, f"max |Δp|/P_s = {dp:.3e}"
+
+
+def test_rodas4_step_limits_and_the_rig() -> None:
+    """rodas4 obeys the same step budget as dopri5 (the stopped reason names the limit and a state), and the rig,
+    whose model has no exact Jacobian, refuses it with a ConfigError naming simulation.integrator."""
+    import cohydra
+    from cohydra.errors import ConfigError
+
+    limited = cohydra.run(_stiff_r5().with_changes({"simulation.integrator": "rodas4", "simulation.max_steps": 20}),
+                          progress=False)
+    reason = limited.metrics["stopped"]["reason"]
+    assert "step limit (20)" in reason and "the largest error estimate is in state" in reason, reason
+    assert limited.stats["steps_accepted"] + limited.stats["steps_rejected"] == 20
+    with pytest.raises(ConfigError, match="simulation.integrator") as err:
+        cohydra.Scenario.load("R17").with_changes({"simulation.integrator": "rodas4"})
+    assert "rig" in str(err.value)

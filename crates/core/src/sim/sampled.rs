@@ -205,11 +205,12 @@ impl System for Held<'_> {
     }
 }
 
+/// Why `simulation.integrator = "rodas4"` is refused for the rig.
+pub(crate) const RODAS4_NOT_FOR_RIG: &str = "integrator rodas4 is not available for the rig (its model is not generic over the scalar, so it has no exact Jacobian): use dopri5 or rk4";
+
 /// The planar plant of a Jacobian-needing integrator, or the [`Error::Config`] that says why not.
 fn planar(plant: &dyn PlantModel) -> Result<&Plant> {
-    plant.as_planar().ok_or_else(|| {
-        Error::config("simulation.integrator", "integrator rodas4 is not available for the rig (its model is not generic over the scalar, so it has no exact Jacobian): use dopri5 or rk4")
-    })
+    plant.as_planar().ok_or_else(|| Error::config("simulation.integrator", RODAS4_NOT_FOR_RIG))
 }
 
 /// A failed Jacobian: a configuration error as it is (e.g. a controller without a dual-number

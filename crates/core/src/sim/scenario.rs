@@ -16,12 +16,13 @@ use serde::Serialize;
 use serde_json::{json, Map, Value};
 
 use crate::config::check::{check, Domain};
-use crate::config::{from_json_value, Mode, PlantConfig, SimulationTable};
+use crate::config::{from_json_value, IntegratorName, Mode, PlantConfig, SimulationTable};
 use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::spec::{planar_controller, rig_controller, PLANAR_TYPES, RIG_TYPES};
 use crate::error::{Error, Result};
 use crate::model::{Plant, RigConfig};
 use crate::sim::rig_loop::RigLoopConfig;
+use crate::sim::sampled::RODAS4_NOT_FOR_RIG;
 
 /// `[simulation]` defaults of a planar scenario (JSON): continuous-time, dopri5 with rtol 1e-6, atol 1e-8.
 pub const PLANAR_SIMULATION_DEFAULTS: &str =
@@ -68,6 +69,9 @@ pub fn simulation_table(data: Option<&Value>, rig: bool) -> Result<Value> {
     table.to_options().map_err(|e| prefixed("simulation", e))?;
     if rig && table.mode != Mode::Sampled {
         return Err(Error::config("simulation.mode", "the rig's two-workstation loop is sampled only"));
+    }
+    if rig && table.integrator == IntegratorName::Rodas4 {
+        return Err(Error::config("simulation.integrator", RODAS4_NOT_FOR_RIG));
     }
     Ok(normalized(&table, &merged))
 }
