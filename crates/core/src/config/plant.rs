@@ -25,7 +25,7 @@ pub struct PlantConfig {
     /// Name of the configuration (informational).
     #[serde(default)]
     pub name: String,
-    /// Gravitational acceleration along −y (m/s²).
+    /// Gravitational acceleration along −y (m/s²), in [0, 100] ([`GRAVITY_MAX`]).
     #[serde(default = "default_gravity")]
     pub gravity: f64,
     /// Supply, valves and chamber-model settings shared by all cylinders.
@@ -47,41 +47,43 @@ pub struct PlantConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HydraulicsConfig {
-    /// Supply pressure P_s (Pa, gauge).
+    /// Supply pressure P_s (Pa, gauge), in (0, 1e9].
     pub supply_pressure: f64,
-    /// Return (tank) pressure P_e (Pa, gauge).
+    /// Return (tank) pressure P_e (Pa, gauge), in [−1e6, 1e9] and below `supply_pressure`.
     #[serde(default)]
     pub return_pressure: f64,
-    /// Valve input saturation |u| ≤ u_max (V).
+    /// Valve input saturation |u| ≤ u_max (V), in (0, 1e3].
     #[serde(default = "default_u_max")]
     pub u_max: f64,
     /// Width of the laminar region of the regularized orifice law (Pa).
-    /// q = K x_sp Δp / (Δp² + dp_lam²)^(1/4). Default 0.1 % of P_s.
+    /// q = K x_sp Δp / (Δp² + dp_lam²)^(1/4). Default 0.1 % of P_s; in (0, 1e9].
     #[serde(default)]
     pub dp_lam: Option<f64>,
-    /// Cavitation floor p_cav (Pa, gauge): no chamber pressure falls below it.
+    /// Cavitation floor p_cav (Pa, gauge): no chamber pressure falls below it. In [−1e6, 1e9] and
+    /// below `return_pressure`.
     #[serde(default = "default_p_cav")]
     pub p_cav: f64,
     /// Width of the band above p_cav in which the effective bulk modulus of
-    /// an emptying chamber falls smoothly to zero (Pa).
+    /// an emptying chamber falls smoothly to zero (Pa), in (0, 1e9].
     #[serde(default = "default_cav_band")]
     pub cav_band: f64,
     /// Whether a relief valve vents each chamber above `p_relief`.
     #[serde(default = "default_true")]
     pub relief: bool,
-    /// Relief pressure (Pa). Default 1.2 P_s.
+    /// Relief pressure (Pa). Default 1.2 P_s; given, in [−1e6, 1e9] and above `supply_pressure`.
     #[serde(default)]
     pub p_relief: Option<f64>,
     /// Relief flow gain (m³/(s·Pa)): q_relief = relief_gain · max(0, p − p_relief).
     /// The default 4e-10 passes a servovalve's full flow (≈ 3e-4 m³/s) at ≈ 10 %
     /// override of the relief pressure, and keeps β k_r / V_min below the RK4
-    /// stability limit at dt = 1e-4 s.
+    /// stability limit at dt = 1e-4 s. In [0, 1e-6] ([`RELIEF_GAIN_MAX`]).
     #[serde(default = "default_relief_gain")]
     pub relief_gain: f64,
     /// Servovalve spool time constant τ (s): the spool follows the saturated
     /// input as a first-order lag, τ ẋ_sp = sat(u) − x_sp (SPEC §5; a rated
     /// rise time t_r gives τ = t_r / 2.2). The default 0 is an ideal valve
-    /// (x_sp = sat(u) at every instant, no spool states), as in the thesis.
+    /// (x_sp = sat(u) at every instant, no spool states), as in the thesis. In [0, 1] s
+    /// ([`VALVE_TAU_MAX`]).
     #[serde(default)]
     pub valve_tau: f64,
 }
@@ -120,25 +122,25 @@ pub enum FrictionModel {
 pub struct FrictionConfig {
     /// Which model is active.
     pub model: FrictionModel,
-    /// Viscous coefficient of the `viscous` model (N s/m).
+    /// Viscous coefficient of the `viscous` model (N s/m), in [0, 1e9].
     #[serde(default = "default_k_damp")]
     pub k_damp: f64,
-    /// LuGre bristle stiffness σ0 (N/m).
+    /// LuGre bristle stiffness σ0 (N/m), in [0, 1e13] (> 0 with the LuGre model).
     #[serde(default = "default_sigma0")]
     pub sigma0: f64,
-    /// LuGre bristle damping σ1 (N s/m).
+    /// LuGre bristle damping σ1 (N s/m), in [0, 1e9].
     #[serde(default = "default_sigma1")]
     pub sigma1: f64,
-    /// LuGre viscous coefficient σ2 (N s/m).
+    /// LuGre viscous coefficient σ2 (N s/m), in [0, 1e9].
     #[serde(default = "default_k_damp")]
     pub sigma2: f64,
-    /// Stiction force F_st (N).
+    /// Stiction force F_st (N), in [0, 1e7] (> 0 with the LuGre model).
     #[serde(default = "default_f_st")]
     pub f_st: f64,
-    /// Coulomb (slip) force F_sl (N).
+    /// Coulomb (slip) force F_sl (N), in [0, 1e7] (> 0 with the LuGre model).
     #[serde(default = "default_f_sl")]
     pub f_sl: f64,
-    /// Stribeck velocity ẋ_s (m/s).
+    /// Stribeck velocity ẋ_s (m/s), in [0, 10] (> 0 with the LuGre model).
     #[serde(default = "default_v_s")]
     pub v_s: f64,
 }
@@ -166,14 +168,14 @@ fn default_v_s() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectConfig {
-    /// Mass (kg).
+    /// Mass (kg), in (0, 1e6].
     pub mass: f64,
-    /// Moment of inertia about the centre of mass (kg m²).
+    /// Moment of inertia about the centre of mass (kg m²), in (0, 1e7].
     pub inertia: f64,
-    /// Width of the drawn box (m), for figures only.
+    /// Width of the drawn box (m), for figures only; in [0, 100].
     #[serde(default)]
     pub width: f64,
-    /// Height of the drawn box (m), for figures only.
+    /// Height of the drawn box (m), for figures only; in [0, 100].
     #[serde(default)]
     pub height: f64,
 }
@@ -185,13 +187,13 @@ pub struct GroundConfig {
     /// Whether the ground is present.
     #[serde(default)]
     pub enabled: bool,
-    /// Ground level y_g (m).
+    /// Ground level y_g (m), in [−100, 100].
     #[serde(default = "default_y_g")]
     pub y_g: f64,
-    /// Stiffness k_g (N/m).
+    /// Stiffness k_g (N/m), in (0, 1e13].
     #[serde(default = "default_k_g")]
     pub k_g: f64,
-    /// Damping c_g (N s/m).
+    /// Damping c_g (N s/m), in [0, 1e9].
     #[serde(default = "default_c_g")]
     pub c_g: f64,
 }
@@ -216,13 +218,13 @@ impl Default for GroundConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialConfig {
-    /// Object pose (x_o (m), y_o (m), ψ_o (rad)).
+    /// Object pose (x_o (m), y_o (m), ψ_o (rad)): positions in [−100, 100] m, ψ_o in [−2π, 2π].
     pub pose: [f64; 3],
     /// With the ground on and the pose at or below ground level: start
     /// settled on the ground, y_o = y_g − m g / k_g.
     #[serde(default = "default_true")]
     pub settle_on_ground: bool,
-    /// Desired internal force held at rest, F_int^d (N, N, N m).
+    /// Desired internal force held at rest, F_int^d (N, N, N m), each in [−1e7, 1e7].
     #[serde(default)]
     pub f_int: [f64; 3],
 }
@@ -234,35 +236,35 @@ pub struct RobotConfig {
     /// Name (informational).
     #[serde(default)]
     pub name: String,
-    /// Base position (m).
+    /// Base position (m), each in [−100, 100].
     pub base: [f64; 2],
-    /// Base angle θ_b (deg).
+    /// Base angle θ_b (deg), in [−360, 360].
     #[serde(default)]
     pub base_angle_deg: f64,
     /// Mirror image of a standard arm: joint ranges, elbow branch and actuator
     /// formulas use −q_j where a standard arm uses q_j (SPEC §2).
     #[serde(default)]
     pub mirror: bool,
-    /// Elbow branch: +1 takes s·q2 > 0 (s = −1 if mirrored), −1 the other.
+    /// Elbow branch: +1 takes s·q2 > 0 (s = −1 if mirrored), −1 the other (exactly ±1).
     #[serde(default = "default_elbow")]
     pub elbow: f64,
-    /// Link lengths l_j (m).
+    /// Link lengths l_j (m), each in (0, 100].
     pub link_lengths: [f64; 3],
-    /// Link masses m_j (kg).
+    /// Link masses m_j (kg), each in (0, 1e6].
     pub link_masses: [f64; 3],
-    /// Link inertias about their centres of mass I_j (kg m²).
+    /// Link inertias about their centres of mass I_j (kg m²), each in (0, 1e7].
     pub link_inertias: [f64; 3],
-    /// Distance of each link's centre of mass from its joint a_j (m).
+    /// Distance of each link's centre of mass from its joint a_j (m), each in [0, 100].
     pub link_com: [f64; 3],
-    /// Ranges of s·q_j (deg), [[lo, hi]; 3].
+    /// Ranges of s·q_j (deg), [[lo, hi]; 3]: ends in [−360, 360], lo < hi, width ≤ 360.
     pub joint_range_deg: [[f64; 2]; 3],
-    /// Grasp point r_e in the object frame (m).
+    /// Grasp point r_e in the object frame (m), each in [−100, 100].
     pub grasp_point: [f64; 2],
-    /// Absolute end-effector (link 3) angle when ψ_o = 0 (deg).
+    /// Absolute end-effector (link 3) angle when ψ_o = 0 (deg), in [−360, 360].
     pub grasp_angle_deg: f64,
-    /// Load share α^i of (2.14); Σα = 1, α > 0.
+    /// Load share α^i of (2.14), in (0, 1]; Σα = 1.
     pub alpha: f64,
-    /// Internal-force coefficient b^i of (2.15); Σb = 0.
+    /// Internal-force coefficient b^i of (2.15), in [−100, 100] ([`B_MAX`]); Σb = 0.
     pub b: f64,
     /// The three joint actuators, joint 1 first.
     pub actuators: [ActuatorConfig; 3],
@@ -276,27 +278,27 @@ fn default_elbow() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorConfig {
-    /// Triangle side a (m).
+    /// Triangle side a (m), in (0, 100].
     pub mount_a: f64,
-    /// Triangle side b (m).
+    /// Triangle side b (m), in (0, 100].
     pub mount_b: f64,
-    /// Mount angle γ at the lower end of the joint range (deg).
+    /// Mount angle γ at the lower end of the joint range (deg): γ stays inside (0°, 180°) over the range.
     pub gamma_lo_deg: f64,
-    /// Stroke (m); x ∈ [0, stroke].
+    /// Stroke (m); x ∈ [0, stroke]. In (0, 100].
     pub stroke: f64,
-    /// Blind-side area A_I (m²).
+    /// Blind-side area A_I (m²), in (0, 10].
     pub area_in: f64,
-    /// Rod-side area A_O (m²).
+    /// Rod-side area A_O (m²), in (0, 10].
     pub area_out: f64,
-    /// Blind-side volume at x = 0, V̄_I (m³).
+    /// Blind-side volume at x = 0, V̄_I (m³), in (0, 1e3].
     pub dead_volume_in: f64,
-    /// Rod-side volume at x = 0, V̄_O (m³).
+    /// Rod-side volume at x = 0, V̄_O (m³), in (0, 1e3] and above A_O · stroke.
     pub dead_volume_out: f64,
-    /// Valve flow gain K = C_d w √(2/ρ) (m^(5/2)/(s·√kg) … i.e. √(m⁵/kg)).
+    /// Valve flow gain K = C_d w √(2/ρ) (m^(5/2)/(s·√kg) … i.e. √(m⁵/kg)), in (0, 1] ([`VALVE_GAIN_MAX`]).
     pub valve_gain: f64,
-    /// Spool gain K_sp (m/V).
+    /// Spool gain K_sp (m/V), in (0, 1] ([`SPOOL_GAIN_MAX`]).
     pub spool_gain: f64,
-    /// Effective bulk modulus β (Pa).
+    /// Effective bulk modulus β (Pa), in (0, 1e11].
     pub bulk_modulus: f64,
 }
 

@@ -85,34 +85,34 @@ pub struct RigConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigHydraulicsConfig {
-    /// Nominal supply pressure P_s⁰ (Pa), 8 MPa.
+    /// Nominal supply pressure P_s⁰ (Pa), 8 MPa; in (0, 1e9].
     #[serde(default = "d_ps")]
     pub supply_pressure: f64,
-    /// Return pressure (Pa).
+    /// Return pressure (Pa), in [0, 1e9] and below half the supply.
     #[serde(default)]
     pub return_pressure: f64,
-    /// Input saturation (V).
+    /// Input saturation (V), in (0, 1e3].
     #[serde(default = "d_umax")]
     pub u_max: f64,
-    /// Bulk modulus (Pa) (assumption: the benchmark's 689 MPa).
+    /// Bulk modulus (Pa) (assumption: the benchmark's 689 MPa); in (0, 1e11].
     #[serde(default = "d_beta")]
     pub bulk_modulus: f64,
-    /// Line and dead volume of each chamber beyond the swept volume (m³) (assumption).
+    /// Line and dead volume of each chamber beyond the swept volume (m³) (assumption); in (0, 1e3].
     #[serde(default = "d_line")]
     pub line_volume: f64,
     /// Spool lag on (τ = rise time / 2.2 per valve); off = ideal valves.
     #[serde(default = "d_true")]
     pub valve_lag: bool,
-    /// Supply ripple amplitude r (fraction of P_s⁰).
+    /// Supply ripple amplitude r (fraction of P_s⁰), in [0, 0.9]; ripple + droop < 0.9.
     #[serde(default)]
     pub supply_ripple: f64,
-    /// Supply ripple frequency f_r (Hz).
+    /// Supply ripple frequency f_r (Hz), in (0, 1e5] ([`RIPPLE_HZ_MAX`]).
     #[serde(default = "d_ripple_hz")]
     pub supply_ripple_hz: f64,
-    /// Supply droop δ (fraction of P_s⁰ lost at the rated flow of both valves).
+    /// Supply droop δ (fraction of P_s⁰ lost at the rated flow of both valves), in [0, 0.9].
     #[serde(default)]
     pub supply_droop: f64,
-    /// Supply-line time constant τ_s (s).
+    /// Supply-line time constant τ_s (s), in (0, 100].
     #[serde(default = "d_tau_s")]
     pub supply_tau: f64,
 }
@@ -121,19 +121,20 @@ pub struct RigHydraulicsConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigActuatorConfig {
-    /// Stroke (m): 0.610 (actuator 1), 0.203 (actuator 2).
+    /// Stroke (m): 0.610 (actuator 1), 0.203 (actuator 2); in (0, 100].
     pub stroke: f64,
-    /// Piston area A_I = A_O (m²), bore 38.1 mm, rod 25.4 mm.
+    /// Piston area A_I = A_O (m²), bore 38.1 mm, rod 25.4 mm; in (0, 10].
     pub area: f64,
-    /// Rated flow at full input, 10.5 MPa per land (L/min): 34 (D765), 26 (Moog 31).
+    /// Rated flow at full input, 10.5 MPa per land (L/min): 34 (D765), 26 (Moog 31); in (0, 1e5]
+    /// ([`RATED_FLOW_MAX`]).
     pub rated_flow_lpm: f64,
-    /// Valve rise time (s): 2 ms, 1.5 ms.
+    /// Valve rise time (s): 2 ms, 1.5 ms; in (0, 10] ([`RISE_TIME_MAX`]).
     pub rise_time: f64,
-    /// Piston and rod mass (kg) (assumption).
+    /// Piston and rod mass (kg) (assumption); in (0, 1e6].
     pub moving_mass: f64,
-    /// Direction d of extension along the line (+1 or −1).
+    /// Direction d of extension along the line (exactly +1 or −1).
     pub direction: f64,
-    /// Piston position at the start (m, 0 … stroke).
+    /// Piston position at the start (m), strictly inside (0, stroke).
     pub x0: f64,
 }
 
@@ -141,17 +142,17 @@ pub struct RigActuatorConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigFrictionConfig {
-    /// σ0 (N/m).
+    /// σ0 (N/m), in (0, 1e13].
     pub sigma0: f64,
-    /// σ1 (N s/m).
+    /// σ1 (N s/m), in [0, 1e9].
     pub sigma1: f64,
-    /// σ2 (N s/m).
+    /// σ2 (N s/m), in [0, 1e9].
     pub sigma2: f64,
-    /// Stiction F_st (N).
+    /// Stiction F_st (N), in (0, 1e7].
     pub f_st: f64,
-    /// Slip F_sl (N).
+    /// Slip F_sl (N), in (0, 1e7].
     pub f_sl: f64,
-    /// Stribeck velocity (m/s).
+    /// Stribeck velocity (m/s), in (0, 10].
     pub v_s: f64,
 }
 
@@ -159,18 +160,18 @@ pub struct RigFrictionConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigObjectConfig {
-    /// Plates A+C on actuator 1 (kg) (assumption: 3.0 of the 4.5 kg).
+    /// Plates A+C on actuator 1 (kg) (assumption: 3.0 of the 4.5 kg); in (0, 1e6].
     pub mass_1: f64,
-    /// Plate B on actuator 2 (kg).
+    /// Plate B on actuator 2 (kg), in (0, 1e6].
     pub mass_2: f64,
-    /// Spring stiffness k (N/m), 602.54 N/mm.
+    /// Spring stiffness k (N/m), 602.54 N/mm; in (0, 1e13] (any value in [0, 1e13] when `rigid`).
     pub stiffness: f64,
-    /// Spring damping c (N s/m) (assumption).
+    /// Spring damping c (N s/m) (assumption); in [0, 1e9].
     pub damping: f64,
     /// Treat the object as rigid (no spring states).
     #[serde(default)]
     pub rigid: bool,
-    /// Spring tension at the start (N) (negative: squeezed).
+    /// Spring tension at the start (N) (negative: squeezed); |f_int0| < A (P_s − 2 P_e).
     #[serde(default)]
     pub f_int0: f64,
 }
