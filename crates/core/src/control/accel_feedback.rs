@@ -61,10 +61,10 @@ controller_config! {
     #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct AccelFeedbackConfig {
-        /// λ (1/s).
+        /// λ (1/s, in (0, 1e9]).
         #[serde(default = "d50")]
         pub lambda: Vec<f64>,
-        /// K_d.
+        /// K_d (N s/m, in (0, 1e9]).
         #[serde(default = "d700")]
         pub k_d: Vec<f64>,
         @friction_gains,
@@ -73,7 +73,7 @@ controller_config! {
         pub coriolis: CoriolisForm,
         @internal_force(serde(default)),
         @friction_scales,
-        /// Initial observer states ẑ0(0) = ẑ1(0) (m; empty: 0).
+        /// Initial observer states ẑ0(0) = ẑ1(0) (m, within ±1; empty: 0).
         #[serde(default)]
         pub z_hat0: Vec<f64>,
         /// Adaptation on (default `true`). With `adapt = false` every parameter

@@ -81,19 +81,19 @@ controller_config! {
     #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct DscConfig {
-        /// λ (1/s).
+        /// λ (1/s, in (0, 1e9]).
         #[serde(default = "d_lambda")]
         pub lambda: Vec<f64>,
-        /// Filter time constant τ0 per cylinder (s).
+        /// Filter time constant τ0 per cylinder (s, in [1e-6, 100]).
         #[serde(default = "d_tau0")]
         pub tau0: Vec<f64>,
-        /// K_d (N s/m, N m s/rad).
+        /// K_d (N s/m, N m s/rad; in (0, 1e9]).
         #[serde(default = "d_kd")]
         pub k_d: Vec<f64>,
-        /// K_F per cylinder (1/s).
+        /// K_F per cylinder (1/s, in (0, 1e9]).
         #[serde(default = "d_kf")]
         pub k_f: Vec<f64>,
-        /// Γ_F per cylinder (m/(N s)).
+        /// Γ_F per cylinder (m/(N s), in [1e-40, 1e40]).
         #[serde(default = "d_gamma_f")]
         pub gamma_f: Vec<f64>,
         /// w_θ of the robots' inertial parameters: 8 values (the same for every
@@ -102,19 +102,19 @@ controller_config! {
         /// own printed entries where the list has them (see their notes).
         #[serde(default = "d_w_robot")]
         pub w_theta_robot: Vec<f64>,
-        /// w_θ of the object's (m, I_o).
+        /// w_θ of the object's (m, I_o), in [1e-40, 1e40].
         #[serde(default = "d_w_object")]
         pub w_theta_object: Vec<f64>,
-        /// w_θ of σ12 (1 or n_c values).
+        /// w_θ of σ12 (1 or n_c values, in [1e-40, 1e40]).
         #[serde(default = "d_w_s12")]
         pub w_theta_sigma12: Vec<f64>,
-        /// w_φ of (βKK_sp, β).
+        /// w_φ of (βKK_sp, β), in [1e-40, 1e40].
         #[serde(default = "d_w_phi")]
         pub w_phi: Vec<f64>,
-        /// w_σ0 per cylinder.
+        /// w_σ0 per cylinder (in [1e-40, 1e40]).
         #[serde(default = "d_w_s0")]
         pub w_sigma0: Vec<f64>,
-        /// w_σ1 per cylinder.
+        /// w_σ1 per cylinder (in [1e-40, 1e40]).
         #[serde(default = "d_w_s1")]
         pub w_sigma1: Vec<f64>,
         @observer_gains,

@@ -48,9 +48,9 @@ pub enum AbsForm {
     /// ẋ_r tanh(ẋ_r/ε) (Remark 6.2.1 (v)); K_d is replaced by K_d + K_ds in
     /// (6.38) and (6.51).
     Tanh {
-        /// ε (m/s).
+        /// ε (m/s, in (0, 1e3]).
         eps: f64,
-        /// K_ds (N s/m, object space, the same for x, y, ψ).
+        /// K_ds (N s/m, in [0, 1e9], object space, the same for x, y, ψ).
         k_ds: f64,
     },
 }

@@ -55,22 +55,22 @@ controller_config! {
     #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct FrictionTrackingConfig {
-        /// λ1 (1/s).
+        /// λ1 (1/s, in (0, 1e9]).
         #[serde(default = "d50")]
         pub lambda1: Vec<f64>,
-        /// λ2 (1/s).
+        /// λ2 (1/s, in (0, 1e9]).
         #[serde(default = "d50")]
         pub lambda2: Vec<f64>,
-        /// K_p.
+        /// K_p (N/m, in (0, 1e9]).
         #[serde(default = "d_kp")]
         pub k_p: Vec<f64>,
-        /// L_p.
+        /// L_p (N/m, in (0, 1e9]).
         #[serde(default = "d_lp")]
         pub l_p: Vec<f64>,
-        /// K_d.
+        /// K_d (N s/m, in (0, 1e9]).
         #[serde(default = "d700")]
         pub k_d: Vec<f64>,
-        /// K'_d.
+        /// K'_d (N s/m, in (0, 1e9]).
         #[serde(default = "d700")]
         pub k_d2: Vec<f64>,
         @friction_gains,

@@ -8,6 +8,7 @@
 
 use nalgebra::Vector3;
 
+use crate::config::check::num;
 use crate::control::traits::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::Plant;
@@ -31,7 +32,7 @@ impl Proportional {
     /// Build for `plant` (its kinematics only) with gain (V/m) and target pose.
     pub fn new(plant: &Plant, gain: f64, target: Vector3<f64>) -> Result<Self> {
         if !(gain.is_finite() && gain > 0.0) {
-            return Err(Error::config("controller.gain", format!("must be positive and finite, got {gain}")));
+            return Err(Error::config("controller.gain", format!("must be positive and finite, got {}", num(gain))));
         }
         let xs = plant.piston_positions(&target).map_err(|e| Error::config("controller.target", e.to_string()))?;
         let mut x_d = [0.0; MAX_CYL];
@@ -77,7 +78,7 @@ impl<M: Mechanism> ProportionalTracking<M> {
     /// Build; errors name the field.
     pub fn new(model: M, gain: f64, reference: &ReferenceConfig) -> Result<Self> {
         if !(gain.is_finite() && gain > 0.0) {
-            return Err(Error::config("controller.gain", format!("must be positive and finite, got {gain}")));
+            return Err(Error::config("controller.gain", format!("must be positive and finite, got {}", num(gain))));
         }
         let reference = Reference::new(reference)?;
         model.piston_positions(&reference.start()).map_err(|e| Error::config("controller.reference", e.to_string()))?;

@@ -57,11 +57,11 @@ fn zero_vec() -> Vec<f64> {
 pub struct RegulatingConfig {
     /// Which controller.
     pub variant: RegulatingVariant,
-    /// K_p per joint (N m/rad): one value or 3n.
+    /// K_p per joint (N m/rad, in (0, 1e9]): one value or 3n.
     pub k_p: Vec<f64>,
-    /// Γ per cylinder (m/N): one value or n_c.
+    /// Γ per cylinder (m/N, in [1e-40, 1e40]): one value or n_c.
     pub gamma: Vec<f64>,
-    /// K_F per cylinder (1/s): one value or n_c.
+    /// K_F per cylinder (1/s, in (0, 1e9]): one value or n_c.
     pub k_f: Vec<f64>,
     /// K_I: object space (3 values) for `payload`, per joint (3n) for `general`; one value broadcasts.
     #[serde(default = "zero_vec")]
@@ -69,13 +69,13 @@ pub struct RegulatingConfig {
     /// Optional K_I used from `k_i_switch_time` on (R3: 0.1 after the first step).
     #[serde(default)]
     pub k_i_late: Option<Vec<f64>>,
-    /// Time of the K_I switch (s).
+    /// Time of the K_I switch (s, in [0, 1e7]).
     #[serde(default)]
     pub k_i_switch_time: Option<f64>,
-    /// Internal-force feedback gain K_int (dimensionless).
+    /// Internal-force feedback gain K_int (dimensionless, in [0, 1e6]).
     #[serde(default)]
     pub k_int: f64,
-    /// Γ_φ per cylinder for (βKK_sp, β): 2 values or 2 n_c (`general` only).
+    /// Γ_φ per cylinder for (βKK_sp, β) (in [1e-40, 1e40]): 2 values or 2 n_c (`general` only).
     #[serde(default = "d_g_phi")]
     pub gamma_phi: Vec<f64>,
     /// Desired internal force F_int^d (3, or 3(n − 1) for the full basis).
@@ -84,13 +84,13 @@ pub struct RegulatingConfig {
     /// Internal-force basis.
     #[serde(default)]
     pub internal_basis: InternalBasis,
-    /// Initial ĝ_o (N, N, N m) for `payload`.
+    /// Initial ĝ_o (N, N, N m; within ±1e7) for `payload`.
     #[serde(default)]
     pub g_hat0: [f64; 3],
-    /// Initial Ĝ_E (N m per joint, 1 or 3n values) for `general`.
+    /// Initial Ĝ_E (N m per joint within ±1e7, 1 or 3n values) for `general`.
     #[serde(default = "zero_vec")]
     pub g_e_hat0: Vec<f64>,
-    /// Initial φ̂ as a multiple of the nominal φ (`general`).
+    /// Initial φ̂ as a multiple of the nominal φ (`general`; in (0, 1e6]).
     #[serde(default = "one_f")]
     pub phi_hat0_scale: f64,
     /// Target poses: (start time s, pose (m, m, rad)), in time order; the first starts at 0.

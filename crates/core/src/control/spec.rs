@@ -31,7 +31,7 @@ pub const RIG_TYPES: [&str; 2] = ["dsc", "proportional"];
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ProportionalConfig {
-    /// K_P (V/m).
+    /// K_P (V/m, in (0, 1e9]).
     gain: f64,
     /// Target object pose (m, m, rad).
     target: [f64; 3],
@@ -41,7 +41,7 @@ struct ProportionalConfig {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RigProportionalConfig {
-    /// K_P (V/m).
+    /// K_P (V/m, in (0, 1e9]).
     gain: f64,
     /// The reference it tracks.
     reference: ReferenceConfig,

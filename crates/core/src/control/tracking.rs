@@ -42,24 +42,24 @@ controller_config! {
     #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct TrackingConfig {
-        /// λ1 (1/s).
+        /// λ1 (1/s, in (0, 1e9]).
         pub lambda1: Vec<f64>,
-        /// λ2 (1/s).
+        /// λ2 (1/s, in (0, 1e9]).
         pub lambda2: Vec<f64>,
-        /// K_p.
+        /// K_p (N/m, in (0, 1e9]).
         pub k_p: Vec<f64>,
-        /// L_p.
+        /// L_p (N/m, in (0, 1e9]).
         pub l_p: Vec<f64>,
-        /// K_d.
+        /// K_d (N s/m, in (0, 1e9]).
         pub k_d: Vec<f64>,
-        /// K'_d.
+        /// K'_d (N s/m, in (0, 1e9]).
         pub k_d2: Vec<f64>,
-        /// K_F per cylinder (1/s).
+        /// K_F per cylinder (1/s, in (0, 1e9]).
         pub k_f: Vec<f64>,
-        /// Γ_F per cylinder.
+        /// Γ_F per cylinder (in [1e-40, 1e40]).
         pub gamma_f: Vec<f64>,
         @theta_gains,
-        /// Γ_φ for (βKK_sp, β) of every cylinder.
+        /// Γ_φ for (βKK_sp, β) of every cylinder (in [1e-40, 1e40]).
         #[serde(default = "d_g_phi")]
         pub gamma_phi: Vec<f64>,
         @internal_force(serde(default)),

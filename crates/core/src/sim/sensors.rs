@@ -173,23 +173,23 @@ impl DelayLine {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
-    /// Encoder resolution (m); 0 = ideal. 0.038 mm (1024 counts/rev).
+    /// Encoder resolution (m, in [0, 0.1]); 0 = ideal. 0.038 mm (1024 counts/rev).
     #[serde(default = "d_res")]
     pub encoder_resolution: f64,
     /// Relative scale error of each actuator's cable encoder (dimensionless;
     /// the reading is (1 + ε_i)·(x_i − x_i⁰) from its zero). Section 8.1:
     /// "relative errors of about 0.5 % and 0.2 %, for Actuators 1 and 2"
     /// (a fixed calibration error per encoder; its sign is not printed).
-    /// Default (0.005, 0.002); (0, 0) = exact scale.
+    /// Default (0.005, 0.002); (0, 0) = exact scale; each |ε_i| < 0.5.
     #[serde(default = "d_scale")]
     pub encoder_scale_error: [f64; 2],
-    /// Cut-off of the velocity filter (Hz); 0 = ideal velocity sensor.
+    /// Cut-off of the velocity filter (Hz, in [0, 1e5]); 0 = ideal velocity sensor.
     #[serde(default = "d_cutoff")]
     pub velocity_cutoff_hz: f64,
-    /// Pressure-transducer noise, standard deviation (Pa).
+    /// Pressure-transducer noise, standard deviation (Pa, in [0, 1e8]).
     #[serde(default = "d_pnoise")]
     pub pressure_noise: f64,
-    /// Load-cell noise, standard deviation (N).
+    /// Load-cell noise, standard deviation (N, in [0, 1e7]).
     #[serde(default = "d_fnoise")]
     pub load_cell_noise: f64,
     /// Seed of the noise.
