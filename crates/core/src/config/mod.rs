@@ -5,6 +5,7 @@
 pub mod check;
 pub mod json;
 pub mod plant;
+mod plant_check;
 pub mod rig;
 pub mod simulation;
 
