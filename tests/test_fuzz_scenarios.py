@@ -3,7 +3,8 @@
 to NaN, ±inf, 0, a negative value, 1e300, a string and a list (a list leaf also gets a wrong
 length). Each case must end in a `ConfigError` naming the mutated field (or a documented dependent
 field, `DEPENDENT`), or in a run whose recorded channels are all finite — never a
-`SimulationError` at t = 0, a panic or another exception. A hypothesis test mutates random
+`SimulationError` at t = 0, a panic or another exception (a `SimulationError` later in the run, an
+admissible but unstable tuning, is allowed; none occurs in the enumeration). A hypothesis test mutates random
 combinations of two or three leaves with random floats.
 
 Runs are 0.05 s of simulated time with at most 300 integrator steps per controller period.
@@ -11,7 +12,8 @@ The scenarios (`SCENARIOS`) cover every controller type (with the variants of `r
 every reference type: R1 (regulating payload, step), R3 (payload with a late K_I, steps), R4
 (regulating general), R6 (tracking, sine), R9b (tracking with force feedback, ptp), R12 (friction
 tracking, sine), R13 (DSC, ptp), R16 (rig DSC, travel), R17 (rig P), demo (planar P, sampled), and
-R10 with its controller replaced by accel_feedback (no shipped scenario has one)."""
+two variants (`VARIANTS`): R10 with controller 6.1 (no shipped scenario has one) and R12 with the
+tanh form of |ẋ_r|."""
 
 from __future__ import annotations
 
@@ -31,7 +33,14 @@ from cohydra import ConfigError, SimulationError
 
 TABLES = ("controller", "reference", "rig")
 SHORT = {"duration": 0.05, "max_steps_per_period": 300}
-SCENARIOS = ["R1", "R3", "R4", "R6", "R9b", "R12", "R13", "R16", "R17", "demo", "R10:accel_feedback"]
+# variants of shipped scenarios for what none of them has: controller 6.1 (with its z_hat0) and
+# the tanh form of |ẋ_r| (its eps and k_ds)
+VARIANTS: dict[str, dict[str, Any]] = {
+    "R10:accel_feedback": {"type": "accel_feedback", "k_int": 0.0, "friction_hat0_scale": 1.5, "lambda": [50.0],
+                           "k_d": [700.0], "z_hat0": [0.0]},
+    "R12:tanh": {"abs_form": {"type": "tanh", "eps": 1e-3, "k_ds": 100.0}},
+}
+SCENARIOS = ["R1", "R3", "R4", "R6", "R9b", "R12", "R13", "R16", "R17", "demo", *VARIANTS]
 
 # A mutated field whose error names another one by design: the bound lists a scale makes
 # (`theta_hat0_scale_*` put θ̂(0) outside the default bounds, named at `controller.theta_lower[k]`),
@@ -48,11 +57,10 @@ DEPENDENT: list[tuple[str, tuple[str, ...]]] = [
 
 
 def _scenario(sid: str) -> dict[str, Any]:
-    """The scenario's document, shortened; `R10:accel_feedback` is R10 with controller 6.1."""
-    name, _, kind = sid.partition(":")
-    data = cohydra.load_scenario(name).to_dict()
-    if kind:
-        data["controller"] = {"type": kind, "k_int": 0.0, "friction_hat0_scale": 1.5}
+    """The scenario's document, shortened; a variant's controller changes applied (a new type replaces the table)."""
+    data = cohydra.load_scenario(sid.partition(":")[0]).to_dict()
+    change = VARIANTS.get(sid, {})
+    data["controller"] = dict(change) if "type" in change else {**data["controller"], **change}
     data["simulation"] = {**data["simulation"], **SHORT}
     return data
 
