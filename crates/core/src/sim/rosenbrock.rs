@@ -34,8 +34,8 @@ pub const A: [[f64; 5]; 6] = [
     [1.544, 0.0, 0.0, 0.0, 0.0],
     [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
     [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0],
-    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0],
-    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0],
+    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 0.0],
+    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.687886036105895, 1.0],
 ];
 /// Couplings g_ij (j < i) of the transformed method (the matrix diag(1/γ) − Γ⁻¹).
 pub const G: [[f64; 5]; 6] = [
@@ -43,7 +43,7 @@ pub const G: [[f64; 5]; 6] = [
     [-5.6688, 0.0, 0.0, 0.0, 0.0],
     [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0],
     [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0],
-    [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0],
+    [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.7089089320616, 0.0],
     [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054],
 ];
 
@@ -375,7 +375,8 @@ mod tests {
         }
     }
 
-    /// Fixed steps (h_max = h, loose tolerances never reject): the global error falls as h⁴.
+    /// Fixed steps (h_max = h, loose tolerances never reject): the global error falls as h⁴
+    /// (measured: 1.9e-7, 1.1e-8, 7.0e-10 at h = 0.05, 0.025, 0.0125; observed orders 4.04, 4.03).
     #[test]
     fn converges_with_order_four_on_a_linear_problem() {
         let reference = {
@@ -442,7 +443,8 @@ mod tests {
         d.integrate(&sys, 0.0, t1, &mut yd).unwrap();
         let total = |c: &StepControl| c.n_accepted + c.n_rejected;
         let (nr, nd) = (total(&r.control), total(&d.control));
-        assert!(nr < 500, "rodas4 took {nr} steps");
+        // measured: 22 steps against 34 774
+        assert!(nr < 100, "rodas4 took {nr} steps");
         assert!(nd > 50 * nr, "dopri5 {nd} steps vs rodas4 {nr}");
         assert_eq!(r.n_jacobians, r.control.n_accepted, "one Jacobian per accepted point (the end point needs none)");
         assert!((yr[0] - yd[0]).abs() < 1e-4 && (yr[1] - yd[1]).abs() < 1e-3, "rodas4 {yr:?} vs dopri5 {yd:?}");
