@@ -306,6 +306,15 @@ impl SimulationTable {
         let limits = StepLimits { h_min: self.h_min, max_steps: self.max_steps, max_steps_per_period: self.max_steps_per_period, on_step_limit: self.on_step_limit };
         let o = SimOptions { duration: self.duration, period: self.period, integrator, record_every: self.record_every, mode: self.mode, xc_method: self.xc_method, limits };
         o.validate()?;
+        // the fields of the other integrator family are unused by this run, but a bad value there is
+        // still a mistake in the table: check them with the same domains
+        let other = match self.integrator {
+            IntegratorName::Rk4 => Some(IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) }),
+            IntegratorName::Dopri5 | IntegratorName::Rodas4 => self.dt.map(|dt| IntegratorKind::Rk4 { dt }),
+        };
+        if let Some(integrator) = other {
+            SimOptions { integrator, ..o }.validate()?;
+        }
         Ok(o)
     }
 }
@@ -355,6 +364,10 @@ mod tests {
             (r#"{"duration": 1.0, "dt": 0.0}"#, "dt"),
             (r#"{"duration": 1.0, "record_every": 0}"#, "record_every"),
             (r#"{"duration": 1.0, "integrator": "dopri5", "rtol": -1e-6}"#, "rtol"),
+            // a field of the other integrator family is checked too
+            (r#"{"duration": 1.0, "integrator": "rk4", "rtol": -1e-6}"#, "rtol"),
+            (r#"{"duration": 1.0, "integrator": "rk4", "h_min": 1.0}"#, "h_min"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "dt": -1.0}"#, "dt"),
             (r#"{"duration": 1e300}"#, "duration"),
             (r#"{"duration": 1e7, "period": 1e-7}"#, "duration"),
             (r#"{"duration": 100.0, "period": 20.0}"#, "period"),

@@ -265,9 +265,9 @@ impl System for ClosedLoop<'_> {
 
 pub(crate) enum Stepper {
     Rk4(Rk4, f64),
-    /// The adaptive method, the names of the states it integrates (for a step-limit message) and
-    /// what a step limit does.
-    Dopri5(Dopri5, Vec<String>, OnStepLimit),
+    /// The adaptive method (boxed: the variants stay small), the names of the states it integrates (for a
+    /// step-limit message) and what a step limit does.
+    Dopri5(Box<Dopri5>, Vec<String>, OnStepLimit),
     /// The stiff method (boxed: it holds its Jacobian and LU matrices), as [`Stepper::Dopri5`].
     Rodas4(Box<Rodas4>, Vec<String>, OnStepLimit),
 }
@@ -280,7 +280,7 @@ impl Stepper {
             IntegratorKind::Dopri5 { rtol, atol, h_max } => {
                 let mut dp = Dopri5::new(names.len(), rtol, atol, h_max.min(opts.period));
                 dp.control.limits = opts.limits;
-                Stepper::Dopri5(dp, names, opts.limits.on_step_limit)
+                Stepper::Dopri5(Box::new(dp), names, opts.limits.on_step_limit)
             }
             IntegratorKind::Rodas4 { rtol, atol, h_max } => {
                 let mut ro = Rodas4::new(names.len(), rtol, atol, h_max.min(opts.period));
