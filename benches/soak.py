@@ -12,7 +12,10 @@ background thread every 0.2 s while the work runs:
    ``--study-duration`` s (±20 % object mass), traces off, on every core.
 
 Each case is warmed up first (a short run or a 4-sample study) so that imports and caches are not
-counted as growth.
+counted as growth. Without a checkpoint a study keeps every finished row in memory for its table
+(a few KiB per sample: growth is expected, proportional to the samples); ``--checkpoint DIR`` adds the
+study with its rows written to DIR, whose memory should stay flat until the table is read back at
+the end. The run's own trajectory grows with its recorded rows (rows × channels × 8 bytes).
 
 "Flat" is judged on the RSS growth from the end of the first tenth of the work (start-up, imports
 and first allocations done) to the end, against the RSS at that point: the script prints both, the
@@ -86,16 +89,25 @@ def soak_run(hours: float) -> dict[str, Any]:
                                           "final_abs_error_y_m": float(res.metrics["final_abs_error"]["y"])})
 
 
-def soak_study(n: int, duration: float) -> dict[str, Any]:
-    """Case 2: an ``n``-sample study of R13 shortened to ``duration`` s, traces off."""
+def soak_study(n: int, duration: float, checkpoint: Path | None = None) -> dict[str, Any]:
+    """Case 2: an ``n``-sample study of R13 shortened to ``duration`` s, traces off; with ``checkpoint``
+    (a directory, emptied first) the finished rows go to Parquet parts there instead of memory."""
+    import shutil
+
     import cohydra
+
+    if checkpoint is not None:
+        shutil.rmtree(checkpoint, ignore_errors=True)
+    kw: dict[str, Any] = {} if checkpoint is None else {"checkpoint": str(checkpoint)}
 
     # warm up outside the measurement: imports (pandas, pyarrow: tens of MiB), caches, the thread pool
     cohydra.montecarlo("R13", samples=4, seed=1, progress=False, vary={"plant.object.mass": "±20%"}, duration=duration)
     study, samples, wall = sampled(lambda: cohydra.montecarlo("R13", samples=n, seed=13, progress=False,
-                                                              vary={"plant.object.mass": "±20%"}, duration=duration))
+                                                              vary={"plant.object.mass": "±20%"}, duration=duration,
+                                                              **kw))
     counts = study.table["status"].value_counts().to_dict()
-    return summary("study", samples, wall, {"samples_run": len(study.table), "status_counts": counts,
+    name = "study" if checkpoint is None else "study (checkpoint)"
+    return summary(name, samples, wall, {"samples_run": len(study.table), "status_counts": counts,
                                             "samples_per_s": len(study.table) / wall})
 
 
@@ -123,8 +135,18 @@ def main() -> None:
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--samples", type=int, default=20000)
     ap.add_argument("--study-duration", type=float, default=0.3)
+    ap.add_argument("--checkpoint", type=Path, default=None,
+                    help="also run the study with checkpoint=DIR (rows on disk instead of in memory)")
+    ap.add_argument("--cases", default="run,study", help="comma-separated: run, study")
     args = ap.parse_args()
-    results = [soak_run(args.hours), soak_study(args.samples, args.study_duration)]
+    cases = set(args.cases.split(","))
+    results = []
+    if "run" in cases:
+        results.append(soak_run(args.hours))
+    if "study" in cases:
+        results.append(soak_study(args.samples, args.study_duration))
+    if args.checkpoint is not None:
+        results.append(soak_study(args.samples, args.study_duration, args.checkpoint))
     for r in results:
         print(f"{r['case']:>5}: wall {r['wall_time_s']:.1f} s, RSS {r['rss_at_10pct_mib']:.1f} MiB at 10 % → "
               f"{r['rss_end_mib']:.1f} MiB at the end (growth {r['growth_after_10pct_mib']:+.1f} MiB, "
