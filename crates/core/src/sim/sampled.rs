@@ -266,10 +266,10 @@ impl System for ClosedLoop<'_> {
 pub(crate) enum Stepper {
     Rk4(Rk4, f64),
     /// The adaptive method (boxed: the variants stay small), the names of the states it integrates (for a
-    /// step-limit message) and what a step limit does.
-    Dopri5(Box<Dopri5>, Vec<String>, OnStepLimit),
+    /// step-limit message; what a limit does is in its `control.limits`).
+    Dopri5(Box<Dopri5>, Vec<String>),
     /// The stiff method (boxed: it holds its Jacobian and LU matrices), as [`Stepper::Dopri5`].
-    Rodas4(Box<Rodas4>, Vec<String>, OnStepLimit),
+    Rodas4(Box<Rodas4>, Vec<String>),
 }
 
 impl Stepper {
@@ -280,12 +280,12 @@ impl Stepper {
             IntegratorKind::Dopri5 { rtol, atol, h_max } => {
                 let mut dp = Dopri5::new(names.len(), rtol, atol, h_max.min(opts.period));
                 dp.control.limits = opts.limits;
-                Stepper::Dopri5(Box::new(dp), names, opts.limits.on_step_limit)
+                Stepper::Dopri5(Box::new(dp), names)
             }
             IntegratorKind::Rodas4 { rtol, atol, h_max } => {
                 let mut ro = Rodas4::new(names.len(), rtol, atol, h_max.min(opts.period));
                 ro.control.limits = opts.limits;
-                Stepper::Rodas4(Box::new(ro), names, opts.limits.on_step_limit)
+                Stepper::Rodas4(Box::new(ro), names)
             }
         }
     }
@@ -295,14 +295,14 @@ impl Stepper {
     pub(crate) fn advance<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], fresh_rhs: bool) -> Result<()> {
         match self {
             Stepper::Rk4(rk, dt) => rk.integrate(sys, t0, t1, y, *dt),
-            Stepper::Dopri5(dp, names, on_limit) => {
+            Stepper::Dopri5(dp, names) => {
                 if fresh_rhs {
                     dp.invalidate();
                 }
-                dp.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, *on_limit))
+                dp.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, dp.control.limits.on_step_limit))
             }
             // every call starts from a fresh Jacobian: nothing is carried but the step size
-            Stepper::Rodas4(ro, names, on_limit) => ro.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, *on_limit)),
+            Stepper::Rodas4(ro, names) => ro.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, ro.control.limits.on_step_limit)),
         }
     }
 
