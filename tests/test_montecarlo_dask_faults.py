@@ -141,7 +141,7 @@ def test_a_chunk_that_cannot_finish_becomes_failed_rows(embedded):
                       STUDY["vary"], None, STUDY["seed"], STUDY["samples"], None)
     sink = MemorySink()
     _, interrupted = run_dask(spec, _Client(lost=5), range(16), False, 4, sink)
-    rows = sink.rows()
+    rows = {r["index"]: r for r in sink.rows().records()}
     assert not interrupted and sorted(rows) == list(range(16))
     for i in range(4, 8):
         assert rows[i]["status"] == "failed" and rows[i]["reason"].startswith("dask: KilledWorker")

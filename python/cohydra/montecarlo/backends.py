@@ -20,6 +20,7 @@ from .._native import core
 from ..errors import ConfigError
 from ..result import SimResult
 from ..scenario import Scenario
+from .columns import Columns
 from .spec import Spec, sample_seed
 
 __all__ = ["MemorySink", "Sink", "result_from", "run_dask", "run_embedded"]
@@ -50,25 +51,25 @@ class Sink(Protocol):
     def flush(self, force: bool = True) -> None:
         """Store the queued rows (``force=False``: only if they have waited long enough)."""
 
-    def rows(self) -> dict[int, dict[str, Any]]:
-        """Every stored row, by sample index."""
+    def rows(self) -> Columns:
+        """Every stored row (one per sample index)."""
 
 
 class MemorySink:
-    """Rows kept in memory (a study without a checkpoint)."""
+    """Rows kept in memory, by column (a study without a checkpoint; about 0.4 KiB a row of 49 columns)."""
 
     def __init__(self) -> None:
-        self._rows: dict[int, dict[str, Any]] = {}
+        self._rows = Columns()
 
     def add(self, rows: Iterable[Mapping[str, Any]]) -> None:
         """Keep the rows."""
-        self._rows.update((int(r["index"]), dict(r)) for r in rows)
+        self._rows.add(rows)
 
     def flush(self, force: bool = True) -> None:
         """Nothing to do: the rows are in memory."""
 
-    def rows(self) -> dict[int, dict[str, Any]]:
-        """The rows kept, by index."""
+    def rows(self) -> Columns:
+        """The rows kept."""
         return self._rows
 
 
@@ -178,8 +179,7 @@ def _dask_chunk(spec_json: str, indices: list[int], traces: bool) -> tuple[list[
         pass
     sink = MemorySink()
     raw, _ = run_embedded(spec, indices, threads, traces, sink)
-    rows = sink.rows()
-    return [rows[i] for i in sorted(rows)], raw
+    return sink.rows().records(), raw
 
 
 def _task_error(fut: Any) -> str:

@@ -32,6 +32,7 @@ import numpy as np
 
 from .._common import json_safe
 from ..errors import ConfigError
+from .columns import Columns
 from .spec import Spec
 
 __all__ = ["Checkpoint", "count_rows", "identity", "stored_seed"]
@@ -292,13 +293,13 @@ class Checkpoint:
             out.update(pq.read_table(p, columns=["index"]).column("index").to_pylist())
         return out
 
-    def rows(self) -> dict[int, dict[str, Any]]:
-        """Every row on disk, by index (one per index)."""
+    def rows(self) -> Columns:
+        """Every row on disk (one per index; a later part's row replaces an earlier one's)."""
         import pyarrow.parquet as pq
 
-        out: dict[int, dict[str, Any]] = {}
+        out = Columns()
         for p in self._parts():
-            out.update((r["index"], r) for r in _rows_of(pq.read_table(p), self._front))
+            out.add(_rows_of(pq.read_table(p), self._front))
         return out
 
 

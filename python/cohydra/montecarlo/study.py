@@ -14,6 +14,7 @@ from .._common import json_safe
 from ..errors import ConfigError
 from ..result import SimResult
 from ..scenario import Scenario
+from .columns import Columns
 from .spec import Spec
 
 __all__ = ["KEY_METRICS", "Study", "table_from_rows"]
@@ -29,20 +30,14 @@ KEY_METRICS = (
 )
 
 
-def table_from_rows(rows: Mapping[int, Mapping[str, Any]], spec: Spec) -> Any:
-    """The study table (DataFrame) of rows by sample index, columns in a fixed order."""
+def table_from_rows(rows: Columns, spec: Spec) -> Any:
+    """The study table (DataFrame) of the stored rows, sorted by sample index, columns in a fixed order."""
     import pandas as pd
 
     front = ["index", "seed"] + [f.column for f in spec.fields] + ["status", "reason", "stopped_at"]
-    if not rows:
+    if not len(rows):
         return pd.DataFrame(columns=front)
-    df = pd.DataFrame.from_records([rows[i] for i in sorted(rows)])
-    metric_cols: list[str] = []
-    for r in (rows[i] for i in sorted(rows)):
-        for k in r:
-            if k not in front and k not in metric_cols:
-                metric_cols.append(k)
-    return _with_dtypes(df.reindex(columns=front + metric_cols)).reset_index(drop=True)
+    return _with_dtypes(rows.frame(front)).reset_index(drop=True)
 
 
 def _with_dtypes(df: Any) -> Any:
