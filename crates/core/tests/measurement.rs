@@ -40,3 +40,69 @@ fn measured_acceleration_and_contact_forces_equal_the_plant_outputs() {
         assert!((m.acc.unwrap() - o.xdd).norm() <= 1e-12 * o.xdd.norm().max(1.0));
     }
 }
+
+/// The plant through the trait's default `measured_derivative` (measure, then differentiate).
+struct Separate<'a>(&'a cohydra_core::model::Plant);
+
+impl cohydra_core::model::PlantModel for Separate<'_> {
+    fn n_states(&self) -> usize { self.0.n_states() }
+    fn n_cyl(&self) -> usize { self.0.n_cyl() }
+    fn n_robots(&self) -> usize { self.0.n_robots() }
+    fn state_names(&self) -> Vec<String> { self.0.layout.names() }
+    fn check_inputs(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<()> { self.0.check_inputs(x, u) }
+    fn derivative_at(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> cohydra_core::Result<()> { self.0.derivative(x, u, dx) }
+    fn measure(&self, t: f64, x: &[f64], f: bool, a: bool) -> cohydra_core::Result<Measurement> { Measurement::measure_plant(self.0, t, x, f, a) }
+    fn outputs_at(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<cohydra_core::model::Outputs> { self.0.outputs(x, u) }
+    fn saturate(&self, u: f64) -> f64 { self.0.hydraulics.saturate(u) }
+    fn u_max(&self) -> f64 { self.0.hydraulics.u_max }
+    fn pose(&self, x: &[f64]) -> Vector3<f64> { Vector3::new(x[0], x[1], x[2]) }
+    fn pressure_offsets(&self) -> (usize, usize) { (self.0.layout.p_in(), self.0.layout.p_out()) }
+}
+
+#[test]
+fn one_pass_right_hand_side_equals_measuring_then_differentiating() {
+    use cohydra_core::model::PlantModel;
+    // The planar plant's one-pass closed-loop right-hand side (one evaluation of the robot terms and
+    // of M's factorization for both the measurement and ẋ) against the trait's default, which measures
+    // and then calls the checked `Plant::derivative`: the law must see the same measurement (every
+    // needs combination), and ẋ must be the same bit for bit, with and without valve dynamics.
+    for tau in [0.0, 2e-3] {
+        let plant = common::benchmark_with(|c| {
+            c.friction.model = FrictionModel::Lugre;
+            c.hydraulics.valve_tau = tau;
+        });
+        let (ns, nc, l) = (plant.n_states(), plant.n_cyl(), plant.layout);
+        let mut x = plant.static_state(&Vector3::new(1.15, -0.5, 0.02), &Vector3::new(30.0, 0.0, -5.0), false).unwrap();
+        x[3..6].copy_from_slice(&[0.04, -0.08, 0.15]);
+        for i in 0..nc {
+            x[l.p_in() + i] += 2e5 * (1.3 * i as f64).sin();
+            x[l.z() + i] = 1e-4 * (i as f64 - 2.5);
+            if let Some(s) = l.spool() {
+                x[s + i] = 0.3 * (i as f64).cos();
+            }
+        }
+        for needs in [(false, false), (true, false), (false, true), (true, true)] {
+            let mut seen: Vec<Measurement> = Vec::new();
+            let mut outs = Vec::new();
+            for model in [&plant as &dyn PlantModel, &Separate(&plant)] {
+                let (mut u, mut dx) = (vec![0.0; nc], vec![0.0; ns]);
+                let mut calls = 0;
+                let mut law = |m: &Measurement, u: &mut [f64]| {
+                    calls += 1;
+                    seen.push(*m);
+                    for (k, v) in u.iter_mut().enumerate() {
+                        *v = 1e3 * m.x_piston[k] - 2.0 * k as f64; // an input that depends on the measurement
+                    }
+                    Ok(())
+                };
+                model.measured_derivative(0.25, &x, needs, &mut u, &mut law, &mut dx).unwrap();
+                assert_eq!(calls, 1);
+                outs.push((u, dx));
+            }
+            assert_eq!(seen[0], seen[1], "needs {needs:?}: the measurements differ");
+            assert_eq!(seen[0].f_c.is_some(), needs.0);
+            assert_eq!(seen[0].acc.is_some(), needs.1);
+            assert_eq!(outs[0], outs[1], "needs {needs:?}, valve_tau {tau}: the derivatives differ");
+        }
+    }
+}

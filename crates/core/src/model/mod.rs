@@ -3,6 +3,7 @@
 pub mod arm;
 pub mod closed_chain;
 pub mod contact;
+pub mod evaluation;
 pub mod friction;
 pub mod grasp;
 pub mod hydraulics;
@@ -14,6 +15,7 @@ pub mod rig;
 pub mod state;
 
 pub use arm::ArmParams;
+pub use evaluation::PlantEval;
 pub use closed_chain::{ChainTerms, RobotTerms};
 pub use friction::Friction;
 pub use hydraulics::{Actuator, Hydraulics};

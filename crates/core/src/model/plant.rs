@@ -277,49 +277,11 @@ impl Plant {
     }
 
     /// State derivative for any scalar type (unchecked lengths: the caller
-    /// passes slices of the layout's sizes).
+    /// passes slices of the layout's sizes): [`Plant::evaluate`], then [`Plant::derivative_from`].
     #[inline]
     pub fn derivative_t<T: RealField + Copy>(&self, x: &[T], u: &[T], dx: &mut [T]) -> Result<()> {
-        let l = &self.layout;
-        let pose = Vector3::new(x[0], x[1], x[2]);
-        let vel = Vector3::new(x[3], x[4], x[5]);
-        let terms = self.robot_terms(&pose, &vel)?;
-        let n = self.n_robots();
-        let chain = assemble(&terms[..n], self.object.mass_matrix(), self.object.gravity());
-        let mut tau = Vector3::zeros();
-        for (i, r) in self.robots.iter().enumerate() {
-            let t = &terms[i];
-            let mut ti = Vector3::zeros();
-            for j in 0..3 {
-                let k = 3 * i + j;
-                let act = &r.actuators[j];
-                let cyl = self.cylinder(act, k, t, j, x);
-                ti[j] = cyl.jbar * (cyl.force - cyl.f_fr);
-                // the valve opening: the spool state with valve dynamics, else sat(u)
-                let hy = &self.hydraulics;
-                let x_sp = match l.spool() {
-                    Some(s) => {
-                        dx[s + k] = hy.spool_rate(u[k], x[s + k]);
-                        x[s + k]
-                    }
-                    None => hy.saturate(u[k]),
-                };
-                let (dpi, dpo) = hy.pressure_rates_at_spool(act, cyl.x, cyl.xd, x[l.p_in() + k], x[l.p_out() + k], x_sp);
-                dx[l.p_in() + k] = dpi;
-                dx[l.p_out() + k] = dpo;
-                dx[l.z() + k] = cyl.zd;
-            }
-            tau += t.a.transpose() * ti;
-        }
-        let f_env = Vector3::new(T::zero(), self.ground.force(pose[1], vel[1]), T::zero());
-        let rhs = tau + f_env - chain.d_xd - chain.g;
-        let xdd = chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs);
-        dx[0] = vel[0];
-        dx[1] = vel[1];
-        dx[2] = vel[2];
-        dx[3] = xdd[0];
-        dx[4] = xdd[1];
-        dx[5] = xdd[2];
+        let ev = self.evaluate(x)?;
+        self.derivative_from(x, u, &ev, dx);
         Ok(())
     }
 
@@ -386,28 +348,8 @@ impl Plant {
     /// recomputing the kinematics): the equations of `derivative_t` and
     /// `outputs`, checked against them in `tests/measurement.rs`.
     pub fn accel_and_contacts_from_terms<T: RealField + Copy>(&self, x: &[T], terms: &[RobotTerms<T>; MAX_ROBOTS]) -> Result<(Vector3<T>, [Vector3<T>; MAX_ROBOTS])> {
-        let n = self.n_robots();
-        let chain = assemble(&terms[..n], self.object.mass_matrix(), self.object.gravity());
-        let mut tau = Vector3::zeros();
-        let mut tis = [Vector3::zeros(); MAX_ROBOTS];
-        for (i, r) in self.robots.iter().enumerate() {
-            let t = &terms[i];
-            for j in 0..3 {
-                let cyl = self.cylinder(&r.actuators[j], 3 * i + j, t, j, x);
-                tis[i][j] = cyl.jbar * (cyl.force - cyl.f_fr);
-            }
-            tau += t.a.transpose() * tis[i];
-        }
-        let f_env = Vector3::new(T::zero(), self.ground.force(x[1], x[4]), T::zero());
-        let rhs = tau + f_env - chain.d_xd - chain.g;
-        let xdd = chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs);
-        let mut f_c = [Vector3::zeros(); MAX_ROBOTS];
-        for i in 0..n {
-            let t = &terms[i];
-            let qdd = t.a * xdd + t.adot_xd;
-            f_c[i] = t.j_inv.transpose() * (tis[i] - t.h * qdd - t.c * t.qd - t.g);
-        }
-        Ok((xdd, f_c))
+        let ev = self.evaluate_from_terms(x, *terms)?;
+        Ok((ev.xdd, self.contact_forces_from(&ev)))
     }
 
     /// Object acceleration Ẍ at state x, any scalar (independent of the valve inputs).

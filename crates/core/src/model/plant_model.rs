@@ -11,6 +11,8 @@
 use nalgebra::{RealField, Vector3};
 
 use crate::error::Result;
+use crate::model::closed_chain::RobotTerms;
+use crate::model::evaluation::PlantEval;
 use crate::model::plant::Plant;
 use crate::signal::Outputs;
 use crate::signal::Measurement;
@@ -42,6 +44,15 @@ pub trait PlantModel: Send + Sync {
     fn pose(&self, x: &[f64]) -> Vector3<f64>;
     /// Offsets of the blind- and rod-side pressure blocks (n_cyl entries each).
     fn pressure_offsets(&self) -> (usize, usize);
+    /// One closed-loop right-hand side: measure at (t, x) as [`PlantModel::measure`] does, let
+    /// `law` set the input `u` from that measurement, and write ẋ(x, u) to `dx` (unchecked lengths).
+    /// The planar plant evaluates its kinematics, dynamics and factorization once for both
+    /// ([`Plant::evaluate`]); the default measures and differentiates separately.
+    fn measured_derivative(&self, t: f64, x: &[f64], needs: (bool, bool), u: &mut [f64], law: &mut dyn FnMut(&Measurement, &mut [f64]) -> Result<()>, dx: &mut [f64]) -> Result<()> {
+        let m = self.measure(t, x, needs.0, needs.1)?;
+        law(&m, u)?;
+        self.derivative_at(t, x, u, dx)
+    }
     /// The planar plant, whose derivative is generic over the scalar (exact Jacobians by dual
     /// numbers, as the rodas4 integrator needs); `None` (the default) for a plant whose model is
     /// f64-only (the rig).
@@ -90,6 +101,12 @@ impl PlantModel for Plant {
     fn pressure_offsets(&self) -> (usize, usize) {
         (self.layout.p_in(), self.layout.p_out())
     }
+    fn measured_derivative(&self, t: f64, x: &[f64], needs: (bool, bool), u: &mut [f64], law: &mut dyn FnMut(&Measurement, &mut [f64]) -> Result<()>, dx: &mut [f64]) -> Result<()> {
+        let ev = self.evaluate(x)?;
+        law(&Measurement::from_eval(self, t, x, &ev, needs.0, needs.1), u)?;
+        self.derivative_from(x, u, &ev, dx);
+        Ok(())
+    }
     fn as_planar(&self) -> Option<&Plant> {
         Some(self)
     }
@@ -113,12 +130,26 @@ impl<T: RealField + Copy> Measurement<T> {
     /// The ideal sensors of the planar plant at state `x` (unchecked): the
     /// dynamics (Ẍ, and F_c which needs Ẍ) only when asked for.
     pub fn measure_plant(plant: &Plant, t: f64, x: &[T], with_forces: bool, with_acc: bool) -> Result<Self> {
-        let nc = plant.n_cyl();
-        let l = plant.layout;
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        // kinematics always; the dynamics (Ẍ, and F_c which needs Ẍ) only when asked for
         let terms = plant.robot_terms(&pose, &vel)?;
+        if with_forces || with_acc {
+            let ev = plant.evaluate_from_terms(x, terms)?;
+            Ok(Self::from_eval(plant, t, x, &ev, with_forces, with_acc))
+        } else {
+            Ok(Self::from_terms(plant, t, x, &terms, None, None))
+        }
+    }
+
+    /// The ideal sensors from an evaluation of the plant at `x` (the one its derivative uses).
+    pub fn from_eval(plant: &Plant, t: f64, x: &[T], ev: &PlantEval<T>, with_forces: bool, with_acc: bool) -> Self {
+        let f_c = with_forces.then(|| plant.contact_forces_from(ev));
+        Self::from_terms(plant, t, x, &ev.terms, with_acc.then_some(ev.xdd), f_c)
+    }
+
+    fn from_terms(plant: &Plant, t: f64, x: &[T], terms: &[RobotTerms<T>; MAX_ROBOTS], acc: Option<Vector3<T>>, f_c: Option<[Vector3<T>; MAX_ROBOTS]>) -> Self {
+        let nc = plant.n_cyl();
+        let l = plant.layout;
         let mut q = [Vector3::zeros(); MAX_ROBOTS];
         let mut qd = [Vector3::zeros(); MAX_ROBOTS];
         let mut x_piston = [T::zero(); MAX_CYL];
@@ -131,16 +162,12 @@ impl<T: RealField + Copy> Measurement<T> {
                 xd_piston[3 * i + j] = terms[i].jbar[j] * terms[i].qd[j];
             }
         }
-        let (acc, f_c) = if with_forces || with_acc {
-            let (xdd, f_c) = plant.accel_and_contacts_from_terms(x, &terms)?;
-            (with_acc.then_some(xdd), with_forces.then_some(f_c))
-        } else {
-            (None, None)
-        };
         let mut p_in = [T::zero(); MAX_CYL];
         let mut p_out = [T::zero(); MAX_CYL];
         p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
         p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
-        Ok(Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc })
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let vel = Vector3::new(x[3], x[4], x[5]);
+        Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc }
     }
 }

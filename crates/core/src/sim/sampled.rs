@@ -234,7 +234,13 @@ impl ClosedLoop<'_> {
         let ns = self.plant.n_states();
         self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..self.plant.n_cyl()]).map_err(|e| sim_err(t, e))?;
         let m = Measurement::for_model(self.plant, t, &y[..ns], self.controller).map_err(|e| sim_err(t, e))?;
-        self.controller.update(&m, &y[ns..], u, dxc).map_err(|e| sim_err(t, e))?;
+        self.law(t, &y[ns..], &m, u, dxc)
+    }
+
+    /// The controller's saturated input and rate for the measurement `m` (a non-finite input is an error).
+    #[inline]
+    fn law(&self, t: f64, xc: &[f64], m: &Measurement, u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
+        self.controller.update(m, xc, u, dxc).map_err(|e| sim_err(t, e))?;
         for v in u.iter_mut() {
             if !v.is_finite() {
                 return Err(Error::Simulation { t, message: "the controller returned a non-finite valve input".into() });
@@ -249,13 +255,17 @@ impl System for ClosedLoop<'_> {
     fn dim(&self) -> usize {
         self.plant.n_states() + self.controller.n_states()
     }
+    /// Plant and controller rates in one evaluation of the plant ([`PlantModel::measured_derivative`]).
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
         let ns = self.plant.n_states();
         let nc = self.plant.n_cyl();
+        self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..nc]).map_err(|e| sim_err(t, e))?;
         let mut u = [0.0; MAX_CYL];
+        let (x, xc) = y.split_at(ns);
         let (dplant, dxc) = dy.split_at_mut(ns);
-        self.input(t, y, &mut u[..nc], dxc)?;
-        self.plant.derivative_at(t, &y[..ns], &u[..nc], dplant).map_err(|e| sim_err(t, e))
+        let needs = (self.controller.needs_contact_forces(), self.controller.needs_acceleration());
+        let mut law = |m: &Measurement, u: &mut [f64]| self.law(t, xc, m, u, dxc);
+        self.plant.measured_derivative(t, x, needs, &mut u[..nc], &mut law, dplant).map_err(|e| sim_err(t, e))
     }
     /// ∂f/∂y of plant and controller states together: linearize's Jacobian.
     fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>, scratch: &mut DualScratch) -> Result<()> {
