@@ -71,6 +71,7 @@ def _sigint_at(fraction: float, seen: list[float]) -> Callable[[Any], Callable[[
     return factory
 
 
+@pytest.mark.usefixtures("sigint_raises")
 @pytest.mark.parametrize(("scenario", "duration"), RUNS)
 def test_ctrl_c_stops_the_run_and_cancels_its_token(monkeypatch: pytest.MonkeyPatch, scenario: str,
                                                      duration: float) -> None:

@@ -257,6 +257,7 @@ def test_cancel_token_after_n_samples_keeps_the_finished_rows(r5):
     _assert_rows_of(study, r5)
 
 
+@pytest.mark.usefixtures("sigint_raises")
 def test_ctrl_c_keeps_finished_rows(r5):
     # Ctrl-C at the moment 5 samples have finished: the progress callable sends this process SIGINT there
     # (Python's handler raises KeyboardInterrupt in the main thread, as for a Ctrl-C in a terminal)
