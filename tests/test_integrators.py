@@ -239,3 +239,34 @@ def test_rodas4_step_limits_and_the_rig() -> None:
     with pytest.raises(ConfigError, match="simulation.integrator") as err:
         cohydra.Scenario.load("R17").with_changes({"simulation.integrator": "rodas4"})
     assert "rig" in str(err.value)
+
+
+# --- tsit5, the second explicit pair ------------------------------------------------------------------------------
+
+
+def test_tsit5_agrees_with_dopri5_on_a_normal_scenario() -> None:
+    """R13 for 0.3 s at rtol 1e-9, atol 1e-11, every period recorded: tsit5 (Tsitouras 5(4)) and dopri5 give the same
+    trajectory to the accuracy asked for. The bounds are those of the rodas4 comparison above (the same tolerances)."""
+    import cohydra
+
+    sc = cohydra.Scenario.load("R13").with_changes(
+        {"simulation.duration": 0.3, "simulation.record_every": 1, "simulation.rtol": 1e-9, "simulation.atol": 1e-11})
+    ts = cohydra.run(sc.with_changes({"simulation.integrator": "tsit5"}), progress=False)
+    dp5 = cohydra.run(sc.with_changes({"simulation.integrator": "dopri5"}), progress=False)
+    assert ts.metrics.get("stopped") is None and dp5.metrics.get("stopped") is None
+    assert ts.info["scenario"]["simulation"]["integrator"] == "tsit5"
+    dx, dp = _max_differences(ts, dp5)
+    assert dx < 5e-13, f"max |ΔX| = {dx:.3e} m"
+    assert dp < 1e-7, f"max |Δp|/P_s = {dp:.3e}"
+    assert ts.stats["steps_accepted"] > 0
+
+
+def test_tsit5_obeys_the_step_limits() -> None:
+    """The stiff R5 case stops tsit5 at the run's step budget as it stops dopri5, naming a state."""
+    import cohydra
+
+    limited = cohydra.run(_stiff_r5().with_changes({"simulation.integrator": "tsit5", "simulation.max_steps": 30}),
+                          progress=False)
+    reason = limited.metrics["stopped"]["reason"]
+    assert "step limit (30)" in reason and "the largest error estimate is in state" in reason, reason
+    assert limited.stats["steps_accepted"] + limited.stats["steps_rejected"] == 30

@@ -69,10 +69,11 @@ Schema (SI units; unknown keys and bad values raise
     mode = "continuous"            # "sampled" | "continuous" (default continuous, SPEC §4)
     period = 1e-3                  # controller period; in continuous mode the output grid (s)
     integrator = "dopri5"          # "rk4" (step dt) | "dopri5" (rtol, atol, h_max and the step limits below); default dopri5
+    #                                | "tsit5": Tsitouras 5(4), the same keys as dopri5, other coefficients
     #                                | "rodas4": linearly implicit, L-stable, for stiff loops (a high gain such as
     #                                k_int = 1e6, whose explicit step collapses); same keys as dopri5; one exact
     #                                Jacobian and LU per step, so slower than dopri5 on non-stiff runs; planar plant only
-    #                                step limits of dopri5 and rodas4 (a collapsing step ends the run instead of crawling):
+    #                                step limits of dopri5, tsit5 and rodas4 (a collapsing step ends the run instead of crawling):
     #                                max_steps: steps over the run, accepted and rejected (default 0: no limit);
     #                                max_steps_per_period: steps within one period (default 1000);
     #                                h_min: smallest step after a rejection (default 1e-10 s);

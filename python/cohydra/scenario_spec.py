@@ -333,7 +333,7 @@ class Scenario(EqualByData):
                 f"duration={self._data['simulation']['duration']:g} s, mode={self._data['simulation']['mode']})")
 
 
-#: The step-size guards of the adaptive integrators (dopri5, rodas4: the core's ``StepLimits``), fields of
+#: The step-size guards of the adaptive integrators (dopri5, tsit5, rodas4: the core's ``StepLimits``), fields of
 #: ``[simulation]``; both adaptive methods also take rtol, atol and h_max.
 STEP_LIMIT_KEYS = ("max_steps", "max_steps_per_period", "h_min", "on_step_limit")
 

@@ -44,7 +44,7 @@ DEMO_DURATION: float = 20.0
 #: Height of the lift step (m) above the rest pose X0 (SPEC §6).
 LIFT_HEIGHT: float = 0.2
 #: Integrators the core offers.
-INTEGRATORS: tuple[str, ...] = ("rk4", "dopri5", "rodas4")
+INTEGRATORS: tuple[str, ...] = ("rk4", "dopri5", "tsit5", "rodas4")
 #: Controllers the core offers.
 CONTROLLERS: tuple[str, ...] = ("proportional",)
 
@@ -119,7 +119,8 @@ def simulate(
     period:
         Controller sampling period (s); the valve input is held between samples.
     integrator:
-        ``"rk4"`` (fixed step), ``"dopri5"`` (adaptive, explicit) or ``"rodas4"`` (adaptive, linearly implicit: for stiff loops).
+        ``"rk4"`` (fixed step), ``"dopri5"`` or ``"tsit5"`` (adaptive, explicit 5(4) pairs) or ``"rodas4"``
+        (adaptive, linearly implicit: for stiff loops).
     dt:
         Integration step (s) for ``"rk4"`` (default ``period / 10``, at most
         ``period``); initial step for ``"dopri5"`` (default: chosen by the core).

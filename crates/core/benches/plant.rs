@@ -82,7 +82,7 @@ fn benches(c: &mut Criterion) {
             rk.step(&sys, 0.0, black_box(&mut y), 1e-4).unwrap()
         })
     });
-    let mut dp = Dopri5::new(x.len(), 1e-6, 1e-8, 1e-3);
+    let mut dp = Dopri5::dopri5(x.len(), 1e-6, 1e-8, 1e-3);
     c.bench_function("dopri5 one 1 ms period (rtol 1e-6)", |b| {
         b.iter(|| {
             y.copy_from_slice(&x);

@@ -36,7 +36,7 @@ fn conservation_run(p: &Plant, pose: Vector3<f64>, vel: Vector3<f64>) {
     x[3..6].copy_from_slice(vel.as_slice());
     let x0 = x.clone();
     let (mech0, tot0) = total_energy(p, &x, &x0);
-    let mut dp = Dopri5::new(x.len(), 1e-11, 1e-9, 1e-3);
+    let mut dp = Dopri5::dopri5(x.len(), 1e-11, 1e-9, 1e-3);
     let (mut max_drift, mut max_mech_change) = (0.0f64, 0.0f64);
     let nc = p.n_cyl();
     let band = p.hydraulics.p_cav + p.hydraulics.cav_band;

@@ -284,7 +284,7 @@ fn run(c: &Case, alpha: f64) -> Outcome {
         p.kin + p.pot + p.force
     };
     let v_start = v2_of(&y);
-    let mut dp = Dopri5::new(ns + 1, RTOL, 1e-10, 1e-3);
+    let mut dp = Dopri5::dopri5(ns + 1, RTOL, 1e-10, 1e-3);
     let mut integral = 0.0f64;
     for k in 0..(DURATION / 1e-3).round() as usize {
         dp.integrate(&sys, k as f64 * 1e-3, (k + 1) as f64 * 1e-3, &mut y).unwrap();

@@ -28,6 +28,16 @@ pub enum IntegratorKind {
         /// Largest step (s).
         h_max: f64,
     },
+    /// Adaptive Tsitouras 5(4) (`sim::erk`): the same tolerances, largest step and
+    /// [`StepLimits`] as dopri5, other coefficients.
+    Tsit5 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+        /// Largest step (s).
+        h_max: f64,
+    },
     /// Adaptive linearly implicit Rodas4 (order 4(3), L-stable; `sim::rosenbrock`) for stiff
     /// loops: the same tolerances, largest step and [`StepLimits`] as dopri5; needs the plant's
     /// exact Jacobian (the planar plant, not the rig).
@@ -162,7 +172,7 @@ impl SimOptions {
             IntegratorKind::Rk4 { dt } => {
                 check::in_range("dt", dt, self.period / MAX_RK4_STEPS_PER_PERIOD, self.period, "s")?;
             }
-            IntegratorKind::Dopri5 { rtol, atol, h_max } | IntegratorKind::Rodas4 { rtol, atol, h_max } => {
+            IntegratorKind::Dopri5 { rtol, atol, h_max } | IntegratorKind::Tsit5 { rtol, atol, h_max } | IntegratorKind::Rodas4 { rtol, atol, h_max } => {
                 check::in_range("rtol", rtol, 1e-14, 1.0, "")?;
                 check::in_range("atol", atol, 1e-20, 1e3, "")?;
                 check::positive_upto("h_max", h_max, MAX_PERIOD, "s")?;
@@ -225,6 +235,8 @@ pub enum IntegratorName {
     Rk4,
     /// Adaptive Dormand–Prince 5(4) ([`IntegratorKind::Dopri5`]).
     Dopri5,
+    /// Adaptive Tsitouras 5(4) ([`IntegratorKind::Tsit5`]).
+    Tsit5,
     /// Adaptive linearly implicit Rodas4 for stiff loops ([`IntegratorKind::Rodas4`]).
     Rodas4,
 }
@@ -257,7 +269,7 @@ pub struct SimulationTable {
     /// Controller period (s); default 1 ms.
     #[serde(default = "d_period")]
     pub period: f64,
-    /// `"rk4"` (default), `"dopri5"` or `"rodas4"` (stiff loops).
+    /// `"rk4"` (default), `"dopri5"`, `"tsit5"` or `"rodas4"` (stiff loops).
     #[serde(default)]
     pub integrator: IntegratorName,
     /// RK4 step (s); default a tenth of the period.
@@ -301,6 +313,7 @@ impl SimulationTable {
         let integrator = match self.integrator {
             IntegratorName::Rk4 => IntegratorKind::Rk4 { dt: self.dt.unwrap_or(self.period / 10.0) },
             IntegratorName::Dopri5 => IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
+            IntegratorName::Tsit5 => IntegratorKind::Tsit5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
             IntegratorName::Rodas4 => IntegratorKind::Rodas4 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
         };
         let limits = StepLimits { h_min: self.h_min, max_steps: self.max_steps, max_steps_per_period: self.max_steps_per_period, on_step_limit: self.on_step_limit };
@@ -310,7 +323,7 @@ impl SimulationTable {
         // still a mistake in the table: check them with the same domains
         let other = match self.integrator {
             IntegratorName::Rk4 => Some(IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) }),
-            IntegratorName::Dopri5 | IntegratorName::Rodas4 => self.dt.map(|dt| IntegratorKind::Rk4 { dt }),
+            IntegratorName::Dopri5 | IntegratorName::Tsit5 | IntegratorName::Rodas4 => self.dt.map(|dt| IntegratorKind::Rk4 { dt }),
         };
         if let Some(integrator) = other {
             SimOptions { integrator, ..o }.validate()?;

@@ -2,6 +2,7 @@
 
 pub mod batch;
 pub mod cancel;
+pub mod erk;
 pub mod integrator;
 pub mod linearize;
 pub mod metrics;
@@ -13,7 +14,8 @@ pub mod sensors;
 pub mod step_control;
 
 pub use cancel::CancelToken;
-pub use integrator::{Dopri5, DualScratch, Rk4, System};
+pub use erk::{Dopri5, Erk54, Tableau54, DOPRI5, TSIT5};
+pub use integrator::{DualScratch, Rk4, System};
 pub use linearize::{linearize, Linearization};
 pub use metrics::{planned_end, run_metrics, Channels, RunMetrics};
 pub use rosenbrock::Rodas4;

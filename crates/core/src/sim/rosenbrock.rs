@@ -381,7 +381,7 @@ mod tests {
     fn converges_with_order_four_on_a_linear_problem() {
         let reference = {
             let mut y = [1.0, 0.0];
-            let mut d = Dopri5::new(2, 1e-13, 1e-15, 1e-3);
+            let mut d = Dopri5::dopri5(2, 1e-13, 1e-15, 1e-3);
             d.control.limits.max_steps_per_period = 0;
             d.integrate(&Forced, 0.0, 2.0, &mut y).unwrap();
             y
@@ -438,7 +438,7 @@ mod tests {
         let mut r = Rodas4::new(2, tol, tol, 1.0);
         r.integrate(&sys, 0.0, t1, &mut yr).unwrap();
         let mut yd = y0;
-        let mut d = Dopri5::new(2, tol, tol, 1.0);
+        let mut d = Dopri5::dopri5(2, tol, tol, 1.0);
         d.control.limits.max_steps_per_period = 0;
         d.integrate(&sys, 0.0, t1, &mut yd).unwrap();
         let total = |c: &StepControl| c.n_accepted + c.n_rejected;

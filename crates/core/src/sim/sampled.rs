@@ -17,7 +17,8 @@ use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, XcMethod};
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::{Plant, PlantModel};
-use crate::sim::integrator::{Dopri5, DualScratch, Rk4, System};
+use crate::sim::erk::{Erk54, DOPRI5, TSIT5};
+use crate::sim::integrator::{DualScratch, Rk4, System};
 use crate::sim::linearize::{closed_loop_jacobian, plant_jacobian};
 use crate::sim::rosenbrock::Rodas4;
 use crate::MAX_CYL;
@@ -275,10 +276,10 @@ impl System for ClosedLoop<'_> {
 
 pub(crate) enum Stepper {
     Rk4(Rk4, f64),
-    /// The adaptive method (boxed: the variants stay small), the names of the states it integrates (for a
-    /// step-limit message; what a limit does is in its `control.limits`).
-    Dopri5(Box<Dopri5>, Vec<String>),
-    /// The stiff method (boxed: it holds its Jacobian and LU matrices), as [`Stepper::Dopri5`].
+    /// An adaptive explicit pair, dopri5 or tsit5 (boxed: the variants stay small), the names of the
+    /// states it integrates (for a step-limit message; what a limit does is in its `control.limits`).
+    Explicit(Box<Erk54>, Vec<String>),
+    /// The stiff method (boxed: it holds its Jacobian and LU matrices), as [`Stepper::Explicit`].
     Rodas4(Box<Rodas4>, Vec<String>),
 }
 
@@ -287,10 +288,11 @@ impl Stepper {
     pub(crate) fn new(opts: &SimOptions, names: Vec<String>) -> Self {
         match opts.integrator {
             IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(names.len()), dt.min(opts.period)),
-            IntegratorKind::Dopri5 { rtol, atol, h_max } => {
-                let mut dp = Dopri5::new(names.len(), rtol, atol, h_max.min(opts.period));
-                dp.control.limits = opts.limits;
-                Stepper::Dopri5(Box::new(dp), names)
+            IntegratorKind::Dopri5 { rtol, atol, h_max } | IntegratorKind::Tsit5 { rtol, atol, h_max } => {
+                let tableau = if matches!(opts.integrator, IntegratorKind::Tsit5 { .. }) { &TSIT5 } else { &DOPRI5 };
+                let mut m = Erk54::new(tableau, names.len(), rtol, atol, h_max.min(opts.period));
+                m.control.limits = opts.limits;
+                Stepper::Explicit(Box::new(m), names)
             }
             IntegratorKind::Rodas4 { rtol, atol, h_max } => {
                 let mut ro = Rodas4::new(names.len(), rtol, atol, h_max.min(opts.period));
@@ -305,7 +307,7 @@ impl Stepper {
     pub(crate) fn advance<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], fresh_rhs: bool) -> Result<()> {
         match self {
             Stepper::Rk4(rk, dt) => rk.integrate(sys, t0, t1, y, *dt),
-            Stepper::Dopri5(dp, names) => {
+            Stepper::Explicit(dp, names) => {
                 if fresh_rhs {
                     dp.invalidate();
                 }
@@ -319,7 +321,7 @@ impl Stepper {
     pub(crate) fn steps(&self, n_periods: usize, period: f64) -> (usize, usize) {
         match self {
             Stepper::Rk4(_, dt) => (n_periods * (period / dt).ceil() as usize, 0),
-            Stepper::Dopri5(dp, ..) => dp.control.steps(),
+            Stepper::Explicit(dp, ..) => dp.control.steps(),
             Stepper::Rodas4(ro, ..) => ro.control.steps(),
         }
     }

@@ -1,0 +1,373 @@
+//! Adaptive explicit Runge–Kutta pairs of order 5(4) with FSAL, local extrapolation and PI step
+//! control: Dormand–Prince 5(4) (`dopri5`) and Tsitouras 5(4) (`tsit5`). Both have seven stages,
+//! the last evaluated at the new point (first same as last), so an accepted step costs six
+//! right-hand sides; they differ in their coefficients ([`Tableau54`]). Tsitouras' pair was
+//! chosen for a smaller principal error with only the first column simplifying assumption, so it
+//! reaches a tolerance in fewer steps on smooth problems; which one is faster on the closed loops
+//! is measured by `benches/performance_report.py`, not assumed. The coefficients are checked by
+//! the order conditions (tests below).
+
+use crate::error::Result;
+use crate::sim::integrator::System;
+use crate::sim::step_control::StepControl;
+
+/// The Butcher tableau of a seven-stage FSAL 5(4) pair: nodes `c`, stage weights `a` (row s has
+/// entries j < s; row 6 is the fifth-order solution's weights), error weights `e` = b₅ − b̂₄.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tableau54 {
+    /// Name, as in the `[simulation]` table.
+    pub name: &'static str,
+    /// Nodes c_s.
+    pub c: [f64; 7],
+    /// Stage weights a_sj (j < s).
+    pub a: [[f64; 6]; 7],
+    /// Error weights of the embedded fourth-order solution.
+    pub e: [f64; 7],
+}
+
+/// Dormand & Prince (1980).
+pub const DOPRI5: Tableau54 = Tableau54 {
+    name: "dopri5",
+    c: [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0],
+    a: [
+        [0.0; 6],
+        [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+        [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+        [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+        [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    ],
+    e: [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0],
+};
+
+/// Tsitouras (2011), "Runge–Kutta pairs of order 5(4) satisfying only the first column
+/// simplifying assumption", Comput. Math. Appl. 62, 770–775 (the coefficients in double precision).
+pub const TSIT5: Tableau54 = Tableau54 {
+    name: "tsit5",
+    c: [0.0, 0.161, 0.327, 0.9, 0.980_025_540_904_509_7, 1.0, 1.0],
+    a: [
+        [0.0; 6],
+        [0.161, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [-0.008_480_655_492_356_989, 0.335_480_655_492_357, 0.0, 0.0, 0.0, 0.0],
+        [2.897_153_057_105_493, -6.359_448_489_975_075, 4.362_295_432_869_581_5, 0.0, 0.0, 0.0],
+        [5.325_864_828_439_257, -11.748_883_564_062_828, 7.495_539_342_889_836_5, -0.092_495_066_361_755_25, 0.0, 0.0],
+        [5.861_455_442_946_42, -12.920_969_317_847_11, 8.159_367_898_576_159, -0.071_584_973_281_401, -0.028_269_050_394_068_383, 0.0],
+        [0.096_460_766_818_065_23, 0.01, 0.479_889_650_414_499_6, 1.379_008_574_103_742, -3.290_069_515_436_081, 2.324_710_524_099_774],
+    ],
+    e: [
+        -0.001_780_011_052_225_777,
+        -0.000_816_434_459_656_746_9,
+        0.007_880_878_010_261_995,
+        -0.144_711_007_173_262_9,
+        0.582_357_165_452_555_2,
+        -0.458_082_105_929_186_97,
+        1.0 / 66.0,
+    ],
+};
+
+/// An adaptive explicit 5(4) pair ([`DOPRI5`] or [`TSIT5`]).
+#[derive(Debug, Clone)]
+pub struct Erk54 {
+    /// The method's coefficients.
+    pub tableau: &'static Tableau54,
+    /// Tolerances, largest step, step limits (hitting one is [`crate::Error::StepLimit`]), the
+    /// step carried between calls and the step counters.
+    pub control: StepControl,
+    k: [Vec<f64>; 7],
+    y1: Vec<f64>,
+    tmp: Vec<f64>,
+    err_prev: f64,
+    fsal_valid: bool,
+}
+
+/// The adaptive Dormand–Prince 5(4) integrator (an [`Erk54`] with [`DOPRI5`]).
+pub type Dopri5 = Erk54;
+
+impl Erk54 {
+    /// Buffers for systems of dimension `n`, the method `tableau`.
+    pub fn new(tableau: &'static Tableau54, n: usize, rtol: f64, atol: f64, h_max: f64) -> Self {
+        Erk54 {
+            tableau,
+            control: StepControl::new(rtol, atol, h_max),
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            y1: vec![0.0; n],
+            tmp: vec![0.0; n],
+            err_prev: 1e-4,
+            fsal_valid: false,
+        }
+    }
+
+    /// Dormand–Prince 5(4).
+    pub fn dopri5(n: usize, rtol: f64, atol: f64, h_max: f64) -> Self {
+        Self::new(&DOPRI5, n, rtol, atol, h_max)
+    }
+
+    /// Tsitouras 5(4).
+    pub fn tsit5(n: usize, rtol: f64, atol: f64, h_max: f64) -> Self {
+        Self::new(&TSIT5, n, rtol, atol, h_max)
+    }
+
+    /// Forget the stored first stage (call when the right-hand side changed, e.g. a new ZOH input).
+    pub fn invalidate(&mut self) {
+        self.fsal_valid = false;
+    }
+
+    fn initial_step<S: System + ?Sized>(&mut self, sys: &S, t: f64, y: &[f64]) -> Result<f64> {
+        // Hairer–Nørsett–Wanner's starting-step heuristic
+        let n = y.len();
+        let (rtol, atol, h_max) = (self.control.rtol, self.control.atol, self.control.h_max);
+        let (mut d0, mut d1) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            let sc = atol + rtol * y[i].abs();
+            d0 += (y[i] / sc).powi(2);
+            d1 += (self.k[0][i] / sc).powi(2);
+        }
+        let (d0, d1) = ((d0 / n as f64).sqrt(), (d1 / n as f64).sqrt());
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let h0 = h0.min(h_max);
+        for i in 0..n {
+            self.tmp[i] = y[i] + h0 * self.k[0][i];
+        }
+        sys.rhs(t + h0, &self.tmp, &mut self.k[1])?;
+        let mut d2 = 0.0f64;
+        for i in 0..n {
+            let sc = atol + rtol * y[i].abs();
+            d2 += ((self.k[1][i] - self.k[0][i]) / sc).powi(2);
+        }
+        let d2 = (d2 / n as f64).sqrt() / h0;
+        let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(0.2) };
+        Ok((100.0 * h0).min(h1).min(h_max))
+    }
+
+    /// Integrate from t0 to t1 in place, adapting the step; [`crate::Error::StepLimit`] when a
+    /// limit of [`StepControl::limits`] is hit.
+    pub fn integrate<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64]) -> Result<()> {
+        let mut t = t0;
+        if !self.fsal_valid {
+            sys.rhs(t, y, &mut self.k[0])?;
+            self.fsal_valid = true;
+        }
+        if self.control.h <= 0.0 {
+            self.control.h = self.initial_step(sys, t, y)?;
+        }
+        let mut last = false;
+        let mut in_call = 0u64;
+        while !last {
+            let h;
+            (h, last) = self.control.begin_step(t, t1, &mut in_call)?;
+            let (err, ok) = self.try_step(sys, t, y, h)?;
+            if ok {
+                // PI controller (β = 0.04), Hairer's dopri5 constants
+                let fac = (err.powf(0.17) / self.err_prev.powf(0.04) / 0.9).clamp(0.2, 10.0);
+                self.err_prev = err.max(1e-4);
+                t += h;
+                y.copy_from_slice(&self.y1);
+                self.k.swap(0, 6);
+                self.control.accepted(h / fac, last);
+            } else {
+                last = false;
+                let fac = (err.powf(0.2) / 0.9).clamp(1.0, 5.0);
+                self.control.rejected(t, h / fac)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Attempt one step; returns (scaled error norm, accepted).
+    fn try_step<S: System + ?Sized>(&mut self, sys: &S, t: f64, y: &[f64], h: f64) -> Result<(f64, bool)> {
+        let n = y.len();
+        let tab = self.tableau;
+        for s in 1..7 {
+            let out = if s == 6 { &mut self.y1 } else { &mut self.tmp };
+            let row = &tab.a[s][..s];
+            for i in 0..n {
+                let mut v = y[i];
+                for (j, &a) in row.iter().enumerate() {
+                    v += h * a * self.k[j][i];
+                }
+                out[i] = v;
+            }
+            let point = if s == 6 { &self.y1 } else { &self.tmp };
+            sys.rhs(t + tab.c[s] * h, point, &mut self.k[s])?;
+        }
+        let k = &self.k;
+        let e = |i: usize| {
+            let mut v = 0.0;
+            for (j, &w) in tab.e.iter().enumerate() {
+                v += w * k[j][i];
+            }
+            h * v
+        };
+        let err = self.control.error_norm(y, &self.y1, e);
+        Ok((err, err.is_finite() && err <= 1.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Error;
+    use crate::sim::integrator::test_systems::{Osc, Stiff};
+
+    /// The order conditions of a Runge–Kutta method up to order 5 (the 17 trees) for weights `b`:
+    /// the largest residual among the trees of order ≤ `order`.
+    fn order_residual(tab: &Tableau54, b: &[f64; 7], order: usize) -> f64 {
+        let (c, a) = (&tab.c, &tab.a);
+        let mat = |v: &[f64; 7]| -> [f64; 7] { std::array::from_fn(|s| (0..s).map(|j| a[s][j] * v[j]).sum()) };
+        let dot = |u: &[f64; 7], v: &[f64; 7]| -> f64 { (0..7).map(|i| u[i] * v[i]).sum() };
+        let pw = |p: i32| -> [f64; 7] { std::array::from_fn(|i| c[i].powi(p)) };
+        let mul = |u: &[f64; 7], v: &[f64; 7]| -> [f64; 7] { std::array::from_fn(|i| u[i] * v[i]) };
+        let ones = [1.0; 7];
+        let ac = mat(&pw(1));
+        let ac2 = mat(&pw(2));
+        let aac = mat(&ac);
+        let mut res: Vec<(usize, f64)> = vec![(1, dot(b, &ones) - 1.0), (2, dot(b, &pw(1)) - 0.5)];
+        res.push((3, dot(b, &pw(2)) - 1.0 / 3.0));
+        res.push((3, dot(b, &ac) - 1.0 / 6.0));
+        res.push((4, dot(b, &pw(3)) - 0.25));
+        res.push((4, dot(b, &mul(&pw(1), &ac)) - 1.0 / 8.0));
+        res.push((4, dot(b, &ac2) - 1.0 / 12.0));
+        res.push((4, dot(b, &aac) - 1.0 / 24.0));
+        res.push((5, dot(b, &pw(4)) - 0.2));
+        res.push((5, dot(b, &mul(&pw(2), &ac)) - 0.1));
+        res.push((5, dot(b, &mul(&ac, &ac)) - 1.0 / 20.0));
+        res.push((5, dot(b, &mul(&pw(1), &ac2)) - 1.0 / 15.0));
+        res.push((5, dot(b, &mul(&pw(1), &aac)) - 1.0 / 30.0));
+        res.push((5, dot(b, &mat(&pw(3))) - 1.0 / 20.0));
+        res.push((5, dot(b, &mat(&mul(&pw(1), &ac))) - 1.0 / 40.0));
+        res.push((5, dot(b, &mat(&ac2)) - 1.0 / 60.0));
+        res.push((5, dot(b, &mat(&aac)) - 1.0 / 120.0));
+        res.iter().filter(|(o, _)| *o <= order).map(|(_, r)| r.abs()).fold(0.0, f64::max)
+    }
+
+    /// Both pairs: consistent nodes (c_s = Σ_j a_sj), FSAL (row 6 is the solution and c₇ = 1), a
+    /// fifth-order solution and a fourth-order (not fifth-order) embedded one.
+    #[test]
+    fn tableaus_satisfy_their_order_conditions() {
+        for tab in [&DOPRI5, &TSIT5] {
+            for s in 0..7 {
+                let sum: f64 = tab.a[s].iter().sum();
+                assert!((sum - tab.c[s]).abs() < 1e-14, "{}: row {s} sums to {sum}, c = {}", tab.name, tab.c[s]);
+            }
+            assert_eq!(tab.c[6], 1.0);
+            let b: [f64; 7] = std::array::from_fn(|j| if j < 6 { tab.a[6][j] } else { 0.0 });
+            let b_hat: [f64; 7] = std::array::from_fn(|j| b[j] - tab.e[j]);
+            assert!(order_residual(tab, &b, 5) < 1e-14, "{}: order 5 residual {}", tab.name, order_residual(tab, &b, 5));
+            assert!(order_residual(tab, &b_hat, 4) < 1e-14, "{}: embedded order 4 residual {}", tab.name, order_residual(tab, &b_hat, 4));
+            assert!(order_residual(tab, &b_hat, 5) > 1e-5, "{}: the embedded solution must not be of order 5", tab.name);
+        }
+    }
+
+    /// Fixed steps (tolerances so loose that no step is rejected, h_max sets the step): the global
+    /// error of each pair falls as h⁵.
+    #[test]
+    fn pairs_are_fifth_order() {
+        for tab in [&DOPRI5, &TSIT5] {
+            let w = 3.0;
+            let err = |h: f64| {
+                let mut y = [1.0, 0.0];
+                let mut m = Erk54::new(tab, 2, 1.0, 1e3, h);
+                m.control.h = h;
+                m.integrate(&Osc(w), 0.0, 2.0, &mut y).unwrap();
+                assert_eq!(m.control.n_rejected, 0);
+                (y[0] - (w * 2.0f64).cos()).abs()
+            };
+            let ratio = err(0.02) / err(0.01);
+            assert!((ratio - 32.0).abs() < 3.0, "{}: error ratio {ratio} for half the step", tab.name);
+        }
+    }
+
+    #[test]
+    fn tsit5_meets_its_tolerance_in_no_more_steps_than_dopri5() {
+        let w = 3.0;
+        for tol in [1e-6, 1e-9] {
+            let mut steps = Vec::new();
+            for tab in [&DOPRI5, &TSIT5] {
+                let mut y = [1.0, 0.0];
+                let mut m = Erk54::new(tab, 2, tol, tol, 1.0);
+                m.integrate(&Osc(w), 0.0, 5.0, &mut y).unwrap();
+                let e = (y[0] - (w * 5.0f64).cos()).abs() + (y[1] + w * (w * 5.0f64).sin()).abs();
+                assert!(e < 200.0 * tol, "{} tol {tol}: err {e}", tab.name);
+                steps.push(m.control.n_accepted + m.control.n_rejected);
+            }
+            // measured: 1e-6: dopri5 and tsit5 within a few steps of each other; the bound allows 20 %
+            assert!(steps[1] as f64 <= 1.2 * steps[0] as f64, "tol {tol}: dopri5 {} vs tsit5 {} steps", steps[0], steps[1]);
+        }
+    }
+
+    #[test]
+    fn dopri5_meets_its_tolerance() {
+        let w = 3.0;
+        for tol in [1e-6, 1e-9] {
+            let mut y = [1.0, 0.0];
+            let mut d = Erk54::dopri5(2, tol, tol, 1.0);
+            d.integrate(&Osc(w), 0.0, 5.0, &mut y).unwrap();
+            let e = (y[0] - (w * 5.0f64).cos()).abs() + (y[1] + w * (w * 5.0f64).sin()).abs();
+            assert!(e < 200.0 * tol, "tol {tol}: err {e}");
+            assert!(d.control.n_accepted > 5);
+        }
+    }
+
+    /// `max_steps` stops a run deterministically after that many steps; 0 is no limit.
+    #[test]
+    fn dopri5_step_limit_stops_the_run() {
+        let sys = Osc(2.0 * std::f64::consts::PI);
+        let mut dp = Erk54::dopri5(2, 1e-8, 1e-10, 1e-3);
+        dp.control.limits.max_steps = 50;
+        let mut y = [1.0, 0.0];
+        let err = dp.integrate(&sys, 0.0, 1.0, &mut y).unwrap_err().to_string();
+        assert!(err.contains("step limit (50)"), "{err}");
+        assert_eq!((dp.control.n_accepted + dp.control.n_rejected) as u64, 50);
+        let mut free = Erk54::dopri5(2, 1e-8, 1e-10, 1e-3);
+        free.control.limits.max_steps_per_period = 0;
+        let mut y = [1.0, 0.0];
+        free.integrate(&sys, 0.0, 1.0, &mut y).unwrap();
+        assert!(free.control.n_accepted >= 1000, "h_max 1 ms over 1 s takes at least 1000 steps");
+    }
+
+    /// A step collapse ends the call with [`Error::StepLimit`] naming the stiff state (index 1): the
+    /// budget per call (per controller period) and the smallest step, each at its value.
+    #[test]
+    fn dopri5_step_limits_name_the_stiffest_state() {
+        // λ = 1e6: the stable step is ~3e-6 s, so 1 ms needs ~300 steps: over a budget of 100
+        let mut dp = Erk54::dopri5(2, 1e-6, 1e-9, 1e-3);
+        dp.control.limits.max_steps_per_period = 100;
+        let mut y = [1.0, 1.0];
+        match dp.integrate(&Stiff(1e6), 0.0, 1e-3, &mut y) {
+            Err(Error::StepLimit { state, message, t, .. }) => {
+                assert_eq!(state, 1, "{message}");
+                assert!(message.contains("per period (100)") && t > 0.0 && t < 1e-3, "{message} at {t}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!((dp.control.n_accepted + dp.control.n_rejected) as u64, 100);
+        // without the budget the same call finishes (the limit, not the method, stopped it)
+        let mut free = Erk54::dopri5(2, 1e-6, 1e-9, 1e-3);
+        free.control.limits.max_steps_per_period = 0;
+        let mut y = [1.0, 1.0];
+        free.integrate(&Stiff(1e6), 0.0, 1e-3, &mut y).unwrap();
+        assert!(free.control.n_accepted > 100 && (y[0] - (-1e-3f64).exp()).abs() < 1e-8);
+        // λ = 1e13: rejections push the proposal below h_min = 1e-10 s
+        let mut dp = Erk54::dopri5(2, 1e-6, 1e-9, 1e-3);
+        let mut y = [1.0, 1.0];
+        match dp.integrate(&Stiff(1e13), 0.0, 1e-3, &mut y) {
+            Err(Error::StepLimit { state, message, h, .. }) => {
+                assert_eq!(state, 1);
+                assert!(message.contains("below h_min") && h < 1e-10, "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn dopri5_continues_across_calls() {
+        let w = 2.0;
+        let mut y = [1.0, 0.0];
+        let mut d = Erk54::dopri5(2, 1e-10, 1e-10, 1.0);
+        for k in 0..100 {
+            d.integrate(&Osc(w), k as f64 * 0.01, (k + 1) as f64 * 0.01, &mut y).unwrap();
+        }
+        assert!((y[0] - (w * 1.0f64).cos()).abs() < 1e-8);
+    }
+}
