@@ -106,10 +106,15 @@ def test_projection_on_r9_and_r9b() -> None:
 
 
 def test_projection_does_not_touch_r11() -> None:
+    # With the projection the loop is integrated period by period, clamped at every sample; without it
+    # the explicit pair steps freely with dense output (Controller::clamps_state), so the two runs agree
+    # to the integration accuracy, not bit for bit (measured: max error 2.3e-9 relative, steady internal
+    # force 2.3e-5 of its norm). The bounds are 100× that: an active clamp would move them by far more.
     a = run("R11", progress=False).metrics
     b = run("R11", progress=False, projection=True).metrics
-    assert a["error"]["max_position_error_mm"] == b["error"]["max_position_error_mm"]
-    assert a["steady_internal_force_N"] == b["steady_internal_force_N"]
+    assert b["error"]["max_position_error_mm"] == pytest.approx(a["error"]["max_position_error_mm"], rel=1e-6)
+    fa, fb = np.asarray(a["steady_internal_force_N"]), np.asarray(b["steady_internal_force_N"])
+    assert np.max(np.abs(fa - fb)) < 2.3e-3 * np.linalg.norm(fa)
 
 
 def test_guarded_run_matches_a_direct_run() -> None:

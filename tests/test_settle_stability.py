@@ -87,7 +87,8 @@ def test_k_p_only_retune_does_not_settle_the_lift() -> None:
 
 def test_r4_thesis_gains_on_the_symmetric_target_give_the_shipped_internal_force() -> None:
     # Measured: thesis gains 753 N at 120 s (error 0.0017 mm), shipped 714 N: the retune is not the cause.
-    th = ss._outcome(cohydra.run("R4", progress=False, k_p=12.0, gamma=0.01, k_f=40.0, duration=120.0))
+    # The symmetric run holds the unstable antisymmetric equilibrium only with steps ≤ 1 ms (ss.SYMMETRIC).
+    th = ss._outcome(cohydra.run("R4", progress=False, k_p=12.0, gamma=0.01, k_f=40.0, duration=120.0, **ss.SYMMETRIC))
     sh = ss._outcome(cohydra.run("R4", progress=False))
     assert th["converged"] and sh["converged"]
     assert abs(th["F_int"][0] - sh["F_int"][0]) < ss.SAME_REL * abs(sh["F_int"][0])
@@ -103,6 +104,15 @@ def test_r8_thesis_gains_are_stable_with_lugre_friction() -> None:
                       reference__pose=[target[0] + 0.01, target[1], target[2]])
     out = ss._outcome(res)
     assert out["converged"], out
+
+
+def test_r4_symmetric_run_with_thesis_gains_leaves_the_equilibrium_with_long_steps() -> None:
+    # The other side of ss.SYMMETRIC: with the default continuous steps (up to 20 ms) rounding breaks the
+    # mirror symmetry and the unstable antisymmetric mode grows (measured: e_x leaves 0 near 50 s, the run
+    # stops out of reach at 57 s). If this ever converges, the pin in ss.SYMMETRIC is no longer needed.
+    res = cohydra.run("R4", progress=False, k_p=12.0, gamma=0.01, k_f=40.0, duration=120.0)
+    assert not ss._outcome(res)["converged"]
+    assert np.max(np.abs(res["e"][:, 0])) > 1e-3
 
 
 def test_r4_unstable_mode_is_antisymmetric() -> None:

@@ -1,7 +1,7 @@
 //! Criterion benchmarks of the per-step path: one plant derivative (2 robots,
 //! LuGre on), one RK4 step, one controller period with the adaptive
-//! integrator, the outputs, every controller's update, and R15 (DSC) run
-//! sampled at 1 kHz.
+//! integrator, the outputs, every controller's update, R15 (DSC) run
+//! sampled at 1 kHz, and one closed-loop right-hand side split into its parts.
 //! Run with `cargo bench`; compare figures as ratios within one run.
 
 use std::hint::black_box;
@@ -205,9 +205,87 @@ fn rig_benches(c: &mut Criterion) {
     group.finish();
 }
 
+/// Where one closed-loop right-hand side of R15 (2 robots, LuGre, DSC with K_int 3) goes: the robot
+/// terms (kinematics and arm dynamics H, C, G), the closed-chain assembly, M's factorization and
+/// solve, the hydraulics and the friction of the six cylinders, the measurement and the controller;
+/// then the whole right-hand side in one pass (`measured_derivative`) and as measure-then-derive.
+fn rhs_split_benches(c: &mut Criterion) {
+    use cohydra_core::model::closed_chain::assemble;
+    use cohydra_core::model::PlantModel;
+    let mut cfg = magnum();
+    cfg.ground.enabled = false;
+    cfg.friction.model = FrictionModel::Lugre;
+    let p = Plant::new(&cfg).unwrap();
+    let x = moving_state(&p);
+    let sine = ReferenceConfig::Sine { center: [1.15, -0.40, 0.0], axis: [0.0, 1.0, 0.0], amplitudes: vec![0.1, 0.02], frequencies: vec![0.2, 1.0], periods: vec![2.0, 5.0] };
+    let ctrl = Dsc::new(&cfg, DscConfig::chapter7(sine)).unwrap();
+    let needs = (ctrl.needs_contact_forces(), ctrl.needs_acceleration());
+    let m0 = Measurement::measure_plant(&p, 0.3, &x, needs.0, needs.1).unwrap();
+    let mut xc = vec![0.0; ctrl.n_states()];
+    ctrl.init_state(&m0, &mut xc).unwrap();
+    let mut dxc = vec![0.0; xc.len()];
+    let (pose, vel) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
+    let terms = p.robot_terms(&pose, &vel).unwrap();
+    let n = p.n_robots();
+    let chain = assemble(&terms[..n], p.object.mass_matrix(), p.object.gravity());
+    let l = p.layout;
+    let mut g = c.benchmark_group("rhs split (R15: 2 robots, LuGre, DSC)");
+    g.bench_function("1 robot terms (kinematics, H, C, G)", |b| b.iter(|| p.robot_terms(black_box(&pose), black_box(&vel)).unwrap()));
+    g.bench_function("2 closed-chain assembly", |b| b.iter(|| assemble(black_box(&terms[..n]), p.object.mass_matrix(), p.object.gravity())));
+    let rhs = Vector3::new(10.0, -700.0, 3.0);
+    g.bench_function("3 factorization and solve", |b| b.iter(|| black_box(chain.m).cholesky().unwrap().solve(black_box(&rhs))));
+    let hy = &p.hydraulics;
+    g.bench_function("4 hydraulics (6 cylinders)", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for k in 0..p.n_cyl() {
+                let act = &p.robots[k / 3].actuators[k % 3];
+                let (a, d) = hy.pressure_rates_at_spool(act, black_box(0.3), black_box(0.01), x[l.p_in() + k], x[l.p_out() + k], black_box(0.2));
+                acc += a + d;
+            }
+            acc
+        })
+    });
+    g.bench_function("5 friction (6 cylinders)", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for k in 0..p.n_cyl() {
+                let (f, zd) = p.friction.eval(black_box(0.01 * k as f64), x[l.z() + k]);
+                acc += f + zd;
+            }
+            acc
+        })
+    });
+    g.bench_function("6 measurement from the evaluation", |b| {
+        let ev = p.evaluate(&x).unwrap();
+        b.iter(|| Measurement::from_eval(&p, 0.3, black_box(&x), &ev, needs.0, needs.1))
+    });
+    let mut u = [0.0; 6];
+    g.bench_function("7 controller update (DSC)", |b| b.iter(|| ctrl.update(black_box(&m0), &xc, &mut u, &mut dxc).unwrap()));
+    let mut dx = vec![0.0; x.len()];
+    g.bench_function("8 plant evaluate + derivative_from", |b| {
+        b.iter(|| {
+            let ev = p.evaluate(black_box(&x)).unwrap();
+            p.derivative_from(&x, &u, &ev, &mut dx);
+        })
+    });
+    let mut law = |m: &Measurement, u: &mut [f64]| ctrl.update(m, &xc, u, &mut dxc);
+    g.bench_function("9 closed-loop rhs, one pass", |b| {
+        b.iter(|| PlantModel::measured_derivative(&p, 0.3, black_box(&x), needs, &mut u, &mut law, &mut dx).unwrap())
+    });
+    g.bench_function("10 closed-loop rhs, measure then derive", |b| {
+        b.iter(|| {
+            let m = Measurement::measure_plant(&p, 0.3, black_box(&x), needs.0, needs.1).unwrap();
+            law(&m, &mut u).unwrap();
+            p.derivative_t(&x, &u, &mut dx).unwrap();
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = plant_benches;
     config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = benches, controller_benches, friction_controller_benches, rig_benches
+    targets = benches, controller_benches, friction_controller_benches, rig_benches, rhs_split_benches
 }
 criterion_main!(plant_benches);

@@ -29,7 +29,7 @@ from ..scenario import Scenario, load_scenario, run
 from .analysis import lifted_equilibrium, linearize_point, pos_err_mm
 from .format import gains_text, num, vec
 
-__all__ = ["CASES", "HEADING", "K_DAMP_GRID", "READINGS", "THESIS_GAINS", "damping_boundary", "damping_sweep",
+__all__ = ["CASES", "HEADING", "SYMMETRIC", "K_DAMP_GRID", "READINGS", "THESIS_GAINS", "damping_boundary", "damping_sweep",
            "explains", "k_i_limit", "k_p_min", "max_real", "md", "prepare", "thesis_scenario"]
 
 #: The ``## `` heading of the report section.
@@ -204,6 +204,14 @@ def _outcome(res: SimResult, t: float | None = None) -> dict[str, Any]:
             "converged": stopped is None and err < CONVERGED_MM, "saturated": sat}
 
 
+#: Steps of at most one period for the runs on the exactly symmetric target. With the thesis gains the
+#: lifted equilibrium has an unstable antisymmetric mode (+5.28 1/s, x and ψ): a symmetric run stays
+#: on it only while the integration keeps the mirror symmetry exact. With the continuous-mode default
+#: of steps up to 20 ms, rounding breaks it (R4: e_x leaves 0 at t ≈ 50 s and the run diverges at
+#: 57 s; tsit5 at 0.4 s); with steps of at most 1 ms it stays exact, as the analysis assumes.
+SYMMETRIC: dict[str, Any] = {"h_max": 1e-3}
+
+
 def _run(sid: str, gains: dict[str, float], **kw: Any) -> dict[str, Any]:
     return _outcome(run(sid, progress=False, **gains, **kw))
 
@@ -236,13 +244,13 @@ def prepare(ctx: Any) -> None:
         dur = float(ctx.res(sid).metrics["duration"])
         sh = ctx.res(sid)
         runs[f"{sid} shipped"] = _outcome(sh)
-        long = run(sid, progress=False, **thesis, duration=LONG * dur)
+        long = run(sid, progress=False, **thesis, duration=LONG * dur, **SYMMETRIC)
         runs[f"{sid} thesis"] = _outcome(long, dur)
         runs[f"{sid} thesis long"] = _outcome(long)
         if kpm["grid_value"] is not None:
-            runs[f"{sid} kp_min"] = _run(sid, {**thesis, "k_p": kpm["grid_value"]})
+            runs[f"{sid} kp_min"] = _run(sid, {**thesis, "k_p": kpm["grid_value"]}, **SYMMETRIC)
         shipped_kp = float(np.atleast_1d(sh.scenario.controller["k_p"])[0])
-        runs[f"{sid} kp_shipped"] = _run(sid, {**thesis, "k_p": shipped_kp})
+        runs[f"{sid} kp_shipped"] = _run(sid, {**thesis, "k_p": shipped_kp}, **SYMMETRIC)
     out["shipped_k_p"] = float(np.atleast_1d(ctx.res("R4").scenario.controller["k_p"])[0])
     out["shipped_gains"] = gains_text(ctx.res("R4").scenario, ("k_p", "gamma", "k_f"))
     target = list(ctx.res("R8").scenario.targets()[0][1])

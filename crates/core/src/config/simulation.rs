@@ -281,7 +281,9 @@ pub struct SimulationTable {
     /// dopri5 absolute tolerance; default 1e-8.
     #[serde(default = "d_atol")]
     pub atol: f64,
-    /// dopri5 largest step (s); default the period.
+    /// Largest step of the adaptive methods (s); default the period in sampled mode and
+    /// [`DEFAULT_CONTINUOUS_H_MAX`] (at least the period) in continuous mode, where dopri5 and tsit5
+    /// step on their own and interpolate the samples (dense output) instead of ending a step at each.
     #[serde(default)]
     pub h_max: Option<f64>,
     /// dopri5 step budget over the run (0, the default: no limit).
@@ -307,14 +309,27 @@ pub struct SimulationTable {
     pub xc_method: XcMethod,
 }
 
+/// The largest step of dopri5 and tsit5 in continuous mode unless `h_max` is given (s). Their steps
+/// are chosen by the error control (R13 and R15 at rtol 1e-6 average 4 and 3 ms); the bound only
+/// keeps a quiet stretch from being crossed in one step that could pass over a short event.
+pub const DEFAULT_CONTINUOUS_H_MAX: f64 = 0.02;
+
 impl SimulationTable {
+    /// `h_max`, or its default for the mode.
+    fn h_max_or_default(&self) -> f64 {
+        self.h_max.unwrap_or(match self.mode {
+            Mode::Sampled => self.period,
+            Mode::Continuous => DEFAULT_CONTINUOUS_H_MAX.max(self.period),
+        })
+    }
+
     /// The options of a run, checked ([`SimOptions::validate`]).
     pub fn to_options(&self) -> Result<SimOptions> {
         let integrator = match self.integrator {
             IntegratorName::Rk4 => IntegratorKind::Rk4 { dt: self.dt.unwrap_or(self.period / 10.0) },
-            IntegratorName::Dopri5 => IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
-            IntegratorName::Tsit5 => IntegratorKind::Tsit5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
-            IntegratorName::Rodas4 => IntegratorKind::Rodas4 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) },
+            IntegratorName::Dopri5 => IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max_or_default() },
+            IntegratorName::Tsit5 => IntegratorKind::Tsit5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max_or_default() },
+            IntegratorName::Rodas4 => IntegratorKind::Rodas4 { rtol: self.rtol, atol: self.atol, h_max: self.h_max_or_default() },
         };
         let limits = StepLimits { h_min: self.h_min, max_steps: self.max_steps, max_steps_per_period: self.max_steps_per_period, on_step_limit: self.on_step_limit };
         let o = SimOptions { duration: self.duration, period: self.period, integrator, record_every: self.record_every, mode: self.mode, xc_method: self.xc_method, limits };
@@ -322,7 +337,7 @@ impl SimulationTable {
         // the fields of the other integrator family are unused by this run, but a bad value there is
         // still a mistake in the table: check them with the same domains
         let other = match self.integrator {
-            IntegratorName::Rk4 => Some(IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max.unwrap_or(self.period) }),
+            IntegratorName::Rk4 => Some(IntegratorKind::Dopri5 { rtol: self.rtol, atol: self.atol, h_max: self.h_max_or_default() }),
             IntegratorName::Dopri5 | IntegratorName::Tsit5 | IntegratorName::Rodas4 => self.dt.map(|dt| IntegratorKind::Rk4 { dt }),
         };
         if let Some(integrator) = other {
@@ -349,6 +364,10 @@ mod tests {
         let d = table(r#"{"duration": 2.0, "integrator": "dopri5", "period": 0.002}"#).to_options().unwrap();
         assert_eq!(d.integrator, IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 0.002 });
         assert_eq!(d.limits, StepLimits::default());
+        let c = table(r#"{"duration": 2.0, "integrator": "tsit5", "mode": "continuous"}"#).to_options().unwrap();
+        assert_eq!(c.integrator, IntegratorKind::Tsit5 { rtol: 1e-6, atol: 1e-8, h_max: DEFAULT_CONTINUOUS_H_MAX });
+        let slow = table(r#"{"duration": 2.0, "integrator": "dopri5", "mode": "continuous", "period": 0.05}"#).to_options().unwrap();
+        assert_eq!(slow.integrator, IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 0.05 });
     }
 
     #[test]

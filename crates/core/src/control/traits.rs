@@ -71,6 +71,15 @@ pub trait Controller: Send + Sync {
     /// bounds; its rate law already stops at a bound, the clamp removes the
     /// overshoot of a finite step). Default: nothing to do.
     fn project_state(&self, _xc: &mut [f64]) {}
+    /// Whether [`Controller::project_state`] clamps anything (a projection with bounds). In
+    /// continuous mode such a loop integrates period by period with the clamp at every sample (the
+    /// discrete projection the analysis of Ch. 7 was run with) instead of stepping freely with dense
+    /// output: the clamped runs are sensitive to where the clamp acts (R9b with the projection ends
+    /// with M̂ not positive definite at 2.6 s when clamped at free step ends at rtol 1e-6, and runs
+    /// to the end clamped at the samples, or at free step ends with rtol 1e-9). Default: false.
+    fn clamps_state(&self) -> bool {
+        false
+    }
 }
 
 /// Writes [`Controller`] methods that several controllers share, inside their
@@ -116,6 +125,10 @@ macro_rules! controller_methods {
     (clamps_from: $offset:expr; $($rest:tt)*) => {
         fn project_state(&self, xc: &mut [f64]) {
             $crate::control::projection::clamp_block(self.bounds.as_ref(), &mut xc[$offset..]);
+        }
+
+        fn clamps_state(&self) -> bool {
+            self.bounds.is_some()
         }
 
         $crate::control::traits::controller_methods!($($rest)*);

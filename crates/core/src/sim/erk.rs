@@ -79,6 +79,25 @@ pub struct Erk54 {
     tmp: Vec<f64>,
     err_prev: f64,
     fsal_valid: bool,
+    /// Interpolation weights b_j(θ) = Σ_p w[j][p] θ^(p+1) of the dense output ([`dense_weights`]).
+    w: [[f64; 4]; 7],
+    dense: Dense,
+}
+
+/// The integrator's own point in dense mode (it runs ahead of the output times) and the last
+/// accepted step, which the output is interpolated in.
+#[derive(Debug, Clone)]
+struct Dense {
+    /// Time of the integrator's point.
+    t: f64,
+    /// The integrator's point.
+    y: Vec<f64>,
+    /// The start of the last accepted step.
+    y_prev: Vec<f64>,
+    /// Length of the last accepted step (0: none yet).
+    h: f64,
+    /// End of the run: no step goes past it.
+    t_end: f64,
 }
 
 /// The adaptive Dormand–Prince 5(4) integrator (an [`Erk54`] with [`DOPRI5`]).
@@ -95,6 +114,8 @@ impl Erk54 {
             tmp: vec![0.0; n],
             err_prev: 1e-4,
             fsal_valid: false,
+            w: dense_weights(tableau),
+            dense: Dense { t: 0.0, y: vec![0.0; n], y_prev: vec![0.0; n], h: 0.0, t_end: 0.0 },
         }
     }
 
@@ -174,6 +195,91 @@ impl Erk54 {
         Ok(())
     }
 
+    /// Dense mode: the integrator starts at (t0, y0) and will not step past `t_end`.
+    pub fn dense_start(&mut self, t0: f64, y0: &[f64], t_end: f64) {
+        self.dense.t = t0;
+        self.dense.y.copy_from_slice(y0);
+        self.dense.h = 0.0;
+        self.dense.t_end = t_end;
+        self.fsal_valid = false;
+    }
+
+    /// Dense mode: step the integrator's own point with steps of its own choosing until it reaches
+    /// `t_out` (or is past it), and write the state at `t_out`, interpolated in the last step, into
+    /// `y_out`. After each accepted step `after_step` may change the point (e.g. clamp estimates to
+    /// their bounds) and returns whether it did. The step budget per call is that of one
+    /// [`Erk54::integrate`] call; the steps are not cut at `t_out`.
+    pub fn dense_advance<S: System + ?Sized>(&mut self, sys: &S, t_out: f64, y_out: &mut [f64], after_step: &mut dyn FnMut(&mut [f64]) -> bool) -> Result<()> {
+        let tol = 1e-12 * t_out.abs().max(1.0);
+        if !self.fsal_valid {
+            sys.rhs(self.dense.t, &self.dense.y, &mut self.k[0])?;
+            self.fsal_valid = true;
+        }
+        if self.control.h <= 0.0 {
+            let y0 = std::mem::take(&mut self.dense.y);
+            let h = self.initial_step(sys, self.dense.t, &y0);
+            self.dense.y = y0;
+            self.control.h = h?;
+        }
+        let mut in_call = 0u64;
+        while self.dense.t < t_out - tol {
+            let t = self.dense.t;
+            let (h, last) = self.control.begin_step(t, self.dense.t_end, &mut in_call)?;
+            let y0 = std::mem::take(&mut self.dense.y);
+            let tried = self.try_step(sys, t, &y0, h);
+            self.dense.y = y0;
+            let (err, ok) = tried?;
+            if ok {
+                let fac = (err.powf(0.17) / self.err_prev.powf(0.04) / 0.9).clamp(0.2, 10.0);
+                self.err_prev = err.max(1e-4);
+                std::mem::swap(&mut self.dense.y_prev, &mut self.dense.y);
+                self.dense.y.copy_from_slice(&self.y1);
+                self.dense.t = t + h;
+                self.dense.h = h;
+                self.k.swap(0, 6);
+                self.control.accepted(h / fac, last);
+                if after_step(&mut self.dense.y) {
+                    self.fsal_valid = false;
+                    sys.rhs(self.dense.t, &self.dense.y, &mut self.k[0])?;
+                    self.fsal_valid = true;
+                }
+            } else {
+                let fac = (err.powf(0.2) / 0.9).clamp(1.0, 5.0);
+                self.control.rejected(t, h / fac)?;
+            }
+        }
+        self.dense_output(t_out, y_out);
+        Ok(())
+    }
+
+    /// The state at `t_out` within the last accepted step (its end when `t_out` is the point's time
+    /// or no step was taken), from the stage rates of that step: y(t₀ + θh) = y₀ + h Σ_j b_j(θ) k_j.
+    fn dense_output(&self, t_out: f64, y_out: &mut [f64]) {
+        let d = &self.dense;
+        let theta = if d.h > 0.0 { 1.0 - (d.t - t_out) / d.h } else { 1.0 };
+        if theta >= 1.0 || d.h <= 0.0 {
+            y_out.copy_from_slice(&d.y);
+            return;
+        }
+        let powers = [theta, theta * theta, theta * theta * theta, theta * theta * theta * theta];
+        let b: [f64; 7] = std::array::from_fn(|j| (0..4).map(|p| self.w[j][p] * powers[p]).sum());
+        // after the FSAL swap the step's first stage is in k[6] and its last in k[0]
+        let stage = |j: usize| -> &Vec<f64> {
+            match j {
+                0 => &self.k[6],
+                6 => &self.k[0],
+                j => &self.k[j],
+            }
+        };
+        for (i, out) in y_out.iter_mut().enumerate() {
+            let mut v = 0.0;
+            for (j, bj) in b.iter().enumerate() {
+                v += bj * stage(j)[i];
+            }
+            *out = d.y_prev[i] + d.h * v;
+        }
+    }
+
     /// Attempt one step; returns (scaled error norm, accepted).
     fn try_step<S: System + ?Sized>(&mut self, sys: &S, t: f64, y: &[f64], h: f64) -> Result<(f64, bool)> {
         let n = y.len();
@@ -202,6 +308,39 @@ impl Erk54 {
         let err = self.control.error_norm(y, &self.y1, e);
         Ok((err, err.is_finite() && err <= 1.0))
     }
+}
+
+/// Weights of a fourth-order continuous extension of a 7-stage 5(4) pair, derived from its
+/// tableau: for each θ ∈ [0, 1], b(θ) solves the eight order conditions up to order 4 with θ,
+/// Σ_j b_j(θ) c_j^(q−1)… = θ^q / γ(tree), i.e. M b(θ) = R [θ, θ², θ³, θ⁴]ᵀ. M (8 × 7) has rank 6
+/// for both pairs, so the solutions form a line; b(θ) = M⁺ R [θ … θ⁴]ᵀ + α θ⁴ n (n spanning M's null
+/// space) with α chosen so that b(1) = b, the fifth-order weights: the output is continuous at the
+/// step's end and exact at both ends (b(0) = 0). Returns w[j][p], b_j(θ) = Σ_p w[j][p] θ^(p+1).
+pub fn dense_weights(tab: &Tableau54) -> [[f64; 4]; 7] {
+    use nalgebra::{DMatrix, DVector};
+    let c = DVector::from_row_slice(&tab.c);
+    let a = DMatrix::from_fn(7, 7, |s, j| if j < s { tab.a[s][j] } else { 0.0 });
+    let ac = &a * &c;
+    let c2 = c.component_mul(&c);
+    let rows: [DVector<f64>; 8] = [DVector::from_element(7, 1.0), c.clone(), c2.clone(), ac.clone(), c2.component_mul(&c), c.component_mul(&ac), &a * &c2, &a * &ac];
+    let m = DMatrix::from_fn(8, 7, |r, j| rows[r][j]);
+    // R: the right-hand side's coefficients of θ, θ², θ³, θ⁴ (1/γ of each tree over its order)
+    let mut r = DMatrix::zeros(8, 4);
+    for (row, (p, v)) in [(0, 1.0), (1, 0.5), (2, 1.0 / 3.0), (2, 1.0 / 6.0), (3, 0.25), (3, 1.0 / 8.0), (3, 1.0 / 12.0), (3, 1.0 / 24.0)].into_iter().enumerate() {
+        r[(row, p)] = v;
+    }
+    let svd = m.svd(true, true);
+    let k = svd.singular_values.imin();
+    let null = svd.v_t.as_ref().expect("the SVD was computed with V").row(k).transpose();
+    let pinv = svd.pseudo_inverse(1e-10).expect("the SVD was computed with U and V");
+    let mut w = &pinv * &r;
+    let b = DVector::from_fn(7, |j, _| if j < 6 { tab.a[6][j] } else { 0.0 });
+    let at_one = w.column_sum();
+    let alpha = null.dot(&(b - at_one));
+    for j in 0..7 {
+        w[(j, 3)] += alpha * null[j];
+    }
+    std::array::from_fn(|j| std::array::from_fn(|p| w[(j, p)]))
 }
 
 #[cfg(test)]
@@ -275,6 +414,121 @@ mod tests {
             };
             let ratio = err(0.02) / err(0.01);
             assert!((ratio - 32.0).abs() < 3.0, "{}: error ratio {ratio} for half the step", tab.name);
+        }
+    }
+
+    /// The continuous extension of both pairs: the order conditions up to order 4 hold for every θ,
+    /// and b(1) is the fifth-order solution (continuity at the step's end).
+    #[test]
+    fn dense_weights_are_a_fourth_order_extension() {
+        for tab in [&DOPRI5, &TSIT5] {
+            let w = dense_weights(tab);
+            for theta in [0.1f64, 0.37, 0.5, 0.9, 1.0] {
+                let b: [f64; 7] = std::array::from_fn(|j| (0..4).map(|p| w[j][p] * theta.powi(p as i32 + 1)).sum());
+                // order conditions for the output at θh: Σ_j b_j(θ) Φ_j(tree) = θ^order / γ(tree)
+                let beta: [f64; 7] = std::array::from_fn(|j| b[j] / theta);
+                let res = order_residual_scaled(tab, &beta, theta);
+                assert!(res < 1e-13, "{} θ = {theta}: residual {res}", tab.name);
+            }
+            for j in 0..6 {
+                let at_one: f64 = w[j].iter().sum();
+                assert!((at_one - tab.a[6][j]).abs() < 1e-13, "{}: b_{j}(1) = {at_one} vs {}", tab.name, tab.a[6][j]);
+            }
+            assert!(w[6].iter().sum::<f64>().abs() < 1e-13);
+        }
+    }
+
+    /// Residual of the order-4 conditions for the dense output at θ: Σ_j β_j(θ) Φ_j = θ^(q−1)/γ with
+    /// β = b(θ)/θ (each tree's condition divided by θ).
+    fn order_residual_scaled(tab: &Tableau54, beta: &[f64; 7], theta: f64) -> f64 {
+        let (c, a) = (&tab.c, &tab.a);
+        let mat = |v: &[f64; 7]| -> [f64; 7] { std::array::from_fn(|s| (0..s).map(|j| a[s][j] * v[j]).sum()) };
+        let dot = |u: &[f64; 7], v: &[f64; 7]| -> f64 { (0..7).map(|i| u[i] * v[i]).sum() };
+        let pw = |p: i32| -> [f64; 7] { std::array::from_fn(|i| c[i].powi(p)) };
+        let mul = |u: &[f64; 7], v: &[f64; 7]| -> [f64; 7] { std::array::from_fn(|i| u[i] * v[i]) };
+        let ac = mat(&pw(1));
+        let conds = [
+            (dot(beta, &[1.0; 7]), 1.0, 0),
+            (dot(beta, &pw(1)), 0.5, 1),
+            (dot(beta, &pw(2)), 1.0 / 3.0, 2),
+            (dot(beta, &ac), 1.0 / 6.0, 2),
+            (dot(beta, &pw(3)), 0.25, 3),
+            (dot(beta, &mul(&pw(1), &ac)), 1.0 / 8.0, 3),
+            (dot(beta, &mat(&pw(2))), 1.0 / 12.0, 3),
+            (dot(beta, &mat(&ac)), 1.0 / 24.0, 3),
+        ];
+        conds.iter().map(|(got, g, q)| (got - g * theta.powi(*q)).abs()).fold(0.0, f64::max)
+    }
+
+    /// y' = −y³, y(0) = 1: y = (1 + 2t)^(−1/2) (nonlinear, so every order-4 tree matters).
+    struct Cubic;
+    impl System for Cubic {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
+            dy[0] = -y[0] * y[0] * y[0];
+            Ok(())
+        }
+    }
+
+    /// One step of length h, output at its middle: the interpolation error of a fourth-order
+    /// extension falls as h⁵ (ratio 32 for half the step) on a nonlinear problem. (On the linear
+    /// oscillator the dopri5 extension measured a ratio of 64: linear problems test fewer trees.)
+    #[test]
+    fn dense_output_is_fourth_order() {
+        for tab in [&DOPRI5, &TSIT5] {
+            let err = |h: f64| {
+                let mut m = Erk54::new(tab, 1, 1.0, 1e3, h);
+                m.control.h = h;
+                m.dense_start(0.0, &[1.0], 10.0);
+                let mut y = [0.0];
+                m.dense_advance(&Cubic, 0.5 * h, &mut y, &mut |_| false).unwrap();
+                assert_eq!(m.control.n_accepted, 1);
+                (y[0] - (1.0 + h).powf(-0.5)).abs()
+            };
+            // measured ratios for h = 0.1, 0.05, 0.025 → half: dopri5 24.5, 27.9, 29.8; tsit5 34.0, 32.3, 32.1
+            let ratio = err(0.025) / err(0.0125);
+            assert!(ratio > 28.0 && ratio < 36.0, "{}: error ratio {ratio} for half the step", tab.name);
+        }
+    }
+
+    /// Outputs every 10 ms over 5 s at rtol 1e-9: each output within the tolerance's reach of the exact
+    /// solution, with fewer steps than outputs (the steps are not cut at the output times), and the
+    /// final output is the integrator's own end point.
+    #[test]
+    fn dense_stepping_meets_the_tolerance_at_every_output() {
+        for tab in [&DOPRI5, &TSIT5] {
+            let w = 3.0;
+            let mut m = Erk54::new(tab, 2, 1e-9, 1e-9, 1.0);
+            m.dense_start(0.0, &[1.0, 0.0], 5.0);
+            let mut y = [0.0; 2];
+            let mut worst = 0.0f64;
+            for k in 1..=500 {
+                let t = k as f64 * 0.01;
+                m.dense_advance(&Osc(w), t, &mut y, &mut |_| false).unwrap();
+                worst = worst.max((y[0] - (w * t).cos()).abs() + (y[1] + w * (w * t).sin()).abs());
+            }
+            assert!(worst < 500.0 * 1e-9, "{}: worst output error {worst}", tab.name);
+            assert!(m.control.n_accepted < 500, "{}: {} steps", tab.name, m.control.n_accepted);
+            assert_eq!(y, [m.dense.y[0], m.dense.y[1]]);
+        }
+    }
+
+    /// A change made by `after_step` (a clamp) is the point the next step starts from.
+    #[test]
+    fn dense_after_step_changes_the_point() {
+        let mut m = Erk54::dopri5(2, 1e-8, 1e-8, 0.05);
+        m.dense_start(0.0, &[1.0, 0.0], 5.0);
+        let mut y = [0.0; 2];
+        let mut clamp = |y: &mut [f64]| {
+            let hit = y[0] < -0.5;
+            y[0] = y[0].max(-0.5);
+            hit
+        };
+        for k in 1..=100 {
+            m.dense_advance(&Osc(3.0), k as f64 * 0.02, &mut y, &mut clamp).unwrap();
+            assert!(m.dense.y[0] >= -0.5);
         }
     }
 

@@ -344,7 +344,7 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
     let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
     let mut ls = LoopState::new(plant, controller, x0, opts, rig)?;
     let mut yrec = vec![0.0; ns + nxc];
-    let mut stepper = Stepper::new(opts, PlantModel::state_names(plant));
+    let mut stepper = Stepper::new(opts, PlantModel::state_names(plant), false);
     let ps_i = plant.p_s();
     sample_loop(n_samples, opts.period, tr, progress, |k, t, tr| {
         Ok((|| -> Result<()> {
@@ -404,7 +404,7 @@ pub fn loop_jacobian(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], 
         return Err(Error::config("k_star", "must be at least 1 (sample 0 initializes the controller states)"));
     }
     let mut ls = LoopState::new(plant, controller, x0, opts, rig)?;
-    let mut stepper = Stepper::new(opts, PlantModel::state_names(plant));
+    let mut stepper = Stepper::new(opts, PlantModel::state_names(plant), false);
     for k in 0..k_star {
         let (ms, _) = ls.control(plant, controller, rig, opts, k)?;
         ls.advance(plant, controller, opts, &mut stepper, k as f64 * opts.period, &ms)?;

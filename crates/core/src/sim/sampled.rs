@@ -277,22 +277,25 @@ impl System for ClosedLoop<'_> {
 pub(crate) enum Stepper {
     Rk4(Rk4, f64),
     /// An adaptive explicit pair, dopri5 or tsit5 (boxed: the variants stay small), the names of the
-    /// states it integrates (for a step-limit message; what a limit does is in its `control.limits`).
-    Explicit(Box<Erk54>, Vec<String>),
+    /// states it integrates (for a step-limit message; what a limit does is in its `control.limits`),
+    /// and whether it steps on its own with dense output (continuous mode) instead of ending a step
+    /// at every sample.
+    Explicit(Box<Erk54>, Vec<String>, bool),
     /// The stiff method (boxed: it holds its Jacobian and LU matrices), as [`Stepper::Explicit`].
     Rodas4(Box<Rodas4>, Vec<String>),
 }
 
 impl Stepper {
-    /// The integrator of `opts` for the states named `names`.
-    pub(crate) fn new(opts: &SimOptions, names: Vec<String>) -> Self {
+    /// The integrator of `opts` for the states named `names`; `dense`: an explicit pair steps on its
+    /// own with dense output (continuous mode) instead of ending a step at each sample.
+    pub(crate) fn new(opts: &SimOptions, names: Vec<String>, dense: bool) -> Self {
         match opts.integrator {
             IntegratorKind::Rk4 { dt } => Stepper::Rk4(Rk4::new(names.len()), dt.min(opts.period)),
             IntegratorKind::Dopri5 { rtol, atol, h_max } | IntegratorKind::Tsit5 { rtol, atol, h_max } => {
                 let tableau = if matches!(opts.integrator, IntegratorKind::Tsit5 { .. }) { &TSIT5 } else { &DOPRI5 };
-                let mut m = Erk54::new(tableau, names.len(), rtol, atol, h_max.min(opts.period));
+                let mut m = Erk54::new(tableau, names.len(), rtol, atol, if dense { h_max } else { h_max.min(opts.period) });
                 m.control.limits = opts.limits;
-                Stepper::Explicit(Box::new(m), names)
+                Stepper::Explicit(Box::new(m), names, dense)
             }
             IntegratorKind::Rodas4 { rtol, atol, h_max } => {
                 let mut ro = Rodas4::new(names.len(), rtol, atol, h_max.min(opts.period));
@@ -307,7 +310,7 @@ impl Stepper {
     pub(crate) fn advance<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], fresh_rhs: bool) -> Result<()> {
         match self {
             Stepper::Rk4(rk, dt) => rk.integrate(sys, t0, t1, y, *dt),
-            Stepper::Explicit(dp, names) => {
+            Stepper::Explicit(dp, names, _) => {
                 if fresh_rhs {
                     dp.invalidate();
                 }
@@ -316,6 +319,27 @@ impl Stepper {
             // every call starts from a fresh Jacobian: nothing is carried but the step size
             Stepper::Rodas4(ro, names) => ro.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, ro.control.limits.on_step_limit)),
         }
+    }
+
+    /// Continuous mode: start at (t0, y0); the run ends at `t_end` (a dense stepper never steps past it).
+    fn start(&mut self, t0: f64, y0: &[f64], t_end: f64) {
+        if let Stepper::Explicit(m, _, true) = self {
+            m.dense_start(t0, y0, t_end);
+        }
+    }
+
+    /// Continuous mode: the loop's state `y` from t0 to t1. A dense stepper steps on its own and
+    /// interpolates `y` at t1, with `project` applied to its own point after each step (it returns
+    /// whether it changed the point); the others integrate `y` over [t0, t1] in place. `project` is
+    /// applied to `y` at t1 in every case.
+    fn advance_continuous<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], project: &mut dyn FnMut(&mut [f64]) -> bool) -> Result<()> {
+        if let Stepper::Explicit(m, names, true) = self {
+            m.dense_advance(sys, t1, y, project).map_err(|e| named_limit(e, names, m.control.limits.on_step_limit))?;
+        } else {
+            self.advance(sys, t0, t1, y, false)?;
+        }
+        project(y);
+        Ok(())
     }
 
     pub(crate) fn steps(&self, n_periods: usize, period: f64) -> (usize, usize) {
@@ -376,14 +400,26 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
         _ => Vec::new(),
     };
     let mut stepper = match opts.mode {
-        Mode::Sampled => Stepper::new(opts, plant.state_names()),
-        Mode::Continuous => Stepper::new(opts, [plant.state_names(), controller.state_names()].concat()),
+        Mode::Sampled => Stepper::new(opts, plant.state_names(), false),
+        Mode::Continuous => Stepper::new(opts, [plant.state_names(), controller.state_names()].concat(), !controller.clamps_state()),
+    };
+    stepper.start(0.0, &y, n_samples as f64 * opts.period);
+    // the controller states clamped to their bounds; whether that changed them
+    let mut xc_before = vec![0.0; nxc];
+    let mut project = |y: &mut [f64]| -> bool {
+        xc_before.copy_from_slice(&y[ns..]);
+        controller.project_state(&mut y[ns..]);
+        xc_before.iter().zip(&y[ns..]).any(|(a, b)| a.to_bits() != b.to_bits())
     };
     sample_loop(n_samples, opts.period, tr, progress, |k, t, tr| {
-        if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {
-            return Ok(Err(e));
+        let record = k % opts.record_every == 0;
+        // continuous mode needs the input only for the record (the right-hand side computes its own)
+        if record || opts.mode == Mode::Sampled {
+            if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {
+                return Ok(Err(e));
+            }
         }
-        if k % opts.record_every == 0 {
+        if record {
             tr.record(plant, controller, t, &y, &u[..nc])?;
         }
         if k == n_samples {
@@ -404,9 +440,11 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
                 let sys = Held { plant, u: &u[..nc] };
                 xc_step.and_then(|_| stepper.advance(&sys, t, t1, &mut y[..ns], true))
             }
-            Mode::Continuous => stepper.advance(&closed, t, t1, &mut y, false),
+            Mode::Continuous => stepper.advance_continuous(&closed, t, t1, &mut y, &mut project),
         };
-        controller.project_state(&mut y[ns..]);
+        if opts.mode == Mode::Sampled {
+            controller.project_state(&mut y[ns..]);
+        }
         Ok(advanced.and_then(|_| match y.iter().position(|v| !v.is_finite()) {
             Some(i) => {
                 let name = if i < ns { plant.state_names()[i].clone() } else { controller.state_names()[i - ns].clone() };

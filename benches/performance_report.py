@@ -1,0 +1,281 @@
+"""Performance report: work-precision diagrams, throughput against the targets, and where one
+closed-loop right-hand side spends its time (a benchmark script, not a test).
+
+    python benches/performance_report.py --out docs [--baseline REV] [--quick]
+
+Writes ``<out>/performance.md`` and ``<out>/figures/performance/work_precision.png``; every number
+in the text is computed here, in this run (the machines are noisy: read ratios within one run).
+
+* **Work precision** (R13 and R15 continuous, R15 sampled at 1 kHz): each integrator at a range of
+  tolerances (rk4: steps), against a tight reference (dopri5, rtol 1e-11, atol 1e-13). The error
+  is the largest position error ‖(x, y) − (x, y)_ref‖ over the recorded samples; the accuracy
+  criterion of the scenarios is that the metrics ``max_position_error_mm`` and the final position
+  error both lie within 1 % of the reference's. The wall time is the whole ``cohydra.run`` call
+  (best of ``--repeats``).
+* **Throughput**: the shipped scenarios as a ratio to real time, Python's share of a sampled run,
+  and the Monte-Carlo parallel efficiency (2 workers / 1 worker, the embedded batch).
+* **Where the time goes**: the criterion group ``rhs split`` of ``cargo bench --bench plant``.
+* **Baseline** (``--baseline REV``): the same throughput runs with the package built from REV in a
+  virtual environment of its own under ``target/perf-baseline`` (built once, reused), and its
+  criterion figures of the plant derivative and the DSC update, in this same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+REF = {"simulation.integrator": "dopri5", "simulation.rtol": 1e-11, "simulation.atol": 1e-13}
+TOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+#: (case label, scenario, changes): the three cases of the diagrams.
+CASES = (("R13 continuous", "R13", {}), ("R15 continuous", "R15", {}),
+         ("R15 sampled 1 kHz", "R15", {"simulation.mode": "sampled"}))
+CRITERION_1PCT = 0.01
+
+
+def _best_run(sc: Any, repeats: int) -> tuple[Any, float]:
+    import cohydra
+
+    best, res = math.inf, None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        res = cohydra.run(sc, progress=False)
+        _ = res.metrics
+        best = min(best, time.perf_counter() - start)
+    return res, best
+
+
+def _final_mm(m: dict[str, Any]) -> float:
+    return 1e3 * math.hypot(m["final_abs_error"]["x"], m["final_abs_error"]["y"])
+
+
+def methods(sampled: bool, quick: bool) -> list[tuple[str, str, dict[str, Any]]]:
+    """(method, setting label, changes) of one diagram."""
+    tols = TOLS[1:5] if quick else TOLS
+    out = []
+    if sampled:
+        for dt in (1e-3, 5e-4, 2e-4, 1e-4):
+            out.append(("rk4", f"dt {dt:g}", {"simulation.integrator": "rk4", "simulation.dt": dt}))
+    for name in ("dopri5", "tsit5"):
+        for tol in tols:
+            out.append((name, f"rtol {tol:g}", {"simulation.integrator": name, "simulation.rtol": tol,
+                                                "simulation.atol": tol * 1e-2}))
+    for tol in ((1e-4,) if quick else (1e-4, 1e-6)):
+        out.append(("rodas4", f"rtol {tol:g}", {"simulation.integrator": "rodas4", "simulation.rtol": tol,
+                                                "simulation.atol": tol * 1e-2}))
+    return out
+
+
+def work_precision(quick: bool, repeats: int, log: Any) -> list[dict[str, Any]]:
+    """One row per (case, method, setting): wall time, steps, error against the reference, metrics."""
+    import numpy as np
+
+    import cohydra
+
+    rows = []
+    for label, sid, changes in CASES:
+        base = cohydra.Scenario.load(sid).with_changes(changes)
+        ref, ref_wall = _best_run(base.with_changes(REF), 1)
+        rm = ref.metrics
+        ref_max, ref_final = rm["error"]["max_position_error_mm"], _final_mm(rm)
+        log(f"{label}: reference {ref_wall:.2f} s, {ref.stats['steps_accepted']} steps")
+        for method, setting, ch in methods("sampled" in label, quick):
+            res, wall = _best_run(base.with_changes(ch), repeats if method != "rodas4" else 1)
+            m = res.metrics
+            err = float(np.max(np.hypot(*(res["X"][:, :2] - ref["X"][:, :2]).T))) if len(res) == len(ref) else math.nan
+            d_max = abs(m["error"]["max_position_error_mm"] - ref_max) / ref_max
+            d_final = abs(_final_mm(m) - ref_final) / ref_final
+            rows.append({"case": label, "method": method, "setting": setting, "wall_s": wall,
+                         "real_time": m["duration"] / wall, "steps": res.stats["steps_accepted"],
+                         "rejected": res.stats["steps_rejected"], "error_m": err, "d_max": d_max,
+                         "d_final": d_final, "meets": d_max <= CRITERION_1PCT and d_final <= CRITERION_1PCT,
+                         "stopped": bool(m.get("stopped"))})
+            log(f"  {method:7s} {setting:11s} {wall:7.3f} s  {rows[-1]['real_time']:6.0f}x  err {err:.2e} m  "
+                f"Δmax {100 * d_max:.3f} %  Δfinal {100 * d_final:.3f} %")
+    return rows
+
+
+def shipped(repeats: int) -> list[dict[str, Any]]:
+    """The whole call of the shipped R13, R15 (continuous) and R15 sampled at 1 kHz, and Python's share."""
+    import cohydra
+
+    out = []
+    cohydra.run("R13", progress=False, duration=0.1)  # warm: imports and caches
+    for label, sid, changes in CASES:
+        res, wall = _best_run(cohydra.Scenario.load(sid).with_changes(changes), repeats)
+        out.append({"case": label, "integrator": res.info["scenario"]["simulation"]["integrator"],
+                    "wall_s": wall, "core_s": res.wall_time, "real_time": res.metrics["duration"] / wall,
+                    "python_share": (wall - res.wall_time) / wall})
+    return out
+
+
+def montecarlo_efficiency(samples: int) -> dict[str, float]:
+    """Embedded batch: R13 for 0.3 s with the payload varied, 1 and 2 workers, samples per second."""
+    import cohydra
+
+    kw = {"samples": samples, "seed": 3, "progress": False, "duration": 0.3, "vary": {"plant.object.mass": "±20%"}}
+    cohydra.montecarlo("R13", **{**kw, "samples": 4})
+    rates = {}
+    for workers in (1, 2):
+        start = time.perf_counter()
+        cohydra.montecarlo("R13", workers=workers, **kw)
+        rates[workers] = samples / (time.perf_counter() - start)
+    return {"rate_1": rates[1], "rate_2": rates[2], "efficiency": rates[2] / rates[1]}
+
+
+_CRIT = re.compile(r"^(?P<name>\S.*?)\s*\n?\s*time:\s*\[(?P<lo>[\d.]+) (?P<ulo>\S+) (?P<mid>[\d.]+) (?P<umid>\S+)", re.M)
+_UNIT = {"ns": 1e-9, "µs": 1e-6, "us": 1e-6, "ms": 1e-3, "s": 1.0}
+
+
+def criterion(cwd: Path, pattern: str) -> dict[str, float]:
+    """Median times (s) of the criterion benchmarks matching ``pattern``, run in ``cwd``."""
+    proc = subprocess.run(["cargo", "bench", "--bench", "plant", "--", pattern], cwd=cwd, capture_output=True,
+                          text=True, check=True)
+    return {m["name"].strip(): float(m["mid"]) * _UNIT[m["umid"]] for m in _CRIT.finditer(proc.stdout)}
+
+
+def baseline_python(rev: str) -> Path:
+    """A virtual environment with the package built from ``rev`` (built once under target/perf-baseline)."""
+    base = ROOT / "target" / "perf-baseline" / rev
+    py = base / "venv" / "bin" / "python"
+    if py.exists():
+        return py
+    src = base / "src"
+    if not src.exists():
+        subprocess.run(["git", "worktree", "add", "--detach", str(src), rev], cwd=ROOT, check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(base / "venv")], check=True)
+    subprocess.run([str(py), "-m", "pip", "install", "-q", str(src)], check=True,
+                   env={**os.environ, "CARGO_TARGET_DIR": str(base / "target")})
+    return py
+
+
+def run_baseline(rev: str, repeats: int) -> dict[str, Any]:
+    """The throughput runs of :func:`shipped` with the baseline's package (a subprocess in its venv)."""
+    py = baseline_python(rev)
+    code = (f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import performance_report as p; "
+            f"print(json.dumps(p.shipped({repeats})))")
+    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, check=True, cwd="/")
+    return {"shipped": json.loads(proc.stdout.strip().splitlines()[-1]),
+            "criterion": criterion(ROOT / "target" / "perf-baseline" / rev / "src", "derivative/2 robots/lugre$|controller/7 DSC update$")}
+
+
+def figure(rows: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = list(dict.fromkeys(r["case"] for r in rows))
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.2), squeeze=False)
+    for ax, case in zip(axes[0], cases):
+        for method in dict.fromkeys(r["method"] for r in rows if r["case"] == case):
+            pts = [r for r in rows if r["case"] == case and r["method"] == method and math.isfinite(r["error_m"])]
+            if not pts:
+                continue
+            line, = ax.loglog([r["wall_s"] for r in pts], [max(r["error_m"], 1e-16) for r in pts], "o-", label=method)
+            for r in pts:
+                if r["meets"]:
+                    ax.plot(r["wall_s"], max(r["error_m"], 1e-16), "o", mfc="none", mec="k", ms=10)
+        ax.set(title=case, xlabel="wall time of the whole call (s)", ylabel="max position error vs reference (m)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.suptitle("Work precision (circled: metrics within 1 % of the reference)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def fastest_meeting(rows: list[dict[str, Any]], case: str) -> dict[str, Any] | None:
+    ok = [r for r in rows if r["case"] == case and r["meets"] and not r["stopped"]]
+    return min(ok, key=lambda r: r["wall_s"]) if ok else None
+
+
+def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str, float], split: dict[str, float],
+             base: dict[str, Any] | None, rev: str | None, crit_now: dict[str, float], figdir: str) -> str:
+    L = ["# Performance", "",
+         "Generated by `python benches/performance_report.py --out docs` on one machine in one run; "
+         "the machines are noisy, so compare ratios within this page. Every number below is computed by the script.", ""]
+    L += ["## Throughput of the shipped scenarios", "",
+          "| case | integrator | whole call (s) | core loop (s) | real-time factor | Python's share |", "|---|---|---|---|---|---|"]
+    for r in ship:
+        L.append(f"| {r['case']} | {r['integrator']} | {r['wall_s']:.3f} | {r['core_s']:.3f} | {r['real_time']:.0f}x | "
+                 f"{100 * r['python_share']:.1f} % |")
+    if base:
+        L += ["", f"The same runs with the package built from `{rev}` (the baseline), in this run:", "",
+              "| case | baseline whole call (s) | real-time factor | now / baseline speed-up |", "|---|---|---|---|"]
+        for b, r in zip(base["shipped"], ship):
+            L.append(f"| {b['case']} | {b['wall_s']:.3f} | {b['real_time']:.0f}x | {b['wall_s'] / r['wall_s']:.2f}x |")
+    L += ["", f"Monte-Carlo, embedded batch (R13 for 0.3 s, payload varied): {mc['rate_1']:.1f} samples/s on one worker, "
+          f"{mc['rate_2']:.1f} on two: a 2-worker efficiency of {mc['efficiency']:.2f}x.", ""]
+    L += ["## Work-precision diagrams", "",
+          f"![work precision]({figdir}/work_precision.png)", "",
+          "Error: the largest position error against the reference over the recorded samples. "
+          "Accuracy criterion: the run's maximum and final position errors within 1 % of the reference's.", ""]
+    for case in dict.fromkeys(r["case"] for r in wp):
+        best = fastest_meeting(wp, case)
+        L += [f"### {case}", "", "| method | setting | wall (s) | real-time factor | steps (rejected) | error (m) | Δ max error | Δ final error | meets 1 % |",
+              "|---|---|---|---|---|---|---|---|---|"]
+        for r in (r for r in wp if r["case"] == case):
+            L.append(f"| {r['method']} | {r['setting']} | {r['wall_s']:.3f} | {r['real_time']:.0f}x | {r['steps']} ({r['rejected']}) | "
+                     f"{r['error_m']:.2e} | {100 * r['d_max']:.3f} % | {100 * r['d_final']:.3f} % | {'yes' if r['meets'] else 'no'} |")
+        L += ["", (f"Fastest setting that meets the criterion: {best['method']} {best['setting']} "
+                   f"({best['wall_s']:.3f} s, {best['real_time']:.0f}x real time)." if best else
+                   "No setting tried meets the criterion."), ""]
+    L += ["## Where one closed-loop right-hand side goes", "",
+          "`cargo bench --bench plant -- \"rhs split\"` (R15: 2 robots, LuGre, DSC with K_int 3; median of criterion):", "",
+          "| part | time (µs) |", "|---|---|"]
+    for name, t in split.items():
+        L.append(f"| {name.split('/', 1)[-1]} | {t * 1e6:.3f} |")
+    one = next((t for n, t in split.items() if "one pass" in n), None)
+    two = next((t for n, t in split.items() if "measure then derive" in n), None)
+    if one and two:
+        L += ["", f"One pass (the measurement and ẋ share the robot terms and M's factorization) takes "
+              f"{one * 1e6:.2f} µs against {two * 1e6:.2f} µs measured-then-derived: {two / one:.2f}x."]
+    if base:
+        L += ["", "Criterion, this run, now against the baseline:", "", "| benchmark | baseline (µs) | now (µs) | speed-up |", "|---|---|---|---|"]
+        for name, t0 in base["criterion"].items():
+            t1 = crit_now.get(name)
+            if t1:
+                L.append(f"| {name} | {t0 * 1e6:.3f} | {t1 * 1e6:.3f} | {t0 / t1:.2f}x |")
+    return "\n".join(L) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "docs")
+    ap.add_argument("--baseline", default=None, help="a git revision to measure in the same run")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--samples", type=int, default=64, help="Monte-Carlo samples per worker count")
+    ap.add_argument("--quick", action="store_true", help="fewer tolerances (a smoke run)")
+    args = ap.parse_args()
+    log = lambda s: print(s, flush=True)  # noqa: E731
+    wp = work_precision(args.quick, args.repeats, log)
+    ship = shipped(args.repeats)
+    log(json.dumps(ship, indent=1))
+    mc = montecarlo_efficiency(args.samples)
+    log(json.dumps(mc))
+    split = criterion(ROOT, "rhs split")
+    crit_now = criterion(ROOT, "derivative/2 robots/lugre$|controller/7 DSC update$")
+    base = run_baseline(args.baseline, args.repeats) if args.baseline else None
+    figdir = args.out / "figures" / "performance"
+    figure(wp, figdir / "work_precision.png")
+    text = markdown(wp, ship, mc, split, base, args.baseline, crit_now, "figures/performance")
+    (args.out / "performance.md").write_text(text, encoding="utf-8")
+    (figdir / "performance.json").write_text(json.dumps({"work_precision": wp, "shipped": ship, "montecarlo": mc,
+                                                         "rhs_split": split, "criterion": crit_now, "baseline": base},
+                                                        indent=1, default=str))
+    log(f"wrote {args.out / 'performance.md'}")
+
+
+if __name__ == "__main__":
+    main()
