@@ -107,9 +107,9 @@ def test_r8_thesis_gains_are_stable_with_lugre_friction() -> None:
 
 
 def test_r4_symmetric_run_with_thesis_gains_leaves_the_equilibrium_with_long_steps() -> None:
-    # The other side of ss.SYMMETRIC: with the default continuous steps (up to 20 ms) rounding breaks the
-    # mirror symmetry and the unstable antisymmetric mode grows (measured: e_x leaves 0 near 50 s, the run
-    # stops out of reach at 57 s). If this ever converges, the pin in ss.SYMMETRIC is no longer needed.
+    # The other side of ss.SYMMETRIC: with the default continuous steps (up to 5 ms) rounding breaks the
+    # mirror symmetry and the unstable antisymmetric mode grows (measured: e_x leaves 0 near 63 s, the run
+    # stops out of reach at 70 s). If this ever converges, the pin in ss.SYMMETRIC is no longer needed.
     res = cohydra.run("R4", progress=False, k_p=12.0, gamma=0.01, k_f=40.0, duration=120.0)
     assert not ss._outcome(res)["converged"]
     assert np.max(np.abs(res["e"][:, 0])) > 1e-3

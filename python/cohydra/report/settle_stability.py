@@ -207,8 +207,9 @@ def _outcome(res: SimResult, t: float | None = None) -> dict[str, Any]:
 #: Steps of at most one period for the runs on the exactly symmetric target. With the thesis gains the
 #: lifted equilibrium has an unstable antisymmetric mode (+5.28 1/s, x and ψ): a symmetric run stays
 #: on it only while the integration keeps the mirror symmetry exact. With the continuous-mode default
-#: of steps up to 20 ms, rounding breaks it (R4: e_x leaves 0 at t ≈ 50 s and the run diverges at
-#: 57 s; tsit5 at 0.4 s); with steps of at most 1 ms it stays exact, as the analysis assumes.
+#: of steps up to 5 ms, rounding breaks it (R4: e_x leaves 0 at t ≈ 63 s and the run stops out of
+#: reach at 70 s; with 20 ms at 50 and 57 s); with steps of at most 1 ms it stays exact, as the
+#: analysis assumes.
 SYMMETRIC: dict[str, Any] = {"h_max": 1e-3}
 
 

@@ -310,9 +310,11 @@ pub struct SimulationTable {
 }
 
 /// The largest step of dopri5 and tsit5 in continuous mode unless `h_max` is given (s). Their steps
-/// are chosen by the error control (R13 and R15 at rtol 1e-6 average 4 and 3 ms); the bound only
-/// keeps a quiet stretch from being crossed in one step that could pass over a short event.
-pub const DEFAULT_CONTINUOUS_H_MAX: f64 = 0.02;
+/// are chosen by the error control (R13 and R15 at rtol 1e-6 average 4 and 3 ms, with the same step
+/// counts under a bound of 5 or 20 ms); the bound keeps a step from crossing a contact event whole:
+/// R1t's limit cycle with touch-downs collapsed below h_min at t = 27.3 s with 20 ms and runs to the
+/// end with 5 or 10 ms.
+pub const DEFAULT_CONTINUOUS_H_MAX: f64 = 0.005;
 
 impl SimulationTable {
     /// `h_max`, or its default for the mode.
