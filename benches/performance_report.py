@@ -7,7 +7,7 @@ Writes ``<out>/performance.md`` and ``<out>/figures/performance/work_precision.p
 in the text is computed here, in this run (the machines are noisy: read ratios within one run).
 
 * **Work precision** (R13 and R15 continuous, R15 sampled at 1 kHz): each integrator at a range of
-  tolerances (rk4: steps), against a tight reference (dopri5, rtol 1e-11, atol 1e-13). The error
+  tolerances (rk4: steps), against a tight reference (dopri5, rtol 1e-10, atol 1e-12). The error
   is the largest position error ‖(x, y) − (x, y)_ref‖ over the recorded samples; the accuracy
   criterion of the scenarios is that the metrics ``max_position_error_mm`` and the final position
   error both lie within 1 % of the reference's. The wall time is the whole ``cohydra.run`` call
@@ -34,10 +34,14 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
-REF = {"simulation.integrator": "dopri5", "simulation.rtol": 1e-11, "simulation.atol": 1e-13}
+#: The reference: dopri5 at rtol 1e-10, atol 1e-12, with no step budget per period.
+REF = {"simulation.integrator": "dopri5", "simulation.rtol": 1e-10, "simulation.atol": 1e-12,
+       "simulation.max_steps_per_period": 0}
 TOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 #: (case label, scenario, changes): the three cases of the diagrams.
-CASES = (("R13 continuous", "R13", {}), ("R15 continuous", "R15", {}),
+#: R15 continuous runs 14.99 s: its sine reference ends at 15 s with a jump of the DSC's desired force,
+#: which the tight reference cannot step across (its step falls below h_min in the last nanosecond).
+CASES = (("R13 continuous", "R13", {}), ("R15 continuous", "R15", {"simulation.duration": 14.99}),
          ("R15 sampled 1 kHz", "R15", {"simulation.mode": "sampled"}))
 CRITERION_1PCT = 0.01
 
@@ -69,7 +73,7 @@ def methods(sampled: bool, quick: bool) -> list[tuple[str, str, dict[str, Any]]]
         for tol in tols:
             out.append((name, f"rtol {tol:g}", {"simulation.integrator": name, "simulation.rtol": tol,
                                                 "simulation.atol": tol * 1e-2}))
-    for tol in ((1e-4,) if quick else (1e-4, 1e-6)):
+    for tol in (1e-4,):  # one setting: each step costs an exact Jacobian (tens of seconds on R15)
         out.append(("rodas4", f"rtol {tol:g}", {"simulation.integrator": "rodas4", "simulation.rtol": tol,
                                                 "simulation.atol": tol * 1e-2}))
     return out
@@ -86,12 +90,16 @@ def work_precision(quick: bool, repeats: int, log: Any) -> list[dict[str, Any]]:
         base = cohydra.Scenario.load(sid).with_changes(changes)
         ref, ref_wall = _best_run(base.with_changes(REF), 1)
         rm = ref.metrics
+        if rm.get("stopped"):
+            raise RuntimeError(f"{label}: the reference stopped: {rm['stopped']}")
         ref_max, ref_final = rm["error"]["max_position_error_mm"], _final_mm(rm)
         log(f"{label}: reference {ref_wall:.2f} s, {ref.stats['steps_accepted']} steps")
         for method, setting, ch in methods("sampled" in label, quick):
             res, wall = _best_run(base.with_changes(ch), repeats if method != "rodas4" else 1)
             m = res.metrics
-            err = float(np.max(np.hypot(*(res["X"][:, :2] - ref["X"][:, :2]).T))) if len(res) == len(ref) else math.nan
+            # a run that stopped early has fewer samples: its error is over the samples it has
+            n = min(len(res), len(ref))
+            err = float(np.max(np.hypot(*(res["X"][:n, :2] - ref["X"][:n, :2]).T)))
             d_max = abs(m["error"]["max_position_error_mm"] - ref_max) / ref_max
             d_final = abs(_final_mm(m) - ref_final) / ref_final
             rows.append({"case": label, "method": method, "setting": setting, "wall_s": wall,
@@ -111,7 +119,8 @@ def shipped(repeats: int) -> list[dict[str, Any]]:
     out = []
     cohydra.run("R13", progress=False, duration=0.1)  # warm: imports and caches
     for label, sid, changes in CASES:
-        res, wall = _best_run(cohydra.Scenario.load(sid).with_changes(changes), repeats)
+        shipped_changes = {k: v for k, v in changes.items() if k != "simulation.duration"}  # as shipped: 15 s
+        res, wall = _best_run(cohydra.Scenario.load(sid).with_changes(shipped_changes), repeats)
         out.append({"case": label, "integrator": res.info["scenario"]["simulation"]["integrator"],
                     "wall_s": wall, "core_s": res.wall_time, "real_time": res.metrics["duration"] / wall,
                     "python_share": (wall - res.wall_time) / wall})

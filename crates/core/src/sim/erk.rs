@@ -614,6 +614,29 @@ mod tests {
         }
     }
 
+    /// With h_min at 1e-20 and no step budget, a step collapse late in a run ends at the resolution of
+    /// t (16 ulp) instead of crawling: λ = 1e13 needs steps of ~3e-13 s, below 16 ulp of t = 1000 s.
+    #[test]
+    fn a_step_below_the_resolution_of_t_ends_the_call() {
+        for dense in [false, true] {
+            let mut m = Erk54::dopri5(2, 1e-6, 1e-9, 1e-3);
+            m.control.limits.h_min = 1e-20;
+            m.control.limits.max_steps_per_period = 0;
+            let mut y = [1.0, 1.0];
+            let got = if dense {
+                m.dense_start(1000.0, &[1.0, 1.0], 1001.0);
+                m.dense_advance(&Stiff(1e13), 1000.001, &mut y, &mut |_| false)
+            } else {
+                m.integrate(&Stiff(1e13), 1000.0, 1000.001, &mut y)
+            };
+            match got {
+                Err(Error::StepLimit { message, .. }) => assert!(message.contains("resolution of t"), "{message}"),
+                other => panic!("{other:?}"),
+            }
+            assert!(m.control.n_accepted + m.control.n_rejected < 1000);
+        }
+    }
+
     #[test]
     fn dopri5_continues_across_calls() {
         let w = 2.0;

@@ -68,12 +68,18 @@ impl StepControl {
         }
     }
 
-    /// A rejected step at `t` retries with `h_new`; [`Error::StepLimit`] when that is below `h_min`.
+    /// A rejected step at `t` retries with `h_new`; [`Error::StepLimit`] when that is below `h_min`,
+    /// or below 16 ulp of `t` (a step that t + h cannot resolve makes no progress: with `h_min` at
+    /// its smallest, 1e-15 s, that floor is what ends the call late in a long run).
     pub fn rejected(&mut self, t: f64, h_new: f64) -> Result<()> {
         self.n_rejected += 1;
         self.h = h_new;
         if h_new < self.limits.h_min {
             return Err(self.limit(t, format!("step size {h_new:.3e} s below h_min ({:.3e} s)", self.limits.h_min)));
+        }
+        let floor = 16.0 * f64::EPSILON * t.abs();
+        if h_new < floor {
+            return Err(self.limit(t, format!("step size {h_new:.3e} s below the resolution of t = {t} s ({floor:.3e} s)")));
         }
         Ok(())
     }
