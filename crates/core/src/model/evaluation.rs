@@ -34,37 +34,58 @@ pub struct PlantEval<T: RealField + Copy> {
     pub xdd: Vector3<T>,
 }
 
+impl<T: RealField + Copy> PlantEval<T> {
+    fn zeros() -> Self {
+        let z = T::zero();
+        PlantEval {
+            terms: [RobotTerms::zeros(); MAX_ROBOTS],
+            cyl: [CylinderTerms { x: z, jbar: z, xd: z, force: z, f_fr: z, zd: z }; MAX_CYL],
+            tau: [Vector3::zeros(); MAX_ROBOTS],
+            xdd: Vector3::zeros(),
+        }
+    }
+}
+
 impl Plant {
     /// The input-independent part of the right-hand side at state `x` (unchecked lengths).
     #[inline]
     pub fn evaluate<T: RealField + Copy>(&self, x: &[T]) -> Result<PlantEval<T>> {
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        let terms = self.robot_terms(&pose, &vel)?;
-        self.evaluate_from_terms(x, terms)
+        // the robot terms are written into the evaluation in place (the struct is a few KiB: moving it
+        // through helpers cost a sixth of a derivative)
+        let mut ev = PlantEval { terms: self.robot_terms(&pose, &vel)?, ..PlantEval::zeros() };
+        self.complete(x, &mut ev)?;
+        Ok(ev)
     }
 
     /// [`Plant::evaluate`] with the robot terms at (X, Ẋ) already computed.
     #[inline]
-    pub fn evaluate_from_terms<T: RealField + Copy>(&self, x: &[T], terms: [RobotTerms<T>; MAX_ROBOTS]) -> Result<PlantEval<T>> {
+    pub fn evaluate_from_terms<T: RealField + Copy>(&self, x: &[T], terms: &[RobotTerms<T>; MAX_ROBOTS]) -> Result<PlantEval<T>> {
+        let mut ev = PlantEval { terms: *terms, ..PlantEval::zeros() };
+        self.complete(x, &mut ev)?;
+        Ok(ev)
+    }
+
+    /// Cylinder terms, joint torques and Ẍ of an evaluation whose robot terms are set.
+    #[inline]
+    fn complete<T: RealField + Copy>(&self, x: &[T], ev: &mut PlantEval<T>) -> Result<()> {
         let n = self.n_robots();
-        let chain = assemble(&terms[..n], self.object.mass_matrix(), self.object.gravity());
-        let mut cyl = [CylinderTerms { x: T::zero(), jbar: T::zero(), xd: T::zero(), force: T::zero(), f_fr: T::zero(), zd: T::zero() }; MAX_CYL];
-        let mut tau = [Vector3::zeros(); MAX_ROBOTS];
+        let chain = assemble(&ev.terms[..n], self.object.mass_matrix(), self.object.gravity());
         let mut gen = Vector3::zeros();
         for (i, r) in self.robots.iter().enumerate() {
-            let t = &terms[i];
+            let t = &ev.terms[i];
             for j in 0..3 {
                 let k = 3 * i + j;
-                cyl[k] = self.cylinder(&r.actuators[j], k, t, j, x);
-                tau[i][j] = cyl[k].jbar * (cyl[k].force - cyl[k].f_fr);
+                ev.cyl[k] = self.cylinder(&r.actuators[j], k, t, j, x);
+                ev.tau[i][j] = ev.cyl[k].jbar * (ev.cyl[k].force - ev.cyl[k].f_fr);
             }
-            gen += t.a.transpose() * tau[i];
+            gen += t.a.transpose() * ev.tau[i];
         }
         let f_env = Vector3::new(T::zero(), self.ground.force(x[1], x[4]), T::zero());
         let rhs = gen + f_env - chain.d_xd - chain.g;
-        let xdd = chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs);
-        Ok(PlantEval { terms, cyl, tau, xdd })
+        ev.xdd = chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs);
+        Ok(())
     }
 
     /// ẋ = f(x, u) from the evaluation `ev` at `x` (unchecked lengths): pose rates, Ẍ, the

@@ -348,7 +348,7 @@ impl Plant {
     /// recomputing the kinematics): the equations of `derivative_t` and
     /// `outputs`, checked against them in `tests/measurement.rs`.
     pub fn accel_and_contacts_from_terms<T: RealField + Copy>(&self, x: &[T], terms: &[RobotTerms<T>; MAX_ROBOTS]) -> Result<(Vector3<T>, [Vector3<T>; MAX_ROBOTS])> {
-        let ev = self.evaluate_from_terms(x, *terms)?;
+        let ev = self.evaluate_from_terms(x, terms)?;
         Ok((ev.xdd, self.contact_forces_from(&ev)))
     }
 

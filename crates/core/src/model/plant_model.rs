@@ -134,7 +134,7 @@ impl<T: RealField + Copy> Measurement<T> {
         let vel = Vector3::new(x[3], x[4], x[5]);
         let terms = plant.robot_terms(&pose, &vel)?;
         if with_forces || with_acc {
-            let ev = plant.evaluate_from_terms(x, terms)?;
+            let ev = plant.evaluate_from_terms(x, &terms)?;
             Ok(Self::from_eval(plant, t, x, &ev, with_forces, with_acc))
         } else {
             Ok(Self::from_terms(plant, t, x, &terms, None, None))
