@@ -179,20 +179,26 @@ impl Erk54 {
             (h, last) = self.control.begin_step(t, t1, &mut in_call)?;
             let (err, ok) = self.try_step(sys, t, y, h)?;
             if ok {
-                // PI controller (β = 0.04), Hairer's dopri5 constants
-                let fac = (err.powf(0.17) / self.err_prev.powf(0.04) / 0.9).clamp(0.2, 10.0);
-                self.err_prev = err.max(1e-4);
+                let fac = self.accept_factor(err);
                 t += h;
                 y.copy_from_slice(&self.y1);
                 self.k.swap(0, 6);
                 self.control.accepted(h / fac, last);
             } else {
                 last = false;
-                let fac = (err.powf(0.2) / 0.9).clamp(1.0, 5.0);
+                let fac = reject_factor(err);
                 self.control.rejected(t, h / fac)?;
             }
         }
         Ok(())
+    }
+
+    /// The step divisor after an accepted step with error norm `err`: a PI controller (β = 0.04),
+    /// Hairer's dopri5 constants; remembers `err` for the next step.
+    fn accept_factor(&mut self, err: f64) -> f64 {
+        let fac = (err.powf(0.17) / self.err_prev.powf(0.04) / 0.9).clamp(0.2, 10.0);
+        self.err_prev = err.max(1e-4);
+        fac
     }
 
     /// Dense mode: the integrator starts at (t0, y0) and will not step past `t_end`.
@@ -230,8 +236,7 @@ impl Erk54 {
             self.dense.y = y0;
             let (err, ok) = tried?;
             if ok {
-                let fac = (err.powf(0.17) / self.err_prev.powf(0.04) / 0.9).clamp(0.2, 10.0);
-                self.err_prev = err.max(1e-4);
+                let fac = self.accept_factor(err);
                 std::mem::swap(&mut self.dense.y_prev, &mut self.dense.y);
                 self.dense.y.copy_from_slice(&self.y1);
                 self.dense.t = t + h;
@@ -244,7 +249,7 @@ impl Erk54 {
                     self.fsal_valid = true;
                 }
             } else {
-                let fac = (err.powf(0.2) / 0.9).clamp(1.0, 5.0);
+                let fac = reject_factor(err);
                 self.control.rejected(t, h / fac)?;
             }
         }
@@ -308,6 +313,11 @@ impl Erk54 {
         let err = self.control.error_norm(y, &self.y1, e);
         Ok((err, err.is_finite() && err <= 1.0))
     }
+}
+
+/// The step divisor after a rejected step with error norm `err`.
+fn reject_factor(err: f64) -> f64 {
+    (err.powf(0.2) / 0.9).clamp(1.0, 5.0)
 }
 
 /// Weights of a fourth-order continuous extension of a 7-stage 5(4) pair, derived from its
