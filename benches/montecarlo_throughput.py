@@ -75,9 +75,10 @@ def main() -> None:
     print(f"varied: {VARY}")
 
     spec = build_spec(sc.with_changes({"simulation.duration": duration}), VARY, None, 1, args.samples, None)
+    spec.job_template()  # once per study
     t0 = time.perf_counter()
     for i in range(args.samples):
-        spec.job(spec.scenario_for(i))
+        spec.sample_job(i, spec.params(i))
     prep = (time.perf_counter() - t0) / args.samples
 
     cohydra.montecarlo(sc, samples=2, vary=VARY, seed=0, workers=1, duration=duration, progress=False)  # warm-up

@@ -127,18 +127,44 @@ def shipped(repeats: int) -> list[dict[str, Any]]:
     return out
 
 
-def montecarlo_efficiency(samples: int) -> dict[str, float]:
-    """Embedded batch: R13 for 0.3 s with the payload varied, 1 and 2 workers, samples per second."""
+def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, float]:
+    """R13 for 0.3 s with the payload varied: samples per second on the embedded batch with 1 and 2 workers
+    and on a Dask ``LocalCluster`` of 1 and 2 worker processes (one thread each), and the Python preparation
+    of one sample (its parameters and batch job, as the batch prepares it) against the core's mean run time."""
     import cohydra
+    from cohydra.montecarlo.spec import build_spec
 
-    kw = {"samples": samples, "seed": 3, "progress": False, "duration": 0.3, "vary": {"plant.object.mass": "±20%"}}
+    vary = {"plant.object.mass": "±20%"}
+    kw = {"samples": samples, "seed": 3, "progress": False, "duration": 0.3, "vary": vary}
     cohydra.montecarlo("R13", **{**kw, "samples": 4})
-    rates = {}
+    rates, run_s = {}, 0.0
     for workers in (1, 2):
         start = time.perf_counter()
-        cohydra.montecarlo("R13", workers=workers, **kw)
+        st = cohydra.montecarlo("R13", workers=workers, **kw)
         rates[workers] = samples / (time.perf_counter() - start)
-    return {"rate_1": rates[1], "rate_2": rates[2], "efficiency": rates[2] / rates[1]}
+        if workers == 1:
+            run_s = float(st.table["wall_time"].mean())
+    spec = build_spec(cohydra.Scenario.load("R13").with_changes({"simulation.duration": 0.3}), vary, None, 3,
+                      samples, None)
+    spec.job_template()  # built once per study, before the first sample
+    start = time.perf_counter()
+    for i in range(samples):
+        spec.sample_job(i, spec.params(i))
+    prep = (time.perf_counter() - start) / samples
+    out = {"rate_1": rates[1], "rate_2": rates[2], "efficiency": rates[2] / rates[1], "prep_s": prep,
+           "run_s": run_s, "prep_share": prep / run_s, "templated": spec.job_template() is not None}
+    if dask:
+        from distributed import Client, LocalCluster
+
+        for n in (1, 2):
+            with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+                    Client(cl) as client:
+                cohydra.montecarlo("R13", client=client, **{**kw, "samples": 2 * n})  # workers import cohydra
+                start = time.perf_counter()
+                cohydra.montecarlo("R13", client=client, **kw)
+                out[f"dask_{n}"] = samples / (time.perf_counter() - start)
+        out["dask_efficiency"] = out["dask_2"] / out["dask_1"]
+    return out
 
 
 _CRIT = re.compile(r"^(?P<name>\S.*?)\s*\n?\s*time:\s*\[(?P<lo>[\d.]+) (?P<ulo>\S+) (?P<mid>[\d.]+) (?P<umid>\S+)", re.M)
@@ -225,7 +251,14 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         for b, r in zip(base["shipped"], ship):
             L.append(f"| {b['case']} | {b['wall_s']:.3f} | {b['real_time']:.0f}x | {b['wall_s'] / r['wall_s']:.2f}x |")
     L += ["", f"Monte-Carlo, embedded batch (R13 for 0.3 s, payload varied): {mc['rate_1']:.1f} samples/s on one worker, "
-          f"{mc['rate_2']:.1f} on two: a 2-worker efficiency of {mc['efficiency']:.2f}x.", ""]
+          f"{mc['rate_2']:.1f} on two: a 2-worker efficiency of {mc['efficiency']:.2f}x."]
+    if "dask_efficiency" in mc:
+        L += ["", f"The same study on a Dask `LocalCluster` (worker processes, one thread each): {mc['dask_1']:.1f} "
+              f"samples/s on one worker, {mc['dask_2']:.1f} on two: {mc['dask_efficiency']:.2f}x."]
+    how = "the study's job template" if mc["templated"] else "the scenario of each sample"
+    L += ["", f"Python's preparation of one sample (its parameters and batch job, through {how}): "
+          f"{1e6 * mc['prep_s']:.0f} µs, {100 * mc['prep_share']:.2f} % of the core's mean run time of a sample "
+          f"({1e3 * mc['run_s']:.1f} ms).", ""]
     L += ["## Work-precision diagrams", "",
           f"![work precision]({figdir}/work_precision.png)", "",
           "Error: the largest position error against the reference over the recorded samples. "

@@ -142,10 +142,18 @@ def test_reader_survives_a_crash_at_any_point(reference, tmp_path, monkeypatch):
     pd.testing.assert_frame_equal(_frame(again), _frame(reference))
 
 
+# The study writes every finished batch of rows at once (FLUSH_SECONDS = 0) and, once k rows are on disk, its
+# progress callback blocks: the kill then always comes mid-study, however fast the samples run.
 _KILLED = """
+import threading
 import cohydra
+from cohydra.montecarlo import checkpoint as ckpt
+ckpt.FLUSH_SECONDS = 0.0
+def hold(done, total):
+    if ckpt.count_rows({dir!r}) >= {k}:
+        threading.Event().wait()
 cohydra.montecarlo("R5", samples={n}, vary={{"plant.object.mass": "uniform(60, 100)"}}, seed=21, duration=0.1,
-                   workers=1, progress=False, checkpoint={dir!r})
+                   workers=1, progress=hold, checkpoint={dir!r})
 raise SystemExit("the study finished before it was killed")
 """
 
@@ -153,10 +161,10 @@ raise SystemExit("the study finished before it was killed")
 def test_sigkill_mid_study_loses_only_the_samples_in_flight(tmp_path):
     n, k = 160, 25
     d = tmp_path / "cp"
-    proc = subprocess.Popen([sys.executable, "-c", textwrap.dedent(_KILLED.format(n=n, dir=str(d)))])
+    proc = subprocess.Popen([sys.executable, "-c", textwrap.dedent(_KILLED.format(n=n, k=k, dir=str(d)))])
     try:
         seen = 0
-        for _ in range(20_000):  # polls of the directory, not a timeout: the study writes a row every ~20 ms
+        for _ in range(20_000):  # polls of the directory, not a timeout: the study holds once k rows are written
             seen = ckpt.count_rows(d) if d.is_dir() else 0
             if seen >= k or proc.poll() is not None:
                 break

@@ -128,7 +128,14 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
             trace = res.pop("trace", None)
             if trace is not None:
                 raw[i] = trace
-            rows.append(_row(spec, i, params.pop(i), res))
+            p = params.pop(i)
+            if res["status"] == "failed" and not res["metrics"] and spec.job_template() is not None:
+                # a templated sample the core found invalid: the reason the scenario path gives (as without it)
+                try:
+                    spec.scenario_for(i, p)
+                except ConfigError as err:
+                    res = _failed(str(err))
+            rows.append(_row(spec, i, p, res))
         count.emit(rows)
 
     try:
@@ -141,7 +148,7 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
                 break
             p = spec.params(i)
             try:
-                job = spec.job(spec.scenario_for(i, p))
+                job = spec.sample_job(i, p)
             except ConfigError as err:
                 count.emit([_row(spec, i, p, _failed(str(err)))])
                 continue

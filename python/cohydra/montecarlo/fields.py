@@ -45,6 +45,12 @@ def _expand(node: Any, tokens: list[Any], prefix: list[Any], field: str) -> list
     return _expand(node[tok], rest, prefix + [tok], field)
 
 
+def field_tokens(path: str) -> list[Any]:
+    """The keys and list indices of a dotted path with concrete indices (``robots[0].alpha`` →
+    ``["robots", 0, "alpha"]``)."""
+    return [m.group(1) if m.group(1) else int(m.group(2)) for m in _FIELD_TOKEN.finditer(path)]
+
+
 def _fmt_tokens(tokens: list[Any]) -> str:
     out = ""
     for t in tokens:

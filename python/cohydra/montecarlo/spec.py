@@ -16,9 +16,24 @@ from .. import _scenario_schema as _schema
 from ..errors import ConfigError
 from ..scenario import Scenario
 from .distributions import as_number, fmt_value, parse_dist, plain
-from .fields import Field, resolve_field
+from .fields import Field, field_tokens, resolve_field
+from .template import Job, JobTemplate
 
 __all__ = ["Spec", "build_spec", "sample_seed"]
+
+
+_BASE = object()
+
+
+def _leaf(docs: list[Any], leaf: tuple[int, tuple[Any, ...]]) -> Any:
+    """The value at ``leaf`` of parsed job documents (None where the path does not exist)."""
+    node: Any = docs[leaf[0]]
+    for key in leaf[1]:
+        try:
+            node = node[key]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return node
 
 
 def sample_seed(seed: int, index: int) -> int:
@@ -48,6 +63,7 @@ class Spec:
                 data["controller"]["nominal"] = {"config": data["plant"]["config"],
                                                  "changes": copy.deepcopy(data["plant"]["changes"])}
         self.base = Scenario(data, source=scenario.source, base_dir=scenario._base_dir)
+        self._template: JobTemplate | None | bool = False  # False: not built yet
 
     # -- samples
 
@@ -72,6 +88,55 @@ class Spec:
             return self.base.with_changes(changes)
         except ConfigError as err:
             raise ConfigError(f"sample {index}: {err.message}", field=err.field) from None
+
+    def sample_job(self, index: int, params: Mapping[str, Any]) -> Job:
+        """The batch job of sample ``index`` with column values ``params``: from the study's
+        :class:`~.template.JobTemplate` where it applies, else through :meth:`scenario_for` (raises
+        ConfigError for an invalid draw; with the template the core finds it and the sample fails there)."""
+        template = self.job_template()
+        if template is not None:
+            values: list[Any] = []
+            for f in self.fields:
+                changes = f.changes(params[f.column])
+                values += [changes[path] for path, _ in f.targets]
+            job = template.job(values)
+            if job is not None:
+                return job
+        return self.job(self.scenario_for(index, params))
+
+    def job_template(self) -> JobTemplate | None:
+        """The template of this study's jobs (built on first use), or None where it does not apply: a
+        rig scenario, a field outside the plant configuration, or probes that change more than the
+        fields' own leaves."""
+        if self._template is False:
+            self._template = self._build_template()
+        return self._template  # type: ignore[return-value]
+
+    def _build_template(self) -> JobTemplate | None:
+        prefix = "plant.changes."
+        paths = [path for f in self.fields for path, _ in f.targets]
+        if getattr(self.base, "plant_kind", "planar") == "rig" or not all(p.startswith(prefix) for p in paths):
+            return None
+        leaves = [(0, tuple(field_tokens(p[len(prefix):]))) for p in paths]
+        probes: list[tuple[dict[str, Any], list[Any]]] = []
+        for f in self.fields:
+            values = f.dist.support() if f.dist is not None else [c[f.name] for c in (self.cases or [])[:4]]
+            for v in values:
+                # one field at a time, the others at their base values
+                changes = f.changes(v)
+                probes.append((changes, [changes.get(p, _BASE) for p in paths]))
+
+        base_docs = [json.loads(d) for d in self.job(self.base)]
+        flat_base = {leaf: _leaf(base_docs, leaf) for leaf in leaves}
+        full = [(ch, [flat_base[leaf] if v is _BASE else v for v, leaf in zip(vals, leaves)]) for ch, vals in probes]
+
+        def job_of(changes: dict[str, Any]) -> list[Any] | None:
+            try:
+                return [json.loads(d) for d in self.job(self.base.with_changes(changes))]
+            except ConfigError:
+                return None
+
+        return JobTemplate.build(base_docs, leaves, full, job_of)
 
     def job(self, sc: Scenario) -> tuple[str, str, str, str]:
         """The four JSON documents of a sample for ``_core.BatchRun``."""
