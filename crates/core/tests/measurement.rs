@@ -106,3 +106,57 @@ fn one_pass_right_hand_side_equals_measuring_then_differentiating() {
         }
     }
 }
+
+/// The plant, but its one-pass right-hand side always fails: the sampled loop then measures alone
+/// and lets the integrator evaluate its first stage, as it did before the measurement's evaluation
+/// was handed to the integrator.
+struct NoOnePass<'a>(&'a cohydra_core::model::Plant);
+
+impl cohydra_core::model::PlantModel for NoOnePass<'_> {
+    fn n_states(&self) -> usize { self.0.n_states() }
+    fn n_cyl(&self) -> usize { self.0.n_cyl() }
+    fn n_robots(&self) -> usize { self.0.n_robots() }
+    fn state_names(&self) -> Vec<String> { self.0.layout.names() }
+    fn check_inputs(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<()> { self.0.check_inputs(x, u) }
+    fn derivative_at(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> cohydra_core::Result<()> { self.0.derivative_t(x, u, dx) }
+    fn measure(&self, t: f64, x: &[f64], f: bool, a: bool) -> cohydra_core::Result<Measurement> { Measurement::measure_plant(self.0, t, x, f, a) }
+    fn outputs_at(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<cohydra_core::model::Outputs> { self.0.outputs(x, u) }
+    fn saturate(&self, u: f64) -> f64 { self.0.hydraulics.saturate(u) }
+    fn u_max(&self) -> f64 { self.0.hydraulics.u_max }
+    fn pose(&self, x: &[f64]) -> Vector3<f64> { Vector3::new(x[0], x[1], x[2]) }
+    fn pressure_offsets(&self) -> (usize, usize) { (self.0.layout.p_in(), self.0.layout.p_out()) }
+    fn measured_derivative(&self, t: f64, _x: &[f64], _n: (bool, bool), _u: &mut [f64], _law: &mut dyn FnMut(&Measurement, &mut [f64]) -> cohydra_core::Result<()>, _dx: &mut [f64]) -> cohydra_core::Result<()> {
+        Err(cohydra_core::Error::Simulation { t, message: "no one-pass right-hand side here".into() })
+    }
+}
+
+#[test]
+fn sampled_loop_takes_the_first_stage_from_the_measurement_bit_for_bit() {
+    // In sampled mode the measurement's evaluation of the plant at x_k also gives the integrator's first
+    // stage ẋ(x_k, u_k); the run must be the same, bit for bit, as one whose integrator evaluates it:
+    // rk4 with one and with several steps a period, dopri5, a controller with and without force sensing.
+    use cohydra_core::control::dsc::{Dsc, DscConfig};
+    use cohydra_core::control::trajectory::ReferenceConfig;
+    use cohydra_core::control::{Controller, Proportional};
+    use cohydra_core::sim::{simulate, IntegratorKind, Mode, SimOptions, XcMethod};
+    let plant = common::benchmark_with(|c| {
+        c.friction.model = FrictionModel::Lugre;
+        c.ground.enabled = false;
+    });
+    let sine = ReferenceConfig::Sine { center: [1.15, -0.40, 0.0], axis: [0.0, 1.0, 0.0], amplitudes: vec![0.1, 0.02], frequencies: vec![0.2, 1.0], periods: vec![2.0, 5.0] };
+    let dsc = Dsc::new(&plant.config, DscConfig::chapter7(sine)).unwrap();
+    assert!(dsc.needs_contact_forces());
+    let p = Proportional::new(&plant, 400.0, Vector3::new(1.15, -0.35, 0.0)).unwrap();
+    let x0 = plant.static_state(&dsc.reference.start(), &Vector3::zeros(), false).unwrap();
+    for (ctrl, name) in [(&dsc as &dyn Controller, "dsc"), (&p as &dyn Controller, "proportional")] {
+        for integrator in [IntegratorKind::Rk4 { dt: 1e-3 }, IntegratorKind::Rk4 { dt: 2.5e-4 }, IntegratorKind::Dopri5 { rtol: 1e-6, atol: 1e-8, h_max: 1e-3 }] {
+            let opts = SimOptions { duration: 0.2, period: 1e-3, integrator, record_every: 1, mode: Mode::Sampled, xc_method: XcMethod::Euler, limits: Default::default() };
+            let given = simulate(&plant, ctrl, &x0, &opts, &mut |_| true).unwrap();
+            let evaluated = simulate(&NoOnePass(&plant), ctrl, &x0, &opts, &mut |_| true).unwrap();
+            assert_eq!(given.t.len(), 201);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&given.state), bits(&evaluated.state), "{name}, {integrator:?}: plant states differ");
+            assert_eq!(bits(&given.xc), bits(&evaluated.xc), "{name}, {integrator:?}: controller states differ");
+        }
+    }
+}

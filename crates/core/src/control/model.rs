@@ -303,14 +303,15 @@ impl Mechanism for ControllerModel {
     }
     #[inline]
     fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<PlanarTerms<T>> {
-        let robots = self.plant.robot_terms(x, w)?;
-        let mut jbar = [T::zero(); MAX_CYL];
+        // built in place (the robot terms are a few KiB)
+        let mut t = PlanarTerms { robots: [RobotTerms::zeros(); MAX_ROBOTS], jbar: [T::zero(); MAX_CYL] };
+        self.plant.robot_terms_into(x, w, &mut t.robots)?;
         for i in 0..self.n() {
             for j in 0..3 {
-                jbar[3 * i + j] = robots[i].jbar[j];
+                t.jbar[3 * i + j] = t.robots[i].jbar[j];
             }
         }
-        Ok(PlanarTerms { robots, jbar })
+        Ok(t)
     }
     #[inline]
     fn ja_t<T: RealField + Copy>(&self, t: &PlanarTerms<T>, v: &Vector3<T>) -> [T; MAX_CYL] {

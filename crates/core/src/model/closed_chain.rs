@@ -52,7 +52,9 @@ pub struct RobotTerms<T: RealField + Copy> {
 }
 
 impl<T: RealField + Copy> RobotTerms<T> {
-    /// All-zero terms (placeholder in fixed-capacity arrays).
+    /// All-zero terms (placeholder in fixed-capacity arrays). Always inlined: the zeros are then seen
+    /// as such and an array of terms is cleared at once, instead of built once and copied per entry.
+    #[inline(always)]
     pub fn zeros() -> Self {
         RobotTerms {
             q: Vector3::zeros(),
@@ -138,6 +140,23 @@ pub fn robot_terms<T: RealField + Copy>(
     xd: &Vector3<T>,
     robot: usize,
 ) -> Result<RobotTerms<T>> {
+    let mut t = RobotTerms::zeros();
+    robot_terms_into(arm, dynamics, grasp, x, xd, robot, &mut t)?;
+    Ok(t)
+}
+
+/// [`robot_terms`] written into `out` in place (the terms are 90 numbers: returning them by value
+/// through a `Result` cost a copy per robot on the per-step path). `xp` and `jbar` are left as they were.
+#[inline]
+pub fn robot_terms_into<T: RealField + Copy>(
+    arm: &Arm3R,
+    dynamics: &ArmParams,
+    grasp: &Grasp,
+    x: &Vector3<T>,
+    xd: &Vector3<T>,
+    robot: usize,
+    out: &mut RobotTerms<T>,
+) -> Result<()> {
     let (pose, r, sc_phi) = grasp.end_effector_sc(x);
     let (q, trig) = arm.ik_with_trig_sc(&pose, sc_phi, robot)?;
     let j = arm.jacobian_from_trig(&trig);
@@ -159,22 +178,19 @@ pub fn robot_terms<T: RealField + Copy>(
     let (s23, c23) = diff(trig[2], trig[0]);
     let atrig = ArmTrig { c2, s2, c3, s3, c23, s23, cabs: [trig[0].1, trig[1].1, trig[2].1] };
     let th = dynamics.theta().map(c::<T>);
-    Ok(RobotTerms {
-        q,
-        qd,
-        j,
-        j_inv,
-        a,
-        adot_xd,
-        h: dynamics.inertia_matrix_theta(&th, &atrig),
-        c: dynamics.coriolis_matrix_theta(&th, &atrig, &qd),
-        g: dynamics.gravity_theta(&th, &atrig),
-        r,
-        trig: atrig,
-        link_trig: trig,
-        xp: Vector3::zeros(),
-        jbar: Vector3::zeros(),
-    })
+    out.q = q;
+    out.qd = qd;
+    out.j = j;
+    out.j_inv = j_inv;
+    out.a = a;
+    out.adot_xd = adot_xd;
+    out.h = dynamics.inertia_matrix_theta(&th, &atrig);
+    out.c = dynamics.coriolis_matrix_theta(&th, &atrig, &qd);
+    out.g = dynamics.gravity_theta(&th, &atrig);
+    out.r = r;
+    out.trig = atrig;
+    out.link_trig = trig;
+    Ok(())
 }
 
 /// Reduced dynamics terms at (X, Ẋ).

@@ -35,7 +35,9 @@ pub struct PlantEval<T: RealField + Copy> {
 }
 
 impl<T: RealField + Copy> PlantEval<T> {
-    fn zeros() -> Self {
+    /// All-zero evaluation, to be filled by [`Plant::evaluate_into`] (always inlined, as `RobotTerms::zeros`).
+    #[inline(always)]
+    pub fn zeros() -> Self {
         let z = T::zero();
         PlantEval {
             terms: [RobotTerms::zeros(); MAX_ROBOTS],
@@ -50,13 +52,20 @@ impl Plant {
     /// The input-independent part of the right-hand side at state `x` (unchecked lengths).
     #[inline]
     pub fn evaluate<T: RealField + Copy>(&self, x: &[T]) -> Result<PlantEval<T>> {
+        let mut ev = PlantEval::zeros();
+        self.evaluate_into(x, &mut ev)?;
+        Ok(ev)
+    }
+
+    /// [`Plant::evaluate`] written into `ev` in place: the per-step path keeps one evaluation on its
+    /// stack (the struct is a few KiB; returning it, and the robot terms, by value through `Result`s
+    /// was a quarter of a derivative's instructions in copies).
+    #[inline]
+    pub fn evaluate_into<T: RealField + Copy>(&self, x: &[T], ev: &mut PlantEval<T>) -> Result<()> {
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        // the robot terms are written into the evaluation in place (the struct is a few KiB: moving it
-        // through helpers cost a sixth of a derivative)
-        let mut ev = PlantEval { terms: self.robot_terms(&pose, &vel)?, ..PlantEval::zeros() };
-        self.complete(x, &mut ev)?;
-        Ok(ev)
+        self.robot_terms_into(&pose, &vel, &mut ev.terms)?;
+        self.complete(x, ev)
     }
 
     /// [`Plant::evaluate`] with the robot terms at (X, Ẋ) already computed.

@@ -12,7 +12,8 @@ use crate::config::{FrictionModel, PlantConfig};
 use crate::error::{Error, Result};
 use crate::signal::Outputs;
 use crate::model::arm::ArmParams;
-use crate::model::closed_chain::{assemble, d_matrix, robot_terms, Grasp, RobotTerms};
+use crate::model::evaluation::PlantEval;
+use crate::model::closed_chain::{assemble, d_matrix, robot_terms_into, Grasp, RobotTerms};
 use crate::model::contact::Ground;
 use crate::model::friction::{Friction, LuGre};
 use crate::model::grasp;
@@ -198,9 +199,16 @@ impl Plant {
     #[inline]
     pub fn robot_terms<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>) -> Result<[RobotTerms<T>; MAX_ROBOTS]> {
         let mut terms = [RobotTerms::zeros(); MAX_ROBOTS];
+        self.robot_terms_into(x, xd, &mut terms)?;
+        Ok(terms)
+    }
+
+    /// [`Plant::robot_terms`] written into `terms` in place (entries past the robots are left as they were).
+    #[inline]
+    pub fn robot_terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>, terms: &mut [RobotTerms<T>; MAX_ROBOTS]) -> Result<()> {
         for (i, r) in self.robots.iter().enumerate() {
-            terms[i] = robot_terms(&r.arm, &r.dynamics, &r.grasp, x, xd, i)?;
             let t = &mut terms[i];
+            robot_terms_into(&r.arm, &r.dynamics, &r.grasp, x, xd, i, t)?;
             // joint trigonometry: q1 = θ1 − θ_b, q2 and q3 from the relative-angle trig
             let (sb, cb) = r.arm.base_sc;
             let (s1, c1) = t.link_trig[0];
@@ -211,7 +219,7 @@ impl Plant {
                 t.jbar[j] = jbar;
             }
         }
-        Ok(terms)
+        Ok(())
     }
 
     /// D(X, Ẋ) as a matrix.
@@ -280,7 +288,8 @@ impl Plant {
     /// passes slices of the layout's sizes): [`Plant::evaluate`], then [`Plant::derivative_from`].
     #[inline]
     pub fn derivative_t<T: RealField + Copy>(&self, x: &[T], u: &[T], dx: &mut [T]) -> Result<()> {
-        let ev = self.evaluate(x)?;
+        let mut ev = PlantEval::zeros();
+        self.evaluate_into(x, &mut ev)?;
         self.derivative_from(x, u, &ev, dx);
         Ok(())
     }

@@ -102,7 +102,8 @@ impl PlantModel for Plant {
         (self.layout.p_in(), self.layout.p_out())
     }
     fn measured_derivative(&self, t: f64, x: &[f64], needs: (bool, bool), u: &mut [f64], law: &mut dyn FnMut(&Measurement, &mut [f64]) -> Result<()>, dx: &mut [f64]) -> Result<()> {
-        let ev = self.evaluate(x)?;
+        let mut ev = PlantEval::zeros();
+        self.evaluate_into(x, &mut ev)?;
         law(&Measurement::from_eval(self, t, x, &ev, needs.0, needs.1), u)?;
         self.derivative_from(x, u, &ev, dx);
         Ok(())

@@ -134,6 +134,18 @@ impl Erk54 {
         self.fsal_valid = false;
     }
 
+    /// The buffer of the first stage f(t0, y0) of the next [`Erk54::integrate`], for a caller that has
+    /// the rate already (the sampled loop, from the evaluation its measurement made); mark it with
+    /// [`Erk54::first_rate_given`] once written.
+    pub fn first_rate(&mut self) -> &mut [f64] {
+        &mut self.k[0]
+    }
+
+    /// The buffer of [`Erk54::first_rate`] holds f(t0, y0) of the next call.
+    pub fn first_rate_given(&mut self) {
+        self.fsal_valid = true;
+    }
+
     fn initial_step<S: System + ?Sized>(&mut self, sys: &S, t: f64, y: &[f64]) -> Result<f64> {
         // Hairer–Nørsett–Wanner's starting-step heuristic
         let n = y.len();

@@ -48,20 +48,41 @@ impl DualScratch {
 pub struct Rk4 {
     k: [Vec<f64>; 4],
     tmp: Vec<f64>,
+    /// `k[0]` holds f(t0, y0) of the next [`Rk4::integrate`] (set by [`Rk4::first_rate_given`]).
+    k1_given: bool,
 }
 
 impl Rk4 {
     /// Buffers for systems of dimension `n`.
     pub fn new(n: usize) -> Self {
-        Rk4 { k: std::array::from_fn(|_| vec![0.0; n]), tmp: vec![0.0; n] }
+        Rk4 { k: std::array::from_fn(|_| vec![0.0; n]), tmp: vec![0.0; n], k1_given: false }
+    }
+
+    /// The buffer of the first stage f(t0, y0) of the next [`Rk4::integrate`], for a caller that has
+    /// the rate already; mark it with [`Rk4::first_rate_given`] once written.
+    pub fn first_rate(&mut self) -> &mut [f64] {
+        &mut self.k[0]
+    }
+
+    /// The buffer of [`Rk4::first_rate`] holds f(t0, y0) of the next [`Rk4::integrate`] (its first
+    /// step then skips that evaluation; [`Rk4::step`] always evaluates).
+    pub fn first_rate_given(&mut self) {
+        self.k1_given = true;
     }
 
     /// One step of size `h` from (t, y), in place.
     pub fn step<S: System + ?Sized>(&mut self, sys: &S, t: f64, y: &mut [f64], h: f64) -> Result<()> {
+        self.k1_given = false;
+        self.step_inner(sys, t, y, h)
+    }
+
+    fn step_inner<S: System + ?Sized>(&mut self, sys: &S, t: f64, y: &mut [f64], h: f64) -> Result<()> {
         let n = y.len();
         let [k1, k2, k3, k4] = &mut self.k;
         let tmp = &mut self.tmp;
-        sys.rhs(t, y, k1)?;
+        if !std::mem::take(&mut self.k1_given) {
+            sys.rhs(t, y, k1)?;
+        }
         for i in 0..n {
             tmp[i] = y[i] + 0.5 * h * k1[i];
         }
@@ -86,8 +107,9 @@ impl Rk4 {
         let n = ((t1 - t0) / h_max * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = (t1 - t0) / n as f64;
         for i in 0..n {
-            self.step(sys, t0 + i as f64 * h, y, h)?;
+            self.step_inner(sys, t0 + i as f64 * h, y, h)?;
         }
+        self.k1_given = false;
         Ok(())
     }
 }

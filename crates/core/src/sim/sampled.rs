@@ -238,6 +238,17 @@ impl ClosedLoop<'_> {
         self.law(t, &y[ns..], &m, u, dxc)
     }
 
+    /// [`ClosedLoop::input`], and the plant's rate ẋ(x, u) for that input into `dx`, from the one
+    /// evaluation of the plant the measurement makes ([`PlantModel::measured_derivative`]).
+    fn input_and_rate(&self, t: f64, y: &[f64], u: &mut [f64], dxc: &mut [f64], dx: &mut [f64]) -> Result<()> {
+        let ns = self.plant.n_states();
+        self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..self.plant.n_cyl()]).map_err(|e| sim_err(t, e))?;
+        let needs = (self.controller.needs_contact_forces(), self.controller.needs_acceleration());
+        let (x, xc) = y.split_at(ns);
+        let mut law = |m: &Measurement, u: &mut [f64]| self.law(t, xc, m, u, dxc);
+        self.plant.measured_derivative(t, x, needs, u, &mut law, dx).map_err(|e| sim_err(t, e))
+    }
+
     /// The controller's saturated input and rate for the measurement `m` (a non-finite input is an error).
     #[inline]
     fn law(&self, t: f64, xc: &[f64], m: &Measurement, u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
@@ -318,6 +329,26 @@ impl Stepper {
             }
             // every call starts from a fresh Jacobian: nothing is carried but the step size
             Stepper::Rodas4(ro, names) => ro.integrate(sys, t0, t1, y).map_err(|e| named_limit(e, names, ro.control.limits.on_step_limit)),
+        }
+    }
+
+    /// The buffer of the first stage f(t0, y0) of the next [`Stepper::advance`] (rk4, dopri5, tsit5;
+    /// rodas4 evaluates its own).
+    fn first_rate(&mut self) -> Option<&mut [f64]> {
+        match self {
+            Stepper::Rk4(rk, _) => Some(rk.first_rate()),
+            Stepper::Explicit(m, _, false) => Some(m.first_rate()),
+            _ => None,
+        }
+    }
+
+    /// The buffer of [`Stepper::first_rate`] holds f(t0, y0): the next [`Stepper::advance`] (with
+    /// `fresh_rhs` false) uses it instead of evaluating the first stage.
+    fn first_rate_given(&mut self) {
+        match self {
+            Stepper::Rk4(rk, _) => rk.first_rate_given(),
+            Stepper::Explicit(m, _, false) => m.first_rate_given(),
+            _ => {}
         }
     }
 
@@ -413,8 +444,17 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
     };
     sample_loop(n_samples, opts.period, tr, progress, |k, t, tr| {
         let record = k % opts.record_every == 0;
+        // sampled mode: the evaluation of the plant the measurement makes also gives the integrator's
+        // first stage ẋ(x_k, u_k) (one derivative a period less); if that fails (say, M(X) singular at
+        // x_k), the measurement alone is made and the integrator meets the failure, as without it
+        let mut rate_given = false;
+        if opts.mode == Mode::Sampled && k < n_samples {
+            if let Some(k1) = stepper.first_rate() {
+                rate_given = closed.input_and_rate(t, &y, &mut u[..nc], &mut dxc, k1).is_ok();
+            }
+        }
         // continuous mode needs the input only for the record (the right-hand side computes its own)
-        if record || opts.mode == Mode::Sampled {
+        if !rate_given && (record || opts.mode == Mode::Sampled) {
             if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {
                 return Ok(Err(e));
             }
@@ -438,7 +478,10 @@ pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &
                     XcMethod::Rk4 => rk4_held(plant, controller, t, opts.period, &mut y, &dxc, &mut xc_stage),
                 };
                 let sys = Held { plant, u: &u[..nc] };
-                xc_step.and_then(|_| stepper.advance(&sys, t, t1, &mut y[..ns], true))
+                if rate_given {
+                    stepper.first_rate_given();
+                }
+                xc_step.and_then(|_| stepper.advance(&sys, t, t1, &mut y[..ns], !rate_given))
             }
             Mode::Continuous => stepper.advance_continuous(&closed, t, t1, &mut y, &mut project),
         };
