@@ -113,16 +113,36 @@ def work_precision(quick: bool, repeats: int, log: Any) -> list[dict[str, Any]]:
     return rows
 
 
-def shipped(repeats: int) -> list[dict[str, Any]]:
-    """The whole call of the shipped R13, R15 (continuous) and R15 sampled at 1 kHz, and Python's share."""
+#: The throughput cases: the scenario files' integrators for R13 and R15 (continuous), and R15 sampled at
+#: 1 kHz with the setting R15.toml names for sampled mode (rk4, one step a period).
+SHIPPED = (("R13 continuous", "R13", {}), ("R15 continuous", "R15", {}),
+           ("R15 sampled 1 kHz", "R15", {"simulation.mode": "sampled", "simulation.integrator": "rk4",
+                                         "simulation.dt": 1e-3}))
+
+
+#: The settings the code comparison with a baseline runs in both packages: what the scenario files named
+#: before this work (dopri5 at rtol 1e-6, which every baseline has) and rk4 for the sampled case; the
+#: files' present integrators (tsit5) are another factor, measured within this checkout.
+COMPARED = {"simulation.integrator": "dopri5", "simulation.rtol": 1e-6, "simulation.atol": 1e-8}
+
+
+def compared_cases() -> list[tuple[str, str, dict[str, Any]]]:
+    """:data:`SHIPPED` with the continuous cases at :data:`COMPARED`'s settings."""
+    return [(label, sid, changes if "simulation.integrator" in changes else {**COMPARED, **changes})
+            for label, sid, changes in SHIPPED]
+
+
+def shipped(repeats: int, cases: list[tuple[str, str, dict[str, Any]]]) -> list[dict[str, Any]]:
+    """The whole call of each case (label, scenario, changes), and Python's share of it."""
     import cohydra
 
     out = []
     cohydra.run("R13", progress=False, duration=0.1)  # warm: imports and caches
-    for label, sid, changes in CASES:
-        shipped_changes = {k: v for k, v in changes.items() if k != "simulation.duration"}  # as shipped: 15 s
-        res, wall = _best_run(cohydra.Scenario.load(sid).with_changes(shipped_changes), repeats)
-        out.append({"case": label, "integrator": res.info["scenario"]["simulation"]["integrator"],
+    for label, sid, changes in cases:
+        res, wall = _best_run(cohydra.Scenario.load(sid).with_changes(changes), repeats)
+        sim = res.info["scenario"]["simulation"]
+        setting = f"dt {sim['dt']:g}" if sim["integrator"] == "rk4" else f"rtol {sim['rtol']:g}"
+        out.append({"case": label, "integrator": f"{sim['integrator']} {setting}",
                     "wall_s": wall, "core_s": res.wall_time, "real_time": res.metrics["duration"] / wall,
                     "python_share": (wall - res.wall_time) / wall})
     return out
@@ -194,11 +214,12 @@ def baseline_python(rev: str) -> Path:
     return py
 
 
-def run_baseline(rev: str, repeats: int) -> dict[str, Any]:
-    """The throughput runs of :func:`shipped` with the baseline's package (a subprocess in its venv)."""
+def run_baseline(rev: str, repeats: int, cases: list[tuple[str, str, dict[str, Any]]]) -> dict[str, Any]:
+    """The throughput runs of :func:`shipped` (the same cases and settings) with the baseline's package
+    (a subprocess in its venv)."""
     py = baseline_python(rev)
     code = (f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import performance_report as p; "
-            f"print(json.dumps(p.shipped({repeats})))")
+            f"print(json.dumps(p.shipped({repeats}, json.loads({json.dumps(json.dumps(cases))}))))")
     proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, check=True, cwd="/")
     base = ROOT / "target" / "perf-baseline" / rev
     return {"shipped": json.loads(proc.stdout.strip().splitlines()[-1]),
@@ -279,10 +300,12 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         L.append(f"| {r['case']} | {r['integrator']} | {r['wall_s']:.3f} | {r['core_s']:.3f} | {r['real_time']:.0f}x | "
                  f"{100 * r['python_share']:.1f} % |")
     if base:
-        L += ["", f"The same runs with the package built from `{rev}` (the baseline), in this run:", "",
-              "| case | baseline whole call (s) | real-time factor | now / baseline speed-up |", "|---|---|---|---|"]
-        for b, r in zip(base["shipped"], ship):
-            L.append(f"| {b['case']} | {b['wall_s']:.3f} | {b['real_time']:.0f}x | {b['wall_s'] / r['wall_s']:.2f}x |")
+        L += ["", f"The code against the package built from `{rev}` (the baseline), in this run, both with the "
+              "same settings (the continuous cases at dopri5 rtol 1e-6, atol 1e-8, as the files named before):", "",
+              "| case | integrator | baseline whole call (s) | now (s) | now / baseline speed-up |", "|---|---|---|---|---|"]
+        for b, r in zip(base["shipped"], base["now"]):
+            L.append(f"| {b['case']} | {r['integrator']} | {b['wall_s']:.3f} | {r['wall_s']:.3f} | "
+                     f"{b['wall_s'] / r['wall_s']:.2f}x |")
     L += ["", f"Monte-Carlo, embedded batch (R13 for 0.3 s, payload varied): {mc['rate_1']:.1f} samples/s on one worker, "
           f"{mc['rate_2']:.1f} on two: a 2-worker efficiency of {mc['efficiency']:.2f}x."]
     if "dask_efficiency" in mc:
@@ -346,14 +369,17 @@ def main() -> None:
     args = ap.parse_args()
     log = lambda s: print(s, flush=True)  # noqa: E731
     wp = work_precision(args.quick, args.repeats, log)
-    ship = shipped(args.repeats)
+    ship = shipped(args.repeats, list(SHIPPED))
+    same = shipped(args.repeats, compared_cases()) if args.baseline else None
     log(json.dumps(ship, indent=1))
     mc = montecarlo_efficiency(args.samples)
     log(json.dumps(mc))
     split = criterion(ROOT, "rhs split")
     crit_now = criterion(ROOT, "derivative/2 robots/lugre$|controller/7 DSC update$")
     instr = instructions(ROOT)
-    base = run_baseline(args.baseline, args.repeats) if args.baseline else None
+    base = run_baseline(args.baseline, args.repeats, compared_cases()) if args.baseline else None
+    if base:
+        base["now"] = same
     figdir = args.out / "figures" / "performance"
     figure(wp, figdir / "work_precision.png")
     text = markdown(wp, ship, mc, split, base, args.baseline, crit_now, instr, "figures/performance")

@@ -52,6 +52,34 @@ SETTLE_MODULES: tuple[ModuleType, ...] = (settle_stability, settle_tracking, set
                                           settle_rig, settle_conventions)
 
 
+def _integrators_text() -> str:
+    """The integrators of the planar scenarios, from their files (most use one setting; the rest are named)."""
+    from ..scenario import list_scenarios, load_scenario
+
+    def g(x: float) -> str:  # 1e-4, 2.5e-4
+        mantissa, exponent = f"{float(x):.6e}".split("e")
+        return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+
+    def setting(sim: dict) -> str:
+        name = sim.get("integrator", "dopri5")
+        if name == "rk4":
+            return f"**rk4** with steps of {g(sim['dt'])} s"
+        return f"the adaptive **{name}** integrator at **rtol {g(sim['rtol'])}**, atol {g(sim['atol'])}"
+
+    by: dict[str, list[str]] = {}
+    for sid in list_scenarios():
+        sc = load_scenario(sid)
+        if sc.plant_kind == "rig" or not sid.startswith("R"):  # the thesis scenarios
+            continue
+        by.setdefault(setting(sc.simulation), []).append(sid)
+    common = max(by, key=lambda k: len(by[k]))
+    rest = [f"{', '.join(ids)}: {k}" for k, ids in by.items() if k != common]
+    if not rest:
+        return common
+    return (f"{common} ({'; '.join(rest)} — the fastest settings that meet the accuracy criterion of "
+            "[the performance report](performance.md), as their files say)")
+
+
 def _intro(ctx: Context, sections: list[Section]) -> list[str]:
     failed = [(s.sid, c) for s in sections for c in s.checks if not c.passed]
     lines = [
@@ -70,7 +98,7 @@ def _intro(ctx: Context, sections: list[Section]) -> list[str]:
         "",
         "Each scenario is the shipped TOML file (`python/cohydra/scenarios/<id>.toml`), run by `cohydra.run(id)` "
         "in **continuous mode** (controller states integrated with the plant, as the thesis's simulations were "
-        "continuous-time; SPEC §4) with the adaptive **dopri5** integrator at **rtol 1e-6**, atol 1e-8, recorded "
+        f"continuous-time; SPEC §4) with {_integrators_text()}, recorded "
         "every 10 ms. The rig scenarios R16–R19 (thesis Ch. 8, SPEC §5) are **sampled** at 1 kHz on two simulated "
         "workstations with the rig's sensors and network (RK4 plant steps of 0.1 ms), recorded every 1 ms. "
         "Conventions (SPEC §1, §4): SI units; y up; F_int = V⁺(I − W†W)F_c with positive horizontal "

@@ -117,9 +117,9 @@ def summarize(res: SimResult) -> dict[str, Any]:
 
 
 def _budgeted(sc: Scenario, steps_per_s: float) -> Scenario:
-    """``sc`` with the dopri5 step budget ``steps_per_s`` × duration (unless it sets its own)."""
+    """``sc`` with the adaptive step budget ``steps_per_s`` × duration (unless it sets its own)."""
     sim = sc.to_dict()["simulation"]
-    if sim.get("integrator") != "dopri5" or "max_steps" in sim:
+    if sim.get("integrator") not in ("dopri5", "tsit5") or "max_steps" in sim:
         return sc
     return sc.with_changes({"simulation.max_steps": int(steps_per_s * float(sim["duration"]))})
 
@@ -128,7 +128,7 @@ def guarded_runs(tasks: Sequence[tuple[Scenario | str, Mapping[str, Any] | None]
                  steps_per_s: float = STEPS_PER_S) -> list[dict[str, Any]]:
     """:func:`summarize` of each (scenario, dotted changes) task, in the order of ``tasks``.
 
-    Each dopri5 run gets the step budget ``simulation.max_steps`` = ``steps_per_s`` × duration
+    Each dopri5 or tsit5 run gets the step budget ``simulation.max_steps`` = ``steps_per_s`` × duration
     (:data:`STEPS_PER_S`, ten times what a normal run takes): a run whose step size collapses stops
     there, deterministically, and is reported as ``{"stalled": t}``, t the simulated time it reached;
     an error as ``{"error": text}``.
