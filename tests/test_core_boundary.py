@@ -87,12 +87,20 @@ def test_the_metrics_come_with_the_run(counted: collections.Counter[str], scenar
 
 @pytest.mark.parametrize("scenario", ["R1", "R15", "R17"])
 def test_a_scenario_is_validated_in_one_call(counted: collections.Counter[str], scenario: str) -> None:
-    """The controller, reference, simulation (and rig) tables are checked by one call into the core."""
+    """The controller, reference, simulation (and rig) tables are checked by one call into the core; a
+    shipped scenario is read and validated once per process (the second load makes no call)."""
+    from cohydra import scenario_spec
+
     pure.cache_clear()
+    scenario_spec._shipped.cache_clear()
     counted.clear()
-    cohydra.load_scenario(scenario)
+    first = cohydra.load_scenario(scenario)
     assert counted["validate_scenario"] == 1, dict(counted)
     assert sum(counted.values()) <= 3, dict(counted)  # + the plant's (and a nominal plant's) configuration
+    counted.clear()
+    again = cohydra.load_scenario(scenario)
+    assert not counted, dict(counted)
+    assert again == first and again.to_dict() is not first.to_dict()  # equal data, copies out
 
 
 # --------------------------------------------------------------------------- no panic crosses the boundary

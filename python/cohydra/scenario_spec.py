@@ -7,6 +7,7 @@ this module holds what a result needs to know about its scenario, without the ru
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import os
 import re
@@ -38,10 +39,16 @@ def _natural(name: str) -> list[Any]:
 
 def list_scenarios() -> list[str]:
     """Ids of the shipped scenarios (``R1``, ``R1t``, ``R2``, …), in natural order."""
+    return list(_shipped_ids())
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_ids() -> tuple[str, ...]:
+    # the shipped files are part of the installed package: listed once per process
     folder = resources.files("cohydra").joinpath(_SHIPPED_DIR)
     if not folder.is_dir():
-        return []
-    return sorted((p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")), key=_natural)
+        return ()
+    return tuple(sorted((p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")), key=_natural))
 
 
 def _config_from(spec: Mapping[str, Any], base_dir: Path | None, field: str) -> Config:
@@ -177,9 +184,8 @@ class Scenario(EqualByData):
         if not isinstance(source, (str, os.PathLike)):
             raise ConfigError(f"cannot load a scenario from a {type(source).__name__}")
         text = os.fspath(source)
-        if _ID.match(text) and text in list_scenarios():
-            res = resources.files("cohydra").joinpath(_SHIPPED_DIR, f"{text}.toml")
-            return cls(_read_toml(res.read_text(encoding="utf-8"), f"{text}.toml"), source=text)
+        if _ID.match(text) and text in _shipped_ids():
+            return _shipped(text)
         path = Path(text)
         if not path.is_file():
             raise ConfigError(f"no scenario file {text!r}, and no shipped scenario of that name "
@@ -336,6 +342,15 @@ class Scenario(EqualByData):
 #: The step-size guards of the adaptive integrators (dopri5, tsit5, rodas4: the core's ``StepLimits``), fields of
 #: ``[simulation]``; both adaptive methods also take rtol, atol and h_max.
 STEP_LIMIT_KEYS = ("max_steps", "max_steps_per_period", "h_min", "on_step_limit")
+
+
+@functools.lru_cache(maxsize=None)
+def _shipped(sid: str) -> Scenario:
+    """The shipped scenario ``sid``, read and validated once per process (a Scenario is immutable: its
+    accessors return copies, and changes make a new one), so that repeated runs of a shipped id do not
+    parse and validate its file again."""
+    res = resources.files("cohydra").joinpath(_SHIPPED_DIR, f"{sid}.toml")
+    return Scenario(_read_toml(res.read_text(encoding="utf-8"), f"{sid}.toml"), source=sid)
 
 
 def load_scenario(source: ScenarioSource) -> Scenario:
