@@ -148,42 +148,57 @@ def shipped(repeats: int, cases: list[tuple[str, str, dict[str, Any]]]) -> list[
     return out
 
 
-def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, float]:
-    """R13 for 0.3 s with the payload varied: samples per second on the embedded batch with 1 and 2 workers
-    and on a Dask ``LocalCluster`` of 1 and 2 worker processes (one thread each), and the Python preparation
-    of one sample (its parameters and batch job, as the batch prepares it) against the core's mean run time."""
+def _mc_rates(kw: dict[str, Any], samples: int) -> tuple[dict[int, float], float]:
+    """Samples per second of the embedded batch with 1 and 2 workers, and the mean core run time of a sample."""
+    import cohydra
+
+    rates, run_s = {}, 0.0
+    for workers in (1, 2):
+        start = time.perf_counter()
+        st = cohydra.montecarlo("R13", workers=workers, samples=samples, **kw)
+        rates[workers] = samples / (time.perf_counter() - start)
+        if workers == 1:
+            run_s = float(st.table["wall_time"].mean())
+    return rates, run_s
+
+
+def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
+    """R13 with the payload varied, for 0.3 s (``samples`` samples) and for its whole 6 s (a quarter as
+    many): samples per second on the embedded batch with 1 and 2 workers, the Python preparation of one
+    sample (its parameters and batch job, as the batch prepares it) against the core's mean run time, and
+    for the whole runs a Dask ``LocalCluster`` of 1 and 2 worker processes (one thread each)."""
     import cohydra
     from cohydra.montecarlo.spec import build_spec
 
     vary = {"plant.object.mass": "±20%"}
-    kw = {"samples": samples, "seed": 3, "progress": False, "duration": 0.3, "vary": vary}
-    cohydra.montecarlo("R13", **{**kw, "samples": 4})
-    rates, run_s = {}, 0.0
-    for workers in (1, 2):
+    base = {"seed": 3, "progress": False, "vary": vary}
+    cohydra.montecarlo("R13", samples=4, duration=0.3, **base)  # warm
+    out: dict[str, Any] = {}
+    full = max(8, samples // 4)
+    for label, duration, n in (("short", 0.3, samples), ("full", None, full)):
+        kw = {**base, **({"duration": duration} if duration else {})}
+        rates, run_s = _mc_rates(kw, n)
+        sc = cohydra.Scenario.load("R13")
+        spec = build_spec(sc.with_changes({"simulation.duration": duration}) if duration else sc, vary, None, 3, n,
+                          None)
+        spec.job_template()  # built once per study, before the first sample
         start = time.perf_counter()
-        st = cohydra.montecarlo("R13", workers=workers, **kw)
-        rates[workers] = samples / (time.perf_counter() - start)
-        if workers == 1:
-            run_s = float(st.table["wall_time"].mean())
-    spec = build_spec(cohydra.Scenario.load("R13").with_changes({"simulation.duration": 0.3}), vary, None, 3,
-                      samples, None)
-    spec.job_template()  # built once per study, before the first sample
-    start = time.perf_counter()
-    for i in range(samples):
-        spec.sample_job(i, spec.params(i))
-    prep = (time.perf_counter() - start) / samples
-    out = {"rate_1": rates[1], "rate_2": rates[2], "efficiency": rates[2] / rates[1], "prep_s": prep,
-           "run_s": run_s, "prep_share": prep / run_s, "templated": spec.job_template() is not None}
+        for i in range(n):
+            spec.sample_job(i, spec.params(i))
+        prep = (time.perf_counter() - start) / n
+        out[label] = {"duration": duration or float(sc.simulation["duration"]), "samples": n, "rate_1": rates[1],
+                      "rate_2": rates[2], "efficiency": rates[2] / rates[1], "prep_s": prep, "run_s": run_s,
+                      "prep_share": prep / run_s, "templated": spec.job_template() is not None}
     if dask:
         from distributed import Client, LocalCluster
 
         for n in (1, 2):
             with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
                     Client(cl) as client:
-                cohydra.montecarlo("R13", client=client, **{**kw, "samples": 2 * n})  # workers import cohydra
+                cohydra.montecarlo("R13", client=client, samples=2 * n, duration=0.3, **base)  # workers import
                 start = time.perf_counter()
-                cohydra.montecarlo("R13", client=client, **kw)
-                out[f"dask_{n}"] = samples / (time.perf_counter() - start)
+                cohydra.montecarlo("R13", client=client, samples=full, **base)
+                out[f"dask_{n}"] = full / (time.perf_counter() - start)
         out["dask_efficiency"] = out["dask_2"] / out["dask_1"]
     return out
 
@@ -306,15 +321,19 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         for b, r in zip(base["shipped"], base["now"]):
             L.append(f"| {b['case']} | {r['integrator']} | {b['wall_s']:.3f} | {r['wall_s']:.3f} | "
                      f"{b['wall_s'] / r['wall_s']:.2f}x |")
-    L += ["", f"Monte-Carlo, embedded batch (R13 for 0.3 s, payload varied): {mc['rate_1']:.1f} samples/s on one worker, "
-          f"{mc['rate_2']:.1f} on two: a 2-worker efficiency of {mc['efficiency']:.2f}x."]
+    L += ["", "Monte-Carlo, R13 with the payload varied (`cohydra.montecarlo`, whole calls):", "",
+          "| runs | samples | 1 worker (samples/s) | 2 workers | 2-worker efficiency | Python preparation a sample | "
+          "share of a sample's run |", "|---|---|---|---|---|---|---|"]
+    for label in ("short", "full"):
+        m = mc[label]
+        L.append(f"| {m['duration']:g} s | {m['samples']} | {m['rate_1']:.1f} | {m['rate_2']:.1f} | {m['efficiency']:.2f}x | "
+                 f"{1e6 * m['prep_s']:.0f} µs | {100 * m['prep_share']:.2f} % of {1e3 * m['run_s']:.1f} ms |")
+    how = "the study's job template" if mc["short"]["templated"] else "the scenario of each sample"
+    L += ["", f"A sample is prepared through {how} (its parameters drawn, its four JSON documents written)."]
     if "dask_efficiency" in mc:
-        L += ["", f"The same study on a Dask `LocalCluster` (worker processes, one thread each): {mc['dask_1']:.1f} "
+        L += ["", f"The whole runs on a Dask `LocalCluster` (worker processes, one thread each): {mc['dask_1']:.1f} "
               f"samples/s on one worker, {mc['dask_2']:.1f} on two: {mc['dask_efficiency']:.2f}x."]
-    how = "the study's job template" if mc["templated"] else "the scenario of each sample"
-    L += ["", f"Python's preparation of one sample (its parameters and batch job, through {how}): "
-          f"{1e6 * mc['prep_s']:.0f} µs, {100 * mc['prep_share']:.2f} % of the core's mean run time of a sample "
-          f"({1e3 * mc['run_s']:.1f} ms).", ""]
+    L += [""]
     L += ["## Work-precision diagrams", "",
           f"![work precision]({figdir}/work_precision.png)", "",
           "Error: the largest position error against the reference over the recorded samples. "
