@@ -188,8 +188,14 @@ def _validate(data: Mapping[str, Any], source: str | None = None) -> dict[str, A
 
 def available_configs() -> list[str]:
     """Names of the configurations shipped with cohydra (``"magnum"``, ...)."""
+    return list(_shipped_configs())
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_configs() -> tuple[str, ...]:
+    # part of the installed package: listed once per process
     data = resources.files("cohydra").joinpath("data")
-    return sorted(p.name[: -len(".toml")] for p in data.iterdir() if p.name.endswith(".toml"))
+    return tuple(sorted(p.name[: -len(".toml")] for p in data.iterdir() if p.name.endswith(".toml")))
 
 
 @functools.lru_cache(maxsize=64)

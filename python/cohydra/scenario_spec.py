@@ -58,10 +58,17 @@ def _config_from(spec: Mapping[str, Any], base_dir: Path | None, field: str) -> 
         candidate = base_dir / src
         if candidate.is_file():
             src = str(candidate)
+    shipped = src in available_configs() and not (base_dir is not None and (base_dir / src).is_file())
+    key = _changes_key(spec["changes"]) if shipped else None
     try:
+        if key is not None:  # a shipped configuration with these changes: built once (a Config is immutable)
+            return _shipped_config(src, key)
         cfg = load_config(src)
     except ConfigError as err:
-        raise ConfigError(err.message, field=f"{field}.config") from None
+        if key is None:
+            raise ConfigError(err.message, field=f"{field}.config") from None
+        sub = f"{field}.changes" + (f".{err.field}" if err.field else "")
+        raise ConfigError(err.message, field=sub) from None
     if not spec["changes"]:
         return cfg
     try:
@@ -69,6 +76,22 @@ def _config_from(spec: Mapping[str, Any], base_dir: Path | None, field: str) -> 
     except ConfigError as err:
         sub = f"{field}.changes" + (f".{err.field}" if err.field else "")
         raise ConfigError(err.message, field=sub) from None
+
+
+def _changes_key(changes: Any) -> str | None:
+    """``changes`` as a cache key (their order kept: they apply in order), None if not plain JSON."""
+    try:
+        return json.dumps(changes, allow_nan=True)
+    except (TypeError, ValueError):
+        return None
+
+
+@functools.lru_cache(maxsize=64)
+def _shipped_config(name: str, changes_json: str) -> Config:
+    """The shipped configuration ``name`` with the changes of ``changes_json`` (a ConfigError is not cached)."""
+    cfg = load_config(name)
+    changes = json.loads(changes_json)
+    return cfg.with_changes(changes) if changes else cfg
 
 
 def _set_path(data: dict[str, Any], path: str, value: Any) -> None:
