@@ -305,7 +305,7 @@ impl Mechanism for ControllerModel {
     fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<PlanarTerms<T>> {
         // built in place (the robot terms are a few KiB)
         let mut t = PlanarTerms { robots: [RobotTerms::zeros(); MAX_ROBOTS], jbar: [T::zero(); MAX_CYL] };
-        self.plant.robot_terms_into(x, w, &mut t.robots)?;
+        self.plant.robot_terms_into(x, w, true, &mut t.robots)?;
         for i in 0..self.n() {
             for j in 0..3 {
                 t.jbar[3 * i + j] = t.robots[i].jbar[j];

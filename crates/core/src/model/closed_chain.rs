@@ -141,13 +141,16 @@ pub fn robot_terms<T: RealField + Copy>(
     robot: usize,
 ) -> Result<RobotTerms<T>> {
     let mut t = RobotTerms::zeros();
-    robot_terms_into(arm, dynamics, grasp, x, xd, robot, &mut t)?;
+    robot_terms_into(arm, dynamics, grasp, x, xd, robot, true, &mut t)?;
     Ok(t)
 }
 
 /// [`robot_terms`] written into `out` in place (the terms are 90 numbers: returning them by value
 /// through a `Result` cost a copy per robot on the per-step path). `xp` and `jbar` are left as they were.
+/// Without `angles` the joint angles `q` are not computed (NaN): nothing of a plant derivative needs
+/// them, only a measurement, and they cost an acos and two atan2 an arm.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn robot_terms_into<T: RealField + Copy>(
     arm: &Arm3R,
     dynamics: &ArmParams,
@@ -155,10 +158,15 @@ pub fn robot_terms_into<T: RealField + Copy>(
     x: &Vector3<T>,
     xd: &Vector3<T>,
     robot: usize,
+    angles: bool,
     out: &mut RobotTerms<T>,
 ) -> Result<()> {
     let (pose, r, sc_phi) = grasp.end_effector_sc(x);
-    let (q, trig) = arm.ik_with_trig_sc(&pose, sc_phi, robot)?;
+    let (q, trig) = if angles {
+        arm.ik_with_trig_sc(&pose, sc_phi, robot)?
+    } else {
+        (Vector3::repeat(c::<T>(f64::NAN)), arm.ik_trig_sc(&pose, sc_phi, robot)?)
+    };
     let j = arm.jacobian_from_trig(&trig);
     let j_inv = j.try_inverse().ok_or_else(|| Error::Unreachable {
         robot,

@@ -15,6 +15,16 @@ use crate::error::{Error, Result};
 /// Joint angles of an inverse-kinematics solution with the (sin, cos) of each absolute link angle.
 pub type IkSolution<T> = (Vector3<T>, [(T, T); 3]);
 
+/// The wrist point of the IK in the base frame, cos q2, sin q2 and the link trigonometry.
+#[derive(Debug, Clone, Copy)]
+struct Wrist<T> {
+    dx: T,
+    dy: T,
+    c2: T,
+    s2: T,
+    trig: [(T, T); 3],
+}
+
 /// Geometry of one planar 3R arm (SI units, radians).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Arm3R {
@@ -84,6 +94,25 @@ impl Arm3R {
 
     /// [`Arm3R::ik_with_trig`] given (sin φ_e, cos φ_e) of the pose's angle.
     pub fn ik_with_trig_sc<T: RealField + Copy>(&self, pose: &Vector3<T>, sc_phi: (T, T), robot: usize) -> Result<IkSolution<T>> {
+        let w = self.wrist(pose, sc_phi, robot)?;
+        let (l1, l2) = (c::<T>(self.l[0]), c::<T>(self.l[1]));
+        let sgn = c::<T>(self.sign * self.elbow);
+        let q2 = w.c2.acos() * sgn;
+        let q1 = w.dy.atan2(w.dx) - (l2 * w.s2).atan2(l1 + l2 * w.c2);
+        let q3 = pose[2] - c::<T>(self.base_angle) - q1 - q2;
+        Ok((Vector3::new(self.wrap(q1, 0), q2, self.wrap(q3, 2)), w.trig))
+    }
+
+    /// The link trigonometry of [`Arm3R::ik_with_trig_sc`] alone, without the joint angles (an
+    /// acos and two atan2 an arm fewer: a plant derivative needs the trigonometry only).
+    #[inline]
+    pub fn ik_trig_sc<T: RealField + Copy>(&self, pose: &Vector3<T>, sc_phi: (T, T), robot: usize) -> Result<[(T, T); 3]> {
+        Ok(self.wrist(pose, sc_phi, robot)?.trig)
+    }
+
+    /// The wrist point in the base frame, cos q2, sin q2 and the link trigonometry (see [`Arm3R::ik_with_trig`]).
+    #[inline]
+    fn wrist<T: RealField + Copy>(&self, pose: &Vector3<T>, sc_phi: (T, T), robot: usize) -> Result<Wrist<T>> {
         let l1 = c::<T>(self.l[0]);
         let l2 = c::<T>(self.l[1]);
         let l3 = c::<T>(self.l[2]);
@@ -107,17 +136,13 @@ impl Arm3R {
             });
         }
         let sgn = c::<T>(self.sign * self.elbow);
-        let q2 = c2.acos() * sgn;
         // sin q2 and cos q2 without re-evaluating them: cos q2 = c2, sin q2 = ±√(1 − c2²)
         let s2 = (T::one() - c2 * c2).sqrt() * sgn;
-        let q1 = dy.atan2(dx) - (l2 * s2).atan2(l1 + l2 * c2);
-        let q3 = pose[2] - c::<T>(self.base_angle) - q1 - q2;
         let (vx, vy) = (l1 + l2 * c2, l2 * s2);
         let w2 = wx * wx + wy * wy;
         let (c1, s1) = ((wx * vx + wy * vy) / w2, (wy * vx - wx * vy) / w2);
         let (c2a, s2a) = ((wx - l1 * c1) / l2, (wy - l1 * s1) / l2);
-        let trig = [(s1, c1), (s2a, c2a), (sp, cp)];
-        Ok((Vector3::new(self.wrap(q1, 0), q2, self.wrap(q3, 2)), trig))
+        Ok(Wrist { dx, dy, c2, s2, trig: [(s1, c1), (s2a, c2a), (sp, cp)] })
     }
 
     /// Wrap q_j into the 2π window centred on its joint range.
@@ -270,6 +295,22 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn trigonometry_alone_is_that_of_the_full_ik_bit_for_bit() {
+        // ik_trig_sc (a derivative's IK: no angles) and ik_with_trig_sc share the wrist computation
+        for sign in [1.0, -1.0] {
+            let a = arm(sign);
+            for i in 0..5 {
+                let q = sample_q(&a, [0.15 + 0.17 * i as f64, 0.8 - 0.15 * i as f64, 0.35]);
+                let pose = a.fk(&q);
+                let sc = pose[2].sin_cos();
+                let (_, full) = a.ik_with_trig_sc(&pose, sc, 0).unwrap();
+                assert_eq!(a.ik_trig_sc(&pose, sc, 0).unwrap(), full, "sign {sign}, sample {i}");
+            }
+            assert!(matches!(a.ik_trig_sc(&Vector3::new(5.0, 5.0, 0.0), (0.0, 1.0), 2), Err(Error::Unreachable { robot: 2, .. })));
         }
     }
 

@@ -199,16 +199,17 @@ impl Plant {
     #[inline]
     pub fn robot_terms<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>) -> Result<[RobotTerms<T>; MAX_ROBOTS]> {
         let mut terms = [RobotTerms::zeros(); MAX_ROBOTS];
-        self.robot_terms_into(x, xd, &mut terms)?;
+        self.robot_terms_into(x, xd, true, &mut terms)?;
         Ok(terms)
     }
 
-    /// [`Plant::robot_terms`] written into `terms` in place (entries past the robots are left as they were).
+    /// [`Plant::robot_terms`] written into `terms` in place (entries past the robots are left as they were);
+    /// without `angles`, no joint angles (NaN, see [`robot_terms_into`]).
     #[inline]
-    pub fn robot_terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>, terms: &mut [RobotTerms<T>; MAX_ROBOTS]) -> Result<()> {
+    pub fn robot_terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>, angles: bool, terms: &mut [RobotTerms<T>; MAX_ROBOTS]) -> Result<()> {
         for (i, r) in self.robots.iter().enumerate() {
             let t = &mut terms[i];
-            robot_terms_into(&r.arm, &r.dynamics, &r.grasp, x, xd, i, t)?;
+            robot_terms_into(&r.arm, &r.dynamics, &r.grasp, x, xd, i, angles, t)?;
             // joint trigonometry: q1 = θ1 − θ_b, q2 and q3 from the relative-angle trig
             let (sb, cb) = r.arm.base_sc;
             let (s1, c1) = t.link_trig[0];
@@ -289,7 +290,7 @@ impl Plant {
     #[inline]
     pub fn derivative_t<T: RealField + Copy>(&self, x: &[T], u: &[T], dx: &mut [T]) -> Result<()> {
         let mut ev = PlantEval::zeros();
-        self.evaluate_into(x, &mut ev)?;
+        self.evaluate_rate_into(x, &mut ev)?;
         self.derivative_from(x, u, &ev, dx);
         Ok(())
     }
