@@ -303,9 +303,10 @@ impl Mechanism for ControllerModel {
     }
     #[inline]
     fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<PlanarTerms<T>> {
-        // built in place (the robot terms are a few KiB)
+        // built in place (the robot terms are a few KiB), without the joint angles: no method of the
+        // mechanism reads them (they are NaN here; the joint-space laws use `ControllerModel::terms`)
         let mut t = PlanarTerms { robots: [RobotTerms::zeros(); MAX_ROBOTS], jbar: [T::zero(); MAX_CYL] };
-        self.plant.robot_terms_into(x, w, true, &mut t.robots)?;
+        self.plant.robot_terms_into(x, w, false, &mut t.robots)?;
         for i in 0..self.n() {
             for j in 0..3 {
                 t.jbar[3 * i + j] = t.robots[i].jbar[j];
