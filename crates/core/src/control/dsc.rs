@@ -272,7 +272,8 @@ impl<M: Mechanism> Dsc<M> {
         let xdr = rv - lam.component_mul(&e);
         let xddr = ra - lam.component_mul(&ed);
         let s = xd - xdr;
-        let terms = self.model.terms(&x, &xd)?;
+        let mut terms = self.model.blank_terms();
+        self.model.terms_into(&x, &xd, &mut terms)?;
         let jas = self.model.ja_t(&terms, &s);
         // F̄ (7.7)/(7.54) with F̂_fc (7.8)
         let td = dynamics_theta_f(&self.model, &terms, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);

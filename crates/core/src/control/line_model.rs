@@ -101,8 +101,12 @@ impl Mechanism for LineModel {
         Ok(out)
     }
     #[inline]
-    fn terms<T: RealField + Copy>(&self, _x: &Vector3<T>, _w: &Vector3<T>) -> Result<LineTerms> {
-        Ok(LineTerms)
+    fn terms_into<T: RealField + Copy>(&self, _x: &Vector3<T>, _w: &Vector3<T>, _out: &mut LineTerms) -> Result<()> {
+        Ok(())
+    }
+    #[inline]
+    fn blank_terms<T: RealField + Copy>(&self) -> LineTerms {
+        LineTerms
     }
     #[inline]
     fn ja_t<T: RealField + Copy>(&self, _t: &LineTerms, v: &Vector3<T>) -> [T; MAX_CYL] {

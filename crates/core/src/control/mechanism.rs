@@ -60,7 +60,16 @@ pub trait Mechanism: Clone + std::fmt::Debug + Send + Sync {
     /// Piston positions at object pose `pose` (inverse kinematics).
     fn piston_positions(&self, pose: &Vector3<f64>) -> Result<[f64; MAX_CYL]>;
     /// Kinematic terms at pose `x`, velocity `w`.
-    fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<Self::Terms<T>>;
+    fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<Self::Terms<T>> {
+        let mut t = self.blank_terms();
+        self.terms_into(x, w, &mut t)?;
+        Ok(t)
+    }
+    /// [`Mechanism::terms`] written into `out` (from [`Mechanism::blank_terms`]): the per-step path
+    /// keeps the terms in place instead of moving a few KiB through a `Result`.
+    fn terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>, out: &mut Self::Terms<T>) -> Result<()>;
+    /// Storage for [`Mechanism::terms_into`].
+    fn blank_terms<T: RealField + Copy>(&self) -> Self::Terms<T>;
     /// J_aᵀ v: the piston speeds for object velocity v.
     fn ja_t<T: RealField + Copy>(&self, t: &Self::Terms<T>, v: &Vector3<T>) -> [T; MAX_CYL];
     /// J_a y: the object generalized force of cylinder forces y.

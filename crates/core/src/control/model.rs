@@ -302,17 +302,20 @@ impl Mechanism for ControllerModel {
         self.plant.piston_positions_t(pose)
     }
     #[inline]
-    fn terms<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>) -> Result<PlanarTerms<T>> {
-        // built in place (the robot terms are a few KiB), without the joint angles: no method of the
-        // mechanism reads them (they are NaN here; the joint-space laws use `ControllerModel::terms`)
-        let mut t = PlanarTerms { robots: [RobotTerms::zeros(); MAX_ROBOTS], jbar: [T::zero(); MAX_CYL] };
+    fn terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>, t: &mut PlanarTerms<T>) -> Result<()> {
+        // without the joint angles: no method of the mechanism reads them (they are NaN here; the
+        // joint-space laws use `ControllerModel::terms`)
         self.plant.robot_terms_into(x, w, false, &mut t.robots)?;
         for i in 0..self.n() {
             for j in 0..3 {
                 t.jbar[3 * i + j] = t.robots[i].jbar[j];
             }
         }
-        Ok(t)
+        Ok(())
+    }
+    #[inline(always)]
+    fn blank_terms<T: RealField + Copy>(&self) -> PlanarTerms<T> {
+        PlanarTerms { robots: [RobotTerms::zeros(); MAX_ROBOTS], jbar: [T::zero(); MAX_CYL] }
     }
     #[inline]
     fn ja_t<T: RealField + Copy>(&self, t: &PlanarTerms<T>, v: &Vector3<T>) -> [T; MAX_CYL] {
