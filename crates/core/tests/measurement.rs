@@ -41,23 +41,31 @@ fn measured_acceleration_and_contact_forces_equal_the_plant_outputs() {
     }
 }
 
+/// `impl PlantModel` for a wrapper of the plant (field 0) forwarding every method but
+/// `measured_derivative`, which is the extra items given (none: the trait's default).
+macro_rules! forward_plant_model {
+    ($ty:ty { $($extra:item)* }) => {
+        impl cohydra_core::model::PlantModel for $ty {
+            fn n_states(&self) -> usize { self.0.n_states() }
+            fn n_cyl(&self) -> usize { self.0.n_cyl() }
+            fn n_robots(&self) -> usize { self.0.n_robots() }
+            fn state_names(&self) -> Vec<String> { self.0.layout.names() }
+            fn check_inputs(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<()> { self.0.check_inputs(x, u) }
+            fn derivative_at(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> cohydra_core::Result<()> { self.0.derivative(x, u, dx) }
+            fn measure(&self, t: f64, x: &[f64], f: bool, a: bool) -> cohydra_core::Result<Measurement> { Measurement::measure_plant(self.0, t, x, f, a) }
+            fn outputs_at(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<cohydra_core::model::Outputs> { self.0.outputs(x, u) }
+            fn saturate(&self, u: f64) -> f64 { self.0.hydraulics.saturate(u) }
+            fn u_max(&self) -> f64 { self.0.hydraulics.u_max }
+            fn pose(&self, x: &[f64]) -> Vector3<f64> { Vector3::new(x[0], x[1], x[2]) }
+            fn pressure_offsets(&self) -> (usize, usize) { (self.0.layout.p_in(), self.0.layout.p_out()) }
+            $($extra)*
+        }
+    };
+}
+
 /// The plant through the trait's default `measured_derivative` (measure, then differentiate).
 struct Separate<'a>(&'a cohydra_core::model::Plant);
-
-impl cohydra_core::model::PlantModel for Separate<'_> {
-    fn n_states(&self) -> usize { self.0.n_states() }
-    fn n_cyl(&self) -> usize { self.0.n_cyl() }
-    fn n_robots(&self) -> usize { self.0.n_robots() }
-    fn state_names(&self) -> Vec<String> { self.0.layout.names() }
-    fn check_inputs(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<()> { self.0.check_inputs(x, u) }
-    fn derivative_at(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> cohydra_core::Result<()> { self.0.derivative(x, u, dx) }
-    fn measure(&self, t: f64, x: &[f64], f: bool, a: bool) -> cohydra_core::Result<Measurement> { Measurement::measure_plant(self.0, t, x, f, a) }
-    fn outputs_at(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<cohydra_core::model::Outputs> { self.0.outputs(x, u) }
-    fn saturate(&self, u: f64) -> f64 { self.0.hydraulics.saturate(u) }
-    fn u_max(&self) -> f64 { self.0.hydraulics.u_max }
-    fn pose(&self, x: &[f64]) -> Vector3<f64> { Vector3::new(x[0], x[1], x[2]) }
-    fn pressure_offsets(&self) -> (usize, usize) { (self.0.layout.p_in(), self.0.layout.p_out()) }
-}
+forward_plant_model!(Separate<'_> {});
 
 #[test]
 fn one_pass_right_hand_side_equals_measuring_then_differentiating() {
@@ -111,24 +119,11 @@ fn one_pass_right_hand_side_equals_measuring_then_differentiating() {
 /// and lets the integrator evaluate its first stage, as it did before the measurement's evaluation
 /// was handed to the integrator.
 struct NoOnePass<'a>(&'a cohydra_core::model::Plant);
-
-impl cohydra_core::model::PlantModel for NoOnePass<'_> {
-    fn n_states(&self) -> usize { self.0.n_states() }
-    fn n_cyl(&self) -> usize { self.0.n_cyl() }
-    fn n_robots(&self) -> usize { self.0.n_robots() }
-    fn state_names(&self) -> Vec<String> { self.0.layout.names() }
-    fn check_inputs(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<()> { self.0.check_inputs(x, u) }
-    fn derivative_at(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> cohydra_core::Result<()> { self.0.derivative_t(x, u, dx) }
-    fn measure(&self, t: f64, x: &[f64], f: bool, a: bool) -> cohydra_core::Result<Measurement> { Measurement::measure_plant(self.0, t, x, f, a) }
-    fn outputs_at(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<cohydra_core::model::Outputs> { self.0.outputs(x, u) }
-    fn saturate(&self, u: f64) -> f64 { self.0.hydraulics.saturate(u) }
-    fn u_max(&self) -> f64 { self.0.hydraulics.u_max }
-    fn pose(&self, x: &[f64]) -> Vector3<f64> { Vector3::new(x[0], x[1], x[2]) }
-    fn pressure_offsets(&self) -> (usize, usize) { (self.0.layout.p_in(), self.0.layout.p_out()) }
+forward_plant_model!(NoOnePass<'_> {
     fn measured_derivative(&self, t: f64, _x: &[f64], _n: (bool, bool), _u: &mut [f64], _law: &mut dyn FnMut(&Measurement, &mut [f64]) -> cohydra_core::Result<()>, _dx: &mut [f64]) -> cohydra_core::Result<()> {
         Err(cohydra_core::Error::Simulation { t, message: "no one-pass right-hand side here".into() })
     }
-}
+});
 
 #[test]
 fn sampled_loop_takes_the_first_stage_from_the_measurement_bit_for_bit() {
