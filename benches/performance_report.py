@@ -163,7 +163,7 @@ def _mc_rates(kw: dict[str, Any], samples: int) -> tuple[dict[int, float], float
 
 
 def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
-    """R13 with the payload varied, for 0.3 s (``samples`` samples) and for its whole 6 s (a quarter as
+    """R13 with the payload varied, for 0.3 s (``samples`` samples) and for its whole 6 s (half as
     many): samples per second on the embedded batch with 1 and 2 workers, the Python preparation of one
     sample (its parameters and batch job, as the batch prepares it) against the core's mean run time, and
     for the whole runs a Dask ``LocalCluster`` of 1 and 2 worker processes (one thread each)."""
@@ -174,7 +174,7 @@ def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
     base = {"seed": 3, "progress": False, "vary": vary}
     cohydra.montecarlo("R13", samples=4, duration=0.3, **base)  # warm
     out: dict[str, Any] = {}
-    full = max(8, samples // 4)
+    full = max(8, samples // 2)
     for label, duration, n in (("short", 0.3, samples), ("full", None, full)):
         kw = {**base, **({"duration": duration} if duration else {})}
         rates, run_s = _mc_rates(kw, n)
