@@ -107,6 +107,16 @@ impl Plant {
         Ok(())
     }
 
+    /// State derivative for any scalar type (unchecked lengths: the caller
+    /// passes slices of the layout's sizes): [`Plant::evaluate_rate_into`], then [`Plant::derivative_from`].
+    #[inline]
+    pub fn derivative_t<T: RealField + Copy>(&self, x: &[T], u: &[T], dx: &mut [T]) -> Result<()> {
+        let mut ev = PlantEval::zeros();
+        self.evaluate_rate_into(x, &mut ev)?;
+        self.derivative_from(x, u, &ev, dx);
+        Ok(())
+    }
+
     /// ẋ = f(x, u) from the evaluation `ev` at `x` (unchecked lengths): pose rates, Ẍ, the
     /// pressure rates (2.19)–(2.20) for the valve opening (the spool state with valve dynamics,
     /// else sat(u)), the spool rates and the bristle rates.

@@ -12,7 +12,6 @@ use crate::config::{FrictionModel, PlantConfig};
 use crate::error::{Error, Result};
 use crate::signal::Outputs;
 use crate::model::arm::ArmParams;
-use crate::model::evaluation::PlantEval;
 use crate::model::closed_chain::{assemble, d_matrix, robot_terms_into, Grasp, RobotTerms};
 use crate::model::contact::Ground;
 use crate::model::friction::{Friction, LuGre};
@@ -283,16 +282,6 @@ impl Plant {
             Some(k) => Err(Error::NonFinite { what: "derivative".into(), index: k, name: self.layout.names()[k].clone(), value: dx[k] }),
             None => Ok(()),
         }
-    }
-
-    /// State derivative for any scalar type (unchecked lengths: the caller
-    /// passes slices of the layout's sizes): [`Plant::evaluate`], then [`Plant::derivative_from`].
-    #[inline]
-    pub fn derivative_t<T: RealField + Copy>(&self, x: &[T], u: &[T], dx: &mut [T]) -> Result<()> {
-        let mut ev = PlantEval::zeros();
-        self.evaluate_rate_into(x, &mut ev)?;
-        self.derivative_from(x, u, &ev, dx);
-        Ok(())
     }
 
     /// All outputs at state `x` and input `u` (checked).
