@@ -14,6 +14,7 @@ from typing import Any
 
 import cohydra
 import pytest
+from cohydra import scenario_spec
 from cohydra._native import core, pure
 
 #: The most calls a scenario run may make (configuration and scenario validation, reference
@@ -47,6 +48,7 @@ def counted(monkeypatch: pytest.MonkeyPatch) -> Iterator[collections.Counter[str
 
 def _calls(counts: collections.Counter[str], scenario: str, **overrides: Any) -> tuple[dict[str, int], int]:
     pure.cache_clear()  # a fresh process: nothing validated yet
+    scenario_spec.clear_caches()
     counts.clear()
     res = cohydra.run(scenario, progress=False, **overrides)
     _ = res.metrics, res.summary()
@@ -89,10 +91,8 @@ def test_the_metrics_come_with_the_run(counted: collections.Counter[str], scenar
 def test_a_scenario_is_validated_in_one_call(counted: collections.Counter[str], scenario: str) -> None:
     """The controller, reference, simulation (and rig) tables are checked by one call into the core; a
     shipped scenario is read and validated once per process (the second load makes no call)."""
-    from cohydra import scenario_spec
-
     pure.cache_clear()
-    scenario_spec._shipped.cache_clear()
+    scenario_spec.clear_caches()
     counted.clear()
     first = cohydra.load_scenario(scenario)
     assert counted["validate_scenario"] == 1, dict(counted)

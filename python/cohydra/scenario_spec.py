@@ -376,6 +376,12 @@ def _shipped(sid: str) -> Scenario:
     return Scenario(_read_toml(res.read_text(encoding="utf-8"), f"{sid}.toml"), source=sid)
 
 
+def clear_caches() -> None:
+    """Forget the shipped scenarios and configurations built so far (as in a fresh process)."""
+    _shipped.cache_clear()
+    _shipped_config.cache_clear()
+
+
 def load_scenario(source: ScenarioSource) -> Scenario:
     """Same as :meth:`Scenario.load`."""
     return Scenario.load(source)
