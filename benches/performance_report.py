@@ -53,9 +53,11 @@ def _best_run(sc: Any, repeats: int) -> tuple[Any, float]:
     best, res = math.inf, None
     for _ in range(repeats):
         start = time.perf_counter()
-        res = cohydra.run(sc, progress=False)
-        _ = res.metrics
-        best = min(best, time.perf_counter() - start)
+        run = cohydra.run(sc, progress=False)
+        _ = run.metrics
+        wall = time.perf_counter() - start
+        if wall < best:  # the fastest call, with its own core time (Python's share is of that call)
+            best, res = wall, run
     return res, best
 
 
