@@ -202,6 +202,7 @@ def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
                 cohydra.montecarlo("R13", client=client, samples=full, **base)
                 out[f"dask_{n}"] = full / (time.perf_counter() - start)
         out["dask_efficiency"] = out["dask_2"] / out["dask_1"]
+    out["machine"] = machine_scaling()
     return out
 
 
@@ -273,6 +274,27 @@ def instructions(src: Path, target: Path | None = None) -> dict[str, float] | No
     return {what: (count(what, n) - setup) / n for what, n in INSTR_CASES.items()}
 
 
+def machine_scaling(rounds: int = 3, reps: int = 10) -> dict[str, float] | None:
+    """The machine's own 2-core ceiling: `profile_rhs r15` (pure Rust, no cohydra batch) alone and two copies
+    side by side, best of ``rounds``; 2 × alone / side-by-side is what any 2-worker efficiency can reach here."""
+    exe = ROOT / "target" / "release" / "examples" / "profile_rhs"
+    if not exe.exists():
+        return None
+    per = re.compile(r"([\d.]+) µs each")
+
+    def one() -> float:
+        out = subprocess.run([str(exe), "r15", str(reps)], capture_output=True, text=True, check=True).stdout
+        return float(per.search(out)[1]) * 1e-6
+
+    alone, pair = math.inf, math.inf
+    for _ in range(rounds):
+        alone = min(alone, one())
+        procs = [subprocess.Popen([str(exe), "r15", str(reps)], stdout=subprocess.PIPE, text=True) for _ in range(2)]
+        times = [float(per.search(p.communicate()[0])[1]) * 1e-6 for p in procs]
+        pair = min(pair, max(times))
+    return {"alone_s": alone, "pair_s": pair, "ceiling": 2 * alone / pair}
+
+
 def figure(rows: list[dict[str, Any]], path: Path) -> None:
     import matplotlib
 
@@ -332,6 +354,12 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
                  f"{1e6 * m['prep_s']:.0f} µs | {100 * m['prep_share']:.2f} % of {1e3 * m['run_s']:.1f} ms |")
     how = "the study's job template" if mc["short"]["templated"] else "the scenario of each sample"
     L += ["", f"A sample is prepared through {how} (its parameters drawn, its four JSON documents written)."]
+    if mc.get("machine"):
+        m = mc["machine"]
+        L += ["", f"The machine's own ceiling: one whole R15 sampled run in pure Rust (`profile_rhs r15`, no cohydra "
+              f"batch) takes {m['alone_s']:.3f} s alone and {m['pair_s']:.3f} s with a second copy beside it "
+              f"(best of 3), so two independent processes reach {m['ceiling']:.2f}x: no 2-worker efficiency "
+              "measured here can exceed that."]
     if "dask_efficiency" in mc:
         L += ["", f"The whole runs on a Dask `LocalCluster` (worker processes, one thread each): {mc['dask_1']:.1f} "
               f"samples/s on one worker, {mc['dask_2']:.1f} on two: {mc['dask_efficiency']:.2f}x."]
