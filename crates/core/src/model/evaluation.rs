@@ -62,19 +62,22 @@ impl Plant {
     /// was a quarter of a derivative's instructions in copies).
     #[inline]
     pub fn evaluate_into<T: RealField + Copy>(&self, x: &[T], ev: &mut PlantEval<T>) -> Result<()> {
-        let pose = Vector3::new(x[0], x[1], x[2]);
-        let vel = Vector3::new(x[3], x[4], x[5]);
-        self.robot_terms_into(&pose, &vel, true, &mut ev.terms)?;
-        self.complete(x, ev)
+        self.evaluate_with(x, true, ev)
     }
 
     /// [`Plant::evaluate_into`] without the joint angles (NaN in `terms[i].q`): what
     /// [`Plant::derivative_from`] needs and no more (the angles are a measurement's).
     #[inline]
     pub fn evaluate_rate_into<T: RealField + Copy>(&self, x: &[T], ev: &mut PlantEval<T>) -> Result<()> {
+        self.evaluate_with(x, false, ev)
+    }
+
+    /// The evaluation at `x`, with or without the joint angles.
+    #[inline]
+    fn evaluate_with<T: RealField + Copy>(&self, x: &[T], angles: bool, ev: &mut PlantEval<T>) -> Result<()> {
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        self.robot_terms_into(&pose, &vel, false, &mut ev.terms)?;
+        self.robot_terms_into(&pose, &vel, angles, &mut ev.terms)?;
         self.complete(x, ev)
     }
 
