@@ -58,8 +58,7 @@ def _config_from(spec: Mapping[str, Any], base_dir: Path | None, field: str) -> 
         candidate = base_dir / src
         if candidate.is_file():
             src = str(candidate)
-    shipped = src in available_configs() and not (base_dir is not None and (base_dir / src).is_file())
-    key = _changes_key(spec["changes"]) if shipped else None
+    key = _changes_key(spec["changes"]) if src in available_configs() else None
     try:
         if key is not None:  # a shipped configuration with these changes: built once (a Config is immutable)
             return _shipped_config(src, key)
