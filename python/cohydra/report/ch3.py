@@ -346,8 +346,11 @@ def _r4(ctx: Context) -> Section:
     sec.checks += [
         Check(f"W J⁻ᵀ(Ĝ_E − …) → 0: below 1 % of m g at {ml['duration']:g} s", ext_long < 0.01 * w,
               f"|·| = {num(ext_long, 3)} N"),
-        Check("the external part decreases from the end of the run to the long run", ext_long < ext_end,
-              f"{num(ext_end, 3)} → {num(ext_long, 3)} N"),
+        # at both times the part can already be at round-off (≈1e-11 N against a weight of ~1e3 N), where
+        # "decreases" compares rounding noise: the check then holds with both below 1e-12 m g
+        Check("the external part decreases from the end of the run to the long run (or both are at round-off, "
+              "below 1e-12 m g)", ext_long < ext_end or max(ext_end, ext_long) < 1e-12 * w,
+              f"{num(ext_end, 3)} → {num(ext_long, 3)} N (1e-12 m g = {num(1e-12 * w, 2)} N)"),
         Check("F_int equals the internal part of J⁻ᵀ(Ĝ_E − G_m) (5.8) within 1 %",
               abs(ge_long["internal"][0] - f_long[0]) < 0.01 * abs(f_long[0]),
               f"{num(ge_long['internal'][0], 4)} N predicted vs {num(f_long[0], 4)} N"),

@@ -15,7 +15,7 @@ use nalgebra::{Matrix3, RealField, Vector2, Vector3};
 use crate::c;
 use crate::error::{Error, Result};
 use crate::model::arm::{ArmParams, ArmTrig};
-use crate::model::grasp::w_block;
+use crate::model::grasp::times_w_transpose;
 use crate::model::kinematics::Arm3R;
 
 /// Everything about robot i that the chain needs at (X, Ẋ).
@@ -110,10 +110,11 @@ impl Grasp {
         Grasp { point, angle, angle_sc: angle.sin_cos() }
     }
 
-    /// End-effector pose, world offset r and (sin φ_e, cos φ_e) for object pose X.
+    /// End-effector pose, world offset r and (sin φ_e, cos φ_e) for object pose X, given
+    /// (sin ψ_o, cos ψ_o) = `sc_x` of its angle (computed once for all the robots).
     #[inline]
-    pub fn end_effector_sc<T: RealField + Copy>(&self, x: &Vector3<T>) -> (Vector3<T>, Vector2<T>, (T, T)) {
-        let (s, co) = x[2].sin_cos();
+    pub fn end_effector_sc<T: RealField + Copy>(&self, x: &Vector3<T>, sc_x: (T, T)) -> (Vector3<T>, Vector2<T>, (T, T)) {
+        let (s, co) = sc_x;
         let (px, py) = (c::<T>(self.point[0]), c::<T>(self.point[1]));
         let r = Vector2::new(co * px - s * py, s * px + co * py);
         let (sa, ca) = (c::<T>(self.angle_sc.0), c::<T>(self.angle_sc.1));
@@ -141,14 +142,15 @@ pub fn robot_terms<T: RealField + Copy>(
     robot: usize,
 ) -> Result<RobotTerms<T>> {
     let mut t = RobotTerms::zeros();
-    robot_terms_into(arm, dynamics, grasp, x, xd, robot, true, &mut t)?;
+    robot_terms_into(arm, dynamics, grasp, x, x[2].sin_cos(), xd, robot, true, &mut t)?;
     Ok(t)
 }
 
 /// [`robot_terms`] written into `out` in place (the terms are 90 numbers: returning them by value
 /// through a `Result` cost a copy per robot on the per-step path). `xp` and `jbar` are left as they were.
 /// Without `angles` the joint angles `q` are not computed (NaN): nothing of a plant derivative needs
-/// them, only a measurement, and they cost an acos and two atan2 an arm.
+/// them, only a measurement, and they cost an acos and two atan2 an arm. `sc_x` is
+/// (sin ψ_o, cos ψ_o) of the object angle x[2], shared by the robots.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn robot_terms_into<T: RealField + Copy>(
@@ -156,12 +158,13 @@ pub fn robot_terms_into<T: RealField + Copy>(
     dynamics: &ArmParams,
     grasp: &Grasp,
     x: &Vector3<T>,
+    sc_x: (T, T),
     xd: &Vector3<T>,
     robot: usize,
     angles: bool,
     out: &mut RobotTerms<T>,
 ) -> Result<()> {
-    let (pose, r, sc_phi) = grasp.end_effector_sc(x);
+    let (pose, r, sc_phi) = grasp.end_effector_sc(x, sc_x);
     let (q, trig) = if angles {
         arm.ik_with_trig_sc(&pose, sc_phi, robot)?
     } else {
@@ -172,13 +175,12 @@ pub fn robot_terms_into<T: RealField + Copy>(
         robot,
         message: "the arm Jacobian is singular at this pose".into(),
     })?;
-    let a = j_inv * w_block(&r).transpose();
+    let a = times_w_transpose(&j_inv, &r); // J⁻¹ Wᵀ
     let qd = a * xd;
     // Ẇᵀ Ẋ = −ψ̇² (r_x, r_y, 0)
     let w2 = xd[2] * xd[2];
     let wdot_xd = Vector3::new(-w2 * r[0], -w2 * r[1], T::zero());
-    let jdot = arm.jacobian_dot_from_trig(&trig, &qd);
-    let adot_xd = j_inv * (wdot_xd - jdot * qd);
+    let adot_xd = j_inv * (wdot_xd - arm.jacobian_dot_qd_from_trig(&trig, &qd));
     // relative-angle trigonometry from the absolute one (q2 = θ2 − θ1, q3 = θ3 − θ2)
     let diff = |a: (T, T), b: (T, T)| (a.0 * b.1 - a.1 * b.0, a.1 * b.1 + a.0 * b.0);
     let (s2, c2) = diff(trig[1], trig[0]);
@@ -212,19 +214,31 @@ pub struct ChainTerms<T: RealField + Copy> {
     pub g: Vector3<T>,
 }
 
+impl<T: RealField + Copy> ChainTerms<T> {
+    /// The object's own terms, M = M_o, D Ẋ = 0, G = G_o: the start of the sum over robots.
+    #[inline]
+    pub fn object(m_o: Matrix3<T>, g_o: Vector3<T>) -> Self {
+        ChainTerms { m: m_o, d_xd: Vector3::zeros(), g: g_o }
+    }
+
+    /// Add one robot's share (2.45)–(2.46): M += Aᵀ H A, D Ẋ += Aᵀ (C q̇ + H Ȧ Ẋ), G += Aᵀ G_i.
+    #[inline]
+    pub fn add(&mut self, t: &RobotTerms<T>) {
+        let at = t.a.transpose();
+        self.m += at * t.h * t.a;
+        self.d_xd += at * (t.c * t.qd + t.h * t.adot_xd);
+        self.g += at * t.g;
+    }
+}
+
 /// Assemble M, D Ẋ and G from the robots' terms and the object's M_o, G_o.
 #[inline]
 pub fn assemble<T: RealField + Copy>(terms: &[RobotTerms<T>], m_o: Matrix3<T>, g_o: Vector3<T>) -> ChainTerms<T> {
-    let mut m = m_o;
-    let mut d_xd = Vector3::zeros();
-    let mut g = g_o;
+    let mut chain = ChainTerms::object(m_o, g_o);
     for t in terms {
-        let at = t.a.transpose();
-        m += at * t.h * t.a;
-        d_xd += at * (t.c * t.qd + t.h * t.adot_xd);
-        g += at * t.g;
+        chain.add(t);
     }
-    ChainTerms { m, d_xd, g }
+    chain
 }
 
 /// D(X, Ẋ) as a matrix (controllers need D̂(X, Ẋ_r), SPEC §3.4).

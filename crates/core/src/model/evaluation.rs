@@ -17,7 +17,7 @@
 use nalgebra::{RealField, Vector3};
 
 use crate::error::{Error, Result};
-use crate::model::closed_chain::{assemble, RobotTerms};
+use crate::model::closed_chain::{ChainTerms, RobotTerms};
 use crate::model::plant::{CylinderTerms, Plant};
 use crate::{MAX_CYL, MAX_ROBOTS};
 
@@ -62,61 +62,110 @@ impl Plant {
     /// was a quarter of a derivative's instructions in copies).
     #[inline]
     pub fn evaluate_into<T: RealField + Copy>(&self, x: &[T], ev: &mut PlantEval<T>) -> Result<()> {
-        self.evaluate_with(x, true, ev)
+        self.evaluate_with(x, true, &Vector3::zeros(), ev)
+    }
+
+    /// [`Plant::evaluate_into`] with an external wrench `f_ext` = (F_x, F_y, M_z) (N, N, N m, world
+    /// axes) on the object at its centre, added to the generalized force of (2.39).
+    #[inline]
+    pub fn evaluate_wrench_into<T: RealField + Copy>(&self, x: &[T], f_ext: &Vector3<T>, ev: &mut PlantEval<T>) -> Result<()> {
+        self.evaluate_with(x, true, f_ext, ev)
     }
 
     /// [`Plant::evaluate_into`] without the joint angles (NaN in `terms[i].q`): what
     /// [`Plant::derivative_from`] needs and no more (the angles are a measurement's).
     #[inline]
     pub fn evaluate_rate_into<T: RealField + Copy>(&self, x: &[T], ev: &mut PlantEval<T>) -> Result<()> {
-        self.evaluate_with(x, false, ev)
+        self.evaluate_with(x, false, &Vector3::zeros(), ev)
     }
 
-    /// The evaluation at `x`, with or without the joint angles.
+    /// The evaluation at `x` with the external wrench `f_ext`, with or without the joint angles.
     #[inline]
-    fn evaluate_with<T: RealField + Copy>(&self, x: &[T], angles: bool, ev: &mut PlantEval<T>) -> Result<()> {
+    fn evaluate_with<T: RealField + Copy>(&self, x: &[T], angles: bool, f_ext: &Vector3<T>, ev: &mut PlantEval<T>) -> Result<()> {
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
         self.robot_terms_into(&pose, &vel, angles, &mut ev.terms)?;
-        self.complete(x, ev)
+        self.complete(x, f_ext, ev)
     }
 
     /// [`Plant::evaluate`] with the robot terms at (X, Ẋ) already computed.
     #[inline]
     pub fn evaluate_from_terms<T: RealField + Copy>(&self, x: &[T], terms: &[RobotTerms<T>; MAX_ROBOTS]) -> Result<PlantEval<T>> {
         let mut ev = PlantEval { terms: *terms, ..PlantEval::zeros() };
-        self.complete(x, &mut ev)?;
+        self.complete(x, &Vector3::zeros(), &mut ev)?;
         Ok(ev)
     }
 
-    /// Cylinder terms, joint torques and Ẍ of an evaluation whose robot terms are set.
+    /// Cylinder terms, joint torques and Ẍ of an evaluation whose robot terms are set, with the
+    /// external wrench `f_ext`.
     #[inline]
-    fn complete<T: RealField + Copy>(&self, x: &[T], ev: &mut PlantEval<T>) -> Result<()> {
-        let n = self.n_robots();
-        let chain = assemble(&ev.terms[..n], self.object.mass_matrix(), self.object.gravity());
-        let mut gen = Vector3::zeros();
-        for (i, r) in self.robots.iter().enumerate() {
+    fn complete<T: RealField + Copy>(&self, x: &[T], f_ext: &Vector3<T>, ev: &mut PlantEval<T>) -> Result<()> {
+        let mut chain = ChainTerms::object(self.object.mass_matrix(), self.object.gravity());
+        let mut gen = *f_ext;
+        for i in 0..self.n_robots() {
             let t = &ev.terms[i];
-            for j in 0..3 {
-                let k = 3 * i + j;
-                ev.cyl[k] = self.cylinder(&r.actuators[j], k, t, j, x);
-                ev.tau[i][j] = ev.cyl[k].jbar * (ev.cyl[k].force - ev.cyl[k].f_fr);
-            }
+            chain.add(t);
+            let cyl: &mut [CylinderTerms<T>; 3] = (&mut ev.cyl[3 * i..3 * i + 3]).try_into().expect("three cylinders a robot");
+            ev.tau[i] = self.robot_cylinders(i, t, x, cyl);
             gen += t.a.transpose() * ev.tau[i];
         }
-        let f_env = Vector3::new(T::zero(), self.ground.force(x[1], x[4]), T::zero());
-        let rhs = gen + f_env - chain.d_xd - chain.g;
-        ev.xdd = chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs);
+        ev.xdd = self.object_acceleration(x, &chain, gen)?;
         Ok(())
     }
 
-    /// State derivative for any scalar type (unchecked lengths: the caller
-    /// passes slices of the layout's sizes): [`Plant::evaluate_rate_into`], then [`Plant::derivative_from`].
+    /// Cylinder terms of robot `i` (its terms `t`) and its joint torques τ_i = J̄ (F − F_fr).
+    #[inline]
+    fn robot_cylinders<T: RealField + Copy>(&self, i: usize, t: &RobotTerms<T>, x: &[T], cyl: &mut [CylinderTerms<T>; 3]) -> Vector3<T> {
+        let r = &self.robots[i];
+        let mut tau = Vector3::zeros();
+        for j in 0..3 {
+            cyl[j] = self.cylinder(&r.actuators[j], 3 * i + j, t, j, x);
+            tau[j] = cyl[j].jbar * (cyl[j].force - cyl[j].f_fr);
+        }
+        tau
+    }
+
+    /// Ẍ = M⁻¹ (Σ Aᵀτ + F_ext + F_env − D Ẋ − G) (2.39) from the assembled chain and
+    /// `gen` = F_ext + Σ Aᵀτ (the sum starts at the external wrench: with none, at 0, the same bits).
+    #[inline]
+    fn object_acceleration<T: RealField + Copy>(&self, x: &[T], chain: &ChainTerms<T>, gen: Vector3<T>) -> Result<Vector3<T>> {
+        let f_env = Vector3::new(T::zero(), self.ground.force(x[1], x[4]), T::zero());
+        let rhs = gen + f_env - chain.d_xd - chain.g;
+        Ok(chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs))
+    }
+
+    /// State derivative for any scalar type (unchecked lengths: the caller passes slices of the
+    /// layout's sizes). The same terms as [`Plant::evaluate_rate_into`] then [`Plant::derivative_from`],
+    /// robot by robot: one robot's terms at a time are kept, not an evaluation of every robot's (a
+    /// derivative's stack was a few KiB of terms, cleared each call).
     #[inline]
     pub fn derivative_t<T: RealField + Copy>(&self, x: &[T], u: &[T], dx: &mut [T]) -> Result<()> {
-        let mut ev = PlantEval::zeros();
-        self.evaluate_rate_into(x, &mut ev)?;
-        self.derivative_from(x, u, &ev, dx);
+        self.derivative_wrench_t(x, u, &Vector3::zeros(), dx)
+    }
+
+    /// [`Plant::derivative_t`] with an external wrench `f_ext` = (F_x, F_y, M_z) (N, N, N m, world
+    /// axes) on the object at its centre (the linearization's and a co-simulation's disturbance input).
+    #[inline]
+    pub fn derivative_wrench_t<T: RealField + Copy>(&self, x: &[T], u: &[T], f_ext: &Vector3<T>, dx: &mut [T]) -> Result<()> {
+        let pose = Vector3::new(x[0], x[1], x[2]);
+        let vel = Vector3::new(x[3], x[4], x[5]);
+        let mut t = RobotTerms::zeros();
+        let z = T::zero();
+        let mut cyl = [CylinderTerms { x: z, jbar: z, xd: z, force: z, f_fr: z, zd: z }; 3];
+        let mut chain = ChainTerms::object(self.object.mass_matrix(), self.object.gravity());
+        let mut gen = *f_ext;
+        let sc_x = pose[2].sin_cos();
+        for i in 0..self.n_robots() {
+            self.robot_term_into(i, &pose, sc_x, &vel, false, &mut t)?;
+            chain.add(&t);
+            let tau = self.robot_cylinders(i, &t, x, &mut cyl);
+            gen += t.a.transpose() * tau;
+            for (j, c) in cyl.iter().enumerate() {
+                self.cylinder_rates(i, j, c, x, u, dx);
+            }
+        }
+        let xdd = self.object_acceleration(x, &chain, gen)?;
+        Self::mechanical_rates(x, &xdd, dx);
         Ok(())
     }
 
@@ -125,29 +174,41 @@ impl Plant {
     /// else sat(u)), the spool rates and the bristle rates.
     #[inline]
     pub fn derivative_from<T: RealField + Copy>(&self, x: &[T], u: &[T], ev: &PlantEval<T>, dx: &mut [T]) {
-        let l = &self.layout;
-        let hy = &self.hydraulics;
-        for (i, r) in self.robots.iter().enumerate() {
+        for i in 0..self.n_robots() {
             for j in 0..3 {
-                let k = 3 * i + j;
-                let cyl = &ev.cyl[k];
-                let x_sp = match l.spool() {
-                    Some(s) => {
-                        dx[s + k] = hy.spool_rate(u[k], x[s + k]);
-                        x[s + k]
-                    }
-                    None => hy.saturate(u[k]),
-                };
-                let (dpi, dpo) = hy.pressure_rates_at_spool(&r.actuators[j], cyl.x, cyl.xd, x[l.p_in() + k], x[l.p_out() + k], x_sp);
-                dx[l.p_in() + k] = dpi;
-                dx[l.p_out() + k] = dpo;
-                dx[l.z() + k] = cyl.zd;
+                self.cylinder_rates(i, j, &ev.cyl[3 * i + j], x, u, dx);
             }
         }
+        Self::mechanical_rates(x, &ev.xdd, dx);
+    }
+
+    /// The rates of cylinder k = 3 i + j: pressures (2.19)–(2.20) for the valve opening (the spool
+    /// state with valve dynamics, else sat(u)), spool and bristles.
+    #[inline]
+    fn cylinder_rates<T: RealField + Copy>(&self, i: usize, j: usize, cyl: &CylinderTerms<T>, x: &[T], u: &[T], dx: &mut [T]) {
+        let l = &self.layout;
+        let hy = &self.hydraulics;
+        let k = 3 * i + j;
+        let x_sp = match l.spool() {
+            Some(s) => {
+                dx[s + k] = hy.spool_rate(u[k], x[s + k]);
+                x[s + k]
+            }
+            None => hy.saturate(u[k]),
+        };
+        let (dpi, dpo) = hy.pressure_rates_at_spool(&self.robots[i].actuators[j], cyl.x, cyl.xd, x[l.p_in() + k], x[l.p_out() + k], x_sp);
+        dx[l.p_in() + k] = dpi;
+        dx[l.p_out() + k] = dpo;
+        dx[l.z() + k] = cyl.zd;
+    }
+
+    /// Pose rates Ẋ and the object acceleration Ẍ into dx[..6].
+    #[inline]
+    fn mechanical_rates<T: RealField + Copy>(x: &[T], xdd: &Vector3<T>, dx: &mut [T]) {
         dx[..3].copy_from_slice(&x[3..6]);
-        dx[3] = ev.xdd[0];
-        dx[4] = ev.xdd[1];
-        dx[5] = ev.xdd[2];
+        dx[3] = xdd[0];
+        dx[4] = xdd[1];
+        dx[5] = xdd[2];
     }
 
     /// Contact wrenches F_c,i on the object from the evaluation (2.10).

@@ -19,6 +19,18 @@ pub fn w_block<T: RealField + Copy>(r: &Vector2<T>) -> Matrix3<T> {
     Matrix3::new(T::one(), T::zero(), T::zero(), T::zero(), T::one(), T::zero(), -r[1], r[0], T::one())
 }
 
+/// m Wᵀ for W = [`w_block`]`(r)`, from W's structure: the first two columns are m's, the third is
+/// −r_y m₀ + r_x m₁ + m₂ (6 products instead of 27; the same sums in the same order, so the same bits).
+#[inline]
+pub fn times_w_transpose<T: RealField + Copy>(m: &Matrix3<T>, r: &Vector2<T>) -> Matrix3<T> {
+    let mut out = *m;
+    let (ry, rx) = (-r[1], r[0]);
+    for row in 0..3 {
+        out[(row, 2)] = m[(row, 0)] * ry + m[(row, 1)] * rx + m[(row, 2)];
+    }
+    out
+}
+
 /// The transport block [[1,0,0],[0,1,0],[r_y, −r_x, 1]] = (W^i)⁻¹ shared by W† and V.
 #[inline]
 pub fn w_inverse_block<T: RealField + Copy>(r: &Vector2<T>) -> Matrix3<T> {
@@ -118,6 +130,16 @@ mod tests {
         }
         assert!((wwd - Matrix3::identity()).norm() < 1e-14);
         assert!(wv.norm() < 1e-14);
+    }
+
+    #[test]
+    fn times_w_transpose_is_the_full_product() {
+        let m = Matrix3::new(0.3, -1.2, 2.5, 4.0, 0.7, -0.1, 1.9, -3.3, 0.45);
+        for r in offsets() {
+            let full = m * w_block(&r).transpose();
+            let fast = times_w_transpose(&m, &r);
+            assert_eq!(full, fast, "the same sums in the same order");
+        }
     }
 
     #[test]

@@ -209,6 +209,21 @@ impl Arm3R {
         self.jacobian_dot_from_trig(&self.link_trig(q), qd)
     }
 
+    /// The product J̇(q, q̇) q̇ from precomputed link trigonometry, without J̇: link j adds
+    /// −l_j ω_j² (cos θ_j, sin θ_j) with ω_j = q̇_1 + … + q̇_j its absolute rate (the third row of J̇ is 0).
+    #[inline]
+    pub fn jacobian_dot_qd_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3], qd: &Vector3<T>) -> Vector3<T> {
+        let w = [qd[0], qd[0] + qd[1], qd[0] + qd[1] + qd[2]];
+        let mut v = Vector3::zeros();
+        for j in 0..3 {
+            let (s, co) = trig[j];
+            let lw2 = c::<T>(self.l[j]) * w[j] * w[j];
+            v[0] -= lw2 * co;
+            v[1] -= lw2 * s;
+        }
+        v
+    }
+
     /// J̇ from precomputed link trigonometry.
     #[inline]
     pub fn jacobian_dot_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3], qd: &Vector3<T>) -> Matrix3<T> {
@@ -311,6 +326,24 @@ mod tests {
                 assert_eq!(a.ik_trig_sc(&pose, sc, 0).unwrap(), full, "sign {sign}, sample {i}");
             }
             assert!(matches!(a.ik_trig_sc(&Vector3::new(5.0, 5.0, 0.0), (0.0, 1.0), 2), Err(Error::Unreachable { robot: 2, .. })));
+        }
+    }
+
+    /// J̇ q̇ without J̇ is the product of the matrix form, for any rates (the matrix itself is
+    /// checked against dual numbers below); the third component is exactly zero.
+    #[test]
+    fn jacobian_dot_times_rates_is_the_matrix_product() {
+        for sign in [1.0, -1.0] {
+            let a = arm(sign);
+            for i in 0..5 {
+                let q = sample_q(&a, [0.1 + 0.2 * i as f64, 0.7 - 0.1 * i as f64, 0.45]);
+                let qd = Vector3::new(0.4 - 0.3 * i as f64, -1.1 + 0.5 * i as f64, 2.0 - 0.7 * i as f64);
+                let trig = a.link_trig(&q);
+                let full = a.jacobian_dot_from_trig(&trig, &qd) * qd;
+                let fast = a.jacobian_dot_qd_from_trig(&trig, &qd);
+                assert!((full - fast).norm() <= 1e-14 * (1.0 + full.norm()), "sign {sign}, sample {i}: {full} vs {fast}");
+                assert_eq!(fast[2], 0.0);
+            }
         }
     }
 

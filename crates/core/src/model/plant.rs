@@ -206,18 +206,27 @@ impl Plant {
     /// without `angles`, no joint angles (NaN, see [`robot_terms_into`]).
     #[inline]
     pub fn robot_terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>, angles: bool, terms: &mut [RobotTerms<T>; MAX_ROBOTS]) -> Result<()> {
-        for (i, r) in self.robots.iter().enumerate() {
-            let t = &mut terms[i];
-            robot_terms_into(&r.arm, &r.dynamics, &r.grasp, x, xd, i, angles, t)?;
-            // joint trigonometry: q1 = θ1 − θ_b, q2 and q3 from the relative-angle trig
-            let (sb, cb) = r.arm.base_sc;
-            let (s1, c1) = t.link_trig[0];
-            let sc = [(s1 * c::<T>(cb) - c1 * c::<T>(sb), c1 * c::<T>(cb) + s1 * c::<T>(sb)), (t.trig.s2, t.trig.c2), (t.trig.s3, t.trig.c3)];
-            for j in 0..3 {
-                let (xp, jbar) = r.actuators[j].piston_from_trig(sc[j].0, sc[j].1);
-                t.xp[j] = xp;
-                t.jbar[j] = jbar;
-            }
+        let sc_x = x[2].sin_cos();
+        for (i, t) in terms.iter_mut().enumerate().take(self.n_robots()) {
+            self.robot_term_into(i, x, sc_x, xd, angles, t)?;
+        }
+        Ok(())
+    }
+
+    /// The terms of robot `i` alone, written into `t` (every field: the joint angles NaN without
+    /// `angles`); `sc_x` is (sin, cos) of the object angle x[2].
+    #[inline]
+    pub fn robot_term_into<T: RealField + Copy>(&self, i: usize, x: &Vector3<T>, sc_x: (T, T), xd: &Vector3<T>, angles: bool, t: &mut RobotTerms<T>) -> Result<()> {
+        let r = &self.robots[i];
+        robot_terms_into(&r.arm, &r.dynamics, &r.grasp, x, sc_x, xd, i, angles, t)?;
+        // joint trigonometry: q1 = θ1 − θ_b, q2 and q3 from the relative-angle trig
+        let (sb, cb) = r.arm.base_sc;
+        let (s1, c1) = t.link_trig[0];
+        let sc = [(s1 * c::<T>(cb) - c1 * c::<T>(sb), c1 * c::<T>(cb) + s1 * c::<T>(sb)), (t.trig.s2, t.trig.c2), (t.trig.s3, t.trig.c3)];
+        for j in 0..3 {
+            let (xp, jbar) = r.actuators[j].piston_from_trig(sc[j].0, sc[j].1);
+            t.xp[j] = xp;
+            t.jbar[j] = jbar;
         }
         Ok(())
     }
