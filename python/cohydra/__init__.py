@@ -22,7 +22,7 @@ from importlib import metadata as _metadata
 from .cancel import CancelToken
 from .config import Config, available_configs, load_config
 from .errors import CohydraError, ConfigError, Interrupted, SimulationError, StateError
-from .linearize import Linearization, linearize
+from .linearize import Linearization, linearize, linearize_plant
 from .montecarlo import Study, montecarlo, replay
 from .plant import Plant
 from .pycontrol import simulate_python
@@ -44,6 +44,7 @@ __all__ = [
     "simulate",
     "simulate_python",
     "linearize",
+    "linearize_plant",
     "Linearization",
     "montecarlo",
     "replay",

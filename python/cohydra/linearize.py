@@ -1,44 +1,69 @@
-"""Linearization of a scenario's continuous closed loop.
+"""Linear models of a scenario's closed loop and of the plant, with inputs and outputs.
 
 ``cohydra.linearize(scenario, t=None)`` runs the scenario (continuous mode) to
 its end, or to time ``t``, and linearizes plant + controller states there with
 exact forward-mode derivatives (dual numbers in the Rust core; the
 controllers' own Ḟ^d uses a second, independent dual direction). Users tune
 gains with it: an eigenvalue with a positive real part is a growing mode.
+``cohydra.linearize_plant(config, pose)`` linearizes the plant alone, held at
+rest at a pose by closed valves (pressures in static equilibrium).
+
+Both give ``A, B, C, D`` of δẏ = A δy + B δw, δz = C δy + D δw for named
+input groups (``"valves"``: valve voltages, added to the controller's output in
+a closed loop; ``"wrench"``: an external wrench on the object) and output groups
+(``"pose"``, ``"velocity"``, ``"pistons"``, ``"pressures"``, ``"internal_force"``,
+``"valves"``: applied voltages), and :meth:`Linearization.to_control` turns them
+into a ``control.StateSpace`` with named signals (``pip install 'cohydra[control]'``).
 
 At an equilibrium the valve inputs are 0, where the flow law changes with the
-sign of u ((2.22)–(2.23)); the linearization takes the u ≥ 0 side there.
+sign of u ((2.22)–(2.23)): ``valve_side`` picks the u ≥ 0 side
+(``"positive"``, the closed loop's default), the u < 0 side, or their mean
+(``"mean"``, the plant's default: what small oscillations through u = 0 see).
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ._native import core
+from .config import ConfigSource
+from .errors import ConfigError
 from .plant import Plant
 from .scenario import Scenario, ScenarioSource, run
 
-__all__ = ["Linearization", "linearize"]
+__all__ = ["Linearization", "linearize", "linearize_plant", "INPUTS", "OUTPUTS"]
+
+#: Input groups, in the order of their columns in B and D.
+INPUTS = ("valves", "wrench")
+#: Output groups (the default rows of C and D: pose, pistons, pressures, internal force).
+OUTPUTS = ("pose", "velocity", "pistons", "pressures", "internal_force", "valves")
+_DEFAULT_OUTPUTS = ("pose", "pistons", "pressures", "internal_force")
 
 
 @dataclass
 class Linearization:
-    """State matrix of the closed loop at one point.
+    """A linear model δẏ = A δy + B δw, δz = C δy + D δw at one point (SI units).
 
     Attributes
     ----------
     A:
-        ∂f/∂y with y = [plant state, controller state] (SI units).
+        ∂f/∂y with y the state: [plant state, controller state] for a closed loop.
     names:
-        Names of y's entries.
+        Names of y's entries (the states).
     eigenvalues:
-        Complex eigenvalues (1/s), largest real part first.
+        Complex eigenvalues of A (1/s), largest real part first.
     t:
-        Time of the linearization point (s).
+        Time of the linearization point (s; 0 for the plant alone).
+    B, C, D:
+        Input, output and feedthrough matrices for :attr:`inputs` and :attr:`outputs`.
+    inputs, outputs:
+        Names of the input and output signals (e.g. ``u[0]``, ``F_ext_y``; ``y_o``, ``x_piston[2]``,
+        ``p_in[0]``, ``F_int_x``).
     """
 
     A: np.ndarray
@@ -47,6 +72,23 @@ class Linearization:
     t: float
     scenario: str = ""
     point: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    B: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    C: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    D: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    inputs: list[str] = field(default_factory=list)
+    outputs: list[str] = field(default_factory=list)
+
+    def to_control(self) -> Any:
+        """This model as a ``control.StateSpace`` (python-control) with named states, inputs and outputs.
+
+        Needs python-control: ``pip install 'cohydra[control]'``.
+        """
+        try:
+            import control
+        except ImportError as e:  # pragma: no cover - the test extra installs it
+            raise ImportError("Linearization.to_control() needs python-control: pip install 'cohydra[control]'") from e
+        return control.ss(self.A, self.B, self.C, self.D, states=list(self.names), inputs=list(self.inputs),
+                          outputs=list(self.outputs), name=self.scenario or "cohydra")
 
     @property
     def stable(self) -> bool:
@@ -100,7 +142,27 @@ class Linearization:
         }
 
 
-def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: bool = False, **overrides: Any) -> Linearization:
+def _groups(name: str, groups: Sequence[str] | str, allowed: Sequence[str]) -> list[str]:
+    """Input or output groups as a list, each checked (a ConfigError naming the field otherwise)."""
+    out = [groups] if isinstance(groups, str) else list(groups)
+    for g in out:
+        if g not in allowed:
+            raise ConfigError(f"unknown {name} group {g!r} (choose from {', '.join(allowed)})", name)
+    if not out:
+        raise ConfigError("name at least one signal group", name)
+    return out
+
+
+def _model(raw: dict[str, Any], t: float, scenario: str, point: np.ndarray) -> Linearization:
+    eig = np.asarray(raw["eigenvalues_re"]) + 1j * np.asarray(raw["eigenvalues_im"])
+    return Linearization(A=np.asarray(raw["A"]), names=list(raw["states"]), eigenvalues=eig, t=t, scenario=scenario,
+                         point=point, B=np.asarray(raw["B"]), C=np.asarray(raw["C"]), D=np.asarray(raw["D"]),
+                         inputs=list(raw["inputs"]), outputs=list(raw["outputs"]))
+
+
+def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: bool = False,
+              inputs: Sequence[str] | str = INPUTS, outputs: Sequence[str] | str = _DEFAULT_OUTPUTS,
+              valve_side: str = "positive", **overrides: Any) -> Linearization:
     """Linearize a scenario's continuous closed loop at its final state or at time ``t``.
 
     Parameters
@@ -110,9 +172,15 @@ def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: boo
     t:
         Time of the linearization point (s); default: the end of the scenario
         (its final equilibrium, if it has one).
+    inputs, outputs:
+        Signal groups of B, C, D (:data:`INPUTS`, :data:`OUTPUTS`); the valve input is an offset
+        added to the controller's output before the saturation.
+    valve_side:
+        ``"positive"`` (u ≥ 0 at u = 0, the default), ``"negative"`` or ``"mean"``.
     **overrides:
         As for :func:`cohydra.run` (e.g. ``k_p=60``).
     """
+    ins, outs = _groups("inputs", inputs, INPUTS), _groups("outputs", outputs, OUTPUTS)
     sc = Scenario.load(scenario)
     duration = float(sc.simulation["duration"]) if t is None else float(t)
     res = run(sc, progress=progress, mode="continuous", duration=duration, **overrides)
@@ -120,6 +188,35 @@ def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: boo
     plant = Plant(sc_used.plant_config)
     y = np.concatenate([res["state"][-1], res["xc"][-1] if res["xc"].size else np.zeros(0)])
     t_lin = float(res.t[-1])
-    raw = core().linearize(plant._inner, json.dumps(sc_used.controller_spec()), y, t_lin)
-    eig = np.asarray(raw["eigenvalues_re"]) + 1j * np.asarray(raw["eigenvalues_im"])
-    return Linearization(A=np.asarray(raw["A"]), names=list(raw["names"]), eigenvalues=eig, t=t_lin, scenario=sc_used.id, point=y)
+    raw = core().closed_loop_linear(plant._inner, json.dumps(sc_used.controller_spec()), y, t_lin, ins, outs, valve_side)
+    return _model(raw, t_lin, sc_used.id, y)
+
+
+def linearize_plant(config: ConfigSource | Plant = "magnum", pose: Any = (1.15, -0.35, 0.0), *,
+                    f_int: Any = (0.0, 0.0, 0.0), inputs: Sequence[str] | str = INPUTS,
+                    outputs: Sequence[str] | str = _DEFAULT_OUTPUTS, valve_side: str = "mean",
+                    state: Any = None, u: Any = None) -> Linearization:
+    """Linearize the plant alone, at rest at ``pose`` held by closed valves (u = 0).
+
+    The pressures are in static equilibrium holding the object and the internal force ``f_int``
+    (N, N, N m) (:meth:`Plant.static_state`, object off the ground); or give ``state`` and ``u``
+    for any other point.
+
+    Parameters
+    ----------
+    config:
+        A configuration (shipped name, TOML path, mapping) or a :class:`Plant`.
+    pose:
+        Object pose (m, m, rad) of the operating point.
+    inputs, outputs:
+        Signal groups of B, C, D (:data:`INPUTS`, :data:`OUTPUTS`).
+    valve_side:
+        ``"mean"`` (the default: the mean of the one-sided Jacobians at u = 0, what small
+        oscillations through u = 0 see), ``"positive"`` or ``"negative"``.
+    """
+    ins, outs = _groups("inputs", inputs, INPUTS), _groups("outputs", outputs, OUTPUTS)
+    plant = config if isinstance(config, Plant) else Plant(config)
+    x = plant.static_state(pose, f_int, on_ground=False) if state is None else plant._check_state(state)
+    uu = np.zeros(plant.n_cylinders) if u is None else plant._check_u(u)
+    raw = core().plant_linear(plant._inner, x, uu, ins, outs, valve_side)
+    return _model(raw, 0.0, "", x)

@@ -8,6 +8,7 @@
 mod batch;
 mod cancel;
 mod friction;
+mod linear;
 mod lyapunov;
 mod rig;
 mod scenario;
@@ -276,6 +277,7 @@ impl RsPlant {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     sim::register(m)?;
+    linear::register(m)?;
     m.add_class::<RsPlant>()?;
     m.add("Plant", m.getattr("RsPlant")?)?;
     friction::register(m)?;

@@ -213,7 +213,7 @@ impl Arm3R {
     /// −l_j ω_j² (cos θ_j, sin θ_j) with ω_j = q̇_1 + … + q̇_j its absolute rate (the third row of J̇ is 0).
     #[inline]
     pub fn jacobian_dot_qd_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3], qd: &Vector3<T>) -> Vector3<T> {
-        let w = [qd[0], qd[0] + qd[1], qd[0] + qd[1] + qd[2]];
+        let w = link_rates(qd);
         let mut v = Vector3::zeros();
         for j in 0..3 {
             let (s, co) = trig[j];
@@ -227,7 +227,7 @@ impl Arm3R {
     /// J̇ from precomputed link trigonometry.
     #[inline]
     pub fn jacobian_dot_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3], qd: &Vector3<T>) -> Matrix3<T> {
-        let w = [qd[0], qd[0] + qd[1], qd[0] + qd[1] + qd[2]];
+        let w = link_rates(qd);
         let mut jd = Matrix3::zeros();
         for j in 0..3 {
             let (s, co) = trig[j];
@@ -240,6 +240,12 @@ impl Arm3R {
         }
         jd
     }
+}
+
+/// Absolute link rates θ̇_j = q̇_1 + … + q̇_j.
+#[inline]
+fn link_rates<T: RealField + Copy>(qd: &Vector3<T>) -> [T; 3] {
+    [qd[0], qd[0] + qd[1], qd[0] + qd[1] + qd[2]]
 }
 
 /// `v` with `digits` decimals, or in exponent form when it is huge (a pose of 1e300 m must not print

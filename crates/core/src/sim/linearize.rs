@@ -69,11 +69,8 @@ pub fn closed_loop_jacobian(plant: &Plant, controller: &dyn Controller, t: f64, 
     forward_jacobian(y, a, s, |yd, dy| closed_loop_dual(plant, controller, t, yd, dy))
 }
 
-/// Linearize the continuous closed loop at time `t` and point `y`.
-///
-/// The eigenvalues are computed on a balanced matrix S⁻¹AS with
-/// S = diag(max(1, |y_i|)) (pressures in Pa next to positions in m otherwise
-/// cost the eigen-solver its accuracy); the spectrum is the same.
+/// Linearize the continuous closed loop at time `t` and point `y` (eigenvalues by
+/// [`balanced_eigenvalues`]).
 pub fn linearize(plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64]) -> Result<Linearization> {
     let ns = plant.n_states();
     let n = ns + controller.n_states();
@@ -95,17 +92,25 @@ pub fn linearize(plant: &Plant, controller: &dyn Controller, t: f64, y: &[f64]) 
         let nm = names();
         return Err(Error::Simulation { t, message: format!("the closed-loop Jacobian is not finite at ∂{}/∂{}", nm[i], nm[k]) });
     }
+    let eigenvalues = balanced_eigenvalues(&a, y, t)?;
+    Ok(Linearization { a, names: names(), eigenvalues })
+}
+
+/// Eigenvalues of A (largest real part first), computed on the balanced matrix S⁻¹AS with
+/// S = diag(max(1, |y_i|)) at the point y (pressures in Pa next to positions in m otherwise cost the
+/// eigen-solver its accuracy; the spectrum is the same). The Schur iteration has an iteration cap
+/// (nalgebra's default has none and can cycle on these badly scaled, highly non-normal matrices);
+/// it falls back to the unbalanced matrix, then reports failure instead of hanging.
+pub fn balanced_eigenvalues(a: &DMatrix<f64>, y: &[f64], t: f64) -> Result<Vec<Complex<f64>>> {
+    let n = a.nrows();
     let s: Vec<f64> = y.iter().map(|v| v.abs().max(1.0)).collect();
     let balanced = DMatrix::from_fn(n, n, |i, k| a[(i, k)] * s[k] / s[i]);
-    // the Schur iteration has an iteration cap (nalgebra's default has none and can
-    // cycle on these badly scaled, highly non-normal matrices); fall back to the
-    // unbalanced matrix, then report failure instead of hanging
     let schur = |m: &DMatrix<f64>| nalgebra::linalg::Schur::try_new(m.clone(), 1e-14, 100 * n.max(10));
-    let schur = schur(&balanced).or_else(|| schur(&a)).ok_or_else(|| Error::Simulation {
+    let schur = schur(&balanced).or_else(|| schur(a)).ok_or_else(|| Error::Simulation {
         t,
-        message: "the eigenvalue iteration did not converge for the closed-loop matrix".into(),
+        message: "the eigenvalue iteration did not converge for the state matrix".into(),
     })?;
     let mut eigenvalues: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     eigenvalues.sort_by(|p, q| q.re.partial_cmp(&p.re).unwrap_or(std::cmp::Ordering::Equal));
-    Ok(Linearization { a, names: names(), eigenvalues })
+    Ok(eigenvalues)
 }
