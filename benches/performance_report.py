@@ -278,8 +278,8 @@ def machine_scaling(rounds: int = 3, reps: int = 10) -> dict[str, float] | None:
     """The machine's own 2-core ceiling: `profile_rhs r15` (pure Rust, no cohydra batch) alone and two copies
     side by side, best of ``rounds``; 2 × alone / side-by-side is what any 2-worker efficiency can reach here."""
     exe = ROOT / "target" / "release" / "examples" / "profile_rhs"
-    if not exe.exists():
-        return None
+    if not exe.exists():  # a fresh checkout: build the example first
+        subprocess.run(["cargo", "build", "--release", "--example", "profile_rhs"], cwd=ROOT, check=True, capture_output=True)
     per = re.compile(r"([\d.]+) µs each")
 
     def one() -> float:

@@ -34,8 +34,11 @@ def by_name(names: tuple[str, ...], values: Any) -> dict[str, float]:
     return {n: float(v) for n, v in zip(names, values, strict=True)}
 
 
-def progress_callback(bar: Any) -> Callable[[float], None]:
-    """A callback for the core that moves a 0–100 % tqdm bar to ``fraction``."""
+def progress_callback(bar: Any) -> Callable[[float], None] | None:
+    """A callback for the core that moves a 0–100 % tqdm bar to ``fraction``; None for a disabled bar
+    (the core then only checks for Ctrl-C and the cancel token at those points)."""
+    if getattr(bar, "disable", False):
+        return None
 
     def update(fraction: float) -> None:
         pct = int(round(100.0 * min(max(float(fraction), 0.0), 1.0)))

@@ -11,6 +11,7 @@ segment's ``amplitude_position_error_mm``. All values are JSON-safe; units are i
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from collections.abc import Mapping, Sequence
@@ -23,6 +24,7 @@ from ._native import core, lugre_stribeck, pure
 from .config import Config
 
 __all__ = [
+    "controller_channel_bases",
     "controller_channels",
     "friction_channels",
     "n_cylinders",
@@ -129,35 +131,56 @@ def friction_channels(channels: Mapping[str, np.ndarray], config: Config, nomina
 # --------------------------------------------------------------------------- controller states
 
 
+@functools.lru_cache(maxsize=256)
+def _xc_groups(names: tuple[str, ...]) -> tuple[tuple[str, tuple[int, ...], tuple[int, ...], tuple[int, ...]], ...]:
+    """How controller states named ``base[i]`` / ``base[i,j]`` group: per base, the trailing shape,
+    the flat positions and the ``xc`` columns (computed once per list of names; a study's runs share it)."""
+    groups: dict[str, list[tuple[int, int | None, int]]] = {}
+    for col, name in enumerate(names):
+        match = _XC_NAME.match(name)
+        if match:
+            j = None if match.group(3) is None else int(match.group(3))
+            groups.setdefault(match.group(1), []).append((int(match.group(2)), j, col))
+    plan = []
+    for base, entries in groups.items():
+        if all(j is None for _, j, _ in entries):
+            shape: tuple[int, ...] = (1 + max(i for i, _, _ in entries),)
+            flat = tuple(i for i, _, _ in entries)
+        elif all(j is not None for _, j, _ in entries):
+            shape = (1 + max(i for i, _, _ in entries), 1 + max(int(j) for _, j, _ in entries if j is not None))
+            flat = tuple(i * shape[1] + int(j) for i, j, _ in entries if j is not None)
+        else:
+            continue
+        plan.append((base, shape, flat, tuple(col for _, _, col in entries)))
+    return tuple(plan)
+
+
+def controller_channel_bases(names: Sequence[str]) -> set[str]:
+    """The channel names :func:`controller_channels` forms from these controller-state names."""
+    return {base for base, _, _, _ in _xc_groups(tuple(str(n) for n in names))}
+
+
 def controller_channels(xc: np.ndarray, names: list[str], taken: set[str]) -> dict[str, np.ndarray]:
     """Group controller states named ``base[i]`` / ``base[i,j]`` into arrays (nt, n) / (nt, n, m).
 
     ``g_hat[0..2]`` → ``g_hat`` (nt, 3); ``phi_hat[k,0..1]`` → ``phi_hat`` (nt, n_c, 2). Names that do
-    not parse, or whose base collides with a name in ``taken``, are left in ``xc`` only.
+    not parse, or whose base collides with a name in ``taken``, are left in ``xc`` only; entries a
+    name list does not give are NaN.
     """
     xc = np.asarray(xc, dtype=np.float64)
     if xc.ndim != 2 or xc.shape[1] != len(names):
         return {}
-    groups: dict[str, list[tuple[int, int | None, int]]] = {}
-    for col, name in enumerate(names):
-        match = _XC_NAME.match(str(name))
-        if match and match.group(1) not in taken:
-            j = None if match.group(3) is None else int(match.group(3))
-            groups.setdefault(match.group(1), []).append((int(match.group(2)), j, col))
     out: dict[str, np.ndarray] = {}
-    for base, entries in groups.items():
-        if all(j is None for _, j, _ in entries):
-            arr = np.full((xc.shape[0], 1 + max(i for i, _, _ in entries)), np.nan)
-            for i, _, col in entries:
-                arr[:, i] = xc[:, col]
-        elif all(j is not None for _, j, _ in entries):
-            shape = (xc.shape[0], 1 + max(i for i, _, _ in entries), 1 + max(j for _, j, _ in entries))
-            arr = np.full(shape, np.nan)
-            for i, j, col in entries:
-                arr[:, i, j] = xc[:, col]
-        else:
+    for base, shape, flat, cols in _xc_groups(tuple(str(n) for n in names)):
+        if base in taken:
             continue
-        out[base] = arr
+        size = int(np.prod(shape))
+        if flat == tuple(range(size)) and cols == tuple(range(cols[0], cols[0] + size)):
+            arr = xc[:, cols[0]:cols[0] + size]  # a complete group in order: a view, not a copy
+        else:
+            arr = np.full((xc.shape[0], size), np.nan)
+            arr[:, list(flat)] = xc[:, list(cols)]
+        out[base] = arr.reshape((xc.shape[0], *shape))
     return out
 
 

@@ -100,9 +100,9 @@ class SimResult:
         #: Names of the controller states, one per column of the ``xc`` channel.
         self.xc_names: list[str] = [] if names is None else [str(n) for n in np.asarray(names).ravel()]
         if "xc" in self._channels and self.xc_names:
-            from ._metrics import controller_channels
+            from ._metrics import controller_channel_bases, controller_channels
 
-            taken = set(self._channels) - set(controller_channels(self._channels["xc"], self.xc_names, set()))
+            taken = set(self._channels) - controller_channel_bases(self.xc_names)
             self._channels.update(controller_channels(self._channels["xc"], self.xc_names, taken))
         self.wall_time: float | None = None if wall is None else float(np.asarray(wall))
         self.config: Any = config

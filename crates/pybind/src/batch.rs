@@ -5,7 +5,7 @@
 //! they are queued with `submit(index, …)` (so Python can prepare the next
 //! samples while the first ones run). Python polls `done()` for a progress
 //! bar and `take()` for the samples finished since the last call (to write them
-//! out as they complete); `cancel()` — or the `CancelToken` given, by `cancel()` or its
+//! out as they complete), and `wait(timeout)` blocks (GIL released) until one finishes; `cancel()` — or the `CancelToken` given, by `cancel()` or its
 //! trigger after N finished samples — stops it (queued samples are skipped, running ones are
 //! interrupted); `join()` closes the queue, waits with the GIL released and
 //! returns `(index, dict)` for every finished sample not yet taken.
@@ -20,7 +20,8 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Sender};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
 use std::thread::JoinHandle;
 
 use cohydra_core::model::rig::{RigConfig, RigPlant};
@@ -41,8 +42,29 @@ use crate::{guard, panic_message};
 
 type Job = (String, String, String, String);
 type Finished = Result<(), String>;
-/// Finished samples not yet handed to Python.
-type Pending = Arc<Mutex<Vec<(usize, RunOutcome)>>>;
+/// Finished samples not yet handed to Python, and whether the batch thread has ended; `ready` is
+/// notified on either.
+#[derive(Default)]
+struct Queue {
+    state: Mutex<(Vec<(usize, RunOutcome)>, bool)>,
+    ready: Condvar,
+}
+
+impl Queue {
+    fn lock(&self) -> std::sync::MutexGuard<'_, (Vec<(usize, RunOutcome)>, bool)> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+    fn push(&self, item: (usize, RunOutcome)) {
+        self.lock().0.push(item);
+        self.ready.notify_all();
+    }
+    fn end(&self) {
+        self.lock().1 = true;
+        self.ready.notify_all();
+    }
+}
+
+type Pending = Arc<Queue>;
 
 fn extra_x0(plant: &Plant, v: &Value) -> Result<Vec<f64>, String> {
     match v.get("x0") {
@@ -172,8 +194,10 @@ impl BatchRun {
                 .name("cohydra-batch".into())
                 .spawn(move || {
                     // a finished sample goes to `pending` before it is counted, so `take()` after `done()` sees it
-                    let job = |i: usize, job: Job| run_job(&job, traces, &ctl.cancel).map(|o| out.lock().unwrap_or_else(|e| e.into_inner()).push((i, o)));
-                    run_stream(rx, workers, &ctl, job).map(|_| ()).map_err(|e| e.to_string())
+                    let job = |i: usize, job: Job| run_job(&job, traces, &ctl.cancel).map(|o| out.push((i, o)));
+                    let res = run_stream(rx, workers, &ctl, job).map(|_| ()).map_err(|e| e.to_string());
+                    out.end();
+                    res
                 })
                 .map_err(|e| PyRuntimeError::new_err(format!("cannot start the batch thread: {e}")))?;
             Ok(BatchRun { control, pending, sender: Mutex::new(Some(tx)), submitted: AtomicUsize::new(0), handle: Mutex::new(Some(handle)) })
@@ -182,7 +206,21 @@ impl BatchRun {
 
     /// `[(index, dict), …]` of the samples finished since the last `take()` (or since the start), sorted by index.
     fn take<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        guard(|| outcomes_list(py, std::mem::take(&mut *self.pending.lock().unwrap_or_else(|e| e.into_inner()))))
+        guard(|| outcomes_list(py, std::mem::take(&mut self.pending.lock().0)))
+    }
+
+    /// Block, with the GIL released, until a finished sample is waiting for `take()`, the batch
+    /// thread has ended, or `timeout` seconds have passed (instead of polling with sleeps, which
+    /// kept the end of a study waiting up to a poll interval). Returns whether a sample is waiting.
+    fn wait(&self, py: Python<'_>, timeout: f64) -> PyResult<bool> {
+        guard(|| {
+            let dur = Duration::try_from_secs_f64(timeout.max(0.0)).unwrap_or(Duration::MAX);
+            Ok(py.detach(|| {
+                let g = self.pending.lock();
+                let (g, _) = self.pending.ready.wait_timeout_while(g, dur, |s| s.0.is_empty() && !s.1).unwrap_or_else(|e| e.into_inner());
+                !g.0.is_empty()
+            }))
+        })
     }
 
     /// Queue sample `index` (its four JSON documents); it starts as soon as a thread is free.

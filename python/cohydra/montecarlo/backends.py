@@ -142,7 +142,7 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
         last = time.monotonic()
         for i in indices:
             while run.submitted() - run.done() >= ahead and not token.cancelled and not run.finished():
-                time.sleep(POLL)
+                run.wait(POLL)  # returns as soon as a sample finishes
                 drain(run.take())
             if token.cancelled:
                 break
@@ -159,7 +159,7 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
                 last = time.monotonic()
         run.close()
         while not run.finished():
-            time.sleep(POLL)
+            run.wait(POLL)  # returns as soon as a sample finishes or the batch ends
             drain(run.take())
     except KeyboardInterrupt:
         token.cancel()
