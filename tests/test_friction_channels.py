@@ -13,6 +13,8 @@ from __future__ import annotations
 import cohydra
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from cohydra.report import analysis
 from cohydra._metrics import true_friction, true_theta
 
@@ -97,3 +99,23 @@ def test_no_friction_channels_without_lugre() -> None:
     res = cohydra.run("R5", progress=False, duration=0.2)
     assert "F_fc" not in res and "F_fc_hat" not in res
     assert "friction_estimate" not in res.metrics
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 200), constant=st.integers(-1, 2))
+def test_friction_estimate_correlation_is_pearsons(seed: int, n: int, constant: int) -> None:
+    """The vectorized correlation of ``friction_estimate`` equals ``np.corrcoef`` column by column, and is
+    NaN for a constant column (an independent computation of the same statistic)."""
+    from cohydra._metrics import friction_estimate
+
+    rng = np.random.default_rng(seed)
+    f = rng.normal(size=(n, 3)) * rng.uniform(0.1, 1e3, size=3)
+    fh = 0.6 * f + rng.normal(size=(n, 3)) * rng.uniform(0.1, 1e3, size=3)
+    if constant >= 0:
+        fh[:, constant] = 4.0
+    got = np.array(friction_estimate(f, fh)["correlation"])
+    for c in range(3):
+        if c == constant:
+            assert np.isnan(got[c])
+        else:
+            assert got[c] == pytest.approx(np.corrcoef(f[:, c], fh[:, c])[0, 1], abs=1e-12)

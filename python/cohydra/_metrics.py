@@ -52,21 +52,26 @@ _HZ_LABEL = re.compile(r"^([0-9.]+) Hz")
 # --------------------------------------------------------------------------- true values
 
 
+def _peek(config: Config, key: str) -> Any:
+    """``config[key]`` without the copy (read-only use here); a plain mapping is read as it is."""
+    return config._peek(key) if hasattr(config, "_peek") else config[key]
+
+
 def weight(config: Config) -> float:
     """The payload's weight m g (N)."""
-    return float(config["object"]["mass"]) * float(config["gravity"])
+    return float(_peek(config, "object")["mass"]) * float(_peek(config, "gravity"))
 
 
 def true_phi(config: Config) -> np.ndarray:
     """φ = (β K K_sp, β) per cylinder, shape (n_c, 2) (SPEC §4)."""
     rows = [(a["bulk_modulus"] * a["valve_gain"] * a["spool_gain"], a["bulk_modulus"])
-            for r in config["robots"] for a in r["actuators"]]
+            for r in _peek(config, "robots") for a in r["actuators"]]
     return np.asarray(rows, dtype=np.float64).reshape(-1, 2)
 
 
 def n_cylinders(config: Config) -> int:
     """Number of cylinders (valve inputs) of a configuration."""
-    return sum(len(r["actuators"]) for r in config["robots"])
+    return sum(len(r["actuators"]) for r in _peek(config, "robots"))
 
 
 def true_theta(config: Config, sigma12: bool = False) -> np.ndarray:
@@ -76,10 +81,10 @@ def true_theta(config: Config, sigma12: bool = False) -> np.ndarray:
     combined viscous coefficient σ12 = σ1 + σ2 of every cylinder follows (:func:`true_friction`).
     """
     out: list[float] = []
-    for r in config["robots"]:
+    for r in _peek(config, "robots"):
         m, inertia, a = (np.asarray(r[k], dtype=np.float64) for k in ("link_masses", "link_inertias", "link_com"))
         out += list(inertia + m * a**2) + [m[1], m[2]] + list(m * a)
-    out += [float(config["object"]["mass"]), float(config["object"]["inertia"])]
+    out += [float(_peek(config, "object")["mass"]), float(_peek(config, "object")["inertia"])]
     if sigma12:
         out += list(true_friction(config)["sigma12"])
     return np.asarray(out)
@@ -91,7 +96,7 @@ def true_friction(config: Config) -> dict[str, np.ndarray]:
     σ12 = σ1 + σ2 is the viscous part J_a[σ12]J_aᵀẊ that joins θ in Ch. 6 (6.4). A viscous-only
     plant (F_fr = k_damp ẋ) has σ0 = σ1 = 0 and σ12 = k_damp; a friction-free one all zeros.
     """
-    f = config["friction"]
+    f = _peek(config, "friction")
     n = n_cylinders(config)
     if f["model"] == "lugre":
         s0, s1, s12 = float(f["sigma0"]), float(f["sigma1"]), float(f["sigma1"]) + float(f["sigma2"])
@@ -104,7 +109,7 @@ def true_friction(config: Config) -> dict[str, np.ndarray]:
 
 def stribeck(config: Config, v: np.ndarray) -> np.ndarray:
     """s(ẋ) = σ0 g(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (N) of a LuGre configuration (2.33a)."""
-    return lugre_stribeck(config["friction"], v)
+    return lugre_stribeck(_peek(config, "friction"), v)
 
 
 def friction_channels(channels: Mapping[str, np.ndarray], config: Config, nominal: Config | None = None
@@ -118,11 +123,11 @@ def friction_channels(channels: Mapping[str, np.ndarray], config: Config, nomina
     is LuGre and the channels have ``xdot_piston``, ``z``, σ̂0, σ̂1, ẑ0 and ẑ1.
     """
     needed = ("xdot_piston", "z", "sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat")
-    if config["friction"]["model"] != "lugre" or not all(k in channels for k in needed):
+    if _peek(config, "friction")["model"] != "lugre" or not all(k in channels for k in needed):
         return {}
     v = np.asarray(channels["xdot_piston"], dtype=np.float64)
     nom = nominal if nominal is not None and nominal["friction"]["model"] == "lugre" else config
-    rate = np.abs(v) * float(nom["friction"]["sigma0"]) / stribeck(nom, v)  # |ẋ|/g(ẋ), 1/s
+    rate = np.abs(v) * float(_peek(nom, "friction")["sigma0"]) / stribeck(nom, v)  # |ẋ|/g(ẋ), 1/s
     est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
            - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
     return {"F_fc_hat": est} if est.shape == np.shape(channels["z"]) else {}
@@ -269,7 +274,7 @@ def run_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: M
     t = np.asarray(channels["t"], dtype=np.float64)
     if t.size == 0:
         return {"duration": 0.0, "samples": 0}
-    values, segments = core_metrics(channels, float(config["hydraulics"]["u_max"]), reference, wall_time, raw)
+    values, segments = core_metrics(channels, float(_peek(config, "hydraulics")["u_max"]), reference, wall_time, raw)
     out: dict[str, Any] = {"duration": values["duration"], "samples": int(values["samples"])}
     has_e, has_f, has_lift = "e" in channels, "F_int" in channels, "lift" in channels
     if has_e:
@@ -301,7 +306,7 @@ def run_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: M
         out["steady_lift_N"] = steady_lift
         if len(steady_lift) >= 2 and steady_lift[-1] != 0.0:
             out["lift_ratio"] = values["lift_ratio"]
-            alphas = [float(r["alpha"]) for r in config["robots"]]
+            alphas = [float(r["alpha"]) for r in _peek(config, "robots")]
             out["alpha_ratio"] = alphas[0] / alphas[1]
     out.update(_estimate_metrics(channels, config))
     return json_safe(out)
@@ -312,12 +317,16 @@ def friction_estimate(f: np.ndarray, fh: np.ndarray) -> dict[str, list[float]]:
     ``relative_rms_error`` and the ``correlation`` of F̂_fc with F_fc (NaN when either is constant)."""
     rms = np.sqrt(np.mean(f**2, axis=0))
     err = np.sqrt(np.mean((fh - f) ** 2, axis=0))
+    # Pearson's correlation of every column at once (np.corrcoef per column was most of the metrics' time)
+    df, dh = f - f.mean(axis=0), fh - fh.mean(axis=0)
+    sf, sh = np.sqrt(np.mean(df**2, axis=0)), np.sqrt(np.mean(dh**2, axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        corr = np.where((sf > 0) & (sh > 0), np.mean(df * dh, axis=0) / (sf * sh), np.nan)
     return {
         "rms_F_fc_N": rms.tolist(),
         "rms_error_N": err.tolist(),
         "relative_rms_error": (err / np.where(rms > 0, rms, np.nan)).tolist(),
-        "correlation": [float(np.corrcoef(f[:, c], fh[:, c])[0, 1]) if np.std(f[:, c]) > 0 and np.std(fh[:, c]) > 0
-                        else float("nan") for c in range(f.shape[1])],
+        "correlation": [float(c) for c in corr],
     }
 
 

@@ -284,6 +284,12 @@ class _Dotted(EqualByData):
                 raise KeyError(key) from None
         return copy.deepcopy(node)
 
+    def _peek(self, key: str) -> Any:
+        """The value at a top-level key, not copied: for the package's own read-only use (the metrics
+        read the robots' parameters several times a run; a deep copy each time was most of a run's
+        Python time). Callers must not modify it."""
+        return self._data[key]
+
     def get(self, key: str, default: Any = None) -> Any:
         """Like :meth:`__getitem__`, with a default for a missing key."""
         try:

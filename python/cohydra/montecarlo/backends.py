@@ -9,6 +9,7 @@ Ctrl-C (KeyboardInterrupt) into a cancellation that keeps what finished."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -174,9 +175,16 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
     return raw, (interrupted or token.cancelled) and count.done < len(indices)
 
 
+@functools.lru_cache(maxsize=4)
+def _worker_spec(spec_json: str) -> Spec:
+    """A study's spec on a Dask worker, built once per worker process and study (its scenario validated
+    and its job template probed once, not once per chunk: a worker runs several chunks of a study)."""
+    return Spec.from_dict(json.loads(spec_json))
+
+
 def _dask_chunk(spec_json: str, indices: list[int], traces: bool) -> tuple[list[dict[str, Any]], dict[int, Any]]:
     """Run some samples on a Dask worker (with the worker's threads); returns rows and raw traces."""
-    spec = Spec.from_dict(json.loads(spec_json))
+    spec = _worker_spec(spec_json)
     threads = 0
     try:
         from distributed import get_worker
