@@ -295,12 +295,18 @@ impl Plant {
 
     /// All outputs at state `x` and input `u` (checked).
     pub fn outputs(&self, x: &[f64], u: &[f64]) -> Result<Outputs> {
+        self.outputs_with_wrench(x, u, &Vector3::zeros())
+    }
+
+    /// [`Plant::outputs`] with an external wrench `f_ext` (N, N, N m) on the object at its centre
+    /// (it moves Ẍ and with it the contact and internal forces; `f_ext` in the outputs stays W F_c).
+    pub fn outputs_with_wrench(&self, x: &[f64], u: &[f64], f_ext: &Vector3<f64>) -> Result<Outputs> {
         self.check_inputs(x, u)?;
         let l = &self.layout;
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
         let mut dx = [0.0; 6 + 4 * MAX_CYL];
-        self.derivative_t(x, u, &mut dx[..l.len()])?;
+        self.derivative_wrench_t(x, u, f_ext, &mut dx[..l.len()])?;
         self.check_derivative(&dx[..l.len()])?;
         let xdd = Vector3::new(dx[3], dx[4], dx[5]);
         let terms = self.robot_terms(&pose, &vel)?;

@@ -1,0 +1,16 @@
+//! FMI 2.0 Co-Simulation export of cohydra's plant (no Python inside): the C API an FMU's binary
+//! (`binaries/linux64/<modelIdentifier>.so`) exposes to a host (FMPy, Simulink, OpenModelica, …).
+//!
+//! - [`variables`]: the one table of flat real variables (value reference, unit, description,
+//!   causality, start) that the binary and `modelDescription.xml` share;
+//! - [`instance`]: one instance in safe Rust: parameters, held inputs, the FMI phases, the step;
+//! - [`api`]: the `fmi2…` functions, each mapping a failure to `fmi2Error` with a logged message.
+#![warn(missing_docs)]
+
+pub mod api;
+pub mod fmi2;
+pub mod instance;
+pub mod variables;
+
+pub use instance::{FmuError, Instance, Phase};
+pub use variables::{plant_variables, Causality, Variable};
