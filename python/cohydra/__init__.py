@@ -22,6 +22,7 @@ from importlib import metadata as _metadata
 from .cancel import CancelToken
 from .config import Config, available_configs, load_config
 from .errors import CohydraError, ConfigError, Interrupted, SimulationError, StateError
+from .fmu import export_fmu
 from .linearize import Linearization, linearize, linearize_plant
 from .montecarlo import Study, montecarlo, replay
 from .plant import Plant
@@ -44,6 +45,7 @@ __all__ = [
     "simulate",
     "simulate_python",
     "linearize",
+    "export_fmu",
     "linearize_plant",
     "Linearization",
     "montecarlo",

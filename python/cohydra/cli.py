@@ -139,7 +139,29 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster (scheduler address, e.g. tcp://host:8786)")
     mc.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     mc.add_argument("--no-figures", action="store_true", help="write the table and the summaries only")
+    fmu = sub.add_parser(
+        "export-fmu",
+        help="write an FMI 2.0 co-simulation FMU of a scenario's plant (or of a configuration)",
+        description=(
+            "Write an FMU (FMI 2.0, co-simulation, linux64) of the plant of SCENARIO, or of --config NAME: "
+            "inputs valve voltages and an external wrench, outputs pose, velocity, pistons, pressures, "
+            "contact, internal and lifting forces; parameters payload mass, supply pressure, friction scale "
+            "and the internal integrator's step and tolerance."
+        ),
+    )
+    fmu.add_argument("scenario", nargs="?", metavar="SCENARIO", help="shipped scenario id (e.g. R13) or a scenario TOML path")
+    fmu.add_argument("--config", metavar="NAME_OR_PATH", help="a configuration instead of a scenario")
+    fmu.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
     return parser
+
+
+def _export_fmu(args: argparse.Namespace) -> int:
+    """Write an FMU."""
+    from .fmu import export_fmu
+
+    path = export_fmu(args.scenario, args.out, config=args.config)
+    print(f"FMU written to {path}")
+    return 0
 
 
 def _run_demo(args: argparse.Namespace) -> int:
@@ -262,6 +284,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _reproduce(args)
         if args.command == "montecarlo":
             return _montecarlo(args)
+        if args.command == "export-fmu":
+            return _export_fmu(args)
     except CohydraError as exc:
         print(f"cohydra: error: {exc}", file=sys.stderr)
         return 1

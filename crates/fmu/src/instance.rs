@@ -11,7 +11,7 @@ use cohydra_core::sim::{Erk54, Rk4, System, TSIT5};
 use cohydra_core::{Plant, PlantConfig};
 use nalgebra::Vector3;
 
-use crate::variables::{plant_variables, Out, Param, Slot, Variable, DEFAULT_SOLVER_STEP};
+use crate::variables::{default_params, plant_variables, Out, Param, Slot, Variable};
 
 /// An FMI call that failed, with the message logged to the host.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,7 +82,7 @@ impl Instance {
     pub fn new(base: PlantConfig) -> Result<Self, FmuError> {
         let plant = Plant::new(&base).map_err(|e| FmuError(format!("the FMU's plant configuration: {e}")))?;
         let n = plant.n_robots();
-        let params = [base.object.mass, base.hydraulics.supply_pressure, 1.0, DEFAULT_SOLVER_STEP, 0.0];
+        let params = default_params(&base);
         Ok(Instance {
             variables: plant_variables(n, params),
             params,

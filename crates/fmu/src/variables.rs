@@ -90,6 +90,12 @@ pub struct Variable {
 /// Default parameter values that do not come from the configuration.
 pub const DEFAULT_SOLVER_STEP: f64 = 1e-4;
 
+/// The parameters' start values for a configuration: its payload mass and supply pressure, friction
+/// scale 1, RK4 at [`DEFAULT_SOLVER_STEP`].
+pub fn default_params(cfg: &cohydra_core::PlantConfig) -> [f64; 5] {
+    [cfg.object.mass, cfg.hydraulics.supply_pressure, 1.0, DEFAULT_SOLVER_STEP, 0.0]
+}
+
 /// The variable table of a plant FMU with `n` robots (3 cylinders each), parameters started at
 /// `params` (payload mass, supply pressure, friction scale, solver step, solver tolerance).
 pub fn plant_variables(n: usize, params: [f64; 5]) -> Vec<Variable> {

@@ -8,6 +8,7 @@
 mod batch;
 mod cancel;
 mod friction;
+mod fmu;
 mod linear;
 mod lyapunov;
 mod rig;
@@ -278,6 +279,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     sim::register(m)?;
     linear::register(m)?;
+    fmu::register(m)?;
     m.add_class::<RsPlant>()?;
     m.add("Plant", m.getattr("RsPlant")?)?;
     friction::register(m)?;
