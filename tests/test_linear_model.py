@@ -124,3 +124,18 @@ def test_bad_requests_name_the_field() -> None:
     x[7] = np.nan
     with pytest.raises(cohydra.CohydraError, match=r"p_in\[1\]"):
         cohydra.linearize_plant(plant, state=x)
+
+
+def test_a_bad_group_is_refused_before_the_scenario_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    lz = sys.modules["cohydra.linearize"]  # the module (the package's attribute is the function)
+
+    def no_run(*a: object, **k: object) -> None:
+        raise AssertionError("the scenario ran before the groups were checked")
+
+    monkeypatch.setattr(lz, "run", no_run)
+    with pytest.raises(cohydra.ConfigError, match="inputs"):
+        cohydra.linearize("R13", inputs=("valve",))
+    with pytest.raises(cohydra.ConfigError, match="valve_side"):
+        cohydra.linearize("R13", valve_side="both")

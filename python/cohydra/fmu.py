@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 from ._native import core
-from ._scenario_schema import TRACKING_TYPES
 from .config import ConfigSource, load_config
 from .errors import ConfigError
 from .scenario import Scenario
@@ -48,13 +47,8 @@ def _plant_source(source: Any, config: ConfigSource | None) -> tuple[Any, str, f
     sc = Scenario.load(source)
     if sc.plant_kind == "rig":
         raise ConfigError("the FMU export covers the planar plant; the rig of Ch. 8 is not exported", "source")
-    cfg = sc.plant_config
-    if sc.controller["type"] in TRACKING_TYPES:
-        # the scenario's own x0 (Scenario.initial_state): at rest at the reference's start, off the ground
-        cfg = cfg.with_changes({"initial.pose": [float(v) for v in sc.reference_start()],
-                                "initial.f_int": [0.0, 0.0, 0.0], "initial.settle_on_ground": False})
     sim = sc.simulation
-    return cfg, sc.id, float(sim["duration"]), float(sim.get("period", 1e-3))
+    return sc.initial_config(), sc.id, float(sim["duration"]), float(sim.get("period", 1e-3))
 
 
 def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: ConfigSource | None = None) -> Path:

@@ -32,7 +32,6 @@ import numpy as np
 
 from ._native import core
 from .config import ConfigSource
-from .errors import ConfigError
 from .plant import Plant
 from .scenario import Scenario, ScenarioSource, run
 
@@ -142,15 +141,9 @@ class Linearization:
         }
 
 
-def _groups(name: str, groups: Sequence[str] | str, allowed: Sequence[str]) -> list[str]:
-    """Input or output groups as a list, each checked (a ConfigError naming the field otherwise)."""
-    out = [groups] if isinstance(groups, str) else list(groups)
-    for g in out:
-        if g not in allowed:
-            raise ConfigError(f"unknown {name} group {g!r} (choose from {', '.join(allowed)})", name)
-    if not out:
-        raise ConfigError("name at least one signal group", name)
-    return out
+def _groups(groups: Sequence[str] | str) -> list[str]:
+    """Input or output groups as a list (the core checks the names: a ConfigError naming the field)."""
+    return [groups] if isinstance(groups, str) else [str(g) for g in groups]
 
 
 def _model(raw: dict[str, Any], t: float, scenario: str, point: np.ndarray) -> Linearization:
@@ -180,7 +173,8 @@ def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: boo
     **overrides:
         As for :func:`cohydra.run` (e.g. ``k_p=60``).
     """
-    ins, outs = _groups("inputs", inputs, INPUTS), _groups("outputs", outputs, OUTPUTS)
+    ins, outs = _groups(inputs), _groups(outputs)
+    core().check_linear_groups(ins, outs, valve_side)  # before the run, not after it
     sc = Scenario.load(scenario)
     duration = float(sc.simulation["duration"]) if t is None else float(t)
     res = run(sc, progress=progress, mode="continuous", duration=duration, **overrides)
@@ -214,7 +208,7 @@ def linearize_plant(config: ConfigSource | Plant = "magnum", pose: Any = (1.15, 
         ``"mean"`` (the default: the mean of the one-sided Jacobians at u = 0, what small
         oscillations through u = 0 see), ``"positive"`` or ``"negative"``.
     """
-    ins, outs = _groups("inputs", inputs, INPUTS), _groups("outputs", outputs, OUTPUTS)
+    ins, outs = _groups(inputs), _groups(outputs)
     plant = config if isinstance(config, Plant) else Plant(config)
     x = plant.static_state(pose, f_int, on_ground=False) if state is None else plant._check_state(state)
     uu = np.zeros(plant.n_cylinders) if u is None else plant._check_u(u)

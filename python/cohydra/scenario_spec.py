@@ -352,6 +352,16 @@ class Scenario(EqualByData):
             return plant.static_state(self.reference_start(), on_ground=False)
         return plant.initial_state()
 
+    def initial_config(self) -> Config:
+        """The plant configuration whose own initial state is this scenario's x0 (:meth:`initial_state`):
+        for a tracking controller, ``initial`` at rest at the reference start, off the ground, with no
+        internal force; otherwise the plant configuration as it is. For a plant model that starts by
+        itself (an exported FMU)."""
+        if self._data["controller"]["type"] in schema.TRACKING_TYPES:
+            return self.plant_config.with_changes({"initial.pose": [float(v) for v in self.reference_start()],
+                                                   "initial.f_int": [0.0, 0.0, 0.0], "initial.settle_on_ground": False})
+        return self.plant_config
+
     def __repr__(self) -> str:
         ctrl = self._data["controller"]
         kind = ctrl["type"] + (f"/{ctrl['variant']}" if "variant" in ctrl else "")

@@ -14,8 +14,8 @@ use cohydra_core::sim::{closed_loop_linear_model, linearize, plant_linear_model,
 use cohydra_core::Plant;
 use nalgebra::{DMatrix, Vector3};
 
-const ALL_OUT: [LinOutput; 6] = [LinOutput::Pose, LinOutput::Velocity, LinOutput::Pistons, LinOutput::Pressures, LinOutput::InternalForce, LinOutput::Valves];
-const ALL_IN: [LinInput; 2] = [LinInput::Valves, LinInput::Wrench];
+const ALL_OUT: [LinOutput; 6] = LinOutput::ALL;
+const ALL_IN: [LinInput; 2] = LinInput::ALL;
 
 fn plant() -> Plant {
     common::benchmark_with(|c| {

@@ -70,6 +70,10 @@ pub struct Instance {
     f_ext: Vector3<f64>,
     plant: Option<Plant>,
     x: Vec<f64>,
+    /// The step's work state (the state is replaced only by a step that succeeds).
+    x_next: Vec<f64>,
+    /// RK4's stage buffers, allocated once at initialization.
+    rk4: Rk4,
     t: f64,
     out: Option<Outputs>,
     /// The current phase.
@@ -90,6 +94,8 @@ impl Instance {
             f_ext: Vector3::zeros(),
             plant: None,
             x: Vec::new(),
+            x_next: Vec::new(),
+            rk4: Rk4::new(0),
             t: 0.0,
             out: None,
             phase: Phase::Instantiated,
@@ -163,6 +169,8 @@ impl Instance {
         }
         let plant = Plant::new(&self.configured()).map_err(|e| FmuError(format!("the parameters give an invalid plant: {e}")))?;
         self.x = plant.initial_state().map_err(|e| FmuError(format!("the initial state: {e}")))?;
+        self.x_next = self.x.clone();
+        self.rk4 = Rk4::new(self.x.len());
         self.out = Some(plant.outputs_with_wrench(&self.x, &self.u, &self.f_ext).map_err(|e| FmuError(e.to_string()))?);
         self.plant = Some(plant);
         self.phase = Phase::StepMode;
@@ -256,18 +264,21 @@ impl Instance {
         let plant = self.plant.as_ref().expect("stepping has a plant");
         let sys = Held { plant, u: &self.u, f_ext: self.f_ext };
         let (step, rtol) = (self.params[Param::SolverStep as usize], self.params[Param::SolverTolerance as usize]);
-        let mut x = self.x.clone();
+        self.x_next.copy_from_slice(&self.x);
+        let x = &mut self.x_next;
         let res = if rtol > 0.0 {
-            Erk54::new(&TSIT5, x.len(), rtol, rtol * 1e-2, step).integrate(&sys, t, t + h, &mut x)
+            // a fresh tsit5 each step: its first-same-as-last rate would be stale once the host
+            // changes an input at the communication point
+            Erk54::new(&TSIT5, x.len(), rtol, rtol * 1e-2, step).integrate(&sys, t, t + h, x)
         } else {
-            Rk4::new(x.len()).integrate(&sys, t, t + h, &mut x, step)
+            self.rk4.integrate(&sys, t, t + h, x, step)
         };
-        let checked = res.and_then(|_| plant.check_inputs(&x, &self.u));
+        let checked = res.and_then(|_| plant.check_inputs(x, &self.u));
         if let Err(e) = checked {
             self.phase = Phase::Error;
             return err(format!("the step from t = {t} s failed: {e}"));
         }
-        self.x = x;
+        std::mem::swap(&mut self.x, &mut self.x_next);
         self.t = t + h;
         self.refresh_outputs()
     }

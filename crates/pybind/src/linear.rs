@@ -18,14 +18,27 @@ fn choice<T: DeserializeOwned>(field: &str, name: &str, choices: &str) -> PyResu
     serde_json::from_value(Value::String(name.to_string())).map_err(|_| config_err(field, format!("unknown {field} {name:?} (choose from {choices})")))
 }
 
+/// The snake_case names of some enum values (their serde names).
+fn names<T: serde::Serialize>(all: &[T]) -> Vec<String> {
+    all.iter().map(|v| serde_json::to_value(v).ok().and_then(|j| j.as_str().map(String::from)).unwrap_or_default()).collect()
+}
+
 fn parse(inputs: &[String], outputs: &[String], side: &str) -> PyResult<(Vec<LinInput>, Vec<LinOutput>, ValveSide)> {
     if inputs.is_empty() || outputs.is_empty() {
         return Err(config_err(if inputs.is_empty() { "inputs" } else { "outputs" }, "name at least one signal group"));
     }
-    let ins = inputs.iter().map(|s| choice("inputs", s, "valves, wrench")).collect::<PyResult<Vec<_>>>()?;
-    let outs = outputs.iter().map(|s| choice("outputs", s, "pose, velocity, pistons, pressures, internal_force, valves")).collect::<PyResult<Vec<_>>>()?;
-    let side = choice("valve_side", side, "positive, negative, mean")?;
+    let (in_choices, out_choices) = (names(&LinInput::ALL).join(", "), names(&LinOutput::ALL).join(", "));
+    let ins = inputs.iter().map(|s| choice("inputs", s, &in_choices)).collect::<PyResult<Vec<_>>>()?;
+    let outs = outputs.iter().map(|s| choice("outputs", s, &out_choices)).collect::<PyResult<Vec<_>>>()?;
+    let side = choice("valve_side", side, &names(&[ValveSide::Positive, ValveSide::Negative, ValveSide::Mean]).join(", "))?;
     Ok((ins, outs, side))
+}
+
+/// Check input and output groups and a valve side without linearizing (a ConfigError naming the
+/// field): `linearize` checks them before it runs the scenario.
+#[pyfunction]
+fn check_linear_groups(inputs: Vec<String>, outputs: Vec<String>, valve_side: &str) -> PyResult<()> {
+    guard(|| parse(&inputs, &outputs, valve_side).map(|_| ()))
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<f64> {
@@ -80,6 +93,7 @@ fn closed_loop_linear<'py>(py: Python<'py>, plant: &RsPlant, controller_json: &s
 /// Register the functions of this file.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant_linear, m)?)?;
+    m.add_function(wrap_pyfunction!(check_linear_groups, m)?)?;
     m.add_function(wrap_pyfunction!(closed_loop_linear, m)?)?;
     Ok(())
 }

@@ -313,8 +313,6 @@ impl Plant {
         let n = self.n_robots();
         let mut o = Outputs { pose, pose_rate: vel, xdd, f_ground: self.ground.force(pose[1], vel[1]), ..Outputs::zeros(n) };
         let mut r = [Vector2::zeros(); MAX_ROBOTS];
-        let mut alpha = [0.0; MAX_ROBOTS];
-        let mut b = [0.0; MAX_ROBOTS];
         for (i, rob) in self.robots.iter().enumerate() {
             let t = &terms[i];
             let mut ti = Vector3::zeros();
@@ -338,8 +336,6 @@ impl Plant {
             // robot i: H q̈ + C q̇ + G = T − Jᵀ F_c  (2.10)
             o.f_c[i] = t.j_inv.transpose() * (ti - t.h * qdd - t.c * t.qd - t.g);
             r[i] = t.r;
-            alpha[i] = rob.alpha;
-            b[i] = rob.b;
         }
         let nc = self.n_cyl();
         o.p_in[..nc].copy_from_slice(&x[l.p_in()..l.p_in() + nc]);
@@ -353,8 +349,23 @@ impl Plant {
             o.f_fc = Some(f_fc);
         }
         o.f_ext = grasp::external_wrench(&r[..n], &o.f_c[..n]);
-        o.f_int = grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &o.f_c[..n]);
+        o.f_int = self.internal_force_of(&terms, &o.f_c);
         Ok(o)
+    }
+
+    /// Internal force F_int = V⁺ (I − W†W) F_c (2.13) of contact wrenches `f_c`, with the grasp
+    /// offsets of `terms` and the robots' α and b, any scalar.
+    pub fn internal_force_of<T: RealField + Copy>(&self, terms: &[RobotTerms<T>; MAX_ROBOTS], f_c: &[Vector3<T>; MAX_ROBOTS]) -> Vector3<T> {
+        let n = self.n_robots();
+        let mut r = [Vector2::zeros(); MAX_ROBOTS];
+        let mut alpha = [0.0; MAX_ROBOTS];
+        let mut b = [0.0; MAX_ROBOTS];
+        for (i, rob) in self.robots.iter().enumerate() {
+            r[i] = terms[i].r;
+            alpha[i] = rob.alpha;
+            b[i] = rob.b;
+        }
+        grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n])
     }
 
     /// Object acceleration Ẍ and contact wrenches F_c at state x from robot

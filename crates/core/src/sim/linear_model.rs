@@ -12,15 +12,15 @@
 //! a kink: which orifice opens depends on sgn u ((2.22)–(2.23)). [`ValveSide`] picks the one-sided
 //! Jacobian, or their mean, which is what small oscillations through u = 0 see.
 
-use nalgebra::{Complex, DMatrix, Vector2, Vector3};
+use nalgebra::{Complex, DMatrix, Vector3};
 use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
-use crate::model::{grasp, Plant, PlantEval};
+use crate::model::{Plant, PlantEval};
 use crate::sim::linearize::balanced_eigenvalues;
-use crate::{MAX_CYL, MAX_ROBOTS};
+use crate::MAX_CYL;
 
 /// An input channel of a linear model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -31,6 +31,11 @@ pub enum LinInput {
     Valves,
     /// External wrench (F_x, F_y, M_z) on the object at its centre (N, N, N m, world axes).
     Wrench,
+}
+
+impl LinInput {
+    /// Every input group, in the order of their columns.
+    pub const ALL: [LinInput; 2] = [LinInput::Valves, LinInput::Wrench];
 }
 
 /// An output channel of a linear model.
@@ -49,6 +54,11 @@ pub enum LinOutput {
     InternalForce,
     /// Applied (saturated) valve voltages (V).
     Valves,
+}
+
+impl LinOutput {
+    /// Every output group.
+    pub const ALL: [LinOutput; 6] = [LinOutput::Pose, LinOutput::Velocity, LinOutput::Pistons, LinOutput::Pressures, LinOutput::InternalForce, LinOutput::Valves];
 }
 
 /// Which side of u = 0 the valve's flow law is differentiated on.
@@ -101,6 +111,15 @@ fn input_names(plant: &Plant, w: LinInput) -> Vec<String> {
     }
 }
 
+/// Number of scalar signals of an output channel.
+fn output_len(plant: &Plant, z: LinOutput) -> usize {
+    match z {
+        LinOutput::Pose | LinOutput::Velocity | LinOutput::InternalForce => 3,
+        LinOutput::Pistons | LinOutput::Valves => plant.n_cyl(),
+        LinOutput::Pressures => 2 * plant.n_cyl(),
+    }
+}
+
 /// Names of an output channel's signals.
 fn output_names(plant: &Plant, z: LinOutput) -> Vec<String> {
     let nc = plant.n_cyl();
@@ -140,7 +159,7 @@ fn split_inputs(plant: &Plant, inputs: &[LinInput], w: &[Dual64]) -> ([Dual64; M
 
 /// The outputs `z` from an evaluation `ev` at plant state `x` with applied valve voltages `u`.
 fn write_outputs(plant: &Plant, outputs: &[LinOutput], x: &[Dual64], u: &[Dual64], ev: &PlantEval<Dual64>, z: &mut [Dual64]) {
-    let (n, nc, l) = (plant.n_robots(), plant.n_cyl(), plant.layout);
+    let (nc, l) = (plant.n_cyl(), plant.layout);
     let mut at = 0;
     for &out in outputs {
         match out {
@@ -156,21 +175,12 @@ fn write_outputs(plant: &Plant, outputs: &[LinOutput], x: &[Dual64], u: &[Dual64
                 z[at + nc..at + 2 * nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
             }
             LinOutput::InternalForce => {
-                let f_c = plant.contact_forces_from(ev);
-                let mut r = [Vector2::zeros(); MAX_ROBOTS];
-                let mut alpha = [0.0; MAX_ROBOTS];
-                let mut b = [0.0; MAX_ROBOTS];
-                for (i, rob) in plant.robots.iter().enumerate() {
-                    r[i] = ev.terms[i].r;
-                    alpha[i] = rob.alpha;
-                    b[i] = rob.b;
-                }
-                let f = grasp::internal_force(&r[..n], &alpha[..n], &b[..n], &f_c[..n]);
+                let f = plant.internal_force_of(&ev.terms, &plant.contact_forces_from(ev));
                 z[at..at + 3].copy_from_slice(f.as_slice());
             }
             LinOutput::Valves => z[at..at + nc].copy_from_slice(&u[..nc]),
         }
-        at += output_names(plant, out).len();
+        at += output_len(plant, out);
     }
 }
 
