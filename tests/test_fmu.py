@@ -159,3 +159,75 @@ def test_the_fmu_starts_where_the_scenario_does(sid: str, tmp_path: Path) -> Non
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
     finally:
         h.close()
+
+
+@pytest.fixture(scope="module")
+def r13_loop(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return cohydra.export_fmu("R13", tmp_path_factory.mktemp("loop") / "r13_loop.fmu", with_controller=True)
+
+
+def test_closed_loop_fmu_validates_and_declares_its_signals(r13_loop: Path) -> None:
+    assert validate_fmu(str(r13_loop)) == []
+    md = fmpy.read_model_description(str(r13_loop))
+    names = {v.name: v for v in md.modelVariables}
+    assert [v.name for v in md.modelVariables if v.causality == "input"] == ["dx_d", "dy_d", "dpsi_d"]
+    assert {"x_d", "y_d", "psi_d", "u[5]", "F_int_x", "lift[1]"} <= {n for n, v in names.items() if v.causality == "output"}
+    # the scenario's integrator (tsit5 at rtol 1e-5) is the default of the solver parameters
+    sim = cohydra.Scenario.load("R13").simulation
+    assert float(names["solver_tolerance"].start) == sim["rtol"]
+    with zipfile.ZipFile(r13_loop) as z:
+        assert "resources/loop.json" in z.namelist()
+
+
+def test_closed_loop_fmu_reproduces_run(r13_loop: Path) -> None:
+    """FMPy steps the closed-loop FMU of R13 at the controller period (1 ms) with the scenario's own
+    integrator: the pose at every recorded sample of ``cohydra.run("R13")`` to within 1e-6 m (the
+    issue's bound; the core's loop is the same code, so the difference is expected at round-off)."""
+    res = cohydra.run("R13", progress=False)
+    sc = cohydra.Scenario.load("R13")
+    out = fmpy.simulate_fmu(str(r13_loop), start_time=0.0, stop_time=float(sc.simulation["duration"]), step_size=1e-3, output_interval=1e-3,
+                            output=["x_o", "y_o", "psi_o", "y_d", "u[0]"])
+    every = int(sc.simulation["record_every"])
+    fmu = out[::every]
+    assert len(fmu) == len(res.t)
+    np.testing.assert_allclose(fmu["time"], res.t, atol=1e-12)
+    pose = res["X"]
+    assert pose[:, 1].max() - pose[0, 1] > 0.25, "the object is lifted 0.3 m"
+    err = max(np.abs(fmu[n] - pose[:, i]).max() for i, n in enumerate(["x_o", "y_o", "psi_o"]))
+    assert err < 1e-6, f"pose differs by {err} m"
+    np.testing.assert_allclose(fmu["y_d"], res["X_d"][:, 1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fmu["u[0]"], res["u"][:, 0], rtol=0, atol=1e-6)
+
+
+def test_closed_loop_fmu_follows_a_shifted_reference(r13_loop: Path) -> None:
+    """A 10 mm shift of y_d from 3 s on: the reference output moves by it and the object follows."""
+    sig = np.zeros(3, dtype=[("time", np.float64)] + [(n, np.float64) for n in ("dx_d", "dy_d", "dpsi_d")])
+    sig["time"] = [0.0, 3.0, 3.0]
+    sig["dy_d"] = [0.0, 0.0, 0.01]
+    out = fmpy.simulate_fmu(str(r13_loop), start_time=0.0, stop_time=5.0, step_size=1e-3, output_interval=1e-3, input=sig,
+                            output=["y_o", "y_d"])
+    base = fmpy.simulate_fmu(str(r13_loop), start_time=0.0, stop_time=5.0, step_size=1e-3, output_interval=1e-3, output=["y_o", "y_d"])
+    before, after = out["time"] < 3.0 - 1e-9, out["time"] > 3.0 + 1e-9  # FMPy records t = 3 s before the change
+    np.testing.assert_array_equal(out["y_o"][before], base["y_o"][before])
+    np.testing.assert_allclose((out["y_d"] - base["y_d"])[after], 0.01, atol=1e-12)
+    assert abs(out["y_o"][-1] - base["y_o"][-1] - 0.01) < 1e-3, "the object follows the shift within 1 mm in 2 s"
+
+
+def test_closed_loop_fmu_refuses_a_step_that_is_not_whole_periods(r13_loop: Path) -> None:
+    h = _Host(r13_loop, "loop")
+    with pytest.raises(FMICallException):
+        h.slave.doStep(0.0, 1.5e-3)
+    assert any("whole number of controller periods" in m for _, m in h.messages), h.messages
+    h.slave.doStep(0.0, 2e-3)  # a refused step changes nothing: the FMU steps on from 0
+    assert h.get("y_d") == pytest.approx(cohydra.Scenario.load("R13").reference_start()[1], abs=1e-6)
+    h.close()
+
+
+def test_cli_writes_a_closed_loop_fmu(tmp_path: Path) -> None:
+    from cohydra.cli import main
+
+    assert main(["export-fmu", "R13", "--with-controller", "--out", str(tmp_path / "loop.fmu")]) == 0
+    md = fmpy.read_model_description(str(tmp_path / "loop.fmu"))
+    assert "closed loop" in md.modelName
+    with pytest.raises(cohydra.ConfigError, match="with_controller"):
+        cohydra.export_fmu(config="magnum", out=tmp_path / "x.fmu", with_controller=True)

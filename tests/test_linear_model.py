@@ -139,3 +139,18 @@ def test_a_bad_group_is_refused_before_the_scenario_runs(monkeypatch: pytest.Mon
         cohydra.linearize("R13", inputs=("valve",))
     with pytest.raises(cohydra.ConfigError, match="valve_side"):
         cohydra.linearize("R13", valve_side="both")
+
+
+def test_the_reference_input_of_a_closed_loop() -> None:
+    """The reference shift as an input group: named columns, a python-control system with those names,
+    and a pose response to it (the controller follows the shifted reference); the plant alone and the
+    regulating controller (iterative inverse kinematics) refuse it, naming the field."""
+    lin = cohydra.linearize("R13", t=2.0, inputs=("reference",), outputs=("pose",))
+    assert lin.inputs == ["dx_d", "dy_d", "dpsi_d"]
+    assert lin.B.shape == (len(lin.names), 3) and np.abs(lin.B).max() > 1.0
+    sys_ = lin.to_control()
+    assert list(sys_.input_labels) == ["dx_d", "dy_d", "dpsi_d"]
+    with pytest.raises(cohydra.ConfigError, match="inputs"):
+        cohydra.linearize_plant("magnum", LIFT, inputs=("reference",))
+    with pytest.raises(cohydra.ConfigError, match="inputs"):
+        cohydra.linearize("R1", t=0.2, inputs=("reference",))

@@ -141,17 +141,21 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--no-figures", action="store_true", help="write the table and the summaries only")
     fmu = sub.add_parser(
         "export-fmu",
-        help="write an FMI 2.0 co-simulation FMU of a scenario's plant (or of a configuration)",
+        help="write an FMI 2.0 co-simulation FMU of a scenario's plant or closed loop (or of a configuration)",
         description=(
             "Write an FMU (FMI 2.0, co-simulation, linux64) of the plant of SCENARIO, or of --config NAME: "
             "inputs valve voltages and an external wrench, outputs pose, velocity, pistons, pressures, "
             "contact, internal and lifting forces; parameters payload mass, supply pressure, friction scale "
-            "and the internal integrator's step and tolerance."
+            "and the internal integrator's step and tolerance. With --with-controller, the scenario's "
+            "closed loop: inputs a shift of the reference pose, outputs as the plant's plus the reference "
+            "and the valve voltages."
         ),
     )
     fmu.add_argument("scenario", nargs="?", metavar="SCENARIO", help="shipped scenario id (e.g. R13) or a scenario TOML path")
     fmu.add_argument("--config", metavar="NAME_OR_PATH", help="a configuration instead of a scenario")
     fmu.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
+    fmu.add_argument("--with-controller", action="store_true",
+                     help="export the scenario's closed loop (its controller, period and integrator)")
     return parser
 
 
@@ -159,7 +163,7 @@ def _export_fmu(args: argparse.Namespace) -> int:
     """Write an FMU."""
     from .fmu import export_fmu
 
-    path = export_fmu(args.scenario, args.out, config=args.config)
+    path = export_fmu(args.scenario, args.out, config=args.config, with_controller=args.with_controller)
     print(f"FMU written to {path}")
     return 0
 

@@ -1,4 +1,5 @@
-"""FMI 2.0 Co-Simulation export of the plant, for Simulink, OpenModelica, Dymola, Hopsan or FMPy.
+"""FMI 2.0 Co-Simulation export of the plant or of a scenario's closed loop, for Simulink,
+OpenModelica, Dymola, Hopsan or FMPy.
 
 ``cohydra.export_fmu("R13", "r13_plant.fmu")`` (or ``cohydra export-fmu R13 --out r13_plant.fmu``)
 writes an FMU of the scenario's plant: inputs are the valve voltages ``u[k]`` (V) and an external
@@ -14,6 +15,16 @@ binary uses), ``binaries/linux64/cohydra_plant.so`` (the core's FMI C functions,
 built with the package) and ``resources/`` with the plant configuration. The plant starts at the
 configuration's initial state (at rest, pressures in static equilibrium; for a scenario, its
 initial pose).
+
+``export_fmu("R13", "r13_loop.fmu", with_controller=True)`` (``--with-controller``) exports the
+scenario's closed loop instead: the core's own loop with the scenario's controller, mode, period and
+integrator (``resources/loop.json``), so that a host stepping at the controller period reproduces
+``cohydra.run`` sample by sample. Its inputs are a shift of the reference pose (``dx_d``, ``dy_d``,
+``dpsi_d``; the controller follows the scenario's X^d(t) plus the shift, held between communication
+points); its outputs the reference pose followed (``x_d``, ``y_d``, ``psi_d``), the plant's outputs
+and the valve voltages ``u[k]`` the controller applies. The communication step must be a whole
+number of controller periods; the parameters change the plant while the controller keeps the
+scenario's model.
 """
 
 from __future__ import annotations
@@ -51,8 +62,10 @@ def _plant_source(source: Any, config: ConfigSource | None) -> tuple[Any, str, f
     return sc.initial_config(), sc.id, float(sim["duration"]), float(sim.get("period", 1e-3))
 
 
-def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: ConfigSource | None = None) -> Path:
-    """Write a co-simulation FMU of the plant of a scenario (``source``) or of a configuration (``config``).
+def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: ConfigSource | None = None,
+               with_controller: bool = False) -> Path:
+    """Write a co-simulation FMU of the plant of a scenario (``source``) or of a configuration (``config``),
+    or of a scenario's closed loop (``with_controller``).
 
     Parameters
     ----------
@@ -63,6 +76,9 @@ def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: Con
         The ``.fmu`` file to write (its folder is created).
     config:
         Instead of a scenario, a configuration (shipped name, TOML path, mapping).
+    with_controller:
+        Export the scenario's closed loop (its controller, mode, period and integrator) with
+        reference-shift inputs, instead of the plant alone.
 
     Returns
     -------
@@ -71,12 +87,27 @@ def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: Con
     from . import __version__
 
     cfg, name, stop, step = _plant_source(source, config)
+    loop_json = None
+    if with_controller:
+        if config is not None:
+            raise ConfigError("a closed-loop FMU needs a scenario (its controller), not a configuration",
+                              "with_controller")
+        sc = Scenario.load(source)
+        loop_json = json.dumps({"controller": sc.controller_spec(), "simulation": sc.options()})
     plant_json = cfg.to_json()
-    guid = "{" + str(uuid.UUID(hashlib.sha256((plant_json + __version__).encode()).hexdigest()[:32])) + "}"
-    description = (f"cohydra {__version__}: the planar plant of '{name}' (co-operating hydraulic manipulators "
-                   "carrying one object) with valve-voltage and wrench inputs")
-    xml = core().fmu_plant_description(plant_json, guid, f"cohydra plant ({name})", description,
-                                       f"cohydra {__version__}", stop, step)
+    guid = "{" + str(uuid.UUID(hashlib.sha256((plant_json + (loop_json or "") + __version__).encode())
+                               .hexdigest()[:32])) + "}"
+    if loop_json is None:
+        title = f"cohydra plant ({name})"
+        description = (f"cohydra {__version__}: the planar plant of '{name}' (co-operating hydraulic manipulators "
+                       "carrying one object) with valve-voltage and wrench inputs")
+    else:
+        title = f"cohydra closed loop ({name})"
+        description = (f"cohydra {__version__}: the closed loop of '{name}' (its controller on the planar plant "
+                       "of co-operating hydraulic manipulators) with reference-shift inputs; communication "
+                       "steps are whole controller periods")
+    xml = core().fmu_description(plant_json, guid, title, description, f"cohydra {__version__}", stop, step,
+                                 loop_json)
     ident = core().fmu_model_identifier()
     path = Path(out)
     if path.suffix != ".fmu":
@@ -89,5 +120,9 @@ def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: Con
         info.external_attr = 0o755 << 16
         z.writestr(info, core().fmu_binary())
         z.writestr("resources/plant.json", plant_json)
-        z.writestr("resources/fmu.json", json.dumps({"guid": guid, "source": name, "cohydra": __version__}))
+        if loop_json is not None:
+            z.writestr("resources/loop.json", loop_json)
+        kind = "plant" if loop_json is None else "closed loop"
+        z.writestr("resources/fmu.json", json.dumps({"guid": guid, "source": name, "kind": kind,
+                                                     "cohydra": __version__}))
     return path

@@ -10,7 +10,8 @@ rest at a pose by closed valves (pressures in static equilibrium).
 
 Both give ``A, B, C, D`` of δẏ = A δy + B δw, δz = C δy + D δw for named
 input groups (``"valves"``: valve voltages, added to the controller's output in
-a closed loop; ``"wrench"``: an external wrench on the object) and output groups
+a closed loop; ``"wrench"``: an external wrench on the object; ``"reference"``, closed loops
+only: a shift (δx_d, δy_d, δψ_d) of the reference pose every controller follows) and output groups
 (``"pose"``, ``"velocity"``, ``"pistons"``, ``"pressures"``, ``"internal_force"``,
 ``"valves"``: applied voltages), and :meth:`Linearization.to_control` turns them
 into a ``control.StateSpace`` with named signals (``pip install 'cohydra[control]'``).
@@ -35,10 +36,13 @@ from .config import ConfigSource
 from .plant import Plant
 from .scenario import Scenario, ScenarioSource, run
 
-__all__ = ["Linearization", "linearize", "linearize_plant", "INPUTS", "OUTPUTS"]
+__all__ = ["Linearization", "linearize", "linearize_plant", "INPUTS", "DEFAULT_INPUTS", "OUTPUTS"]
 
-#: Input groups, in the order of their columns in B and D.
-INPUTS = ("valves", "wrench")
+#: Input groups, in the order of their columns in B and D (``"reference"``: closed loops only, and not
+#: the regulating controller's, whose joint targets come from an iterative inverse kinematics).
+INPUTS = ("valves", "wrench", "reference")
+#: The default input groups (those every closed loop and the plant have).
+DEFAULT_INPUTS = ("valves", "wrench")
 #: Output groups (the default rows of C and D: pose, pistons, pressures, internal force).
 OUTPUTS = ("pose", "velocity", "pistons", "pressures", "internal_force", "valves")
 _DEFAULT_OUTPUTS = ("pose", "pistons", "pressures", "internal_force")
@@ -154,7 +158,7 @@ def _model(raw: dict[str, Any], t: float, scenario: str, point: np.ndarray) -> L
 
 
 def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: bool = False,
-              inputs: Sequence[str] | str = INPUTS, outputs: Sequence[str] | str = _DEFAULT_OUTPUTS,
+              inputs: Sequence[str] | str = DEFAULT_INPUTS, outputs: Sequence[str] | str = _DEFAULT_OUTPUTS,
               valve_side: str = "positive", **overrides: Any) -> Linearization:
     """Linearize a scenario's continuous closed loop at its final state or at time ``t``.
 
@@ -167,7 +171,8 @@ def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: boo
         (its final equilibrium, if it has one).
     inputs, outputs:
         Signal groups of B, C, D (:data:`INPUTS`, :data:`OUTPUTS`); the valve input is an offset
-        added to the controller's output before the saturation.
+        added to the controller's output before the saturation, the reference input a shift of the
+        reference pose (its columns: the loop's response to a small step of the commanded pose).
     valve_side:
         ``"positive"`` (u ≥ 0 at u = 0, the default), ``"negative"`` or ``"mean"``.
     **overrides:
@@ -187,7 +192,7 @@ def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: boo
 
 
 def linearize_plant(config: ConfigSource | Plant = "magnum", pose: Any = (1.15, -0.35, 0.0), *,
-                    f_int: Any = (0.0, 0.0, 0.0), inputs: Sequence[str] | str = INPUTS,
+                    f_int: Any = (0.0, 0.0, 0.0), inputs: Sequence[str] | str = DEFAULT_INPUTS,
                     outputs: Sequence[str] | str = _DEFAULT_OUTPUTS, valve_side: str = "mean",
                     state: Any = None, u: Any = None) -> Linearization:
     """Linearize the plant alone, at rest at ``pose`` held by closed valves (u = 0).
@@ -203,7 +208,7 @@ def linearize_plant(config: ConfigSource | Plant = "magnum", pose: Any = (1.15, 
     pose:
         Object pose (m, m, rad) of the operating point.
     inputs, outputs:
-        Signal groups of B, C, D (:data:`INPUTS`, :data:`OUTPUTS`).
+        Signal groups of B, C, D (:data:`DEFAULT_INPUTS`: the plant alone has no reference; :data:`OUTPUTS`).
     valve_side:
         ``"mean"`` (the default: the mean of the one-sided Jacobians at u = 0, what small
         oscillations through u = 0 see), ``"positive"`` or ``"negative"``.

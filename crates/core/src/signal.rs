@@ -46,6 +46,11 @@ pub struct Measurement<T: RealField + Copy = f64> {
     /// Object acceleration Ẍ (only for the controller that is allowed to
     /// measure it, 6.1 of the thesis; SPEC §4).
     pub acc: Option<Vector3<T>>,
+    /// Not a measured signal but the command that comes with it: the host's shift δ of the reference
+    /// pose (m, m, rad). Every controller follows X^d(t) + δ, with δ held between the host's updates
+    /// (its time derivatives are zero). Zero unless a host sets it (an FMU's reference inputs, the
+    /// `reference` input of a linear model); the sensors always give zero.
+    pub x_d_offset: Vector3<T>,
 }
 
 /// Per-step outputs of the plant at a state and input (fixed capacity, no allocation).

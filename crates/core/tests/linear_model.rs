@@ -1,8 +1,9 @@
 //! Linear models with inputs and outputs (`sim::linear_model`): each block checked against an
 //! independent computation — the closed-loop A against `sim::linearize`, C against finite
 //! differences of the plant's own output functions, B's wrench columns against M(X)⁻¹, B's valve
-//! columns against a one-sided finite difference of the derivative, and the valve sides against
-//! each other.
+//! columns against a one-sided finite difference of the derivative, the reference columns against
+//! central differences of the loop's f64 right-hand side with the reference shifted, and the valve
+//! sides against each other.
 
 mod common;
 
@@ -11,11 +12,13 @@ use cohydra_core::control::tracking::{Tracking, TrackingConfig};
 use cohydra_core::control::trajectory::ReferenceConfig;
 use cohydra_core::control::{Controller, Measurement};
 use cohydra_core::sim::{closed_loop_linear_model, linearize, plant_linear_model, LinInput, LinOutput, ValveSide};
+use cohydra_core::control::Proportional;
 use cohydra_core::Plant;
 use nalgebra::{DMatrix, Vector3};
 
 const ALL_OUT: [LinOutput; 6] = LinOutput::ALL;
-const ALL_IN: [LinInput; 2] = LinInput::ALL;
+const ALL_IN: [LinInput; 3] = LinInput::ALL;
+const PLANT_IN: [LinInput; 2] = [LinInput::Valves, LinInput::Wrench];
 
 fn plant() -> Plant {
     common::benchmark_with(|c| {
@@ -51,7 +54,7 @@ fn closed_loop_state_matrix_is_that_of_linearize() {
     let lm = closed_loop_linear_model(&p, &ctrl, 0.4, &y, &ALL_IN, &ALL_OUT, ValveSide::Positive).unwrap();
     assert!(rel(&lm.a, &lin.a) < 1e-12, "A differs from linearize's by {}", rel(&lm.a, &lin.a));
     assert_eq!(lm.states, lin.names);
-    assert_eq!((lm.b.ncols(), lm.c.nrows()), (6 + 3, 3 + 3 + 6 + 12 + 3 + 6));
+    assert_eq!((lm.b.ncols(), lm.c.nrows()), (6 + 3 + 3, 3 + 3 + 6 + 12 + 3 + 6));
     // the valve input adds to the controller's output: ∂u_sat/∂δu = I where u is not saturated
     let nc = p.n_cyl();
     let rows = lm.outputs.iter().position(|s| s == "u_sat[0]").unwrap();
@@ -64,7 +67,7 @@ fn output_matrix_is_the_derivative_of_the_plants_outputs() {
     let p = plant();
     let x = moving_state(&p);
     let u = [0.5, -0.3, 0.2, -0.1, 0.4, -0.6];
-    let lm = plant_linear_model(&p, &x, &u, &ALL_IN, &ALL_OUT, ValveSide::Positive).unwrap();
+    let lm = plant_linear_model(&p, &x, &u, &PLANT_IN, &ALL_OUT, ValveSide::Positive).unwrap();
     // central differences of Plant::outputs (f64, an independent path: it recomputes every term)
     let out = |x: &[f64]| {
         let o = p.outputs(x, &u).unwrap();
@@ -158,8 +161,58 @@ fn bad_points_are_errors_naming_the_entry() {
     let p = plant();
     let mut x = moving_state(&p);
     x[7] = f64::NAN;
-    let e = plant_linear_model(&p, &x, &[0.0; 6], &ALL_IN, &ALL_OUT, ValveSide::Mean).unwrap_err().to_string();
+    let e = plant_linear_model(&p, &x, &[0.0; 6], &PLANT_IN, &ALL_OUT, ValveSide::Mean).unwrap_err().to_string();
     assert!(e.contains("p_in[1]"), "{e}");
-    let e = plant_linear_model(&p, &x[..10], &[0.0; 6], &ALL_IN, &ALL_OUT, ValveSide::Mean).unwrap_err().to_string();
+    let e = plant_linear_model(&p, &x[..10], &[0.0; 6], &PLANT_IN, &ALL_OUT, ValveSide::Mean).unwrap_err().to_string();
     assert!(e.contains("state"), "{e}");
+}
+
+/// [plant rate; controller rate] of the closed loop at `y` with the reference shifted by `shift`, in
+/// f64 through the controller's own update (no dual numbers).
+fn loop_rate(p: &Plant, ctrl: &dyn Controller, t: f64, y: &[f64], shift: Vector3<f64>) -> Vec<f64> {
+    let ns = p.n_states();
+    let mut m = Measurement::from_plant(p, t, &y[..ns], ctrl.needs_contact_forces()).unwrap();
+    m.x_d_offset = shift;
+    let mut u = vec![0.0; p.n_cyl()];
+    let mut dy = vec![0.0; y.len()];
+    ctrl.update(&m, &y[ns..], &mut u, &mut dy[ns..]).unwrap();
+    let u: Vec<f64> = u.iter().map(|v| p.hydraulics.saturate(*v)).collect();
+    p.derivative_t(&y[..ns], &u, &mut dy[..ns]).unwrap();
+    dy
+}
+
+#[test]
+fn reference_columns_are_central_differences_of_the_shifted_loop() {
+    let p = plant();
+    let tracking = Tracking::new(&p.config, TrackingConfig::chapter4(ReferenceConfig::Ptp { start: [1.15, -0.55, 0.0], delta: [0.0, 0.3, 0.0], v_max: 0.15, a_max: 0.6, t0: 0.0 })).unwrap();
+    let proportional = Proportional::new(&p, 20.0, Vector3::new(1.15, -0.38, 0.01)).unwrap();
+    for (name, ctrl) in [("tracking", &tracking as &dyn Controller), ("proportional", &proportional)] {
+        let mut y = moving_state(&p);
+        let m = Measurement::from_plant(&p, 0.4, &y, false).unwrap();
+        let mut xc = vec![0.0; ctrl.n_states()];
+        ctrl.init_state(&m, &mut xc).unwrap();
+        y.extend(xc);
+        let lm = closed_loop_linear_model(&p, ctrl, 0.4, &y, &[LinInput::Reference], &[LinOutput::Valves], ValveSide::Positive).unwrap();
+        assert_eq!(lm.inputs, ["dx_d", "dy_d", "dpsi_d"]);
+        let h = 1e-6;
+        let mut fd = DMatrix::zeros(y.len(), 3);
+        for j in 0..3 {
+            let e = Vector3::from_fn(|i, _| if i == j { h } else { 0.0 });
+            let (up, down) = (loop_rate(&p, ctrl, 0.4, &y, e), loop_rate(&p, ctrl, 0.4, &y, -e));
+            for i in 0..y.len() {
+                fd[(i, j)] = (up[i] - down[i]) / (2.0 * h);
+            }
+        }
+        // central differences: truncation h² |f‴| and rounding ε|f|/h, about 1e-7 of the largest entry
+        assert!(rel(&lm.b, &fd) < 1e-6, "{name}: B differs from the differences by {}", rel(&lm.b, &fd));
+        assert!(lm.b.abs().max() > 1.0, "{name}: the reference moves the loop");
+    }
+}
+
+#[test]
+fn the_plant_alone_has_no_reference_input() {
+    let p = plant();
+    let x = moving_state(&p);
+    let e = plant_linear_model(&p, &x, &[0.0; 6], &[LinInput::Reference], &[LinOutput::Pose], ValveSide::Mean).unwrap_err();
+    assert!(e.to_string().contains("closed loop"), "{e}");
 }

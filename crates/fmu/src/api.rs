@@ -2,8 +2,10 @@
 //! [`Instance`] and maps a failure to `fmi2Error` with a message through the host's logger — a bad
 //! call never crashes the host (panics are caught at this boundary too).
 //!
-//! The instance's resources folder holds `plant.json` (the plant configuration, the core's schema)
-//! and `fmu.json` (`{"guid": …}`); `fmi2Instantiate` reads both and refuses a GUID that differs.
+//! The instance's resources folder holds `plant.json` (the plant configuration, the core's schema),
+//! `fmu.json` (`{"guid": …}`) and, for a closed-loop FMU, `loop.json` (`{"controller": the
+//! controller document, "simulation": the simulation table}`, the core's schemas);
+//! `fmi2Instantiate` reads them and refuses a GUID that differs.
 
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)]
@@ -111,9 +113,15 @@ fn load(location: &str, guid: &str) -> Result<Instance, FmuError> {
     if want != guid {
         return Err(FmuError(format!("GUID {guid:?} does not match this FMU's {want:?} (modelDescription.xml and the binary differ)")));
     }
-    let cfg = cohydra_core::config::from_json_value("plant", serde_json::from_str(&read("plant.json")?).map_err(|e| FmuError(format!("plant.json: {e}")))?).map_err(|e| FmuError(e.to_string()))?;
-    Instance::new(cfg)
+    let json = |name: &str| -> Result<serde_json::Value, FmuError> { serde_json::from_str(&read(name)?).map_err(|e| FmuError(format!("{name}: {e}"))) };
+    let cfg = cohydra_core::config::from_json_value("plant", json("plant.json")?).map_err(|e| FmuError(e.to_string()))?;
+    if !dir.join("loop.json").exists() {
+        return Instance::new(cfg);
+    }
+    let (controller, options) = crate::instance::loop_document(&json("loop.json")?)?;
+    Instance::new_loop(cfg, controller, options)
 }
+
 
 unsafe fn str_arg<'a>(p: FmiString) -> &'a str {
     if p.is_null() {
@@ -174,8 +182,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(c: Component, logging_on: Boolean, 
 
 /// `fmi2SetupExperiment` (the tolerance of the host is not used: the solver tolerance is a parameter).
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetupExperiment(c: Component, _tol_defined: Boolean, _tol: Real, start: Real, _stop_defined: Boolean, _stop: Real) -> Status {
-    call(c, "fmi2SetupExperiment", |s| s.inst.setup(start))
+pub unsafe extern "C" fn fmi2SetupExperiment(c: Component, _tol_defined: Boolean, _tol: Real, start: Real, stop_defined: Boolean, stop: Real) -> Status {
+    call(c, "fmi2SetupExperiment", |s| s.inst.setup(start, (stop_defined != 0).then_some(stop)))
 }
 
 /// `fmi2EnterInitializationMode`.

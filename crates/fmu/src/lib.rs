@@ -17,6 +17,6 @@ pub mod fmi2;
 pub mod instance;
 pub mod variables;
 
-pub use instance::{FmuError, Instance, Phase};
+pub use instance::{loop_document, FmuError, Instance, Kind, Phase};
 pub use description::{model_description, DescriptionInfo, PLANT_IDENTIFIER};
-pub use variables::{plant_variables, Causality, Variable};
+pub use variables::{loop_variables, plant_variables, Causality, Variable};

@@ -137,10 +137,10 @@ fn the_start_time_the_phases_and_termination() {
     let mut inst = Instance::new(config(FrictionModel::Viscous)).unwrap();
     assert!(inst.do_step(0.0, 1e-3).is_err(), "stepping before initialization");
     assert!(inst.terminate().is_err(), "terminating before initialization");
-    inst.setup(1.5).unwrap();
-    assert!(inst.setup(f64::NAN).is_err());
+    inst.setup(1.5, None).unwrap();
+    assert!(inst.setup(f64::NAN, None).is_err());
     inst.enter_initialization().unwrap();
-    assert!(inst.setup(0.0).is_err(), "setup only right after instantiation");
+    assert!(inst.setup(0.0, None).is_err(), "setup only right after instantiation");
     assert!(inst.enter_initialization().is_err());
     inst.exit_initialization().unwrap();
     assert!(inst.exit_initialization().is_err());

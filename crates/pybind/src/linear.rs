@@ -60,7 +60,8 @@ fn model_dict<'py>(py: Python<'py>, lm: LinearModel) -> PyResult<Bound<'py, PyDi
 }
 
 /// The plant's linear model at state `x` with valve voltages `u` held: `A, B, C, D` (NumPy),
-/// `states`, `inputs`, `outputs` (names). `inputs` from "valves", "wrench"; `outputs` from "pose",
+/// `states`, `inputs`, `outputs` (names). `inputs` from "valves", "wrench" ("reference" is a closed
+/// loop's); `outputs` from "pose",
 /// "velocity", "pistons", "pressures", "internal_force", "valves"; `valve_side` "positive",
 /// "negative" or "mean" (the Jacobian at u = 0, where the flow law has a kink).
 #[pyfunction]

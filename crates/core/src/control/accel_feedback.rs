@@ -193,8 +193,7 @@ impl AccelFeedback {
         let acc = m.acc.ok_or_else(|| Error::config("controller", "controller 6.1 needs the measured acceleration"))?;
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
         let lam = cv(&self.lambda);
-        let r = self.reference.eval(m.t);
-        let (rx, rv, ra, rj) = (cv(&r.x), cv(&r.v), cv(&r.a), cv(&r.j));
+        let [rx, rv, ra, rj] = self.reference.desired(m);
         let (x, xd) = (m.pose, m.vel);
         let e = x - rx;
         let xdr = rv - lam.component_mul(&e);

@@ -264,8 +264,7 @@ impl<M: Mechanism> Dsc<M> {
         let cv = |v: &Vector3<f64>| v.map(c::<T>);
         let lam = cv(&self.lambda);
         let th = &xc[..nt];
-        let r = self.reference.eval(m.t);
-        let (rx, rv, ra) = (cv(&r.x), cv(&r.v), cv(&r.a));
+        let [rx, rv, ra, _] = self.reference.desired(m);
         let (x, xd) = (m.pose, m.vel);
         let e = x - rx;
         let ed = xd - rv;

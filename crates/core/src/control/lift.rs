@@ -21,6 +21,9 @@ pub trait TimeLift: RealField + Copy {
     fn value(l: Self::L) -> Self;
     /// The time-derivative part of a lifted scalar.
     fn rate(l: Self::L) -> Self;
+    /// The plain number of a value that carries no derivative part, else `None` (a state direction
+    /// that must not be dropped: comparisons of dual numbers look at their real parts only).
+    fn constant(v: Self) -> Option<f64>;
 }
 
 impl TimeLift for f64 {
@@ -37,6 +40,10 @@ impl TimeLift for f64 {
     fn rate(l: Dual64) -> f64 {
         l.eps
     }
+    #[inline]
+    fn constant(v: f64) -> Option<f64> {
+        Some(v)
+    }
 }
 
 impl TimeLift for Dual64 {
@@ -52,6 +59,10 @@ impl TimeLift for Dual64 {
     #[inline]
     fn rate(l: HyperDual64) -> Dual64 {
         Dual64::new(l.eps1, l.eps1eps2)
+    }
+    #[inline]
+    fn constant(v: Dual64) -> Option<f64> {
+        (v.eps == 0.0).then_some(v.re)
     }
 }
 

@@ -84,11 +84,9 @@ pub struct ObserverSignals<T: RealField + Copy> {
 impl<T: RealField + Copy> ObserverSignals<T> {
     /// The signals at measurement `m` with the observer state `xc[..6]` = (X̂, Ẋ̂).
     pub fn at(reference: &Reference, g: &ObserverGains, m: &Measurement<T>, xc: &[T]) -> Self {
-        let cv = |v: &Vector3<f64>| v.map(c::<T>);
         let xh = Vector3::new(xc[0], xc[1], xc[2]);
         let xdh = Vector3::new(xc[3], xc[4], xc[5]);
-        let s = reference.eval(m.t);
-        let r = [cv(&s.x), cv(&s.v), cv(&s.a), cv(&s.j)];
+        let r = reference.desired(m);
         let (x, xd) = (m.pose, m.vel);
         let xt = x - xh;
         let [xdr, xddr, xdo] = observer_velocities(g, &x, &xh, &xdh, &r);

@@ -6,7 +6,9 @@
 //! rig's 2000 V/m the linearized loop is unstable, and at stable gains the
 //! cylinders fight each other and build large internal forces.
 
-use nalgebra::Vector3;
+use nalgebra::{RealField, Vector3};
+
+use crate::c;
 
 use crate::config::check::num;
 use crate::control::traits::{Controller, Measurement};
@@ -17,7 +19,7 @@ use crate::control::reference::{Reference, ReferenceConfig};
 use crate::MAX_CYL;
 
 /// Proportional piston-position controller.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Proportional {
     /// Gain K_P (V/m).
     pub gain: f64,
@@ -26,6 +28,9 @@ pub struct Proportional {
     /// Target piston positions (m).
     pub x_d: [f64; MAX_CYL],
     n_cyl: usize,
+    /// The kinematics, for the piston positions of a target shifted by the host
+    /// ([`Measurement::x_d_offset`]).
+    plant: Plant,
 }
 
 impl Proportional {
@@ -37,23 +42,29 @@ impl Proportional {
         let xs = plant.piston_positions(&target).map_err(|e| Error::config("controller.target", e.to_string()))?;
         let mut x_d = [0.0; MAX_CYL];
         x_d[..xs.len()].copy_from_slice(&xs);
-        Ok(Proportional { gain, target, x_d, n_cyl: xs.len() })
+        Ok(Proportional { gain, target, x_d, n_cyl: xs.len(), plant: plant.clone() })
+    }
+}
+
+impl Proportional {
+    /// u = K_P (x_d − x) with x_d the piston positions of `target` + δ; `shifted`: δ is not known to
+    /// be zero (on dual numbers it may carry a direction even at zero), so x_d is recomputed.
+    fn law<T: RealField + Copy>(&self, m: &Measurement<T>, u: &mut [T], shifted: bool) -> Result<()> {
+        let x_d = if shifted { self.plant.piston_positions_t(&(self.target.map(c::<T>) + m.x_d_offset))? } else { self.x_d.map(c::<T>) };
+        for (k, uk) in u.iter_mut().enumerate().take(self.n_cyl) {
+            *uk = (x_d[k] - m.x_piston[k]) * c::<T>(self.gain);
+        }
+        Ok(())
     }
 }
 
 impl Controller for Proportional {
     fn update(&self, m: &Measurement, _xc: &[f64], u: &mut [f64], _dxc: &mut [f64]) -> Result<()> {
-        for (k, uk) in u.iter_mut().enumerate().take(self.n_cyl) {
-            *uk = self.gain * (self.x_d[k] - m.x_piston[k]);
-        }
-        Ok(())
+        self.law(m, u, m.x_d_offset != Vector3::zeros())
     }
 
     fn update_dual(&self, m: &Measurement<num_dual::Dual64>, _xc: &[num_dual::Dual64], u: &mut [num_dual::Dual64], _dxc: &mut [num_dual::Dual64]) -> Result<()> {
-        for (k, uk) in u.iter_mut().enumerate().take(self.n_cyl) {
-            *uk = (num_dual::Dual64::from(self.x_d[k]) - m.x_piston[k]) * self.gain;
-        }
-        Ok(())
+        self.law(m, u, true)
     }
 
     fn reference(&self, _t: f64) -> Vector3<f64> {
@@ -88,7 +99,7 @@ impl<M: Mechanism> ProportionalTracking<M> {
 
 impl<M: Mechanism + 'static> Controller for ProportionalTracking<M> {
     fn update(&self, m: &Measurement, _xc: &[f64], u: &mut [f64], _dxc: &mut [f64]) -> Result<()> {
-        let xd = self.model.piston_positions(&self.reference.eval(m.t).x)?;
+        let xd = self.model.piston_positions(&self.reference.desired(m)[0])?;
         for (k, uk) in u.iter_mut().enumerate().take(self.model.nc()) {
             *uk = self.gain * (xd[k] - m.x_piston[k]);
         }

@@ -225,6 +225,25 @@ impl Regulating {
         self.q_targets.iter().rposition(|(t0, _)| t >= *t0).unwrap_or(0)
     }
 
+    /// The joint targets at `m`: the precomputed ones, or — with the host's reference shift δ
+    /// ([`Measurement::x_d_offset`]) — the inverse kinematics of the shifted target pose. That is an
+    /// iterative solve in f64: a shift that carries a derivative (a linear model's `reference` input)
+    /// is refused.
+    fn joint_targets<T: TimeLift>(&self, m: &Measurement<T>) -> Result<[Vector3<f64>; MAX_ROBOTS]> {
+        let k = self.target(m.t);
+        let mut delta = Vector3::zeros();
+        for i in 0..3 {
+            delta[i] = T::constant(m.x_d_offset[i]).ok_or_else(|| {
+                Error::config("inputs", "the regulating controller's joint targets come from an iterative inverse kinematics: its loop cannot be linearized with respect to the reference")
+            })?;
+        }
+        if delta == Vector3::zeros() {
+            return Ok(self.q_targets[k].1);
+        }
+        let pose = Vector3::from(self.cfg.targets[k].1) + delta;
+        self.model.plant.joint_angles(&pose, 1e-9).map_err(|e| Error::Simulation { t: m.t, message: format!("the shifted target pose {pose:?}: {e}") })
+    }
+
     fn k_i_at(&self, t: f64) -> &[f64] {
         match self.cfg.k_i_switch_time {
             Some(ts) if t >= ts => &self.k_i_late,
@@ -310,7 +329,7 @@ impl Regulating {
     /// F^d and Ḟ^d at a measurement (exact: F^d on the lifted scalar along (Ẋ, estimate rates)).
     pub fn desired_force_and_rate_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T]) -> Result<([T; MAX_CYL], [T; MAX_CYL])> {
         let ne = self.n_est();
-        let qd = &self.q_targets[self.target(m.t)].1;
+        let qd = &self.joint_targets(m)?;
         let mut rates = [T::zero(); 3 * MAX_ROBOTS];
         self.estimate_rates(m, qd, &mut rates[..ne])?;
         // the derivative of the measured F_int is neglected, as in the thesis
@@ -333,7 +352,7 @@ impl Regulating {
     fn update_t<T: TimeLift>(&self, m: &Measurement<T>, xc: &[T], u: &mut [T], dxc: &mut [T]) -> Result<()> {
         let nc = self.model.nc();
         let ne = self.n_est();
-        let qd = &self.q_targets[self.target(m.t)].1;
+        let qd = &self.joint_targets(m)?;
         self.estimate_rates(m, qd, &mut dxc[..ne])?;
         let (fd, fd_dot) = self.desired_force_and_rate_t(m, xc)?;
         for k in 0..nc {

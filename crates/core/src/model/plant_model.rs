@@ -169,6 +169,6 @@ impl<T: RealField + Copy> Measurement<T> {
         p_out[..nc].copy_from_slice(&x[l.p_out()..l.p_out() + nc]);
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc }
+        Measurement { t, n: plant.n_robots(), pose, vel, q, qd, x_piston, xd_piston, p_in, p_out, p_s: plant.hydraulics.p_s, f_c, acc, x_d_offset: Vector3::zeros() }
     }
 }

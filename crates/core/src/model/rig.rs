@@ -255,6 +255,7 @@ impl RigPlant {
             p_s: self.hydraulics.p_s,
             f_c: None,
             acc: None,
+            x_d_offset: Vector3::zeros(),
         };
         for k in 0..2 {
             m.q[k][0] = pistons.0[k];

@@ -24,7 +24,8 @@ use crate::error::{Error, Result};
 use crate::model::PlantModel;
 use crate::config::SimOptions;
 use crate::sim::cancel::CancelToken;
-use crate::sim::sampled::{simulate_into, Trajectory};
+use crate::sim::sampled::Trajectory;
+use crate::sim::session::simulate_into;
 pub use crate::sim::metrics::{planned_end, RunMetrics};
 
 /// How a run ended.
@@ -222,7 +223,7 @@ mod tests {
     use crate::model::Plant;
     use crate::control::Proportional;
     use crate::config::{IntegratorKind, Mode};
-    use crate::sim::sampled::simulate;
+    use crate::sim::session::simulate;
     use nalgebra::Vector3;
 
     fn setup(duration: f64, gain: f64) -> (Plant, Proportional, Vec<f64>, SimOptions) {

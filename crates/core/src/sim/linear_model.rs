@@ -3,7 +3,8 @@
 //! δẏ = A δy + B δw,   δz = C δy + D δw,
 //!
 //! with y the state (the plant's, or the closed loop's [plant state, controller state]), w the
-//! named inputs (valve voltages, an external wrench on the object) and z the named outputs (pose,
+//! named inputs (valve voltages, an external wrench on the object, a closed loop's reference shift)
+//! and z the named outputs (pose,
 //! velocity, piston positions, chamber pressures, internal force (2.13), applied valve voltages).
 //! All four matrices come from one forward-mode dual pass per column of [y; w] through the same
 //! evaluation the simulation uses (exact, no finite differences).
@@ -31,11 +32,14 @@ pub enum LinInput {
     Valves,
     /// External wrench (F_x, F_y, M_z) on the object at its centre (N, N, N m, world axes).
     Wrench,
+    /// A shift δ of the reference pose (m, m, rad) that every controller follows
+    /// ([`Measurement::x_d_offset`]); closed loops only.
+    Reference,
 }
 
 impl LinInput {
     /// Every input group, in the order of their columns.
-    pub const ALL: [LinInput; 2] = [LinInput::Valves, LinInput::Wrench];
+    pub const ALL: [LinInput; 3] = [LinInput::Valves, LinInput::Wrench, LinInput::Reference];
 }
 
 /// An output channel of a linear model.
@@ -99,7 +103,7 @@ pub struct LinearModel {
 fn input_len(plant: &Plant, w: LinInput) -> usize {
     match w {
         LinInput::Valves => plant.n_cyl(),
-        LinInput::Wrench => 3,
+        LinInput::Wrench | LinInput::Reference => 3,
     }
 }
 
@@ -108,6 +112,7 @@ fn input_names(plant: &Plant, w: LinInput) -> Vec<String> {
     match w {
         LinInput::Valves => (0..plant.n_cyl()).map(|k| format!("u[{k}]")).collect(),
         LinInput::Wrench => ["F_ext_x", "F_ext_y", "M_ext_z"].map(String::from).to_vec(),
+        LinInput::Reference => ["dx_d", "dy_d", "dpsi_d"].map(String::from).to_vec(),
     }
 }
 
@@ -134,10 +139,11 @@ fn output_names(plant: &Plant, z: LinOutput) -> Vec<String> {
     }
 }
 
-/// The inputs w split into the valve offset δu and the wrench.
-fn split_inputs(plant: &Plant, inputs: &[LinInput], w: &[Dual64]) -> ([Dual64; MAX_CYL], Vector3<Dual64>) {
+/// The inputs w split into the valve offset δu, the wrench and the reference shift.
+fn split_inputs(plant: &Plant, inputs: &[LinInput], w: &[Dual64]) -> ([Dual64; MAX_CYL], Vector3<Dual64>, Vector3<Dual64>) {
     let mut du = [Dual64::from(0.0); MAX_CYL];
     let mut f_ext = Vector3::zeros();
+    let mut shift = Vector3::zeros();
     let mut at = 0;
     for &inp in inputs {
         match inp {
@@ -151,10 +157,15 @@ fn split_inputs(plant: &Plant, inputs: &[LinInput], w: &[Dual64]) -> ([Dual64; M
                     f_ext[i] += w[at + i];
                 }
             }
+            LinInput::Reference => {
+                for i in 0..3 {
+                    shift[i] += w[at + i];
+                }
+            }
         }
         at += input_len(plant, inp);
     }
-    (du, f_ext)
+    (du, f_ext, shift)
 }
 
 /// The outputs `z` from an evaluation `ev` at plant state `x` with applied valve voltages `u`.
@@ -203,7 +214,7 @@ struct Request<'a> {
 fn evaluate(req: &Request, y: &[Dual64], w: &[Dual64], offset: f64, dy: &mut [Dual64], z: &mut [Dual64]) -> Result<()> {
     let Request { plant, point, inputs, outputs } = req;
     let (ns, nc) = (plant.n_states(), plant.n_cyl());
-    let (du, f_ext) = split_inputs(plant, inputs, w);
+    let (du, f_ext, shift) = split_inputs(plant, inputs, w);
     let x = &y[..ns];
     let mut ev = PlantEval::zeros();
     plant.evaluate_wrench_into(x, &f_ext, &mut ev)?;
@@ -216,7 +227,8 @@ fn evaluate(req: &Request, y: &[Dual64], w: &[Dual64], offset: f64, dy: &mut [Du
             }
         }
         Point::Loop { controller, t } => {
-            let m = Measurement::from_eval(plant, *t, x, &ev, controller.needs_contact_forces(), controller.needs_acceleration());
+            let mut m = Measurement::from_eval(plant, *t, x, &ev, controller.needs_contact_forces(), controller.needs_acceleration());
+            m.x_d_offset = shift;
             controller.update_dual(&m, &y[ns..], &mut u[..nc], dxc)?;
         }
     }
@@ -295,6 +307,9 @@ fn linear_model(plant: &Plant, point: Point, states: Vec<String>, y: &[f64], inp
 /// finiteness): A = ∂f/∂x, B = ∂f/∂w, C = ∂h/∂x, D = ∂h/∂w.
 pub fn plant_linear_model(plant: &Plant, x: &[f64], u: &[f64], inputs: &[LinInput], outputs: &[LinOutput], side: ValveSide) -> Result<LinearModel> {
     plant.check_inputs(x, u)?;
+    if inputs.contains(&LinInput::Reference) {
+        return Err(Error::config("inputs", "the plant alone has no reference: the 'reference' input is a closed loop's (use linearize)"));
+    }
     linear_model(plant, Point::Plant { u }, plant.layout.names(), x, inputs, outputs, side)
 }
 

@@ -19,6 +19,8 @@
 //! the segment (or its sample nearest to the segment's end, if the segment has
 //! one there); a segment is `[t0, t1)`, the last one `[t0, t1]`.
 
+use nalgebra::Vector3;
+
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::model::PlantModel;
@@ -460,10 +462,10 @@ impl RunMetrics {
 }
 
 impl Recorder for RunMetrics {
-    fn record(&mut self, plant: &dyn PlantModel, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
+    fn record(&mut self, plant: &dyn PlantModel, t: f64, xd: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()> {
         if let Some(mut tr) = self.trace.take() {
             // the trace has just computed this sample's outputs: fold its row, do not evaluate them again
-            let res = tr.record(plant, controller, t, y, u).and_then(|()| {
+            let res = tr.record(plant, t, xd, y, u).and_then(|()| {
                 let (n, nc) = (plant.n_robots(), plant.n_cyl());
                 let last = |v: &[f64], w: usize| v.len() - w;
                 let (e, f) = (&tr.error[last(&tr.error, 3)..], &tr.f_int[last(&tr.f_int, 3)..]);
@@ -488,7 +490,6 @@ impl Recorder for RunMetrics {
             e @ Error::Simulation { .. } => e,
             other => Error::Simulation { t, message: other.to_string() },
         })?;
-        let xd = controller.reference(t);
         let pose = plant.pose(x);
         let e = [pose[0] - xd[0], pose[1] - xd[1], pose[2] - xd[2]]; // e = X − X^d (7.1)
         let mut lift = std::mem::take(&mut self.lift_buf);

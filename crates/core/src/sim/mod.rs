@@ -12,6 +12,7 @@ pub mod rosenbrock;
 pub mod sampled;
 pub mod scenario;
 pub mod sensors;
+pub mod session;
 pub mod step_control;
 
 pub use cancel::CancelToken;
@@ -23,5 +24,6 @@ pub use metrics::{planned_end, run_metrics, Channels, RunMetrics};
 pub use rosenbrock::Rodas4;
 pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
 pub use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, StepLimits, XcMethod};
-pub use sampled::{simulate, Trajectory};
+pub use sampled::{Recorder, Trajectory};
+pub use session::{simulate, simulate_into, Session};
 pub use step_control::StepControl;

@@ -353,7 +353,7 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
                 yrec[..ns].copy_from_slice(&ls.x);
                 yrec[ns..].copy_from_slice(&ls.xc[0]);
                 let extra = [ms[0].pose[0], ms[0].vel[0], ms[1].pose[0], own[0].load, ms[0].p_s, ls.x[ps_i], ms[0].xd_piston[0], ms[0].xd_piston[1]];
-                tr.record(plant, controller, t, &yrec, &ls.u)?;
+                tr.record(plant, t, &controller.reference(t), &yrec, &ls.u)?;
                 tr.record_extra(&extra);
             }
             if k == n_samples {

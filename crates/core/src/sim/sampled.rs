@@ -13,13 +13,13 @@
 
 use nalgebra::{DMatrix, Vector3};
 
-use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, XcMethod};
+use crate::config::{IntegratorKind, OnStepLimit, SimOptions};
 use crate::control::{Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::{Plant, PlantModel};
 use crate::sim::erk::{Erk54, DOPRI5, TSIT5};
 use crate::sim::integrator::{DualScratch, Rk4, System};
-use crate::sim::linearize::{closed_loop_jacobian, plant_jacobian};
+use crate::sim::linearize::plant_jacobian;
 use crate::sim::rosenbrock::Rodas4;
 use crate::MAX_CYL;
 
@@ -143,8 +143,9 @@ impl Trajectory {
 /// a [`Trajectory`] keeps them all; a streaming sink (e.g. the batch metrics of
 /// [`crate::sim::batch`]) folds them into a few numbers.
 pub trait Recorder {
-    /// Record the sample at `t`: `y` = [plant state, controller state], `u` the held (saturated) input.
-    fn record(&mut self, plant: &dyn PlantModel, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()>;
+    /// Record the sample at `t`: `x_d` the reference the controller follows (with the host's shift),
+    /// `y` = [plant state, controller state], `u` the held (saturated) input.
+    fn record(&mut self, plant: &dyn PlantModel, t: f64, x_d: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()>;
     /// Whether nothing has been recorded (a failure before the first record is an error, not an early stop).
     fn is_empty(&self) -> bool;
     /// The run ended early at `t` for `reason`; what was recorded is kept.
@@ -158,8 +159,8 @@ pub trait Recorder {
 }
 
 impl Recorder for Trajectory {
-    fn record(&mut self, plant: &dyn PlantModel, controller: &dyn Controller, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
-        record(plant, controller, self, t, y, u)
+    fn record(&mut self, plant: &dyn PlantModel, t: f64, x_d: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()> {
+        record(plant, self, t, x_d, y, u)
     }
     fn is_empty(&self) -> bool {
         self.t.is_empty()
@@ -210,78 +211,16 @@ impl System for Held<'_> {
 pub(crate) const RODAS4_NOT_FOR_RIG: &str = "integrator rodas4 is not available for the rig (its model is not generic over the scalar, so it has no exact Jacobian): use dopri5 or rk4";
 
 /// The planar plant of a Jacobian-needing integrator, or the [`Error::Config`] that says why not.
-fn planar(plant: &dyn PlantModel) -> Result<&Plant> {
+pub(crate) fn planar(plant: &dyn PlantModel) -> Result<&Plant> {
     plant.as_planar().ok_or_else(|| Error::config("simulation.integrator", RODAS4_NOT_FOR_RIG))
 }
 
 /// A failed Jacobian: a configuration error as it is (e.g. a controller without a dual-number
 /// law), anything else a failure at `t`.
-fn jacobian_err(t: f64, e: Error) -> Error {
+pub(crate) fn jacobian_err(t: f64, e: Error) -> Error {
     match e {
         Error::Config { field, message } => Error::Config { field, message: format!("integrator rodas4 needs the exact Jacobian: {message}") },
         other => sim_err(t, other),
-    }
-}
-
-/// Plant and controller states integrated together (continuous mode).
-struct ClosedLoop<'a> {
-    plant: &'a dyn PlantModel,
-    controller: &'a dyn Controller,
-}
-
-impl ClosedLoop<'_> {
-    /// Saturated input and controller rate at (t, y).
-    fn input(&self, t: f64, y: &[f64], u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        let ns = self.plant.n_states();
-        self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..self.plant.n_cyl()]).map_err(|e| sim_err(t, e))?;
-        let m = Measurement::for_model(self.plant, t, &y[..ns], self.controller).map_err(|e| sim_err(t, e))?;
-        self.law(t, &y[ns..], &m, u, dxc)
-    }
-
-    /// [`ClosedLoop::input`], and the plant's rate ẋ(x, u) for that input into `dx`, from the one
-    /// evaluation of the plant the measurement makes ([`PlantModel::measured_derivative`]).
-    fn input_and_rate(&self, t: f64, y: &[f64], u: &mut [f64], dxc: &mut [f64], dx: &mut [f64]) -> Result<()> {
-        let ns = self.plant.n_states();
-        self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..self.plant.n_cyl()]).map_err(|e| sim_err(t, e))?;
-        let needs = (self.controller.needs_contact_forces(), self.controller.needs_acceleration());
-        let (x, xc) = y.split_at(ns);
-        let mut law = |m: &Measurement, u: &mut [f64]| self.law(t, xc, m, u, dxc);
-        self.plant.measured_derivative(t, x, needs, u, &mut law, dx).map_err(|e| sim_err(t, e))
-    }
-
-    /// The controller's saturated input and rate for the measurement `m` (a non-finite input is an error).
-    #[inline]
-    fn law(&self, t: f64, xc: &[f64], m: &Measurement, u: &mut [f64], dxc: &mut [f64]) -> Result<()> {
-        self.controller.update(m, xc, u, dxc).map_err(|e| sim_err(t, e))?;
-        for v in u.iter_mut() {
-            if !v.is_finite() {
-                return Err(Error::Simulation { t, message: "the controller returned a non-finite valve input".into() });
-            }
-            *v = self.plant.saturate(*v);
-        }
-        Ok(())
-    }
-}
-
-impl System for ClosedLoop<'_> {
-    fn dim(&self) -> usize {
-        self.plant.n_states() + self.controller.n_states()
-    }
-    /// Plant and controller rates in one evaluation of the plant ([`PlantModel::measured_derivative`]).
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<()> {
-        let ns = self.plant.n_states();
-        let nc = self.plant.n_cyl();
-        self.plant.check_inputs(&y[..ns], &[0.0; MAX_CYL][..nc]).map_err(|e| sim_err(t, e))?;
-        let mut u = [0.0; MAX_CYL];
-        let (x, xc) = y.split_at(ns);
-        let (dplant, dxc) = dy.split_at_mut(ns);
-        let needs = (self.controller.needs_contact_forces(), self.controller.needs_acceleration());
-        let mut law = |m: &Measurement, u: &mut [f64]| self.law(t, xc, m, u, dxc);
-        self.plant.measured_derivative(t, x, needs, &mut u[..nc], &mut law, dplant).map_err(|e| sim_err(t, e))
-    }
-    /// ∂f/∂y of plant and controller states together: linearize's Jacobian.
-    fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>, scratch: &mut DualScratch) -> Result<()> {
-        closed_loop_jacobian(planar(self.plant)?, self.controller, t, y, jac, scratch).map_err(|e| jacobian_err(t, e))
     }
 }
 
@@ -334,7 +273,7 @@ impl Stepper {
 
     /// The buffer of the first stage f(t0, y0) of the next [`Stepper::advance`] (rk4, dopri5, tsit5;
     /// rodas4 evaluates its own).
-    fn first_rate(&mut self) -> Option<&mut [f64]> {
+    pub(crate) fn first_rate(&mut self) -> Option<&mut [f64]> {
         match self {
             Stepper::Rk4(rk, _) => Some(rk.first_rate()),
             Stepper::Explicit(m, _, false) => Some(m.first_rate()),
@@ -344,7 +283,7 @@ impl Stepper {
 
     /// The buffer of [`Stepper::first_rate`] holds f(t0, y0): the next [`Stepper::advance`] (with
     /// `fresh_rhs` false) uses it instead of evaluating the first stage.
-    fn first_rate_given(&mut self) {
+    pub(crate) fn first_rate_given(&mut self) {
         match self {
             Stepper::Rk4(rk, _) => rk.first_rate_given(),
             Stepper::Explicit(m, _, false) => m.first_rate_given(),
@@ -353,9 +292,13 @@ impl Stepper {
     }
 
     /// Continuous mode: start at (t0, y0); the run ends at `t_end` (a dense stepper never steps past it).
-    fn start(&mut self, t0: f64, y0: &[f64], t_end: f64) {
-        if let Stepper::Explicit(m, _, true) = self {
-            m.dense_start(t0, y0, t_end);
+    /// Also a restart after the right-hand side jumped at t0 (a host changed the reference): an
+    /// explicit pair forgets its first-same-as-last rate (the step size is kept).
+    pub(crate) fn start(&mut self, t0: f64, y0: &[f64], t_end: f64) {
+        match self {
+            Stepper::Explicit(m, _, true) => m.dense_start(t0, y0, t_end),
+            Stepper::Explicit(m, _, false) => m.invalidate(),
+            _ => {}
         }
     }
 
@@ -363,7 +306,7 @@ impl Stepper {
     /// interpolates `y` at t1, with `project` applied to its own point after each step (it returns
     /// whether it changed the point); the others integrate `y` over [t0, t1] in place. `project` is
     /// applied to `y` at t1 in every case.
-    fn advance_continuous<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], project: &mut dyn FnMut(&mut [f64]) -> bool) -> Result<()> {
+    pub(crate) fn advance_continuous<S: System + ?Sized>(&mut self, sys: &S, t0: f64, t1: f64, y: &mut [f64], project: &mut dyn FnMut(&mut [f64]) -> bool) -> Result<()> {
         if let Stepper::Explicit(m, names, true) = self {
             m.dense_advance(sys, t1, y, project).map_err(|e| named_limit(e, names, m.control.limits.on_step_limit))?;
         } else {
@@ -396,109 +339,6 @@ fn named_limit(e: Error, names: &[String], on_limit: OnStepLimit) -> Error {
         }
         other => other,
     }
-}
-
-/// Run `controller` on `plant` from state `x0`. `progress(fraction)` is
-/// called about a hundred times; returning `false` stops the run with
-/// [`Error::Interrupted`].
-pub fn simulate(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool) -> Result<Trajectory> {
-    opts.validate()?;
-    let mut tr = Trajectory::for_run(plant, controller, opts)?;
-    simulate_into(plant, controller, x0, opts, progress, &mut tr)?;
-    Ok(tr)
-}
-
-/// [`simulate`], sending every recorded sample to `tr` instead of keeping a
-/// [`Trajectory`] (so a streaming [`Recorder`] runs in memory independent of the run length).
-pub fn simulate_into<R: Recorder + ?Sized>(plant: &dyn PlantModel, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, progress: &mut dyn FnMut(f64) -> bool, tr: &mut R) -> Result<()> {
-    opts.validate()?;
-    let nc = plant.n_cyl();
-    let ns = plant.n_states();
-    let nxc = controller.n_states();
-    plant.check_inputs(x0, &[0.0; MAX_CYL][..nc])?;
-    let n_samples = (opts.duration / opts.period).round().max(1.0) as usize;
-    // y = [plant state, controller state]
-    let mut y = vec![0.0; ns + nxc];
-    y[..ns].copy_from_slice(x0);
-    let mut dxc = vec![0.0; nxc];
-    let mut u = [0.0; MAX_CYL];
-    let m0 = Measurement::for_model(plant, 0.0, x0, controller)?;
-    controller.init_state(&m0, &mut y[ns..])?;
-    controller.project_state(&mut y[ns..]);
-    let closed = ClosedLoop { plant, controller };
-    let mut xc_stage: Vec<Vec<f64>> = match (opts.mode, opts.xc_method) {
-        (Mode::Sampled, XcMethod::Rk4) => vec![vec![0.0; nxc]; 4],
-        _ => Vec::new(),
-    };
-    let mut stepper = match opts.mode {
-        Mode::Sampled => Stepper::new(opts, plant.state_names(), false),
-        Mode::Continuous => Stepper::new(opts, [plant.state_names(), controller.state_names()].concat(), !controller.clamps_state()),
-    };
-    stepper.start(0.0, &y, n_samples as f64 * opts.period);
-    // the controller states clamped to their bounds; whether that changed them
-    let mut xc_before = vec![0.0; nxc];
-    let mut project = |y: &mut [f64]| -> bool {
-        xc_before.copy_from_slice(&y[ns..]);
-        controller.project_state(&mut y[ns..]);
-        xc_before.iter().zip(&y[ns..]).any(|(a, b)| a.to_bits() != b.to_bits())
-    };
-    sample_loop(n_samples, opts.period, tr, progress, |k, t, tr| {
-        let record = k % opts.record_every == 0;
-        // sampled mode: the evaluation of the plant the measurement makes also gives the integrator's
-        // first stage ẋ(x_k, u_k) (one derivative a period less); if that fails (say, M(X) singular at
-        // x_k), the measurement alone is made and the integrator meets the failure, as without it
-        let mut rate_given = false;
-        if opts.mode == Mode::Sampled && k < n_samples {
-            if let Some(k1) = stepper.first_rate() {
-                rate_given = closed.input_and_rate(t, &y, &mut u[..nc], &mut dxc, k1).is_ok();
-            }
-        }
-        // continuous mode needs the input only for the record (the right-hand side computes its own)
-        if !rate_given && (record || opts.mode == Mode::Sampled) {
-            if let Err(e) = closed.input(t, &y, &mut u[..nc], &mut dxc) {
-                return Ok(Err(e));
-            }
-        }
-        if record {
-            tr.record(plant, controller, t, &y, &u[..nc])?;
-        }
-        if k == n_samples {
-            return Ok(Ok(()));
-        }
-        let t1 = t + opts.period;
-        let advanced = match opts.mode {
-            Mode::Sampled => {
-                let xc_step = match opts.xc_method {
-                    XcMethod::Euler => {
-                        for (a, b) in y[ns..].iter_mut().zip(&dxc) {
-                            *a += opts.period * b;
-                        }
-                        Ok(())
-                    }
-                    XcMethod::Rk4 => rk4_held(plant, controller, t, opts.period, &mut y, &dxc, &mut xc_stage),
-                };
-                let sys = Held { plant, u: &u[..nc] };
-                if rate_given {
-                    stepper.first_rate_given();
-                }
-                xc_step.and_then(|_| stepper.advance(&sys, t, t1, &mut y[..ns], !rate_given))
-            }
-            Mode::Continuous => stepper.advance_continuous(&closed, t, t1, &mut y, &mut project),
-        };
-        if opts.mode == Mode::Sampled {
-            controller.project_state(&mut y[ns..]);
-        }
-        Ok(advanced.and_then(|_| match y.iter().position(|v| !v.is_finite()) {
-            Some(i) => {
-                let name = if i < ns { plant.state_names()[i].clone() } else { controller.state_names()[i - ns].clone() };
-                Err(Error::Simulation { t: t1, message: format!("state {name} became non-finite") })
-            }
-            None => Ok(()),
-        }))
-    })?;
-    progress(1.0);
-    tr.finish(stepper.steps(n_samples, opts.period));
-    Ok(())
 }
 
 /// The sample loop both closed loops share (the ideal one above and the rig's two-workstation
@@ -535,16 +375,6 @@ pub(crate) fn sample_loop<R: Recorder + ?Sized>(
     Ok(())
 }
 
-/// One RK4 step of the controller states over `h` with the measurement of
-/// the sample at `t` held; `k1` is the rate already computed at the sample.
-/// `st` holds four scratch vectors (stage point, k2, k3, k4).
-fn rk4_held(plant: &dyn PlantModel, controller: &dyn Controller, t: f64, h: f64, y: &mut [f64], k1: &[f64], st: &mut [Vec<f64>]) -> Result<()> {
-    let ns = plant.n_states();
-    let nc = plant.n_cyl();
-    let m = Measurement::for_model(plant, t, &y[..ns], controller).map_err(|e| sim_err(t, e))?;
-    rk4_xc(controller, &m, nc, t, h, &mut y[ns..], k1, st)
-}
-
 /// One RK4 step of the controller states `xc` over `h` with the measurement
 /// `m` (taken at `t`) held; `k1` is the rate at the sample; `st` holds four scratch vectors.
 #[allow(clippy::too_many_arguments)]
@@ -569,12 +399,11 @@ pub(crate) fn rk4_xc(controller: &dyn Controller, m: &Measurement, nc: usize, t:
     Ok(())
 }
 
-fn record(plant: &dyn PlantModel, controller: &dyn Controller, tr: &mut Trajectory, t: f64, y: &[f64], u: &[f64]) -> Result<()> {
+fn record(plant: &dyn PlantModel, tr: &mut Trajectory, t: f64, xd: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()> {
     let ns = plant.n_states();
     let x = &y[..ns];
     let o = plant.outputs_at(x, u).map_err(|e| sim_err(t, e))?;
     let (n, nc) = (plant.n_robots(), plant.n_cyl());
-    let xd: Vector3<f64> = controller.reference(t);
     tr.t.push(t);
     tr.state.extend_from_slice(x);
     tr.xc.extend_from_slice(&y[ns..]);

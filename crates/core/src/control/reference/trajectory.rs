@@ -1,7 +1,7 @@
 //! A validated reference trajectory X^d(t): built from a [`ReferenceConfig`],
 //! evaluated at any time without allocating.
 
-use nalgebra::Vector3;
+use nalgebra::{RealField, Vector3};
 use num_dual::Dual64;
 
 use crate::control::reference::config::ReferenceConfig;
@@ -10,6 +10,8 @@ use crate::control::reference::sample::RefSample;
 use crate::control::reference::sine::{Sine, Travel};
 use crate::control::reference::steps::Steps;
 use crate::error::Result;
+use crate::signal::Measurement;
+use crate::c;
 
 /// The precomputed form of each kind of reference.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +66,17 @@ impl Reference {
             Kind::Sine(s) => s.eval(t),
             Kind::Travel(r) => r.eval(t),
         }
+    }
+
+    /// What a controller follows at the measurement `m`: (X^d + δ, Ẋ^d, Ẍ^d, X^d‴) at `m.t` on the
+    /// measurement's scalar, with δ = `m.x_d_offset` the host's shift of the reference (held between
+    /// its updates, so it adds nothing to the derivatives). Every controller that tracks a reference
+    /// reads it here, so a shift reaches them all alike.
+    #[inline]
+    pub fn desired<T: RealField + Copy>(&self, m: &Measurement<T>) -> [Vector3<T>; 4] {
+        let s = self.eval(m.t);
+        let cv = |v: &Vector3<f64>| v.map(c::<T>);
+        [cv(&s.x) + m.x_d_offset, cv(&s.v), cv(&s.a), cv(&s.j)]
     }
 
     /// (X^d, Ẋ^d, Ẍ^d) at time `t` as dual numbers whose ε parts are their time
