@@ -146,6 +146,10 @@ impl ArmParams {
     /// The eight θ-columns y_k = H_k b + C_k(q̇) c + G_k, where H(θ) = Σ θ_k H_k,
     /// C(θ) = Σ θ_k C_k, G(θ) = Σ θ_k G_k: the arm's part of the regressor
     /// Θ, computed in one pass (equal to evaluating H, C, G at θ = e_k).
+    ///
+    /// Written out entry by entry: H_k and C_k are mostly zeros and ones, and a product with a
+    /// zero is not free in floating point. Each nonzero entry is summed in the order of the dense
+    /// products H_k b, C_k c (the test compares with those to the last bit).
     #[inline]
     pub fn theta_columns<T: RealField + Copy>(&self, tr: &ArmTrig<T>, qd: &Vector3<T>, b: &Vector3<T>, cv: &Vector3<T>) -> [Vector3<T>; N_THETA_ARM] {
         let [l1, l2, _] = self.l.map(c::<T>);
@@ -153,31 +157,38 @@ impl ArmParams {
         let g = c::<T>(self.g);
         let z = T::zero();
         let (c2, c3, c23) = (tr.c2, tr.c3, tr.c23);
-        let sym = |h11: T, h12: T, h13: T, h22: T, h23: T, h33: T| Matrix3::new(h11, h12, h13, h12, h22, h23, h13, h23, h33);
-        // C for unit p (sin q2 coefficient), r (sin(q2+q3)) and s (sin q3), cf. coriolis_matrix_theta
         let (d1, d2, d3) = (qd[0], qd[1], qd[2]);
         let (s2, s3, s23) = (tr.s2, tr.s3, tr.s23);
-        let cp = Matrix3::new(-d2 * s2, -(d1 + d2) * s2, z, d1 * s2, z, z, z, z, z);
-        let cr = Matrix3::new(-(d2 + d3) * s23, -(d1 + d2 + d3) * s23, -(d1 + d2 + d3) * s23, d1 * s23, z, z, d1 * s23, z, z);
-        let cs = Matrix3::new(-d3 * s3, -d3 * s3, -(d1 + d2 + d3) * s3, -d3 * s3, -d3 * s3, -(d1 + d2 + d3) * s3, (d1 + d2) * s3, (d1 + d2) * s3, z);
+        let (b0, b1, b2) = (b[0], b[1], b[2]);
+        let (v0, v1, v2) = (cv[0], cv[1], cv[2]);
         let [ca1, ca2, ca3] = tr.cabs;
-        let h1 = sym(T::one(), z, z, z, z, z);
-        let h2 = sym(T::one(), T::one(), z, T::one(), z, z);
-        let h3 = sym(T::one(), T::one(), T::one(), T::one(), T::one(), T::one());
-        let h4 = sym(l1 * l1, z, z, z, z, z);
-        let h5 = sym(l1 * l1 + l2 * l2 + two * l1 * l2 * c2, l2 * l2 + l1 * l2 * c2, z, l2 * l2, z, z);
-        let h7 = sym(two * l1 * c2, l1 * c2, z, z, z, z);
+        let d123 = d1 + d2 + d3;
+        // C for unit p (sin q2 coefficient) times c, cf. coriolis_matrix_theta
+        let cp_v = Vector3::new(-d2 * s2 * v0 + -(d1 + d2) * s2 * v1, d1 * s2 * v0, z);
+        // (C_r l1 + C_s l2) c, for unit r (sin(q2+q3)) and s (sin q3)
+        let (m00, m01, m02) = (-(d2 + d3) * s23 * l1 + -d3 * s3 * l2, -d123 * s23 * l1 + -d3 * s3 * l2, -d123 * s23 * l1 + -d123 * s3 * l2);
+        let (m10, m11, m12) = (d1 * s23 * l1 + -d3 * s3 * l2, -d3 * s3 * l2, -d123 * s3 * l2);
+        let (m20, m21) = (d1 * s23 * l1 + (d1 + d2) * s3 * l2, (d1 + d2) * s3 * l2);
+        let crs_v = Vector3::new(m00 * v0 + m01 * v1 + m02 * v2, m10 * v0 + m11 * v1 + m12 * v2, m20 * v0 + m21 * v1);
+        let b01 = b0 + b1;
+        let b012 = b01 + b2;
+        // H_5, H_7, H_8 (symmetric; H_5 and H_7 have zeros in the last row and column)
+        let (h5_11, h5_12, h5_22) = (l1 * l1 + l2 * l2 + two * l1 * l2 * c2, l2 * l2 + l1 * l2 * c2, l2 * l2);
+        let (h7_11, h7_12) = (two * l1 * c2, l1 * c2);
         let e3 = l2 * c3 + l1 * c23;
-        let h8 = sym(two * e3, two * l2 * c3 + l1 * c23, e3, two * l2 * c3, l2 * c3, z);
+        let (h8_11, h8_12, h8_13, h8_22, h8_23) = (two * e3, two * l2 * c3 + l1 * c23, e3, two * l2 * c3, l2 * c3);
+        let h5b = Vector3::new(h5_11 * b0 + h5_12 * b1, h5_12 * b0 + h5_22 * b1, z);
+        let h7b = Vector3::new(h7_11 * b0 + h7_12 * b1, h7_12 * b0, z);
+        let h8b = Vector3::new(h8_11 * b0 + h8_12 * b1 + h8_13 * b2, h8_12 * b0 + h8_22 * b1 + h8_23 * b2, h8_13 * b0 + h8_23 * b1);
         [
-            h1 * b,
-            h2 * b,
-            h3 * b,
-            h4 * b + Vector3::new(g * l1 * ca1, z, z),
-            h5 * b + cp * cv * (l1 * l2) + Vector3::new(g * (l1 * ca1 + l2 * ca2), g * l2 * ca2, z),
+            Vector3::new(b0, z, z),
+            Vector3::new(b01, b01, z),
+            Vector3::new(b012, b012, b012),
+            Vector3::new(l1 * l1 * b0 + g * l1 * ca1, z, z),
+            h5b + cp_v * (l1 * l2) + Vector3::new(g * (l1 * ca1 + l2 * ca2), g * l2 * ca2, z),
             Vector3::new(g * ca1, z, z),
-            h7 * b + cp * cv * l1 + Vector3::new(g * ca2, g * ca2, z),
-            h8 * b + (cr * l1 + cs * l2) * cv + Vector3::new(g * ca3, g * ca3, g * ca3),
+            h7b + cp_v * l1 + Vector3::new(g * ca2, g * ca2, z),
+            h8b + crs_v + Vector3::new(g * ca3, g * ca3, g * ca3),
         ]
     }
 
@@ -339,6 +350,43 @@ mod tests {
                 e[k] = 1.0;
                 let y = p.inertia_matrix_theta(&e, &tr) * b + p.coriolis_matrix_theta(&e, &tr, &qd) * cv + p.gravity_theta(&e, &tr);
                 assert!((cols[k] - y).norm() < 1e-12 * (1.0 + y.norm()), "column {k}: {} vs {y}", cols[k]);
+            }
+        }
+    }
+
+    /// The θ-columns as dense products H_k b + C_k c + G_k (the form written out in `theta_columns`).
+    fn dense_theta_columns(p: &ArmParams, tr: &ArmTrig<f64>, qd: &Vector3<f64>, b: &Vector3<f64>, cv: &Vector3<f64>) -> [Vector3<f64>; N_THETA_ARM] {
+        let [l1, l2, _] = p.l;
+        let (g, z) = (p.g, 0.0);
+        let (c2, c3, c23) = (tr.c2, tr.c3, tr.c23);
+        let sym = |h11: f64, h12: f64, h13: f64, h22: f64, h23: f64, h33: f64| Matrix3::new(h11, h12, h13, h12, h22, h23, h13, h23, h33);
+        let (d1, d2, d3) = (qd[0], qd[1], qd[2]);
+        let (s2, s3, s23) = (tr.s2, tr.s3, tr.s23);
+        let cp = Matrix3::new(-d2 * s2, -(d1 + d2) * s2, z, d1 * s2, z, z, z, z, z);
+        let cr = Matrix3::new(-(d2 + d3) * s23, -(d1 + d2 + d3) * s23, -(d1 + d2 + d3) * s23, d1 * s23, z, z, d1 * s23, z, z);
+        let cs = Matrix3::new(-d3 * s3, -d3 * s3, -(d1 + d2 + d3) * s3, -d3 * s3, -d3 * s3, -(d1 + d2 + d3) * s3, (d1 + d2) * s3, (d1 + d2) * s3, z);
+        let [ca1, ca2, ca3] = tr.cabs;
+        let e3 = l2 * c3 + l1 * c23;
+        [
+            sym(1.0, z, z, z, z, z) * b,
+            sym(1.0, 1.0, z, 1.0, z, z) * b,
+            sym(1.0, 1.0, 1.0, 1.0, 1.0, 1.0) * b,
+            sym(l1 * l1, z, z, z, z, z) * b + Vector3::new(g * l1 * ca1, z, z),
+            sym(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2, l2 * l2 + l1 * l2 * c2, z, l2 * l2, z, z) * b + cp * cv * (l1 * l2) + Vector3::new(g * (l1 * ca1 + l2 * ca2), g * l2 * ca2, z),
+            Vector3::new(g * ca1, z, z),
+            sym(2.0 * l1 * c2, l1 * c2, z, z, z, z) * b + cp * cv * l1 + Vector3::new(g * ca2, g * ca2, z),
+            sym(2.0 * e3, 2.0 * l2 * c3 + l1 * c23, e3, 2.0 * l2 * c3, l2 * c3, z) * b + (cr * l1 + cs * l2) * cv + Vector3::new(g * ca3, g * ca3, g * ca3),
+        ]
+    }
+
+    #[test]
+    fn theta_columns_written_out_are_the_dense_products_to_the_last_bit() {
+        let p = params(0.4);
+        for (q, qd) in qs() {
+            let tr = ArmTrig::new(p.base_angle, &q);
+            for (b, cv) in [(Vector3::new(0.3, -1.2, 0.7), Vector3::new(-0.5, 0.9, 0.2)), (Vector3::new(-2.1, 0.05, 1e-3), Vector3::new(3.0, -0.7, -1.4))] {
+                let (fast, dense) = (p.theta_columns(&tr, &qd, &b, &cv), dense_theta_columns(&p, &tr, &qd, &b, &cv));
+                assert_eq!(fast, dense);
             }
         }
     }
