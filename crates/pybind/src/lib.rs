@@ -7,6 +7,7 @@
 
 mod batch;
 mod cancel;
+mod drawing;
 mod friction;
 mod fmu;
 mod linear;
@@ -280,6 +281,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     linear::register(m)?;
     fmu::register(m)?;
+    drawing::register(m)?;
     m.add_class::<RsPlant>()?;
     m.add("Plant", m.getattr("RsPlant")?)?;
     friction::register(m)?;

@@ -3,6 +3,7 @@
 pub mod arm;
 pub mod closed_chain;
 pub mod contact;
+pub mod drawing;
 pub mod evaluation;
 pub mod friction;
 pub mod grasp;
@@ -17,6 +18,7 @@ pub mod state;
 pub use arm::ArmParams;
 pub use evaluation::PlantEval;
 pub use closed_chain::{ChainTerms, RobotTerms};
+pub use drawing::Drawing;
 pub use friction::Friction;
 pub use hydraulics::{Actuator, Hydraulics};
 pub use kinematics::Arm3R;
