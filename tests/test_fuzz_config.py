@@ -52,6 +52,11 @@ DEPENDENT: list[tuple[str, tuple[str, ...]]] = [
     (r"robots\[(\d+)\]\.joint_range_deg\[(\d+)\]", ("robots[{0}].joint_range_deg[{1}]", "robots[{0}].actuators[{1}].gamma_lo_deg")),
     (r"robots\[(\d+)\]\.actuators\[(\d+)\]\.(stroke|area_out)$", ("robots[{0}].actuators[{1}].dead_volume_out",)),
     (r"hydraulics\.(supply|return)_pressure$", ("hydraulics.return_pressure", "hydraulics.p_cav", "hydraulics.p_relief")),
+    # the static initial load (the chamber pressures that hold the object at the initial pose) depends
+    # on the geometry, the masses, gravity, the load shares and the window [P_e, P_s]: a load outside
+    # the window is refused at `initial`, naming the cylinder, the pressure it needs and the window
+    (r"(robots\[\d+\]\.(base|link_|joint_range|grasp|actuators|elbow|alpha|b$)|object\.|gravity|hydraulics\.(supply|return)_pressure$)",
+     ("initial",)),
     (r"(robots\[\d+\]\.(base|link_|joint_range|grasp|actuators|elbow)|initial\.pose|ground\.)", ("initial.pose",)),
     # the rig (a rig scenario's [plant]): ripple + droop below 0.9; x0 inside the stroke; the start
     # preload below A (P_s − 2 P_e); the reference must keep each piston inside its stroke

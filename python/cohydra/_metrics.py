@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from ._common import fmt, json_safe
-from ._native import core, lugre_stribeck, pure
+from . import _native
+from ._native import lugre_stribeck, pure
 from .config import Config
 
 __all__ = [
@@ -213,7 +214,8 @@ def reference_segments(ref: Mapping[str, Any], t_end: float) -> list[tuple[float
 
 def tail_mask(t: np.ndarray, fraction: float = 0.1) -> np.ndarray:
     """Mask of the samples in the last ``fraction`` of the run, the steady-state window of the core's metrics."""
-    return (t >= t[-1] - fraction * (t[-1] - t[0])) & (t <= t[-1])
+    mask: np.ndarray = (t >= t[-1] - fraction * (t[-1] - t[0])) & (t <= t[-1])
+    return mask
 
 
 def core_metrics(channels: Mapping[str, np.ndarray], u_max: float, reference: Mapping[str, Any] | None,
@@ -252,8 +254,8 @@ def _run_metrics(channels: Mapping[str, np.ndarray], u_max: float, reference: Ma
 
     t = flat("t")
     segs = [] if reference is None or t.size == 0 else list(reference_segments(reference, float(t[-1])))
-    return core().run_metrics(t, flat("e"), flat("F_int"), flat("lift"), flat("u"), flat("p_in"), flat("p_out"),
-                              float(u_max), segs, float("nan") if wall_time is None else float(wall_time))
+    return _native.ext.run_metrics(t, flat("e"), flat("F_int"), flat("lift"), flat("u"), flat("p_in"), flat("p_out"),
+                                   float(u_max), segs, float("nan") if wall_time is None else float(wall_time))
 
 
 def by_prefix(values: Mapping[str, float], prefix: str) -> dict[str, float]:
@@ -309,7 +311,8 @@ def run_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: M
             alphas = [float(r["alpha"]) for r in _peek(config, "robots")]
             out["alpha_ratio"] = alphas[0] / alphas[1]
     out.update(_estimate_metrics(channels, config))
-    return json_safe(out)
+    safe: dict[str, Any] = json_safe(out)
+    return safe
 
 
 def friction_estimate(f: np.ndarray, fh: np.ndarray) -> dict[str, list[float]]:

@@ -4,15 +4,26 @@ The pure-Python modules import the extension only when they need it, so that
 ``import cohydra`` (and ``cohydra.errors``, which the extension itself imports)
 never runs into a circular import, and so that a missing build gives one clear
 message instead of an obscure traceback.
+
+``_native.ext`` is the same module, typed by its stub ``_core.pyi`` (the package's calls into the
+core are checked against it); it is imported on first use like :func:`core`.
 """
 
 from __future__ import annotations
 
 import functools
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-__all__ = ["core", "lugre_stribeck", "pure"]
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    import numpy as np
+    from numpy.typing import ArrayLike, NDArray
+
+    from . import _core as ext
+
+__all__ = ["core", "ext", "lugre_stribeck", "pure"]
 
 
 def core() -> ModuleType:
@@ -24,13 +35,22 @@ def core() -> ModuleType:
         If the extension has not been built or installed.
     """
     try:
-        from . import _core  # type: ignore[attr-defined]
+        from . import _core
     except ImportError as exc:  # pragma: no cover - depends on the installation
         raise ImportError(
             "the compiled extension cohydra._core is not available; "
             "install the package with `pip install .` from the repository root"
         ) from exc
     return _core
+
+
+if not TYPE_CHECKING:
+
+    def __getattr__(name: str) -> Any:
+        """``ext``: the extension module (:func:`core`), imported on first use."""
+        if name == "ext":
+            return core()
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @functools.lru_cache(maxsize=512)
@@ -46,11 +66,12 @@ def pure(name: str, *args: str | float) -> Any:
     return tuple(tuple(v) if isinstance(v, list) else v for v in out) if isinstance(out, list) else out
 
 
-def lugre_stribeck(friction: Any, v: Any) -> Any:
+def lugre_stribeck(friction: Mapping[str, Any], v: ArrayLike) -> NDArray[np.float64]:
     """s(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (N) (2.33a) of a LuGre friction table at the speeds
     ``v`` (any shape), by the core's ``LuGre::stribeck`` in one call."""
     import numpy as np
 
     arr = np.asarray(v, dtype=np.float64)
     table = {k: friction[k] for k in ("sigma0", "sigma1", "sigma2", "f_st", "f_sl", "v_s") if k in friction}
-    return np.asarray(core().lugre_stribeck(table, np.ascontiguousarray(arr).ravel())).reshape(arr.shape)
+    out: NDArray[np.float64] = np.asarray(core().lugre_stribeck(table, np.ascontiguousarray(arr).ravel()))
+    return out.reshape(arr.shape)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ._native import core
+from . import _native
 from .errors import ConfigError
 
 __all__ = ["TOP_KEYS", "TRACKING_TYPES", "PLANT_KINDS", "check_top", "check_plant", "check_config_ref", "json_text", "check_expect",
@@ -135,7 +135,8 @@ def _plain(value: Any, field: str) -> Any:
 
 def check_expect(data: Any) -> dict[str, Any]:
     """``[expect]``: free-form numbers and strings that the thesis reports."""
-    return _plain(table(data if data is not None else {}, "expect"), "expect")
+    out: dict[str, Any] = _plain(table(data if data is not None else {}, "expect"), "expect")
+    return out
 
 
 def check_config_ref(value: Any, field: str) -> dict[str, Any]:
@@ -151,7 +152,8 @@ def check_rig_loop(data: Any) -> dict[str, Any]:
     """The ``[rig]`` table (sensors, network; see :mod:`cohydra.rig`) with every default filled in, checked
     by the core (``RigLoopConfig``); errors name the field (``rig.sensors.pressure_noise``)."""
     data = table(data if data is not None else {}, "rig")
-    return json.loads(core().validate_rig_loop(json.dumps(json_text(data))))
+    out: dict[str, Any] = json.loads(_native.ext.validate_rig_loop(json.dumps(json_text(data))))
+    return out
 
 
 def json_text(value: Any) -> Any:

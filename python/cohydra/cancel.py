@@ -15,9 +15,12 @@ raises ``KeyboardInterrupt`` as usual and cancels the token given.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, overload
 
-from ._native import core
+from . import _native
+
+if TYPE_CHECKING:
+    from . import _core
 
 __all__ = ["CancelToken"]
 
@@ -34,7 +37,7 @@ class CancelToken:
     """
 
     def __init__(self, after_samples: int | None = None, at_time: float | None = None) -> None:
-        self._inner: Any = core().CancelToken(after_samples, at_time)
+        self._inner: _core.CancelToken = _native.ext.CancelToken(after_samples, at_time)
 
     def cancel(self) -> None:
         """Cancel now: the run or study stops at its next check."""
@@ -59,7 +62,11 @@ class CancelToken:
         return f"CancelToken(cancelled={self.cancelled}, after_samples={self.after_samples}, at_time={self.at_time})"
 
 
-def inner(token: CancelToken | None) -> Any:
+@overload
+def inner(token: None) -> None: ...
+@overload
+def inner(token: CancelToken) -> _core.CancelToken: ...
+def inner(token: CancelToken | None) -> _core.CancelToken | None:
     """The core token of ``token`` (None passes through); anything else is a ConfigError naming ``cancel``."""
     if token is None:
         return None

@@ -139,6 +139,22 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster (scheduler address, e.g. tcp://host:8786)")
     mc.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     mc.add_argument("--no-figures", action="store_true", help="write the table and the summaries only")
+    anim = sub.add_parser(
+        "animate",
+        help="animate a scenario's run or a saved result (GIF, or MP4 with ffmpeg)",
+        description=(
+            "Draw SCENARIO's run (or the result saved in RESULT_DIR by `cohydra run`) frame by frame: both arms "
+            "with their cylinders, the object, the reference as a ghost, a clock and the internal force; for "
+            "the rig its two actuators and the spring-coupled object."
+        ),
+    )
+    anim.add_argument("source", metavar="SCENARIO|RESULT_DIR", help="shipped scenario id, scenario TOML, or a result directory")
+    anim.add_argument("--out", required=True, metavar="FILE.(gif|mp4)", help="the animation to write")
+    anim.add_argument("--speed", type=float, default=1.0, metavar="X",
+                      help="simulated seconds per second of playback (default 1: real time; 0.25: slowed 4x)")
+    anim.add_argument("--fps", type=int, default=25, help="frames per second (default 25)")
+    anim.add_argument("--duration", type=float, metavar="S", help="simulate only S seconds (a scenario)")
+    anim.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     fmu = sub.add_parser(
         "export-fmu",
         help="write an FMI 2.0 co-simulation FMU of a scenario's plant or closed loop (or of a configuration)",
@@ -157,6 +173,23 @@ def build_parser() -> argparse.ArgumentParser:
     fmu.add_argument("--with-controller", action="store_true",
                      help="export the scenario's closed loop (its controller, period and integrator)")
     return parser
+
+
+def _animate(args: argparse.Namespace) -> int:
+    """Write an animation of a scenario's run or of a saved result."""
+    from pathlib import Path
+
+    from .result import SimResult
+    from .scenario import run
+
+    src = Path(args.source)
+    if src.is_dir():
+        res = SimResult.load(src)
+    else:
+        res = run(args.source, progress=not args.no_progress, duration=args.duration)
+    path = res.animate(args.out, speed=args.speed, fps=args.fps)
+    print(f"animation written to {path}")
+    return 0
 
 
 def _export_fmu(args: argparse.Namespace) -> int:
@@ -290,6 +323,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _montecarlo(args)
         if args.command == "export-fmu":
             return _export_fmu(args)
+        if args.command == "animate":
+            return _animate(args)
     except CohydraError as exc:
         print(f"cohydra: error: {exc}", file=sys.stderr)
         return 1

@@ -180,7 +180,8 @@ def _validate(data: Mapping[str, Any], source: str | None = None) -> dict[str, A
         if source and source not in fixed.message:
             fixed = ConfigError(f"{_FIELD_PREFIX.sub('', fixed.message)} (in {source})", field=fixed.field)
         raise fixed from None
-    return json.loads(text)
+    out: dict[str, Any] = json.loads(text)
+    return out
 
 
 # --------------------------------------------------------------------------- loading

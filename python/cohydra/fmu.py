@@ -36,7 +36,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from ._native import core
+from . import _native
 from .config import ConfigSource, load_config
 from .errors import ConfigError
 from .scenario import Scenario
@@ -106,9 +106,9 @@ def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: Con
         description = (f"cohydra {__version__}: the closed loop of '{name}' (its controller on the planar plant "
                        "of co-operating hydraulic manipulators) with reference-shift inputs; communication "
                        "steps are whole controller periods")
-    xml = core().fmu_description(plant_json, guid, title, description, f"cohydra {__version__}", stop, step,
-                                 loop_json)
-    ident = core().fmu_model_identifier()
+    xml = _native.ext.fmu_description(plant_json, guid, title, description, f"cohydra {__version__}", stop, step,
+                                      loop_json)
+    ident = _native.ext.fmu_model_identifier()
     path = Path(out)
     if path.suffix != ".fmu":
         raise ConfigError(f"the output file must end in .fmu, got {path.name!r}", "out")
@@ -118,7 +118,7 @@ def export_fmu(source: Any = None, out: str | Path = "plant.fmu", *, config: Con
         info = zipfile.ZipInfo(f"binaries/{PLATFORM}/{ident}.so")
         info.compress_type = zipfile.ZIP_DEFLATED
         info.external_attr = 0o755 << 16
-        z.writestr(info, core().fmu_binary())
+        z.writestr(info, _native.ext.fmu_binary())
         z.writestr("resources/plant.json", plant_json)
         if loop_json is not None:
             z.writestr("resources/loop.json", loop_json)

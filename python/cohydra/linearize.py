@@ -30,8 +30,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ._native import core
+from . import _native
 from .config import ConfigSource
 from .plant import Plant
 from .scenario import Scenario, ScenarioSource, run
@@ -123,6 +124,12 @@ class Linearization:
         osc = [m for m in self.modes() if m["im"] > 1e-6]
         return sorted(osc, key=lambda m: m["damping"])[:k]
 
+    def _repr_html_(self) -> str:
+        """The notebook view: the point, the signals, the least damped eigenvalues and the pole map."""
+        from ._html import linearization_html
+
+        return linearization_html(self)
+
     def summary(self) -> str:
         """A short text report: stability, slowest and least-damped modes."""
         lines = [f"{self.scenario}: linearized at t = {self.t:.3f} s, {len(self.names)} states, "
@@ -179,7 +186,7 @@ def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: boo
         As for :func:`cohydra.run` (e.g. ``k_p=60``).
     """
     ins, outs = _groups(inputs), _groups(outputs)
-    core().check_linear_groups(ins, outs, valve_side)  # before the run, not after it
+    _native.ext.check_linear_groups(ins, outs, valve_side)  # before the run, not after it
     sc = Scenario.load(scenario)
     duration = float(sc.simulation["duration"]) if t is None else float(t)
     res = run(sc, progress=progress, mode="continuous", duration=duration, **overrides)
@@ -187,14 +194,15 @@ def linearize(scenario: ScenarioSource, t: float | None = None, *, progress: boo
     plant = Plant(sc_used.plant_config)
     y = np.concatenate([res["state"][-1], res["xc"][-1] if res["xc"].size else np.zeros(0)])
     t_lin = float(res.t[-1])
-    raw = core().closed_loop_linear(plant._inner, json.dumps(sc_used.controller_spec()), y, t_lin, ins, outs, valve_side)
+    raw = _native.ext.closed_loop_linear(plant._inner, json.dumps(sc_used.controller_spec()), y, t_lin, ins, outs,
+                                         valve_side)
     return _model(raw, t_lin, sc_used.id, y)
 
 
-def linearize_plant(config: ConfigSource | Plant = "magnum", pose: Any = (1.15, -0.35, 0.0), *,
-                    f_int: Any = (0.0, 0.0, 0.0), inputs: Sequence[str] | str = DEFAULT_INPUTS,
+def linearize_plant(config: ConfigSource | Plant = "magnum", pose: ArrayLike = (1.15, -0.35, 0.0), *,
+                    f_int: ArrayLike = (0.0, 0.0, 0.0), inputs: Sequence[str] | str = DEFAULT_INPUTS,
                     outputs: Sequence[str] | str = _DEFAULT_OUTPUTS, valve_side: str = "mean",
-                    state: Any = None, u: Any = None) -> Linearization:
+                    state: ArrayLike | None = None, u: ArrayLike | None = None) -> Linearization:
     """Linearize the plant alone, at rest at ``pose`` held by closed valves (u = 0).
 
     The pressures are in static equilibrium holding the object and the internal force ``f_int``
@@ -217,5 +225,5 @@ def linearize_plant(config: ConfigSource | Plant = "magnum", pose: Any = (1.15, 
     plant = config if isinstance(config, Plant) else Plant(config)
     x = plant.static_state(pose, f_int, on_ground=False) if state is None else plant._check_state(state)
     uu = np.zeros(plant.n_cylinders) if u is None else plant._check_u(u)
-    raw = core().plant_linear(plant._inner, x, uu, ins, outs, valve_side)
+    raw = _native.ext.plant_linear(plant._inner, x, uu, ins, outs, valve_side)
     return _model(raw, 0.0, "", x)

@@ -26,14 +26,14 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ._native import core
+from . import _native
 from .config import Config, ConfigSource, load_config
 from .errors import StateError
 
 __all__ = ["Plant"]
 
-ArrayLike = Any
 _NAME = re.compile(r"^([A-Za-z_]\w*)\[(\d+)\]$")
 _REQUIRED = ("X", "Xdot", "p_in", "p_out", "z")
 
@@ -118,7 +118,7 @@ class Plant:
 
     def __init__(self, config: ConfigSource = "magnum") -> None:
         self._config: Config = load_config(config)
-        self._inner = core().Plant(self._config.to_json())
+        self._inner = _native.ext.Plant(self._config.to_json())
         self._state_names: list[str] = [str(n) for n in _attr(self._inner, "state_names")]
         self._n_cyl = self._config.n_cylinders
         self._layout = _layout(self._state_names, self._n_cyl)

@@ -334,7 +334,8 @@ def plot_estimates(res: SimResult, show: bool = False, relative: bool = False, r
             truth = true_theta(res.config, sigma12=_has_sigma12(res))
             n_obj = 8 * res.config.n_robots
             if which == "object":
-                cols, labels = range(n_obj, n_obj + 2), ("m_o", "I_o")
+                labels: tuple[str, ...] = ("m_o", "I_o")
+                cols = range(n_obj, n_obj + 2)
             elif which == "sigma12":
                 cols = range(n_obj + 2, th.shape[1])
                 labels = tuple(f"σ12, cylinder {c}" for c in range(len(cols)))
@@ -506,9 +507,10 @@ def plot_rig_pressures(res: SimResult, show: bool = False) -> Figure:
 
 def plot_rig_estimates(res: SimResult, show: bool = False) -> Figure:
     """Rig, DSC: parameter estimates relative to their nominal values (1 = nominal) (Fig. 8.11)."""
+    from ._kinds import RigKind
     from .rig_config import nominal_values
 
-    nominal = res.kind.nominal(res) or res.config
+    nominal = RigKind.nominal(res) or res.config
     nom = nominal_values(nominal)
     panels = [("theta_hat", "theta", ("m_rod1", "m_rod2", "m_o", "σ12 (1)", "σ12 (2)"), "θ̂ / θ"),
               ("phi_hat", "phi", ("βKK_sp (1)", "β (1)", "βKK_sp (2)", "β (2)"), "φ̂ / φ"),

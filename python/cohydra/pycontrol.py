@@ -26,11 +26,12 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from .cancel import CancelToken
 from .cancel import inner as cancel_inner
-from ._native import core
+from . import _native
 from .config import ConfigSource
 from .errors import ConfigError
 from .plant import Plant
@@ -46,7 +47,7 @@ def simulate_python(
     controller: Callable[..., Any],
     *,
     duration: float,
-    x0: Any = None,
+    x0: ArrayLike | None = None,
     period: float = 1e-3,
     mode: str = "sampled",
     integrator: str = "rk4",
@@ -55,7 +56,7 @@ def simulate_python(
     atol: float = 1e-8,
     record_every: int = 1,
     n_states: int | None = None,
-    xc0: Any = None,
+    xc0: ArrayLike | None = None,
     reference: Callable[[float], Any] | None = None,
     contact_forces: bool | None = None,
     progress: bool = True,
@@ -94,9 +95,9 @@ def simulate_python(
     state0 = plant.initial_state() if x0 is None else plant._check_state(x0, "x0")
     bar = tqdm(total=100, disable=not progress, desc="simulating (Python controller)", unit="%", leave=False)
     try:
-        raw = core().simulate_callback(plant._inner, state0, controller, json.dumps(options), n_states,
-                                       list(map(float, xc0)), reference, contact_forces, _progress_callback(bar),
-                                       cancel_inner(cancel))
+        raw = _native.ext.simulate_callback(plant._inner, state0, controller, json.dumps(options), n_states,
+                                            list(map(float, xc0)), reference, contact_forces, _progress_callback(bar),
+                                            cancel_inner(cancel))
     finally:
         bar.close()
     info = {"config": plant.config.name, "controller": {"type": "python", "callable": repr(controller)},

@@ -58,13 +58,18 @@ import json
 import os
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._common import json_safe as _json_safe
 from ._kinds import kind_of, load_saved_config
 from .config import Config
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .rig_config import RigConfig
 
 __all__ = ["SimResult"]
 
@@ -75,7 +80,7 @@ class SimResult:
     lists them and the module docstring gives their shapes and units.
     """
 
-    def __init__(self, channels: Mapping[str, Any], config: Config, info: Mapping[str, Any] | None = None,
+    def __init__(self, channels: Mapping[str, Any], config: Config | RigConfig, info: Mapping[str, Any] | None = None,
                  scenario: Any = None) -> None:
         data = dict(channels)
         # the core's scalar metrics of the run, (name, value) pairs, when it was given the reference
@@ -238,7 +243,7 @@ class SimResult:
 
     # ------------------------------------------------------------------ output
 
-    def plot(self, show: bool = False) -> dict[str, Any]:
+    def plot(self, show: bool = False) -> dict[str, Figure]:
         """Draw the standard figure set; return ``{name: matplotlib Figure}``.
 
         Figures: ``position`` (pose and error), ``valve_inputs``,
@@ -249,6 +254,19 @@ class SimResult:
         from .plotting import make_figures
 
         return make_figures(self, show=show)
+
+    def animate(self, path: str | os.PathLike[str] | None = None, *, speed: float = 1.0, fps: int = 25,
+                max_frames: int | None = None) -> Any:
+        """Animate the run: the arms with their cylinders, the object, the reference as a ghost, a clock
+        and the internal force (the rig: its two actuators and the spring-coupled object).
+
+        ``path`` (``.gif``, or ``.mp4`` with ffmpeg) is written and returned; without it the matplotlib
+        animation is returned. ``speed``: simulated seconds per second of playback. See
+        :mod:`cohydra.animate`.
+        """
+        from .animate import animate
+
+        return animate(self, path, speed=speed, fps=fps, max_frames=max_frames)
 
     def save(self, directory: str | os.PathLike[str], figures: bool = True) -> Path:
         """Write the run into ``directory``; return its path.
@@ -261,7 +279,8 @@ class SimResult:
         """
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        arrays = dict(self._channels)
+        # Any: numpy's stub lets the `**arrays` of savez_compressed fill its `allow_pickle` (numpy ≥ 2.1)
+        arrays: dict[str, Any] = dict(self._channels)
         arrays.update({k: np.asarray(v) for k, v in self.stats.items()})
         if self.wall_time is not None:
             arrays["wall_time"] = np.asarray(self.wall_time)
@@ -287,6 +306,12 @@ class SimResult:
         info_path = src / "run.json"
         info = json.loads(info_path.read_text(encoding="utf-8")) if info_path.exists() else {}
         return cls(channels, load_saved_config(src / "config.toml", info), info)
+
+    def _repr_html_(self) -> str:
+        """The notebook view: what the run is, its key metrics with units, and the position figure."""
+        from ._html import result_html
+
+        return result_html(self)
 
     def summary(self) -> str:
         """A short human-readable report of the run's metrics."""

@@ -50,7 +50,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ._native import core
+from . import _native
 from .cancel import CancelToken
 from .cancel import inner as cancel_inner
 from .errors import ConfigError
@@ -84,8 +84,8 @@ def check_reference_in_strokes(cfg: RigConfig, reference: Mapping[str, Any], dur
     text, chunk, step = json.dumps(dict(reference)), 1_000_000, duration / (n - 1)
     xd_lo, xd_hi = math.inf, -math.inf
     for start in range(0, n, chunk):  # in chunks: bounded memory for a long run
-        t = np.linspace(0.0, duration, n) if n <= chunk else (start + np.arange(min(chunk, n - start))) * step
-        xd = np.asarray(core().reference_eval(text, t)["x"])[:, 0]
+        t = np.linspace(0.0, duration, n) if n <= chunk else (start + np.arange(min(chunk, n - start), dtype=np.float64)) * step
+        xd = np.asarray(_native.ext.reference_eval(text, t)["x"])[:, 0]
         xd_lo, xd_hi = min(xd_lo, float(xd.min())), max(xd_hi, float(xd.max()))
     for k, act in enumerate(cfg["actuators"]):
         # x0 + d X^d is monotone in X^d (d = ±1): its extremes are those of X^d mapped
@@ -109,11 +109,11 @@ def run_rig(sc: Scenario, progress: bool = True, cancel: CancelToken | None = No
     check_reference_in_strokes(cfg, spec["reference"], float(opts["duration"]))
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id} (rig)", unit="%", leave=False)
     try:
-        raw = core().simulate_rig(cfg.to_json(), json.dumps(spec), json.dumps(opts), json.dumps(loop),
-                                  None, _progress_callback(bar), json.dumps(spec["reference"]), cancel_inner(cancel))
+        raw = _native.ext.simulate_rig(cfg.to_json(), json.dumps(spec), json.dumps(opts), json.dumps(loop),
+                                       None, _progress_callback(bar), json.dumps(spec["reference"]), cancel_inner(cancel))
     finally:
         bar.close()
-    x0, _ = core().rig_initial_state(cfg.to_json())
+    x0, _ = _native.ext.rig_initial_state(cfg.to_json())
     ctrl_info = {k: v for k, v in spec.items() if k != "nominal"}
     if "nominal" in spec:
         ctrl_info["nominal"] = spec["nominal"].get("name")

@@ -46,7 +46,8 @@ def _merge(base: Any, over: Any) -> Any:
 
 def default_rig_config() -> dict[str, Any]:
     """The core's default rig (SPEC §5) as nested dicts."""
-    return json.loads(pure("rig_config_normalized", "{}"))
+    out: dict[str, Any] = json.loads(pure("rig_config_normalized", "{}"))
+    return out
 
 
 def _normalize(data: Mapping[str, Any], prefix: str = "plant") -> dict[str, Any]:
@@ -66,7 +67,8 @@ def _normalize(data: Mapping[str, Any], prefix: str = "plant") -> dict[str, Any]
         raise ConfigError(err.message, field=field) from None
     except (TypeError, ValueError) as exc:
         raise ConfigError(str(exc), field=prefix) from None
-    return json.loads(text)
+    out: dict[str, Any] = json.loads(text)
+    return out
 
 
 class RigConfig(_Dotted):

@@ -133,7 +133,8 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
     if wall_time is not None:
         out["wall_time"] = float(wall_time)
         out["real_time_factor"] = values["real_time_factor"]
-    return _json_safe(out)
+    safe: dict[str, Any] = _json_safe(out)
+    return safe
 
 
 def rig_summary(res: SimResult) -> str:

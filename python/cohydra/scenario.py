@@ -154,7 +154,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from ._native import core
+from . import _native
 from .plant import Plant
 from .cancel import CancelToken
 from .cancel import inner as cancel_inner
@@ -213,8 +213,8 @@ def run(scenario: ScenarioSource, *, progress: bool = True, mode: str | None = N
 
     bar = tqdm(total=100, disable=not progress, desc=f"simulating {sc.id}", unit="%", leave=False)
     try:
-        raw = core().simulate(plant._inner, x0, json.dumps(spec), json.dumps(opts), _progress_callback(bar),
-                              json.dumps(sc.reference), token)
+        raw = _native.ext.simulate(plant._inner, x0, json.dumps(spec), json.dumps(opts), _progress_callback(bar),
+                                   json.dumps(sc.reference), token)
     finally:
         bar.close()
     ctrl_info = {k: v for k, v in spec.items() if k != "nominal"}

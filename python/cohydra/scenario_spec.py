@@ -14,7 +14,7 @@ import re
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
-from typing import Any, Union
+from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 
@@ -25,6 +25,9 @@ from ._native import pure
 from .config import Config, _read_toml, available_configs, load_config, set_path
 from .errors import ConfigError
 from .plant import Plant
+
+if TYPE_CHECKING:
+    from .rig_config import RigConfig
 
 __all__ = ["Scenario", "ScenarioSource", "list_scenarios", "load_scenario"]
 
@@ -119,8 +122,8 @@ def _core_tables(top: Mapping[str, Any], plant: Mapping[str, Any], nominal: Any,
     doc = {k: top[k] for k in keys if k in top}
     if nominal is not None:
         doc["controller"] = {**doc["controller"], "nominal": nominal.to_dict()}
-    out = json.loads(pure("validate_scenario", json.dumps(schema.json_text(doc)), json.dumps(plant), rig))
-    document = out.pop("controller_document")
+    out: dict[str, Any] = json.loads(pure("validate_scenario", json.dumps(schema.json_text(doc)), json.dumps(plant), rig))
+    document: dict[str, Any] = out.pop("controller_document")
     for key, table in out.items():
         given = top.get(key)
         order = [k for k in given if k in table] if isinstance(given, Mapping) else []
@@ -131,7 +134,8 @@ def _core_tables(top: Mapping[str, Any], plant: Mapping[str, Any], nominal: Any,
 def _table(key: str, doc: str) -> Any:
     """A read-only property: a copy of the table ``key`` of the validated document."""
     def get(self: Scenario) -> dict[str, Any]:
-        return copy.deepcopy(self._data[key])
+        out: dict[str, Any] = copy.deepcopy(self._data[key])
+        return out
 
     get.__doc__ = doc
     return property(get)
@@ -160,10 +164,11 @@ class Scenario(EqualByData):
         if "rig" in top:
             raise ConfigError('the [rig] table belongs to a rig scenario (plant.kind = "rig")', field="rig")
         plant = schema.check_plant(top.get("plant"))
-        self._config = _config_from(plant, base_dir, "plant")
+        self._config: Config | RigConfig = _config_from(plant, base_dir, "plant")
         controller = schema.table(top["controller"], "controller")
         nominal = schema.check_config_ref(controller["nominal"], "controller.nominal") if "nominal" in controller else None
-        self._nominal = _config_from(nominal, base_dir, "controller.nominal") if nominal is not None else None
+        self._nominal: Config | RigConfig | None = \
+            _config_from(nominal, base_dir, "controller.nominal") if nominal is not None else None
         tables, self._document = _core_tables(top, self._config.to_dict(), self._nominal, rig=False)
         if nominal is not None:
             tables["controller"]["nominal"] = nominal
@@ -223,12 +228,12 @@ class Scenario(EqualByData):
     @property
     def id(self) -> str:
         """Scenario id (``"R1"``)."""
-        return self._data["id"]
+        return str(self._data["id"])
 
     @property
     def title(self) -> str:
         """One-line title."""
-        return self._data["title"]
+        return str(self._data["title"])
 
     @property
     def chapter(self) -> int | None:
@@ -352,15 +357,15 @@ class Scenario(EqualByData):
             return plant.static_state(self.reference_start(), on_ground=False)
         return plant.initial_state()
 
-    def initial_config(self) -> Config:
+    def initial_config(self) -> Config | RigConfig:
         """The plant configuration whose own initial state is this scenario's x0 (:meth:`initial_state`):
         for a tracking controller, ``initial`` at rest at the reference start, off the ground, with no
         internal force; otherwise the plant configuration as it is. For a plant model that starts by
         itself (an exported FMU)."""
         if self._data["controller"]["type"] in schema.TRACKING_TYPES:
-            return self.plant_config.with_changes({"initial.pose": [float(v) for v in self.reference_start()],
-                                                   "initial.f_int": [0.0, 0.0, 0.0], "initial.settle_on_ground": False})
-        return self.plant_config
+            return self._config.with_changes({"initial.pose": [float(v) for v in self.reference_start()],
+                                              "initial.f_int": [0.0, 0.0, 0.0], "initial.settle_on_ground": False})
+        return self._config
 
     def __repr__(self) -> str:
         ctrl = self._data["controller"]

@@ -24,12 +24,13 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from .cancel import CancelToken
 from .cancel import inner as cancel_inner
 from ._common import progress_callback as _progress_callback
-from ._native import core
+from . import _native
 from .config import Config, ConfigSource
 from .errors import ConfigError
 from .plant import Plant
@@ -89,7 +90,7 @@ def simulate(
     *,
     controller: str = "proportional",
     gain: float = DEMO_GAIN,
-    target: Any = None,
+    target: ArrayLike | None = None,
     duration: float = DEMO_DURATION,
     period: float = 1e-3,
     integrator: str = "rk4",
@@ -97,7 +98,7 @@ def simulate(
     rtol: float = 1e-6,
     atol: float = 1e-8,
     record_every: int = 1,
-    x0: Any = None,
+    x0: ArrayLike | None = None,
     progress: bool = True,
     cancel: CancelToken | None = None,
 ) -> SimResult:
@@ -174,8 +175,8 @@ def simulate(
     }
     bar = tqdm(total=100, disable=not progress, desc="simulating", unit="%", leave=False)
     try:
-        raw = core().simulate(plant._inner, state0, json.dumps(controller_spec), json.dumps(options),
-                              _progress_callback(bar), json.dumps({"type": "step", "pose": goal}), cancel_inner(cancel))
+        raw = _native.ext.simulate(plant._inner, state0, json.dumps(controller_spec), json.dumps(options),
+                                   _progress_callback(bar), json.dumps({"type": "step", "pose": goal}), cancel_inner(cancel))
     finally:
         bar.close()
     info = {

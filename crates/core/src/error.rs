@@ -30,7 +30,7 @@ pub enum Error {
         message: String,
     },
     /// The static initial load needs a chamber pressure outside `[P_e, P_s]`.
-    #[error("infeasible initial load: cylinder {cylinder} needs p_in = {p_in:.4e} Pa, outside [{p_min:.4e}, {p_max:.4e}] Pa")]
+    #[error("infeasible initial load: cylinder {cylinder} needs p_in = {p_in:.4e} Pa, outside [P_e, P_s] = [{p_min:.4e}, {p_max:.4e}] Pa (hydraulics.return_pressure, hydraulics.supply_pressure)")]
     InfeasibleInitialState {
         /// Flat cylinder index (robot-major, 0-based).
         cylinder: usize,

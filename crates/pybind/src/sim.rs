@@ -9,7 +9,7 @@ use cohydra_core::control::spec::{planar_controller, regulating_controller};
 use cohydra_core::control::trajectory::{Reference, ReferenceConfig};
 use cohydra_core::control::{Controller, Measurement};
 use cohydra_core::config::SimulationTable;
-use cohydra_core::sim::{run_metrics as core_run_metrics, simulate as core_simulate, Channels, SimOptions, Trajectory};
+use cohydra_core::sim::{describe_metric, run_metrics as core_run_metrics, simulate as core_simulate, Channels, SimOptions, Trajectory};
 use cohydra_core::model::PlantModel;
 use cohydra_core::{Error, Plant};
 use nalgebra::Vector3;
@@ -371,6 +371,13 @@ fn run_metrics(
     })
 }
 
+/// The readable label and unit of each metric name (`cohydra_core::sim::metric_names`), `None`
+/// for a name the core does not emit (a varied parameter, a status column).
+#[pyfunction]
+fn metric_info(names: Vec<String>) -> PyResult<Vec<Option<(String, &'static str)>>> {
+    guard(|| Ok(names.iter().map(|n| describe_metric(n).map(|m| (m.label, m.unit))).collect()))
+}
+
 /// Linearize the continuous closed loop with a built-in controller at time `t`
 /// and point `y` = [plant state, controller state] (exact, dual numbers).
 /// Returns `A` (n × n), `names`, `eigenvalues` (complex, largest real part first).
@@ -429,6 +436,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reference_eval, m)?)?;
     m.add_function(wrap_pyfunction!(reference_segments, m)?)?;
     m.add_function(wrap_pyfunction!(run_metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(metric_info, m)?)?;
     m.add_function(wrap_pyfunction!(linearize, m)?)?;
     m.add_function(wrap_pyfunction!(controller_initial_state, m)?)?;
     m.add_function(wrap_pyfunction!(regulating_desired_force, m)?)?;

@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, Protocol
 
-from .._native import core
+from .. import _native
 from ..errors import ConfigError
 from ..result import SimResult
 from ..scenario import Scenario
@@ -115,8 +115,8 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
     a few per thread ahead of the finished ones (bounded memory); a sample that does not validate is a
     failed row. ``on_progress(done)`` gets the number of samples finished by this call.
     """
-    token = core().CancelToken() if token is None else token
-    run = core().BatchRun(int(workers), bool(traces), cancel=token)
+    token = _native.ext.CancelToken() if token is None else token
+    run = _native.ext.BatchRun(int(workers), bool(traces), cancel=token)
     ahead = max(64, 8 * (int(workers) or os.cpu_count() or 1))
     count = _Counter(sink, on_progress, token, eager=False)
     params: dict[int, dict[str, Any]] = {}
@@ -218,7 +218,7 @@ def run_dask(spec: Spec, client: Any, indices: Sequence[int], traces: bool, chun
     ``KilledWorker`` after the allowed failures, an error raised on the worker) becomes failed rows
     naming the error. On cancellation the pending chunks are cancelled and the finished rows kept.
     """
-    token = core().CancelToken() if token is None else token
+    token = _native.ext.CancelToken() if token is None else token
     indices = list(indices)
     n_workers = max(len(client.scheduler_info().get("workers", {})), 1)
     size = chunk_size or max(1, math.ceil(len(indices) / (4 * n_workers)))

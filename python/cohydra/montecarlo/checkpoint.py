@@ -59,7 +59,8 @@ def identity(spec: Spec) -> dict[str, Any]:
     """The JSON form of what fixes a study's rows: two studies with equal identities give equal tables
     (except the wall-time columns). The scenario's file location is not part of it."""
     d = spec.to_dict()
-    return json.loads(json.dumps(json_safe({k: d[k] for k in IDENTITY_KEYS})))
+    out: dict[str, Any] = json.loads(json.dumps(json_safe({k: d[k] for k in IDENTITY_KEYS})))
+    return out
 
 
 def stored_seed(directory: str | os.PathLike[str]) -> int | None:

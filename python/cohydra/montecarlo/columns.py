@@ -44,7 +44,7 @@ class Columns:
     def __init__(self) -> None:
         self._index: list[int] = []  # the sample index of each stored row (position → index)
         self._pos: dict[int, int] = {}  # index → position
-        self._cols: dict[str, array | list[Any]] = {}
+        self._cols: dict[str, array[float] | list[Any]] = {}
         self._schemas: dict[tuple[str, ...], int] = {}  # each distinct key order → an id
         self._schema_of = array("l")  # position → id of the row's key order
 
@@ -74,12 +74,19 @@ class Columns:
             self._index.append(index)
             self._schema_of.append(schema)
             for col in self._cols.values():
-                col.append(_NAN if isinstance(col, array) else _MISSING)
+                if isinstance(col, array):
+                    col.append(_NAN)
+                else:
+                    col.append(_MISSING)
         else:
             self._schema_of[pos] = schema
             for name, col in self._cols.items():
-                if name not in row:
-                    col[pos] = _NAN if isinstance(col, array) else _MISSING
+                if name in row:
+                    continue
+                if isinstance(col, array):
+                    col[pos] = _NAN
+                else:
+                    col[pos] = _MISSING
         for name in keys:
             self._set(name, pos, row[name])
 

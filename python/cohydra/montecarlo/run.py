@@ -106,15 +106,19 @@ Traces (``traces=True``) are kept in memory for the samples run by the call.
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from .._native import core
+from .. import _native
 from ..cancel import inner as inner_token
+
+if TYPE_CHECKING:
+    from ..cancel import CancelToken
 from ..errors import ConfigError
 from ..result import SimResult
 from ..scenario import Scenario, ScenarioSource
@@ -131,8 +135,8 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
                client: Any = None, chunk_size: int | None = None, traces: bool = False,
                keep_worst: int = 0, worst_by: str = "error.max_position_error_mm",
                max_position_error: float | None = None,
-               progress: bool | Callable[[int, int], None] = True, cancel: Any = None,
-               checkpoint: Any = None, resume: bool = False, overwrite: bool = False,
+               progress: bool | Callable[[int, int], None] = True, cancel: CancelToken | None = None,
+               checkpoint: str | os.PathLike[str] | None = None, resume: bool = False, overwrite: bool = False,
                **overrides: Any) -> Study:
     """Run a Monte-Carlo study of a scenario.
 
@@ -196,13 +200,13 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
 
     sc = _apply_overrides(Scenario.load(scenario), overrides)
     rig = getattr(sc, "plant_kind", "planar") == "rig"
-    token = core().CancelToken() if cancel is None else inner_token(cancel)
+    token = _native.ext.CancelToken() if cancel is None else inner_token(cancel)
     if not (isinstance(progress, bool) or callable(progress)):
         raise ConfigError(f"must be True, False or a callable (done, total), got {progress!r}", field="progress")
     if seed is None and resume and checkpoint is not None:
         seed = stored_seed(checkpoint)
     if seed is None:
-        seed = int(np.random.SeedSequence().entropy) % (2**63)
+        seed = int(cast(int, np.random.SeedSequence().entropy)) % (2**63)  # drawn entropy is an int
     _check_count(seed, "seed", "must be a non-negative integer")
     _check_count(workers, "workers", "must be a non-negative integer (0: one per core)")
     _check_count(keep_worst, "keep_worst", "must be a non-negative integer")
@@ -221,7 +225,7 @@ def montecarlo(scenario: ScenarioSource, samples: int | None = None, vary: Mappi
 
         def on_progress(done: int) -> None:
             n = len(resumed) + done
-            bar.update(max(0, min(n, bar.total) - bar.n))
+            bar.update(max(0, min(n, spec.samples) - bar.n))  # bar.total is spec.samples
             if callable(progress) and not isinstance(progress, bool):
                 progress(n, spec.samples)
 

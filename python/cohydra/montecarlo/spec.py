@@ -8,7 +8,7 @@ import copy
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -63,7 +63,7 @@ class Spec:
                 data["controller"]["nominal"] = {"config": data["plant"]["config"],
                                                  "changes": copy.deepcopy(data["plant"]["changes"])}
         self.base = Scenario(data, source=scenario.source, base_dir=scenario._base_dir)
-        self._template: JobTemplate | None | bool = False  # False: not built yet
+        self._template: JobTemplate | None | Literal[False] = False  # False: not built yet
 
     # -- samples
 
@@ -110,7 +110,7 @@ class Spec:
         fields' own leaves."""
         if self._template is False:
             self._template = self._build_template()
-        return self._template  # type: ignore[return-value]
+        return self._template
 
     def _build_template(self) -> JobTemplate | None:
         prefix = "plant.changes."

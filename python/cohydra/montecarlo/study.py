@@ -6,7 +6,7 @@ import json
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,6 +16,10 @@ from ..result import SimResult
 from ..scenario import Scenario
 from .columns import Columns
 from .spec import Spec
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 __all__ = ["KEY_METRICS", "Study", "table_from_rows"]
 
@@ -30,7 +34,7 @@ KEY_METRICS = (
 )
 
 
-def table_from_rows(rows: Columns, spec: Spec) -> Any:
+def table_from_rows(rows: Columns, spec: Spec) -> pd.DataFrame:
     """The study table (DataFrame) of the stored rows, sorted by sample index, columns in a fixed order."""
     import pandas as pd
 
@@ -40,7 +44,7 @@ def table_from_rows(rows: Columns, spec: Spec) -> Any:
     return _with_dtypes(rows.frame(front)).reset_index(drop=True)
 
 
-def _with_dtypes(df: Any) -> Any:
+def _with_dtypes(df: pd.DataFrame) -> pd.DataFrame:
     """The table's fixed column types (also after a Parquet round trip: ``reason`` is objects, None if none)."""
     df["index"] = df["index"].astype("int64")
     df["seed"] = df["seed"].astype("uint64")
@@ -71,7 +75,7 @@ class Study:
         read from it when the study was resumed (0 otherwise); the others ran in this call.
     """
 
-    def __init__(self, spec: Spec, table: Any, traces: Mapping[int, SimResult] | None = None,
+    def __init__(self, spec: Spec, table: pd.DataFrame, traces: Mapping[int, SimResult] | None = None,
                  interrupted: bool = False, wall_time: float | None = None, backend: str = "embedded",
                  checkpoint: str | None = None, resumed: int = 0) -> None:
         self._spec = spec
@@ -123,18 +127,19 @@ class Study:
         if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < self.samples:
             raise ConfigError(f"must be a sample index in [0, {self.samples})", field="index")
 
-    def worst(self, k: int = 5, by: str = "error.max_position_error_mm") -> Any:
+    def worst(self, k: int = 5, by: str = "error.max_position_error_mm") -> pd.DataFrame:
         """The ``k`` rows with the largest ``by`` (NaN last)."""
         if by not in self.table.columns:
             raise ConfigError(f"no column {by!r} in the table", field="by")
         return self.table.sort_values(by, ascending=False, na_position="last").head(k)
 
-    def ok(self) -> Any:
+    def ok(self) -> pd.DataFrame:
         """The rows whose run completed."""
         return self.table[self.table["status"] == "ok"]
 
     def summary(self, metrics: Sequence[str] = KEY_METRICS) -> dict[str, Any]:
-        """JSON-safe summary: counts per status, and quantiles of ``metrics`` over the completed runs."""
+        """JSON-safe summary: counts per status, and quantiles of ``metrics`` over the completed runs, each
+        with its readable ``label`` and ``unit``."""
         t = self.table
         ok = self.ok()
         out: dict[str, Any] = {
@@ -147,6 +152,10 @@ class Study:
         }
         reasons = t.loc[t["status"] != "ok", "reason"].dropna()
         out["reasons"] = {str(k): int(v) for k, v in reasons.value_counts().head(10).items()}
+        from .. import _native
+
+        # each metric's readable label and unit, from the core that names the metrics
+        labels = dict(zip(metrics, _native.ext.metric_info(list(metrics))))
         for m in metrics:
             if m not in t.columns:
                 continue
@@ -155,51 +164,31 @@ class Study:
             if v.size == 0:
                 continue
             q = np.quantile(v, [0.0, 0.05, 0.5, 0.95, 1.0])
-            out["metrics"][m] = {"mean": float(np.mean(v)), "std": float(np.std(v)), "min": float(q[0]),
+            label, unit = labels.get(m) or (m, "")
+            out["metrics"][m] = {"label": label, "unit": unit, "mean": float(np.mean(v)), "std": float(np.std(v)), "min": float(q[0]),
                                  "p05": float(q[1]), "median": float(q[2]), "p95": float(q[3]), "max": float(q[4])}
-        return json_safe(out)
+        safe: dict[str, Any] = json_safe(out)
+        return safe
 
-    def plot(self, metrics: Sequence[str] = KEY_METRICS, scatter: Sequence[str] | None = None) -> Any:
-        """Summary figure: histograms of ``metrics``, and ``scatter`` metrics against each varied parameter."""
-        import matplotlib.pyplot as plt
+    def plot(self, metrics: Sequence[str] = KEY_METRICS, scatter: Sequence[str] | None = None, *,
+             map_params: tuple[str, str] | None = None, map_metric: str | None = None, threshold: float | None = None,
+             worst_by: str = "error.max_position_error_mm", n_worst: int = 5) -> Figure:
+        """Summary figure (:mod:`cohydra.montecarlo.figure`): histograms of ``metrics`` labelled with their
+        names and units (far outliers counted in a named overflow bin), the ``scatter`` metrics against
+        each varied parameter, a robustness map of two varied parameters (``map_params``, default the
+        first two; colour = ``map_metric``, default the first metric; a contour at ``threshold``), and
+        the ``n_worst`` samples by ``worst_by`` with their parameters. No panel is left empty."""
+        from .figure import summary_figure
 
-        t = self.table
-        ok = self.ok()
-        metrics = [m for m in metrics if m in t.columns]
-        scatter = list(scatter) if scatter is not None else metrics[:3]
-        params = [p for p in self.parameters if p in t.columns and _is_numeric_col(t[p])]
-        ncols = max(len(metrics), len(params), 1)
-        nrows = 1 + (len(scatter) if params else 0)
-        fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 2.7 * nrows), squeeze=False)
-        for ax in axes.ravel():
-            ax.set_visible(False)
-        for j, m in enumerate(metrics):
-            ax = axes[0, j]
-            ax.set_visible(True)
-            v = ok[m].to_numpy(dtype=float)
-            v = v[np.isfinite(v)]
-            if v.size:
-                ax.hist(v, bins=min(40, max(5, int(np.sqrt(v.size)) + 1)), color="tab:blue", alpha=0.8)
-            ax.set_xlabel(m, fontsize=8)
-            ax.set_ylabel("runs", fontsize=8)
-            ax.tick_params(labelsize=7)
-        bad = t[t["status"] != "ok"]
-        for i, m in enumerate(scatter if params else []):
-            for j, p in enumerate(params):
-                ax = axes[1 + i, j]
-                ax.set_visible(True)
-                ax.scatter(ok[p], ok[m], s=6, alpha=0.6, color="tab:blue", label="ok")
-                if len(bad) and m in bad:
-                    ymax = np.nanmax(ok[m].to_numpy(dtype=float)) if len(ok) else 1.0
-                    ax.scatter(bad[p], np.full(len(bad), ymax), s=12, marker="x", color="tab:red",
-                               label="not ok (at top)")
-                ax.set_xlabel(p, fontsize=8)
-                ax.set_ylabel(m, fontsize=8)
-                ax.tick_params(labelsize=7)
-        counts = ", ".join(f"{k} {v}" for k, v in (t["status"].value_counts().items() if len(t) else []))
-        fig.suptitle(f"Monte-Carlo study of {self.scenario.id}: {len(t)} samples ({counts})", fontsize=10)
-        fig.tight_layout()
+        fig: Figure = summary_figure(self, metrics, scatter, map_params=map_params, map_metric=map_metric,
+                                     threshold=threshold, worst_by=worst_by, n_worst=n_worst)
         return fig
+
+    def _repr_html_(self) -> str:
+        """The notebook view: samples, status counts, metric quantiles with units, and the figure."""
+        from .._html import study_html
+
+        return study_html(self)
 
     def save(self, directory: str | os.PathLike[str], figure: bool = True) -> Path:
         """Write ``table.parquet``, ``study.json`` (what :meth:`load` and replays need), ``summary.json``,
@@ -237,9 +226,3 @@ class Study:
     def __repr__(self) -> str:
         return (f"Study(scenario={self.scenario.id!r}, samples={self.samples}, finished={len(self.table)}, "
                 f"seed={self.seed}, vary={self.vary})")
-
-
-def _is_numeric_col(col: Any) -> bool:
-    import pandas as pd
-
-    return bool(pd.api.types.is_numeric_dtype(col)) and not pd.api.types.is_bool_dtype(col)

@@ -112,7 +112,8 @@ class JobTemplate:
         slots: list[tuple[int, int] | None] = [None] * len(leaves)
         for d, doc in enumerate(docs):
             text = json.dumps(doc, allow_nan=False)
-            rest, pieces = text, []
+            rest = text
+            pieces: list[str] = []
             for s in sorted((s for s, (dd, _) in enumerate(leaves) if dd == d),
                             key=lambda s: text.find(json.dumps(_SLOT.format(s)))):
                 head, sep, rest = rest.partition(json.dumps(_SLOT.format(s)))

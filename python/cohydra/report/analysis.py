@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from .._metrics import true_phi, weight
-from .._native import core
+from .. import _native
 from ..config import Config
 from ..linearize import Linearization
 from ..plant import Plant
@@ -68,15 +68,16 @@ def object_jacobians(plant: Plant, state: np.ndarray) -> np.ndarray:
 def joint_to_object(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Σ_i A_iᵀ v_i = W J⁻ᵀ v (object wrench, N, N, N m) for joint torques v of shape (n, 3)."""
     v = np.asarray(v, dtype=np.float64).reshape(A.shape[0], 3)
-    return np.sum(np.einsum("ijk,ij->ik", A, v), axis=0)
+    wrench: np.ndarray = np.sum(np.einsum("ijk,ij->ik", A, v), axis=0)
+    return wrench
 
 
-def grasp_matrices(config: Config, pose: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def grasp_matrices(config: Config, pose: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The planar grasp blocks of SPEC §1 at an object pose: W_i (n, 3, 3), W† (3n, 3), V (3n, 3) (the core's)."""
     return Plant(config).grasp_matrices(pose)
 
 
-def internal_part(config: Config, pose: Sequence[float], A: np.ndarray, v: np.ndarray) -> np.ndarray:
+def internal_part(config: Config, pose: Sequence[float] | np.ndarray, A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """V⁺(I − W†W) J⁻ᵀ v: the internal wrench (N, N, N m) that joint torques v (n, 3) put on the object at rest.
 
     J_i⁻ᵀ v_i = W_i⁻¹ A_iᵀ v_i (W_i is invertible); the projection is SPEC §1's F_int = V⁺(I − W†W) F_c.
@@ -85,7 +86,8 @@ def internal_part(config: Config, pose: Sequence[float], A: np.ndarray, v: np.nd
     v = np.asarray(v, dtype=np.float64).reshape(A.shape[0], 3)
     f_c = np.concatenate([np.linalg.solve(w_blocks[i], A[i].T @ v[i]) for i in range(A.shape[0])])
     w = np.hstack(list(w_blocks))
-    return np.linalg.pinv(vmat) @ ((np.eye(f_c.size) - w_dag @ w) @ f_c)
+    f_int: np.ndarray = np.linalg.pinv(vmat) @ ((np.eye(f_c.size) - w_dag @ w) @ f_c)
+    return f_int
 
 
 def arm_gravity(plant: Plant, q: np.ndarray) -> np.ndarray:
@@ -140,7 +142,7 @@ def arm_dynamics_internal(res: SimResult, plant: Plant, k: int = -1) -> np.ndarr
     return internal_part(plant.config, state[:3], A, -np.asarray(v))
 
 
-def static_arm_internal(config: Config, pose: Sequence[float]) -> np.ndarray:
+def static_arm_internal(config: Config, pose: Sequence[float] | np.ndarray) -> np.ndarray:
     """−V⁺(I − W†W) J⁻ᵀ G_m at rest at ``pose``: the internal force of the arms' weight alone (N, N, N m)."""
     plant = Plant(config)
     s = plant.static_state(list(pose), on_ground=False)
@@ -157,7 +159,7 @@ def friction_identity(res: SimResult, plant: Plant, k: int = -1) -> dict[str, An
     out = plant.outputs(res["state"][k], res["u"][k])
     excess = np.asarray(res["g_hat"][k], dtype=np.float64) - np.array([0.0, weight(plant.config), 0.0])
     fw = np.asarray(out["F_fr_object"], dtype=np.float64)
-    rel = float(np.linalg.norm(excess - fw) / max(np.linalg.norm(fw), 1e-12))
+    rel = float(np.linalg.norm(excess - fw) / max(float(np.linalg.norm(fw)), 1e-12))
     return {"excess": excess, "friction_wrench": fw, "rel": rel}
 
 
@@ -192,7 +194,7 @@ def _linearize_child(conn: Any, data: dict[str, Any], y: list[float], t: float) 
     try:
         sc = Scenario(data)
         plant = Plant(sc.plant_config)
-        raw = core().linearize(plant._inner, json.dumps(sc.controller_spec()), np.asarray(y), t)
+        raw = _native.ext.linearize(plant._inner, json.dumps(sc.controller_spec()), np.asarray(y), t)
         conn.send({k: (np.asarray(v).tolist() if k != "names" else list(v)) for k, v in dict(raw).items()})
     except Exception as exc:  # noqa: BLE001  # pragma: no cover - any failure is reported to the parent
         conn.send({"error": f"{type(exc).__name__}: {exc}"})
@@ -208,11 +210,12 @@ def linearize_point(scenario: Scenario, y: np.ndarray, t: float = 1.0,
     return for some matrices. Returns ``None`` on a timeout; raises ``RuntimeError`` on an error.
     ``timeout=None`` calls the core directly in this process.
     """
+    raw: dict[str, Any] | None
     if timeout is None:
         plant = Plant(scenario.plant_config)
-        raw = dict(core().linearize(plant._inner, json.dumps(scenario.controller_spec()), np.asarray(y), float(t)))
+        raw = dict(_native.ext.linearize(plant._inner, json.dumps(scenario.controller_spec()), np.asarray(y), float(t)))
     else:
-        ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        ctx = multiprocessing.get_context("fork") if sys.platform.startswith("linux") else multiprocessing.get_context("spawn")
         parent, child = ctx.Pipe(duplex=False)
         proc = ctx.Process(target=_linearize_child, args=(child, scenario.to_dict(), list(map(float, y)), float(t)))
         proc.start()
@@ -251,7 +254,8 @@ def gravity_stiffness(scenario: Scenario, h: float = 1e-6) -> dict[str, Any]:
         s = plant.static_state(pose, on_ground=False)
         A = object_jacobians(plant, s)
         q = plant.outputs(s)["q"]
-        return joint_to_object(A, g_e) - joint_to_object(A, arm_gravity(plant, q)) - g_o
+        out: np.ndarray = joint_to_object(A, g_e) - joint_to_object(A, arm_gravity(plant, q)) - g_o
+        return out
 
     k_geo = np.zeros((3, 3))
     for k in range(3):
@@ -304,7 +308,8 @@ def _penalty_row(label: str, res: SimResult) -> dict[str, Any]:
 
 def find_segment(res: SimResult, label: str) -> dict[str, Any]:
     """The metrics of the segment labelled ``label`` of a run (KeyError if it has none)."""
-    for s in res.metrics["segments"]:
+    segments: list[dict[str, Any]] = res.metrics["segments"]
+    for s in segments:
         if s["label"] == label:
             return s
     raise KeyError(label)
@@ -329,7 +334,8 @@ def sat_fraction(res: SimResult) -> float:
 def pos_err_mm(res: SimResult) -> np.ndarray:
     """The position error ‖(e_x, e_y)‖ of every recorded sample (mm)."""
     e = res["e"]
-    return np.hypot(e[:, 0], e[:, 1]) * 1e3
+    err: np.ndarray = np.hypot(e[:, 0], e[:, 1]) * 1e3
+    return err
 
 
 

@@ -121,7 +121,7 @@ def _r1t(ctx: Context) -> Section:
                             compare(overshoot, 0.4) == MATCHES, f"{overshoot:.3f} m"))
     sec.checks.append(Check(f"valves saturated about half the time (SPEC; ±{REL_MATCH:.0%})", compare(sat, 0.5) == MATCHES,
                             f"{sat:.1%}"))
-    if lin is not None and lin1 is not None:
+    if lin is not None and lin1 is not None and top is not None:  # top is None only without lin
         rows = ["| scenario | gains | stable | slowest modes (1/s) | fastest non-zero eigenvalues (1/s) |",
                 "|---|---|---|---|---|"]
         for sid, li, gains in (("R1t", lin, f"{gains_text(sc)} (thesis)"),
@@ -281,7 +281,7 @@ def _r3(ctx: Context) -> Section:
     s_end = res["state"][-1]
     A = object_jacobians(plant, s_end)
     k_p = float(np.atleast_1d(res.scenario.controller["k_p"])[0])
-    k_yy = k_p * float(sum(A[i].T @ A[i] for i in range(plant.n_robots))[1, 1])
+    k_yy = k_p * float(sum((A[i].T @ A[i] for i in range(plant.n_robots)), np.zeros((3, 3)))[1, 1])
     dg = float(res["g_hat"][-1, 1] - weight(res.config))
     sec.notes.append(note + f". At the end of the series ĝ_o,y − m g = {num(dg, 3)} N against the vertical position "
                      f"stiffness Σ A_iᵀ K_p A_i = {num(k_yy, 3)} N/m (K_p = {num(k_p, 3)} N m/rad) is "
@@ -430,7 +430,7 @@ def _r4(ctx: Context) -> Section:
             + (f"converges (error {num(km_run['err_mm'], 2)} mm)" if km_run["converged"] else
                f"does not settle (error {num(km_run['err_mm'], 2)} mm at {km_run['t_end']:g} s, valves saturated "
                f"{km_run['saturated']:.0%} of the time)")
-            + ", so Γ and K_F are retuned as well" if km_run is not None else "")
+            + ", so Γ and K_F are retuned as well" if km_run is not None and kpm is not None else "")
         + f": {gains_text(retuned.scenario, ('k_p', 'gamma', 'k_f'))}, with which the asymmetric target {ret_txt}. "
         "All numbers above are for the retuned gains.",
     ]

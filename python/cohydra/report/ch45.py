@@ -125,7 +125,7 @@ def _r6(ctx: Context) -> Section:
         f"The start transient (the reference starts at 0.04π m/s, the plant at rest) matches; after it the error "
         f"stays below {num(later_max, 2)} mm, {num(later_max / 0.2, 2)}× the thesis's bound — the same size.")
     # the amplitude the arms' weight alone predicts: half the swing of its internal part between the segment's ends
-    pred = [abs(hi - lo) / 2.0 for _, lo, hi in quasi]
+    pred_amp = [abs(hi - lo) / 2.0 for _, lo, hi in quasi]
     amp = [a for _, _, a in stats]
     sec.body += [f"### {_R6_AMP_HEADING}", "",
                  "The internal force follows (4.36) to within "
@@ -134,7 +134,7 @@ def _r6(ctx: Context) -> Section:
                  "of the arms' static weight alone (the object held still at the segment's extremes) is "
                  + "; ".join(f"{num(lo, 3)} N / {num(hi, 3)} N at ∓{a * 1e3:g} mm from the centre" for a, lo, hi in quasi)
                  + ", so it predicts F_int,x amplitudes of "
-                 + " / ".join(f"{num(v, 3)} N" for v in pred)
+                 + " / ".join(f"{num(v, 3)} N" for v in pred_amp)
                  + " against the measured " + " / ".join(f"{num(v, 3)} N" for v in amp)
                  + " (0.2 Hz / 1 Hz; the rest is H_m q̈ + C_m q̇). The size of this swing is set by how the "
                  "arms' weight projects onto internal wrenches along the stroke — the mounting, base positions and "
@@ -222,7 +222,7 @@ def _r7(ctx: Context) -> Section:
     return sec
 
 
-def _r8(ctx: Context) -> Section:
+def _r8(ctx: Context) -> tuple[Section, Section]:
     res, resb = ctx.res("R8"), ctx.res("R8b")
     plant = ctx.plant("R8")
     m, mb = res.metrics, resb.metrics
@@ -265,7 +265,7 @@ def _r8(ctx: Context) -> Section:
               abs(ge["internal"][0] - res["F_int"][-1][0]) < 0.02 * abs(res["F_int"][-1][0]),
               f"{num(ge['internal'][0], 4)} N predicted vs {num(res['F_int'][-1][0], 4)} N"),
         Check(f"W J⁻ᵀ(Ĝ_E − …) → 0: below 1 % of m g at {ml['duration']:g} s",
-              np.linalg.norm(ge_long["external"]) < 0.01 * weight(res.config),
+              bool(np.linalg.norm(ge_long["external"]) < 0.01 * weight(res.config)),
               f"|·| = {num(float(np.linalg.norm(ge_long['external'])), 3)} N"),
     ]
     sec.body += [
@@ -314,7 +314,7 @@ def _r8(ctx: Context) -> Section:
         f"The absolute value is {num(fb[0] / 10.0, 2)}× the thesis's because R8's is (see R8). The internal part "
         f"of the Ĝ_E error in R8b is {vec(gb['internal'], 3)}, (1 + K_int) F_int = {vec(np.asarray(fb) * (1 + k_int), 3)}."
         + _thesis_gain_note(ctx, "R8b"))
-    return sec, secb  # type: ignore[return-value]
+    return sec, secb
 
 
 def _thesis_gain_note(ctx: Context, sid: str) -> str:

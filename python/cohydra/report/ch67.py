@@ -73,7 +73,8 @@ def steady_internal_prediction(res: SimResult, k: int = -1) -> np.ndarray:
     A = object_jacobians(plant, s)
     d_f = np.asarray(res["F_fc"][k]) - np.asarray(res["F_fc_hat"][k])
     torque = arm_gravity(plant, out["q"]) + (out["Jbar"] * d_f).reshape(plant.n_robots, 3)
-    return -internal_part(res.config, res["X"][k], A, torque) / (1.0 + _k_int(res))
+    f_int: np.ndarray = -internal_part(res.config, res["X"][k], A, torque) / (1.0 + _k_int(res))
+    return f_int
 
 
 def _window_sat(res: SimResult, t0: float, t1: float) -> float:
@@ -130,7 +131,7 @@ def sampled_study(sid: str = "R15", rates_hz: Sequence[float] = RATES_HZ) -> dic
 # =========================================================================== figures
 
 
-def _figures(ctx: Any, sec: Section, res: SimResult, figs: str) -> None:
+def _figures(ctx: Any, sec: Section, res: SimResult, figs: Sequence[str]) -> None:
     """The thesis's figure set: tracking error, control signals, internal force, lifting forces,
     parameter estimates (relative errors), F̂_fc against F_fc for link 2 of robot 1."""
     makers = {
@@ -186,7 +187,7 @@ def _common_items(res: SimResult, at_rest: bool = True) -> tuple[list[Item], lis
     return items, checks
 
 
-def _ptp(ctx: Any, sid: str, case: str, figs: str) -> Section:
+def _ptp(ctx: Any, sid: str, case: str, figs: Sequence[str]) -> Section:
     res = ctx.res(sid)
     m = res.metrics
     motion, hold = find_segment(res, "motion"), find_segment(res, "hold")
@@ -214,7 +215,7 @@ def _ptp(ctx: Any, sid: str, case: str, figs: str) -> Section:
     return sec
 
 
-def _sine(ctx: Any, sid: str, case: str, figs: str, thesis_amp: dict[str, float]) -> Section:
+def _sine(ctx: Any, sid: str, case: str, figs: Sequence[str], thesis_amp: dict[str, float]) -> Section:
     res = ctx.res(sid)
     m = res.metrics
     start = find_segment(res, "start transient")

@@ -28,6 +28,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -60,7 +61,7 @@ def _integrators_text() -> str:
         mantissa, exponent = f"{float(x):.6e}".split("e")
         return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
 
-    def setting(sim: dict) -> str:
+    def setting(sim: dict[str, Any]) -> str:
         name = sim.get("integrator", "dopri5")
         if name == "rk4":
             return f"**rk4** with steps of {g(sim['dt'])} s"

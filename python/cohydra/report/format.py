@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -30,7 +30,7 @@ def num0(x: float, digits: int) -> str:
     return "0" if x is not None and np.isfinite(x) and abs(x) < 1e-8 else num(x, digits)
 
 
-def vec(v: Sequence[float], digits: int = 3) -> str:
+def vec(v: Iterable[float], digits: int = 3) -> str:
     """A wrench (x, y, ψ components) as "(a, b, c) N, N, N m"."""
     return "(" + ", ".join(num0(float(a), digits) for a in v) + ") N, N, N m"
 

@@ -46,12 +46,14 @@ STUDY_HEADING = "Sampled-data study: R15 under DSC, with and without adaptation"
 
 
 def _val(st: dict[str, Any], case: str, rate: float, lab: str, key: str = "amp") -> float:
-    return st[case]["sampled"]["euler"][st["rates"].index(rate)]["segments"][lab][key]
+    value: float = st[case]["sampled"]["euler"][st["rates"].index(rate)]["segments"][lab][key]
+    return value
 
 
 def continuous_error(st: dict[str, Any], case: str, lab: str, key: str = "amp") -> float:
     """The continuous-mode run's error ``key`` (default: the amplitude) in segment ``lab`` of study case ``case``."""
-    return st[case]["continuous"]["segments"][lab][key]
+    value: float = st[case]["continuous"]["segments"][lab][key]
+    return value
 
 
 #: SPEC §4's prediction for R15 with exact, non-adapting estimates (mm): amplitudes at (0.2 Hz, 1 Hz),
@@ -436,7 +438,8 @@ def robot2_study(ctx: Any) -> dict[str, Any]:
         row: dict[str, Any] = {"field": key, "robot1": r1, "robot2": r2, "same": r1 == r2}
         if not row["same"]:
             new = ctx.res(sid)
-            old = run(sid, progress=False, **{key: r1})
+            change: dict[str, Any] = {key: r1}
+            old = run(sid, progress=False, **change)
             row["new"], row["old"] = _summary(new), _summary(old)
             rel = [abs(row["new"]["segments"][k] / row["old"]["segments"][k] - 1.0) for k in row["old"]["segments"]]
             rel += [abs(row["new"]["amp"][k] / row["old"]["amp"][k] - 1.0) for k in row["old"]["amp"]]

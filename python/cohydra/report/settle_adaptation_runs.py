@@ -100,8 +100,8 @@ def estimate_blocks(names: Sequence[str]) -> list[tuple[int, str, str]]:
                 c = k - n_rob - 2
                 out.append((j, "sigma12", f"σ̂12 robot {c // 3 + 1} link {c % 3 + 1}"))
         elif s.startswith("phi_hat["):
-            c, w = s[8:-1].split(",")
-            out.append((j, "phi", f"φ̂{int(w) + 1} cyl {c}"))
+            cyl, w = s[8:-1].split(",")
+            out.append((j, "phi", f"φ̂{int(w) + 1} cyl {cyl}"))
         elif s.startswith(("sigma0_hat[", "sigma1_hat[")):
             c = int(s.split("[")[1][:-1])
             out.append((j, s[:6], f"σ̂{s[5]} robot {c // 3 + 1} link {c % 3 + 1}"))
@@ -141,7 +141,7 @@ def explain(base: Scenario, exact_cont: SimResult, adaptive_runs: dict[Any, SimR
     t_end = float(exact_cont.t[-1])
     t_freeze = t_end - 1.0 / float(ref["frequencies"][-1])
     t_1hz = t_end - float(ref["periods"][-1]) / float(ref["frequencies"][-1])
-    drift: dict[str, Any] = {}
+    drift: dict[str | float, Any] = {}  # by run: "continuous" or a sampling rate
     for key, res in adaptive_runs.items():
         ratio = np.asarray(res["xc"][:, cols], dtype=float) / nominal
         # at a bound: within 0.1 % of it (the projection holds an estimate exactly at the bound; a

@@ -143,7 +143,7 @@ def observer_study(r16: SimResult | None = None, grid: Sequence[float] = GAMMA_Z
     (m), max |F̂_fc| and max |F_fc| (N), max |e| (mm). By (7.24) ẑ1 is driven by (|ẋ|/g) Γ_z1⁻¹ J_aᵀ s, so
     its error should scale with 1/Γ_z1. ``r16`` (the shipped run) is reused for Γ_z1 = 1; ``duration``
     shortens the runs (tests)."""
-    extra = {} if duration is None else {"duration": duration}
+    extra: dict[str, Any] = {} if duration is None else {"duration": duration}
     out = {}
     for g in grid:
         res = r16 if (r16 is not None and g == 1.0) else run(
@@ -239,7 +239,7 @@ def _weights(w: Sequence[float], n: int) -> np.ndarray:
     return np.resize(v, n) if n % v.size == 0 else np.full(n, v[0])
 
 
-def adaptation_constants(res: SimResult, s: np.ndarray, f_tilde: np.ndarray, late: np.ndarray) -> dict[str, float]:
+def adaptation_constants(res: SimResult, s: np.ndarray, f_tilde: np.ndarray, late: np.ndarray) -> dict[str, Any]:
     """Lower estimates of C1 = max θ_Mγ_θ + max σ0_Mγ_σ0 + max σ1_Mγ_σ1 and C2 = max φ_Mγ_φ (7.38) from a
     planar DSC run with ideal measurements (so the controller's s and F̃ are the recorded ones).
 
@@ -283,8 +283,8 @@ def adaptation_constants(res: SimResult, s: np.ndarray, f_tilde: np.ndarray, lat
 
 
 def _cyl(v: Sequence[float], n: int) -> np.ndarray:
-    v = np.asarray(v, dtype=np.float64).ravel()
-    return np.full(n, v[0]) if v.size == 1 else v[:n]
+    arr = np.asarray(v, dtype=np.float64).ravel()
+    return np.full(n, arr[0]) if arr.size == 1 else arr[:n]
 
 
 def gain_conditions(res: SimResult) -> dict[str, Any]:
@@ -422,7 +422,7 @@ def _tanh_md(tanh: dict[str, dict[str, Any]]) -> list[str]:
         "stops early.",
         ("scenario", "variant", "max \\|e\\| (mm)", "RMS \\|e\\| (mm)", "max \\|F_int,x\\| (N)", "peak \\|u\\| (V)",
          "largest relative difference", "significant"))
-    verdicts = []
+    verdicts: list[bool] = []
     for sid, t in tanh.items():
         rows = [("thesis form", t["thesis"], None)]
         rows += [(f"tanh, ε = {eps:g} m/s", v, t["thesis"]) for eps, v in t["tanh"].items()]
@@ -480,7 +480,9 @@ def _gains_md(gains: dict[str, dict[str, Any]]) -> list[str]:
              f"measured max ‖s‖ (m/s), ‖F̃‖ (N), ‖F̃^d‖ (N), t ≥ {AFTER_START:g} s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for sid, g in gains.items():
-        yn = lambda ok: "holds" if ok else "fails"  # noqa: E731
+        def yn(ok: bool) -> str:
+            return "holds" if ok else "fails"
+
         lines.append(
             f"| {sid} | {g['k_d']:g} | {g['sigma_ja']:.3g} ({g['sigma_ja_min']:.3g}) | {yn(g['holds_760'])} "
             f"({g['k_d']:g} > {g['sigma_ja'] / 2:.3g}) | {g['kf_gf']:.3g}: {yn(g['holds_761'])} | "

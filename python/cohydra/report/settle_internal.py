@@ -378,6 +378,7 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
     all_ok = [sid for sid, rows in reg.items() if all(finished(r) for r in rows)]
     best = {sid: min((r for r in rows if finished(r)), key=lambda r: r["max_error_mm"], default=None)
             for sid, rows in reg.items()}
+    found = {sid: b for sid, b in best.items() if b is not None}
     lines += [
         f"Finished over the whole range: {', '.join(all_ok) or 'none'}. "
         + "; ".join(f"{sid} finishes from σ̂(0)/σ = {num(first[sid], 2)} up" for sid in reg
@@ -387,8 +388,8 @@ def _estimates_md(ctx: Any, e: Mapping[str, Any]) -> list[str]:
         + (" (each of those runs ends with M̂ indefinite: the adaptation drifts, as in R9)" if fail_md else "")
         + "; with K_int 3 (R11) and on the sinusoid (R12) it completes at every start. The "
         "smallest errors are not at 1.5×: "
-        + ", ".join(f"{sid} {num(best[sid]['max_error_mm'], 3)} mm at {best[sid]['scale']:g}×" for sid in reg
-                    if best[sid] is not None)
+        + ", ".join(f"{sid} {num(found[sid]['max_error_mm'], 3)} mm at {found[sid]['scale']:g}×" for sid in reg
+                    if sid in found)
         + ". The steady internal force is linear in the start (middle panel), which is the friction part of the "
         "previous section.", ""]
     lines += ["| θ̂(0)/θ (robots) | " + " | ".join(th) + " |", "|---|" + "---|" * len(th)]

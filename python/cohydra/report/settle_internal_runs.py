@@ -62,7 +62,8 @@ def decompose(res: SimResult, k: int = -1) -> dict[str, np.ndarray]:
     scale = -1.0 / (1.0 + _k_int(res))
 
     def part(v: np.ndarray) -> np.ndarray:
-        return scale * internal_part(res.config, pose, A, np.reshape(v, (n, 3)))
+        f_int: np.ndarray = scale * internal_part(res.config, pose, A, np.reshape(v, (n, 3)))
+        return f_int
 
     sigma0 = float(res.config["friction"]["sigma0"])
     z, z0h, s0h = (np.asarray(res[c][k], dtype=np.float64) for c in ("z", "z0_hat", "sigma0_hat"))

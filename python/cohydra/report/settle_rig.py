@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from .._native import core
+from .. import _native
 from ..rig import check_rig_loop
 from ..scenario import load_scenario, run
 from .analysis import PERIOD, period_metrics
@@ -122,8 +122,8 @@ def loop_modes(sid: str, ch: Mapping[str, Any] | None = None, t_lin: float = 1.2
     sc = load_scenario(sid).with_changes({**SMOOTH, **dict(ch or {})})
     opts = sc.options()
     k = int(round(t_lin / float(opts["period"])))
-    jac = np.asarray(core().rig_loop_jacobian(sc.plant_config.to_json(), json.dumps(sc.controller_spec()),
-                                              json.dumps(opts), json.dumps(sc.rig), k))
+    jac = np.asarray(_native.ext.rig_loop_jacobian(sc.plant_config.to_json(), json.dumps(sc.controller_spec()),
+                                                   json.dumps(opts), json.dumps(sc.rig), k))
     z = np.linalg.eigvals(jac)
     z = z[np.abs(z) > 1e-9]
     s = np.log(z.astype(complex)) / float(opts["period"])
@@ -408,7 +408,10 @@ def md(ctx: Any) -> list[str]:
     pred_on, pred_neg = k * (eps_on[0] - eps_on[1]) * travel, k * (eps_neg[0] - eps_neg[1]) * travel
     g_nom = float(load_scenario("R17").controller_spec()["gain"])
     g_lo, g_hi = P_GAINS[1], P_GAINS[-1]
-    far = lambda rs, g: next(r["far"] for r in rs if r["gain"] == g)  # noqa: E731
+    def far(rs: Sequence[Mapping[str, Any]], g: float) -> float:
+        value: float = next(r["far"] for r in rs if r["gain"] == g)
+        return value
+
     L += ["### Experiments 2 vs 3 with the encoder scale errors; the P gain", "",
           "| run | max \\|e\\| p2 (mm) | F_int p2 (N) |", "|---|---|---|"]
     for lab, m in ex.items():

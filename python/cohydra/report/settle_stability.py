@@ -120,7 +120,7 @@ def _bisect(f: Callable[[float], float], lo: float, hi: float, n: int = 30, log:
 
 
 def damping_boundary(case: str, reading: str, grid: Sequence[float] = K_DAMP_GRID,
-                     sweep: Sequence[float] | None = None) -> list[float]:
+                     sweep: Sequence[float] | np.ndarray | None = None) -> list[float]:
     """K_damp values (N s/m) where max Re λ crosses STABLE_TOL between neighbouring grid points."""
     vals = damping_sweep(case, reading, grid) if sweep is None else np.asarray(sweep)
     f = lambda kd: max_real(thesis_scenario(case, reading, kd)) - STABLE_TOL  # noqa: E731
@@ -137,7 +137,9 @@ def k_i_limit(k_damp: float, reading: str = "N m/rad", hi_max: float = K_I_MAX) 
     0 if the loop is unstable already for K_I → 0 (K_I = 1e-4 1/s); ``inf`` if stable up to
     ``hi_max``. Assumes one crossing (stable below, unstable above), found by bisection in log K_I.
     """
-    f = lambda ki: max_real(thesis_scenario("3.2", reading, k_damp, k_i=ki)) - STABLE_TOL  # noqa: E731
+    def f(ki: float) -> float:
+        return max_real(thesis_scenario("3.2", reading, k_damp, k_i=ki)) - STABLE_TOL
+
     lo = 1e-4
     if f(lo) > 0:
         return 0.0
@@ -213,7 +215,7 @@ def _outcome(res: SimResult, t: float | None = None) -> dict[str, Any]:
 SYMMETRIC: dict[str, Any] = {"h_max": 1e-3}
 
 
-def _run(sid: str, gains: dict[str, float], **kw: Any) -> dict[str, Any]:
+def _run(sid: str, gains: dict[str, Any], **kw: Any) -> dict[str, Any]:
     return _outcome(run(sid, progress=False, **gains, **kw))
 
 
@@ -237,7 +239,7 @@ def prepare(ctx: Any) -> None:
     out["shipped_k_damp"] = shipped_kd
     out["k_i_limit_shipped"] = k_i_limit(shipped_kd)
     # R4/R8 (and R8b) on the exactly symmetric target: thesis gains, K_p-only retune, one factor at a time
-    thesis = {k: v for k, v in THESIS_GAINS["3.3"].items() if k != "k_i"}  # K_I 2 is already the shipped one
+    thesis: dict[str, Any] = {k: v for k, v in THESIS_GAINS["3.3"].items() if k != "k_i"}  # K_I 2 is already the shipped one
     kpm = k_p_min("3.3")
     out["k_p_min"] = kpm
     runs: dict[str, dict[str, Any]] = {}
