@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::c;
 use crate::config::PlantConfig;
 use crate::control::defaults::{d_1_5, d_gz, d_half, d_lower_scale, d_true, d_upper_scale};
-use crate::control::friction_comp::{dynamics_theta_f, regressor_f, BristleModel};
+use crate::control::friction_comp::{regressor_products_f, BristleModel};
 use crate::control::friction_state::{initial_estimates, per_robot_theta, FrictionLayout, MAX_THETA_F};
 use crate::control::fields::controller_config;
 use crate::control::gains::{check_k_int, cyl_gains, obj_gains, phi_gains};
@@ -274,53 +274,66 @@ impl<M: Mechanism> Dsc<M> {
         let mut terms = self.model.blank_terms();
         self.model.terms_into(&x, &xd, &mut terms)?;
         let jas = self.model.ja_t(&terms, &s);
+        // the regressor Θ(X; Ẋ_r, Ẋ_r, Ẍ_r) (7.7): F̄'s dynamics are Θ θ̂ and θ̂' uses Θᵀ s, both from
+        // one pass that does not form Θ (regressor_products_f; Θ θ is dynamics_theta_f, tested there)
+        let mut theta_s = [T::zero(); MAX_THETA_F];
+        let dynamics = regressor_products_f(&self.model, &terms, &xdr, &xdr, &xddr, th, &s, &jas, &mut theta_s[..nt]);
         // F̄ (7.7)/(7.54) with F̂_fc (7.8)
-        let td = dynamics_theta_f(&self.model, &terms, th, &xdr, &xdr, &xddr) - cv(&self.kd).component_mul(&s);
+        let td = dynamics - cv(&self.kd).component_mul(&s);
         let cmd = internal_command_m(&self.model, self.cfg.internal_basis, self.cfg.k_int, &self.f_int_d, m, &terms)?;
         let mut fbar = self.model.distribute(self.cfg.internal_basis, &terms, &td, &cmd);
+        // the per-cylinder blocks of xc, each n_c long (φ̂ 2 n_c): [θ̂ | φ̂ | σ̂0 | σ̂1 | ẑ0 | ẑ1 | F^d]
+        let (x_phi, rest) = xc[lay.phi()..].split_at(2 * nc);
+        let (x_s0, rest) = rest.split_at(nc);
+        let (x_s1, rest) = rest.split_at(nc);
+        let (x_z0, rest) = rest.split_at(nc);
+        let (x_z1, x_fd) = rest.split_at(nc);
+        let x_fd = &x_fd[..nc];
         let mut ratio = [T::zero(); MAX_CYL];
         for k in 0..nc {
             ratio[k] = self.bristle.ratio(m.xd_piston[k]);
-            let (s0, s1, z0, z1) = (xc[lay.s0() + k], xc[lay.s1() + k], xc[lay.z0() + k], xc[lay.z1() + k]);
-            fbar[k] += s0 * z0 - s1 * ratio[k] * z1;
+            fbar[k] += x_s0[k] * x_z0[k] - x_s1[k] * ratio[k] * x_z1[k];
         }
         if fbar_only {
             u[..nc].copy_from_slice(&fbar[..nc]);
             return Ok(());
         }
         // θ̂' = Proj(w_θ Y_θ), Y_θ = −Θᵀ s
-        let mut reg = [T::zero(); 3 * MAX_THETA_F];
-        regressor_f(&self.model, &terms, &xdr, &xdr, &xddr, &mut reg[..3 * nt]);
         for k in 0..nt {
-            let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
-            let y = -col.dot(&s) * c::<T>(self.w_theta[k]);
+            let y = -theta_s[k] * c::<T>(self.w_theta[k]);
             dxc[k] = if self.cfg.adapt { self.bounds.proj(k, th[k], y) } else { T::zero() };
         }
-        let fd0 = self.fd_offset();
+        // the same blocks of dxc
+        let (d_phi, rest) = dxc[lay.phi()..].split_at_mut(2 * nc);
+        let (d_s0, rest) = rest.split_at_mut(nc);
+        let (d_s1, rest) = rest.split_at_mut(nc);
+        let (d_z0, rest) = rest.split_at_mut(nc);
+        let (d_z1, d_fd) = rest.split_at_mut(nc);
+        let d_fd = &mut d_fd[..nc];
+        let (o_phi, o_s0, o_s1) = (lay.phi(), lay.s0(), lay.s1());
+        let b = Some(&self.bounds);
         for k in 0..nc {
-            let (s0, s1, z0, z1) = (xc[lay.s0() + k], xc[lay.s1() + k], xc[lay.z0() + k], xc[lay.z1() + k]);
-            let (v, rk) = (m.xd_piston[k], ratio[k]);
+            let (s0, s1, z0, z1) = (x_s0[k], x_s1[k], x_z0[k], x_z1[k]);
+            let (v, rk, ja) = (m.xd_piston[k], ratio[k], jas[k]);
             // friction estimates and observers
-            let b = Some(&self.bounds);
-            dxc[lay.s0() + k] = gated(self.cfg.adapt, b, lay.s0() + k, s0, -z0 * jas[k] * c::<T>(self.w_s0[k]));
-            dxc[lay.s1() + k] = gated(self.cfg.adapt, b, lay.s1() + k, s1, rk * z1 * jas[k] * c::<T>(self.w_s1[k]));
-            dxc[lay.z0() + k] = v - rk * z0 - jas[k] / c::<T>(self.gz0[k]);
-            dxc[lay.z1() + k] = v - rk * z1 + rk * jas[k] / c::<T>(self.gz1[k]);
+            d_s0[k] = gated(self.cfg.adapt, b, o_s0 + k, s0, -z0 * ja * c::<T>(self.w_s0[k]));
+            d_s1[k] = gated(self.cfg.adapt, b, o_s1 + k, s1, rk * z1 * ja * c::<T>(self.w_s1[k]));
+            d_z0[k] = v - rk * z0 - ja / c::<T>(self.gz0[k]);
+            d_z1[k] = v - rk * z1 + rk * ja / c::<T>(self.gz1[k]);
             // the filter (7.6)
-            let fd = xc[fd0 + k];
+            let fd = x_fd[k];
             let fd_rate = -(fd - fbar[k]) / c::<T>(self.tau0[k]);
-            dxc[fd0 + k] = fd_rate;
+            d_fd[k] = fd_rate;
             // U (7.4)
             let f = self.model.actuator(k).force(m.p_in[k], m.p_out[k]);
             let f_err = f - fd;
-            let (p1, p2) = (lay.phi() + 2 * k, lay.phi() + 2 * k + 1);
-            let (phi1, phi2) = (xc[p1], xc[p2]);
-            let feedback = jas[k] / c::<T>(self.gamma_f[k]);
+            let (phi1, phi2) = (x_phi[2 * k], x_phi[2 * k + 1]);
+            let feedback = ja / c::<T>(self.gamma_f[k]);
             let (uk, d1, d2) = self.model.valve_law(k, m, f_err, fd_rate, feedback, (phi1, phi2), self.k_f[k], self.gamma_f[k], (self.w_phi[2 * k], self.w_phi[2 * k + 1]));
             u[k] = uk;
             // φ̂' = Proj(w_φ ΦᵀΓ_F F̃)
-            dxc[p1] = gated(self.cfg.adapt, b, p1, phi1, d1);
-            dxc[p2] = gated(self.cfg.adapt, b, p2, phi2, d2);
+            d_phi[2 * k] = gated(self.cfg.adapt, b, o_phi + 2 * k, phi1, d1);
+            d_phi[2 * k + 1] = gated(self.cfg.adapt, b, o_phi + 2 * k + 1, phi2, d2);
         }
         Ok(())
     }

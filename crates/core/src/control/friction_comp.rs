@@ -149,6 +149,21 @@ pub fn regressor_f<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Term
     }
 }
 
+/// Θ θ and Θᵀ s (into `out`, n_θ + n_c entries) of [`regressor_f`]'s Θ (`jas` = J_aᵀ s), without
+/// forming it ([`Mechanism::regressor_products`]; friction column k is J_a e_k (J_aᵀ v)_k).
+#[allow(clippy::too_many_arguments)]
+pub fn regressor_products_f<M: Mechanism, T: RealField + Copy>(model: &M, terms: &M::Terms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, th: &[T], s: &Vector3<T>, jas: &[T], out: &mut [T]) -> Vector3<T> {
+    let (nt, nc) = (Mechanism::n_theta(model), Mechanism::nc(model));
+    let theta = model.regressor_products(terms, w, v, a, &th[..nt], s, &mut out[..nt]);
+    let xv = model.ja_t(terms, v);
+    let mut y = [T::zero(); MAX_CYL];
+    for k in 0..nc {
+        y[k] = th[nt + k] * xv[k];
+        out[nt + k] = jas[k] * xv[k];
+    }
+    theta + model.ja(terms, &y[..nc])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,6 +215,16 @@ mod tests {
         }
         let direct = dynamics_theta_f(m, &pt, &th, &w, &v, &a);
         assert!((y - direct).norm() < 1e-10 * direct.norm());
+        // Θ θ and Θᵀ s without forming Θ are the products of the formed Θ
+        let s = Vector3::new(0.3, -0.7, 0.2);
+        let jas = m.ja_t(&pt, &s);
+        let mut ts = vec![0.0; nt];
+        let theta = regressor_products_f(m, &pt, &w, &v, &a, &th, &s, &jas, &mut ts);
+        assert!((theta - y).norm() < 1e-12 * y.norm(), "Θθ {theta} vs {y}");
+        for k in 0..nt {
+            let want = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]).dot(&s);
+            assert!((ts[k] - want).abs() < 1e-12 * (1.0 + want.abs()), "(Θᵀs)[{k}] = {} vs {want}", ts[k]);
+        }
         // the σ12 part alone is J_a[σ12]J_aᵀ v
         let ni = Mechanism::n_theta(m);
         let mut th0 = vec![0.0; nt];

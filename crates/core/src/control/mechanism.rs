@@ -21,6 +21,7 @@ use crate::error::Result;
 use crate::model::friction::LuGre;
 use crate::model::hydraulics::{Actuator, Hydraulics};
 use crate::signal::Measurement;
+use crate::control::model::MAX_THETA;
 use crate::MAX_CYL;
 
 /// The controller's model of a cooperative robots–object system.
@@ -80,6 +81,22 @@ pub trait Mechanism: Clone + std::fmt::Debug + Send + Sync {
     fn dynamics_theta<T: RealField + Copy>(&self, t: &Self::Terms<T>, th: &[T], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> Vector3<T>;
     /// Its regressor (3 × n_θ, column-major into `out`).
     fn regressor<T: RealField + Copy>(&self, t: &Self::Terms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, out: &mut [T]);
+    /// Θ θ and Θᵀ s of the [`Mechanism::regressor`] Θ(X; w, v, a) at `th` and `s` (Θᵀ s into
+    /// `out`, n_θ entries), what an adaptive law needs of Θ. The default forms Θ; a mechanism may
+    /// compute the two products without it.
+    #[allow(clippy::too_many_arguments)]
+    fn regressor_products<T: RealField + Copy>(&self, t: &Self::Terms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, th: &[T], s: &Vector3<T>, out: &mut [T]) -> Vector3<T> {
+        let nt = self.n_theta();
+        let mut reg = [T::zero(); 3 * MAX_THETA];
+        self.regressor(t, w, v, a, &mut reg[..3 * nt]);
+        let mut theta = Vector3::zeros();
+        for k in 0..nt {
+            let col = Vector3::new(reg[3 * k], reg[3 * k + 1], reg[3 * k + 2]);
+            theta += col * th[k];
+            out[k] = col.dot(s);
+        }
+        theta
+    }
     /// Cylinder forces that give the object wrench τ, shared by α, plus the
     /// internal-force command `cmd` (J̄⁻¹Jᵀ(W†τ + V cmd) on the planar chain).
     fn distribute<T: RealField + Copy>(&self, basis: InternalBasis, t: &Self::Terms<T>, tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL];

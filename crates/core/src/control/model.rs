@@ -142,6 +142,38 @@ impl ControllerModel {
         out[3 * j + 3..3 * j + 6].copy_from_slice(&[T::zero(), T::zero(), a[2]]);
     }
 
+    /// Θ θ and Θᵀ s (into `out`) of [`ControllerModel::regressor`] without forming Θ: robot i's
+    /// columns are A_iᵀ y_k with y_k its joint-space θ-columns, so Σ_k θ_k A_iᵀ y_k = A_iᵀ Σ_k θ_k y_k
+    /// and (A_iᵀ y_k)·s = y_k·(A_i s): two 3 × 3 products a robot instead of eight.
+    #[allow(clippy::too_many_arguments)]
+    pub fn regressor_products<T: RealField + Copy>(&self, terms: &[RobotTerms<T>], w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, th: &[T], s: &Vector3<T>, out: &mut [T]) -> Vector3<T> {
+        let n = self.n();
+        let g = c::<T>(self.plant.object.g);
+        let mut theta = Vector3::zeros();
+        for (i, r) in self.plant.robots.iter().enumerate() {
+            let t = &terms[i];
+            let adot = t.a_dot(&r.arm, w);
+            let qd_w = t.a * w;
+            let b = t.a * a + adot * v;
+            let av = t.a * v;
+            let cols = r.dynamics.theta_columns(&t.trig, &qd_w, &b, &av);
+            let a_s = t.a * s;
+            let mut sum = Vector3::zeros();
+            for (k, y) in cols.iter().enumerate() {
+                let j = N_THETA_ARM * i + k;
+                sum += y * th[j];
+                out[j] = y.dot(&a_s);
+            }
+            theta += t.a.transpose() * sum;
+        }
+        let j = N_THETA_ARM * n;
+        let (m_col, i_col) = (Vector3::new(a[0], a[1] + g, T::zero()), Vector3::new(T::zero(), T::zero(), a[2]));
+        theta += m_col * th[j] + i_col * th[j + 1];
+        out[j] = m_col.dot(s);
+        out[j + 1] = i_col.dot(s);
+        theta
+    }
+
     /// Measured internal-force coordinates from the contact wrenches (thesis V or full basis).
     pub fn internal_coordinates<T: RealField + Copy>(&self, pose: &Vector3<T>, f_c: &[Vector3<T>], full: bool) -> Result<Vec<T>> {
         let n = self.n();
@@ -336,6 +368,11 @@ impl Mechanism for ControllerModel {
     #[inline]
     fn regressor<T: RealField + Copy>(&self, t: &PlanarTerms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, out: &mut [T]) {
         ControllerModel::regressor(self, &t.robots[..self.n()], w, v, a, out)
+    }
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn regressor_products<T: RealField + Copy>(&self, t: &PlanarTerms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>, th: &[T], s: &Vector3<T>, out: &mut [T]) -> Vector3<T> {
+        ControllerModel::regressor_products(self, &t.robots[..self.n()], w, v, a, th, s, out)
     }
     #[inline]
     fn distribute<T: RealField + Copy>(&self, basis: InternalBasis, t: &PlanarTerms<T>, tau: &Vector3<T>, cmd: &[T]) -> [T; MAX_CYL] {
