@@ -21,8 +21,11 @@ use crate::error::Result;
 use crate::model::friction::LuGre;
 use crate::model::hydraulics::{Actuator, Hydraulics};
 use crate::signal::Measurement;
-use crate::control::model::MAX_THETA;
-use crate::MAX_CYL;
+use crate::model::arm::N_THETA_ARM;
+use crate::{MAX_CYL, MAX_ROBOTS};
+
+/// Largest θ: 8 per robot plus the object's (m_o, I_o).
+pub const MAX_THETA: usize = N_THETA_ARM * MAX_ROBOTS + 2;
 
 /// The controller's model of a cooperative robots–object system.
 pub trait Mechanism: Clone + std::fmt::Debug + Send + Sync {

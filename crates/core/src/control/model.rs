@@ -30,8 +30,7 @@ use crate::model::Plant;
 use crate::signal::Measurement;
 use crate::{MAX_CYL, MAX_ROBOTS};
 
-/// Largest θ: 8 per robot plus the object's (m_o, I_o).
-pub const MAX_THETA: usize = N_THETA_ARM * MAX_ROBOTS + 2;
+pub use crate::control::mechanism::MAX_THETA;
 
 /// The controller's model of the plant.
 #[derive(Debug, Clone)]
