@@ -147,7 +147,6 @@ def animate(res: Any, path: str | os.PathLike[str] | None = None, *, speed: floa
     clock = ax.text(0.02, 0.95, "", transform=ax.transAxes, va="top", family="monospace")
     ax.set_aspect("equal")
     ax.set_title(f"{res.info.get('scenario', {}).get('id', '') or res.config.name}: {speed:g}× real time")
-    artists: list[Any] = []
     if fr["rig"]:
         tips, front, strokes, d = fr["tips"], fr["barrels"], fr["strokes"], fr["directions"]
         for i in range(2):
@@ -206,7 +205,7 @@ def animate(res: Any, path: str | os.PathLike[str] | None = None, *, speed: floa
         cursor.set_xdata([fr["t"][k], fr["t"][k]])
         return [*drawn, clock, cursor]
 
-    artists = update(0)
+    update(0)
     fig.tight_layout()
     anim = FuncAnimation(fig, update, frames=len(fr["t"]), interval=1000.0 / fps, blit=False)
     if path is None:
@@ -215,5 +214,4 @@ def animate(res: Any, path: str | os.PathLike[str] | None = None, *, speed: floa
     out.parent.mkdir(parents=True, exist_ok=True)
     anim.save(str(out), writer=writer, dpi=dpi)
     plt.close(fig)
-    del artists
     return out

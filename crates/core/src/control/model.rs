@@ -26,6 +26,7 @@ use crate::model::closed_chain::RobotTerms;
 use crate::model::friction::{Friction, LuGre};
 use crate::model::grasp;
 use crate::model::hydraulics::{Actuator, Hydraulics};
+use crate::model::plant::Robot;
 use crate::model::Plant;
 use crate::signal::Measurement;
 use crate::{MAX_CYL, MAX_ROBOTS};
@@ -124,12 +125,8 @@ impl ControllerModel {
         let g = c::<T>(self.plant.object.g);
         for (i, r) in self.plant.robots.iter().enumerate() {
             let t = &terms[i];
-            let adot = t.a_dot(&r.arm, w);
-            let qd_w = t.a * w;
-            let b = t.a * a + adot * v;
-            let av = t.a * v;
             let at = t.a.transpose();
-            let cols = r.dynamics.theta_columns(&t.trig, &qd_w, &b, &av);
+            let cols = joint_theta_columns(r, t, w, v, a);
             for (k, y) in cols.iter().enumerate() {
                 let col = at * y;
                 let j = N_THETA_ARM * i + k;
@@ -137,8 +134,9 @@ impl ControllerModel {
             }
         }
         let j = N_THETA_ARM * n;
-        out[3 * j..3 * j + 3].copy_from_slice(&[a[0], a[1] + g, T::zero()]);
-        out[3 * j + 3..3 * j + 6].copy_from_slice(&[T::zero(), T::zero(), a[2]]);
+        let [m_col, i_col] = object_columns(a, g);
+        out[3 * j..3 * j + 3].copy_from_slice(m_col.as_slice());
+        out[3 * j + 3..3 * j + 6].copy_from_slice(i_col.as_slice());
     }
 
     /// Θ θ and Θᵀ s (into `out`) of [`ControllerModel::regressor`] without forming Θ: robot i's
@@ -151,11 +149,7 @@ impl ControllerModel {
         let mut theta = Vector3::zeros();
         for (i, r) in self.plant.robots.iter().enumerate() {
             let t = &terms[i];
-            let adot = t.a_dot(&r.arm, w);
-            let qd_w = t.a * w;
-            let b = t.a * a + adot * v;
-            let av = t.a * v;
-            let cols = r.dynamics.theta_columns(&t.trig, &qd_w, &b, &av);
+            let cols = joint_theta_columns(r, t, w, v, a);
             let a_s = t.a * s;
             let mut sum = Vector3::zeros();
             for (k, y) in cols.iter().enumerate() {
@@ -166,7 +160,7 @@ impl ControllerModel {
             theta += t.a.transpose() * sum;
         }
         let j = N_THETA_ARM * n;
-        let (m_col, i_col) = (Vector3::new(a[0], a[1] + g, T::zero()), Vector3::new(T::zero(), T::zero(), a[2]));
+        let [m_col, i_col] = object_columns(a, g);
         theta += m_col * th[j] + i_col * th[j + 1];
         out[j] = m_col.dot(s);
         out[j + 1] = i_col.dot(s);
@@ -186,6 +180,24 @@ impl ControllerModel {
             grasp::internal_force(&r, &alpha, &b, &f_c[..n]).as_slice().to_vec()
         })
     }
+}
+
+/// Robot `r`'s eight θ-columns in joint space, y_k = H_k b + C_k(q̇) c + G_k with q̇ = A w,
+/// b = A a + Ȧ v, c = A v ([`crate::model::arm::ArmParams::theta_columns`]); its columns of Θ are
+/// A_iᵀ y_k.
+#[inline]
+fn joint_theta_columns<T: RealField + Copy>(r: &Robot, t: &RobotTerms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> [Vector3<T>; N_THETA_ARM] {
+    let adot = t.a_dot(&r.arm, w);
+    let qd_w = t.a * w;
+    let b = t.a * a + adot * v;
+    let av = t.a * v;
+    r.dynamics.theta_columns(&t.trig, &qd_w, &b, &av)
+}
+
+/// The object's two columns of Θ: m_o (a_x, a_y + g, 0) and I_o (0, 0, a_ψ).
+#[inline]
+fn object_columns<T: RealField + Copy>(a: &Vector3<T>, g: T) -> [Vector3<T>; 2] {
+    [Vector3::new(a[0], a[1] + g, T::zero()), Vector3::new(T::zero(), T::zero(), a[2])]
 }
 
 /// The internal-force command F_int^d + K_int(F_int^d − F_int) into a fixed
