@@ -194,6 +194,7 @@ def test_closed_loop_fmu_reproduces_run(r13_loop: Path) -> None:
     pose = res["X"]
     assert pose[:, 1].max() - pose[0, 1] > 0.25, "the object is lifted 0.3 m"
     err = max(np.abs(fmu[n] - pose[:, i]).max() for i, n in enumerate(["x_o", "y_o", "psi_o"]))
+    print(f"closed-loop FMU vs cohydra.run(R13): largest pose difference {err:.3g} m over {len(fmu)} samples")
     assert err < 1e-6, f"pose differs by {err} m"
     np.testing.assert_allclose(fmu["y_d"], res["X_d"][:, 1], rtol=0, atol=1e-12)
     np.testing.assert_allclose(fmu["u[0]"], res["u"][:, 0], rtol=0, atol=1e-6)
