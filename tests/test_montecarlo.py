@@ -257,6 +257,19 @@ def test_cancel_token_after_n_samples_keeps_the_finished_rows(r5):
     _assert_rows_of(study, r5)
 
 
+def test_refused_samples_count_toward_the_trigger_once():
+    # samples 0-3 are refused while Python prepares them (k_d < 0), 4.. run; on one thread the trigger
+    # after 6 finished samples leaves exactly 6 rows: the 4 refused and 2 run. (When the refused rows
+    # were counted apart from the batch's own count, the batch ran on to its 6th *run* sample: 10 rows.)
+    token = cohydra.CancelToken(after_samples=6)
+    with pytest.warns(UserWarning, match="montecarlo interrupted"):
+        study = cohydra.montecarlo("R5", samples=24, cases={"controller.k_d": [-700.0] * 4 + [700.0] * 20},
+                                   duration=0.05, workers=1, progress=False, seed=3, cancel=token)
+    t = study.table.sort_values("index")
+    assert study.interrupted and list(t["index"]) == list(range(6))
+    assert list(t["status"]) == ["failed"] * 4 + ["ok"] * 2
+
+
 @pytest.mark.usefixtures("sigint_raises")
 def test_ctrl_c_keeps_finished_rows(r5):
     # Ctrl-C at the moment 5 samples have finished: the progress callable sends this process SIGINT there

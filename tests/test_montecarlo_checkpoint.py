@@ -51,6 +51,8 @@ def test_interrupted_study_resumes_to_the_uninterrupted_table(reference, tmp_pat
     d = tmp_path / "cp"
     with pytest.warns(UserWarning, match="montecarlo interrupted"):
         first = cohydra.montecarlo("R5", checkpoint=d, cancel=cohydra.CancelToken(after_samples=9), **STUDY)
+    # the batch counts every finished sample (the refused sample 0 too) and fires at 9; the sample then
+    # running on the other thread may pass its last cancel check and finish: 9 or 10 rows
     assert first.interrupted and 9 <= len(first.table) < 11
     on_disk = _on_disk(d)
     assert sorted(on_disk.index) == sorted(first.table["index"])  # every finished row is on disk

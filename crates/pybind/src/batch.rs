@@ -234,6 +234,17 @@ impl BatchRun {
         })
     }
 
+    /// A sample was refused before it could be queued (the caller found it invalid; its row is the
+    /// caller's): count it as queued and finished, so `done()` and the token's sample trigger count every finished sample
+    /// in one place (a second count kept by the caller would race this one).
+    fn submit_refused(&self) -> PyResult<()> {
+        guard(|| {
+            self.submitted.fetch_add(1, Ordering::Relaxed);
+            self.control.finished_outside(1);
+            Ok(())
+        })
+    }
+
     /// No more samples: the batch ends when the queued ones are done.
     fn close(&self) -> PyResult<()> {
         guard(|| {

@@ -87,7 +87,14 @@ def _failed(reason: str) -> dict[str, Any]:
 
 
 class _Counter:
-    """Finished rows of one backend call: into the sink, the progress callback and the token's trigger."""
+    """Finished rows of one backend call: into the sink, the progress callback and (``token``, when the
+    samples run outside a core batch that counts them) the token's sample trigger.
+
+    The embedded backend passes no token: its ``BatchRun`` counts every finished sample, the refused
+    ones too (``submit_refused``), and fires the trigger the moment the count is reached. A second
+    count here, behind by the rows not yet drained, could fire it later than the core's own count and
+    let more samples start than ``after_samples`` promises.
+    """
 
     def __init__(self, sink: Sink, on_progress: Callable[[int], None] | None, token: Any, eager: bool) -> None:
         self.sink, self.on_progress, self.token, self.eager = sink, on_progress, token, eager
@@ -100,7 +107,8 @@ class _Counter:
         self.sink.add(rows)
         self.sink.flush(force=self.eager)
         self.done += len(rows)
-        self.token.sample_finished(self.done)  # rows that failed in Python count as finished samples too
+        if self.token is not None:
+            self.token.sample_finished(self.done)
         if self.on_progress is not None:
             self.on_progress(self.done)
 
@@ -118,7 +126,7 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
     token = _native.ext.CancelToken() if token is None else token
     run = _native.ext.BatchRun(int(workers), bool(traces), cancel=token)
     ahead = max(64, 8 * (int(workers) or os.cpu_count() or 1))
-    count = _Counter(sink, on_progress, token, eager=False)
+    count = _Counter(sink, on_progress, None, eager=False)  # the batch counts for the trigger
     params: dict[int, dict[str, Any]] = {}
     raw: dict[int, Any] = {}
     interrupted = False
@@ -151,6 +159,7 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
             try:
                 job = spec.sample_job(i, p)
             except ConfigError as err:
+                run.submit_refused()  # counted by the batch, like the samples it runs
                 count.emit([_row(spec, i, p, _failed(str(err)))])
                 continue
             params[i] = p

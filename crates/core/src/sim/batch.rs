@@ -147,7 +147,13 @@ impl BatchControl {
 
     /// A sample finished: count it and fire the sample trigger.
     fn finished_one(&self) {
-        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        self.finished_outside(1);
+    }
+
+    /// `n` samples finished without running here (e.g. refused while a caller prepared them): count
+    /// them with the others, so the sample trigger sees one count of every finished sample.
+    pub fn finished_outside(&self, n: usize) {
+        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
         self.cancel.sample_finished(done);
     }
 }
@@ -357,6 +363,17 @@ mod tests {
             assert_eq!(n, c.done.load(Ordering::Relaxed));
             assert!(n >= 2 && n < 2 + threads, "{threads} threads: {n} finished");
         }
+        // samples finished outside the batch share its count: one counted before, trigger at 3 → 2 run
+        let c = BatchControl::with_token(Arc::new(CancelToken::new()));
+        c.cancel.cancel_after_samples(3);
+        c.finished_outside(1);
+        assert!(!c.cancel.is_cancelled());
+        let job = |i: usize| {
+            let ctrl = Proportional::new(&plant, 10.0 + i as f64, Vector3::new(1.15, -0.35, 0.0)).unwrap();
+            run_one(&plant, &ctrl, &x0, &opts, RunMetrics::new(&plant, &opts, &[], None), &c.cancel)
+        };
+        let ran = run_parallel(8, 1, &c, job).unwrap().iter().filter(|o| o.is_some()).count();
+        assert_eq!((ran, c.done.load(Ordering::Relaxed)), (2, 3));
         let token = CancelToken::new();
         token.cancel_at_time(0.02);
         let ctrl = Proportional::new(&plant, 30.0, Vector3::new(1.15, -0.35, 0.0)).unwrap();
