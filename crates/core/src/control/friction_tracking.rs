@@ -47,6 +47,7 @@ use crate::control::projection::{block_bounds, gated, Bounds};
 use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
+use crate::model::spd3::solve_spd3;
 use crate::MAX_CYL;
 
 controller_config! {
@@ -226,7 +227,7 @@ impl FrictionTracking {
         let mh = self.model.mass_matrix_theta(terms, &th[..self.model.n_theta()]);
         let dg = dynamics_theta_f(&self.model, &pt, th, &xd, &xdo, &Vector3::zeros());
         let rhs = Mechanism::ja(&self.model, &pt, &fnet[..nc]) - dg + lp.component_mul(&xt) + kd.component_mul(&s1) + kd2.component_mul(&s2);
-        let xddo = mh.cholesky().ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M\u{302} is not positive definite".into() })?.solve(&rhs);
+        let xddo = solve_spd3(&mh, &rhs).ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M\u{302} is not positive definite".into() })?;
         let xddh = xddo + l2.component_mul(&(xd - xdh));
         dxc[..3].copy_from_slice(xdh.as_slice());
         dxc[3..6].copy_from_slice(xddh.as_slice());

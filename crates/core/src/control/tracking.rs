@@ -34,6 +34,7 @@ use crate::control::reference::{Reference, ReferenceConfig};
 use crate::control::traits::{controller_methods, Controller, Measurement};
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
+use crate::model::spd3::solve_spd3;
 use crate::MAX_CYL;
 
 controller_config! {
@@ -263,7 +264,7 @@ impl Tracking {
         let mh = self.model.mass_matrix_theta(&terms[..n], th);
         let dg = self.model.dynamics_theta(&terms[..n], th, &xd, &xdo, &Vector3::zeros());
         let rhs = tau - dg + lp.component_mul(&xt) + kd.component_mul(&s1) + kd2.component_mul(&s2);
-        let xddh = mh.cholesky().ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M\u{302} is not positive definite".into() })?.solve(&rhs)
+        let xddh = solve_spd3(&mh, &rhs).ok_or_else(|| Error::Simulation { t: m.t, message: "the estimated M\u{302} is not positive definite".into() })?
             + l2.component_mul(&(xd - xdh));
         let xddo = xddh - l2.component_mul(&(xd - xdh));
         dxc[..3].copy_from_slice(xdh.as_slice());

@@ -18,6 +18,7 @@ use nalgebra::{RealField, Vector3};
 
 use crate::error::{Error, Result};
 use crate::model::closed_chain::{ChainTerms, RobotTerms};
+use crate::model::spd3::solve_spd3;
 use crate::model::plant::{CylinderTerms, Plant};
 use crate::{MAX_CYL, MAX_ROBOTS};
 
@@ -131,7 +132,7 @@ impl Plant {
     fn object_acceleration<T: RealField + Copy>(&self, x: &[T], chain: &ChainTerms<T>, gen: Vector3<T>) -> Result<Vector3<T>> {
         let f_env = Vector3::new(T::zero(), self.ground.force(x[1], x[4]), T::zero());
         let rhs = gen + f_env - chain.d_xd - chain.g;
-        Ok(chain.m.cholesky().ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })?.solve(&rhs))
+        solve_spd3(&chain.m, &rhs).ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })
     }
 
     /// State derivative for any scalar type (unchecked lengths: the caller passes slices of the

@@ -13,6 +13,7 @@ pub mod object;
 pub mod plant;
 pub mod plant_model;
 pub mod rig;
+pub mod spd3;
 pub mod state;
 
 pub use arm::ArmParams;
@@ -26,4 +27,5 @@ pub use crate::signal::Outputs;
 pub use plant::{CylinderTerms, Plant};
 pub use plant_model::PlantModel;
 pub use rig::{RigConfig, RigPlant};
+pub use spd3::solve_spd3;
 pub use state::StateLayout;
