@@ -1,5 +1,5 @@
-//! The solve of a 3 × 3 symmetric positive-definite system `M x = b` by its Cholesky factor,
-//! `M = L Lᵀ`, written out entry by entry.
+//! The solve of a 3 × 3 symmetric positive-definite system `M x = b` by its Cholesky
+//! factorization (square-root free, `M = L D Lᵀ`), written out entry by entry.
 //!
 //! Every object acceleration (2.39) and both observers' estimated accelerations (4.7) solve such a
 //! system once per evaluation. nalgebra's generic factorization gives the same factor, but whether
@@ -11,35 +11,40 @@ use nalgebra::{Matrix3, RealField, Vector3};
 
 /// `x` with `M x = b`, or `None` if `M` is not positive definite (a pivot `≤ 0` or NaN).
 ///
-/// `L` is lower triangular with `l₁₁ = √m₁₁`, `lᵢ₁ = mᵢ₁ / l₁₁`, `l₂₂ = √(m₂₂ − l₂₁²)`,
-/// `l₃₂ = (m₃₂ − l₃₁ l₂₁) / l₂₂`, `l₃₃ = √(m₃₃ − l₃₁² − l₃₂²)`; then `L y = b` forward and
-/// `Lᵀ x = y` backward. Generic over the scalar, so dual numbers carry exact derivatives through it.
+/// The factorization is the square-root-free form of Cholesky's, `M = L D Lᵀ` with `L` unit lower
+/// triangular and `D = diag(d₁, d₂, d₃)` (the Cholesky factor is `L √D`): `d₁ = m₁₁`,
+/// `lᵢ₁ = mᵢ₁ / d₁`, `d₂ = m₂₂ − l₂₁² d₁`, `l₃₂ = (m₃₂ − l₃₁ l₂₁ d₁) / d₂`,
+/// `d₃ = m₃₃ − l₃₁² d₁ − l₃₂² d₂`; `M` is positive definite exactly when every `dᵢ > 0`. Then
+/// `L y = b` forward, `z = D⁻¹ y`, `Lᵀ x = z` backward. Each pivot's reciprocal is taken once (three
+/// divisions, no square root: the dependent chain a solve waits on is short). Generic over the
+/// scalar, so dual numbers carry exact derivatives through it.
 #[inline(always)]
 pub fn solve_spd3<T: RealField + Copy>(m: &Matrix3<T>, b: &Vector3<T>) -> Option<Vector3<T>> {
     let zero = T::zero();
-    let p1 = m[(0, 0)];
-    if !(p1 > zero) {
+    let d1 = m[(0, 0)];
+    if !(d1 > zero) {
         return None;
     }
-    let l11 = p1.sqrt();
-    let (l21, l31) = (m[(1, 0)] / l11, m[(2, 0)] / l11);
-    let p2 = m[(1, 1)] - l21 * l21;
-    if !(p2 > zero) {
+    let r1 = d1.recip();
+    let (e21, e31) = (m[(1, 0)], m[(2, 0)]); // lᵢ₁ d₁
+    let (l21, l31) = (e21 * r1, e31 * r1);
+    let d2 = m[(1, 1)] - l21 * e21;
+    if !(d2 > zero) {
         return None;
     }
-    let l22 = p2.sqrt();
-    let l32 = (m[(2, 1)] - l31 * l21) / l22;
-    let p3 = m[(2, 2)] - l31 * l31 - l32 * l32;
-    if !(p3 > zero) {
+    let r2 = d2.recip();
+    let e32 = m[(2, 1)] - l31 * e21; // l₃₂ d₂
+    let l32 = e32 * r2;
+    let d3 = m[(2, 2)] - l31 * e31 - l32 * e32;
+    if !(d3 > zero) {
         return None;
     }
-    let l33 = p3.sqrt();
-    let y1 = b[0] / l11;
-    let y2 = (b[1] - l21 * y1) / l22;
-    let y3 = (b[2] - l31 * y1 - l32 * y2) / l33;
-    let x3 = y3 / l33;
-    let x2 = (y2 - l32 * x3) / l22;
-    let x1 = (y1 - l21 * x2 - l31 * x3) / l11;
+    let r3 = d3.recip();
+    let y2 = b[1] - l21 * b[0];
+    let y3 = b[2] - l31 * b[0] - l32 * y2;
+    let x3 = y3 * r3;
+    let x2 = y2 * r2 - l32 * x3;
+    let x1 = b[0] * r1 - l21 * x2 - l31 * x3;
     Some(Vector3::new(x1, x2, x3))
 }
 
