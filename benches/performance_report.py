@@ -150,18 +150,25 @@ def shipped(repeats: int, cases: list[tuple[str, str, dict[str, Any]]]) -> list[
     return out
 
 
-def _mc_rates(kw: dict[str, Any], samples: int) -> tuple[dict[int, float], float]:
-    """Samples per second of the embedded batch with 1 and 2 workers, and the mean core run time of a sample."""
+def _mc_rates(kw: dict[str, Any], samples: int) -> tuple[dict[int, float], float, dict[int, float], dict[int, float]]:
+    """Samples per second of the embedded batch with 1 and 2 workers, the mean core run time of a sample
+    (1 worker), and for each worker count the mean core run time of a sample and the utilization: the
+    samples' summed core run time over ``workers`` × the call's wall time (1 when every worker runs a
+    sample all the call long). The efficiency splits exactly as 2 u₂ / u₁ × r₁ / r₂."""
     import cohydra
 
-    rates, run_s = {}, 0.0
+    rates, run_s, util = {}, 0.0, {}
+    mean: dict[int, float] = {}
     for workers in (1, 2):
         start = time.perf_counter()
         st = cohydra.montecarlo("R13", workers=workers, samples=samples, **kw)
-        rates[workers] = samples / (time.perf_counter() - start)
+        wall = time.perf_counter() - start
+        rates[workers] = samples / wall
+        mean[workers] = float(st.table["wall_time"].mean())
+        util[workers] = float(st.table["wall_time"].sum()) / (workers * wall)
         if workers == 1:
-            run_s = float(st.table["wall_time"].mean())
-    return rates, run_s
+            run_s = mean[1]
+    return rates, run_s, mean, util
 
 
 def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
@@ -176,10 +183,10 @@ def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
     base = {"seed": 3, "progress": False, "vary": vary}
     cohydra.montecarlo("R13", samples=4, duration=0.3, **base)  # warm
     out: dict[str, Any] = {}
-    full = max(8, samples // 2)
+    full = max(8, samples // 2)  # whole runs: half as many
     for label, duration, n in (("short", 0.3, samples), ("full", None, full)):
         kw = {**base, **({"duration": duration} if duration else {})}
-        rates, run_s = _mc_rates(kw, n)
+        rates, run_s, mean, util = _mc_rates(kw, n)
         sc = cohydra.Scenario.load("R13")
         spec = build_spec(sc.with_changes({"simulation.duration": duration}) if duration else sc, vary, None, 3, n,
                           None)
@@ -190,7 +197,8 @@ def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
         prep = (time.perf_counter() - start) / n
         out[label] = {"duration": duration or float(sc.simulation["duration"]), "samples": n, "rate_1": rates[1],
                       "rate_2": rates[2], "efficiency": rates[2] / rates[1], "prep_s": prep, "run_s": run_s,
-                      "prep_share": prep / run_s, "templated": spec.job_template() is not None}
+                      "prep_share": prep / run_s, "templated": spec.job_template() is not None,
+                      "run_s_2": mean[2], "util_1": util[1], "util_2": util[2]}
     if dask:
         from distributed import Client, LocalCluster
 
@@ -199,8 +207,11 @@ def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
                     Client(cl) as client:
                 cohydra.montecarlo("R13", client=client, samples=2 * n, duration=0.3, **base)  # workers import
                 start = time.perf_counter()
-                cohydra.montecarlo("R13", client=client, samples=full, **base)
-                out[f"dask_{n}"] = full / (time.perf_counter() - start)
+                st = cohydra.montecarlo("R13", client=client, samples=full, **base)
+                wall = time.perf_counter() - start
+                out[f"dask_{n}"] = full / wall
+                out[f"dask_run_s_{n}"] = float(st.table["wall_time"].mean())
+                out[f"dask_util_{n}"] = float(st.table["wall_time"].sum()) / (n * wall)
         out["dask_efficiency"] = out["dask_2"] / out["dask_1"]
     out["machine"] = machine_scaling()
     return out
@@ -215,6 +226,24 @@ def criterion(cwd: Path, pattern: str) -> dict[str, float]:
     proc = subprocess.run(["cargo", "bench", "--bench", "plant", "--", pattern], cwd=cwd, capture_output=True,
                           text=True, check=True)
     return {m["name"].strip(): float(m["mid"]) * _UNIT[m["umid"]] for m in _CRIT.finditer(proc.stdout)}
+
+
+#: The two criterion benchmarks compared with the baseline.
+PAIR = "derivative/2 robots/lugre$|controller/7 DSC update$"
+
+
+def criterion_pair(base_src: Path, rounds: int, now: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+    """The :data:`PAIR` benchmarks of the baseline checkout and of this one, alternating for ``rounds``
+    rounds (``now`` is a first round of this one), each the fastest of its rounds: on a machine whose
+    speed drifts over minutes, two figures taken minutes apart compare the drift, not the code."""
+    best_now, best_base = dict(now), {}
+    for r in range(rounds):
+        for name, t in criterion(base_src, PAIR).items():
+            best_base[name] = min(t, best_base.get(name, math.inf))
+        if r + 1 < rounds:
+            for name, t in criterion(ROOT, PAIR).items():
+                best_now[name] = min(t, best_now.get(name, math.inf))
+    return best_base, best_now
 
 
 def baseline_python(rev: str) -> Path:
@@ -241,7 +270,6 @@ def run_baseline(rev: str, repeats: int, cases: list[tuple[str, str, dict[str, A
     proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, check=True, cwd="/")
     base = ROOT / "target" / "perf-baseline" / rev
     return {"shipped": json.loads(proc.stdout.strip().splitlines()[-1]),
-            "criterion": criterion(base / "src", "derivative/2 robots/lugre$|controller/7 DSC update$"),
             "instructions": instructions(base / "src", base / "target")}
 
 
@@ -354,6 +382,15 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
                  f"{1e6 * m['prep_s']:.0f} µs | {100 * m['prep_share']:.2f} % of {1e3 * m['run_s']:.1f} ms |")
     how = "the study's job template" if mc["short"]["templated"] else "the scenario of each sample"
     L += ["", f"A sample is prepared through {how} (its parameters drawn, its four JSON documents written)."]
+    L += ["", "Where a 2-worker efficiency below 2x goes: it is exactly 2 u₂ / u₁ × r₁ / r₂, with r the mean core "
+          "run time of a sample (two runs side by side slow each other: the machine's own contention) and u the "
+          "utilization, the samples' summed run time over workers × the call's wall time (what the call spends "
+          "outside the runs: preparation, the last sample alone, building the table).", "",
+          "| runs | r₂ / r₁ (contention) | u₁ | u₂ | 2 u₂ / u₁ (utilization) |", "|---|---|---|---|---|"]
+    for label in ("short", "full"):
+        m = mc[label]
+        L.append(f"| {m['duration']:g} s | {m['run_s_2'] / m['run_s']:.3f} | {m['util_1']:.3f} | {m['util_2']:.3f} | "
+                 f"{2 * m['util_2'] / m['util_1']:.3f}x |")
     if mc.get("machine"):
         m = mc["machine"]
         L += ["", f"The machine's own ceiling: one whole R15 sampled run in pure Rust (`profile_rhs r15`, no cohydra "
@@ -362,7 +399,11 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
               "measured here can exceed that."]
     if "dask_efficiency" in mc:
         L += ["", f"The whole runs on a Dask `LocalCluster` (worker processes, one thread each): {mc['dask_1']:.1f} "
-              f"samples/s on one worker, {mc['dask_2']:.1f} on two: {mc['dask_efficiency']:.2f}x."]
+              f"samples/s on one worker, {mc['dask_2']:.1f} on two: {mc['dask_efficiency']:.2f}x. Split as above: "
+              f"contention r₂ / r₁ = {mc['dask_run_s_2'] / mc['dask_run_s_1']:.3f}, utilization u₁ = "
+              f"{mc['dask_util_1']:.3f}, u₂ = {mc['dask_util_2']:.3f} (2 u₂ / u₁ = "
+              f"{2 * mc['dask_util_2'] / mc['dask_util_1']:.3f}x): on two cores the scheduler and the client share "
+              "them with the two worker processes."]
     L += [""]
     L += ["## Work-precision diagrams", "",
           f"![work precision]({figdir}/work_precision.png)", "",
@@ -389,7 +430,8 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         L += ["", f"One pass (the measurement and ẋ share the robot terms and M's factorization) takes "
               f"{one * 1e6:.2f} µs against {two * 1e6:.2f} µs measured-then-derived: {two / one:.2f}x."]
     if base:
-        L += ["", "Criterion, this run, now against the baseline:", "", "| benchmark | baseline (µs) | now (µs) | speed-up |", "|---|---|---|---|"]
+        L += ["", "Criterion, this run, now against the baseline (the two checkouts' benchmarks alternating, "
+              "each the fastest of its rounds' medians):", "", "| benchmark | baseline (µs) | now (µs) | speed-up |", "|---|---|---|---|"]
         for name, t0 in base["criterion"].items():
             t1 = crit_now.get(name)
             if t1:
@@ -413,7 +455,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "docs")
     ap.add_argument("--baseline", default=None, help="a git revision to measure in the same run")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--samples", type=int, default=64, help="Monte-Carlo samples per worker count")
+    ap.add_argument("--samples", type=int, default=256,
+                    help="Monte-Carlo samples per worker count of the 0.3 s runs (the whole runs: half as many)")
     ap.add_argument("--quick", action="store_true", help="fewer tolerances (a smoke run)")
     args = ap.parse_args()
     log = lambda s: print(s, flush=True)  # noqa: E731
@@ -424,11 +467,13 @@ def main() -> None:
     mc = montecarlo_efficiency(args.samples)
     log(json.dumps(mc))
     split = criterion(ROOT, "rhs split")
-    crit_now = criterion(ROOT, "derivative/2 robots/lugre$|controller/7 DSC update$")
+    crit_now = criterion(ROOT, PAIR)
     instr = instructions(ROOT)
     base = run_baseline(args.baseline, args.repeats, compared_cases()) if args.baseline else None
     if base:
         base["now"] = same
+        base["criterion"], crit_now = criterion_pair(ROOT / "target" / "perf-baseline" / args.baseline / "src",
+                                                     args.repeats, crit_now)
     figdir = args.out / "figures" / "performance"
     figure(wp, figdir / "work_precision.png")
     text = markdown(wp, ship, mc, split, base, args.baseline, crit_now, instr, "figures/performance")
