@@ -11,13 +11,15 @@ in the text is computed here, in this run (the machines are noisy: read ratios w
   is the largest position error ‖(x, y) − (x, y)_ref‖ over the recorded samples; the accuracy
   criterion of the scenarios is that the metrics ``max_position_error_mm`` and the final position
   error both lie within 1 % of the reference's. The wall time is the whole ``cohydra.run`` call
-  (best of ``--repeats``).
+  (best of ``--repeats`` rounds, each of which runs every setting of the case once, so that the
+  machine's speed drifting over a minute does not pick the fastest method).
 * **Throughput**: the shipped scenarios as a ratio to real time, Python's share of a sampled run,
   and the Monte-Carlo parallel efficiency (2 workers / 1 worker, the embedded batch).
 * **Where the time goes**: the criterion group ``rhs split`` of ``cargo bench --bench plant``.
 * **Baseline** (``--baseline REV``): the same throughput runs with the package built from REV in a
   virtual environment of its own under ``target/perf-baseline`` (built once, reused), and its
-  criterion figures of the plant derivative and the DSC update, in this same run.
+  criterion figures of the plant derivative and the DSC update, in this same run, the two checkouts
+  alternating round by round (each figure the fastest of its rounds).
 """
 
 from __future__ import annotations
@@ -97,8 +99,17 @@ def work_precision(quick: bool, repeats: int, log: Any) -> list[dict[str, Any]]:
             raise RuntimeError(f"{label}: the reference stopped: {rm['stopped']}")
         ref_max, ref_final = rm["error"]["max_position_error_mm"], _final_mm(rm)
         log(f"{label}: reference {ref_wall:.2f} s, {ref.stats['steps_accepted']} steps")
-        for method, setting, ch in methods("sampled" in label, quick):
-            res, wall = _best_run(base.with_changes(ch), repeats if method != "rodas4" else 1)
+        settings = methods("sampled" in label, quick)
+        best: dict[int, tuple[Any, float]] = {}
+        for r in range(repeats):  # every setting once a round: the machine's drift spreads over all of them
+            for k, (method, _, ch) in enumerate(settings):
+                if r and method == "rodas4":
+                    continue  # one run: each step costs an exact Jacobian
+                res, wall = _best_run(base.with_changes(ch), 1)
+                if k not in best or wall < best[k][1]:
+                    best[k] = (res, wall)
+        for k, (method, setting, ch) in enumerate(settings):
+            res, wall = best[k]
             m = res.metrics
             # a run that stopped early has fewer samples: its error is over the samples it has
             n = min(len(res), len(ref))
@@ -150,43 +161,66 @@ def shipped(repeats: int, cases: list[tuple[str, str, dict[str, Any]]]) -> list[
     return out
 
 
-def _mc_rates(kw: dict[str, Any], samples: int) -> tuple[dict[int, float], float, dict[int, float], dict[int, float]]:
-    """Samples per second of the embedded batch with 1 and 2 workers, the mean core run time of a sample
-    (1 worker), and for each worker count the mean core run time of a sample and the utilization: the
-    samples' summed core run time over ``workers`` × the call's wall time (1 when every worker runs a
-    sample all the call long). The efficiency splits exactly as 2 u₂ / u₁ × r₁ / r₂."""
-    import cohydra
-
-    rates, run_s, util = {}, 0.0, {}
-    mean: dict[int, float] = {}
-    for workers in (1, 2):
-        start = time.perf_counter()
-        st = cohydra.montecarlo("R13", workers=workers, samples=samples, **kw)
-        wall = time.perf_counter() - start
-        rates[workers] = samples / wall
-        mean[workers] = float(st.table["wall_time"].mean())
-        util[workers] = float(st.table["wall_time"].sum()) / (workers * wall)
-        if workers == 1:
-            run_s = mean[1]
-    return rates, run_s, mean, util
+def _study_stats(study: Any, workers: int, wall: float) -> dict[str, float]:
+    """Samples per second of one study's call, the mean core run time of a sample, and the utilization:
+    the samples' summed core run time over ``workers`` × the call's wall time (1 when every worker runs
+    a sample all the call long). A 2-worker efficiency splits exactly as 2 u₂ / u₁ × r₁ / r₂."""
+    t = study.table["wall_time"]
+    return {"rate": len(t) / wall, "run_s": float(t.mean()), "util": float(t.sum()) / (workers * wall)}
 
 
-def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
+def _alternating(calls: dict[int, Any], rounds: int) -> dict[int, dict[str, float]]:
+    """Each ``calls[workers]()`` (a study, timed) in turn for ``rounds`` rounds, the fastest round of each
+    kept: the machine's speed drifts over seconds, and one study after the other would compare the drift."""
+    best: dict[int, dict[str, float]] = {}
+    for _ in range(rounds):
+        for workers, call in calls.items():
+            start = time.perf_counter()
+            st = call()
+            stats = _study_stats(st, workers, time.perf_counter() - start)
+            if stats["rate"] > best.get(workers, {"rate": 0.0})["rate"]:
+                best[workers] = stats
+    return best
+
+
+def _dask_cpu(call: Any) -> dict[str, float]:
+    """CPU seconds used during one study ``call()`` by this process (the client and the LocalCluster's
+    scheduler) and by its child processes (the workers and their nannies), with the study's wall time
+    and its samples' summed run time: on two cores, what this process uses the two workers cannot."""
+    import psutil
+
+    me = psutil.Process()
+    procs = [me, *me.children(recursive=True)]
+
+    def cpu() -> list[float]:
+        return [sum(p.cpu_times()[:2]) for p in procs]
+
+    before, start = cpu(), time.perf_counter()
+    st = call()
+    wall, after = time.perf_counter() - start, cpu()
+    used = [a - b for a, b in zip(after, before)]
+    return {"wall_s": wall, "client_cpu_s": used[0], "workers_cpu_s": sum(used[1:]),
+            "runs_s": float(st.table["wall_time"].sum())}
+
+
+def montecarlo_efficiency(samples: int, rounds: int = 3, dask: bool = True) -> dict[str, Any]:
     """R13 with the payload varied, for 0.3 s (``samples`` samples) and for its whole 6 s (half as
     many): samples per second on the embedded batch with 1 and 2 workers, the Python preparation of one
     sample (its parameters and batch job, as the batch prepares it) against the core's mean run time, and
-    for the whole runs a Dask ``LocalCluster`` of 1 and 2 worker processes (one thread each)."""
+    for the whole runs a Dask ``LocalCluster`` of 1 and 2 worker processes (one thread each); 1 and 2
+    workers alternate for ``rounds`` rounds and the fastest of each is kept."""
     import cohydra
     from cohydra.montecarlo.spec import build_spec
 
     vary = {"plant.object.mass": "±20%"}
     base = {"seed": 3, "progress": False, "vary": vary}
     cohydra.montecarlo("R13", samples=4, duration=0.3, **base)  # warm
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {"rounds": rounds}
     full = max(8, samples // 2)  # whole runs: half as many
     for label, duration, n in (("short", 0.3, samples), ("full", None, full)):
         kw = {**base, **({"duration": duration} if duration else {})}
-        rates, run_s, mean, util = _mc_rates(kw, n)
+        best = _alternating({w: (lambda w=w: cohydra.montecarlo("R13", workers=w, samples=n, **kw)) for w in (1, 2)},
+                            rounds)
         sc = cohydra.Scenario.load("R13")
         spec = build_spec(sc.with_changes({"simulation.duration": duration}) if duration else sc, vary, None, 3, n,
                           None)
@@ -195,23 +229,27 @@ def montecarlo_efficiency(samples: int, dask: bool = True) -> dict[str, Any]:
         for i in range(n):
             spec.sample_job(i, spec.params(i))
         prep = (time.perf_counter() - start) / n
-        out[label] = {"duration": duration or float(sc.simulation["duration"]), "samples": n, "rate_1": rates[1],
-                      "rate_2": rates[2], "efficiency": rates[2] / rates[1], "prep_s": prep, "run_s": run_s,
-                      "prep_share": prep / run_s, "templated": spec.job_template() is not None,
-                      "run_s_2": mean[2], "util_1": util[1], "util_2": util[2]}
+        out[label] = {"duration": duration or float(sc.simulation["duration"]), "samples": n,
+                      "rate_1": best[1]["rate"], "rate_2": best[2]["rate"], "efficiency": best[2]["rate"] / best[1]["rate"],
+                      "prep_s": prep, "run_s": best[1]["run_s"], "prep_share": prep / best[1]["run_s"],
+                      "templated": spec.job_template() is not None,
+                      "run_s_2": best[2]["run_s"], "util_1": best[1]["util"], "util_2": best[2]["util"]}
     if dask:
         from distributed import Client, LocalCluster
 
-        for n in (1, 2):
-            with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
-                    Client(cl) as client:
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as c1, \
+                Client(c1) as one, \
+                LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c2, \
+                Client(c2) as two:
+            clients = {1: one, 2: two}
+            for n, client in clients.items():
                 cohydra.montecarlo("R13", client=client, samples=2 * n, duration=0.3, **base)  # workers import
-                start = time.perf_counter()
-                st = cohydra.montecarlo("R13", client=client, samples=full, **base)
-                wall = time.perf_counter() - start
-                out[f"dask_{n}"] = full / wall
-                out[f"dask_run_s_{n}"] = float(st.table["wall_time"].mean())
-                out[f"dask_util_{n}"] = float(st.table["wall_time"].sum()) / (n * wall)
+            best = _alternating({n: (lambda c=c: cohydra.montecarlo("R13", client=c, samples=full, **base))
+                                 for n, c in clients.items()}, rounds)
+            out["dask_cpu"] = _dask_cpu(lambda: cohydra.montecarlo("R13", client=two, samples=full, **base))
+        for n in (1, 2):
+            out[f"dask_{n}"], out[f"dask_run_s_{n}"], out[f"dask_util_{n}"] = (best[n]["rate"], best[n]["run_s"],
+                                                                              best[n]["util"])
         out["dask_efficiency"] = out["dask_2"] / out["dask_1"]
     out["machine"] = machine_scaling()
     return out
@@ -263,14 +301,24 @@ def baseline_python(rev: str) -> Path:
 
 def run_baseline(rev: str, repeats: int, cases: list[tuple[str, str, dict[str, Any]]]) -> dict[str, Any]:
     """The throughput runs of :func:`shipped` (the same cases and settings) with the baseline's package
-    (a subprocess in its venv)."""
+    (a subprocess in its venv) and with this one, alternating for ``repeats`` rounds, the fastest call of
+    each case kept (``shipped`` and ``now``): minutes apart, the two would compare the machine's drift."""
     py = baseline_python(rev)
     code = (f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import performance_report as p; "
-            f"print(json.dumps(p.shipped({repeats}, json.loads({json.dumps(json.dumps(cases))}))))")
-    proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, check=True, cwd="/")
+            f"print(json.dumps(p.shipped(1, json.loads({json.dumps(json.dumps(cases))}))))")
+    best: dict[str, list[dict[str, Any]]] = {"shipped": [], "now": []}
+
+    def keep(which: str, rows: list[dict[str, Any]]) -> None:
+        if not best[which]:
+            best[which] = rows
+        best[which] = [r if r["wall_s"] < b["wall_s"] else b for r, b in zip(rows, best[which])]
+
+    for _ in range(repeats):
+        proc = subprocess.run([str(py), "-c", code], capture_output=True, text=True, check=True, cwd="/")
+        keep("shipped", json.loads(proc.stdout.strip().splitlines()[-1]))
+        keep("now", shipped(1, cases))
     base = ROOT / "target" / "perf-baseline" / rev
-    return {"shipped": json.loads(proc.stdout.strip().splitlines()[-1]),
-            "instructions": instructions(base / "src", base / "target")}
+    return {**best, "instructions": instructions(base / "src", base / "target")}
 
 
 #: What `crates/core/examples/profile_rhs.rs` repeats, and how often under callgrind.
@@ -373,7 +421,8 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         for b, r in zip(base["shipped"], base["now"]):
             L.append(f"| {b['case']} | {r['integrator']} | {b['wall_s']:.3f} | {r['wall_s']:.3f} | "
                      f"{b['wall_s'] / r['wall_s']:.2f}x |")
-    L += ["", "Monte-Carlo, R13 with the payload varied (`cohydra.montecarlo`, whole calls):", "",
+    L += ["", f"Monte-Carlo, R13 with the payload varied (`cohydra.montecarlo`, whole calls; 1 and 2 workers "
+          f"alternating, the fastest of {mc['rounds']} rounds each):", "",
           "| runs | samples | 1 worker (samples/s) | 2 workers | 2-worker efficiency | Python preparation a sample | "
           "share of a sample's run |", "|---|---|---|---|---|---|---|"]
     for label in ("short", "full"):
@@ -404,6 +453,13 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
               f"{mc['dask_util_1']:.3f}, u₂ = {mc['dask_util_2']:.3f} (2 u₂ / u₁ = "
               f"{2 * mc['dask_util_2'] / mc['dask_util_1']:.3f}x): on two cores the scheduler and the client share "
               "them with the two worker processes."]
+        if "dask_cpu" in mc:
+            d = mc["dask_cpu"]
+            L += ["", f"CPU time during one more 2-worker study ({d['wall_s']:.2f} s, so {2 * d['wall_s']:.2f} s of "
+                  f"the two cores): the client process (client and scheduler) used {d['client_cpu_s']:.2f} s, the "
+                  f"worker processes {d['workers_cpu_s']:.2f} s, of which the runs themselves "
+                  f"{d['runs_s']:.2f} s; the cores were idle for "
+                  f"{max(0.0, 2 * d['wall_s'] - d['client_cpu_s'] - d['workers_cpu_s']):.2f} s."]
     L += [""]
     L += ["## Work-precision diagrams", "",
           f"![work precision]({figdir}/work_precision.png)", "",
@@ -462,16 +518,14 @@ def main() -> None:
     log = lambda s: print(s, flush=True)  # noqa: E731
     wp = work_precision(args.quick, args.repeats, log)
     ship = shipped(args.repeats, list(SHIPPED))
-    same = shipped(args.repeats, compared_cases()) if args.baseline else None
     log(json.dumps(ship, indent=1))
-    mc = montecarlo_efficiency(args.samples)
+    mc = montecarlo_efficiency(args.samples, args.repeats)
     log(json.dumps(mc))
     split = criterion(ROOT, "rhs split")
     crit_now = criterion(ROOT, PAIR)
     instr = instructions(ROOT)
     base = run_baseline(args.baseline, args.repeats, compared_cases()) if args.baseline else None
     if base:
-        base["now"] = same
         base["criterion"], crit_now = criterion_pair(ROOT / "target" / "perf-baseline" / args.baseline / "src",
                                                      args.repeats, crit_now)
     figdir = args.out / "figures" / "performance"
