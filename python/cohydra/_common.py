@@ -2,17 +2,23 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
-__all__ = ["EqualByData", "by_name", "fmt", "json_safe", "progress_callback"]
+__all__ = ["EqualByData", "by_name", "fmt", "json_safe", "progress_callback", "tree_copy"]
 
 
 def json_safe(value: Any) -> Any:
     """Convert NumPy values to plain Python and non-finite floats to ``None``."""
+    kind = type(value)  # the plain leaves first: a run's metrics are thousands of them
+    if kind is float:
+        return value if math.isfinite(value) else None
+    if kind is str or kind is int or value is None:
+        return value
     if isinstance(value, Mapping):
         return {str(k): json_safe(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
@@ -27,6 +33,23 @@ def json_safe(value: Any) -> Any:
         out = float(value)
         return out if math.isfinite(out) else None
     return value
+
+
+_T = TypeVar("_T")
+
+
+def tree_copy(value: _T) -> _T:
+    """A deep copy of validated configuration data: dicts and lists are copied, strings, numbers, bools
+    and None shared (they are immutable), anything else through :func:`copy.deepcopy`. The same result
+    as ``copy.deepcopy`` on such trees, several times faster (no memo: the trees have no shared nodes)."""
+    kind = type(value)
+    if kind is dict:
+        return cast(_T, {k: tree_copy(v) for k, v in cast(dict[Any, Any], value).items()})
+    if kind is list:
+        return cast(_T, [tree_copy(v) for v in cast(list[Any], value)])
+    if kind is float or kind is int or kind is str or kind is bool or value is None:
+        return value
+    return copy.deepcopy(value)
 
 
 def by_name(names: tuple[str, ...], values: Any) -> dict[str, float]:

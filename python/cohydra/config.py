@@ -15,7 +15,6 @@ so they are caught here, with the same kind of path.
 
 from __future__ import annotations
 
-import copy
 import functools
 import json
 import math
@@ -28,7 +27,7 @@ from pathlib import Path
 from typing import Any, Union
 
 from . import _toml
-from ._common import EqualByData
+from ._common import EqualByData, tree_copy
 from ._native import pure
 from .errors import ConfigError, StateError
 
@@ -208,7 +207,7 @@ def _read_toml(text: str, label: str) -> dict[str, Any]:
     """Parse TOML text (each distinct text once; a fresh copy each call); a syntax error becomes a
     ConfigError naming ``label``."""
     try:
-        return copy.deepcopy(_parse_toml(text))
+        return tree_copy(_parse_toml(text))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"TOML syntax error in {label}: {exc}") from None
 
@@ -283,7 +282,7 @@ class _Dotted(EqualByData):
                 node = node[tok]
             except (KeyError, IndexError, TypeError):
                 raise KeyError(key) from None
-        return copy.deepcopy(node)
+        return tree_copy(node)
 
     def _peek(self, key: str) -> Any:
         """The value at a top-level key, not copied: for the package's own read-only use (the metrics
@@ -304,7 +303,7 @@ class _Dotted(EqualByData):
 
     def to_dict(self) -> dict[str, Any]:
         """A deep copy of the normalized configuration."""
-        return copy.deepcopy(self._data)
+        return tree_copy(self._data)
 
     def to_json(self) -> str:
         """The normalized configuration as JSON (what the Rust core reads)."""
@@ -346,7 +345,7 @@ class Config(_Dotted):
     @property
     def data(self) -> dict[str, Any]:
         """The normalized configuration as nested dicts and lists (a copy)."""
-        return copy.deepcopy(self._data)
+        return tree_copy(self._data)
 
     @property
     def source(self) -> str | None:
@@ -388,7 +387,7 @@ class Config(_Dotted):
         ConfigError
             For a malformed or unreachable path, or if the result is invalid.
         """
-        data = copy.deepcopy(self._data)
+        data = tree_copy(self._data)
         for path, value in changes.items():
             set_path(data, path, value)
         return Config._from_normalized(_validate(data), self._source)

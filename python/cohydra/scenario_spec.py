@@ -6,7 +6,6 @@ this module holds what a result needs to know about its scenario, without the ru
 
 from __future__ import annotations
 
-import copy
 import functools
 import json
 import os
@@ -20,7 +19,7 @@ import numpy as np
 
 from . import _scenario_schema as schema
 from . import _toml
-from ._common import EqualByData
+from ._common import EqualByData, tree_copy
 from ._native import pure
 from .config import Config, _read_toml, available_configs, load_config, set_path
 from .errors import ConfigError
@@ -134,7 +133,7 @@ def _core_tables(top: Mapping[str, Any], plant: Mapping[str, Any], nominal: Any,
 def _table(key: str, doc: str) -> Any:
     """A read-only property: a copy of the table ``key`` of the validated document."""
     def get(self: Scenario) -> dict[str, Any]:
-        out: dict[str, Any] = copy.deepcopy(self._data[key])
+        out: dict[str, Any] = tree_copy(self._data[key])
         return out
 
     get.__doc__ = doc
@@ -258,7 +257,7 @@ class Scenario(EqualByData):
     @property
     def rig(self) -> dict[str, Any] | None:
         """The validated ``[rig]`` table (sensors, network_delay) of a rig scenario, else ``None``."""
-        return copy.deepcopy(self._data["rig"]) if "rig" in self._data else None
+        return tree_copy(self._data["rig"]) if "rig" in self._data else None
 
     @property
     def plant_config(self) -> Any:
@@ -273,7 +272,7 @@ class Scenario(EqualByData):
 
     def to_dict(self) -> dict[str, Any]:
         """The validated scenario as nested dicts (defaults filled in); ``Scenario(d)`` rebuilds it."""
-        return copy.deepcopy(self._data)
+        return tree_copy(self._data)
 
     def with_changes(self, changes: Mapping[str, Any]) -> Scenario:
         """A new validated Scenario with dotted paths changed.
@@ -284,7 +283,7 @@ class Scenario(EqualByData):
         """
         data = self.to_dict()
         for path, value in changes.items():
-            _set_path(data, path, copy.deepcopy(value))
+            _set_path(data, path, tree_copy(value))
         return Scenario(data, source=self._source, base_dir=self._base_dir)
 
     def with_overrides(self, changes: Mapping[str, Any], overrides: Mapping[str, Any]) -> Scenario:
@@ -334,7 +333,7 @@ class Scenario(EqualByData):
     def controller_spec(self) -> dict[str, Any]:
         """The controller JSON document for ``_core.simulate`` (the core's, from the validation: the table
         with its reference as ``targets``, ``target`` or ``reference``), with the resolved nominal plant."""
-        spec = copy.deepcopy(self._document)
+        spec = tree_copy(self._document)
         if self._nominal is not None:
             spec["nominal"] = self._nominal.to_dict()
         return spec
