@@ -260,7 +260,8 @@ def test_cancel_token_after_n_samples_keeps_the_finished_rows(r5):
 def test_refused_samples_count_toward_the_trigger_once():
     # samples 0-3 are refused while Python prepares them (k_d < 0), 4.. run; on one thread the trigger
     # after 6 finished samples leaves exactly 6 rows: the 4 refused and 2 run. (When the refused rows
-    # were counted apart from the batch's own count, the batch ran on to its 6th *run* sample: 10 rows.)
+    # were counted apart from the batch's own count, the batch could run on to its 6th *run* sample:
+    # up to 10 rows.)
     token = cohydra.CancelToken(after_samples=6)
     with pytest.warns(UserWarning, match="montecarlo interrupted"):
         study = cohydra.montecarlo("R5", samples=24, cases={"controller.k_d": [-700.0] * 4 + [700.0] * 20},
