@@ -203,12 +203,14 @@ def _dask_cpu(call: Any) -> dict[str, float]:
             "runs_s": float(st.table["wall_time"].sum())}
 
 
-def montecarlo_efficiency(samples: int, rounds: int = 3, dask: bool = True) -> dict[str, Any]:
+def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool = True) -> dict[str, Any]:
     """R13 with the payload varied, for 0.3 s (``samples`` samples) and for its whole 6 s (half as
-    many): samples per second on the embedded batch with 1 and 2 workers, the Python preparation of one
-    sample (its parameters and batch job, as the batch prepares it) against the core's mean run time, and
-    for the whole runs a Dask ``LocalCluster`` of 1 and 2 worker processes (one thread each); 1 and 2
-    workers alternate for ``rounds`` rounds and the fastest of each is kept."""
+    many, and a study of ``study`` samples): samples per second on the embedded batch with 1 and 2
+    workers, the Python preparation of one sample (its parameters and batch job, as the batch prepares
+    it) against the core's mean run time, and for the study of whole runs a Dask ``LocalCluster`` of 1
+    and 2 worker processes (one thread each); 1 and 2 workers alternate for ``rounds`` rounds and the
+    fastest of each is kept. The rows differ in what a call's fixed cost (the study's set-up before the
+    first sample, its table after the last, the last sample running alone) weighs against its runs."""
     import cohydra
     from cohydra.montecarlo.spec import build_spec
 
@@ -217,7 +219,7 @@ def montecarlo_efficiency(samples: int, rounds: int = 3, dask: bool = True) -> d
     cohydra.montecarlo("R13", samples=4, duration=0.3, **base)  # warm
     out: dict[str, Any] = {"rounds": rounds}
     full = max(8, samples // 2)  # whole runs: half as many
-    for label, duration, n in (("short", 0.3, samples), ("full", None, full)):
+    for label, duration, n in (("short", 0.3, samples), ("full", None, full), ("study", None, study)):
         kw = {**base, **({"duration": duration} if duration else {})}
         best = _alternating({w: (lambda w=w: cohydra.montecarlo("R13", workers=w, samples=n, **kw)) for w in (1, 2)},
                             rounds)
@@ -244,9 +246,9 @@ def montecarlo_efficiency(samples: int, rounds: int = 3, dask: bool = True) -> d
             clients = {1: one, 2: two}
             for n, client in clients.items():
                 cohydra.montecarlo("R13", client=client, samples=2 * n, duration=0.3, **base)  # workers import
-            best = _alternating({n: (lambda c=c: cohydra.montecarlo("R13", client=c, samples=full, **base))
+            best = _alternating({n: (lambda c=c: cohydra.montecarlo("R13", client=c, samples=study, **base))
                                  for n, c in clients.items()}, rounds)
-            out["dask_cpu"] = _dask_cpu(lambda: cohydra.montecarlo("R13", client=two, samples=full, **base))
+            out["dask_cpu"] = _dask_cpu(lambda: cohydra.montecarlo("R13", client=two, samples=study, **base))
         for n in (1, 2):
             out[f"dask_{n}"], out[f"dask_run_s_{n}"], out[f"dask_util_{n}"] = (best[n]["rate"], best[n]["run_s"],
                                                                               best[n]["util"])
@@ -425,7 +427,7 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
           f"alternating, the fastest of {mc['rounds']} rounds each):", "",
           "| runs | samples | 1 worker (samples/s) | 2 workers | 2-worker efficiency | Python preparation a sample | "
           "share of a sample's run |", "|---|---|---|---|---|---|---|"]
-    for label in ("short", "full"):
+    for label in ("short", "full", "study"):
         m = mc[label]
         L.append(f"| {m['duration']:g} s | {m['samples']} | {m['rate_1']:.1f} | {m['rate_2']:.1f} | {m['efficiency']:.2f}x | "
                  f"{1e6 * m['prep_s']:.0f} µs | {100 * m['prep_share']:.2f} % of {1e3 * m['run_s']:.1f} ms |")
@@ -435,10 +437,10 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
           "run time of a sample (two runs side by side slow each other: the machine's own contention) and u the "
           "utilization, the samples' summed run time over workers × the call's wall time (what the call spends "
           "outside the runs: preparation, the last sample alone, building the table).", "",
-          "| runs | r₂ / r₁ (contention) | u₁ | u₂ | 2 u₂ / u₁ (utilization) |", "|---|---|---|---|---|"]
-    for label in ("short", "full"):
+          "| runs | samples | r₂ / r₁ (contention) | u₁ | u₂ | 2 u₂ / u₁ (utilization) |", "|---|---|---|---|---|---|"]
+    for label in ("short", "full", "study"):
         m = mc[label]
-        L.append(f"| {m['duration']:g} s | {m['run_s_2'] / m['run_s']:.3f} | {m['util_1']:.3f} | {m['util_2']:.3f} | "
+        L.append(f"| {m['duration']:g} s | {m['samples']} | {m['run_s_2'] / m['run_s']:.3f} | {m['util_1']:.3f} | {m['util_2']:.3f} | "
                  f"{2 * m['util_2'] / m['util_1']:.3f}x |")
     if mc.get("machine"):
         m = mc["machine"]
@@ -447,7 +449,8 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
               f"(best of 3), so two independent processes reach {m['ceiling']:.2f}x: no 2-worker efficiency "
               "measured here can exceed that."]
     if "dask_efficiency" in mc:
-        L += ["", f"The whole runs on a Dask `LocalCluster` (worker processes, one thread each): {mc['dask_1']:.1f} "
+        L += ["", f"The study of {mc['study']['samples']} whole runs on a Dask `LocalCluster` (worker processes, "
+              f"one thread each): {mc['dask_1']:.1f} "
               f"samples/s on one worker, {mc['dask_2']:.1f} on two: {mc['dask_efficiency']:.2f}x. Split as above: "
               f"contention r₂ / r₁ = {mc['dask_run_s_2'] / mc['dask_run_s_1']:.3f}, utilization u₁ = "
               f"{mc['dask_util_1']:.3f}, u₂ = {mc['dask_util_2']:.3f} (2 u₂ / u₁ = "
@@ -513,13 +516,15 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--samples", type=int, default=256,
                     help="Monte-Carlo samples per worker count of the 0.3 s runs (the whole runs: half as many)")
+    ap.add_argument("--study", type=int, default=512,
+                    help="samples of the Monte-Carlo study of whole runs (embedded and Dask)")
     ap.add_argument("--quick", action="store_true", help="fewer tolerances (a smoke run)")
     args = ap.parse_args()
     log = lambda s: print(s, flush=True)  # noqa: E731
     wp = work_precision(args.quick, args.repeats, log)
     ship = shipped(args.repeats, list(SHIPPED))
     log(json.dumps(ship, indent=1))
-    mc = montecarlo_efficiency(args.samples, args.repeats)
+    mc = montecarlo_efficiency(args.samples, args.study, args.repeats)
     log(json.dumps(mc))
     split = criterion(ROOT, "rhs split")
     crit_now = criterion(ROOT, PAIR)

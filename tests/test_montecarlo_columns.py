@@ -101,3 +101,66 @@ def test_memory_per_row_is_a_few_hundred_bytes() -> None:
     per_row = (tracemalloc.get_traced_memory()[0] - before) / 4000
     tracemalloc.stop()
     assert per_row < 1024, per_row
+
+
+@st.composite
+def uniform_rows(draw):
+    """Rows as a study gives them: every row with the same keys in the same order (the store's append
+    path), a few of them with a value that does not fit its column so far (None or a string among
+    floats, a float where a string was), and now and then an index seen before or a key left out."""
+    n = draw(st.integers(1, 30))
+    odd = st.one_of(st.none(), st.sampled_from(["x", "nan"]), floats)
+    out = []
+    for i in range(n):
+        index = draw(st.one_of(st.just(i), st.integers(0, n)))
+        row = {"index": index, "seed": 2**63 + index, "status": "ok", "reason": None,
+               "stopped_at": draw(st.one_of(st.none(), floats))}
+        for k in METRICS:
+            row[k] = draw(odd) if draw(st.integers(0, 9)) == 0 else draw(floats)
+        if draw(st.integers(0, 9)) == 0:
+            del row[draw(st.sampled_from(METRICS))]
+        out.append(row)
+    return out
+
+
+class _GeneralPath(Columns):
+    """The store without its append path: every row through the general one."""
+
+    def _append(self, index, schema, values) -> bool:
+        return False
+
+
+@given(uniform_rows())
+def test_rows_with_the_stored_columns_append_as_the_general_path_stores(batch) -> None:
+    fast, general = Columns(), _GeneralPath()
+    for r in batch:  # one at a time, as a study adds them
+        fast.add([r])
+        general.add([r])
+    pd.testing.assert_frame_equal(fast.frame(FRONT), general.frame(FRONT), check_dtype=True)
+    assert fast.records() == general.records() or _same_records(fast.records(), general.records())
+    assert fast.indices() == general.indices()
+
+
+def _same_records(a: list[dict], b: list[dict]) -> bool:
+    """Equal row by row, NaN equal to NaN."""
+    nan = lambda v: isinstance(v, float) and math.isnan(v)  # noqa: E731
+    return len(a) == len(b) and all(list(x) == list(y) and all(x[k] == y[k] or (nan(x[k]) and nan(y[k])) for k in x)
+                                    for x, y in zip(a, b))
+
+
+def test_a_study_like_row_takes_the_append_path() -> None:
+    """Rows with the stored columns in their order append (the test above then compares something)."""
+    taken: list[bool] = []
+
+    class Counting(Columns):
+        def _append(self, index, schema, values) -> bool:
+            taken.append(super()._append(index, schema, values))
+            return taken[-1]
+
+    cols = Counting()
+    row = {"index": 0, "seed": 1, "status": "ok", "reason": None, "stopped_at": None, "a": 1.0}
+    cols.add([row, {**row, "index": 1, "a": None}, {**row, "index": 2, "a": "x"}, {**row, "index": 3}])
+    # row 0 creates the columns; 1 appends (None among floats is NaN); 2 does not fit ("x" in a float
+    # column: the general path turns the column into objects); 3 appends to the object column
+    assert taken == [True, False, True]
+    assert cols.records()[2]["a"] == "x" and math.isnan(cols.records()[1]["a"])

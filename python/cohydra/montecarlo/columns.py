@@ -47,6 +47,7 @@ class Columns:
         self._cols: dict[str, array[float] | list[Any]] = {}
         self._schemas: dict[tuple[str, ...], int] = {}  # each distinct key order → an id
         self._schema_of = array("l")  # position → id of the row's key order
+        self._all: tuple[str, ...] = ()  # the stored columns, in order (a row with exactly these appends)
 
     def __len__(self) -> int:
         return len(self._index)
@@ -68,6 +69,8 @@ class Columns:
         keys = tuple(row)
         schema = self._schemas.setdefault(keys, len(self._schemas))
         pos = self._pos.get(index)
+        if pos is None and keys == self._all and self._append(index, schema, row.values()):
+            return
         if pos is None:  # a new row: every column grows by one missing cell, then the row's cells are set
             pos = len(self._index)
             self._pos[index] = pos
@@ -89,6 +92,28 @@ class Columns:
                     col[pos] = _MISSING
         for name in keys:
             self._set(name, pos, row[name])
+        if len(self._all) != len(self._cols):
+            self._all = tuple(self._cols)
+
+    def _append(self, index: int, schema: int, values: Iterable[Any]) -> bool:
+        """The common case, a new row with exactly the stored columns in their order: each value
+        appended to its column. False (nothing changed) when a value does not fit its column as it is
+        (a float column given anything but a float or None), which :meth:`_add`'s general path handles."""
+        cols = list(self._cols.values())
+        cells = list(values)
+        for col, v in zip(cols, cells):
+            if type(col) is array and type(v) is not float and v is not None:
+                return False
+        pos = len(self._index)
+        self._pos[index] = pos
+        self._index.append(index)
+        self._schema_of.append(schema)
+        for col, v in zip(cols, cells):
+            if type(col) is array:
+                col.append(_NAN if v is None else v)
+            else:
+                col.append(sys.intern(v) if type(v) is str else v)
+        return True
 
     def _set(self, name: str, pos: int, value: Any) -> None:
         col = self._cols.get(name)

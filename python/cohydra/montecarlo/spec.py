@@ -5,6 +5,7 @@ each sample's parameters, scenario and batch job, and the (de)serialization a Da
 from __future__ import annotations
 
 import copy
+import functools
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -38,7 +39,14 @@ def _leaf(docs: list[Any], leaf: tuple[int, tuple[Any, ...]]) -> Any:
 
 def sample_seed(seed: int, index: int) -> int:
     """The seed of sample ``index`` of a study seeded with ``seed`` (NumPy SeedSequence)."""
-    return int(np.random.SeedSequence(int(seed), spawn_key=(int(index),)).generate_state(1, np.uint64)[0])
+    return _sample_seed(int(seed), int(index))
+
+
+@functools.lru_cache(maxsize=4096)
+def _sample_seed(seed: int, index: int) -> int:
+    # a sample's seed is asked for twice, when its parameters are drawn and when its row is written
+    # (the samples in flight in between are far fewer than the cache holds); 12 µs each without it
+    return int(np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(1, np.uint64)[0])
 
 
 class Spec:
