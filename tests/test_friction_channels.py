@@ -101,19 +101,71 @@ def test_no_friction_channels_without_lugre() -> None:
     assert "friction_estimate" not in res.metrics
 
 
+def _numpy_friction_estimate(f: np.ndarray, fh: np.ndarray) -> dict[str, list[float]]:
+    """The dry-friction estimate statistics as NumPy computes them over the whole arrays (the oracle
+    the core's ``friction_estimate.*`` metrics are checked against)."""
+    rms = np.sqrt(np.mean(f**2, axis=0))
+    err = np.sqrt(np.mean((fh - f) ** 2, axis=0))
+    corr = [np.corrcoef(f[:, c], fh[:, c])[0, 1] if np.ptp(f[:, c]) > 0 and np.ptp(fh[:, c]) > 0 else np.nan
+            for c in range(f.shape[1])]
+    return {"rms_F_fc_N": list(rms), "rms_error_N": list(err), "relative_rms_error": list(err / rms),
+            "correlation": corr}
+
+
+def _core_friction_estimate(f: np.ndarray, fh: np.ndarray) -> dict[str, list[float]]:
+    """The core's statistics of F̂_fc against F_fc (single-run mode, from the arrays)."""
+    from cohydra import _native
+    from cohydra._metrics import friction_estimate_of
+
+    n = f.shape[0]
+    t = np.arange(n, dtype=np.float64)
+    flat = lambda a: np.ascontiguousarray(a, dtype=np.float64).ravel()  # noqa: E731
+    raw = _native.ext.run_metrics(t, np.zeros(3 * n), np.empty(0), np.empty(0), np.empty(0), np.empty(0),
+                                  np.empty(0), 10.0, [], float("nan"), flat(f), flat(fh))
+    out = friction_estimate_of(dict(raw))
+    assert out is not None
+    return out
+
+
+def test_friction_estimate_metrics_of_a_run_are_numpys(r13) -> None:
+    """R13's ``friction_estimate`` (computed by the core as the run was recorded) against NumPy over the
+    recorded F_fc and F̂_fc channels."""
+    want = _numpy_friction_estimate(r13["F_fc"], r13["F_fc_hat"])
+    got = r13.metrics["friction_estimate"]
+    assert set(got) == set(want)
+    for key in want:
+        np.testing.assert_allclose(got[key], want[key], rtol=1e-12, err_msg=key)
+    # the estimate follows F_fc in this run (thesis Fig. 7.7): correlations near 1 on every cylinder
+    assert min(got["correlation"]) > 0.95
+
+
+def test_a_monte_carlo_sample_streams_the_friction_estimate_of_the_run(r13) -> None:
+    """The batch folds F̂_fc against F_fc sample by sample (running sums, no channels kept); the row of
+    a sample that is the nominal run equals the single run's two-pass values to rounding."""
+    mass = float(r13.config["object"]["mass"])
+    study = cohydra.montecarlo("R13", cases=[{"plant.object.mass": mass}], seed=1, progress=False)
+    row = study.table.iloc[0]
+    m = r13.metrics["friction_estimate"]
+    for stat in ("rms_F_fc_N", "rms_error_N", "relative_rms_error", "correlation"):
+        got = [row[f"friction_estimate.{stat}.{k}"] for k in range(6)]
+        np.testing.assert_allclose(got, m[stat], rtol=1e-9, err_msg=stat)
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 200), constant=st.integers(-1, 2))
 def test_friction_estimate_correlation_is_pearsons(seed: int, n: int, constant: int) -> None:
-    """The vectorized correlation of ``friction_estimate`` equals ``np.corrcoef`` column by column, and is
-    NaN for a constant column (an independent computation of the same statistic)."""
-    from cohydra._metrics import friction_estimate
-
+    """The core's ``friction_estimate`` (from arrays) equals NumPy's statistics column by column: the
+    correlation ``np.corrcoef``'s, NaN for a constant column (an independent computation)."""
     rng = np.random.default_rng(seed)
     f = rng.normal(size=(n, 3)) * rng.uniform(0.1, 1e3, size=3)
     fh = 0.6 * f + rng.normal(size=(n, 3)) * rng.uniform(0.1, 1e3, size=3)
     if constant >= 0:
         fh[:, constant] = 4.0
-    got = np.array(friction_estimate(f, fh)["correlation"])
+    core = _core_friction_estimate(f, fh)
+    want = _numpy_friction_estimate(f, fh)
+    for key in ("rms_F_fc_N", "rms_error_N", "relative_rms_error"):
+        np.testing.assert_allclose(core[key], want[key], rtol=1e-12, err_msg=key)
+    got = np.array(core["correlation"])
     for c in range(3):
         if c == constant:
             assert np.isnan(got[c])

@@ -13,10 +13,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ._common import fmt as _fmt
-from ._metrics import estimate_lines, friction_channels, run_metrics, timing_line
+from ._metrics import estimate_lines, run_metrics, timing_line
 from .config import load_config
 from .rig_config import RigConfig, is_rig_config_file, load_rig_config
-from .rig_metrics import rig_channels, rig_metrics, rig_summary
+from .rig_metrics import rig_metrics, rig_summary
 
 if TYPE_CHECKING:  # pragma: no cover
     from .result import SimResult
@@ -31,12 +31,6 @@ class PlanarKind:
 
     def adopt(self, res: SimResult) -> None:
         """Adjust a freshly built result's channels and info (nothing to do for the planar plant)."""
-
-    def extra_channels(self, res: SimResult) -> dict[str, np.ndarray]:
-        """``F_fc_hat`` of a controller that estimates LuGre friction, with its nominal Stribeck curve."""
-        sc = res._scenario
-        nominal = getattr(sc, "nominal_config", None) if sc is not None else None
-        return friction_channels(res._channels, res.config, nominal)
 
     def metrics(self, res: SimResult) -> dict[str, Any]:
         """The core's metrics in nested form plus the estimate metrics (:func:`cohydra._metrics.run_metrics`)."""
@@ -120,10 +114,6 @@ class RigKind:
             res.info["state_names"] = [str(n) for n in names]
         for key in ("lift", "F_ground"):
             res._channels.pop(key, None)
-
-    def extra_channels(self, res: SimResult) -> dict[str, np.ndarray]:
-        """The DSC's ``F_fc_hat`` with the speeds workstation 1 used (:func:`cohydra.rig_metrics.rig_channels`)."""
-        return rig_channels(res._channels, res.config, self.nominal(res))
 
     def metrics(self, res: SimResult) -> dict[str, Any]:
         """The rig's metrics (:func:`cohydra.rig_metrics.rig_metrics`)."""

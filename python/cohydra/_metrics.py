@@ -1,10 +1,10 @@
 """Metrics of a run: the core's values arranged as :attr:`cohydra.SimResult.metrics`, and what only Python computes.
 
-The error, segment, steady-state, internal-force, lift, input and pressure metrics are computed by the
-core (``cohydra_core::sim::metrics``, one call per run: :func:`core_metrics`); :func:`run_metrics`
-arranges them in the nested dicts of a planar result. Computed here, as their only implementation: the
-final-estimate ratios against the true parameters (ĝ_o, Ĝ_E, φ̂, θ̂, σ̂0, σ̂1), the dry-friction estimate
-statistics (``friction_estimate``), the observer error, the α ratio of the configuration and a sine
+The error, segment, steady-state, internal-force, lift, input, pressure and dry-friction estimate
+(``friction_estimate``) metrics are computed by the core (``cohydra_core::sim::metrics``, one call per
+run: :func:`core_metrics`); :func:`run_metrics` arranges them in the nested dicts of a planar result.
+Computed here, as their only implementation: the final-estimate ratios against the true parameters
+(ĝ_o, Ĝ_E, φ̂, θ̂, σ̂0, σ̂1), the observer error, the α ratio of the configuration and a sine
 segment's ``amplitude_position_error_mm``. All values are JSON-safe; units are in the key names
 (``_mm``, ``_mrad``, ``_N``) or documented in :meth:`SimResult.metrics`.
 """
@@ -27,7 +27,6 @@ from .config import Config
 __all__ = [
     "controller_channel_bases",
     "controller_channels",
-    "friction_channels",
     "n_cylinders",
     "reference_segments",
     "add_ratio",
@@ -35,7 +34,7 @@ __all__ = [
     "timing_line",
     "estimate_lines",
     "final_estimates",
-    "friction_estimate",
+    "friction_estimate_of",
     "by_prefix",
     "tail_mask",
     "run_metrics",
@@ -111,27 +110,6 @@ def true_friction(config: Config) -> dict[str, np.ndarray]:
 def stribeck(config: Config, v: np.ndarray) -> np.ndarray:
     """s(ẋ) = σ0 g(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (N) of a LuGre configuration (2.33a)."""
     return lugre_stribeck(_peek(config, "friction"), v)
-
-
-def friction_channels(channels: Mapping[str, np.ndarray], config: Config, nominal: Config | None = None
-                      ) -> dict[str, np.ndarray]:
-    """The controllers' estimate of the dry-friction part of LuGre, per cylinder (nt, n_c), N.
-
-    ``F_fc_hat`` = σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11) from the controller states, with g(ẋ) = s(ẋ)/σ0
-    of the controller's ``nominal`` configuration (the controllers take g as known) and ẋ =
-    ``xdot_piston``. The plant's own ``F_fc`` = σ0 z − σ1 (|ẋ|/g(ẋ)) z, with
-    F_fr = σ0 z + σ1 ż + σ2 ẋ = F_fc + (σ1 + σ2) ẋ, is recorded by the core. Empty unless the plant
-    is LuGre and the channels have ``xdot_piston``, ``z``, σ̂0, σ̂1, ẑ0 and ẑ1.
-    """
-    needed = ("xdot_piston", "z", "sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat")
-    if _peek(config, "friction")["model"] != "lugre" or not all(k in channels for k in needed):
-        return {}
-    v = np.asarray(channels["xdot_piston"], dtype=np.float64)
-    nom = nominal if nominal is not None and nominal["friction"]["model"] == "lugre" else config
-    rate = np.abs(v) * float(_peek(nom, "friction")["sigma0"]) / stribeck(nom, v)  # |ẋ|/g(ẋ), 1/s
-    est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
-           - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
-    return {"F_fc_hat": est} if est.shape == np.shape(channels["z"]) else {}
 
 
 # --------------------------------------------------------------------------- controller states
@@ -254,8 +232,10 @@ def _run_metrics(channels: Mapping[str, np.ndarray], u_max: float, reference: Ma
 
     t = flat("t")
     segs = [] if reference is None or t.size == 0 else list(reference_segments(reference, float(t[-1])))
+    both = "F_fc" in channels and "F_fc_hat" in channels
     return _native.ext.run_metrics(t, flat("e"), flat("F_int"), flat("lift"), flat("u"), flat("p_in"), flat("p_out"),
-                                   float(u_max), segs, float("nan") if wall_time is None else float(wall_time))
+                                   float(u_max), segs, float("nan") if wall_time is None else float(wall_time),
+                                   flat("F_fc") if both else None, flat("F_fc_hat") if both else None)
 
 
 def by_prefix(values: Mapping[str, float], prefix: str) -> dict[str, float]:
@@ -311,26 +291,22 @@ def run_metrics(channels: Mapping[str, np.ndarray], config: Config, reference: M
             alphas = [float(r["alpha"]) for r in _peek(config, "robots")]
             out["alpha_ratio"] = alphas[0] / alphas[1]
     out.update(_estimate_metrics(channels, config))
+    friction = friction_estimate_of(values)
+    if friction is not None:
+        out["friction_estimate"] = friction
     safe: dict[str, Any] = json_safe(out)
     return safe
 
 
-def friction_estimate(f: np.ndarray, fh: np.ndarray) -> dict[str, list[float]]:
-    """Per cylinder: ``rms_F_fc_N`` of the dry friction F_fc, ``rms_error_N`` of F̂_fc − F_fc, their
-    ``relative_rms_error`` and the ``correlation`` of F̂_fc with F_fc (NaN when either is constant)."""
-    rms = np.sqrt(np.mean(f**2, axis=0))
-    err = np.sqrt(np.mean((fh - f) ** 2, axis=0))
-    # Pearson's correlation of every column at once (np.corrcoef per column was most of the metrics' time)
-    df, dh = f - f.mean(axis=0), fh - fh.mean(axis=0)
-    sf, sh = np.sqrt(np.mean(df**2, axis=0)), np.sqrt(np.mean(dh**2, axis=0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        corr = np.where((sf > 0) & (sh > 0), np.mean(df * dh, axis=0) / (sf * sh), np.nan)
-    return {
-        "rms_F_fc_N": rms.tolist(),
-        "rms_error_N": err.tolist(),
-        "relative_rms_error": (err / np.where(rms > 0, rms, np.nan)).tolist(),
-        "correlation": [float(c) for c in corr],
-    }
+def friction_estimate_of(values: Mapping[str, float]) -> dict[str, list[float]] | None:
+    """The core's ``friction_estimate.<stat>.<k>`` values as ``{stat: [per cylinder]}`` (``rms_F_fc_N``,
+    ``rms_error_N``, ``relative_rms_error``, ``correlation``: F̂_fc against F_fc), or None when the run
+    has no estimate of the dry friction."""
+    out: dict[str, list[float]] = {}
+    for key, value in by_prefix(values, "friction_estimate").items():
+        stat, _ = key.rsplit(".", 1)  # the core emits cylinder 0, 1, … in order
+        out.setdefault(stat, []).append(value)
+    return out or None
 
 
 def add_ratio(out: dict[str, Any], name: str, est: np.ndarray, truth: np.ndarray) -> None:
@@ -343,15 +319,13 @@ def add_ratio(out: dict[str, Any], name: str, est: np.ndarray, truth: np.ndarray
 
 def final_estimates(channels: Mapping[str, np.ndarray], truths: Mapping[str, np.ndarray]) -> dict[str, Any]:
     """The ratios (:func:`add_ratio`) of the last sample of every estimate channel named in ``truths`` to
-    its true value (when the shapes match), and ``friction_estimate`` when F_fc and F̂_fc are recorded."""
+    its true value (when the shapes match)."""
     out: dict[str, Any] = {}
     for name, truth in truths.items():
         if name in channels:
             est = np.asarray(channels[name])[-1]
             if est.shape == truth.shape:
                 add_ratio(out, name, est, truth)
-    if "F_fc" in channels and "F_fc_hat" in channels:
-        out["friction_estimate"] = friction_estimate(np.asarray(channels["F_fc"]), np.asarray(channels["F_fc_hat"]))
     return out
 
 

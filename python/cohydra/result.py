@@ -117,7 +117,6 @@ class SimResult:
         self.kind = kind_of(config)
         self.kind.adopt(self)
         self._add_reference_channels()
-        self._add_friction_channels()
 
     @property
     def is_rig(self) -> bool:
@@ -158,16 +157,6 @@ class SimResult:
         self._channels.setdefault("X_d", np.asarray(ev["x"]))
         self._channels["Xdot_d"] = np.asarray(ev["v"])
         self._channels["Xddot_d"] = np.asarray(ev["a"])
-
-    def _add_friction_channels(self) -> None:
-        """``F_fc_hat`` of a run whose controller estimates LuGre friction (Ch. 6–7), from its states.
-
-        ``xdot_piston`` and ``F_fc`` come recorded from the core; only the controller's estimate is
-        formed here, from the recorded estimates and the nominal Stribeck curve.
-        """
-        extra = self.kind.extra_channels(self)
-        for key, value in extra.items():
-            self._channels.setdefault(key, value)
 
     # ------------------------------------------------------------------ access
 

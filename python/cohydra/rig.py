@@ -11,9 +11,9 @@ simulates it (``_core.simulate_rig``); this module holds the Python side:
 * :func:`cohydra._scenario_schema.check_rig_loop`: the ``[rig]`` table of a scenario (sensors, network);
 * :func:`run_rig`: run a rig scenario (what :func:`cohydra.run` calls for
   ``plant.kind = "rig"``), with a progress bar;
-* :func:`rig_channels`, :func:`rig_metrics`, :func:`rig_summary`: the derived
-  channels (piston speeds, the dry-friction part F_fc of LuGre and its DSC estimate
-  F̂_fc), the scalar metrics and the text summary of a rig result.
+* :func:`rig_metrics`, :func:`rig_summary`: the scalar metrics and the text summary
+  of a rig result (the derived channels, piston speeds, the dry-friction part F_fc of
+  LuGre and the DSC's estimate F̂_fc with workstation 1's speeds, come recorded by the core).
 
 Rig results carry the channels of a planar run where they make sense: ``X``,
 ``X_d``, ``e`` (only column 0, the object position along the line = actuator 1's
@@ -57,14 +57,14 @@ from .errors import ConfigError
 from .result import SimResult
 from .rig_config import (RigConfig, default_rig_config, is_rig_config_file, load_rig_config,
                          nominal_values)
-from .rig_metrics import rig_channels, rig_metrics, rig_summary
+from .rig_metrics import rig_metrics, rig_summary
 from ._scenario_schema import check_rig_loop
 
 if TYPE_CHECKING:  # pragma: no cover
     from .scenario_spec import Scenario
 
 __all__ = ["RigConfig", "RIG_LOOP_DEFAULTS", "check_reference_in_strokes", "check_rig_loop", "default_rig_config", "is_rig_config_file",
-           "load_rig_config", "nominal_values", "rig_channels", "rig_metrics", "rig_summary", "run_rig"]
+           "load_rig_config", "nominal_values", "rig_metrics", "rig_summary", "run_rig"]
 
 
 def __getattr__(name: str) -> Any:

@@ -9,36 +9,13 @@ import numpy as np
 
 from ._common import fmt as _fmt
 from ._common import json_safe as _json_safe
-from ._metrics import by_prefix, core_metrics, estimate_lines, final_estimates, tail_mask, timing_line
+from ._metrics import by_prefix, core_metrics, estimate_lines, final_estimates, friction_estimate_of, tail_mask, timing_line
 from .rig_config import START_TRANSIENT, RigConfig, nominal_values
-from .rig_config import stribeck as _stribeck
 
 if TYPE_CHECKING:  # pragma: no cover
     from .result import SimResult
 
-__all__ = ["rig_channels", "rig_metrics", "rig_summary"]
-
-
-def rig_channels(channels: Mapping[str, np.ndarray], cfg: RigConfig, nominal: RigConfig | None
-                 ) -> dict[str, np.ndarray]:
-    """``F_fc_hat`` = σ̂0 ẑ0 − σ̂1 (|ẋ|/g_nom) ẑ1 (6.11), the DSC's estimate of the dry-friction part of
-    LuGre per cylinder (N), with ẋ the piston speeds workstation 1's controller used
-    (``xdot_piston_ws1_*``, when recorded; else ``xdot_piston``). ``xdot_piston`` and the plant's
-    ``F_fc`` are recorded by the core. Empty without the DSC's friction states."""
-    if not all(k in channels for k in ("sigma0_hat", "sigma1_hat", "z0_hat", "z1_hat", "z", "xdot_piston")):
-        return {}
-    nfr = (nominal or cfg).to_dict()["friction"]
-    # the estimate with the piston speeds the controller used (workstation 1's measured ones) where
-    # recorded: with the true speeds a 50 Hz-filtered controller's F̂_fc is misreported many times over
-    # in the bursts (the true speed reaches 0.76 m/s where the filtered one is 0.1 m/s)
-    vm = np.asarray(channels["xdot_piston"], dtype=np.float64)
-    if "xdot_piston_ws1_1" in channels and "xdot_piston_ws1_2" in channels:
-        vm = np.column_stack([np.asarray(channels["xdot_piston_ws1_1"], dtype=np.float64),
-                              np.asarray(channels["xdot_piston_ws1_2"], dtype=np.float64)])
-    rate = np.abs(vm) * float(nfr["sigma0"]) / _stribeck(nfr, vm)
-    est = (np.asarray(channels["sigma0_hat"]) * np.asarray(channels["z0_hat"])
-           - np.asarray(channels["sigma1_hat"]) * rate * np.asarray(channels["z1_hat"]))
-    return {"F_fc_hat": est} if est.shape == np.shape(channels["z"]) else {}
+__all__ = ["rig_metrics", "rig_summary"]
 
 
 # --------------------------------------------------------------------------- metrics
@@ -130,6 +107,9 @@ def rig_metrics(channels: Mapping[str, np.ndarray], cfg: RigConfig, reference: M
         out["supply_variation"] = [float(ps.min() / p0 - 1.0), float(ps.max() / p0 - 1.0)]
     nom = nominal_values(nominal or cfg)
     out.update(final_estimates(channels, {f"{k}_hat": nom[k] for k in ("theta", "phi", "sigma0", "sigma1")}))
+    friction = friction_estimate_of(values)
+    if friction is not None:
+        out["friction_estimate"] = friction
     if wall_time is not None:
         out["wall_time"] = float(wall_time)
         out["real_time_factor"] = values["real_time_factor"]

@@ -14,7 +14,7 @@ use cohydra_core::config::{FrictionModel, IntegratorKind, SimOptions};
 use cohydra_core::control::spec::planar_controller;
 use cohydra_core::control::Controller;
 use cohydra_core::model::{Outputs, PlantModel};
-use cohydra_core::sim::{Erk54, Recorder, Rk4, Session, System, TSIT5};
+use cohydra_core::sim::{Erk54, RecordSample, Recorder, Rk4, Session, System, TSIT5};
 use cohydra_core::{Plant, PlantConfig};
 use nalgebra::Vector3;
 use serde_json::Value;
@@ -88,7 +88,7 @@ pub enum Kind {
 struct NoRecord;
 
 impl Recorder for NoRecord {
-    fn record(&mut self, _: &dyn PlantModel, _: f64, _: &Vector3<f64>, _: &[f64], _: &[f64]) -> cohydra_core::Result<()> {
+    fn record(&mut self, _: &dyn PlantModel, _: &RecordSample<'_>) -> cohydra_core::Result<()> {
         Ok(())
     }
     fn is_empty(&self) -> bool {

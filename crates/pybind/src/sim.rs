@@ -72,6 +72,9 @@ pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: Trajectory, wall: f64) -
     if !tr.f_fc.is_empty() {
         d.set_item("F_fc", arr2(py, tr.f_fc, nc)?)?;
     }
+    if !tr.f_fc_hat.is_empty() {
+        d.set_item("F_fc_hat", arr2(py, tr.f_fc_hat, nc)?)?;
+    }
     for (name, data, width) in [
         ("X", tr.pose, 3),
         ("Xdot", tr.pose_rate, 3),
@@ -349,9 +352,10 @@ fn reference_segments(reference_json: &str, t_end: f64) -> PyResult<Vec<(f64, f6
 
 /// Scalar metrics of a finished run from its channels (`cohydra_core::sim::metrics`, single-run
 /// mode): flattened (name, value) pairs; the arrays are row-major (`t` has the rows, an empty
-/// array is a channel the run does not have), `segments` the reference's reporting intervals.
+/// array is a channel the run does not have), `segments` the reference's reporting intervals; with
+/// `f_fc` and `f_fc_hat` (F_fc and F̂_fc, n_t × n_cyl) also the `friction_estimate.*` metrics.
 #[pyfunction]
-#[pyo3(signature = (t, e, f_int, lift, u, p_in, p_out, u_max, segments, wall_time))]
+#[pyo3(signature = (t, e, f_int, lift, u, p_in, p_out, u_max, segments, wall_time, f_fc=None, f_fc_hat=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_metrics(
     t: PyReadonlyArray1<'_, f64>,
@@ -364,9 +368,15 @@ fn run_metrics(
     u_max: f64,
     segments: Vec<(f64, f64, String)>,
     wall_time: f64,
+    f_fc: Option<PyReadonlyArray1<'_, f64>>,
+    f_fc_hat: Option<PyReadonlyArray1<'_, f64>>,
 ) -> PyResult<Vec<(String, f64)>> {
     guard(|| {
-        let ch = Channels { t: t.as_slice()?, error: e.as_slice()?, f_int: f_int.as_slice()?, lift: lift.as_slice()?, u: u.as_slice()?, p_in: p_in.as_slice()?, p_out: p_out.as_slice()? };
+        let (f_fc, f_fc_hat) = match (&f_fc, &f_fc_hat) {
+            (Some(a), Some(b)) => (a.as_slice()?, b.as_slice()?),
+            _ => (&[][..], &[][..]),
+        };
+        let ch = Channels { t: t.as_slice()?, error: e.as_slice()?, f_int: f_int.as_slice()?, lift: lift.as_slice()?, u: u.as_slice()?, p_in: p_in.as_slice()?, p_out: p_out.as_slice()?, f_fc, f_fc_hat };
         core_run_metrics(&ch, u_max, &segments, (0, 0), wall_time).map_err(py_err)
     })
 }

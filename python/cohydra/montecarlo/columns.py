@@ -109,8 +109,8 @@ class Columns:
         self._index.append(index)
         self._schema_of.append(schema)
         for col, v in zip(cols, cells):
-            if type(col) is array:
-                col.append(_NAN if v is None else v)
+            if isinstance(col, array):  # v is a float or None (checked above)
+                col.append(_NAN if v is None else float(v))
             else:
                 col.append(sys.intern(v) if type(v) is str else v)
         return True

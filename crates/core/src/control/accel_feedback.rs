@@ -271,6 +271,11 @@ impl Controller for AccelFeedback {
 
     controller_methods! { update: update_t; follows_reference; }
 
+    fn friction_estimate(&self, xd_piston: &[f64], xc: &[f64], out: &mut [f64]) -> bool {
+        self.layout().friction_estimate(&self.bristle, xd_piston, xc, out);
+        true
+    }
+
     fn needs_acceleration(&self) -> bool {
         true
     }

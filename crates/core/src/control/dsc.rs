@@ -363,6 +363,11 @@ impl<M: Mechanism + 'static> Controller for Dsc<M> {
 
     controller_methods! { update: update_t(false); follows_reference; }
 
+    fn friction_estimate(&self, xd_piston: &[f64], xc: &[f64], out: &mut [f64]) -> bool {
+        self.layout().friction_estimate(&self.bristle, xd_piston, xc, out);
+        true
+    }
+
     fn project_state(&self, xc: &mut [f64]) {
         let nb = self.bounds.lo.len();
         self.bounds.clamp(&mut xc[..nb]);

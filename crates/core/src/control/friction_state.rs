@@ -49,6 +49,14 @@ impl FrictionLayout {
     pub fn end(&self) -> usize {
         self.z1() + self.nc
     }
+    /// F̂_fc = σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11) of every cylinder from the block's estimates in `xc`
+    /// at piston speeds `xd_piston`, with g of the controller's `bristle` model, into `out`.
+    pub fn friction_estimate(&self, bristle: &BristleModel, xd_piston: &[f64], xc: &[f64], out: &mut [f64]) {
+        for (k, f) in out[..self.nc].iter_mut().enumerate() {
+            let ratio = bristle.ratio(xd_piston[k]);
+            *f = xc[self.s0() + k] * xc[self.z0() + k] - xc[self.s1() + k] * ratio * xc[self.z1() + k];
+        }
+    }
     /// State names of the block.
     pub fn names(&self) -> Vec<String> {
         let mut v: Vec<String> = (0..self.nt).map(|k| format!("theta_hat[{k}]")).collect();

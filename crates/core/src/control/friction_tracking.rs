@@ -310,4 +310,9 @@ impl Controller for FrictionTracking {
     }
 
     controller_methods! { update: update_t; follows_reference; clamps_from: 6; }
+
+    fn friction_estimate(&self, xd_piston: &[f64], xc: &[f64], out: &mut [f64]) -> bool {
+        self.layout().friction_estimate(&self.bristle, xd_piston, xc, out);
+        true
+    }
 }

@@ -80,6 +80,14 @@ pub trait Controller: Send + Sync {
     fn clamps_state(&self) -> bool {
         false
     }
+    /// The controller's estimate of the dry-friction part of LuGre per cylinder, F̂_fc = σ̂0 ẑ0 −
+    /// σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11), from its state `xc` at piston speeds `xd_piston`, into `out`
+    /// (length n_cyl); false (and `out` untouched) for a controller that does not estimate it.
+    /// The loops record it with the plant's F_fc (the `F_fc_hat` channel and the
+    /// `friction_estimate.*` metrics). Default: false.
+    fn friction_estimate(&self, _xd_piston: &[f64], _xc: &[f64], _out: &mut [f64]) -> bool {
+        false
+    }
 }
 
 /// Writes [`Controller`] methods that several controllers share, inside their

@@ -59,6 +59,17 @@ pub fn describe(name: &str) -> Option<MetricInfo> {
         let m = error_stat(stat)?;
         return info(format!("{} (segment {label})", m.label), m.unit);
     }
+    if let Some(rest) = name.strip_prefix("friction_estimate.") {
+        let (stat, k) = rest.rsplit_once('.')?;
+        let k: usize = k.parse().ok()?;
+        return match stat {
+            "rms_F_fc_N" => info(format!("rms F_fc, cylinder {k}"), "N"),
+            "rms_error_N" => info(format!("rms F̂_fc − F_fc, cylinder {k}"), "N"),
+            "relative_rms_error" => info(format!("rms F̂_fc − F_fc / rms F_fc, cylinder {k}"), ""),
+            "correlation" => info(format!("correlation of F̂_fc with F_fc, cylinder {k}"), ""),
+            _ => None,
+        };
+    }
     if let Some((family, part)) = name.split_once('.') {
         let pose = pose_component(part);
         let force = force_component(part);
@@ -109,10 +120,12 @@ mod tests {
         let t: Vec<f64> = (0..nt).map(|k| k as f64 * 0.01).collect();
         let ramp = |w: usize, s: f64| -> Vec<f64> { (0..nt * w).map(|k| s * (k as f64).sin()).collect() };
         let (e, f, lift, u, p) = (ramp(3, 1e-3), ramp(3, 10.0), ramp(2, 400.0), ramp(6, 5.0), ramp(6, 1e6));
-        let ch = Channels { t: &t, error: &e, f_int: &f, lift: &lift, u: &u, p_in: &p, p_out: &p };
+        let (f_fc, f_fc_hat) = (ramp(6, 200.0), ramp(6, 150.0));
+        let ch = Channels { t: &t, error: &e, f_int: &f, lift: &lift, u: &u, p_in: &p, p_out: &p, f_fc: &f_fc, f_fc_hat: &f_fc_hat };
         let segments = [(0.0, 0.2, "up".to_string()), (0.2, 0.49, "hold".to_string())];
         let names: Vec<String> = run_metrics(&ch, 10.0, &segments, (40, 2), 0.1).unwrap().into_iter().map(|(n, _)| n).collect();
         assert!(names.len() > 40 && names.iter().any(|n| n.starts_with("segments.hold.")));
+        assert!(names.iter().any(|n| n == "friction_estimate.correlation.5"));
         for n in &names {
             assert!(describe(n).is_some(), "the metric {n:?} has no label: add it to describe()");
         }
@@ -126,7 +139,8 @@ mod tests {
         assert_eq!(describe("max_abs_error.psi"), info("max |e_ψ|", "rad"));
         assert_eq!(describe("steady_lift.1"), info("steady lifting force, robot 1", "N"));
         assert_eq!(describe("peak_abs_u"), info("peak |u|", "V"));
-        for unknown in ["error.nope", "steady_lift.x", "max_abs_error.q", "segments.nodot", "status", "plant.object.mass"] {
+        assert_eq!(describe("friction_estimate.rms_error_N.3"), info("rms F̂_fc − F_fc, cylinder 3", "N"));
+        for unknown in ["friction_estimate.rms_error_N", "friction_estimate.nope.1", "error.nope", "steady_lift.x", "max_abs_error.q", "segments.nodot", "status", "plant.object.mass"] {
             assert_eq!(describe(unknown), None, "{unknown}");
         }
     }

@@ -19,13 +19,13 @@
 //! the segment (or its sample nearest to the segment's end, if the segment has
 //! one there); a segment is `[t0, t1)`, the last one `[t0, t1]`.
 
-use nalgebra::Vector3;
-
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::model::PlantModel;
 use crate::config::SimOptions;
-use crate::sim::sampled::{Recorder, Trajectory};
+use crate::sim::estimate_metrics::{estimate_metrics, EstimateSums};
+use crate::sim::sampled::{RecordSample, Recorder, Trajectory};
+use crate::MAX_CYL;
 
 /// Fraction of a window taken as its steady state.
 const TAIL_FRACTION: f64 = 0.1;
@@ -162,6 +162,10 @@ pub struct Sample<'a> {
     pub p_in: &'a [f64],
     /// Rod-side chamber pressures (Pa).
     pub p_out: &'a [f64],
+    /// The plant's dry friction F_fc per cylinder (N); empty without LuGre.
+    pub f_fc: &'a [f64],
+    /// The controller's estimate F̂_fc (N); empty when it has none.
+    pub f_fc_hat: &'a [f64],
 }
 
 /// Scalar metrics of one run (see the module docs); in streaming mode also a [`Recorder`].
@@ -197,6 +201,8 @@ pub struct RunMetrics {
     p_min: f64,
     p_max: f64,
     steps: (usize, usize),
+    /// F̂_fc against F_fc ([`crate::sim::estimate_metrics`]).
+    estimate: EstimateSums,
     stopped: Option<(f64, String)>,
     diverged: bool,
     /// The full trajectory, when traces are asked for.
@@ -263,6 +269,7 @@ impl RunMetrics {
             p_min: f64::INFINITY,
             p_max: f64::NEG_INFINITY,
             steps: (0, 0),
+            estimate: EstimateSums::default(),
             stopped: None,
             diverged: false,
             trace: None,
@@ -369,6 +376,7 @@ impl RunMetrics {
             self.p_min = self.p_min.min(p);
             self.p_max = self.p_max.max(p);
         }
+        self.estimate.push(s.f_fc, s.f_fc_hat);
         if let Some(limit) = self.max_position_error {
             if pos > limit {
                 self.diverged = true;
@@ -457,15 +465,22 @@ impl RunMetrics {
         out.push(("wall_time".into(), wall_time));
         let rtf = if wall_time > 0.0 && any { duration / wall_time } else { nan };
         out.push(("real_time_factor".into(), rtf));
+        self.estimate.emit(&mut out);
         out
     }
 }
 
+/// The last `w` values of a channel (its last row), empty for an empty channel.
+fn last_row(v: &[f64], w: usize) -> &[f64] {
+    &v[v.len().saturating_sub(w)..]
+}
+
 impl Recorder for RunMetrics {
-    fn record(&mut self, plant: &dyn PlantModel, t: f64, xd: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()> {
+    fn record(&mut self, plant: &dyn PlantModel, rs: &RecordSample<'_>) -> Result<()> {
+        let (t, xd, y, u) = (rs.t, rs.x_d, rs.y, rs.u);
         if let Some(mut tr) = self.trace.take() {
             // the trace has just computed this sample's outputs: fold its row, do not evaluate them again
-            let res = tr.record(plant, t, xd, y, u).and_then(|()| {
+            let res = tr.record(plant, rs).and_then(|()| {
                 let (n, nc) = (plant.n_robots(), plant.n_cyl());
                 let last = |v: &[f64], w: usize| v.len() - w;
                 let (e, f) = (&tr.error[last(&tr.error, 3)..], &tr.f_int[last(&tr.f_int, 3)..]);
@@ -477,6 +492,8 @@ impl Recorder for RunMetrics {
                     u: &u[..nc],
                     p_in: &tr.p_in[last(&tr.p_in, nc)..],
                     p_out: &tr.p_out[last(&tr.p_out, nc)..],
+                    f_fc: last_row(&tr.f_fc, nc),
+                    f_fc_hat: last_row(&tr.f_fc_hat, nc),
                 };
                 self.push(&sample)
             });
@@ -498,7 +515,12 @@ impl Recorder for RunMetrics {
         }
         let (pi, po) = plant.pressure_offsets();
         let f_int = [o.f_int[0], o.f_int[1], o.f_int[2]];
-        let res = self.push(&Sample { t, e, f_int, lift: &lift, u: &u[..nc], p_in: &x[pi..pi + nc], p_out: &x[po..po + nc] });
+        let mut est = [0.0; MAX_CYL];
+        let (f_fc, f_fc_hat): (&[f64], &[f64]) = match &o.f_fc {
+            Some(f) if rs.friction_estimate(ns, &o.xd_piston[..nc], &mut est[..nc]) => (&f[..nc], &est[..nc]),
+            _ => (&[], &[]),
+        };
+        let res = self.push(&Sample { t, e, f_int, lift: &lift, u: &u[..nc], p_in: &x[pi..pi + nc], p_out: &x[po..po + nc], f_fc, f_fc_hat });
         self.lift_buf = lift;
         res
     }
@@ -547,11 +569,15 @@ pub struct Channels<'a> {
     pub p_in: &'a [f64],
     /// Rod-side chamber pressures (n_t × n_cyl).
     pub p_out: &'a [f64],
+    /// The plant's dry friction F_fc (n_t × n_cyl); empty without LuGre.
+    pub f_fc: &'a [f64],
+    /// The controller's estimate F̂_fc (n_t × n_cyl); empty when it has none.
+    pub f_fc_hat: &'a [f64],
 }
 
 impl<'a> From<&'a Trajectory> for Channels<'a> {
     fn from(tr: &'a Trajectory) -> Self {
-        Channels { t: &tr.t, error: &tr.error, f_int: &tr.f_int, lift: &tr.lift, u: &tr.u, p_in: &tr.p_in, p_out: &tr.p_out }
+        Channels { t: &tr.t, error: &tr.error, f_int: &tr.f_int, lift: &tr.lift, u: &tr.u, p_in: &tr.p_in, p_out: &tr.p_out, f_fc: &tr.f_fc, f_fc_hat: &tr.f_fc_hat }
     }
 }
 
@@ -583,8 +609,19 @@ pub fn run_metrics(ch: &Channels<'_>, u_max: f64, segments: &[(f64, f64, String)
             u: &ch.u[r * wu..(r + 1) * wu],
             p_in: &ch.p_in[r * wp..(r + 1) * wp],
             p_out: &ch.p_out[r * wq..(r + 1) * wq],
+            // F̂_fc against F_fc from the whole channels below (two passes, as NumPy)
+            f_fc: &[],
+            f_fc_hat: &[],
         })?;
     }
     m.steps = steps;
-    Ok(m.values(wall_time))
+    let mut out = m.values(wall_time);
+    if !ch.f_fc.is_empty() && !ch.f_fc_hat.is_empty() {
+        let (wa, wb) = (width(ch.f_fc, "F_fc")?, width(ch.f_fc_hat, "F_fc_hat")?);
+        if wa != wb {
+            return Err(Error::config("F_fc_hat", format!("{wb} columns, F_fc has {wa}")));
+        }
+        estimate_metrics(ch.f_fc, ch.f_fc_hat, wa, &mut out);
+    }
+    Ok(out)
 }

@@ -3,6 +3,7 @@
 pub mod batch;
 pub mod cancel;
 pub mod erk;
+pub mod estimate_metrics;
 pub mod integrator;
 pub mod linear_model;
 pub mod linearize;
@@ -26,6 +27,6 @@ pub use metrics::{planned_end, run_metrics, Channels, RunMetrics};
 pub use rosenbrock::Rodas4;
 pub use rig_loop::{simulate_rig, ObjectPosition, ReferenceSource, RigLoopConfig};
 pub use crate::config::{IntegratorKind, Mode, OnStepLimit, SimOptions, StepLimits, XcMethod};
-pub use sampled::{Recorder, Trajectory};
+pub use sampled::{RecordSample, Recorder, Trajectory};
 pub use session::{simulate, simulate_into, Session};
 pub use step_control::StepControl;

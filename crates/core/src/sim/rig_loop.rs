@@ -29,7 +29,7 @@ use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
 use crate::config::check::{check_all, limits, num, Domain};
 use crate::config::{IntegratorKind, Mode, SimOptions, XcMethod};
-use crate::sim::sampled::{rk4_xc, sample_loop, sim_err, Held, Recorder, Stepper, Trajectory};
+use crate::sim::sampled::{rk4_xc, sample_loop, sim_err, Held, RecordSample, Recorder, Stepper, Trajectory};
 use crate::sim::sensors::{encoder, DelayLine, FilteredDifference, Message, Rng, SensorConfig, MAX_DELAY};
 use crate::MAX_CYL;
 
@@ -353,7 +353,9 @@ pub fn simulate_rig_into<R: Recorder + ?Sized>(
                 yrec[..ns].copy_from_slice(&ls.x);
                 yrec[ns..].copy_from_slice(&ls.xc[0]);
                 let extra = [ms[0].pose[0], ms[0].vel[0], ms[1].pose[0], own[0].load, ms[0].p_s, ls.x[ps_i], ms[0].xd_piston[0], ms[0].xd_piston[1]];
-                tr.record(plant, t, &controller.reference(t), &yrec, &ls.u)?;
+                // F̂_fc with the piston speeds workstation 1's controller used (its measured ones)
+                let speeds = &ms[0].xd_piston[..ls.u.len()];
+                tr.record(plant, &RecordSample { t, x_d: &controller.reference(t), y: &yrec, u: &ls.u, controller, speeds: Some(speeds) })?;
                 tr.record_extra(&extra);
             }
             if k == n_samples {

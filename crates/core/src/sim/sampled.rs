@@ -62,6 +62,9 @@ pub struct Trajectory {
     pub xdot_piston: Vec<f64>,
     /// Dry-friction part of LuGre F_fc (n_t × n_cyl) (N); empty unless the plant has LuGre friction.
     pub f_fc: Vec<f64>,
+    /// The controller's estimate of it, F̂_fc (6.11) ([`Controller::friction_estimate`]) (n_t × n_cyl)
+    /// (N); empty unless the plant has LuGre friction and the controller estimates it.
+    pub f_fc_hat: Vec<f64>,
     /// Vertical contact force of each robot on the object, the y entry of F_c (n_t × n_robots) (N).
     pub lift: Vec<f64>,
     /// Piston positions (n_t × n_cyl) (m).
@@ -120,6 +123,7 @@ impl Trajectory {
             (&mut tr.z, nc),
             (&mut tr.xdot_piston, nc),
             (&mut tr.f_fc, nc),
+            (&mut tr.f_fc_hat, nc),
             (&mut tr.lift, n),
             (&mut tr.x_piston, nc),
             (&mut tr.force, nc),
@@ -139,13 +143,39 @@ impl Trajectory {
     }
 }
 
+/// One sample the loop hands a [`Recorder`].
+#[derive(Clone, Copy)]
+pub struct RecordSample<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// The reference the controller follows (with the host's shift).
+    pub x_d: &'a Vector3<f64>,
+    /// [plant state, controller state].
+    pub y: &'a [f64],
+    /// The held (saturated) input (V).
+    pub u: &'a [f64],
+    /// The controller, whose own estimates are recorded with the plant's values
+    /// ([`Controller::friction_estimate`] beside F_fc).
+    pub controller: &'a dyn Controller,
+    /// The piston speeds the controller's estimate is formed with where the controller does not see
+    /// the plant's (the rig's workstation 1 uses its own measured ones); `None`: the plant's.
+    pub speeds: Option<&'a [f64]>,
+}
+
+impl RecordSample<'_> {
+    /// The controller's F̂_fc at this sample into `out` (n_cyl), with the plant's piston speeds
+    /// `plant_speeds` unless [`RecordSample::speeds`] says otherwise; false when it has none.
+    pub fn friction_estimate(&self, ns: usize, plant_speeds: &[f64], out: &mut [f64]) -> bool {
+        self.controller.friction_estimate(self.speeds.unwrap_or(plant_speeds), &self.y[ns..], out)
+    }
+}
+
 /// Where the loop sends each recorded sample (every `record_every` periods):
 /// a [`Trajectory`] keeps them all; a streaming sink (e.g. the batch metrics of
 /// [`crate::sim::batch`]) folds them into a few numbers.
 pub trait Recorder {
-    /// Record the sample at `t`: `x_d` the reference the controller follows (with the host's shift),
-    /// `y` = [plant state, controller state], `u` the held (saturated) input.
-    fn record(&mut self, plant: &dyn PlantModel, t: f64, x_d: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()>;
+    /// Record the sample `s`.
+    fn record(&mut self, plant: &dyn PlantModel, s: &RecordSample<'_>) -> Result<()>;
     /// Whether nothing has been recorded (a failure before the first record is an error, not an early stop).
     fn is_empty(&self) -> bool;
     /// The run ended early at `t` for `reason`; what was recorded is kept.
@@ -159,8 +189,8 @@ pub trait Recorder {
 }
 
 impl Recorder for Trajectory {
-    fn record(&mut self, plant: &dyn PlantModel, t: f64, x_d: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()> {
-        record(plant, self, t, x_d, y, u)
+    fn record(&mut self, plant: &dyn PlantModel, s: &RecordSample<'_>) -> Result<()> {
+        record(plant, self, s)
     }
     fn is_empty(&self) -> bool {
         self.t.is_empty()
@@ -399,7 +429,8 @@ pub(crate) fn rk4_xc(controller: &dyn Controller, m: &Measurement, nc: usize, t:
     Ok(())
 }
 
-fn record(plant: &dyn PlantModel, tr: &mut Trajectory, t: f64, xd: &Vector3<f64>, y: &[f64], u: &[f64]) -> Result<()> {
+fn record(plant: &dyn PlantModel, tr: &mut Trajectory, s: &RecordSample<'_>) -> Result<()> {
+    let (t, xd, y, u) = (s.t, s.x_d, s.y, s.u);
     let ns = plant.n_states();
     let x = &y[..ns];
     let o = plant.outputs_at(x, u).map_err(|e| sim_err(t, e))?;
@@ -418,6 +449,10 @@ fn record(plant: &dyn PlantModel, tr: &mut Trajectory, t: f64, xd: &Vector3<f64>
     tr.xdot_piston.extend_from_slice(&o.xd_piston[..nc]);
     if let Some(f_fc) = &o.f_fc {
         tr.f_fc.extend_from_slice(&f_fc[..nc]);
+        let mut est = [0.0; MAX_CYL];
+        if s.friction_estimate(ns, &o.xd_piston[..nc], &mut est[..nc]) {
+            tr.f_fc_hat.extend_from_slice(&est[..nc]);
+        }
     }
     tr.lift.extend(o.f_c[..n].iter().map(|f| f[1]));
     tr.x_piston.extend_from_slice(&o.x_piston[..nc]);

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::model::PlantModel;
 use crate::sim::integrator::{DualScratch, System};
 use crate::sim::linearize::closed_loop_jacobian;
-use crate::sim::sampled::{jacobian_err, planar, rk4_xc, sample_loop, sim_err, Held, Recorder, Stepper, Trajectory};
+use crate::sim::sampled::{jacobian_err, planar, rk4_xc, sample_loop, sim_err, Held, RecordSample, Recorder, Stepper, Trajectory};
 use crate::MAX_CYL;
 
 /// Plant and controller states integrated together (continuous mode), the controllers following
@@ -234,7 +234,8 @@ impl Session {
             }
         }
         if record {
-            tr.record(plant, t, &(controller.reference(t) + self.offset), &self.y, &self.u[..nc])?;
+            let x_d = controller.reference(t) + self.offset;
+            tr.record(plant, &RecordSample { t, x_d: &x_d, y: &self.y, u: &self.u[..nc], controller, speeds: None })?;
         }
         if !advance {
             return Ok(Ok(()));
