@@ -161,12 +161,15 @@ def shipped(repeats: int, cases: list[tuple[str, str, dict[str, Any]]]) -> list[
     return out
 
 
-def _study_stats(study: Any, workers: int, wall: float) -> dict[str, float]:
-    """Samples per second of one study's call, the mean core run time of a sample, and the utilization:
+def _study_stats(study: Any, workers: int, wall: float, cpu: float) -> dict[str, float]:
+    """Samples per second of one study's call, the mean core run time of a sample, the utilization:
     the samples' summed core run time over ``workers`` × the call's wall time (1 when every worker runs
-    a sample all the call long). A 2-worker efficiency splits exactly as 2 u₂ / u₁ × r₁ / r₂."""
+    a sample all the call long; a 2-worker efficiency splits exactly as 2 u₂ / u₁ × r₁ / r₂), and the
+    CPU time of the calling thread a sample (``cpu``: its total; with two workers on two cores it is
+    taken from them)."""
     t = study.table["wall_time"]
-    return {"rate": len(t) / wall, "run_s": float(t.mean()), "util": float(t.sum()) / (workers * wall)}
+    return {"rate": len(t) / wall, "run_s": float(t.mean()), "util": float(t.sum()) / (workers * wall),
+            "py_cpu_s": cpu / len(t)}
 
 
 def _alternating(calls: dict[int, Any], rounds: int) -> dict[int, dict[str, float]]:
@@ -175,9 +178,9 @@ def _alternating(calls: dict[int, Any], rounds: int) -> dict[int, dict[str, floa
     best: dict[int, dict[str, float]] = {}
     for _ in range(rounds):
         for workers, call in calls.items():
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.thread_time()
             st = call()
-            stats = _study_stats(st, workers, time.perf_counter() - start)
+            stats = _study_stats(st, workers, time.perf_counter() - start, time.thread_time() - cpu)
             if stats["rate"] > best.get(workers, {"rate": 0.0})["rate"]:
                 best[workers] = stats
     return best
@@ -235,7 +238,8 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
                       "rate_1": best[1]["rate"], "rate_2": best[2]["rate"], "efficiency": best[2]["rate"] / best[1]["rate"],
                       "prep_s": prep, "run_s": best[1]["run_s"], "prep_share": prep / best[1]["run_s"],
                       "templated": spec.job_template() is not None,
-                      "run_s_2": best[2]["run_s"], "util_1": best[1]["util"], "util_2": best[2]["util"]}
+                      "run_s_2": best[2]["run_s"], "util_1": best[1]["util"], "util_2": best[2]["util"],
+                      "py_cpu_s": best[2]["py_cpu_s"]}
     if dask:
         from distributed import Client, LocalCluster
 
@@ -437,11 +441,12 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
           "run time of a sample (two runs side by side slow each other: the machine's own contention) and u the "
           "utilization, the samples' summed run time over workers × the call's wall time (what the call spends "
           "outside the runs: preparation, the last sample alone, building the table).", "",
-          "| runs | samples | r₂ / r₁ (contention) | u₁ | u₂ | 2 u₂ / u₁ (utilization) |", "|---|---|---|---|---|---|"]
+          "| runs | samples | r₂ / r₁ (contention) | u₁ | u₂ | 2 u₂ / u₁ (utilization) | calling thread's CPU a sample (2 workers) |",
+          "|---|---|---|---|---|---|---|"]
     for label in ("short", "full", "study"):
         m = mc[label]
         L.append(f"| {m['duration']:g} s | {m['samples']} | {m['run_s_2'] / m['run_s']:.3f} | {m['util_1']:.3f} | {m['util_2']:.3f} | "
-                 f"{2 * m['util_2'] / m['util_1']:.3f}x |")
+                 f"{2 * m['util_2'] / m['util_1']:.3f}x | {1e6 * m['py_cpu_s']:.0f} µs |")
     if mc.get("machine"):
         m = mc["machine"]
         L += ["", f"The machine's own ceiling: one whole R15 sampled run in pure Rust (`profile_rhs r15`, no cohydra "

@@ -34,7 +34,8 @@ and, for LuGre plants (from the state, through the plant's kinematics)::
 
     xdot_piston (nt, nc) piston speeds ẋ (m/s)
     F_fc (nt, nc)        dry-friction part σ0 z − σ1 (|ẋ|/g(ẋ)) z of F_fr (N); F_fr = F_fc + (σ1 + σ2) ẋ
-    F_fc_hat (nt, nc)    its estimate σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11), Ch. 6–7 controllers
+    F_fc_hat (nt, nc)    its estimate σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11), Ch. 6–7 controllers, with g
+                         of the controller's nominal model (recorded by the core as the run streams)
 
 plus ``Xdot_d``, ``Xddot_d`` (nt, 3) for moving (ptp, sine, travel) references, and the
 scalar ``wall_time`` (s) of the run.

@@ -63,7 +63,9 @@ segment; ``steady_internal_force.{fx,fy,tau}`` and ``max_abs_internal_force.*``
 (N, N m); ``final_lift.<i>``, ``steady_lift.<i>`` (N), ``lift_ratio``;
 ``peak_abs_u`` (V), ``saturation_time`` (s), ``saturation_fraction``; ``p_min``,
 ``p_max`` (Pa); ``steps_accepted``, ``steps_rejected``; ``wall_time`` (s),
-``real_time_factor``. For a run that ended early the metrics cover what was
+``real_time_factor``; with a controller that estimates LuGre friction (Ch. 6–7) on a LuGre plant,
+``friction_estimate.{rms_F_fc_N,rms_error_N,relative_rms_error,correlation}.<k>`` per cylinder
+(F̂_fc against F_fc, folded as the run streams). For a run that ended early the metrics cover what was
 recorded; steady-state values of windows that did not finish are NaN.
 
 Progress, interruption, backends

@@ -186,3 +186,32 @@ macro_rules! friction_gains {
     };
 }
 pub(crate) use friction_gains;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn friction_estimate_is_6_11_with_the_nominal_stribeck_curve() {
+        let mut cfg = crate::config::magnum();
+        cfg.friction.model = crate::config::FrictionModel::Lugre;
+        let model = ControllerModel::new(&cfg).unwrap();
+        let bristle = BristleModel::new(&model).unwrap();
+        let l = bristle.lugre;
+        let nc = model.nc();
+        // a block after 6 other states (as the 6.2 controller's), θ̂ of 3 entries; every entry distinct
+        let lay = FrictionLayout { th: 6, nt: 3, nc };
+        let xc: Vec<f64> = (0..lay.end()).map(|k| 0.5 + 0.37 * k as f64).collect();
+        let v: Vec<f64> = (0..nc).map(|k| 0.02 * (k as f64 - 2.5)).collect(); // both signs, one near zero
+        let mut out = vec![f64::NAN; nc];
+        lay.friction_estimate(&bristle, &v, &xc, &mut out);
+        for k in 0..nc {
+            // s(ẋ) = F_sl + (F_st − F_sl) exp(−(ẋ/ẋ_s)²) (2.33a), g = s/σ0, written out here
+            let s = l.f_sl + (l.f_st - l.f_sl) * (-(v[k] / l.v_s).powi(2)).exp();
+            let ratio = v[k].abs() * l.sigma0 / s;
+            let (s0, s1, z0, z1) = (xc[6 + 3 + 2 * nc + k], xc[6 + 3 + 3 * nc + k], xc[6 + 3 + 4 * nc + k], xc[6 + 3 + 5 * nc + k]);
+            let want = s0 * z0 - s1 * ratio * z1;
+            assert!((out[k] - want).abs() <= 1e-12 * want.abs(), "cylinder {k}: {} vs {want}", out[k]);
+        }
+    }
+}
