@@ -150,21 +150,26 @@ mod tests {
         cov / (vf * vh).sqrt()
     }
 
+    /// The metrics of the channels `f`, `h` (`nc` columns) in both modes: (single run, streaming).
+    fn both_modes(f: &[f64], h: &[f64], nc: usize) -> [Vec<(String, f64)>; 2] {
+        let mut single = Vec::new();
+        estimate_metrics(f, h, nc, &mut single);
+        let mut sums = EstimateSums::default();
+        for (a, b) in f.chunks_exact(nc).zip(h.chunks_exact(nc)) {
+            sums.push(a, b);
+        }
+        let mut streaming = Vec::new();
+        sums.emit(&mut streaming);
+        [single, streaming]
+    }
+
     #[test]
     fn a_known_pair_of_columns() {
         // cylinder 0: F = (1, −1, 1, −1), F̂ = F/2: rms 1, error rms 1/2, correlation 1;
         // cylinder 1: F = (0, 2, 0, 2), F̂ = 2 − F: rms √2, error rms 2, correlation −1
         let f = [1.0, 0.0, -1.0, 2.0, 1.0, 0.0, -1.0, 2.0];
         let h = [0.5, 2.0, -0.5, 0.0, 0.5, 2.0, -0.5, 0.0];
-        let mut single = Vec::new();
-        estimate_metrics(&f, &h, 2, &mut single);
-        let mut sums = EstimateSums::default();
-        for r in 0..4 {
-            sums.push(&f[2 * r..2 * r + 2], &h[2 * r..2 * r + 2]);
-        }
-        let mut streaming = Vec::new();
-        sums.emit(&mut streaming);
-        for out in [&single, &streaming] {
+        for out in &both_modes(&f, &h, 2) {
             assert_eq!(out.len(), 8);
             assert_eq!(get(out, "friction_estimate.rms_F_fc_N.0"), 1.0);
             assert_eq!(get(out, "friction_estimate.rms_error_N.0"), 0.5);
@@ -180,15 +185,7 @@ mod tests {
     fn a_constant_column_has_no_correlation_and_a_zero_one_no_relative_error() {
         let f = [0.0, 3.0, 0.0, 3.0, 0.0, 3.0];
         let h = [1.0, 3.0, 2.0, 3.0, 4.0, 3.0];
-        let mut single = Vec::new();
-        estimate_metrics(&f, &h, 2, &mut single);
-        let mut sums = EstimateSums::default();
-        for r in 0..3 {
-            sums.push(&f[2 * r..2 * r + 2], &h[2 * r..2 * r + 2]);
-        }
-        let mut streaming = Vec::new();
-        sums.emit(&mut streaming);
-        for out in [&single, &streaming] {
+        for out in &both_modes(&f, &h, 2) {
             assert!(get(out, "friction_estimate.relative_rms_error.0").is_nan()); // F_fc ≡ 0
             assert!(get(out, "friction_estimate.correlation.0").is_nan());
             assert!(get(out, "friction_estimate.correlation.1").is_nan()); // both constant
@@ -219,14 +216,7 @@ mod tests {
             let nc = 3;
             let f: Vec<f64> = (0..n * nc).map(|_| 100.0 * (next() + offset)).collect();
             let h: Vec<f64> = f.iter().map(|v| 0.8 * v + 30.0 * next()).collect();
-            let mut single = Vec::new();
-            estimate_metrics(&f, &h, nc, &mut single);
-            let mut sums = EstimateSums::default();
-            for r in 0..n {
-                sums.push(&f[r * nc..(r + 1) * nc], &h[r * nc..(r + 1) * nc]);
-            }
-            let mut streaming = Vec::new();
-            sums.emit(&mut streaming);
+            let [single, streaming] = both_modes(&f, &h, nc);
             for k in 0..nc {
                 let col = |v: &[f64]| -> Vec<f64> { (0..n).map(|r| v[r * nc + k]).collect() };
                 let (fk, hk) = (col(&f), col(&h));
