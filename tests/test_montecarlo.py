@@ -350,3 +350,24 @@ def test_cohydra_montecarlo_is_the_function_though_a_package_has_its_name():
     import cohydra.montecarlo.spec  # noqa: F401  (in this process too)
 
     assert callable(cohydra.montecarlo) and cohydra.montecarlo is sys.modules["cohydra.montecarlo"].montecarlo
+
+
+def test_batch_wait_returns_once_at_least_the_asked_samples_wait():
+    """``BatchRun.wait(timeout, at_least=k)``, with a timeout far longer than the runs: it returns with k
+    samples waiting, not at the first one (what the embedded backend's bursts rely on), and, asked for
+    more than will ever come, when the batch ends."""
+    from cohydra import _native
+    from cohydra.montecarlo.spec import build_spec
+
+    sc = cohydra.Scenario.load("R5").with_changes({"simulation.duration": 0.05})
+    spec = build_spec(sc, {"plant.object.mass": "±10%"}, None, 3, 4, None)
+    run = _native.ext.BatchRun(1, False)
+    for i in range(4):
+        run.submit(i, *spec.sample_job(i, spec.params(i)))
+    assert run.wait(600.0, 3)
+    first = run.take()
+    assert len(first) >= 3  # one thread: the samples finish one after the other
+    run.close()
+    run.wait(600.0, 5)  # at most one more will come: returns when the batch ends
+    rest = run.take() + run.join()
+    assert run.finished() and sorted(i for i, _ in first + rest) == [0, 1, 2, 3]

@@ -180,7 +180,7 @@ def test_the_comparison_finds_differences(stub: Stub) -> None:
         ('valve_side: str = "mean"', "valve_side: str", "plant_linear: stub"),
         ("rel: float = 1e-6", "rel: float = 1e-5", "rig_loop_jacobian: stub"),
         ("def fmu_binary() -> bytes: ...\n", "", "fmu_binary: in the runtime module"),
-        ("    def wait(self, timeout: float) -> bool: ...\n", "", "BatchRun.wait: a method only in the runtime"),
+        ("    def wait(self, timeout: float, at_least: int = 1) -> bool: ...\n", "", "BatchRun.wait: a method only in the runtime"),
         ("    def sample_finished(self, done: int)", "    def sample_finished(self, n: int)", "CancelToken.sample_finished"),
         ("    @property\n    def n_states(self) -> int: ...\n", "    def n_states(self) -> int: ...\n",
          "RsPlant.n_states: a property only in the runtime"),

@@ -209,15 +209,19 @@ impl BatchRun {
         guard(|| outcomes_list(py, std::mem::take(&mut self.pending.lock().0)))
     }
 
-    /// Block, with the GIL released, until a finished sample is waiting for `take()`, the batch
-    /// thread has ended, or `timeout` seconds have passed (instead of polling with sleeps, which
+    /// Block, with the GIL released, until `at_least` finished samples are waiting for `take()`, the
+    /// batch thread has ended, or `timeout` seconds have passed (instead of polling with sleeps, which
     /// kept the end of a study waiting up to a poll interval). Returns whether a sample is waiting.
-    fn wait(&self, py: Python<'_>, timeout: f64) -> PyResult<bool> {
+    /// A caller that has work queued waits for several samples: woken once a sample, between whole
+    /// runs, its thread took 2–4× the CPU a sample it takes when it handles them in bursts.
+    #[pyo3(signature = (timeout, at_least=1))]
+    fn wait(&self, py: Python<'_>, timeout: f64, at_least: usize) -> PyResult<bool> {
         guard(|| {
             let dur = Duration::try_from_secs_f64(timeout.max(0.0)).unwrap_or(Duration::MAX);
+            let n = at_least.max(1);
             Ok(py.detach(|| {
                 let g = self.pending.lock();
-                let (g, _) = self.pending.ready.wait_timeout_while(g, dur, |s| s.0.is_empty() && !s.1).unwrap_or_else(|e| e.into_inner());
+                let (g, _) = self.pending.ready.wait_timeout_while(g, dur, |s| s.0.len() < n && !s.1).unwrap_or_else(|e| e.into_inner());
                 !g.0.is_empty()
             }))
         })

@@ -28,6 +28,8 @@ __all__ = ["MemorySink", "Sink", "result_from", "run_dask", "run_embedded"]
 
 #: Seconds between two looks at a running batch or at the pending Dask tasks.
 POLL = 0.02
+#: The longest the embedded backend waits for a burst of finished samples while its queue is full (s).
+BURST = 0.1
 #: Attempts of a Dask task that raised (a lost worker is handled by the scheduler, which re-runs the task
 #: elsewhere, up to ``distributed.scheduler.allowed-failures`` times; then the chunk's rows are failed rows).
 DASK_RETRIES = 2
@@ -151,7 +153,9 @@ def run_embedded(spec: Spec, indices: Sequence[int], workers: int, traces: bool,
         last = time.monotonic()
         for i in indices:
             while run.submitted() - run.done() >= ahead and not token.cancelled and not run.finished():
-                run.wait(POLL)  # returns as soon as a sample finishes
+                # the queue is full: handle finished samples in bursts of a quarter of it (or what
+                # finished within BURST s, for the progress bar), not one wake-up a sample
+                run.wait(BURST, ahead // 4)
                 drain(run.take())
             if token.cancelled:
                 break
