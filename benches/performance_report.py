@@ -451,8 +451,8 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         m = mc["machine"]
         L += ["", f"The machine's own ceiling: one whole R15 sampled run in pure Rust (`profile_rhs r15`, no cohydra "
               f"batch) takes {m['alone_s']:.3f} s alone and {m['pair_s']:.3f} s with a second copy beside it "
-              f"(best of 3), so two independent processes reach {m['ceiling']:.2f}x: no 2-worker efficiency "
-              "measured here can exceed that."]
+              f"(best of 3), so two independent processes reached {m['ceiling']:.2f}x: the machine's own contention, "
+              "measured without cohydra's batch and as noisy as the figures above."]
     if "dask_efficiency" in mc:
         L += ["", f"The study of {mc['study']['samples']} whole runs on a Dask `LocalCluster` (worker processes, "
               f"one thread each): {mc['dask_1']:.1f} "
@@ -524,7 +524,18 @@ def main() -> None:
     ap.add_argument("--study", type=int, default=512,
                     help="samples of the Monte-Carlo study of whole runs (embedded and Dask)")
     ap.add_argument("--quick", action="store_true", help="fewer tolerances (a smoke run)")
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="write performance.md again from a run's performance.json (no measurement)")
     args = ap.parse_args()
+    if args.from_json:
+        d = json.loads(args.from_json.read_text(encoding="utf-8"))
+        rev = args.baseline or (d.get("baseline_rev") if isinstance(d.get("baseline_rev"), str) else None)
+        text = markdown(d["work_precision"], d["shipped"], d["montecarlo"], d["rhs_split"], d["baseline"], rev,
+                        d["criterion"], d["instructions"], "figures/performance")
+        (args.out / "performance.md").write_text(text, encoding="utf-8")
+        log = print
+        log(f"wrote {args.out / 'performance.md'} from {args.from_json}")
+        return
     log = lambda s: print(s, flush=True)  # noqa: E731
     wp = work_precision(args.quick, args.repeats, log)
     ship = shipped(args.repeats, list(SHIPPED))
@@ -544,7 +555,7 @@ def main() -> None:
     (args.out / "performance.md").write_text(text, encoding="utf-8")
     (figdir / "performance.json").write_text(json.dumps({"work_precision": wp, "shipped": ship, "montecarlo": mc,
                                                          "rhs_split": split, "criterion": crit_now, "instructions": instr,
-                                                         "baseline": base},
+                                                         "baseline": base, "baseline_rev": args.baseline},
                                                         indent=1, default=str))
     log(f"wrote {args.out / 'performance.md'}")
 
