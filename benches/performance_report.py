@@ -529,12 +529,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.from_json:
         d = json.loads(args.from_json.read_text(encoding="utf-8"))
-        rev = args.baseline or (d.get("baseline_rev") if isinstance(d.get("baseline_rev"), str) else None)
-        text = markdown(d["work_precision"], d["shipped"], d["montecarlo"], d["rhs_split"], d["baseline"], rev,
-                        d["criterion"], d["instructions"], "figures/performance")
+        text = markdown(d["work_precision"], d["shipped"], d["montecarlo"], d["rhs_split"], d["baseline"],
+                        args.baseline or d.get("baseline_rev"), d["criterion"], d["instructions"], "figures/performance")
         (args.out / "performance.md").write_text(text, encoding="utf-8")
-        log = print
-        log(f"wrote {args.out / 'performance.md'} from {args.from_json}")
+        print(f"wrote {args.out / 'performance.md'} from {args.from_json}")
         return
     log = lambda s: print(s, flush=True)  # noqa: E731
     wp = work_precision(args.quick, args.repeats, log)

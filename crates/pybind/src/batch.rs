@@ -212,8 +212,8 @@ impl BatchRun {
     /// Block, with the GIL released, until `at_least` finished samples are waiting for `take()`, the
     /// batch thread has ended, or `timeout` seconds have passed (instead of polling with sleeps, which
     /// kept the end of a study waiting up to a poll interval). Returns whether a sample is waiting.
-    /// A caller that has work queued waits for several samples: woken once a sample, between whole
-    /// runs, its thread took 2–4× the CPU a sample it takes when it handles them in bursts.
+    /// A caller with work queued waits for several samples and handles them in a burst: woken once a
+    /// sample, its thread spends more CPU a sample (`benches/calling_thread.py` measures both).
     #[pyo3(signature = (timeout, at_least=1))]
     fn wait(&self, py: Python<'_>, timeout: f64, at_least: usize) -> PyResult<bool> {
         guard(|| {

@@ -180,7 +180,7 @@ impl AccelFeedback {
         let xp = Mechanism::ja_t(&self.model, &pt, xd);
         for k in 0..lay.nc {
             let rk = self.bristle.ratio(xp[k]);
-            f[k] += xc[lay.s0() + k] * xc[lay.z0() + k] - xc[lay.s1() + k] * rk * xc[lay.z1() + k];
+            f[k] += lay.dry_estimate(k, rk, xc);
         }
         Ok(f)
     }

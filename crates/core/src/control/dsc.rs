@@ -25,7 +25,7 @@ use crate::c;
 use crate::config::PlantConfig;
 use crate::control::defaults::{d_1_5, d_gz, d_half, d_lower_scale, d_true, d_upper_scale};
 use crate::control::friction_comp::{regressor_products_f, BristleModel};
-use crate::control::friction_state::{initial_estimates, per_robot_theta, FrictionLayout, MAX_THETA_F};
+use crate::control::friction_state::{dry_estimate, initial_estimates, per_robot_theta, FrictionLayout, MAX_THETA_F};
 use crate::control::fields::controller_config;
 use crate::control::gains::{check_k_int, cyl_gains, obj_gains, phi_gains};
 use crate::control::internal::{internal_target_n, InternalBasis};
@@ -292,7 +292,7 @@ impl<M: Mechanism> Dsc<M> {
         let mut ratio = [T::zero(); MAX_CYL];
         for k in 0..nc {
             ratio[k] = self.bristle.ratio(m.xd_piston[k]);
-            fbar[k] += x_s0[k] * x_z0[k] - x_s1[k] * ratio[k] * x_z1[k];
+            fbar[k] += dry_estimate(x_s0[k], x_z0[k], x_s1[k], x_z1[k], ratio[k]);
         }
         if fbar_only {
             u[..nc].copy_from_slice(&fbar[..nc]);

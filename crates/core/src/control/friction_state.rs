@@ -7,11 +7,20 @@ use crate::control::gains::{cyl_gains, phi_gains, positive_gains, robot_gains};
 use crate::control::mechanism::Mechanism;
 use crate::control::model::{ControllerModel, MAX_THETA};
 use crate::error::{Error, Result};
+use nalgebra::RealField;
 use crate::model::arm::N_THETA_ARM;
 use crate::MAX_CYL;
 
 /// Largest extended θ (robots, object, σ12 per cylinder).
 pub const MAX_THETA_F: usize = MAX_THETA + MAX_CYL;
+
+/// F̂_fc = σ̂0 ẑ0 − σ̂1 ratio ẑ1 (6.11), with `ratio` = |ẋ|/g(ẋ) ([`BristleModel::ratio`]): the
+/// dry-friction estimate every friction controller's law adds to its desired force, and what the
+/// loops record as `F_fc_hat`.
+#[inline(always)]
+pub fn dry_estimate<T: RealField + Copy>(s0: T, z0: T, s1: T, z1: T, ratio: T) -> T {
+    s0 * z0 - s1 * ratio * z1
+}
 
 /// Offsets of the blocks of a friction controller state [θ̂, φ̂, σ̂0, σ̂1, ẑ0, ẑ1, …].
 #[derive(Debug, Clone, Copy)]
@@ -49,12 +58,16 @@ impl FrictionLayout {
     pub fn end(&self) -> usize {
         self.z1() + self.nc
     }
-    /// F̂_fc = σ̂0 ẑ0 − σ̂1 (|ẋ|/g(ẋ)) ẑ1 (6.11) of every cylinder from the block's estimates in `xc`
-    /// at piston speeds `xd_piston`, with g of the controller's `bristle` model, into `out`.
+    /// [`dry_estimate`] of cylinder `k` from the block's estimates in `xc`.
+    #[inline(always)]
+    pub fn dry_estimate<T: RealField + Copy>(&self, k: usize, ratio: T, xc: &[T]) -> T {
+        dry_estimate(xc[self.s0() + k], xc[self.z0() + k], xc[self.s1() + k], xc[self.z1() + k], ratio)
+    }
+    /// [`FrictionLayout::dry_estimate`] of every cylinder at piston speeds `xd_piston`, with g of the
+    /// controller's `bristle` model, into `out` (what the loops record as `F_fc_hat`).
     pub fn friction_estimate(&self, bristle: &BristleModel, xd_piston: &[f64], xc: &[f64], out: &mut [f64]) {
         for (k, f) in out[..self.nc].iter_mut().enumerate() {
-            let ratio = bristle.ratio(xd_piston[k]);
-            *f = xc[self.s0() + k] * xc[self.z0() + k] - xc[self.s1() + k] * ratio * xc[self.z1() + k];
+            *f = self.dry_estimate(k, bristle.ratio(xd_piston[k]), xc);
         }
     }
     /// State names of the block.

@@ -217,7 +217,7 @@ impl FrictionTracking {
         for k in 0..nc {
             f[k] = self.model.actuator(k).force(m.p_in[k], m.p_out[k]);
             ratio[k] = self.bristle.ratio(m.xd_piston[k]);
-            ffc[k] = xc[lay.s0() + k] * xc[lay.z0() + k] - xc[lay.s1() + k] * ratio[k] * xc[lay.z1() + k];
+            ffc[k] = lay.dry_estimate(k, ratio[k], xc);
         }
         // acceleration observer (6.38), with the σ̂12 term
         let mut fnet = [T::zero(); MAX_CYL];
