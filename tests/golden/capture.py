@@ -1,10 +1,18 @@
 """Write ``tests/golden/metrics.json``: the full metrics and channel fingerprints of a few runs.
 
-    python tests/golden/capture.py
+    python tests/golden/capture.py                # write the file
+    python tests/golden/capture.py --sensitivity  # how far rounding alone moves each run
 
 The stored file is the reference ``tests/test_golden.py`` compares with to 1e-9 relative: a
 refactor that moves code between the core and Python must not change any result. Re-capture only
 for a change that is meant to change results, and say so in the commit.
+
+A change that reorders floating-point arithmetic (an algebraic identity, not a new model) moves a
+run by its sensitivity to rounding, which for a few runs exceeds 1e-9: ``--sensitivity`` measures
+it with the installed package, as each run's largest excess over the test's tolerance (1 = at the
+tolerance) from the stored file, as it is and with the object's mass one ulp larger. Run it with the
+package of the commit that wrote the file to see the runs' own sensitivity, and with a new one to see
+whether its change is of the same size (then re-capturing is justified; say so in the commit).
 """
 
 from __future__ import annotations
@@ -82,6 +90,42 @@ def capture() -> dict[str, Any]:
     return {"runs": {label: run_one(sc, ov) for label, sc, ov in RUNS}, "study": study_table()}
 
 
+def excess(expected: Any, actual: Any, rel: float = 1e-9, abs_tol: float = 1e-9) -> float:
+    """The largest |a − e| / max(rel max(|a|, |e|), abs_tol) over the numbers of two captures (≤ 1:
+    within ``math.isclose`` of the golden test); infinite for a changed shape or a non-number."""
+    if isinstance(expected, dict) and isinstance(actual, dict):
+        keys = set(expected) & set(actual)
+        return max((excess(expected[k], actual[k], rel, abs_tol) for k in keys), default=0.0)
+    if isinstance(expected, list) and isinstance(actual, list):
+        if len(expected) != len(actual):
+            return math.inf
+        return max((excess(e, a, rel, abs_tol) for e, a in zip(expected, actual, strict=True)), default=0.0)
+    if isinstance(expected, float) and isinstance(actual, (int, float)) and not isinstance(actual, bool):
+        return abs(float(actual) - expected) / max(rel * max(abs(expected), abs(float(actual))), abs_tol)
+    return 0.0 if expected == actual else math.inf
+
+
+def sensitivity() -> dict[str, tuple[float, float]]:
+    """Per planar run: (excess as it is, excess with the object's mass one ulp larger) from the stored file."""
+    golden = json.loads((HERE / "metrics.json").read_text(encoding="utf-8"))["runs"]
+    out = {}
+    for label, scenario, overrides in RUNS:
+        sc = cohydra.Scenario.load(scenario)
+        if sc.plant_kind != "planar":
+            continue
+        mass = float(np.nextafter(sc.plant_config["object"]["mass"], math.inf))
+        out[label] = (excess(golden[label], run_one(scenario, overrides)),
+                      excess(golden[label], run_one(scenario, {**overrides, "plant__changes__object__mass": mass})))
+    return out
+
+
 if __name__ == "__main__":
+    import sys
+
+    if "--sensitivity" in sys.argv:
+        print(f"{'run':<12} {'as it is':>12} {'mass + 1 ulp':>14}   (largest excess over the golden tolerance)")
+        for label, (now, ulp) in sensitivity().items():
+            print(f"{label:<12} {now:>12.3g} {ulp:>14.3g}")
+        sys.exit(0)
     (HERE / "metrics.json").write_text(json.dumps(capture(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(f"wrote {HERE / 'metrics.json'}")

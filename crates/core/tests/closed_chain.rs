@@ -4,6 +4,8 @@
 mod common;
 
 use cohydra_core::config::FrictionModel;
+use cohydra_core::model::{ChainForce, RobotTerms, TermsNeed};
+use cohydra_core::MAX_ROBOTS;
 use cohydra_core::Plant;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
@@ -65,6 +67,67 @@ proptest! {
         let d = p.d_matrix(&pose, &v).unwrap();
         let fast = p.chain(&pose, &v).unwrap().d_xd;
         prop_assert!((d * v - fast).norm() <= 1e-10 * fast.norm() + 1e-12);
+    }
+
+    #[test]
+    fn terms_need_computes_what_it_asks_and_nan_for_the_rest((pose, v) in pose_strategy()) {
+        // the kinematic terms are the same bits whatever is asked; what is not asked for is NaN
+        let p = common::benchmark();
+        prop_assume!(reachable(&p, &pose));
+        let all = p.robot_terms(&pose, &v).unwrap();
+        for need in [TermsNeed::ALL, TermsNeed::RATES, TermsNeed::KINEMATICS] {
+            let mut t = [RobotTerms::zeros(); MAX_ROBOTS];
+            p.robot_terms_into(&pose, &v, need, &mut t).unwrap();
+            for i in 0..p.n_robots() {
+                let (a, b) = (&all[i], &t[i]);
+                prop_assert!(a.j == b.j && a.j_inv == b.j_inv && a.a == b.a && a.qd == b.qd && a.r == b.r && a.trig == b.trig && a.link_trig == b.link_trig && a.xp == b.xp && a.jbar == b.jbar, "{need:?}: kinematics differ");
+                prop_assert_eq!(need.angles, b.q == a.q);
+                prop_assert!(need.angles || b.q.iter().all(|x| x.is_nan()));
+                let dynamics = [b.h.as_slice(), b.c_qd.as_slice(), b.g.as_slice(), b.adot_xd.as_slice()].concat();
+                let expected = [a.h.as_slice(), a.c_qd.as_slice(), a.g.as_slice(), a.adot_xd.as_slice()].concat();
+                if need.dynamics {
+                    prop_assert_eq!(dynamics, expected);
+                } else {
+                    prop_assert!(dynamics.iter().all(|x| x.is_nan()), "{need:?}: {dynamics:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_dot_times_is_the_matrix_product((pose, w) in pose_strategy(), v in prop::array::uniform3(-1.0f64..1.0)) {
+        // Ȧ(w) v without Ȧ, against the matrix (itself checked by Property 2.10 above)
+        let p = common::benchmark();
+        prop_assume!(reachable(&p, &pose));
+        let v = Vector3::from(v);
+        let terms = p.robot_terms(&pose, &w).unwrap();
+        for (i, t) in terms[..p.n_robots()].iter().enumerate() {
+            let arm = &p.robots[i].arm;
+            let full = t.a_dot(arm, &w) * v;
+            let fast = t.a_dot_times(arm, &(t.a * w), w[2], &v, &(t.a * v));
+            prop_assert!((full - fast).norm() <= 1e-12 * (1.0 + full.norm()), "robot {i}: {full} vs {fast}");
+        }
+    }
+
+    #[test]
+    fn chain_force_is_the_chain_terms_with_the_torques((pose, v) in pose_strategy(), tau in prop::array::uniform6(-500.0f64..500.0), f_ext in prop::array::uniform3(-100.0f64..100.0)) {
+        // ChainForce (the plant's one product with Aᵀ a robot) against ChainTerms' separate sums
+        let p = common::benchmark();
+        prop_assume!(reachable(&p, &pose));
+        let terms = p.robot_terms(&pose, &v).unwrap();
+        let f_ext = Vector3::from(f_ext);
+        let mut force = ChainForce::object(p.object.mass_matrix(), p.object.gravity(), &f_ext);
+        let mut gen = f_ext;
+        for (i, t) in terms[..p.n_robots()].iter().enumerate() {
+            let tau_i = Vector3::new(tau[3 * i], tau[3 * i + 1], tau[3 * i + 2]);
+            force.add(t, &tau_i);
+            gen += t.a.transpose() * tau_i;
+        }
+        let chain = p.chain(&pose, &v).unwrap();
+        let f = gen - chain.d_xd - chain.g;
+        prop_assert!((force.m - chain.m).norm() <= 1e-12 * chain.m.norm(), "{} vs {}", force.m, chain.m);
+        prop_assert_eq!(force.m, force.m.transpose());
+        prop_assert!((force.f - f).norm() <= 1e-12 * (1.0 + gen.norm() + chain.d_xd.norm() + chain.g.norm()), "{} vs {}", force.f, f);
     }
 
     #[test]

@@ -178,7 +178,11 @@ impl SimOptions {
                 check::positive_upto("h_max", h_max, MAX_PERIOD, "s")?;
                 check::in_range("h_min", self.limits.h_min, 1e-15, MAX_PERIOD, "s")?;
                 if self.limits.h_min >= h_max.min(self.period) {
-                    return Err(Error::config("h_min", format!("the smallest step {} s must be below the largest step {} s", num(self.limits.h_min), num(h_max.min(self.period)))));
+                    // name the field that was set: with h_min at its default, the largest step is too small
+                    let (field, largest) = if h_max <= self.period { ("h_max", "h_max") } else { ("period", "period") };
+                    let field = if self.limits.h_min == DEFAULT_H_MIN { field } else { "h_min" };
+                    return Err(Error::config(field, format!("the smallest step h_min = {} s must be below the largest step {largest} = {} s",
+                        num(self.limits.h_min), num(h_max.min(self.period)))));
                 }
                 check::count_in("max_steps", self.limits.max_steps, 0, 1_000_000_000_000_000)?;
                 check::count_in("max_steps_per_period", self.limits.max_steps_per_period, 0, 1_000_000_000)?;
@@ -411,6 +415,10 @@ mod tests {
             (r#"{"duration": 1.0, "integrator": "dopri5", "atol": 1e300}"#, "atol"),
             (r#"{"duration": 1.0, "integrator": "dopri5", "h_max": 1e300}"#, "h_max"),
             (r#"{"duration": 1.0, "integrator": "dopri5", "h_min": 1e-300}"#, "h_min"),
+            // a largest step below the default smallest names the largest step, not h_min
+            (r#"{"duration": 1.0, "integrator": "dopri5", "h_max": 1e-12}"#, "h_max"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "h_max": 2.2e-311}"#, "h_max"),
+            (r#"{"duration": 1.0, "integrator": "dopri5", "h_max": 1e-3, "h_min": 1e-3}"#, "h_min"),
             (r#"{"duration": 1.0, "integrator": "dopri5", "max_steps_per_period": 10000000000}"#, "max_steps_per_period"),
         ] {
             match table(json).to_options() {

@@ -22,7 +22,7 @@ use crate::control::internal::{internal_command_from, internal_wrench, InternalB
 use crate::control::mechanism::Mechanism;
 use crate::error::{Error, Result};
 use crate::model::arm::N_THETA_ARM;
-use crate::model::closed_chain::RobotTerms;
+use crate::model::closed_chain::{RobotTerms, TermsNeed};
 use crate::model::friction::{Friction, LuGre};
 use crate::model::grasp;
 use crate::model::hydraulics::{Actuator, Hydraulics};
@@ -93,13 +93,13 @@ impl ControllerModel {
         for (i, r) in self.plant.robots.iter().enumerate() {
             let t = &terms[i];
             let thi: [T; N_THETA_ARM] = std::array::from_fn(|k| th[N_THETA_ARM * i + k]);
-            let adot = t.a_dot(&r.arm, w);
             let qd_w = t.a * w;
-            let b = t.a * a + adot * v;
+            let av = t.a * v;
+            let b = t.a * a + t.a_dot_times(&r.arm, &qd_w, w[2], v, &av);
             let h = r.dynamics.inertia_matrix_theta(&thi, &t.trig);
             let cm = r.dynamics.coriolis_matrix_theta(&thi, &t.trig, &qd_w);
             let gv = r.dynamics.gravity_theta(&thi, &t.trig);
-            y += t.a.transpose() * (h * b + cm * (t.a * v) + gv);
+            y += t.a.transpose() * (h * b + cm * av + gv);
         }
         y
     }
@@ -187,10 +187,9 @@ impl ControllerModel {
 /// A_iᵀ y_k.
 #[inline]
 fn joint_theta_columns<T: RealField + Copy>(r: &Robot, t: &RobotTerms<T>, w: &Vector3<T>, v: &Vector3<T>, a: &Vector3<T>) -> [Vector3<T>; N_THETA_ARM] {
-    let adot = t.a_dot(&r.arm, w);
     let qd_w = t.a * w;
-    let b = t.a * a + adot * v;
     let av = t.a * v;
+    let b = t.a * a + t.a_dot_times(&r.arm, &qd_w, w[2], v, &av);
     r.dynamics.theta_columns(&t.trig, &qd_w, &b, &av)
 }
 
@@ -346,9 +345,10 @@ impl Mechanism for ControllerModel {
     }
     #[inline]
     fn terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, w: &Vector3<T>, t: &mut PlanarTerms<T>) -> Result<()> {
-        // without the joint angles: no method of the mechanism reads them (they are NaN here; the
-        // joint-space laws use `ControllerModel::terms`)
-        self.plant.robot_terms_into(x, w, false, &mut t.robots)?;
+        // kinematics alone: no method of the mechanism reads the joint angles or the nominal H, C q̇,
+        // G, Ȧ Ẋ (they are NaN here: the laws form their own from θ̂; the joint-space laws use
+        // `ControllerModel::terms`)
+        self.plant.robot_terms_into(x, w, TermsNeed::KINEMATICS, &mut t.robots)?;
         for i in 0..self.n() {
             for j in 0..3 {
                 t.jbar[3 * i + j] = t.robots[i].jbar[j];

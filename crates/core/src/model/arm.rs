@@ -131,6 +131,28 @@ impl ArmParams {
         Matrix3::new(c11, c12, c13, c21, c22, c23, c31, c32, T::zero())
     }
 
+    /// The Coriolis/centrifugal torque C(θ, q, q̇) q̇ as a vector, without forming C: with
+    /// D = q̇1 + q̇2 + q̇3, e = q̇1 + q̇2 and E = e + D, the rows of [`ArmParams::coriolis_matrix_theta`]
+    /// times q̇ collect to
+    /// (−p s2 q̇2 (q̇1 + e) − r s23 (q̇2 + q̇3)(q̇1 + D) − s s3 q̇3 E, (p s2 + r s23) q̇1² − s s3 q̇3 E,
+    /// s s3 e² + r s23 q̇1²), where p, r, s are the coefficients of sin q2, sin(q2 + q3), sin q3.
+    /// About a third of the arithmetic of the matrix and its product (the plant's per-step path needs
+    /// only this; the test compares it with the matrix product).
+    #[inline]
+    pub fn coriolis_vector_theta<T: RealField + Copy>(&self, th: &[T; N_THETA_ARM], tr: &ArmTrig<T>, qd: &Vector3<T>) -> Vector3<T> {
+        let [l1, l2, _] = self.l.map(c::<T>);
+        let (t5, t7, t8) = (th[4], th[6], th[7]);
+        let (d1, d2, d3) = (qd[0], qd[1], qd[2]);
+        let p = (l1 * t7 + l1 * l2 * t5) * tr.s2;
+        let r = l1 * t8 * tr.s23;
+        let s = l2 * t8 * tr.s3;
+        let e = d1 + d2;
+        let dd = e + d3;
+        let s_e = s * d3 * (e + dd);
+        let d11 = d1 * d1;
+        Vector3::new(-p * d2 * (d1 + e) - r * (d2 + d3) * (d1 + dd) - s_e, (p + r) * d11 - s_e, s * e * e + r * d11)
+    }
+
     /// G(θ, q), linear in θ (absolute link angles).
     #[inline]
     pub fn gravity_theta<T: RealField + Copy>(&self, th: &[T; N_THETA_ARM], tr: &ArmTrig<T>) -> Vector3<T> {
@@ -310,6 +332,20 @@ mod tests {
         for (q, qd) in qs() {
             let d = p.coriolis_matrix(&q, &qd) - christoffel_c(&p, &q, &qd);
             assert!(d.norm() < 1e-11, "{d}");
+        }
+    }
+
+    #[test]
+    fn coriolis_vector_is_the_matrix_times_the_rates() {
+        for base in [0.0, 0.7] {
+            let p = params(base);
+            let th = p.theta();
+            for (q, qd) in qs() {
+                let tr = ArmTrig::new(base, &q);
+                let m = p.coriolis_matrix_theta(&th, &tr, &qd) * qd;
+                let v = p.coriolis_vector_theta(&th, &tr, &qd);
+                assert!((m - v).norm() <= 1e-13 * (1.0 + m.norm()), "{m} vs {v}");
+            }
         }
     }
 

@@ -35,8 +35,9 @@ pub struct RobotTerms<T: RealField + Copy> {
     pub adot_xd: Vector3<T>,
     /// Arm inertia H_i(q_i).
     pub h: Matrix3<T>,
-    /// Arm Coriolis matrix C_i(q_i, q̇_i).
-    pub c: Matrix3<T>,
+    /// Arm Coriolis/centrifugal torque C_i(q_i, q̇_i) q̇_i (N m; the matrix itself is
+    /// [`ArmParams::coriolis_matrix_theta`], formed only where a product with another vector is needed).
+    pub c_qd: Vector3<T>,
     /// Arm gravity G_i(q_i).
     pub g: Vector3<T>,
     /// Grasp offset r_i = p_e − p_o in world axes (m).
@@ -64,7 +65,7 @@ impl<T: RealField + Copy> RobotTerms<T> {
             a: Matrix3::zeros(),
             adot_xd: Vector3::zeros(),
             h: Matrix3::zeros(),
-            c: Matrix3::zeros(),
+            c_qd: Vector3::zeros(),
             g: Vector3::zeros(),
             r: Vector2::zeros(),
             trig: ArmTrig { c2: T::zero(), s2: T::zero(), c3: T::zero(), s3: T::zero(), c23: T::zero(), s23: T::zero(), cabs: [T::zero(); 3] },
@@ -81,6 +82,15 @@ impl<T: RealField + Copy> RobotTerms<T> {
         m[(0, 2)] = -psid * self.r[0];
         m[(1, 2)] = -psid * self.r[1];
         m
+    }
+
+    /// Ȧ_i(Ẋ) v without forming Ȧ_i, from q̇ = A Ẋ (`qd`), the object angular rate ψ̇ (`psid`) and
+    /// A v (`av`), which the caller has: J⁻¹ (Ẇᵀ(ψ̇) v − J̇(q̇) A v), two matrix-vector products
+    /// instead of [`RobotTerms::a_dot`]'s two matrix products (the test compares them).
+    #[inline]
+    pub fn a_dot_times(&self, arm: &Arm3R, qd: &Vector3<T>, psid: T, v: &Vector3<T>, av: &Vector3<T>) -> Vector3<T> {
+        let wv = Vector3::new(-psid * self.r[0] * v[2], -psid * self.r[1] * v[2], T::zero());
+        self.j_inv * (wv - arm.jacobian_dot_times_from_trig(&self.link_trig, qd, av))
     }
 
     /// Ȧ_i as a matrix, for object velocity Ẋ (any velocity: q̇ = A Ẋ is
@@ -131,6 +141,26 @@ impl Grasp {
     }
 }
 
+/// Which of [`RobotTerms`] a caller needs: the kinematic terms (J, J⁻¹, A, q̇, r, the trigonometry,
+/// the pistons) are always computed. What is not asked for is NaN, never a stale value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TermsNeed {
+    /// The joint angles q (an acos and two atan2 an arm; only a measurement reads them).
+    pub angles: bool,
+    /// The arm's nominal dynamics H, C q̇, G and the velocity product Ȧ Ẋ (the plant's right-hand
+    /// side; a controller's mechanism forms its own from its estimates).
+    pub dynamics: bool,
+}
+
+impl TermsNeed {
+    /// Every term.
+    pub const ALL: TermsNeed = TermsNeed { angles: true, dynamics: true };
+    /// What a plant derivative needs: all but the joint angles.
+    pub const RATES: TermsNeed = TermsNeed { angles: false, dynamics: true };
+    /// Kinematics alone (a controller's mechanism).
+    pub const KINEMATICS: TermsNeed = TermsNeed { angles: false, dynamics: false };
+}
+
 /// Compute robot i's terms at object state (X, Ẋ).
 #[inline]
 pub fn robot_terms<T: RealField + Copy>(
@@ -142,15 +172,14 @@ pub fn robot_terms<T: RealField + Copy>(
     robot: usize,
 ) -> Result<RobotTerms<T>> {
     let mut t = RobotTerms::zeros();
-    robot_terms_into(arm, dynamics, grasp, x, x[2].sin_cos(), xd, robot, true, &mut t)?;
+    robot_terms_into(arm, dynamics, grasp, x, x[2].sin_cos(), xd, robot, TermsNeed::ALL, &mut t)?;
     Ok(t)
 }
 
 /// [`robot_terms`] written into `out` in place (the terms are 90 numbers: returning them by value
 /// through a `Result` cost a copy per robot on the per-step path). `xp` and `jbar` are left as they were.
-/// Without `angles` the joint angles `q` are not computed (NaN): nothing of a plant derivative needs
-/// them, only a measurement, and they cost an acos and two atan2 an arm. `sc_x` is
-/// (sin ψ_o, cos ψ_o) of the object angle x[2], shared by the robots.
+/// `need` says which terms beyond the kinematics to compute ([`TermsNeed`]; the others are NaN).
+/// `sc_x` is (sin ψ_o, cos ψ_o) of the object angle x[2], shared by the robots.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn robot_terms_into<T: RealField + Copy>(
@@ -161,11 +190,11 @@ pub fn robot_terms_into<T: RealField + Copy>(
     sc_x: (T, T),
     xd: &Vector3<T>,
     robot: usize,
-    angles: bool,
+    need: TermsNeed,
     out: &mut RobotTerms<T>,
 ) -> Result<()> {
     let (pose, r, sc_phi) = grasp.end_effector_sc(x, sc_x);
-    let (q, trig) = if angles {
+    let (q, trig) = if need.angles {
         arm.ik_with_trig_sc(&pose, sc_phi, robot)?
     } else {
         (Vector3::repeat(c::<T>(f64::NAN)), arm.ik_trig_sc(&pose, sc_phi, robot)?)
@@ -177,26 +206,33 @@ pub fn robot_terms_into<T: RealField + Copy>(
     })?;
     let a = times_w_transpose(&j_inv, &r); // J⁻¹ Wᵀ
     let qd = a * xd;
-    // Ẇᵀ Ẋ = −ψ̇² (r_x, r_y, 0)
-    let w2 = xd[2] * xd[2];
-    let wdot_xd = Vector3::new(-w2 * r[0], -w2 * r[1], T::zero());
-    let adot_xd = j_inv * (wdot_xd - arm.jacobian_dot_qd_from_trig(&trig, &qd));
     // relative-angle trigonometry from the absolute one (q2 = θ2 − θ1, q3 = θ3 − θ2)
     let diff = |a: (T, T), b: (T, T)| (a.0 * b.1 - a.1 * b.0, a.1 * b.1 + a.0 * b.0);
     let (s2, c2) = diff(trig[1], trig[0]);
     let (s3, c3) = diff(trig[2], trig[1]);
     let (s23, c23) = diff(trig[2], trig[0]);
     let atrig = ArmTrig { c2, s2, c3, s3, c23, s23, cabs: [trig[0].1, trig[1].1, trig[2].1] };
-    let th = dynamics.theta().map(c::<T>);
+    if need.dynamics {
+        // Ẇᵀ Ẋ = −ψ̇² (r_x, r_y, 0)
+        let w2 = xd[2] * xd[2];
+        let wdot_xd = Vector3::new(-w2 * r[0], -w2 * r[1], T::zero());
+        out.adot_xd = j_inv * (wdot_xd - arm.jacobian_dot_qd_from_trig(&trig, &qd));
+        let th = dynamics.theta().map(c::<T>);
+        out.h = dynamics.inertia_matrix_theta(&th, &atrig);
+        out.c_qd = dynamics.coriolis_vector_theta(&th, &atrig, &qd);
+        out.g = dynamics.gravity_theta(&th, &atrig);
+    } else {
+        let nan = c::<T>(f64::NAN);
+        out.adot_xd = Vector3::repeat(nan);
+        out.h = Matrix3::repeat(nan);
+        out.c_qd = Vector3::repeat(nan);
+        out.g = Vector3::repeat(nan);
+    }
     out.q = q;
     out.qd = qd;
     out.j = j;
     out.j_inv = j_inv;
     out.a = a;
-    out.adot_xd = adot_xd;
-    out.h = dynamics.inertia_matrix_theta(&th, &atrig);
-    out.c = dynamics.coriolis_matrix_theta(&th, &atrig, &qd);
-    out.g = dynamics.gravity_theta(&th, &atrig);
     out.r = r;
     out.trig = atrig;
     out.link_trig = trig;
@@ -224,10 +260,53 @@ impl<T: RealField + Copy> ChainTerms<T> {
     /// Add one robot's share (2.45)–(2.46): M += Aᵀ H A, D Ẋ += Aᵀ (C q̇ + H Ȧ Ẋ), G += Aᵀ G_i.
     #[inline]
     pub fn add(&mut self, t: &RobotTerms<T>) {
+        add_mass(&mut self.m, t);
         let at = t.a.transpose();
-        self.m += at * t.h * t.a;
-        self.d_xd += at * (t.c * t.qd + t.h * t.adot_xd);
+        self.d_xd += at * (t.c_qd + t.h * t.adot_xd);
         self.g += at * t.g;
+    }
+}
+
+/// M += Aᵀ H A (2.45), one robot's share: H A, then the six entries of the symmetric product, each
+/// written to both of its places (M stays exactly symmetric; the full product costs half again).
+#[inline]
+fn add_mass<T: RealField + Copy>(m: &mut Matrix3<T>, t: &RobotTerms<T>) {
+    let ha = t.h * t.a;
+    for i in 0..3 {
+        for j in i..3 {
+            let v = t.a[(0, i)] * ha[(0, j)] + t.a[(1, i)] * ha[(1, j)] + t.a[(2, i)] * ha[(2, j)];
+            m[(i, j)] += v;
+            if i != j {
+                m[(j, i)] += v;
+            }
+        }
+    }
+}
+
+/// M(X) and the generalized force of (2.39) without the environment's,
+/// f = F_ext − G_o + Σ_i A_iᵀ (τ_i − C_i q̇_i − H_i Ȧ_i Ẋ − G_i): what Ẍ = M⁻¹ (f + F_env) needs.
+/// The same sum as [`ChainTerms`] with Aᵀ τ, but one product with A_iᵀ a robot instead of three
+/// (the plant's right-hand side; the controllers and tests use [`ChainTerms`]'s separate terms).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainForce<T: RealField + Copy> {
+    /// M(X).
+    pub m: Matrix3<T>,
+    /// The generalized force f (N, N, N m).
+    pub f: Vector3<T>,
+}
+
+impl<T: RealField + Copy> ChainForce<T> {
+    /// The object's own terms and the external wrench `f_ext`: M = M_o, f = F_ext − G_o.
+    #[inline]
+    pub fn object(m_o: Matrix3<T>, g_o: Vector3<T>, f_ext: &Vector3<T>) -> Self {
+        ChainForce { m: m_o, f: f_ext - g_o }
+    }
+
+    /// Add robot terms `t` with joint torques `tau`: M += Aᵀ H A, f += Aᵀ (τ − C q̇ − H Ȧ Ẋ − G).
+    #[inline]
+    pub fn add(&mut self, t: &RobotTerms<T>, tau: &Vector3<T>) {
+        add_mass(&mut self.m, t);
+        self.f += t.a.tr_mul(&(tau - t.c_qd - t.h * t.adot_xd - t.g));
     }
 }
 
@@ -243,10 +322,11 @@ pub fn assemble<T: RealField + Copy>(terms: &[RobotTerms<T>], m_o: Matrix3<T>, g
 
 /// D(X, Ẋ) as a matrix (controllers need D̂(X, Ẋ_r), SPEC §3.4).
 #[inline]
-pub fn d_matrix<T: RealField + Copy>(arms: &[&Arm3R], terms: &[RobotTerms<T>], xd: &Vector3<T>) -> Matrix3<T> {
+pub fn d_matrix<T: RealField + Copy>(arms: &[(&Arm3R, &ArmParams)], terms: &[RobotTerms<T>], xd: &Vector3<T>) -> Matrix3<T> {
     let mut d = Matrix3::zeros();
-    for (arm, t) in arms.iter().zip(terms) {
-        d += t.a.transpose() * (t.c * t.a + t.h * t.a_dot(arm, xd));
+    for ((arm, dynamics), t) in arms.iter().zip(terms) {
+        let c = dynamics.coriolis_matrix_theta(&dynamics.theta().map(c::<T>), &t.trig, &t.qd);
+        d += t.a.transpose() * (c * t.a + t.h * t.a_dot(arm, xd));
     }
     d
 }

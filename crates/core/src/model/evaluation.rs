@@ -17,7 +17,7 @@
 use nalgebra::{RealField, Vector3};
 
 use crate::error::{Error, Result};
-use crate::model::closed_chain::{ChainTerms, RobotTerms};
+use crate::model::closed_chain::{ChainForce, RobotTerms, TermsNeed};
 use crate::model::spd3::solve_spd3;
 use crate::model::plant::{CylinderTerms, Plant};
 use crate::{MAX_CYL, MAX_ROBOTS};
@@ -85,7 +85,7 @@ impl Plant {
     fn evaluate_with<T: RealField + Copy>(&self, x: &[T], angles: bool, f_ext: &Vector3<T>, ev: &mut PlantEval<T>) -> Result<()> {
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        self.robot_terms_into(&pose, &vel, angles, &mut ev.terms)?;
+        self.robot_terms_into(&pose, &vel, if angles { TermsNeed::ALL } else { TermsNeed::RATES }, &mut ev.terms)?;
         self.complete(x, f_ext, ev)
     }
 
@@ -101,16 +101,14 @@ impl Plant {
     /// external wrench `f_ext`.
     #[inline]
     fn complete<T: RealField + Copy>(&self, x: &[T], f_ext: &Vector3<T>, ev: &mut PlantEval<T>) -> Result<()> {
-        let mut chain = ChainTerms::object(self.object.mass_matrix(), self.object.gravity());
-        let mut gen = *f_ext;
+        let mut chain = ChainForce::object(self.object.mass_matrix(), self.object.gravity(), f_ext);
         for i in 0..self.n_robots() {
             let t = &ev.terms[i];
-            chain.add(t);
             let cyl: &mut [CylinderTerms<T>; 3] = (&mut ev.cyl[3 * i..3 * i + 3]).try_into().expect("three cylinders a robot");
             ev.tau[i] = self.robot_cylinders(i, t, x, cyl);
-            gen += t.a.transpose() * ev.tau[i];
+            chain.add(t, &ev.tau[i]);
         }
-        ev.xdd = self.object_acceleration(x, &chain, gen)?;
+        ev.xdd = self.object_acceleration(x, &chain)?;
         Ok(())
     }
 
@@ -126,12 +124,11 @@ impl Plant {
         tau
     }
 
-    /// Ẍ = M⁻¹ (Σ Aᵀτ + F_ext + F_env − D Ẋ − G) (2.39) from the assembled chain and
-    /// `gen` = F_ext + Σ Aᵀτ (the sum starts at the external wrench: with none, at 0, the same bits).
+    /// Ẍ = M⁻¹ (Σ Aᵀτ + F_ext + F_env − D Ẋ − G) (2.39) from the assembled chain and force.
     #[inline]
-    fn object_acceleration<T: RealField + Copy>(&self, x: &[T], chain: &ChainTerms<T>, gen: Vector3<T>) -> Result<Vector3<T>> {
-        let f_env = Vector3::new(T::zero(), self.ground.force(x[1], x[4]), T::zero());
-        let rhs = gen + f_env - chain.d_xd - chain.g;
+    fn object_acceleration<T: RealField + Copy>(&self, x: &[T], chain: &ChainForce<T>) -> Result<Vector3<T>> {
+        let mut rhs = chain.f;
+        rhs[1] += self.ground.force(x[1], x[4]);
         solve_spd3(&chain.m, &rhs).ok_or_else(|| Error::Simulation { t: f64::NAN, message: "M(X) is not positive definite".into() })
     }
 
@@ -153,19 +150,17 @@ impl Plant {
         let mut t = RobotTerms::zeros();
         let z = T::zero();
         let mut cyl = [CylinderTerms { x: z, jbar: z, xd: z, force: z, f_fr: z, zd: z }; 3];
-        let mut chain = ChainTerms::object(self.object.mass_matrix(), self.object.gravity());
-        let mut gen = *f_ext;
+        let mut chain = ChainForce::object(self.object.mass_matrix(), self.object.gravity(), f_ext);
         let sc_x = pose[2].sin_cos();
         for i in 0..self.n_robots() {
-            self.robot_term_into(i, &pose, sc_x, &vel, false, &mut t)?;
-            chain.add(&t);
+            self.robot_term_into(i, &pose, sc_x, &vel, TermsNeed::RATES, &mut t)?;
             let tau = self.robot_cylinders(i, &t, x, &mut cyl);
-            gen += t.a.transpose() * tau;
+            chain.add(&t, &tau);
             for (j, c) in cyl.iter().enumerate() {
                 self.cylinder_rates(i, j, c, x, u, dx);
             }
         }
-        let xdd = self.object_acceleration(x, &chain, gen)?;
+        let xdd = self.object_acceleration(x, &chain)?;
         Self::mechanical_rates(x, &xdd, dx);
         Ok(())
     }
@@ -219,7 +214,7 @@ impl Plant {
         for (i, f) in f_c.iter_mut().enumerate().take(self.n_robots()) {
             let t = &ev.terms[i];
             let qdd = t.a * ev.xdd + t.adot_xd;
-            *f = t.j_inv.transpose() * (ev.tau[i] - t.h * qdd - t.c * t.qd - t.g);
+            *f = t.j_inv.transpose() * (ev.tau[i] - t.h * qdd - t.c_qd - t.g);
         }
         f_c
     }

@@ -46,7 +46,7 @@ impl LuGre {
     /// s(ẋ) = σ0 g(ẋ) = F_sl + (F_st − F_sl) e^{−(ẋ/ẋ_s)²} (N).
     #[inline]
     pub fn stribeck<T: RealField + Copy>(&self, v: T) -> T {
-        let r = v / c::<T>(self.v_s);
+        let r = v * c::<T>(self.v_s.recip()); // the reciprocal is the parameters' alone, off v's chain
         c::<T>(self.f_sl) + c::<T>(self.f_st - self.f_sl) * (-(r * r)).exp()
     }
 

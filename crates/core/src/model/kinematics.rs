@@ -122,7 +122,9 @@ impl Arm3R {
         let (sb, cb) = self.base_sc;
         let dx = c::<T>(cb) * wx + c::<T>(sb) * wy;
         let dy = -c::<T>(sb) * wx + c::<T>(cb) * wy;
-        let c2 = (dx * dx + dy * dy - l1 * l1 - l2 * l2) / (c::<T>(2.0) * l1 * l2);
+        // the constant divisors as reciprocals (formed from the lengths, off the dependent chain): a
+        // division on the path from the pose to the angles waits several times a multiplication
+        let c2 = (dx * dx + dy * dy - l1 * l1 - l2 * l2) * c::<T>(0.5 / (self.l[0] * self.l[1]));
         if !(c2 <= T::one() && c2 >= -T::one()) {
             return Err(Error::Unreachable {
                 robot,
@@ -139,9 +141,10 @@ impl Arm3R {
         // sin q2 and cos q2 without re-evaluating them: cos q2 = c2, sin q2 = ±√(1 − c2²)
         let s2 = (T::one() - c2 * c2).sqrt() * sgn;
         let (vx, vy) = (l1 + l2 * c2, l2 * s2);
-        let w2 = wx * wx + wy * wy;
-        let (c1, s1) = ((wx * vx + wy * vy) / w2, (wy * vx - wx * vy) / w2);
-        let (c2a, s2a) = ((wx - l1 * c1) / l2, (wy - l1 * s1) / l2);
+        let inv_w2 = (wx * wx + wy * wy).recip();
+        let (c1, s1) = ((wx * vx + wy * vy) * inv_w2, (wy * vx - wx * vy) * inv_w2);
+        let inv_l2 = c::<T>(self.l[1].recip());
+        let (c2a, s2a) = ((wx - l1 * c1) * inv_l2, (wy - l1 * s1) * inv_l2);
         Ok(Wrist { dx, dy, c2, s2, trig: [(s1, c1), (s2a, c2a), (sp, cp)] })
     }
 
@@ -220,6 +223,22 @@ impl Arm3R {
             let lw2 = c::<T>(self.l[j]) * w[j] * w[j];
             v[0] -= lw2 * co;
             v[1] -= lw2 * s;
+        }
+        v
+    }
+
+    /// J̇(q̇) y from precomputed link trigonometry, without forming J̇: column k of J̇ is
+    /// Σ_{j ≥ k} l_j θ̇_j (−cos θ_j, −sin θ_j, 0), so J̇ y = Σ_j l_j θ̇_j Y_j (−cos θ_j, −sin θ_j, 0)
+    /// with Y_j = y_1 + … + y_j (a third of the matrix and its product; the test compares them).
+    #[inline]
+    pub fn jacobian_dot_times_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3], qd: &Vector3<T>, y: &Vector3<T>) -> Vector3<T> {
+        let (w, yy) = (link_rates(qd), link_rates(y));
+        let mut v = Vector3::zeros();
+        for j in 0..3 {
+            let (s, co) = trig[j];
+            let lwy = c::<T>(self.l[j]) * w[j] * yy[j];
+            v[0] -= lwy * co;
+            v[1] -= lwy * s;
         }
         v
     }
@@ -349,6 +368,12 @@ mod tests {
                 let fast = a.jacobian_dot_qd_from_trig(&trig, &qd);
                 assert!((full - fast).norm() <= 1e-14 * (1.0 + full.norm()), "sign {sign}, sample {i}: {full} vs {fast}");
                 assert_eq!(fast[2], 0.0);
+                // J̇(q̇) y for y ≠ q̇
+                let y = Vector3::new(1.3 - 0.2 * i as f64, 0.6, -0.9 + 0.4 * i as f64);
+                let full_y = a.jacobian_dot_from_trig(&trig, &qd) * y;
+                let fast_y = a.jacobian_dot_times_from_trig(&trig, &qd, &y);
+                assert!((full_y - fast_y).norm() <= 1e-14 * (1.0 + full_y.norm()), "sign {sign}, sample {i}: {full_y} vs {fast_y}");
+                assert_eq!(fast_y[2], 0.0);
             }
         }
     }

@@ -18,7 +18,7 @@ pub mod state;
 
 pub use arm::ArmParams;
 pub use evaluation::PlantEval;
-pub use closed_chain::{ChainTerms, RobotTerms};
+pub use closed_chain::{ChainForce, ChainTerms, RobotTerms, TermsNeed};
 pub use drawing::Drawing;
 pub use friction::Friction;
 pub use hydraulics::{Actuator, Hydraulics};

@@ -12,7 +12,7 @@ use crate::config::{FrictionModel, PlantConfig};
 use crate::error::{Error, Result};
 use crate::signal::Outputs;
 use crate::model::arm::ArmParams;
-use crate::model::closed_chain::{assemble, d_matrix, robot_terms_into, Grasp, RobotTerms};
+use crate::model::closed_chain::{assemble, d_matrix, robot_terms_into, Grasp, RobotTerms, TermsNeed};
 use crate::model::contact::Ground;
 use crate::model::friction::{Friction, LuGre};
 use crate::model::grasp;
@@ -198,27 +198,27 @@ impl Plant {
     #[inline]
     pub fn robot_terms<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>) -> Result<[RobotTerms<T>; MAX_ROBOTS]> {
         let mut terms = [RobotTerms::zeros(); MAX_ROBOTS];
-        self.robot_terms_into(x, xd, true, &mut terms)?;
+        self.robot_terms_into(x, xd, TermsNeed::ALL, &mut terms)?;
         Ok(terms)
     }
 
-    /// [`Plant::robot_terms`] written into `terms` in place (entries past the robots are left as they were);
-    /// without `angles`, no joint angles (NaN, see [`robot_terms_into`]).
+    /// [`Plant::robot_terms`] written into `terms` in place (entries past the robots are left as they were),
+    /// the terms `need` asks for (the others NaN, see [`TermsNeed`]).
     #[inline]
-    pub fn robot_terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>, angles: bool, terms: &mut [RobotTerms<T>; MAX_ROBOTS]) -> Result<()> {
+    pub fn robot_terms_into<T: RealField + Copy>(&self, x: &Vector3<T>, xd: &Vector3<T>, need: TermsNeed, terms: &mut [RobotTerms<T>; MAX_ROBOTS]) -> Result<()> {
         let sc_x = x[2].sin_cos();
         for (i, t) in terms.iter_mut().enumerate().take(self.n_robots()) {
-            self.robot_term_into(i, x, sc_x, xd, angles, t)?;
+            self.robot_term_into(i, x, sc_x, xd, need, t)?;
         }
         Ok(())
     }
 
-    /// The terms of robot `i` alone, written into `t` (every field: the joint angles NaN without
-    /// `angles`); `sc_x` is (sin, cos) of the object angle x[2].
+    /// The terms of robot `i` alone, written into `t` (every field: those `need` does not ask for NaN);
+    /// `sc_x` is (sin, cos) of the object angle x[2].
     #[inline]
-    pub fn robot_term_into<T: RealField + Copy>(&self, i: usize, x: &Vector3<T>, sc_x: (T, T), xd: &Vector3<T>, angles: bool, t: &mut RobotTerms<T>) -> Result<()> {
+    pub fn robot_term_into<T: RealField + Copy>(&self, i: usize, x: &Vector3<T>, sc_x: (T, T), xd: &Vector3<T>, need: TermsNeed, t: &mut RobotTerms<T>) -> Result<()> {
         let r = &self.robots[i];
-        robot_terms_into(&r.arm, &r.dynamics, &r.grasp, x, sc_x, xd, i, angles, t)?;
+        robot_terms_into(&r.arm, &r.dynamics, &r.grasp, x, sc_x, xd, i, need, t)?;
         // joint trigonometry: q1 = θ1 − θ_b, q2 and q3 from the relative-angle trig
         let (sb, cb) = r.arm.base_sc;
         let (s1, c1) = t.link_trig[0];
@@ -234,7 +234,10 @@ impl Plant {
     /// D(X, Ẋ) as a matrix.
     pub fn d_matrix(&self, x: &Vector3<f64>, xd: &Vector3<f64>) -> Result<Matrix3<f64>> {
         let terms = self.robot_terms(x, xd)?;
-        let arms: [&Arm3R; MAX_ROBOTS] = std::array::from_fn(|i| &self.robots[i.min(self.n_robots() - 1)].arm);
+        let arms: [(&Arm3R, &ArmParams); MAX_ROBOTS] = std::array::from_fn(|i| {
+            let r = &self.robots[i.min(self.n_robots() - 1)];
+            (&r.arm, &r.dynamics)
+        });
         let n = self.n_robots();
         Ok(d_matrix(&arms[..n], &terms[..n], xd))
     }
@@ -334,7 +337,7 @@ impl Plant {
             o.qd[i] = t.qd;
             o.qdd[i] = qdd;
             // robot i: H q̈ + C q̇ + G = T − Jᵀ F_c  (2.10)
-            o.f_c[i] = t.j_inv.transpose() * (ti - t.h * qdd - t.c * t.qd - t.g);
+            o.f_c[i] = t.j_inv.transpose() * (ti - t.h * qdd - t.c_qd - t.g);
             r[i] = t.r;
         }
         let nc = self.n_cyl();
