@@ -191,7 +191,7 @@ fn rig_benches(c: &mut Criterion) {
     }))
     .unwrap();
     let ctrl = Dsc::with_model(LineModel::new(&cfg, None).unwrap(), dc).unwrap();
-    let m = rig.measure(0.1, &x, true, false).unwrap();
+    let m = rig.measure(0.1, &x, cohydra_core::control::Needs::new(true, false)).unwrap();
     let mut xc = vec![0.0; ctrl.n_states()];
     ctrl.init_state(&m, &mut xc).unwrap();
     let mut dxc = vec![0.0; xc.len()];
@@ -219,8 +219,8 @@ fn rhs_split_benches(c: &mut Criterion) {
     let x = moving_state(&p);
     let sine = ReferenceConfig::Sine { center: [1.15, -0.40, 0.0], axis: [0.0, 1.0, 0.0], amplitudes: vec![0.1, 0.02], frequencies: vec![0.2, 1.0], periods: vec![2.0, 5.0] };
     let ctrl = Dsc::new(&cfg, DscConfig::chapter7(sine)).unwrap();
-    let needs = (ctrl.needs_contact_forces(), ctrl.needs_acceleration());
-    let m0 = Measurement::measure_plant(&p, 0.3, &x, needs.0, needs.1).unwrap();
+    let needs = cohydra_core::control::Needs::of(&ctrl);
+    let m0 = Measurement::measure_plant(&p, 0.3, &x, needs).unwrap();
     let mut xc = vec![0.0; ctrl.n_states()];
     ctrl.init_state(&m0, &mut xc).unwrap();
     let mut dxc = vec![0.0; xc.len()];
@@ -258,7 +258,7 @@ fn rhs_split_benches(c: &mut Criterion) {
     });
     g.bench_function("6 measurement from the evaluation", |b| {
         let ev = p.evaluate(&x).unwrap();
-        b.iter(|| Measurement::from_eval(&p, 0.3, black_box(&x), &ev, needs.0, needs.1))
+        b.iter(|| Measurement::from_eval(&p, 0.3, black_box(&x), &ev, needs.forces, needs.acceleration))
     });
     let mut u = [0.0; 6];
     g.bench_function("7 controller update (DSC)", |b| b.iter(|| ctrl.update(black_box(&m0), &xc, &mut u, &mut dxc).unwrap()));
@@ -275,7 +275,7 @@ fn rhs_split_benches(c: &mut Criterion) {
     });
     g.bench_function("10 closed-loop rhs, measure then derive", |b| {
         b.iter(|| {
-            let m = Measurement::measure_plant(&p, 0.3, black_box(&x), needs.0, needs.1).unwrap();
+            let m = Measurement::measure_plant(&p, 0.3, black_box(&x), needs).unwrap();
             law(&m, &mut u).unwrap();
             p.derivative_t(&x, &u, &mut dx).unwrap();
         })

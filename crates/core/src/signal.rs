@@ -13,6 +13,26 @@ use nalgebra::{RealField, Vector3};
 
 use crate::{MAX_CYL, MAX_ROBOTS};
 
+/// What a measurement holds beyond the kinematics, pressures and supply every controller reads: what
+/// the controller asks for ([`Needs::of`]), so that nothing else is computed on the per-step path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Needs {
+    /// The contact wrenches F_c (they need Ẍ, hence the plant's dynamics).
+    pub forces: bool,
+    /// The object acceleration Ẍ.
+    pub acceleration: bool,
+    /// The joint angles q (an acos and two atan2 an arm; only the joint-space laws of Ch. 3 read
+    /// them). Without, [`Measurement::q`] is NaN.
+    pub angles: bool,
+}
+
+impl Needs {
+    /// Contact forces and acceleration as given, with the joint angles.
+    pub const fn new(forces: bool, acceleration: bool) -> Self {
+        Needs { forces, acceleration, angles: true }
+    }
+}
+
 /// What a controller may measure (SPEC §4): positions, velocities, chamber and
 /// supply pressures, and contact forces where force sensing is on. Never the
 /// plant's true parameters, the bristle states, or accelerations. Generic over
@@ -27,7 +47,8 @@ pub struct Measurement<T: RealField + Copy = f64> {
     pub pose: Vector3<T>,
     /// Object velocity Ẋ.
     pub vel: Vector3<T>,
-    /// Joint angles per robot (rad).
+    /// Joint angles per robot (rad); NaN in a measurement taken for a controller that does not read
+    /// them ([`Needs::angles`]).
     pub q: [Vector3<T>; MAX_ROBOTS],
     /// Joint rates per robot (rad/s).
     pub qd: [Vector3<T>; MAX_ROBOTS],

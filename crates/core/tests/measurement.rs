@@ -5,7 +5,7 @@
 mod common;
 
 use cohydra_core::config::FrictionModel;
-use cohydra_core::control::Measurement;
+use cohydra_core::control::{Measurement, Needs};
 use nalgebra::Vector3;
 
 #[test]
@@ -52,7 +52,7 @@ macro_rules! forward_plant_model {
             fn state_names(&self) -> Vec<String> { self.0.layout.names() }
             fn check_inputs(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<()> { self.0.check_inputs(x, u) }
             fn derivative_at(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> cohydra_core::Result<()> { self.0.derivative(x, u, dx) }
-            fn measure(&self, t: f64, x: &[f64], f: bool, a: bool) -> cohydra_core::Result<Measurement> { Measurement::measure_plant(self.0, t, x, f, a) }
+            fn measure(&self, t: f64, x: &[f64], needs: Needs) -> cohydra_core::Result<Measurement> { Measurement::measure_plant(self.0, t, x, needs) }
             fn outputs_at(&self, x: &[f64], u: &[f64]) -> cohydra_core::Result<cohydra_core::model::Outputs> { self.0.outputs(x, u) }
             fn saturate(&self, u: f64) -> f64 { self.0.hydraulics.saturate(u) }
             fn u_max(&self) -> f64 { self.0.hydraulics.u_max }
@@ -89,7 +89,8 @@ fn one_pass_right_hand_side_equals_measuring_then_differentiating() {
                 x[s + i] = 0.3 * (i as f64).cos();
             }
         }
-        for needs in [(false, false), (true, false), (false, true), (true, true)] {
+        for k in 0..8 {
+            let needs = Needs { forces: k & 1 != 0, acceleration: k & 2 != 0, angles: k & 4 != 0 };
             let mut seen: Vec<Measurement> = Vec::new();
             let mut outs = Vec::new();
             for model in [&plant as &dyn PlantModel, &Separate(&plant)] {
@@ -107,9 +108,16 @@ fn one_pass_right_hand_side_equals_measuring_then_differentiating() {
                 assert_eq!(calls, 1);
                 outs.push((u, dx));
             }
+            if !needs.angles {
+                // not asked for: NaN in both (not a stale or zero value), and everything else the same
+                for m in seen.iter_mut() {
+                    assert!(m.q[..m.n].iter().all(|q| q.iter().all(|v| v.is_nan())), "needs {needs:?}: q {:?}", m.q);
+                    m.q = [Vector3::zeros(); cohydra_core::MAX_ROBOTS];
+                }
+            }
             assert_eq!(seen[0], seen[1], "needs {needs:?}: the measurements differ");
-            assert_eq!(seen[0].f_c.is_some(), needs.0);
-            assert_eq!(seen[0].acc.is_some(), needs.1);
+            assert_eq!(seen[0].f_c.is_some(), needs.forces);
+            assert_eq!(seen[0].acc.is_some(), needs.acceleration);
             assert_eq!(outs[0], outs[1], "needs {needs:?}, valve_tau {tau}: the derivatives differ");
         }
     }
@@ -120,7 +128,7 @@ fn one_pass_right_hand_side_equals_measuring_then_differentiating() {
 /// was handed to the integrator.
 struct NoOnePass<'a>(&'a cohydra_core::model::Plant);
 forward_plant_model!(NoOnePass<'_> {
-    fn measured_derivative(&self, t: f64, _x: &[f64], _n: (bool, bool), _u: &mut [f64], _law: &mut dyn FnMut(&Measurement, &mut [f64]) -> cohydra_core::Result<()>, _dx: &mut [f64]) -> cohydra_core::Result<()> {
+    fn measured_derivative(&self, t: f64, _x: &[f64], _n: Needs, _u: &mut [f64], _law: &mut dyn FnMut(&Measurement, &mut [f64]) -> cohydra_core::Result<()>, _dx: &mut [f64]) -> cohydra_core::Result<()> {
         Err(cohydra_core::Error::Simulation { t, message: "no one-pass right-hand side here".into() })
     }
 });
@@ -154,4 +162,50 @@ fn sampled_loop_takes_the_first_stage_from_the_measurement_bit_for_bit() {
             assert_eq!(bits(&given.xc), bits(&evaluated.xc), "{name}, {integrator:?}: controller states differ");
         }
     }
+}
+
+#[test]
+fn object_space_laws_read_no_joint_angles() {
+    // The controllers that declare `needs_joint_angles() == false` get measurements with q = NaN;
+    // given the same measurement with the true angles they must give the same input and state rate,
+    // bit for bit (a law that read q would give NaN). The joint-space law says it reads them.
+    use cohydra_core::control::accel_feedback::{AccelFeedback, AccelFeedbackConfig};
+    use cohydra_core::control::dsc::{Dsc, DscConfig};
+    use cohydra_core::control::friction_tracking::{FrictionTracking, FrictionTrackingConfig};
+    use cohydra_core::control::regulating::{Regulating, RegulatingVariant};
+    use cohydra_core::control::tracking::{Tracking, TrackingConfig};
+    use cohydra_core::control::Controller;
+    let cfg = common::chapter6_config();
+    let plant = cohydra_core::Plant::new(&cfg).unwrap();
+    let mut dc = DscConfig::chapter7(common::ptp_reference());
+    dc.k_int = 1.0; // with contact forces too
+    let laws: Vec<(&str, Box<dyn Controller>)> = vec![
+        ("Ch. 4", Box::new(Tracking::new(&cfg, TrackingConfig::chapter4(common::ptp_reference())).unwrap())),
+        ("6.1", Box::new(AccelFeedback::new(&cfg, AccelFeedbackConfig::chapter6(common::ptp_reference())).unwrap())),
+        ("6.2", Box::new(FrictionTracking::new(&cfg, FrictionTrackingConfig::chapter6(common::ptp_reference())).unwrap())),
+        ("DSC", Box::new(Dsc::new(&cfg, dc).unwrap())),
+    ];
+    let mut x = plant.static_state(&Vector3::new(1.15, -0.5, 0.02), &Vector3::new(30.0, 0.0, -5.0), false).unwrap();
+    x[3..6].copy_from_slice(&[0.04, -0.08, 0.15]);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (name, ctrl) in &laws {
+        assert!(!ctrl.needs_joint_angles(), "{name}");
+        let mut needs = Needs::of(ctrl.as_ref());
+        let m_nan = Measurement::measure_plant(&plant, 0.3, &x, needs).unwrap();
+        assert!(m_nan.q[0][0].is_nan(), "{name}");
+        needs.angles = true;
+        let m = Measurement::measure_plant(&plant, 0.3, &x, needs).unwrap();
+        assert!(m.q[0].iter().all(|v| v.is_finite()), "{name}");
+        let mut xc = vec![0.0; ctrl.n_states()];
+        ctrl.init_state(&m, &mut xc).unwrap();
+        let nc = plant.n_cyl();
+        let (mut u, mut dxc, mut u_nan, mut dxc_nan) = (vec![0.0; nc], vec![0.0; xc.len()], vec![0.0; nc], vec![0.0; xc.len()]);
+        ctrl.update(&m, &xc, &mut u, &mut dxc).unwrap();
+        ctrl.update(&m_nan, &xc, &mut u_nan, &mut dxc_nan).unwrap();
+        assert!(u.iter().all(|v| v.is_finite()), "{name}: {u:?}");
+        assert_eq!(bits(&u), bits(&u_nan), "{name}: the input depends on q");
+        assert_eq!(bits(&dxc), bits(&dxc_nan), "{name}: the state rate depends on q");
+    }
+    let reg = Regulating::new(&cfg, common::regulating_cfg(RegulatingVariant::Full, 50.0, 1e-4, 10.0, 1.0, [1.15, -0.50, 0.0])).unwrap();
+    assert!(reg.needs_joint_angles());
 }

@@ -170,7 +170,7 @@ mod tests {
         let plant = RigPlant::new(&cfg).unwrap();
         let mut x = plant.initial_state();
         x[1] = 0.07;
-        let meas = plant.measure(0.0, &x, false, false).unwrap();
+        let meas = plant.measure(0.0, &x, crate::signal::Needs::new(false, false)).unwrap();
         let v = Vector3::new(0.07, 0.0, 0.0);
         let xd: [f64; MAX_CYL] = m.ja_t(&LineTerms, &v);
         assert_eq!(&xd[..2], &meas.xd_piston[..2]);

@@ -37,7 +37,7 @@ pub mod traits;
 /// The references under their former path `control::trajectory`.
 pub use reference as trajectory;
 
-pub use crate::signal::Measurement;
+pub use crate::signal::{Measurement, Needs};
 pub use mechanism::Mechanism;
 pub use proportional::{Proportional, ProportionalTracking};
 pub use traits::Controller;

@@ -12,19 +12,28 @@ use crate::error::Result;
 use crate::model::plant_model::PlantModel;
 use crate::model::Plant;
 /// The measurement a controller reads (defined in [`crate::signal`]; also here under its former path).
-pub use crate::signal::Measurement;
+pub use crate::signal::{Measurement, Needs};
+
+impl Needs {
+    /// What `controller` reads ([`Controller::needs_contact_forces`], [`Controller::needs_acceleration`],
+    /// [`Controller::needs_joint_angles`]).
+    #[inline]
+    pub fn of(controller: &dyn Controller) -> Self {
+        Needs { forces: controller.needs_contact_forces(), acceleration: controller.needs_acceleration(), angles: controller.needs_joint_angles() }
+    }
+}
 
 impl Measurement<f64> {
-    /// What `controller` reads of any plant (contact forces, acceleration) at state `x` (unchecked).
+    /// What `controller` reads of any plant ([`Needs::of`]) at state `x` (unchecked).
     pub fn for_model<P: PlantModel + ?Sized>(plant: &P, t: f64, x: &[f64], controller: &dyn Controller) -> Result<Self> {
-        plant.measure(t, x, controller.needs_contact_forces(), controller.needs_acceleration())
+        plant.measure(t, x, Needs::of(controller))
     }
 }
 
 impl<T: RealField + Copy> Measurement<T> {
-    /// Measure what `controller` reads (contact forces, acceleration) at state `x`, any scalar (unchecked).
+    /// Measure what `controller` reads ([`Needs::of`]) at state `x`, any scalar (unchecked).
     pub fn for_controller(plant: &Plant, t: f64, x: &[T], controller: &dyn Controller) -> Result<Self> {
-        Self::measure_plant(plant, t, x, controller.needs_contact_forces(), controller.needs_acceleration())
+        Self::measure_plant(plant, t, x, Needs::of(controller))
     }
 }
 
@@ -66,6 +75,12 @@ pub trait Controller: Send + Sync {
     fn needs_acceleration(&self) -> bool {
         false
     }
+    /// Whether the controller reads the joint angles [`Measurement::q`] (the joint-space laws of
+    /// Ch. 3 do; the object-space laws do not, and their measurements skip an acos and two atan2 an
+    /// arm, q being NaN). Default: true.
+    fn needs_joint_angles(&self) -> bool {
+        true
+    }
     /// Keep the controller state in its admissible set after an integration
     /// step (the discontinuous projection (7.10) clamps estimates to their
     /// bounds; its rate law already stops at a bound, the clamp removes the
@@ -96,8 +111,8 @@ pub trait Controller: Send + Sync {
 ///   both call the one generic law `self.law(m, xc, u, dxc, extra, …)` (f64 to
 ///   run, `Dual64` to linearize);
 /// - `follows_reference`: the error channels compare with `self.reference`,
-///   and contact forces are read when the internal-force feedback is on
-///   (`self.cfg.k_int > 0`);
+///   contact forces are read when the internal-force feedback is on
+///   (`self.cfg.k_int > 0`), and joint angles never (an object-space law);
 /// - `clamps_from: offset`: `project_state` clamps the estimates from
 ///   `xc[offset]` on into `self.bounds` (an `Option<Bounds>`; nothing without).
 macro_rules! controller_methods {
@@ -126,6 +141,10 @@ macro_rules! controller_methods {
 
         fn needs_contact_forces(&self) -> bool {
             self.cfg.k_int > 0.0
+        }
+
+        fn needs_joint_angles(&self) -> bool {
+            false
         }
 
         $crate::control::traits::controller_methods!($($rest)*);

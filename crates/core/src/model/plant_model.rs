@@ -11,11 +11,11 @@
 use nalgebra::{RealField, Vector3};
 
 use crate::error::Result;
-use crate::model::closed_chain::RobotTerms;
+use crate::model::closed_chain::{RobotTerms, TermsNeed};
 use crate::model::evaluation::PlantEval;
 use crate::model::plant::Plant;
 use crate::signal::Outputs;
-use crate::signal::Measurement;
+use crate::signal::{Measurement, Needs};
 use crate::{MAX_CYL, MAX_ROBOTS};
 
 /// A plant for the closed loop.
@@ -32,8 +32,9 @@ pub trait PlantModel: Send + Sync {
     fn check_inputs(&self, x: &[f64], u: &[f64]) -> Result<()>;
     /// State derivative at time `t` for the held input `u` (unchecked lengths).
     fn derivative_at(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) -> Result<()>;
-    /// What ideal sensors read at (t, x); contact forces and the acceleration only when asked for.
-    fn measure(&self, t: f64, x: &[f64], with_forces: bool, with_acc: bool) -> Result<Measurement>;
+    /// What ideal sensors read at (t, x); contact forces, the acceleration and the joint angles only
+    /// when `needs` asks for them.
+    fn measure(&self, t: f64, x: &[f64], needs: Needs) -> Result<Measurement>;
     /// Outputs at (x, u) (checked).
     fn outputs_at(&self, x: &[f64], u: &[f64]) -> Result<Outputs>;
     /// Valve input saturation.
@@ -48,8 +49,8 @@ pub trait PlantModel: Send + Sync {
     /// `law` set the input `u` from that measurement, and write ẋ(x, u) to `dx` (unchecked lengths).
     /// The planar plant evaluates its kinematics, dynamics and factorization once for both
     /// ([`Plant::evaluate`]); the default measures and differentiates separately.
-    fn measured_derivative(&self, t: f64, x: &[f64], needs: (bool, bool), u: &mut [f64], law: &mut dyn FnMut(&Measurement, &mut [f64]) -> Result<()>, dx: &mut [f64]) -> Result<()> {
-        let m = self.measure(t, x, needs.0, needs.1)?;
+    fn measured_derivative(&self, t: f64, x: &[f64], needs: Needs, u: &mut [f64], law: &mut dyn FnMut(&Measurement, &mut [f64]) -> Result<()>, dx: &mut [f64]) -> Result<()> {
+        let m = self.measure(t, x, needs)?;
         law(&m, u)?;
         self.derivative_at(t, x, u, dx)
     }
@@ -82,8 +83,8 @@ impl PlantModel for Plant {
         self.derivative_t(x, u, dx)
     }
     #[inline]
-    fn measure(&self, t: f64, x: &[f64], with_forces: bool, with_acc: bool) -> Result<Measurement> {
-        Measurement::measure_plant(self, t, x, with_forces, with_acc)
+    fn measure(&self, t: f64, x: &[f64], needs: Needs) -> Result<Measurement> {
+        Measurement::measure_plant(self, t, x, needs)
     }
     fn outputs_at(&self, x: &[f64], u: &[f64]) -> Result<Outputs> {
         self.outputs(x, u)
@@ -101,10 +102,14 @@ impl PlantModel for Plant {
     fn pressure_offsets(&self) -> (usize, usize) {
         (self.layout.p_in(), self.layout.p_out())
     }
-    fn measured_derivative(&self, t: f64, x: &[f64], needs: (bool, bool), u: &mut [f64], law: &mut dyn FnMut(&Measurement, &mut [f64]) -> Result<()>, dx: &mut [f64]) -> Result<()> {
+    fn measured_derivative(&self, t: f64, x: &[f64], needs: Needs, u: &mut [f64], law: &mut dyn FnMut(&Measurement, &mut [f64]) -> Result<()>, dx: &mut [f64]) -> Result<()> {
         let mut ev = PlantEval::zeros();
-        self.evaluate_into(x, &mut ev)?;
-        law(&Measurement::from_eval(self, t, x, &ev, needs.0, needs.1), u)?;
+        if needs.angles {
+            self.evaluate_into(x, &mut ev)?;
+        } else {
+            self.evaluate_rate_into(x, &mut ev)?;
+        }
+        law(&Measurement::from_eval(self, t, x, &ev, needs.forces, needs.acceleration), u)?;
         self.derivative_from(x, u, &ev, dx);
         Ok(())
     }
@@ -125,15 +130,17 @@ impl Measurement<f64> {
 impl<T: RealField + Copy> Measurement<T> {
     /// Measure the plant at state `x`, any scalar (unchecked).
     pub fn from_plant_t(plant: &Plant, t: f64, x: &[T], with_forces: bool) -> Result<Self> {
-        Self::measure_plant(plant, t, x, with_forces, false)
+        Self::measure_plant(plant, t, x, Needs::new(with_forces, false))
     }
 
     /// The ideal sensors of the planar plant at state `x` (unchecked): the
-    /// dynamics (Ẍ, and F_c which needs Ẍ) only when asked for.
-    pub fn measure_plant(plant: &Plant, t: f64, x: &[T], with_forces: bool, with_acc: bool) -> Result<Self> {
+    /// dynamics (Ẍ, and F_c which needs Ẍ) and the joint angles only when `needs` asks for them.
+    pub fn measure_plant(plant: &Plant, t: f64, x: &[T], needs: Needs) -> Result<Self> {
         let pose = Vector3::new(x[0], x[1], x[2]);
         let vel = Vector3::new(x[3], x[4], x[5]);
-        let terms = plant.robot_terms(&pose, &vel)?;
+        let (with_forces, with_acc) = (needs.forces, needs.acceleration);
+        let mut terms = [RobotTerms::zeros(); MAX_ROBOTS];
+        plant.robot_terms_into(&pose, &vel, TermsNeed { angles: needs.angles, dynamics: with_forces || with_acc }, &mut terms)?;
         if with_forces || with_acc {
             let ev = plant.evaluate_from_terms(x, &terms)?;
             Ok(Self::from_eval(plant, t, x, &ev, with_forces, with_acc))

@@ -35,7 +35,7 @@ use crate::control::traits::Measurement;
 use crate::error::{Error, Result};
 use crate::model::friction::LuGre;
 use crate::model::hydraulics::{Actuator, Hydraulics};
-use crate::signal::Outputs;
+use crate::signal::{Needs, Outputs};
 use crate::model::plant_model::PlantModel;
 use crate::{MAX_CYL, MAX_ROBOTS};
 
@@ -368,7 +368,8 @@ impl PlantModel for RigPlant {
         dx[ps_i] = (self.supply_target(t, q_supply) - x[ps_i]) / self.config.hydraulics.supply_tau;
         Ok(())
     }
-    fn measure(&self, t: f64, x: &[f64], with_forces: bool, with_acc: bool) -> Result<Measurement> {
+    fn measure(&self, t: f64, x: &[f64], needs: Needs) -> Result<Measurement> {
+        let (with_forces, with_acc) = (needs.forces, needs.acceleration);
         let tm = self.terms(x);
         let (pos, vel) = self.bodies(x);
         let pressures = ([x[self.p_in()], x[self.p_in() + 1]], [x[self.p_out()], x[self.p_out() + 1]]);

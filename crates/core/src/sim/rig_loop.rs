@@ -23,7 +23,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::{Controller, Measurement};
+use crate::control::{Controller, Measurement, Needs};
 use crate::error::{Error, Result};
 use crate::model::plant_model::PlantModel;
 use crate::model::rig::RigPlant;
@@ -216,7 +216,7 @@ impl LoopState {
     /// The loop at rest at `x0` before its first sample.
     fn new(plant: &RigPlant, controller: &dyn Controller, x0: &[f64], opts: &SimOptions, rig: &RigLoopConfig) -> Result<Self> {
         let nxc = controller.n_states();
-        let m0 = plant.measure(0.0, x0, true, false)?;
+        let m0 = plant.measure(0.0, x0, Needs::new(true, false))?;
         // before the first message the receivers hold the start reading (encoder and true velocity), and
         // the velocity filters start at rest at the start encoder reading
         let enc0 = |k: usize| encoder(m0.x_piston[k], plant.x0[k], rig.sensors.encoder_resolution, rig.sensors.encoder_scale_error[k]);
@@ -252,7 +252,7 @@ impl LoopState {
         };
         let forces = controller.needs_contact_forces();
         PlantModel::check_inputs(plant, &self.x, &self.u).map_err(|e| sim_err(t, e))?;
-        let m_true = plant.measure(t, &self.x, true, false).map_err(|e| sim_err(t, e))?;
+        let m_true = plant.measure(t, &self.x, Needs::new(true, false)).map_err(|e| sim_err(t, e))?;
         let (own, recv) = self.sensors.read(plant, t, &self.x, &m_true);
         let ms = [assemble(plant, t_ws[0], 0, &own, &recv, forces, rig.object_position), assemble(plant, t_ws[1], 1, &own, &recv, forces, rig.object_position)];
         let mut uw = [0.0; MAX_CYL];

@@ -12,7 +12,7 @@
 use nalgebra::{DMatrix, Vector3};
 
 use crate::config::{Mode, SimOptions, XcMethod};
-use crate::control::{Controller, Measurement};
+use crate::control::{Controller, Measurement, Needs};
 use crate::error::{Error, Result};
 use crate::model::PlantModel;
 use crate::sim::integrator::{DualScratch, System};
@@ -50,7 +50,7 @@ impl ClosedLoop<'_> {
     #[inline]
     fn rate(&self, t: f64, y: &[f64], u: &mut [f64], dxc: &mut [f64], dx: &mut [f64]) -> Result<()> {
         let ns = self.plant.n_states();
-        let needs = (self.controller.needs_contact_forces(), self.controller.needs_acceleration());
+        let needs = Needs::of(self.controller);
         let (x, xc) = y.split_at(ns);
         let shifted = self.offset != Vector3::zeros();
         let mut law = |m: &Measurement, u: &mut [f64]| {
