@@ -216,15 +216,7 @@ impl Arm3R {
     /// −l_j ω_j² (cos θ_j, sin θ_j) with ω_j = q̇_1 + … + q̇_j its absolute rate (the third row of J̇ is 0).
     #[inline]
     pub fn jacobian_dot_qd_from_trig<T: RealField + Copy>(&self, trig: &[(T, T); 3], qd: &Vector3<T>) -> Vector3<T> {
-        let w = link_rates(qd);
-        let mut v = Vector3::zeros();
-        for j in 0..3 {
-            let (s, co) = trig[j];
-            let lw2 = c::<T>(self.l[j]) * w[j] * w[j];
-            v[0] -= lw2 * co;
-            v[1] -= lw2 * s;
-        }
-        v
+        self.jacobian_dot_times_from_trig(trig, qd, qd)
     }
 
     /// J̇(q̇) y from precomputed link trigonometry, without forming J̇: column k of J̇ is
