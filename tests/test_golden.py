@@ -20,8 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "golden"))
 import capture  # noqa: E402
 
 GOLDEN = json.loads((Path(__file__).resolve().parent / "golden" / "metrics.json").read_text(encoding="utf-8"))
-REL = 1e-9
-ABS = 1e-9
+REL, ABS = capture.REL, capture.ABS
 
 
 def _diff(expected: Any, actual: Any, path: str, out: list[str]) -> None:

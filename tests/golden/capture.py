@@ -42,6 +42,9 @@ RUNS: tuple[tuple[str, str, dict[str, Any]], ...] = (
 #: A Monte-Carlo study whose table columns are compared (wall times aside).
 STUDY = {"scenario": "R13", "samples": 4, "seed": 7, "duration": 0.5,
          "vary": {"plant.object.mass": "uniform(60, 90)"}}
+#: The golden test's tolerance: every number within ``math.isclose(rel_tol=REL, abs_tol=ABS)``.
+REL = 1e-9
+ABS = 1e-9
 #: Columns that measure the machine, not the model.
 WALL = ("wall_time", "real_time_factor")
 
@@ -90,7 +93,7 @@ def capture() -> dict[str, Any]:
     return {"runs": {label: run_one(sc, ov) for label, sc, ov in RUNS}, "study": study_table()}
 
 
-def excess(expected: Any, actual: Any, rel: float = 1e-9, abs_tol: float = 1e-9) -> float:
+def excess(expected: Any, actual: Any, rel: float = REL, abs_tol: float = ABS) -> float:
     """The largest |a − e| / max(rel max(|a|, |e|), abs_tol) over the numbers of two captures (≤ 1:
     within ``math.isclose`` of the golden test); infinite for a changed shape or a non-number."""
     if isinstance(expected, dict) and isinstance(actual, dict):

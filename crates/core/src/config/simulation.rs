@@ -179,8 +179,8 @@ impl SimOptions {
                 check::in_range("h_min", self.limits.h_min, 1e-15, MAX_PERIOD, "s")?;
                 if self.limits.h_min >= h_max.min(self.period) {
                     // name the field that was set: with h_min at its default, the largest step is too small
-                    let (field, largest) = if h_max <= self.period { ("h_max", "h_max") } else { ("period", "period") };
-                    let field = if self.limits.h_min == DEFAULT_H_MIN { field } else { "h_min" };
+                    let largest = if h_max <= self.period { "h_max" } else { "period" };
+                    let field = if self.limits.h_min == DEFAULT_H_MIN { largest } else { "h_min" };
                     return Err(Error::config(field, format!("the smallest step h_min = {} s must be below the largest step {largest} = {} s",
                         num(self.limits.h_min), num(h_max.min(self.period)))));
                 }
