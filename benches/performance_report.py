@@ -172,11 +172,14 @@ def _study_stats(study: Any, workers: int, wall: float, cpu: float) -> dict[str,
             "py_cpu_s": cpu / len(t)}
 
 
-def _alternating(calls: dict[int, Any], rounds: int) -> dict[int, dict[str, float]]:
+def _alternating(calls: dict[int, Any], rounds: int, between: Any = None) -> dict[int, dict[str, float]]:
     """Each ``calls[workers]()`` (a study, timed) in turn for ``rounds`` rounds, the fastest round of each
-    kept: the machine's speed drifts over seconds, and one study after the other would compare the drift."""
+    kept: the machine's speed drifts over seconds, and one study after the other would compare the drift.
+    ``between()``, when given, runs at the start of every round (a measurement to take alongside)."""
     best: dict[int, dict[str, float]] = {}
     for _ in range(rounds):
+        if between is not None:
+            between()
         for workers, call in calls.items():
             start, cpu = time.perf_counter(), time.thread_time()
             st = call()
@@ -186,24 +189,42 @@ def _alternating(calls: dict[int, Any], rounds: int) -> dict[int, dict[str, floa
     return best
 
 
-def _dask_cpu(call: Any) -> dict[str, float]:
-    """CPU seconds used during one study ``call()`` by this process (the client and the LocalCluster's
-    scheduler) and by its child processes (the workers and their nannies), with the study's wall time
-    and its samples' summed run time: on two cores, what this process uses the two workers cannot."""
+#: Seconds over which the CPU use of an idle Dask cluster is measured.
+IDLE_S = 2.0
+
+
+def _dask_study(workers: int, call: Any) -> tuple[dict[str, float], dict[str, float]]:
+    """One timed study ``call(client)`` on a Dask ``LocalCluster`` of ``workers`` worker processes (one thread
+    each), opened for it alone (an idle cluster's scheduler and workers keep using CPU, which
+    a second cluster left open would take from this one's runs) and warmed by a short study first: the
+    study's :func:`_study_stats` and the CPU seconds it used in this process (the client and the scheduler)
+    and in the child processes (the workers), on two cores what this process uses the two workers cannot;
+    and the cores the cluster uses idle (``idle_cores``: its CPU seconds over :data:`IDLE_S` seconds of
+    doing nothing, before the study)."""
     import psutil
+    from distributed import Client, LocalCluster
 
-    me = psutil.Process()
-    procs = [me, *me.children(recursive=True)]
+    import cohydra
 
-    def cpu() -> list[float]:
-        return [sum(p.cpu_times()[:2]) for p in procs]
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        cohydra.montecarlo("R13", client=client, samples=2 * workers, duration=0.3, seed=3, progress=False)  # import
+        me = psutil.Process()
+        procs = [me, *me.children(recursive=True)]
 
-    before, start = cpu(), time.perf_counter()
-    st = call()
-    wall, after = time.perf_counter() - start, cpu()
-    used = [a - b for a, b in zip(after, before)]
-    return {"wall_s": wall, "client_cpu_s": used[0], "workers_cpu_s": sum(used[1:]),
-            "runs_s": float(st.table["wall_time"].sum())}
+        def cpu() -> list[float]:
+            return [sum(p.cpu_times()[:2]) for p in procs]
+
+        before = cpu()
+        time.sleep(IDLE_S)
+        idle = sum(cpu()) - sum(before)
+        before, start, thread = cpu(), time.perf_counter(), time.thread_time()
+        st = call(client)
+        wall, after = time.perf_counter() - start, cpu()
+        used = [a - b for a, b in zip(after, before)]
+        stats = _study_stats(st, workers, wall, time.thread_time() - thread)
+    return stats, {"wall_s": wall, "client_cpu_s": used[0], "workers_cpu_s": sum(used[1:]),
+                   "runs_s": float(st.table["wall_time"].sum()), "idle_cores": idle / IDLE_S}
 
 
 def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool = True) -> dict[str, Any]:
@@ -222,10 +243,16 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
     cohydra.montecarlo("R13", samples=4, duration=0.3, **base)  # warm
     out: dict[str, Any] = {"rounds": rounds}
     full = max(8, samples // 2)  # whole runs: half as many
+    machine: dict[str, float] = {}
+
+    def ceiling() -> None:  # the machine's own 2-core ceiling, a round of it in each round of the study
+        for k, v in machine_scaling(rounds=1).items():
+            machine[k] = min(v, machine.get(k, math.inf))
+
     for label, duration, n in (("short", 0.3, samples), ("full", None, full), ("study", None, study)):
         kw = {**base, **({"duration": duration} if duration else {})}
         best = _alternating({w: (lambda w=w: cohydra.montecarlo("R13", workers=w, samples=n, **kw)) for w in (1, 2)},
-                            rounds)
+                            rounds, between=ceiling if label == "study" else None)
         sc = cohydra.Scenario.load("R13")
         spec = build_spec(sc.with_changes({"simulation.duration": duration}) if duration else sc, vary, None, 3, n,
                           None)
@@ -241,23 +268,18 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
                       "run_s_2": best[2]["run_s"], "util_1": best[1]["util"], "util_2": best[2]["util"],
                       "py_cpu_s": best[2]["py_cpu_s"]}
     if dask:
-        from distributed import Client, LocalCluster
-
-        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as c1, \
-                Client(c1) as one, \
-                LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c2, \
-                Client(c2) as two:
-            clients = {1: one, 2: two}
-            for n, client in clients.items():
-                cohydra.montecarlo("R13", client=client, samples=2 * n, duration=0.3, **base)  # workers import
-            best = _alternating({n: (lambda c=c: cohydra.montecarlo("R13", client=c, samples=study, **base))
-                                 for n, c in clients.items()}, rounds)
-            out["dask_cpu"] = _dask_cpu(lambda: cohydra.montecarlo("R13", client=two, samples=study, **base))
+        best: dict[int, tuple[dict[str, float], dict[str, float]]] = {}
+        for _ in range(rounds):  # 1 and 2 workers alternating, each on a cluster of its own
+            for n in (1, 2):
+                got = _dask_study(n, lambda c: cohydra.montecarlo("R13", client=c, samples=study, **base))
+                if got[0]["rate"] > best.get(n, ({"rate": 0.0}, {}))[0]["rate"]:
+                    best[n] = got
         for n in (1, 2):
-            out[f"dask_{n}"], out[f"dask_run_s_{n}"], out[f"dask_util_{n}"] = (best[n]["rate"], best[n]["run_s"],
-                                                                              best[n]["util"])
+            out[f"dask_{n}"], out[f"dask_run_s_{n}"], out[f"dask_util_{n}"] = (best[n][0]["rate"], best[n][0]["run_s"],
+                                                                              best[n][0]["util"])
+        out["dask_cpu"] = best[2][1]
         out["dask_efficiency"] = out["dask_2"] / out["dask_1"]
-    out["machine"] = machine_scaling()
+    out["machine"] = {**machine, "ceiling": 2 * machine["alone_s"] / machine["pair_s"], "rounds": rounds}
     return out
 
 
@@ -267,27 +289,43 @@ _UNIT = {"ns": 1e-9, "µs": 1e-6, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 
 def criterion(cwd: Path, pattern: str) -> dict[str, float]:
     """Median times (s) of the criterion benchmarks matching ``pattern``, run in ``cwd``."""
+    return {name: t["median"] for name, t in criterion_samples(cwd, pattern).items()}
+
+
+def criterion_samples(cwd: Path, pattern: str) -> dict[str, dict[str, float]]:
+    """The criterion benchmarks matching ``pattern``, run in ``cwd``: each one's median (s, criterion's
+    estimate, from its output) and its fastest sample (the smallest of the samples' mean times a call,
+    from criterion's ``new/sample.json``). On a machine shared with other work, interference only adds
+    time to a sample, so the fastest sample is the estimate least moved by it (the medians swing with
+    the load of the minute they were taken in)."""
     proc = subprocess.run(["cargo", "bench", "--bench", "plant", "--", pattern], cwd=cwd, capture_output=True,
                           text=True, check=True)
-    return {m["name"].strip(): float(m["mid"]) * _UNIT[m["umid"]] for m in _CRIT.finditer(proc.stdout)}
+    out = {m["name"].strip(): {"median": float(m["mid"]) * _UNIT[m["umid"]]} for m in _CRIT.finditer(proc.stdout)}
+    for bench in (cwd / "target" / "criterion").glob("**/new/benchmark.json"):
+        name = json.loads(bench.read_text(encoding="utf-8")).get("full_id")
+        sample = bench.with_name("sample.json")
+        if name in out and sample.exists():
+            s = json.loads(sample.read_text(encoding="utf-8"))  # times (ns) of iters calls, sample by sample
+            out[name]["fastest"] = 1e-9 * min(t / n for t, n in zip(s["times"], s["iters"]))
+    return out
 
 
 #: The two criterion benchmarks compared with the baseline.
 PAIR = "derivative/2 robots/lugre$|controller/7 DSC update$"
 
 
-def criterion_pair(base_src: Path, rounds: int, now: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+def criterion_pair(base_src: Path, rounds: int) -> tuple[dict[str, dict[str, float]], dict[str, dict[str, float]]]:
     """The :data:`PAIR` benchmarks of the baseline checkout and of this one, alternating for ``rounds``
-    rounds (``now`` is a first round of this one), each the fastest of its rounds: on a machine whose
-    speed drifts over minutes, two figures taken minutes apart compare the drift, not the code."""
-    best_now, best_base = dict(now), {}
-    for r in range(rounds):
-        for name, t in criterion(base_src, PAIR).items():
-            best_base[name] = min(t, best_base.get(name, math.inf))
-        if r + 1 < rounds:
-            for name, t in criterion(ROOT, PAIR).items():
-                best_now[name] = min(t, best_now.get(name, math.inf))
-    return best_base, best_now
+    rounds: for each, the fastest sample over all rounds (``fastest``, the figure the target is judged
+    on) and the fastest of the rounds' medians (``median``). On a machine whose speed drifts over
+    minutes, two figures taken minutes apart compare the drift, not the code."""
+    best: tuple[dict[str, dict[str, float]], dict[str, dict[str, float]]] = ({}, {})
+    for _ in range(rounds):
+        for keep, src in zip(best, (base_src, ROOT)):
+            for name, t in criterion_samples(src, PAIR).items():
+                for k, v in t.items():
+                    keep.setdefault(name, {})[k] = min(v, keep.get(name, {}).get(k, math.inf))
+    return best
 
 
 def baseline_python(rev: str) -> Path:
@@ -329,23 +367,30 @@ def run_baseline(rev: str, repeats: int, cases: list[tuple[str, str, dict[str, A
 
 #: What `crates/core/examples/profile_rhs.rs` repeats, and how often under callgrind.
 INSTR_CASES = {"derivative": 20000, "dsc": 20000, "r15": 1}
+#: The periods of `profile_rhs r15`'s run (15 s at 1 kHz).
+R15_PERIODS = 15000
+#: What `crates/core/examples/profile_closed_loop.rs` repeats (one closed-loop right-hand side of R15: the
+#: plant's one pass, and the measurement then the plant derivative), and how often under callgrind.
+CLOSED_LOOP_CASES = {"one": 20000, "two": 20000}
 _IR = re.compile(r"Collected\s*:\s*(\d+)")
 
 
-def instructions(src: Path, target: Path | None = None) -> dict[str, float] | None:
-    """Instructions per repetition of each :data:`INSTR_CASES` case (``valgrind --tool=callgrind``, the
-    set-up alone subtracted), with ``profile_rhs`` built from the checkout ``src``; None without valgrind.
-    Instruction counts do not depend on what else the machine runs, so they decide ratios that timings on a
-    noisy machine cannot; the example is copied into an older checkout, whose public API it only uses."""
+def instructions(src: Path, target: Path | None = None, example: str = "profile_rhs",
+                 cases: dict[str, int] | None = None) -> dict[str, float] | None:
+    """Instructions per repetition of each case of ``example`` (:data:`INSTR_CASES` for ``profile_rhs``;
+    ``valgrind --tool=callgrind``, the set-up alone, case ``none``, subtracted), built from the checkout
+    ``src``; None without valgrind. Instruction counts do not depend on what else the machine runs, so they
+    decide ratios that timings on a noisy machine cannot; ``profile_rhs`` is copied into an older checkout,
+    whose public API it only uses."""
     if shutil.which("valgrind") is None:
         return None
-    example = src / "crates" / "core" / "examples" / "profile_rhs.rs"
-    if not example.exists():
-        shutil.copy(ROOT / "crates" / "core" / "examples" / "profile_rhs.rs", example)
+    path = src / "crates" / "core" / "examples" / f"{example}.rs"
+    if not path.exists():
+        shutil.copy(ROOT / "crates" / "core" / "examples" / f"{example}.rs", path)
     env = {**os.environ, **({"CARGO_TARGET_DIR": str(target)} if target else {})}
-    subprocess.run(["cargo", "build", "--release", "--example", "profile_rhs"], cwd=src, env=env, check=True,
+    subprocess.run(["cargo", "build", "--release", "--example", example], cwd=src, env=env, check=True,
                    capture_output=True)
-    exe = (target or src / "target") / "release" / "examples" / "profile_rhs"
+    exe = (target or src / "target") / "release" / "examples" / example
 
     def count(what: str, n: int) -> int:
         proc = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", str(exe), what, str(n)],
@@ -353,12 +398,13 @@ def instructions(src: Path, target: Path | None = None) -> dict[str, float] | No
         return int(_IR.search(proc.stderr)[1])
 
     setup = count("none", 1)
-    return {what: (count(what, n) - setup) / n for what, n in INSTR_CASES.items()}
+    return {what: (count(what, n) - setup) / n for what, n in (cases or INSTR_CASES).items()}
 
 
-def machine_scaling(rounds: int = 3, reps: int = 10) -> dict[str, float] | None:
-    """The machine's own 2-core ceiling: `profile_rhs r15` (pure Rust, no cohydra batch) alone and two copies
-    side by side, best of ``rounds``; 2 × alone / side-by-side is what any 2-worker efficiency can reach here."""
+def machine_scaling(rounds: int = 3, reps: int = 10) -> dict[str, float]:
+    """The machine's own 2-core ceiling: the time a run of `profile_rhs r15` (pure Rust, no cohydra batch)
+    takes alone (``alone_s``) and with a second copy side by side (``pair_s``), best of ``rounds``;
+    2 × alone / side-by-side is what any 2-worker efficiency can reach here."""
     exe = ROOT / "target" / "release" / "examples" / "profile_rhs"
     if not exe.exists():  # a fresh checkout: build the example first
         subprocess.run(["cargo", "build", "--release", "--example", "profile_rhs"], cwd=ROOT, check=True, capture_output=True)
@@ -374,7 +420,7 @@ def machine_scaling(rounds: int = 3, reps: int = 10) -> dict[str, float] | None:
         procs = [subprocess.Popen([str(exe), "r15", str(reps)], stdout=subprocess.PIPE, text=True) for _ in range(2)]
         times = [float(per.search(p.communicate()[0])[1]) * 1e-6 for p in procs]
         pair = min(pair, max(times))
-    return {"alone_s": alone, "pair_s": pair, "ceiling": 2 * alone / pair}
+    return {"alone_s": alone, "pair_s": pair}
 
 
 def figure(rows: list[dict[str, Any]], path: Path) -> None:
@@ -409,12 +455,87 @@ def fastest_meeting(rows: list[dict[str, Any]], case: str) -> dict[str, Any] | N
     return min(ok, key=lambda r: r["wall_s"]) if ok else None
 
 
+#: The thresholds of the targets (real-time factors, shares, speed-ups, efficiencies).
+TARGETS = {"continuous": 150.0, "sampled": 500.0, "python_share": 0.05, "criterion": 1.5, "embedded": 1.95,
+           "dask": 1.8, "prep_share": 0.01}
+
+
+def verdicts(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str, Any],
+             base: dict[str, Any] | None, crit_now: dict[str, dict[str, float]],
+             instr: dict[str, float] | None) -> list[dict[str, str]]:
+    """Each target with its value in this run and a verdict, by a fixed rule: **holds** when the value
+    meets the threshold; a throughput target below it is **answered** when no setting tried in the
+    work-precision runs meets the threshold at the accuracy criterion (the diagrams and the profile are then
+    the answer), a 2-worker efficiency below it is **answered** when the utilization 2 u₂ / u₁ meets the
+    threshold and the machine's own ceiling (two independent processes, measured alongside) does not
+    (what is missing is the machine's contention, not the batch's); anything else **misses**."""
+    out: list[dict[str, str]] = []
+
+    def add(target: str, value: str, ok: bool, answered: bool = False, why: str = "") -> None:
+        out.append({"target": target, "value": value,
+                    "verdict": "holds" if ok else ("answered" if answered else "misses"), "why": "" if ok else why})
+
+    for r in ship:
+        label, sampled = r["case"], "sampled" in r["case"]
+        goal = TARGETS["sampled" if sampled else "continuous"]
+        method, setting = r["integrator"].split(" ", 1)
+        row = next((w for w in wp if w["case"] == label and w["method"] == method and w["setting"] == setting), None)
+        accurate = row is None or (row["meets"] and not row["stopped"])  # the shipped setting at the criterion
+        tried = [w for w in wp if w["case"] == label]
+        any_fast = [w for w in tried if w["meets"] and not w["stopped"] and w["real_time"] >= goal]
+        why = (f"no setting of the {len(tried)} tried reaches {goal:.0f}x within 1 % (fastest: "
+               f"{max((w['real_time'] for w in tried if w['meets']), default=0):.0f}x)")
+        if sampled and instr and {"derivative", "dsc", "r15"} <= instr.keys():
+            # the floor of a 1 kHz period with rk4's one step: 4 plant derivatives and 1 DSC update
+            floor = (4 * instr["derivative"] + instr["dsc"]) / (instr["r15"] / R15_PERIODS)
+            why += (f"; in instructions, the 4 plant derivatives and the DSC update of a period are "
+                    f"{100 * floor:.0f} % of a period of the whole R15 run (`profile_rhs r15`), so with everything "
+                    f"else free the call would reach about {r['real_time'] / floor:.0f}x")
+        add(f"{label}, whole call ≥ {goal:.0f}x real time at the 1 % accuracy",
+            f"{r['real_time']:.0f}x ({r['integrator']}{'' if accurate else ', NOT within 1 %'})",
+            r["real_time"] >= goal and accurate, answered=not any_fast, why=why)
+        if sampled:
+            add(f"{label}, Python's share of the whole call < {100 * TARGETS['python_share']:.0f} %",
+                f"{100 * r['python_share']:.1f} %", r["python_share"] < TARGETS["python_share"])
+    if base:
+        for name, t0 in base["criterion"].items():
+            t1 = crit_now.get(name, {})
+            if "fastest" in t0 and "fastest" in t1:
+                sp = t0["fastest"] / t1["fastest"]
+                add(f"criterion `{name}` ≥ {TARGETS['criterion']:g}x faster than the baseline", f"{sp:.2f}x",
+                    sp >= TARGETS["criterion"])
+    m, ceiling = mc["study"], (mc.get("machine") or {}).get("ceiling")
+
+    def eff(label: str, e: float, u1: float, u2: float, goal: float) -> None:
+        util = 2 * u2 / u1
+        add(label, f"{e:.2f}x (utilization {util:.3f}x, machine ceiling {ceiling:.2f}x)" if ceiling else f"{e:.2f}x",
+            e >= goal, answered=bool(ceiling) and util >= goal and ceiling < goal,
+            why=f"the batch keeps both workers busy ({util:.3f}x) and two independent processes reach {ceiling:.2f}x "
+                "here" if ceiling else "")
+    eff(f"Monte-Carlo, embedded, {m['samples']} whole runs: 2-worker efficiency ≥ {TARGETS['embedded']:g}x",
+        m["efficiency"], m["util_1"], m["util_2"], TARGETS["embedded"])
+    if "dask_efficiency" in mc:
+        eff(f"Monte-Carlo, Dask LocalCluster, {m['samples']} whole runs: 2 workers ≥ {TARGETS['dask']:g}x one",
+            mc["dask_efficiency"], mc["dask_util_1"], mc["dask_util_2"], TARGETS["dask"])
+    add(f"Monte-Carlo: Python preparation a sample < {100 * TARGETS['prep_share']:.0f} % of a run",
+        f"{100 * m['prep_share']:.2f} %", m["prep_share"] < TARGETS["prep_share"])
+    return out
+
+
 def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str, float], split: dict[str, float],
-             base: dict[str, Any] | None, rev: str | None, crit_now: dict[str, float],
+             base: dict[str, Any] | None, rev: str | None, crit_now: dict[str, dict[str, float]],
              instr: dict[str, float] | None, figdir: str) -> str:
     L = ["# Performance", "",
          "Generated by `python benches/performance_report.py --out docs` on one machine in one run; "
          "the machines are noisy, so compare ratios within this page. Every number below is computed by the script.", ""]
+    L += ["## Targets", "", "Each target with its value in this run. **holds**: the value meets it. **answered**: a "
+          "throughput below its target that no setting tried in the work-precision runs reaches at the 1 % accuracy "
+          "(the diagrams and the profile below are the answer), or a 2-worker efficiency whose utilization meets the "
+          "target on a machine whose own ceiling (two independent processes) does not. **misses**: anything else.", "",
+          "| target | this run | verdict | why |", "|---|---|---|---|"]
+    for v in verdicts(wp, ship, mc, base, crit_now, instr):
+        L.append(f"| {v['target']} | {v['value']} | {v['verdict']} | {v['why']} |")
+    L += [""]
     L += ["## Throughput of the shipped scenarios", "",
           "| case | integrator | whole call (s) | core loop (s) | real-time factor | Python's share |", "|---|---|---|---|---|---|"]
     for r in ship:
@@ -451,7 +572,8 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         m = mc["machine"]
         L += ["", f"The machine's own ceiling: one whole R15 sampled run in pure Rust (`profile_rhs r15`, no cohydra "
               f"batch) takes {m['alone_s']:.3f} s alone and {m['pair_s']:.3f} s with a second copy beside it "
-              f"(best of 3), so two independent processes reached {m['ceiling']:.2f}x: the machine's own contention, "
+              f"(the fastest of each over {m['rounds']} rounds, one at the start of each round of the {mc['study']['samples']}-sample "
+              f"study), so two independent processes reached {m['ceiling']:.2f}x: the machine's own contention, "
               "measured without cohydra's batch and as noisy as the figures above."]
     if "dask_efficiency" in mc:
         L += ["", f"The study of {mc['study']['samples']} whole runs on a Dask `LocalCluster` (worker processes, "
@@ -463,11 +585,14 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
               "them with the two worker processes."]
         if "dask_cpu" in mc:
             d = mc["dask_cpu"]
-            L += ["", f"CPU time during one more 2-worker study ({d['wall_s']:.2f} s, so {2 * d['wall_s']:.2f} s of "
+            L += ["", f"CPU time during that fastest 2-worker study ({d['wall_s']:.2f} s, so {2 * d['wall_s']:.2f} s of "
                   f"the two cores): the client process (client and scheduler) used {d['client_cpu_s']:.2f} s, the "
                   f"worker processes {d['workers_cpu_s']:.2f} s, of which the runs themselves "
                   f"{d['runs_s']:.2f} s; the cores were idle for "
-                  f"{max(0.0, 2 * d['wall_s'] - d['client_cpu_s'] - d['workers_cpu_s']):.2f} s."]
+                  f"{max(0.0, 2 * d['wall_s'] - d['client_cpu_s'] - d['workers_cpu_s']):.2f} s. Idle, before "
+                  f"the study, the same cluster used {d['idle_cores']:.3f} cores (its scheduler's and workers' event "
+                  "loops and heartbeats): each cluster is opened for its own studies alone, since a second one left "
+                  "open would take that much from the runs."]
     L += [""]
     L += ["## Work-precision diagrams", "",
           f"![work precision]({figdir}/work_precision.png)", "",
@@ -494,23 +619,35 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         L += ["", f"One pass (the measurement and ẋ share the robot terms and M's factorization) takes "
               f"{one * 1e6:.2f} µs against {two * 1e6:.2f} µs measured-then-derived: {two / one:.2f}x."]
     if base:
-        L += ["", "Criterion, this run, now against the baseline (the two checkouts' benchmarks alternating, "
-              "each the fastest of its rounds' medians):", "", "| benchmark | baseline (µs) | now (µs) | speed-up |", "|---|---|---|---|"]
+        L += ["", "Criterion, this run, now against the baseline (the two checkouts' benchmarks alternating round by "
+              "round). The target is judged on each benchmark's fastest sample over the rounds (a sample is criterion's "
+              "mean over a batch of calls; on a shared machine interference only adds time to a sample, so the fastest "
+              "is the figure least moved by it); the fastest of the rounds' medians is shown beside it:", "",
+              "| benchmark | baseline fastest (µs) | now fastest (µs) | speed-up | baseline median (µs) | now median (µs) | "
+              "speed-up of the medians |", "|---|---|---|---|---|---|---|"]
         for name, t0 in base["criterion"].items():
             t1 = crit_now.get(name)
-            if t1:
-                L.append(f"| {name} | {t0 * 1e6:.3f} | {t1 * 1e6:.3f} | {t0 / t1:.2f}x |")
+            if t1 and "fastest" in t0 and "fastest" in t1:
+                L.append(f"| {name} | {t0['fastest'] * 1e6:.3f} | {t1['fastest'] * 1e6:.3f} | {t0['fastest'] / t1['fastest']:.2f}x | "
+                         f"{t0['median'] * 1e6:.3f} | {t1['median'] * 1e6:.3f} | {t0['median'] / t1['median']:.2f}x |")
     if instr:
         L += ["", "Instructions per call (`valgrind --tool=callgrind` on `cargo run --release --example profile_rhs WHAT N`, "
               "the set-up subtracted; unlike times, these do not move with the machine's load):", ""]
         labels = {"derivative": "plant derivative (2 robots, LuGre)", "dsc": "DSC update",
-                  "r15": "R15 sampled 1 kHz, 15 s, rk4 one step a period"}
+                  "r15": "R15 sampled 1 kHz, 15 s, rk4 one step a period",
+                  "closed loop one": "closed-loop rhs of R15, one pass (`profile_closed_loop one`)",
+                  "closed loop two": "closed-loop rhs of R15, measure then derive (`profile_closed_loop two`)"}
         old = (base or {}).get("instructions") or {}
         L += ["| call | baseline | now | baseline / now |", "|---|---|---|---|"]
         for what, n in instr.items():
             b = old.get(what)
             L.append(f"| {labels.get(what, what)} | {f'{b:,.0f}' if b else '–'} | {n:,.0f} | "
                      f"{f'{b / n:.2f}x' if b else '–'} |")
+        if "closed loop one" in instr and "closed loop two" in instr:
+            L += ["", f"In instructions, the closed-loop right-hand side's one pass needs "
+                  f"{instr['closed loop two'] / instr['closed loop one']:.2f}x fewer than measuring then deriving "
+                  "(the timed split above is a median of criterion on a noisy machine; the baseline has no one pass, "
+                  "hence the dashes)."]
     return "\n".join(L) + "\n"
 
 
@@ -541,12 +678,16 @@ def main() -> None:
     mc = montecarlo_efficiency(args.samples, args.study, args.repeats)
     log(json.dumps(mc))
     split = criterion(ROOT, "rhs split")
-    crit_now = criterion(ROOT, PAIR)
     instr = instructions(ROOT)
+    if instr is not None:
+        instr.update({f"closed loop {k}": v for k, v in
+                      (instructions(ROOT, example="profile_closed_loop", cases=CLOSED_LOOP_CASES) or {}).items()})
     base = run_baseline(args.baseline, args.repeats, compared_cases()) if args.baseline else None
     if base:
         base["criterion"], crit_now = criterion_pair(ROOT / "target" / "perf-baseline" / args.baseline / "src",
-                                                     args.repeats, crit_now)
+                                                     args.repeats)
+    else:
+        crit_now = criterion_samples(ROOT, PAIR)
     figdir = args.out / "figures" / "performance"
     figure(wp, figdir / "work_precision.png")
     text = markdown(wp, ship, mc, split, base, args.baseline, crit_now, instr, "figures/performance")
