@@ -193,20 +193,22 @@ def _alternating(calls: dict[int, Any], rounds: int, between: Any = None) -> dic
 IDLE_S = 2.0
 
 
-def _dask_study(workers: int, call: Any) -> tuple[dict[str, float], dict[str, float]]:
+def _dask_study(workers: int, call: Any, config: dict[str, Any]) -> tuple[dict[str, float], dict[str, float]]:
     """One timed study ``call(client)`` on a Dask ``LocalCluster`` of ``workers`` worker processes (one thread
-    each), opened for it alone (an idle cluster's scheduler and workers keep using CPU, which
-    a second cluster left open would take from this one's runs) and warmed by a short study first: the
+    each) with the Dask settings ``config``, opened for it alone (an idle cluster's scheduler and workers
+    keep using CPU, which a second cluster left open would take from this one's runs) and warmed by a
+    short study first: the
     study's :func:`_study_stats` and the CPU seconds it used in this process (the client and the scheduler)
     and in the child processes (the workers), on two cores what this process uses the two workers cannot;
     and the cores the cluster uses idle (``idle_cores``: its CPU seconds over :data:`IDLE_S` seconds of
     doing nothing, before the study)."""
+    import dask
     import psutil
     from distributed import Client, LocalCluster
 
     import cohydra
 
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+    with dask.config.set(config), LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         cohydra.montecarlo("R13", client=client, samples=2 * workers, duration=0.3, seed=3, progress=False)  # import
         me = psutil.Process()
@@ -248,6 +250,8 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
     def ceiling() -> None:  # the machine's own 2-core ceiling, a round of it in each round of the study
         for k, v in machine_scaling(rounds=1).items():
             machine[k] = min(v, machine.get(k, math.inf))
+        for k, v in (("alone_rate", process_study(study // 2, 1)), ("pair_rate", process_study(study // 2, 2))):
+            machine[k] = max(v, machine.get(k, 0.0))
 
     for label, duration, n in (("short", 0.3, samples), ("full", None, full), ("study", None, study)):
         kw = {**base, **({"duration": duration} if duration else {})}
@@ -268,18 +272,27 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
                       "run_s_2": best[2]["run_s"], "util_1": best[1]["util"], "util_2": best[2]["util"],
                       "py_cpu_s": best[2]["py_cpu_s"]}
     if dask:
-        best: dict[int, tuple[dict[str, float], dict[str, float]]] = {}
-        for _ in range(rounds):  # 1 and 2 workers alternating, each on a cluster of its own
-            for n in (1, 2):
-                got = _dask_study(n, lambda c: cohydra.montecarlo("R13", client=c, samples=study, **base))
-                if got[0]["rate"] > best.get(n, ({"rate": 0.0}, {}))[0]["rate"]:
-                    best[n] = got
-        for n in (1, 2):
-            out[f"dask_{n}"], out[f"dask_run_s_{n}"], out[f"dask_util_{n}"] = (best[n][0]["rate"], best[n][0]["run_s"],
-                                                                              best[n][0]["util"])
-        out["dask_cpu"] = best[2][1]
-        out["dask_efficiency"] = out["dask_2"] / out["dask_1"]
-    out["machine"] = {**machine, "ceiling": 2 * machine["alone_s"] / machine["pair_s"], "rounds": rounds}
+        from cohydra.montecarlo import DASK_CPU_BOUND
+
+        # Dask's defaults, then cohydra.montecarlo.DASK_CPU_BOUND (its diagnostics' periodic work slowed):
+        # one factor, the two alternating with 1 and 2 workers in every round
+        configs = {"default": {}, "cpu_bound": DASK_CPU_BOUND}
+        best: dict[tuple[str, int], tuple[dict[str, float], dict[str, float]]] = {}
+        for _ in range(rounds):
+            for name, config in configs.items():
+                for n in (1, 2):  # each on a cluster of its own
+                    got = _dask_study(n, lambda c: cohydra.montecarlo("R13", client=c, samples=study, **base), config)
+                    if got[0]["rate"] > best.get((name, n), ({"rate": 0.0}, {}))[0]["rate"]:
+                        best[(name, n)] = got
+        out["dask"] = {name: {"rate_1": best[(name, 1)][0]["rate"], "rate_2": best[(name, 2)][0]["rate"],
+                              "efficiency": best[(name, 2)][0]["rate"] / best[(name, 1)][0]["rate"],
+                              "run_s_1": best[(name, 1)][0]["run_s"], "run_s_2": best[(name, 2)][0]["run_s"],
+                              "util_1": best[(name, 1)][0]["util"], "util_2": best[(name, 2)][0]["util"],
+                              "cpu": best[(name, 2)][1], "idle_1": best[(name, 1)][1]["idle_cores"]}
+                       for name in configs}
+        out["dask"]["config"] = DASK_CPU_BOUND
+    out["machine"] = {**machine, "ceiling": 2 * machine["alone_s"] / machine["pair_s"], "rounds": rounds,
+                      "process_ceiling": machine["pair_rate"] / machine["alone_rate"], "process_samples": study // 2}
     return out
 
 
@@ -401,6 +414,39 @@ def instructions(src: Path, target: Path | None = None, example: str = "profile_
     return {what: (count(what, n) - setup) / n for what, n in (cases or INSTR_CASES).items()}
 
 
+#: A process of :func:`process_study`: imports and warms cohydra, says so, waits for a line on stdin, then
+#: times a 1-worker study of R13 (the Monte-Carlo studies' scenario and variation) and prints its rate.
+_PROCESS_STUDY = """
+import json, sys, time
+import cohydra
+samples, seed = int(sys.argv[1]), int(sys.argv[2])
+kw = {"seed": seed, "progress": False, "vary": {"plant.object.mass": "±20%"}}
+cohydra.montecarlo("R13", samples=4, duration=0.3, **kw)
+print("ready", flush=True)
+sys.stdin.readline()
+start = time.perf_counter()
+st = cohydra.montecarlo("R13", workers=1, samples=samples, **kw)
+print(json.dumps({"samples": len(st.table), "wall_s": time.perf_counter() - start}), flush=True)
+"""
+
+
+def process_study(samples: int, copies: int) -> float:
+    """Samples per second of ``copies`` independent processes, each a 1-worker study of ``samples`` whole R13
+    runs, started together (each imported and warmed first): all their samples over the slowest one's wall
+    time. Two copies against one is the 2-worker efficiency of the same work with nothing shared but the
+    machine (no batch, no process, no calling thread in common): the machine's ceiling for that study."""
+    procs = [subprocess.Popen([sys.executable, "-c", _PROCESS_STUDY, str(samples), str(3 + k)], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True) for k in range(copies)]
+    for p in procs:
+        if p.stdout.readline().strip() != "ready":
+            raise RuntimeError("a process study did not start")
+    for p in procs:
+        p.stdin.write("go\n")
+        p.stdin.flush()
+    got = [json.loads(p.communicate()[0].strip().splitlines()[-1]) for p in procs]
+    return sum(g["samples"] for g in got) / max(g["wall_s"] for g in got)
+
+
 def machine_scaling(rounds: int = 3, reps: int = 10) -> dict[str, float]:
     """The machine's own 2-core ceiling: the time a run of `profile_rhs r15` (pure Rust, no cohydra batch)
     takes alone (``alone_s``) and with a second copy side by side (``pair_s``), best of ``rounds``;
@@ -504,19 +550,24 @@ def verdicts(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
                 sp = t0["fastest"] / t1["fastest"]
                 add(f"criterion `{name}` ≥ {TARGETS['criterion']:g}x faster than the baseline", f"{sp:.2f}x",
                     sp >= TARGETS["criterion"])
-    m, ceiling = mc["study"], (mc.get("machine") or {}).get("ceiling")
+    m, ceiling = mc["study"], (mc.get("machine") or {}).get("process_ceiling")
 
     def eff(label: str, e: float, u1: float, u2: float, goal: float) -> None:
         util = 2 * u2 / u1
         add(label, f"{e:.2f}x (utilization {util:.3f}x, machine ceiling {ceiling:.2f}x)" if ceiling else f"{e:.2f}x",
             e >= goal, answered=bool(ceiling) and util >= goal and ceiling < goal,
-            why=f"the batch keeps both workers busy ({util:.3f}x) and two independent processes reach {ceiling:.2f}x "
-                "here" if ceiling else "")
+            why=("no machine ceiling measured" if not ceiling else
+                 f"the call loses time outside the runs: utilization 2 u₂ / u₁ = {util:.3f}x" if util < goal else
+                 f"the call keeps both workers busy ({util:.3f}x); two independent processes, each a 1-worker study "
+                 f"of the same runs, reach {ceiling:.2f}x here" + (", below the target: the machine's contention"
+                                                                     if ceiling < goal else "")))
     eff(f"Monte-Carlo, embedded, {m['samples']} whole runs: 2-worker efficiency ≥ {TARGETS['embedded']:g}x",
         m["efficiency"], m["util_1"], m["util_2"], TARGETS["embedded"])
-    if "dask_efficiency" in mc:
-        eff(f"Monte-Carlo, Dask LocalCluster, {m['samples']} whole runs: 2 workers ≥ {TARGETS['dask']:g}x one",
-            mc["dask_efficiency"], mc["dask_util_1"], mc["dask_util_2"], TARGETS["dask"])
+    if "dask" in mc:
+        d = mc["dask"]["cpu_bound"]
+        eff(f"Monte-Carlo, Dask LocalCluster (`DASK_CPU_BOUND`), {m['samples']} whole runs: 2 workers ≥ "
+            f"{TARGETS['dask']:g}x one", d["efficiency"], d["util_1"], d["util_2"], TARGETS["dask"])
+        out[-1]["value"] += f"; Dask's default settings: {mc['dask']['default']['efficiency']:.2f}x"
     add(f"Monte-Carlo: Python preparation a sample < {100 * TARGETS['prep_share']:.0f} % of a run",
         f"{100 * m['prep_share']:.2f} %", m["prep_share"] < TARGETS["prep_share"])
     return out
@@ -531,7 +582,7 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
     L += ["## Targets", "", "Each target with its value in this run. **holds**: the value meets it. **answered**: a "
           "throughput below its target that no setting tried in the work-precision runs reaches at the 1 % accuracy "
           "(the diagrams and the profile below are the answer), or a 2-worker efficiency whose utilization meets the "
-          "target on a machine whose own ceiling (two independent processes) does not. **misses**: anything else.", "",
+          "target on a machine whose own ceiling (two independent processes running the same study) does not. **misses**: anything else.", "",
           "| target | this run | verdict | why |", "|---|---|---|---|"]
     for v in verdicts(wp, ship, mc, base, crit_now, instr):
         L.append(f"| {v['target']} | {v['value']} | {v['verdict']} | {v['why']} |")
@@ -574,25 +625,31 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
               f"batch) takes {m['alone_s']:.3f} s alone and {m['pair_s']:.3f} s with a second copy beside it "
               f"(the fastest of each over {m['rounds']} rounds, one at the start of each round of the {mc['study']['samples']}-sample "
               f"study), so two independent processes reached {m['ceiling']:.2f}x: the machine's own contention, "
-              "measured without cohydra's batch and as noisy as the figures above."]
-    if "dask_efficiency" in mc:
-        L += ["", f"The study of {mc['study']['samples']} whole runs on a Dask `LocalCluster` (worker processes, "
-              f"one thread each): {mc['dask_1']:.1f} "
-              f"samples/s on one worker, {mc['dask_2']:.1f} on two: {mc['dask_efficiency']:.2f}x. Split as above: "
-              f"contention r₂ / r₁ = {mc['dask_run_s_2'] / mc['dask_run_s_1']:.3f}, utilization u₁ = "
-              f"{mc['dask_util_1']:.3f}, u₂ = {mc['dask_util_2']:.3f} (2 u₂ / u₁ = "
-              f"{2 * mc['dask_util_2'] / mc['dask_util_1']:.3f}x): on two cores the scheduler and the client share "
-              "them with the two worker processes."]
-        if "dask_cpu" in mc:
-            d = mc["dask_cpu"]
-            L += ["", f"CPU time during that fastest 2-worker study ({d['wall_s']:.2f} s, so {2 * d['wall_s']:.2f} s of "
-                  f"the two cores): the client process (client and scheduler) used {d['client_cpu_s']:.2f} s, the "
-                  f"worker processes {d['workers_cpu_s']:.2f} s, of which the runs themselves "
-                  f"{d['runs_s']:.2f} s; the cores were idle for "
-                  f"{max(0.0, 2 * d['wall_s'] - d['client_cpu_s'] - d['workers_cpu_s']):.2f} s. Idle, before "
-                  f"the study, the same cluster used {d['idle_cores']:.3f} cores (its scheduler's and workers' event "
-                  "loops and heartbeats): each cluster is opened for its own studies alone, since a second one left "
-                  "open would take that much from the runs."]
+              "measured without cohydra's batch and as noisy as the figures above. The same for the study itself: two "
+              f"independent Python processes, each a 1-worker study of {m['process_samples']} whole R13 runs, started "
+              f"together, ran {m['pair_rate']:.1f} samples/s in all against {m['alone_rate']:.1f} for one alone (the "
+              f"fastest of each over the rounds): {m['process_ceiling']:.2f}x, the 2-worker efficiency of the same work "
+              "with nothing shared but the machine. The Targets table judges the efficiencies against it."]
+    if "dask" in mc:
+        cfg = ", ".join(f"`{k}: {v}`" for k, v in mc["dask"]["config"].items())
+        L += ["", f"The study of {mc['study']['samples']} whole runs on a Dask `LocalCluster` (worker processes, one "
+              "thread each, each cluster opened for its own study alone), with Dask's default settings and with "
+              f"`cohydra.montecarlo.DASK_CPU_BOUND` ({cfg}: the diagnostics' periodic work slowed), the two "
+              "alternating in every round:", "",
+              "| settings | 1 worker (samples/s) | 2 workers | efficiency | r₂ / r₁ (contention) | u₁ | u₂ | "
+              "2 u₂ / u₁ | idle cluster, 1 worker (cores) | idle cluster, 2 workers (cores) | "
+              "client process's CPU during the 2-worker study |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for name, label in (("default", "Dask's defaults"), ("cpu_bound", "`DASK_CPU_BOUND`")):
+            d = mc["dask"][name]
+            c = d["cpu"]
+            L.append(f"| {label} | {d['rate_1']:.1f} | {d['rate_2']:.1f} | {d['efficiency']:.2f}x | "
+                     f"{d['run_s_2'] / d['run_s_1']:.3f} | {d['util_1']:.3f} | {d['util_2']:.3f} | "
+                     f"{2 * d['util_2'] / d['util_1']:.3f}x | {d['idle_1']:.3f} | {c['idle_cores']:.3f} | "
+                     f"{c['client_cpu_s']:.2f} s of {c['wall_s']:.2f} s |")
+        L += ["", "An idle cluster's CPU is its processes' CPU seconds over "
+              f"{IDLE_S:g} s before the study (the scheduler's, the nannies' and the workers' event loops, "
+              "heartbeats and monitors). On two cores, what the cluster uses besides the runs is taken from them: "
+              "it shows as contention, not as utilization."]
     L += [""]
     L += ["## Work-precision diagrams", "",
           f"![work precision]({figdir}/work_precision.png)", "",

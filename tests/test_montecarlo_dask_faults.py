@@ -147,3 +147,25 @@ def test_a_chunk_that_cannot_finish_becomes_failed_rows(embedded):
         assert rows[i]["status"] == "failed" and rows[i]["reason"].startswith("dask: KilledWorker")
         assert rows[i]["plant.object.mass"] == embedded.table.loc[i, "plant.object.mass"]  # the drawn values
     assert all(rows[i]["status"] == "ok" for i in range(16) if not 4 <= i < 8)
+
+
+def test_cpu_bound_settings_are_dask_settings_and_reach_the_worker_processes():
+    """``DASK_CPU_BOUND`` names settings Dask has (a renamed one would be silently ignored), and a cluster
+    created inside ``dask.config.set(DASK_CPU_BOUND)`` runs its worker processes with them; the same study
+    gives the same table as with Dask's defaults."""
+    import dask as dask_config
+    from cohydra.montecarlo import DASK_CPU_BOUND
+
+    missing = object()
+    for key, value in DASK_CPU_BOUND.items():
+        default = dask_config.config.get(key, default=missing)
+        assert default is not missing, key
+        assert default != value, f"{key} is Dask's default already"
+    with dask_config.config.set(DASK_CPU_BOUND), \
+            distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                                     silence_logs=50) as cluster, distributed.Client(cluster) as c:
+        seen = c.run(lambda: {k: dask_config.config.get(k) for k in DASK_CPU_BOUND})
+        study = cohydra.montecarlo("R5", client=c, **STUDY)
+    assert list(seen.values()) == [DASK_CPU_BOUND]
+    ref = cohydra.montecarlo("R5", workers=1, **STUDY)
+    pd.testing.assert_frame_equal(_frame(study), _frame(ref))

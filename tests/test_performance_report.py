@@ -19,9 +19,10 @@ def _wp(case: str, method: str, setting: str, real_time: float, meets: bool = Tr
 
 def _mc(eff: float, u1: float, u2: float, ceiling: float | None, dask: float | None = None) -> dict:
     study = {"samples": 512, "efficiency": eff, "util_1": u1, "util_2": u2, "prep_share": 0.002}
-    mc = {"study": study, "machine": {"ceiling": ceiling} if ceiling else None}
+    mc = {"study": study, "machine": {"process_ceiling": ceiling} if ceiling else None}
     if dask is not None:
-        mc.update(dask_efficiency=dask, dask_util_1=u1, dask_util_2=u2)
+        d = {"efficiency": dask, "util_1": u1, "util_2": u2}
+        mc["dask"] = {"cpu_bound": d, "default": {**d, "efficiency": dask - 0.05}}
     return mc
 
 

@@ -5,6 +5,7 @@ samples) ← :mod:`.backends` (embedded Rust batch, Dask), :mod:`.checkpoint` (f
 and :mod:`.study` (:class:`Study`) ← :mod:`.run` (:func:`montecarlo`, :func:`replay`).
 """
 
+from .backends import DASK_CPU_BOUND
 from .distributions import Dist, choice, loguniform, normal, parse_dist, scale, uniform
 from .run import montecarlo, replay
 from .spec import sample_seed
@@ -12,5 +13,5 @@ from .study import KEY_METRICS, Study
 
 __all__ = [
     "Dist", "uniform", "normal", "loguniform", "choice", "scale", "parse_dist",
-    "Study", "montecarlo", "replay", "KEY_METRICS", "sample_seed",
+    "Study", "montecarlo", "replay", "KEY_METRICS", "sample_seed", "DASK_CPU_BOUND",
 ]

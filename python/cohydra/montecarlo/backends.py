@@ -24,7 +24,7 @@ from ..scenario import Scenario
 from .columns import Columns
 from .spec import Spec, sample_seed
 
-__all__ = ["MemorySink", "Sink", "result_from", "run_dask", "run_embedded"]
+__all__ = ["DASK_CPU_BOUND", "MemorySink", "Sink", "result_from", "run_dask", "run_embedded"]
 
 #: Seconds between two looks at a running batch or at the pending Dask tasks.
 POLL = 0.02
@@ -33,6 +33,21 @@ BURST = 0.1
 #: Attempts of a Dask task that raised (a lost worker is handled by the scheduler, which re-runs the task
 #: elsewhere, up to ``distributed.scheduler.allowed-failures`` times; then the chunk's rows are failed rows).
 DASK_RETRIES = 2
+#: Dask settings for a cluster whose cores the study's runs fill (``with dask.config.set(DASK_CPU_BOUND):``
+#: around creating the cluster; worker processes started from it inherit them). Each Dask process keeps
+#: periodic work of its own that takes CPU from the runs on a machine with no spare core: the workers'
+#: statistical profiler samples every thread every 10 ms, every event loop checks itself for blocking
+#: every 20 ms, the memory monitors look every 100 ms and the system monitor every 500 ms. These are
+#: diagnostics (the dashboard's profile, blocked-loop warnings, memory limits checked each second instead of
+#: ten times a second); the scheduling, retries and work stealing are unchanged.
+#: ``benches/performance_report.py`` measures a 2-worker ``LocalCluster``'s idle CPU and its 2-worker
+#: efficiency with and without them.
+DASK_CPU_BOUND: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 def result_from(raw: Mapping[str, Any], sc: Scenario) -> SimResult:
