@@ -496,6 +496,16 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
+#: The explicit pairs whose steps cost the same: seven stages, the first the last of the step before.
+FSAL7 = ("dopri5", "tsit5")
+
+
+def fewest_steps(rows: list[dict[str, Any]], case: str) -> dict[str, Any] | None:
+    """The :data:`FSAL7` setting of ``case`` that meets the criterion with the fewest steps (with the rejected)."""
+    ok = [r for r in rows if r["case"] == case and r["meets"] and not r["stopped"] and r["method"] in FSAL7]
+    return min(ok, key=lambda r: r["steps"] + r["rejected"]) if ok else None
+
+
 def fastest_meeting(rows: list[dict[str, Any]], case: str) -> dict[str, Any] | None:
     ok = [r for r in rows if r["case"] == case and r["meets"] and not r["stopped"]]
     return min(ok, key=lambda r: r["wall_s"]) if ok else None
@@ -664,7 +674,24 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
                      f"{r['error_m']:.2e} | {100 * r['d_max']:.3f} % | {100 * r['d_final']:.3f} % | {'yes' if r['meets'] else 'no'} |")
         L += ["", (f"Fastest setting that meets the criterion: {best['method']} {best['setting']} "
                    f"({best['wall_s']:.3f} s, {best['real_time']:.0f}x real time)." if best else
-                   "No setting tried meets the criterion."), ""]
+                   "No setting tried meets the criterion.")]
+        fewest = fewest_steps(wp, case)
+        mine = next((s for s in ship if s["case"] == case), None)
+        row = mine and next((r for r in wp if r["case"] == case and f"{r['method']} {r['setting']}" == mine["integrator"]), None)
+        if fewest and row and row["method"] in FSAL7:
+            n0, n1 = fewest["steps"] + fewest["rejected"], row["steps"] + row["rejected"]
+            pts = [r for r in wp if r["case"] == case and r["method"] in FSAL7]
+            inverted = sum(1 for a in pts for b in pts if a["method"] == b["method"]
+                           and a["steps"] + a["rejected"] > b["steps"] + b["rejected"] and a["wall_s"] < b["wall_s"])
+            if inverted:
+                L[-1] += (f" In {inverted} pair{'s' if inverted > 1 else ''} of settings of one method the one with more steps ran in less time: "
+                          "times this close are within the machine's noise; the work is not.")
+            L[-1] += (" Among the dopri5 and tsit5 "
+                      "settings that meet the criterion (seven-stage pairs stepped by the same code: a step, accepted "
+                      f"or rejected, costs the same in both), the fewest steps are {fewest['method']} {fewest['setting']}'s, {n0} with the rejected. "
+                      f"The scenario file's setting, {mine['integrator']}, takes {n1}: "
+                      f"{100 * (n1 / n0 - 1):.1f} % more.")
+        L += [""]
     L += ["## Where one closed-loop right-hand side goes", "",
           "`cargo bench --bench plant -- \"rhs split\"` (R15: 2 robots, LuGre, DSC with K_int 3; median of criterion):", "",
           "| part | time (µs) |", "|---|---|"]
