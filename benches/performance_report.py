@@ -250,7 +250,8 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
     def ceiling() -> None:  # the machine's own 2-core ceiling, a round of it in each round of the study
         for k, v in machine_scaling(rounds=1).items():
             machine[k] = min(v, machine.get(k, math.inf))
-        for k, v in (("alone_rate", process_study(study // 2, 1)), ("pair_rate", process_study(study // 2, 2))):
+        alone, pair = process_study(study // 2, 1), process_study(study // 2, 2)
+        for k, v in (("alone_rate", alone["sum"]), ("pair_rate", pair["all"]), ("pair_rate_sum", pair["sum"])):
             machine[k] = max(v, machine.get(k, 0.0))
 
     for label, duration, n in (("short", 0.3, samples), ("full", None, full), ("study", None, study)):
@@ -292,7 +293,8 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
                        for name in configs}
         out["dask"]["config"] = DASK_CPU_BOUND
     out["machine"] = {**machine, "ceiling": 2 * machine["alone_s"] / machine["pair_s"], "rounds": rounds,
-                      "process_ceiling": machine["pair_rate"] / machine["alone_rate"], "process_samples": study // 2}
+                      "process_ceiling": machine["pair_rate_sum"] / machine["alone_rate"],
+                      "process_ceiling_all": machine["pair_rate"] / machine["alone_rate"], "process_samples": study // 2}
     return out
 
 
@@ -430,11 +432,13 @@ print(json.dumps({"samples": len(st.table), "wall_s": time.perf_counter() - star
 """
 
 
-def process_study(samples: int, copies: int) -> float:
+def process_study(samples: int, copies: int) -> dict[str, float]:
     """Samples per second of ``copies`` independent processes, each a 1-worker study of ``samples`` whole R13
-    runs, started together (each imported and warmed first): all their samples over the slowest one's wall
-    time. Two copies against one is the 2-worker efficiency of the same work with nothing shared but the
-    machine (no batch, no process, no calling thread in common): the machine's ceiling for that study."""
+    runs, started together (each imported and warmed first): ``sum``, the sum of each one's samples over its
+    own wall time, and ``all``, all their samples over the slowest one's wall time (lower: the faster one's
+    core idles while the slower one finishes). Two copies against one is the 2-worker efficiency of the same
+    work with nothing shared but the machine (no batch, no process, no calling thread in common): the
+    machine's ceiling for that study, ``sum`` its generous reading."""
     procs = [subprocess.Popen([sys.executable, "-c", _PROCESS_STUDY, str(samples), str(3 + k)], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True) for k in range(copies)]
     for p in procs:
@@ -444,7 +448,8 @@ def process_study(samples: int, copies: int) -> float:
         p.stdin.write("go\n")
         p.stdin.flush()
     got = [json.loads(p.communicate()[0].strip().splitlines()[-1]) for p in procs]
-    return sum(g["samples"] for g in got) / max(g["wall_s"] for g in got)
+    return {"sum": sum(g["samples"] / g["wall_s"] for g in got),
+            "all": sum(g["samples"] for g in got) / max(g["wall_s"] for g in got)}
 
 
 def machine_scaling(rounds: int = 3, reps: int = 10) -> dict[str, float]:
@@ -637,9 +642,15 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
               f"study), so two independent processes reached {m['ceiling']:.2f}x: the machine's own contention, "
               "measured without cohydra's batch and as noisy as the figures above. The same for the study itself: two "
               f"independent Python processes, each a 1-worker study of {m['process_samples']} whole R13 runs, started "
-              f"together, ran {m['pair_rate']:.1f} samples/s in all against {m['alone_rate']:.1f} for one alone (the "
-              f"fastest of each over the rounds): {m['process_ceiling']:.2f}x, the 2-worker efficiency of the same work "
-              "with nothing shared but the machine. The Targets table judges the efficiencies against it."]
+              f"together, ran {m['pair_rate_sum']:.1f} samples/s (the sum of each one's rate; "
+              f"{m['pair_rate']:.1f} counting both processes' samples over the slower one's wall time) against "
+              f"{m['alone_rate']:.1f} for one alone (the fastest of each over the rounds): {m['process_ceiling']:.2f}x "
+              f"({m['process_ceiling_all']:.2f}x), the 2-worker efficiency of the same work with nothing shared but "
+              "the machine. The Targets table judges the efficiencies against the first, the generous reading (an "
+              "efficiency below the target is answered only when this ceiling is below it too)."]
+        if mc["study"]["efficiency"] > m["process_ceiling"]:
+            L[-1] += (f" The embedded batch's {mc['study']['efficiency']:.2f}x above it is the machine's noise between "
+                      "the moments the two were measured.")
     if "dask" in mc:
         cfg = ", ".join(f"`{k}: {v}`" for k, v in mc["dask"]["config"].items())
         L += ["", f"The study of {mc['study']['samples']} whole runs on a Dask `LocalCluster` (worker processes, one "
