@@ -528,8 +528,9 @@ def verdicts(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
     meets the threshold; a throughput target below it is **answered** when no setting tried in the
     work-precision runs meets the threshold at the accuracy criterion (the diagrams and the profile are then
     the answer), a 2-worker efficiency below it is **answered** when the utilization 2 u₂ / u₁ meets the
-    threshold and the machine's own ceiling (two independent processes, measured alongside) does not
-    (what is missing is the machine's contention, not the batch's); anything else **misses**."""
+    threshold, the machine's own ceiling (two independent processes running the same study, measured in the
+    same rounds) does not, and the efficiency reaches that ceiling (what is missing is the machine's
+    contention, not the batch's); anything else **misses**."""
     out: list[dict[str, str]] = []
 
     def add(target: str, value: str, ok: bool, answered: bool = False, why: str = "") -> None:
@@ -569,13 +570,21 @@ def verdicts(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
 
     def eff(label: str, e: float, u1: float, u2: float, goal: float) -> None:
         util = 2 * u2 / u1
+        if not ceiling:
+            why = "no machine ceiling measured"
+        elif util < goal:
+            why = f"the call loses time outside the runs: utilization 2 u₂ / u₁ = {util:.3f}x"
+        elif ceiling >= goal:
+            why = (f"the call keeps both workers busy ({util:.3f}x), but two independent processes, each a 1-worker "
+                   f"study of the same runs, reached {ceiling:.2f}x in the same rounds: its runs slowed each other more")
+        elif e < ceiling:
+            why = (f"the machine's ceiling ({ceiling:.2f}x, two independent processes running the same study) is below "
+                   f"the target, but the call reached less than it: its runs slowed each other more")
+        else:
+            why = (f"the call keeps both workers busy ({util:.3f}x) and reaches the machine's ceiling, two independent "
+                   f"processes running the same study ({ceiling:.2f}x), which is below the target")
         add(label, f"{e:.2f}x (utilization {util:.3f}x, machine ceiling {ceiling:.2f}x)" if ceiling else f"{e:.2f}x",
-            e >= goal, answered=bool(ceiling) and util >= goal and ceiling < goal,
-            why=("no machine ceiling measured" if not ceiling else
-                 f"the call loses time outside the runs: utilization 2 u₂ / u₁ = {util:.3f}x" if util < goal else
-                 f"the call keeps both workers busy ({util:.3f}x); two independent processes, each a 1-worker study "
-                 f"of the same runs, reach {ceiling:.2f}x here" + (", below the target: the machine's contention"
-                                                                     if ceiling < goal else "")))
+            e >= goal, answered=bool(ceiling) and util >= goal and e >= ceiling and ceiling < goal, why=why)
     eff(f"Monte-Carlo, embedded, {m['samples']} whole runs: 2-worker efficiency ≥ {TARGETS['embedded']:g}x",
         m["efficiency"], m["util_1"], m["util_2"], TARGETS["embedded"])
     if "dask" in mc:
@@ -597,7 +606,8 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
     L += ["## Targets", "", "Each target with its value in this run. **holds**: the value meets it. **answered**: a "
           "throughput below its target that no setting tried in the work-precision runs reaches at the 1 % accuracy "
           "(the diagrams and the profile below are the answer), or a 2-worker efficiency whose utilization meets the "
-          "target on a machine whose own ceiling (two independent processes running the same study) does not. **misses**: anything else.", "",
+          "target and which reaches the machine's own ceiling (two independent processes running the same study), "
+          "where that ceiling is below the target. **misses**: anything else.", "",
           "| target | this run | verdict | why |", "|---|---|---|---|"]
     for v in verdicts(wp, ship, mc, base, crit_now, instr):
         L.append(f"| {v['target']} | {v['value']} | {v['verdict']} | {v['why']} |")

@@ -58,7 +58,8 @@ def test_fast_but_inaccurate_shipped_setting_does_not_hold() -> None:
 
 @pytest.mark.parametrize(("eff", "u2", "ceiling", "expected"), [
     (1.96, 0.98, 1.93, "holds"),
-    (1.92, 0.98, 1.93, "answered"),   # the batch is busy, the machine's own ceiling is below the target
+    (1.93, 0.98, 1.92, "answered"),   # the batch is busy and reaches the machine's ceiling, itself below the target
+    (1.70, 0.98, 1.94, "misses"),     # the ceiling is below the target, but the batch falls short of it
     (1.92, 0.90, 1.93, "misses"),     # the batch loses time outside the runs
     (1.92, 0.98, 1.97, "misses"),     # the machine could do it: the batch's contention is the miss
     (1.92, 0.98, None, "misses"),     # no ceiling measured: nothing to answer with
