@@ -175,8 +175,12 @@ def _study_stats(study: Any, workers: int, wall: float, cpu: float) -> dict[str,
 def _alternating(calls: dict[int, Any], rounds: int, between: Any = None) -> dict[int, dict[str, float]]:
     """Each ``calls[workers]()`` (a study, timed) in turn for ``rounds`` rounds, the fastest round of each
     kept: the machine's speed drifts over seconds, and one study after the other would compare the drift.
-    ``between()``, when given, runs at the start of every round (a measurement to take alongside)."""
+    ``between()``, when given, runs at the start of every round (a measurement to take alongside). Each
+    kept round also gets ``fastest_runs_s``: the sum over the samples of each one's fastest run time over
+    all the rounds (the studies draw the same samples, so sample i runs ``rounds`` times with each worker
+    count; interference only adds time to a run)."""
     best: dict[int, dict[str, float]] = {}
+    fastest: dict[int, dict[int, float]] = {w: {} for w in calls}
     for _ in range(rounds):
         if between is not None:
             between()
@@ -184,8 +188,12 @@ def _alternating(calls: dict[int, Any], rounds: int, between: Any = None) -> dic
             start, cpu = time.perf_counter(), time.thread_time()
             st = call()
             stats = _study_stats(st, workers, time.perf_counter() - start, time.thread_time() - cpu)
+            for i, t in zip(st.table["index"], st.table["wall_time"]):
+                fastest[workers][int(i)] = min(float(t), fastest[workers].get(int(i), math.inf))
             if stats["rate"] > best.get(workers, {"rate": 0.0})["rate"]:
                 best[workers] = stats
+    for workers, stats in best.items():
+        stats["fastest_runs_s"] = sum(fastest[workers].values())
     return best
 
 
@@ -271,7 +279,8 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
                       "prep_s": prep, "run_s": best[1]["run_s"], "prep_share": prep / best[1]["run_s"],
                       "templated": spec.job_template() is not None,
                       "run_s_2": best[2]["run_s"], "util_1": best[1]["util"], "util_2": best[2]["util"],
-                      "py_cpu_s": best[2]["py_cpu_s"]}
+                      "py_cpu_s": best[2]["py_cpu_s"],
+                      "quiet_contention": best[2]["fastest_runs_s"] / best[1]["fastest_runs_s"]}
     if dask:
         from cohydra.montecarlo import DASK_CPU_BOUND
 
@@ -638,12 +647,18 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
           "run time of a sample (two runs side by side slow each other: the machine's own contention) and u the "
           "utilization, the samples' summed run time over workers × the call's wall time (what the call spends "
           "outside the runs: preparation, the last sample alone, building the table).", "",
-          "| runs | samples | r₂ / r₁ (contention) | u₁ | u₂ | 2 u₂ / u₁ (utilization) | calling thread's CPU a sample (2 workers) |",
-          "|---|---|---|---|---|---|---|"]
+          "| runs | samples | r₂ / r₁ (contention) | u₁ | u₂ | 2 u₂ / u₁ (utilization) | calling thread's CPU a sample (2 workers) | "
+          "r₂ / r₁ of each sample's fastest run | 2 u₂ / u₁ over that |",
+          "|---|---|---|---|---|---|---|---|---|"]
     for label in ("short", "full", "study"):
         m = mc[label]
         L.append(f"| {m['duration']:g} s | {m['samples']} | {m['run_s_2'] / m['run_s']:.3f} | {m['util_1']:.3f} | {m['util_2']:.3f} | "
-                 f"{2 * m['util_2'] / m['util_1']:.3f}x | {1e6 * m['py_cpu_s']:.0f} µs |")
+                 f"{2 * m['util_2'] / m['util_1']:.3f}x | {1e6 * m['py_cpu_s']:.0f} µs | {m['quiet_contention']:.3f} | "
+                 f"{2 * m['util_2'] / m['util_1'] / m['quiet_contention']:.2f}x |")
+    L += ["", f"The last two columns use each sample's fastest run over the {mc['rounds']} rounds with each worker "
+          "count (the studies draw the same samples; interference only adds time to a run), as criterion's fastest "
+          "sample does: the contention and the efficiency the batch reaches when the machine leaves the runs alone. "
+          "They are shown beside the whole-call figures, which the Targets table judges."]
     if mc.get("machine"):
         m = mc["machine"]
         L += ["", f"The machine's own ceiling: one whole R15 sampled run in pure Rust (`profile_rhs r15`, no cohydra "
