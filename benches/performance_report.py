@@ -205,8 +205,7 @@ def _dask_study(workers: int, call: Any, config: dict[str, Any]) -> tuple[dict[s
     """One timed study ``call(client)`` on a Dask ``LocalCluster`` of ``workers`` worker processes (one thread
     each) with the Dask settings ``config``, opened for it alone (an idle cluster's scheduler and workers
     keep using CPU, which a second cluster left open would take from this one's runs) and warmed by a
-    short study first: the
-    study's :func:`_study_stats` and the CPU seconds it used in this process (the client and the scheduler)
+    short study first: the study's :func:`_study_stats` and the CPU seconds it used in this process (the client and the scheduler)
     and in the child processes (the workers), on two cores what this process uses the two workers cannot;
     and the cores the cluster uses idle (``idle_cores``: its CPU seconds over :data:`IDLE_S` seconds of
     doing nothing, before the study)."""
@@ -258,7 +257,7 @@ def montecarlo_efficiency(samples: int, study: int, rounds: int = 3, dask: bool 
     def ceiling() -> None:  # the machine's own 2-core ceiling, a round of it in each round of the study
         for k, v in machine_scaling(rounds=1).items():
             machine[k] = min(v, machine.get(k, math.inf))
-        alone, pair = process_study(study // 2, 1), process_study(study // 2, 2)
+        alone, pair = process_study(study // 2, 1, base), process_study(study // 2, 2, base)
         for k, v in (("alone_rate", alone["sum"]), ("pair_rate", pair["all"]), ("pair_rate_sum", pair["sum"])):
             machine[k] = max(v, machine.get(k, 0.0))
 
@@ -426,12 +425,11 @@ def instructions(src: Path, target: Path | None = None, example: str = "profile_
 
 
 #: A process of :func:`process_study`: imports and warms cohydra, says so, waits for a line on stdin, then
-#: times a 1-worker study of R13 (the Monte-Carlo studies' scenario and variation) and prints its rate.
+#: times a 1-worker study of R13 with the study's keywords (argv[2], JSON) and prints its rate.
 _PROCESS_STUDY = """
 import json, sys, time
 import cohydra
-samples, seed = int(sys.argv[1]), int(sys.argv[2])
-kw = {"seed": seed, "progress": False, "vary": {"plant.object.mass": "±20%"}}
+samples, kw = int(sys.argv[1]), json.loads(sys.argv[2])
 cohydra.montecarlo("R13", samples=4, duration=0.3, **kw)
 print("ready", flush=True)
 sys.stdin.readline()
@@ -441,14 +439,15 @@ print(json.dumps({"samples": len(st.table), "wall_s": time.perf_counter() - star
 """
 
 
-def process_study(samples: int, copies: int) -> dict[str, float]:
+def process_study(samples: int, copies: int, kw: dict[str, Any]) -> dict[str, float]:
     """Samples per second of ``copies`` independent processes, each a 1-worker study of ``samples`` whole R13
-    runs, started together (each imported and warmed first): ``sum``, the sum of each one's samples over its
+    runs with the keywords ``kw`` of :func:`cohydra.montecarlo` (copy k with ``kw["seed"] + k``), started together (each imported and warmed first): ``sum``, the sum of each one's samples over its
     own wall time, and ``all``, all their samples over the slowest one's wall time (lower: the faster one's
     core idles while the slower one finishes). Two copies against one is the 2-worker efficiency of the same
     work with nothing shared but the machine (no batch, no process, no calling thread in common): the
     machine's ceiling for that study, ``sum`` its generous reading."""
-    procs = [subprocess.Popen([sys.executable, "-c", _PROCESS_STUDY, str(samples), str(3 + k)], stdin=subprocess.PIPE,
+    procs = [subprocess.Popen([sys.executable, "-c", _PROCESS_STUDY, str(samples),
+                               json.dumps({**kw, "seed": kw["seed"] + k})], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True) for k in range(copies)]
     for p in procs:
         if p.stdout.readline().strip() != "ready":
@@ -551,7 +550,8 @@ def verdicts(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
         goal = TARGETS["sampled" if sampled else "continuous"]
         method, setting = r["integrator"].split(" ", 1)
         row = next((w for w in wp if w["case"] == label and w["method"] == method and w["setting"] == setting), None)
-        accurate = row is None or (row["meets"] and not row["stopped"])  # the shipped setting at the criterion
+        # the shipped setting at the criterion (not measured in the work-precision runs: not shown to be)
+        accurate = row is not None and row["meets"] and not row["stopped"]
         tried = [w for w in wp if w["case"] == label]
         any_fast = [w for w in tried if w["meets"] and not w["stopped"] and w["real_time"] >= goal]
         why = (f"no setting of the {len(tried)} tried reaches {goal:.0f}x within 1 % (fastest: "
@@ -563,7 +563,7 @@ def verdicts(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
                     f"{100 * floor:.0f} % of a period of the whole R15 run (`profile_rhs r15`), so with everything "
                     f"else free the call would reach about {r['real_time'] / floor:.0f}x")
         add(f"{label}, whole call ≥ {goal:.0f}x real time at the 1 % accuracy",
-            f"{r['real_time']:.0f}x ({r['integrator']}{'' if accurate else ', NOT within 1 %'})",
+            f"{r['real_time']:.0f}x ({r['integrator']}{'' if accurate else ', NOT shown within 1 %'})",
             r["real_time"] >= goal and accurate, answered=not any_fast, why=why)
         if sampled:
             add(f"{label}, Python's share of the whole call < {100 * TARGETS['python_share']:.0f} %",
@@ -672,7 +672,8 @@ def markdown(wp: list[dict[str, Any]], ship: list[dict[str, Any]], mc: dict[str,
               f"{m['alone_rate']:.1f} for one alone (the fastest of each over the rounds): {m['process_ceiling']:.2f}x "
               f"({m['process_ceiling_all']:.2f}x), the 2-worker efficiency of the same work with nothing shared but "
               "the machine. The Targets table judges the efficiencies against the first, the generous reading (an "
-              "efficiency below the target is answered only when this ceiling is below it too)."]
+              "efficiency below the target is answered only when this ceiling is below it too and the efficiency "
+              "reaches it)."]
         if mc["study"]["efficiency"] > m["process_ceiling"]:
             L[-1] += (f" The embedded batch's {mc['study']['efficiency']:.2f}x above it is the machine's noise between "
                       "the moments the two were measured.")

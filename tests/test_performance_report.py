@@ -54,6 +54,10 @@ def test_fast_but_inaccurate_shipped_setting_does_not_hold() -> None:
     wp = [_wp("R13 continuous", "tsit5", "rtol 1e-05", 160.0, meets=False)]
     v = pr.verdicts(wp, SHIP[1:], _mc(1.97, 0.98, 0.98, 1.93), None, {}, None)
     assert _verdict(v, "R13 continuous")["verdict"] != "holds"
+    # a shipped setting the work-precision runs did not measure is not shown to be accurate
+    v = pr.verdicts([_wp("R13 continuous", "tsit5", "rtol 1e-04", 160.0)], SHIP[1:], _mc(1.97, 0.98, 0.98, 1.93),
+                    None, {}, None)
+    assert _verdict(v, "R13 continuous")["verdict"] != "holds"
 
 
 @pytest.mark.parametrize(("eff", "u2", "ceiling", "expected"), [
